@@ -1,0 +1,45 @@
+# ucpr_gym — two commands work on a fresh machine (Python 3.11, pip, gcc): `make demo`, `make test`.
+# Everything installs into a local virtual environment ($(VENV)).
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PIP := $(PY) -m pip --disable-pip-version-check -q
+# CPU-only PyTorch that lies on this machine's disk; installed before anything that needs torch,
+# so pip never pulls a multi-GB CUDA build.
+TORCH_SPEC ?= torch==2.13.0
+DEMO_DIR ?= runs/demo
+
+.PHONY: help venv test test-slow lint demo bench clean
+
+help:
+	@echo "make demo   - set up and run the main job (writes $(DEMO_DIR)/)"
+	@echo "make test   - set up and run the fast test suite (not 'slow')"
+	@echo "make test-slow / lint / bench / clean"
+
+$(VENV)/bin/python:
+	$(PYTHON) -m venv $(VENV)
+
+# Core + dev extras (tests, lint, ruckig oracle, matplotlib).
+$(VENV)/.stamp-dev: pyproject.toml | $(VENV)/bin/python
+	$(PIP) install -e ".[dev]"
+	touch $@
+
+venv: $(VENV)/.stamp-dev
+
+test: $(VENV)/.stamp-dev
+	$(PY) -m pytest -q
+
+test-slow: $(VENV)/.stamp-dev
+	$(PY) -m pytest -q -m slow
+
+lint: $(VENV)/.stamp-dev
+	$(VENV)/bin/ruff check .
+
+bench: $(VENV)/.stamp-dev
+	$(PY) benchmarks/bench_planning.py
+
+demo: $(VENV)/.stamp-dev
+	$(PY) -m agents.demo --out $(DEMO_DIR)
+
+clean:
+	rm -rf $(VENV) runs/demo .pytest_cache .ruff_cache

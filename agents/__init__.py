@@ -1,0 +1,1 @@
+"""Scripts: the demo (and, later, training and evaluation). Each has main(argv=None)."""

@@ -1,0 +1,3 @@
+"""ucpr_gym: a Gymnasium benchmark for an under-constrained cable-suspended parallel robot."""
+
+__version__ = "0.1.0"

@@ -1,0 +1,1 @@
+"""Pure numpy/scipy model of the UCPR: kinematics, dynamics, workspace (no pybullet)."""

@@ -1,0 +1,1 @@
+"""Trajectory planning: 1-D profiles, line/arc paths, sampled references (pure numpy)."""
