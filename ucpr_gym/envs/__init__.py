@@ -1,0 +1,1 @@
+"""Gymnasium environments of the UCPR (registered on ``import ucpr_gym``)."""

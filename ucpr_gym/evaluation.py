@@ -1,0 +1,191 @@
+"""One evaluation loop for every policy, scripted or learned, on the same seeds (DESIGN §6).
+
+A policy has ``name``, ``reset()`` and ``act(obs, info) -> action``. The loop reads the metrics
+from the environment's per-step ``info`` (the contract every UCPR environment keeps):
+
+=====================  ==========================================================
+``tracking_error_m``   |p_true − p_reference| after the step (m)
+``path_error_m``       |p_true − p_given_path| (the unplanned path at that time, m)
+``tensions_n``         true cable tensions (3,) (N)
+``tension_rate_n_s``   their rate of change over the step (3,) (N/s)
+``n_slack``            cables that went slack during the step
+``min_clearance_m``    (optional) smallest cable–obstacle clearance (m)
+``n_collisions``       (optional) cables touching an obstacle
+``mast_motion``        (optional) |Δ mast joint| moved in the step (6,) (rad, m)
+``is_success``         at the last step: the task's success criterion
+=====================  ==========================================================
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, fields
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+
+__all__ = [
+    "METRICS",
+    "EpisodeMetrics",
+    "EvaluationResult",
+    "Policy",
+    "evaluate",
+    "results_markdown",
+    "run_episode",
+]
+
+
+class Policy(Protocol):
+    """What the evaluation loop needs of a policy."""
+
+    name: str
+
+    def reset(self) -> None:
+        """Forget everything from the previous episode."""
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        """The action for this observation (``info`` is the last reset/step info)."""
+
+
+@dataclass(frozen=True)
+class EpisodeMetrics:
+    """Metrics of one episode (SI units)."""
+
+    seed: int
+    steps: int
+    episode_return: float
+    rms_error_m: float
+    max_error_m: float
+    rms_path_error_m: float
+    max_path_error_m: float
+    min_tension_n: float
+    max_tension_n: float
+    slack_events: int
+    tension_ripple_n_s: float
+    min_clearance_m: float
+    collisions: int
+    mast_travel: float
+    success: bool
+    terminated: bool
+
+
+METRICS = tuple(f.name for f in fields(EpisodeMetrics) if f.name != "seed")
+
+
+@dataclass
+class _Trace:
+    err: list[float]
+    path_err: list[float]
+    tensions: list[np.ndarray]
+    rates: list[np.ndarray]
+    slack: int = 0
+    clearance: float = math.inf
+    collisions: int = 0
+    mast_travel: float = 0.0
+
+    def add(self, info: dict[str, Any]) -> None:
+        self.err.append(float(info["tracking_error_m"]))
+        self.path_err.append(float(info["path_error_m"]))
+        self.tensions.append(np.asarray(info["tensions_n"], dtype=float))
+        self.rates.append(np.asarray(info["tension_rate_n_s"], dtype=float))
+        self.slack += int(info["n_slack"])
+        self.clearance = min(self.clearance, float(info.get("min_clearance_m", math.inf)))
+        self.collisions += int(info.get("n_collisions", 0))
+        self.mast_travel += float(np.sum(np.abs(info.get("mast_motion", 0.0))))
+
+
+def run_episode(env: gym.Env, policy: Policy, seed: int,
+                options: dict[str, Any] | None = None) -> EpisodeMetrics:
+    """Run one episode from ``env.reset(seed=seed, options=options)`` to its end."""
+    obs, info = env.reset(seed=seed, options=options)
+    policy.reset()
+    trace = _Trace([], [], [], [])
+    total, steps = 0.0, 0
+    terminated = truncated = False
+    while not (terminated or truncated):
+        obs, reward, terminated, truncated, info = env.step(policy.act(obs, info))
+        total += float(reward)
+        steps += 1
+        trace.add(info)
+    err, perr = np.asarray(trace.err), np.asarray(trace.path_err)
+    tens, rates = np.asarray(trace.tensions), np.asarray(trace.rates)
+    return EpisodeMetrics(
+        seed=int(seed), steps=steps, episode_return=total,
+        rms_error_m=float(np.sqrt(np.mean(err**2))), max_error_m=float(err.max()),
+        rms_path_error_m=float(np.sqrt(np.mean(perr**2))), max_path_error_m=float(perr.max()),
+        min_tension_n=float(tens.min()), max_tension_n=float(tens.max()),
+        slack_events=trace.slack, tension_ripple_n_s=float(np.sqrt(np.mean(rates**2))),
+        min_clearance_m=trace.clearance, collisions=trace.collisions,
+        mast_travel=trace.mast_travel, success=bool(info.get("is_success", False)),
+        terminated=bool(terminated),
+    )
+
+
+@dataclass(frozen=True)
+class EvaluationResult:
+    """All episodes of one policy, with mean and std of every metric."""
+
+    policy: str
+    episodes: tuple[EpisodeMetrics, ...]
+
+    def values(self, metric: str) -> np.ndarray:
+        if metric not in METRICS:
+            raise ValueError(f"unknown metric {metric!r}; valid: {', '.join(METRICS)}")
+        return np.array([float(getattr(e, metric)) for e in self.episodes])
+
+    def mean(self, metric: str) -> float:
+        return float(np.mean(self.values(metric)))
+
+    def std(self, metric: str) -> float:
+        return float(np.std(self.values(metric)))
+
+    def summary(self) -> dict[str, float]:
+        """``{metric: mean, metric_std: std}`` for every metric (success as a rate)."""
+        out: dict[str, float] = {"policy": self.policy, "episodes": len(self.episodes)}  # type: ignore[dict-item]
+        for m in METRICS:
+            out[m] = self.mean(m)
+            out[f"{m}_std"] = self.std(m)
+        return out
+
+    def as_rows(self) -> list[dict[str, Any]]:
+        return [{"policy": self.policy, **asdict(e)} for e in self.episodes]
+
+
+def evaluate(make_env: Callable[[], gym.Env], policy: Policy, seeds: Sequence[int],
+             options: dict[str, Any] | None = None) -> EvaluationResult:
+    """Evaluate ``policy`` on one fresh environment over ``seeds`` (same seeds for everyone)."""
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise ValueError("seeds must not be empty")
+    env = make_env()
+    try:
+        episodes = tuple(run_episode(env, policy, s, options) for s in seeds)
+    finally:
+        env.close()
+    return EvaluationResult(policy.name, episodes)
+
+
+_TABLE = (("rms_error_m", "RMS err [mm]", 1e3), ("max_error_m", "max err [mm]", 1e3),
+          ("rms_path_error_m", "RMS path err [mm]", 1e3), ("min_tension_n", "min T [N]", 1.0),
+          ("max_tension_n", "max T [N]", 1.0), ("slack_events", "slack", 1.0),
+          ("tension_ripple_n_s", "ripple RMS dT/dt [N/s]", 1.0),
+          ("min_clearance_m", "min clearance [mm]", 1e3), ("collisions", "collisions", 1.0),
+          ("mast_travel", "mast travel", 1.0), ("episode_return", "return", 1.0),
+          ("success", "success", 1.0))
+
+
+def results_markdown(results: Sequence[EvaluationResult],
+                     metrics: Sequence[str] | None = None) -> str:
+    """A Markdown table, one row per policy, ``mean ± std`` per metric."""
+    cols = [c for c in _TABLE if metrics is None or c[0] in metrics]
+    head = "| policy | episodes | " + " | ".join(c[1] for c in cols) + " |"
+    lines = [head, "|" + "---|" * (len(cols) + 2)]
+    for res in results:
+        cells = []
+        for name, _, k in cols:
+            m, s = k * res.mean(name), k * res.std(name)
+            cells.append("n/a" if not math.isfinite(m) else f"{m:.3g} ± {s:.2g}")
+        lines.append(f"| {res.policy} | {len(res.episodes)} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
