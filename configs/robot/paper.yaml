@@ -14,7 +14,8 @@
 #   mast travel +-30 deg keeps neighbouring masts (nominally 120 deg apart) at least 60 deg apart;
 #   height travel -0.2..+0.2 m around H_i.
 #   cable: a 2 mm steel wire rope (EA ~ 1e5 N, breaking load ~ 2.5 kN) with a 200 N working limit.
-#   winch: a geared servo drum; rate/acceleration limits well above the paper loop's needs.
+#   winch: a geared servo drum; 0.5 m/s and 5 m/s^2 leave headroom at 16x speed (the cycloid
+#     loop needs 0.265 m/s and the quintic 1.35 m/s^2 of drum there).
 geometry:
   base_radius_m: 0.5
   mast_angles_rad: [0.0, 2.0943951023931953, 4.1887902047863905]
@@ -38,6 +39,6 @@ cable:
   tension_min_n: 1.0
   tension_max_n: 200.0
 winch:
-  rate_max_m_s: 0.25
-  accel_max_m_s2: 2.5
+  rate_max_m_s: 0.5
+  accel_max_m_s2: 5.0
   lag_s: 0.02

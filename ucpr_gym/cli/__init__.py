@@ -1,4 +1,4 @@
-"""The ``ucpr`` command: ``ucpr plan`` (and the other subcommands registered in COMMANDS)."""
+"""The ``ucpr`` command: ``ucpr plan`` and ``ucpr simulate`` (subcommands in COMMANDS)."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from ucpr_gym.cli.common import ErrorParser, run_guarded
 __all__ = ["COMMANDS", "main"]
 
 # subcommand name -> module in ucpr_gym.cli exposing add_parser(subparsers) and run(args)
-COMMANDS = {"plan": "plan"}
+COMMANDS = {"plan": "plan", "simulate": "simulate"}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,0 +1,105 @@
+"""Result types of the simulator and small input validators (no pybullet)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ucpr_gym.model.kinematics import make_q
+
+__all__ = ["Clearance", "SimSnapshot", "SimState", "StepEvents", "check_lengths", "check_vector3"]
+
+
+@dataclass(frozen=True)
+class SimState:
+    """The true state (SI units; mast values are offsets Δθ_i, ΔH_i from nominal)."""
+
+    time_s: float
+    p_m: np.ndarray
+    v_m_s: np.ndarray
+    mast_angle_rad: np.ndarray
+    mast_height_m: np.ndarray
+    mast_angle_rate_rad_s: np.ndarray
+    mast_height_rate_m_s: np.ndarray
+    pulley_m: np.ndarray
+    cable_length_m: np.ndarray
+    rest_length_m: np.ndarray
+    winch_rate_m_s: np.ndarray
+    tension_n: np.ndarray
+    mast_torque_n_m: np.ndarray
+    mast_force_n: np.ndarray
+
+    @property
+    def q(self) -> np.ndarray:
+        """Generalised coordinates [x, y, z, Δθ1..3, ΔH1..3]."""
+        return make_q(self.p_m, self.mast_angle_rad, self.mast_height_m)
+
+
+@dataclass(frozen=True)
+class StepEvents:
+    """What happened to the cables over the substeps of one ``step``.
+
+    Attributes:
+        slack: per cable, True if its tension was 0 in any substep.
+        overload: per cable, True if its tension exceeded T_max in any substep.
+        tension_min_n, tension_max_n: per cable extremes over the substeps.
+    """
+
+    slack: np.ndarray
+    overload: np.ndarray
+    tension_min_n: np.ndarray
+    tension_max_n: np.ndarray
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """Cable-obstacle geometry at one instant.
+
+    Attributes:
+        distance_m: (3, n_obstacles) distance of each cable segment B_i→A_i to each obstacle.
+        min_distance_m: (3,) per cable minimum (inf without obstacles).
+        colliding: (3,) per cable, touching or crossing an obstacle.
+    """
+
+    distance_m: np.ndarray
+    min_distance_m: np.ndarray
+    colliding: np.ndarray
+
+
+@dataclass(frozen=True)
+class SimSnapshot:
+    """An in-memory snapshot for :meth:`UcprSim.restore_state` (of the same instance)."""
+
+    owner: int
+    bullet_state: int
+    python_state: tuple
+
+
+def check_vector3(value: object, name: str, positive: bool = False) -> tuple[float, float, float]:
+    try:
+        arr = np.asarray(value, dtype=float).reshape(-1)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be 3 numbers, got {value!r}") from None
+    if arr.shape != (3,):
+        raise ValueError(f"{name} must be 3 numbers, got {value!r}")
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite, got {arr.tolist()!r}")
+    if positive and np.any(arr <= 0):
+        raise ValueError(f"{name} must be > 0, got {arr.tolist()!r}")
+    return (float(arr[0]), float(arr[1]), float(arr[2]))
+
+
+def check_lengths(value: object) -> list[float]:
+    """Three finite positive lengths as floats (a fast path for the per-step commands)."""
+    try:
+        out = [float(v) for v in value]  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise ValueError(f"length_cmd_m must be 3 numbers, got {value!r}") from None
+    if len(out) != 3:
+        raise ValueError(f"length_cmd_m must be 3 numbers, got {value!r}")
+    for k, v in enumerate(out):
+        if not (math.isfinite(v) and v > 0.0):
+            raise ValueError(f"length_cmd_m[{k}] must be finite and > 0, got {v!r}")
+    return out
