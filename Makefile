@@ -19,9 +19,11 @@ help:
 $(VENV)/bin/python:
 	$(PYTHON) -m venv $(VENV)
 
-# Core + dev extras (tests, lint, ruckig oracle, matplotlib).
+# CPU torch first (never a CUDA build), then the package with the dev and train extras
+# (tests run SB3's env checker and short training runs).
 $(VENV)/.stamp-dev: pyproject.toml | $(VENV)/bin/python
-	$(PIP) install -e ".[dev]"
+	$(PIP) install "$(TORCH_SPEC)"
+	$(PIP) install -e ".[dev,train]"
 	touch $@
 
 venv: $(VENV)/.stamp-dev
@@ -37,6 +39,8 @@ lint: $(VENV)/.stamp-dev
 
 bench: $(VENV)/.stamp-dev
 	$(PY) benchmarks/bench_planning.py
+	$(PY) benchmarks/bench_sim.py
+	$(PY) benchmarks/bench_env.py
 
 demo: $(VENV)/.stamp-dev
 	$(PY) -m agents.demo --out $(DEMO_DIR)

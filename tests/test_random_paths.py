@@ -51,3 +51,8 @@ def test_impossible_spec_raises(robot):
         RandomPathSpec(n_segments=(1, 3))
     with pytest.raises(ValueError, match="speed must be a finite number > 0"):
         random_path(robot, np.random.default_rng(0), speed=-1)
+
+
+def test_fixed_duration(robot):
+    path = random_path(robot, np.random.default_rng(5), speed=4.0, duration_s=80.0)
+    assert path.duration_s == pytest.approx(80.0)

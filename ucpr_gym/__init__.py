@@ -1,3 +1,21 @@
-"""ucpr_gym: a Gymnasium benchmark for an under-constrained cable-suspended parallel robot."""
+"""ucpr_gym: a Gymnasium benchmark for an under-constrained cable-suspended parallel robot.
+
+Importing the package registers the environments (string entry points, so subprocess vector
+envs can import them): ``gymnasium.make("UCPR-v0")`` or, without a prior import,
+``gymnasium.make("ucpr_gym:UCPR-v0")``.
+"""
+
+from gymnasium.envs.registration import register, registry
 
 __version__ = "0.1.0"
+
+#: Every environment id this package registers.
+ENV_IDS = ("UCPR-v0",)
+
+# UCPR-v0 defaults: the 80 s paper loop at speed 8 (10 s) with 50 Hz control -> 500 steps.
+_MAX_STEPS = {"UCPR-v0": 500}
+_ENTRY = {"UCPR-v0": "ucpr_gym.envs.tracking:UcprTrackingEnv"}
+
+for _id in ENV_IDS:
+    if _id not in registry:
+        register(id=_id, entry_point=_ENTRY[_id], max_episode_steps=_MAX_STEPS[_id])

@@ -75,7 +75,7 @@ METRICS = tuple(f.name for f in fields(EpisodeMetrics) if f.name != "seed")
 
 
 @dataclass
-class _Trace:
+class _Accumulator:
     err: list[float]
     path_err: list[float]
     tensions: list[np.ndarray]
@@ -97,28 +97,40 @@ class _Trace:
 
 
 def run_episode(env: gym.Env, policy: Policy, seed: int,
-                options: dict[str, Any] | None = None) -> EpisodeMetrics:
-    """Run one episode from ``env.reset(seed=seed, options=options)`` to its end."""
+                options: dict[str, Any] | None = None,
+                trace: list[dict[str, Any]] | None = None,
+                frames: list[np.ndarray] | None = None) -> EpisodeMetrics:
+    """Run one episode from ``env.reset(seed=seed, options=options)`` to its end.
+
+    ``trace`` (a list) receives every step's ``info``; ``frames`` every rendered frame
+    (the env must have ``render_mode="rgb_array"``).
+    """
     obs, info = env.reset(seed=seed, options=options)
     policy.reset()
-    trace = _Trace([], [], [], [])
+    acc = _Accumulator([], [], [], [])
     total, steps = 0.0, 0
     terminated = truncated = False
+    if frames is not None:
+        frames.append(env.render())
     while not (terminated or truncated):
         obs, reward, terminated, truncated, info = env.step(policy.act(obs, info))
         total += float(reward)
         steps += 1
-        trace.add(info)
-    err, perr = np.asarray(trace.err), np.asarray(trace.path_err)
-    tens, rates = np.asarray(trace.tensions), np.asarray(trace.rates)
+        acc.add(info)
+        if trace is not None:
+            trace.append(info)
+        if frames is not None:
+            frames.append(env.render())
+    err, perr = np.asarray(acc.err), np.asarray(acc.path_err)
+    tens, rates = np.asarray(acc.tensions), np.asarray(acc.rates)
     return EpisodeMetrics(
         seed=int(seed), steps=steps, episode_return=total,
         rms_error_m=float(np.sqrt(np.mean(err**2))), max_error_m=float(err.max()),
         rms_path_error_m=float(np.sqrt(np.mean(perr**2))), max_path_error_m=float(perr.max()),
         min_tension_n=float(tens.min()), max_tension_n=float(tens.max()),
-        slack_events=trace.slack, tension_ripple_n_s=float(np.sqrt(np.mean(rates**2))),
-        min_clearance_m=trace.clearance, collisions=trace.collisions,
-        mast_travel=trace.mast_travel, success=bool(info.get("is_success", False)),
+        slack_events=acc.slack, tension_ripple_n_s=float(np.sqrt(np.mean(rates**2))),
+        min_clearance_m=acc.clearance, collisions=acc.collisions,
+        mast_travel=acc.mast_travel, success=bool(info.get("is_success", False)),
         terminated=bool(terminated),
     )
 
@@ -139,7 +151,10 @@ class EvaluationResult:
         return float(np.mean(self.values(metric)))
 
     def std(self, metric: str) -> float:
-        return float(np.std(self.values(metric)))
+        v = self.values(metric)
+        if np.all(v == v[0]):  # also for a metric that is inf in every episode (no obstacles)
+            return 0.0
+        return float(np.std(v))
 
     def summary(self) -> dict[str, float]:
         """``{metric: mean, metric_std: std}`` for every metric (success as a rate)."""

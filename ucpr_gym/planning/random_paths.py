@@ -112,8 +112,12 @@ def random_path(
     speed: float = 1.0,
     spec: RandomPathSpec | None = None,
     max_tries: int = 200,
+    duration_s: float | None = None,
 ) -> Path:
     """Draw a closed loop that every planner can run at ``speed`` with positive tension.
+
+    ``duration_s`` (at speed 1) rescales the loop's timing to a fixed total, e.g. the paper
+    loop's 80 s, so that episodes on random loops have a fixed length.
 
     Raises:
         ValueError: no feasible loop was found in ``max_tries`` draws (the spec asks for a
@@ -135,6 +139,10 @@ def random_path(
             else:
                 length = float(np.linalg.norm(b - a))
                 segments.append(LineSegment(tuple(a), tuple(b), length / spec.path_speed_m_s))
+        if duration_s is not None:
+            k = check_positive("duration_s", duration_s) / sum(s.duration_s for s in segments)
+            segments = [type(s)(**{**s.__dict__, "duration_s": s.duration_s * k})
+                        for s in segments]
         path = Path("random", tuple(segments))
         if _feasible(robot, path, speed, spec.margin_n):
             return path

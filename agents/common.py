@@ -1,0 +1,146 @@
+"""Shared pieces of the agent scripts: algorithms, hyperparameter YAML, env construction."""
+
+from __future__ import annotations
+
+import difflib
+import inspect
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+import ucpr_gym
+from ucpr_gym.cli.common import CliError
+from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
+
+__all__ = [
+    "ALGOS",
+    "TASKS",
+    "algo_class",
+    "check_env_id",
+    "default_config_path",
+    "load_hyperparams",
+    "make_env_fn",
+    "parse_env_kwargs",
+]
+
+ALGOS = ("ppo", "sac", "td3", "tqc")
+TASKS = {"UCPR-v0": "ucpr", "UCPR-Masts-v0": "masts"}
+_SCHEMA_KEYS = {"n_timesteps", "policy", "n_envs", "normalize", "env_kwargs", "policy_kwargs",
+                "noise_type", "noise_std"}
+_ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU",
+                "gelu": "GELU"}
+
+
+def algo_class(algo: str) -> type:
+    """The SB3 (or sb3-contrib) class of ``algo``."""
+    if algo not in ALGOS:
+        hint = difflib.get_close_matches(algo, ALGOS, n=1)
+        raise CliError(f"unknown --algo {algo!r}; valid: {', '.join(ALGOS)}"
+                       + (f" (did you mean {hint[0]!r}?)" if hint else ""))
+    if algo == "tqc":
+        try:
+            from sb3_contrib import TQC
+        except ImportError:
+            raise CliError("--algo tqc needs sb3-contrib (pip install sb3-contrib)") from None
+        return TQC
+    import stable_baselines3 as sb3
+
+    return getattr(sb3, algo.upper())
+
+
+def check_env_id(env_id: str) -> str:
+    """``env_id`` if registered by ucpr_gym, else a CliError suggesting the closest id."""
+    if env_id not in ucpr_gym.ENV_IDS:
+        hint = difflib.get_close_matches(env_id, ucpr_gym.ENV_IDS, n=1, cutoff=0.3)
+        raise CliError(f"unknown --env {env_id!r}; valid: {', '.join(ucpr_gym.ENV_IDS)}"
+                       + (f" (did you mean {hint[0]!r}?)" if hint else ""))
+    return env_id
+
+
+def default_config_path(algo: str, env_id: str) -> Path:
+    return CONFIG_DIR / "agents" / f"{algo}_{TASKS[env_id]}.yaml"
+
+
+def _schedule(value: Any, where: str) -> Any:
+    """``lin_3e-4`` → a linear schedule from 3e-4 to 0 (rl-zoo3 convention)."""
+    if isinstance(value, str) and value.startswith("lin_"):
+        try:
+            start = float(value[4:])
+        except ValueError:
+            raise ConfigError(f"{where}: bad schedule {value!r} (expected lin_<number>)") from None
+        return lambda progress_remaining: progress_remaining * start
+    return value
+
+
+def _policy_kwargs(raw: Any, where: str) -> dict[str, Any]:
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{where}: policy_kwargs must be a mapping, got {raw!r}")
+    out = dict(raw)
+    if "activation_fn" in out:
+        name = out["activation_fn"]
+        if name not in _ACTIVATIONS:
+            raise ConfigError(f"{where}: policy_kwargs.activation_fn {name!r} not in "
+                              f"{sorted(_ACTIVATIONS)}")
+        import torch.nn as nn
+
+        out["activation_fn"] = getattr(nn, _ACTIVATIONS[name])
+    return out
+
+
+def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Read the ``env_id`` section of an rl-zoo3-style YAML file.
+
+    Returns:
+        (raw, resolved): the section as written (for ``config.yml``) and the values ready for
+        the algorithm (schedules and activation functions resolved). Nothing is ``eval``'d;
+        unknown keys (neither schema keys nor arguments of the algorithm) are errors.
+    """
+    if not Path(path).is_file():
+        raise CliError(f"config {path} does not exist")
+    data = load_yaml(path)
+    if not isinstance(data, dict) or env_id not in data:
+        keys = sorted(data) if isinstance(data, dict) else data
+        raise ConfigError(f"{path}: no section for {env_id!r} (found {keys!r})")
+    raw = data[env_id]
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: {env_id} must be a mapping of hyperparameters")
+    cls = algo_class(algo)
+    accepted = set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env"}
+    unknown = sorted(set(raw) - _SCHEMA_KEYS - accepted)
+    if unknown:
+        raise ConfigError(f"{path}: {env_id}: unknown key(s) {unknown} for {algo}")
+    where = f"{path}: {env_id}"
+    res = {k: _schedule(v, f"{where}.{k}") for k, v in raw.items()}
+    if "policy_kwargs" in res:
+        res["policy_kwargs"] = _policy_kwargs(res["policy_kwargs"], f"{where}")
+    if "env_kwargs" in res and not isinstance(res["env_kwargs"], dict):
+        raise ConfigError(f"{where}: env_kwargs must be a mapping")
+    n = res.get("n_timesteps", 0)
+    if isinstance(n, bool) or not isinstance(n, (int, float)) or n <= 0:
+        raise ConfigError(f"{where}: n_timesteps must be a number > 0, got {n!r}")
+    return raw, res
+
+
+def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
+    """``key=value`` pairs, values parsed as YAML (``speed=4``, ``path=random``, ``x=[1, 2]``)."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise CliError(f"--env-kwargs expects key=value, got {item!r}")
+        try:
+            out[key] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise CliError(f"--env-kwargs {key}: cannot parse value {value!r}") from None
+    return out
+
+
+def make_env_fn(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
+    """``gymnasium.make`` for a UCPR env; the env ends its own episodes, so no extra TimeLimit.
+
+    Invalid kwargs raise ValueError from the environment's constructor.
+    """
+    return gym.make(f"ucpr_gym:{env_id}", max_episode_steps=-1, **env_kwargs)

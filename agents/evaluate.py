@@ -1,0 +1,218 @@
+"""Evaluate trained models and every scripted baseline on the same held-out seeds.
+
+    python -m agents.evaluate --env UCPR-v0 [--model RUN_DIR_OR_ZIP ...] [--baselines all]
+        [--episodes 20] [--seed 10000] --out DIR [--env-kwargs key=value ...] [--video]
+
+Writes ``DIR/results.csv`` (one row per policy: mean and std of every metric),
+``DIR/episodes.csv`` (one row per episode), ``DIR/results.md`` (mean ± std table) and PNG plots:
+learning curves, tracking error over time, cable tensions and lengths vs the reference, and the
+3-D path vs the reference (first seed). ``--video`` writes an mp4 of the first episode of each
+policy. Seeds ``seed … seed+episodes−1`` (default from 10,000) are disjoint from the training
+seeds of ``agents.train``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from agents.common import ALGOS, algo_class, check_env_id, make_env_fn, parse_env_kwargs
+from ucpr_gym.baselines import scripted_baselines
+from ucpr_gym.cli.common import CliError, ErrorParser, run_guarded
+from ucpr_gym.evaluation import METRICS, EvaluationResult, results_markdown, run_episode
+
+__all__ = ["SB3Policy", "evaluate_policies", "load_model_policy", "main"]
+
+DEFAULT_EVAL_SEED = 10_000
+
+
+class SB3Policy:
+    """A saved SB3 model (with its VecNormalize statistics) behind the baseline interface."""
+
+    def __init__(self, name: str, model: Any, obs_rms: Any = None, clip_obs: float = 10.0,
+                 epsilon: float = 1e-8):
+        self.name, self.model = name, model
+        self._rms, self._clip, self._eps = obs_rms, clip_obs, epsilon
+
+    def reset(self) -> None:
+        """Stateless (MLP policies)."""
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        if self._rms is None:
+            return obs
+        z = (obs - self._rms.mean) / np.sqrt(self._rms.var + self._eps)
+        return np.clip(z, -self._clip, self._clip).astype(np.float32)
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        action, _ = self.model.predict(self.normalize(obs), deterministic=True)
+        return action
+
+
+def _run_files(path: Path) -> tuple[Path, Path | None, dict[str, Any]]:
+    path = Path(path)
+    model = path / "model.zip" if path.is_dir() else path
+    if not model.is_file():
+        raise CliError(f"--model: no model at {model}")
+    cfg_file = model.parent / "config.yml"
+    cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.is_file() else {}
+    norm = model.parent / "vecnormalize.pkl"
+    return model, norm if norm.is_file() else None, cfg or {}
+
+
+def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB3Policy, dict]:
+    """Load a run folder or model.zip; checks its spaces against ``env``."""
+    import pickle
+
+    model_file, norm_file, cfg = _run_files(path)
+    algos = [cfg["algo"]] if cfg.get("algo") in ALGOS else list(ALGOS)
+    model = None
+    for algo in algos:
+        try:
+            model = algo_class(algo).load(str(model_file), device="cpu")
+            break
+        except (CliError, ValueError, KeyError, RuntimeError):
+            continue
+    if model is None:
+        raise CliError(f"--model: {model_file} is not a model of {', '.join(algos)}")
+    base = env.unwrapped
+    if model.observation_space != base.observation_space \
+            or model.action_space != base.action_space:
+        raise CliError(f"--model {model_file}: trained on spaces {model.observation_space} / "
+                       f"{model.action_space}, but the env has {base.observation_space} / "
+                       f"{base.action_space}")
+    rms, clip = None, 10.0
+    if norm_file is not None:
+        with open(norm_file, "rb") as fh:
+            vecnorm = pickle.load(fh)
+        if vecnorm.norm_obs:
+            rms, clip = vecnorm.obs_rms, vecnorm.clip_obs
+    label = name or f"{cfg.get('algo', 'model')}:{Path(model_file).parent.name}"
+    return SB3Policy(label, model, rms, clip), cfg
+
+
+def evaluate_policies(env_id: str, policies: list[Any], seeds: Sequence[int],
+                      env_kwargs: dict[str, Any], video_dir: Path | None = None,
+                      ) -> tuple[list[EvaluationResult], dict[str, list[dict]]]:
+    """Every policy on the same seeds; the first seed's step infos per policy for plots."""
+    results, traces = [], {}
+    for policy in policies:
+        env = make_env_fn(env_id, env_kwargs)
+        video_env = None
+        try:
+            episodes = []
+            for k, seed in enumerate(seeds):
+                trace = [] if k == 0 else None
+                frames = None
+                run_env = env
+                if k == 0 and video_dir is not None:
+                    video_env = make_env_fn(env_id, {**env_kwargs, "render_mode": "rgb_array"})
+                    run_env, frames = video_env, []
+                episodes.append(run_episode(run_env, policy, seed, trace=trace, frames=frames))
+                if trace is not None:
+                    traces[policy.name] = trace
+                if frames:
+                    _write_video(video_dir / f"{_safe(policy.name)}.mp4", frames,
+                                 int(round(1 / env.unwrapped.dt)))
+        finally:
+            env.close()
+            if video_env is not None:
+                video_env.close()
+        results.append(EvaluationResult(policy.name, tuple(episodes)))
+    return results, traces
+
+
+def _safe(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
+
+
+def _write_video(path: Path, frames: list[np.ndarray], fps: int) -> None:
+    try:
+        import imageio.v2 as imageio
+    except ImportError:
+        raise CliError("--video needs imageio and imageio-ffmpeg "
+                       "(pip install 'ucpr_gym[video]')") from None
+    imageio.mimsave(path, frames, fps=fps, macro_block_size=1)
+
+
+def write_results(out: Path, results: list[EvaluationResult]) -> None:
+    """results.csv (per policy), episodes.csv (per episode), results.md (mean ± std)."""
+    rows = [r.summary() for r in results]
+    with open(out / "results.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    eps = [row for r in results for row in r.as_rows()]
+    with open(out / "episodes.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(eps[0]))
+        writer.writeheader()
+        writer.writerows(eps)
+    (out / "results.md").write_text(results_markdown(results))
+
+
+def run(args: argparse.Namespace) -> int:
+    env_id = check_env_id(args.env)
+    if args.episodes <= 0:
+        raise CliError(f"--episodes must be > 0, got {args.episodes}")
+    cli_kwargs = parse_env_kwargs(args.env_kwargs)
+    loaded = [_run_files(p) for p in args.model]
+    model_kwargs = [cfg.get("env_kwargs", {}) for _, _, cfg in loaded]
+    if args.env_kwargs is None and model_kwargs and any(k != model_kwargs[0]
+                                                        for k in model_kwargs):
+        raise CliError("the models were trained with different env_kwargs; pass --env-kwargs "
+                       "to evaluate them on one environment")
+    env_kwargs = cli_kwargs if args.env_kwargs is not None else (model_kwargs or [{}])[0]
+    probe = make_env_fn(env_id, env_kwargs)
+    try:
+        policies = [load_model_policy(p, probe)[0] for p in args.model]
+        if args.baselines == "all":
+            policies += scripted_baselines(probe)
+        elif args.baselines != "none":
+            wanted = args.baselines.split(",")
+            available = {b.name: b for b in scripted_baselines(probe)}
+            missing = [w for w in wanted if w not in available]
+            if missing:
+                raise CliError(f"--baselines: unknown {missing}; available: "
+                               f"{', '.join(available)}, all, none")
+            policies += [available[w] for w in wanted]
+    finally:
+        probe.close()
+    if not policies:
+        raise CliError("nothing to evaluate: give --model and/or --baselines")
+    args.out.mkdir(parents=True, exist_ok=True)
+    seeds = list(range(args.seed, args.seed + args.episodes))
+    results, traces = evaluate_policies(env_id, policies, seeds, env_kwargs,
+                                        video_dir=args.out if args.video else None)
+    write_results(args.out, results)
+    from agents.plots import plot_evaluation
+
+    plot_evaluation(args.out, traces, [p for p in args.model])
+    print(results_markdown(results, [m for m in METRICS if m != "steps"]))
+    print(f"results: {args.out / 'results.md'}")
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = ErrorParser(prog="python -m agents.evaluate", description=__doc__.splitlines()[0])
+    parser.add_argument("--env", required=True)
+    parser.add_argument("--model", type=Path, action="append", default=[],
+                        help="a run folder or model.zip (repeatable)")
+    parser.add_argument("--baselines", default="all",
+                        help="'all', 'none' or a comma-separated list of baseline names")
+    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--seed", type=int, default=DEFAULT_EVAL_SEED)
+    parser.add_argument("--out", type=Path, required=True)
+    parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE")
+    parser.add_argument("--video", action="store_true")
+    args = parser.parse_args(argv)
+    return run_guarded(lambda: run(args), parser.prog)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,205 @@
+"""Train an SB3 agent on a UCPR environment from an rl-zoo3-style hyperparameter YAML.
+
+    python -m agents.train --env UCPR-v0 --algo ppo [--config FILE] [-n N] [--seed S]
+        [-f runs] [--n-envs K] [--vec-env {dummy,subproc}] [--env-kwargs key=value ...]
+        [--eval-freq N] [--eval-episodes N] [--resume RUN_DIR_OR_MODEL]
+
+Each run writes ``<log-folder>/<algo>/<env>_<k>/``: ``model.zip``, ``vecnormalize.pkl`` (when
+normalising), ``config.yml`` (the resolved settings), ``command.txt``, ``evaluations.npz`` and
+``best_model.zip`` (EvalCallback), ``checkpoints/``, Monitor CSVs in ``monitor/`` and
+TensorBoard logs in ``tb/``. Training seeds are ``seed … seed+n_envs−1``; the EvalCallback uses
+``seed + 1000``; ``agents.evaluate`` defaults to held-out seeds from 10,000.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from agents.common import (
+    ALGOS,
+    algo_class,
+    check_env_id,
+    default_config_path,
+    load_hyperparams,
+    make_env_fn,
+    parse_env_kwargs,
+)
+from ucpr_gym.cli.common import CliError, ErrorParser, run_guarded
+
+__all__ = ["main", "train"]
+
+EVAL_SEED_OFFSET = 1000
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {text!r}")
+    return value
+
+
+def _next_run_dir(root: Path, env_id: str) -> Path:
+    root.mkdir(parents=True, exist_ok=True)
+    taken = [int(p.name.rsplit("_", 1)[1]) for p in root.glob(f"{env_id}_*")
+             if p.name.rsplit("_", 1)[1].isdigit()]
+    run = root / f"{env_id}_{max(taken, default=0) + 1}"
+    run.mkdir()
+    return run
+
+
+def _resolve_resume(path: Path) -> tuple[Path, Path | None]:
+    path = Path(path)
+    model = path / "model.zip" if path.is_dir() else path
+    if not model.is_file():
+        raise CliError(f"--resume: no model at {model}")
+    vecnorm = model.parent / "vecnormalize.pkl"
+    return model, vecnorm if vecnorm.is_file() else None
+
+
+def _make_vec(env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int, vec_env: str,
+              monitor_dir: Path | None):
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
+    return make_vec_env(lambda: make_env_fn(env_id, env_kwargs), n_envs=n_envs, seed=seed,
+                        vec_env_cls=cls, monitor_dir=None if monitor_dir is None
+                        else str(monitor_dir))
+
+
+def train(
+    env_id: str,
+    algo: str,
+    config: Path | None = None,
+    n_timesteps: int | None = None,
+    seed: int = 0,
+    log_folder: Path = Path("runs"),
+    n_envs: int | None = None,
+    vec_env: str = "dummy",
+    env_kwargs: dict[str, Any] | None = None,
+    eval_freq: int = 10_000,
+    eval_episodes: int = 5,
+    resume: Path | None = None,
+    progress_bar: bool = True,
+    verbose: int = 0,
+    command: str = "",
+) -> Path:
+    """Train and save one run; returns its folder. Bad input raises CliError/ValueError."""
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    check_env_id(env_id)
+    cls = algo_class(algo)
+    config = default_config_path(algo, env_id) if config is None else Path(config)
+    raw, hyper = load_hyperparams(config, algo, env_id)
+    kwargs = {**hyper.pop("env_kwargs", {}), **(env_kwargs or {})}
+    make_env_fn(env_id, kwargs).close()  # bad env kwargs fail here, before any folder exists
+    total = int(n_timesteps if n_timesteps is not None else hyper.pop("n_timesteps"))
+    hyper.pop("n_timesteps", None)
+    n_envs = int(n_envs if n_envs is not None else hyper.pop("n_envs", 1))
+    hyper.pop("n_envs", None)
+    normalize = hyper.pop("normalize", False)
+    norm_kwargs = normalize if isinstance(normalize, dict) else {}
+    policy = hyper.pop("policy", "MlpPolicy")
+    noise_type, noise_std = hyper.pop("noise_type", None), hyper.pop("noise_std", 0.1)
+    resume_model, resume_norm = _resolve_resume(resume) if resume is not None else (None, None)
+
+    run = _next_run_dir(Path(log_folder) / algo, env_id)
+    venv = _make_vec(env_id, kwargs, n_envs, seed, vec_env, run / "monitor")
+    eval_env = _make_vec(env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, "dummy", None)
+    if normalize:
+        if resume_norm is not None:
+            venv = VecNormalize.load(str(resume_norm), venv)
+        else:
+            venv = VecNormalize(venv, **{"norm_obs": True, "norm_reward": True, **norm_kwargs})
+        eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
+                                **{k: v for k, v in norm_kwargs.items()
+                                   if k not in ("norm_reward",)})
+    if noise_type is not None:
+        import numpy as np
+        from stable_baselines3.common.noise import NormalActionNoise
+
+        if noise_type != "normal":
+            raise CliError(f"{config}: noise_type {noise_type!r} not supported (use 'normal')")
+        dim = venv.action_space.shape[0]
+        hyper["action_noise"] = NormalActionNoise(np.zeros(dim), noise_std * np.ones(dim))
+    if resume_model is not None:
+        model = cls.load(str(resume_model), env=venv, tensorboard_log=str(run / "tb"))
+        if model.observation_space != venv.observation_space:
+            raise CliError(f"--resume: model {resume_model} was trained on other spaces")
+    else:
+        model = cls(policy, venv, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"),
+                    **hyper)
+    callbacks = [CheckpointCallback(save_freq=max(50_000 // n_envs, 1),
+                                    save_path=str(run / "checkpoints"), name_prefix="model",
+                                    save_vecnormalize=bool(normalize))]
+    if eval_freq > 0:
+        callbacks.append(EvalCallback(eval_env, best_model_save_path=str(run),
+                                      log_path=str(run), eval_freq=max(eval_freq // n_envs, 1),
+                                      n_eval_episodes=eval_episodes, deterministic=True,
+                                      verbose=verbose))
+    resolved = {"env": env_id, "algo": algo, "config": str(config), "seed": seed,
+                "n_timesteps": total, "n_envs": n_envs, "vec_env": vec_env,
+                "env_kwargs": kwargs, "eval_freq": eval_freq, "eval_episodes": eval_episodes,
+                "resumed_from": None if resume_model is None else str(resume_model),
+                "hyperparams": raw}
+    (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
+    (run / "command.txt").write_text((command or "agents.train.train(...)") + "\n")
+    try:
+        model.learn(total_timesteps=total, callback=callbacks, progress_bar=progress_bar,
+                    reset_num_timesteps=resume_model is None, tb_log_name=algo)
+        model.save(str(run / "model.zip"))
+        if normalize:
+            venv.save(str(run / "vecnormalize.pkl"))
+    finally:
+        venv.close()
+        eval_env.close()
+    return run
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = ErrorParser(prog="python -m agents.train", description=__doc__.splitlines()[0])
+    parser.add_argument("--env", required=True, help="environment id, e.g. UCPR-v0")
+    parser.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
+    parser.add_argument("--config", type=Path, default=None,
+                        help="hyperparameter YAML (default configs/agents/<algo>_<task>.yaml)")
+    parser.add_argument("-n", "--n-timesteps", type=_positive_int, default=None)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("-f", "--log-folder", type=Path, default=Path("runs"))
+    parser.add_argument("--n-envs", type=_positive_int, default=None)
+    parser.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy")
+    parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE")
+    parser.add_argument("--eval-freq", type=int, default=10_000,
+                        help="evaluate every N steps (0: off)")
+    parser.add_argument("--eval-episodes", type=_positive_int, default=5)
+    parser.add_argument("--resume", type=Path, default=None,
+                        help="continue training a saved run folder or model.zip")
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("-v", "--verbose", type=int, default=0)
+    args = parser.parse_args(argv)
+    command = shlex.join(["python", "-m", "agents.train", *(sys.argv[1:] if argv is None
+                                                           else argv)])
+
+    def body() -> int:
+        run = train(args.env, args.algo, args.config, args.n_timesteps, args.seed,
+                    args.log_folder, args.n_envs, args.vec_env,
+                    parse_env_kwargs(args.env_kwargs), args.eval_freq, args.eval_episodes,
+                    args.resume, not args.no_progress, args.verbose, command)
+        print(f"run saved to {run}")
+        return 0
+
+    return run_guarded(body, parser.prog)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,312 @@
+"""UCPR-v0 against the Gymnasium / SB3 conventions (checklist.md) and its own specification."""
+
+from __future__ import annotations
+
+import gc
+import pickle
+import subprocess
+import sys
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import ucpr_gym
+from ucpr_gym.baselines import FeedbackController, ZeroCorrection
+from ucpr_gym.envs.tracking import UcprTrackingEnv
+from ucpr_gym.evaluation import evaluate
+
+
+def _rollout(env, actions, seed):
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    rewards = []
+    for a in actions:
+        obs, r, term, trunc, _ = env.step(a)
+        out.append(obs)
+        rewards.append(r)
+        if term or trunc:
+            break
+    return np.array(out), np.array(rewards)
+
+
+def test_registered_ids_and_dt():
+    assert "UCPR-v0" in ucpr_gym.ENV_IDS
+    env = gym.make("UCPR-v0")
+    assert env.spec.max_episode_steps == 500 == env.unwrapped.episode_steps
+    assert env.unwrapped.dt == pytest.approx(0.02) and env.unwrapped.physics_dt == 1e-3
+    env.close()
+
+
+def test_make_without_prior_import():
+    code = ("import gymnasium as gym; e = gym.make('ucpr_gym:UCPR-v0'); e.reset(seed=0); "
+            "print(e.spec.id); e.close()")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=False)
+    assert res.returncode == 0 and "UCPR-v0" in res.stdout, res.stderr
+
+
+@pytest.mark.parametrize("render_mode", [None, "rgb_array"])
+def test_gymnasium_check_env_no_warnings(render_mode):
+    # The render check of check_env would open every mode, "human" too (a GUI, which needs a
+    # display); rgb_array is checked by instantiating it here and by test_render_rgb_array_shape.
+    env = gym.make("UCPR-v0", render_mode=render_mode, width=64, height=48).unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env, skip_render_check=True)
+        if render_mode is not None:
+            env.reset(seed=0)
+            frame = env.render()
+            assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8
+    env.close()
+
+
+def test_sb3_check_env_no_warnings():
+    from stable_baselines3.common.env_checker import check_env as sb3_check
+
+    env = UcprTrackingEnv()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sb3_check(env, warn=True)
+    env.close()
+
+
+def test_make_reset_step_no_passive_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env = gym.make("UCPR-v0")
+        env.reset(seed=1)
+        for _ in range(3):
+            env.step(env.action_space.sample())
+        env.close()
+
+
+def test_spaces_and_info_contract():
+    env = gym.make("UCPR-v0")
+    obs, info = env.reset(seed=0)
+    assert obs.dtype == np.float32 and obs.shape == env.observation_space.shape == (26,)
+    assert env.action_space == gym.spaces.Box(-1, 1, (3,), np.float32)
+    obs, r, term, trunc, info = env.step(np.zeros(3, np.float32))
+    assert isinstance(r, float) and isinstance(term, bool) and isinstance(trunc, bool)
+    for key in ("tracking_error_m", "path_error_m", "tensions_n", "tension_rate_n_s",
+                "n_slack", "reward_terms", "measured_error_m"):
+        assert key in info
+    assert set(info["reward_terms"]) == {"tracking", "tension_margin", "slack",
+                                         "tension_smoothness", "action_smoothness"}
+    w = env.unwrapped.weights
+    assert r == pytest.approx(sum(w[k] * v for k, v in info["reward_terms"].items()))
+    env.close()
+
+
+def test_determinism_two_instances_and_after_an_episode():
+    actions = np.random.default_rng(0).uniform(-1, 1, (200, 3)).astype(np.float32)
+    a, b = gym.make("UCPR-v0"), gym.make("UCPR-v0")
+    _rollout(b, actions[:50], seed=99)  # b has a history
+    oa, ra = _rollout(a, actions, seed=7)
+    ob, rb = _rollout(b, actions, seed=7)
+    np.testing.assert_array_equal(oa, ob)
+    np.testing.assert_array_equal(ra, rb)
+    oc, _ = _rollout(a, actions[:20], seed=8)
+    assert not np.array_equal(oa[:21], oc)  # another seed: another episode
+    a.close()
+    b.close()
+
+
+def test_reset_options_replay_and_validation():
+    env = UcprTrackingEnv(planner="random", path="random")
+    _, info = env.reset(seed=3, options={"planner": "cycloid", "randomization": False})
+    assert info["planner"] == "cycloid"
+    assert info["domain"]["end_effector_mass_kg"] == 3.0
+    with pytest.raises(ValueError, match=r"unknown reset option\(s\) \['speed'\]"):
+        env.reset(options={"speed": 2})
+    with pytest.raises(ValueError, match="options\\['planner'\\] must be one of"):
+        env.reset(options={"planner": "linear"})
+    env.close()
+
+
+def test_pickle_round_trip():
+    env = gym.make("UCPR-v0", speed=4.0, max_episode_steps=-1)
+    clone = pickle.loads(pickle.dumps(env))
+    a = np.full(3, 0.3, np.float32)
+    o1, _ = env.reset(seed=5)
+    o2, _ = clone.reset(seed=5)
+    np.testing.assert_array_equal(o1, o2)
+    np.testing.assert_array_equal(env.step(a)[0], clone.step(a)[0])
+    env.close()
+    clone.close()
+
+
+@pytest.mark.parametrize("mode", ["sync", "async"])
+def test_vector_envs_match_single(mode):
+    venv = gym.make_vec("UCPR-v0", num_envs=2, vectorization_mode=mode)
+    obs, _ = venv.reset(seed=[11, 12])
+    single = gym.make("UCPR-v0")
+    acts = np.random.default_rng(1).uniform(-1, 1, (5, 2, 3)).astype(np.float32)
+    for i, seed in enumerate((11, 12)):
+        so, _ = single.reset(seed=seed)
+        np.testing.assert_array_equal(obs[i], so)
+    vobs = [venv.step(a)[0] for a in acts]
+    so, _ = single.reset(seed=12)
+    for k in range(5):
+        so = single.step(acts[k, 1])[0]
+    np.testing.assert_array_equal(vobs[-1][1], so)
+    venv.close()
+    single.close()
+
+
+def test_sb3_subproc_vec_env():
+    from stable_baselines3.common.env_util import make_vec_env
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    venv = make_vec_env("ucpr_gym:UCPR-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
+    venv.reset()
+    obs, rew, done, info = venv.step(np.zeros((2, 3), np.float32))
+    assert obs.shape == (2, 26) and np.all(np.isfinite(obs))
+    venv.close()
+
+
+def test_bad_actions_and_lifecycle():
+    env = gym.make("UCPR-v0").unwrapped
+    with pytest.raises(RuntimeError, match="call reset"):
+        env.step(np.zeros(3, np.float32))
+    env.reset(seed=0)
+    for bad, match in ((np.zeros(2), r"shape \(3,\), got \(2,\)"),
+                       (np.zeros((1, 3)), "shape"), (np.float32(0.0), "shape"),
+                       (np.array([0, np.nan, 0]), "finite"), (np.array([np.inf, 0, 0]), "finite")):
+        with pytest.raises(ValueError, match=match):
+            env.step(bad)
+    # Out-of-range actions are clipped: +5 acts as +1.
+    clone = gym.make("UCPR-v0").unwrapped
+    clone.reset(seed=0)
+    env.reset(seed=0)
+    np.testing.assert_array_equal(env.step(np.full(3, 5.0))[0], clone.step(np.ones(3))[0])
+    env.close()
+    env.close()
+    clone.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        env.step(np.zeros(3))
+    with pytest.raises(RuntimeError, match="closed"):
+        env.reset()
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [({"planner": "linear"}, "planner must be one of"),
+     ({"action_mode": "joint"}, "action_mode must be"),
+     ({"speed": 0}, "speed must be a finite number > 0"),
+     ({"control_hz": 30}, "not a multiple"),
+     ({"render_mode": "ansi"}, "render_mode must be None or one of"),
+     ({"reward_weights": {"trackng": 1.0}}, r"unknown reward weight\(s\) \['trackng'\]"),
+     ({"randomization": {"mass": (1, 2)}}, r"unknown randomization key\(s\) \['mass'\]"),
+     ({"randomization": {"payload_scale": (1.2, 0.8)}}, "low <= high"),
+     ({"path": "/nonexistent.yaml"}, "no such file"),
+     ({"n_loops": 0}, "n_loops must be an int >= 1")],
+)
+def test_bad_constructor_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        UcprTrackingEnv(**kwargs)
+
+
+def test_env_truncates_itself_for_other_speeds():
+    env = gym.make("UCPR-v0", speed=16.0, max_episode_steps=-1)  # no TimeLimit wrapper
+    assert env.unwrapped.episode_steps == 250
+    env.reset(seed=0)
+    steps, trunc = 0, False
+    while not trunc:
+        _, _, term, trunc, _ = env.step(np.zeros(3, np.float32))
+        steps += 1
+        assert not term
+    assert steps == 250
+    env.close()
+
+
+def test_episode_truncates_at_loop_end_with_success_flag():
+    env = gym.make("UCPR-v0")
+    env.reset(seed=0)
+    steps, done = 0, False
+    while not done:
+        _, _, term, trunc, info = env.step(np.zeros(3, np.float32))
+        steps += 1
+        done = term or trunc
+    assert trunc and not term and steps == 500
+    assert isinstance(info["is_success"], bool) and "rms_tracking_error_m" in info
+    env.close()
+
+
+def test_render_rgb_array_shape():
+    env = gym.make("UCPR-v0", render_mode="rgb_array", width=80, height=60)
+    env.reset(seed=0)
+    frame = env.render()
+    assert frame.shape == (60, 80, 3) and frame.dtype == np.uint8 and frame.std() > 0
+    env.close()
+
+
+def test_nominal_robot_tracks_and_randomised_does_not():
+    # Without randomisation the nominal feedforward is nearly exact; with it there is a real
+    # tracking error for a correction to remove (the point of the benchmark).
+    mk_nominal = lambda: gym.make("UCPR-v0", randomization=False)  # noqa: E731
+    nominal = evaluate(mk_nominal, ZeroCorrection(), [0])
+    randomised = evaluate(lambda: gym.make("UCPR-v0"), ZeroCorrection(), [0, 1, 2])
+    assert nominal.mean("rms_error_m") < 2e-4
+    assert randomised.mean("rms_error_m") > 5 * nominal.mean("rms_error_m")
+    assert randomised.mean("slack_events") == 0
+
+
+def test_feedback_baseline_beats_zero_correction():
+    mk = lambda: gym.make("UCPR-v0")  # noqa: E731
+    seeds = [20, 21, 22]
+    zero = evaluate(mk, ZeroCorrection(), seeds)
+    env = mk()
+    pid = evaluate(mk, FeedbackController.for_env(env), seeds)
+    env.close()
+    assert pid.mean("rms_error_m") < 0.5 * zero.mean("rms_error_m")
+    assert pid.mean("slack_events") == 0
+
+
+def _open_connections() -> int:
+    import pybullet
+
+    return sum(pybullet.isConnected(physicsClientId=k) for k in range(64))
+
+
+def test_many_make_close_cycles_leave_nothing_open():
+    before = _open_connections()
+    for _ in range(50):
+        env = gym.make("UCPR-v0")
+        env.reset(seed=0)
+        env.step(np.zeros(3, np.float32))
+        env.close()
+    gc.collect()
+    assert _open_connections() == before
+
+
+@pytest.mark.slow
+def test_leak_200_cycles_bounded_memory():
+    import resource
+
+    for k in range(200):
+        env = gym.make("UCPR-v0")
+        env.reset(seed=k)
+        env.step(np.zeros(3, np.float32))
+        env.close()
+        if k == 20:
+            rss20 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    gc.collect()
+    assert _open_connections() == 0
+    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss20 < 100_000  # < 100 MB
+
+
+@pytest.mark.slow
+def test_soak_20000_random_steps_finite():
+    env = gym.make("UCPR-v0")
+    env.reset(seed=0)
+    for _ in range(20_000):
+        obs, _, term, trunc, _ = env.step(env.action_space.sample())
+        assert np.all(np.isfinite(obs))
+        if term or trunc:
+            env.reset()
+    env.close()
+
+
