@@ -310,3 +310,32 @@ def test_soak_20000_random_steps_finite():
     env.close()
 
 
+
+
+def test_human_mode_without_display_is_a_clear_error(monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    with pytest.raises(RuntimeError, match="needs a display"):
+        UcprTrackingEnv(render_mode="human")
+
+
+GOLDEN_OBS = [
+    -4.517600685e-02, -1.954968870e-01, -9.603370726e-02, -1.297380030e-01, -2.407210469e-01,
+    -1.974631250e-01, 7.741494570e-03, 1.954968832e-02, 8.398941718e-03, 7.741494570e-03,
+    1.954968832e-02, -1.062366292e-01, 7.276664972e-01, 4.984639883e-01, 5.144762993e-01,
+    -3.224191442e-02, -6.372062117e-02, -4.079405335e-04, -1.869383305e-01, -3.467625380e-01,
+    -4.562912285e-01, 5.376727786e-03, 1.046412252e-02, 1.499266364e-02, 6.845471263e-01,
+    7.289686203e-01]
+
+
+def test_golden_regression():
+    """Seed 2024 + fixed actions -> a stored observation and return (update on purpose only)."""
+    env = gym.make("UCPR-v0")
+    obs, _ = env.reset(seed=2024)
+    actions = 0.5 * np.sin(np.arange(60)[:, None] * np.array([0.1, 0.2, 0.3]))
+    total = 0.0
+    for a in actions.astype(np.float32):
+        obs, r, _, _, _ = env.step(a)
+        total += r
+    np.testing.assert_allclose(obs, GOLDEN_OBS, rtol=1e-5, atol=1e-6)
+    assert total == pytest.approx(-6.857386981470998, rel=1e-6)
+    env.close()

@@ -7,6 +7,9 @@ PyBullet's "Not connected to physics server".
 
 from __future__ import annotations
 
+import os
+import sys
+
 from ucpr_gym.sim._pybullet import BulletClient, pybullet, quiet_fds
 
 __all__ = ["BulletWorld"]
@@ -25,6 +28,11 @@ class BulletWorld:
     def __init__(self, dt_s: float, gravity_m_s2: float, gui: bool = False,
                  solver_iterations: int = 10):
         mode = pybullet.GUI if gui else pybullet.DIRECT
+        if gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
+            # PyBullet's GUI would end the whole process ("cannot connect to X server").
+            raise RuntimeError("render_mode='human' opens the PyBullet GUI, which needs a "
+                               "display (DISPLAY is not set); use render_mode='rgb_array' "
+                               "on a headless machine")
         if gui:
             self._client: BulletClient | None = BulletClient(connection_mode=mode)
         else:
