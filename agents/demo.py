@@ -1,12 +1,18 @@
-"""The main job (``make demo``): plan the paper loop with every planner, write CSVs, plots and
-a Markdown report of the figures the paper discusses.
+"""The main job (``make demo``): plan the paper loop with every planner, train a residual agent
+on UCPR-v0 from a shipped config, evaluate it against the scripted baselines on held-out seeds
+and write one report.
 
-    python -m agents.demo --out runs/demo [--speed 1] [--dt 0.01]
+    python -m agents.demo --out runs/demo [--algo ppo] [-n 150000] [--episodes 20]
+
+``runs/demo/`` then holds ``planning/`` (CSVs, plots and the planning report of every planner),
+``train/`` (the SB3 run folder), ``eval/`` (results tables and plots) and ``report.md``.
 """
 
 from __future__ import annotations
 
+import argparse
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -20,7 +26,10 @@ from ucpr_gym.planning.reference import METHODS, Reference
 from ucpr_gym.planning.report import path_deviation_m, segment_peaks
 from ucpr_gym.planning.table import plan_table, write_csv
 
-__all__ = ["main", "planning_report"]
+__all__ = ["main", "planning_report", "run_planning"]
+
+DEMO_ENV = "UCPR-v0"
+DEMO_TIMESTEPS = {"ppo": 150_000, "sac": 60_000, "td3": 60_000, "tqc": 60_000}
 
 
 def planning_report(robot: RobotParams, path: UcprPath, speed: float = 1.0) -> str:
@@ -55,7 +64,8 @@ def planning_report(robot: RobotParams, path: UcprPath, speed: float = 1.0) -> s
     return "\n".join(lines) + "\n"
 
 
-def run(out: Path, speed: float, dt_s: float) -> int:
+def run_planning(out: Path, speed: float = 1.0, dt_s: float = 0.01) -> str:
+    """Plan the paper loop with every planner into ``out``; returns the planning report."""
     out.mkdir(parents=True, exist_ok=True)
     robot, path = default_robot(), paper_path()
     from ucpr_gym.plots import plot_plan
@@ -72,17 +82,74 @@ def run(out: Path, speed: float, dt_s: float) -> int:
     report = planning_report(robot, path, speed)
     with atomic_output(out / "report.md") as tmp:
         tmp.write_text(report, encoding="utf-8")
+    return report
+
+
+def run(args: argparse.Namespace) -> int:
+    from agents import evaluate as ev
+    from agents.train import train
+
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
+    print("== 1/3 planning the paper loop with every planner")
+    run_planning(out / "planning", args.speed, args.dt)
+    print(f"== 2/3 training {args.algo} on {DEMO_ENV} for {args.n_timesteps} steps")
+    run_dir = train(DEMO_ENV, args.algo, n_timesteps=args.n_timesteps, seed=args.seed,
+                    log_folder=out / "train", vec_env="subproc", eval_freq=args.eval_freq,
+                    eval_episodes=3, progress_bar=args.progress,
+                    command=f"python -m agents.demo --out {out}")
+    t_train = time.perf_counter() - t0
+    print(f"== 3/3 evaluating {run_dir.name} and the scripted baselines on "
+          f"{args.episodes} held-out seeds")
+    eval_dir = out / "eval"
+    code = ev.main(["--env", DEMO_ENV, "--model", str(run_dir), "--episodes",
+                    str(args.episodes), "--out", str(eval_dir)])
+    if code:
+        return code
+    table = (eval_dir / "results.md").read_text()
+    report = [
+        "# ucpr_gym demo report", "",
+        f"Trained `{args.algo}` on `{DEMO_ENV}` for {args.n_timesteps} steps (seed {args.seed}; "
+        f"run folder `{run_dir}`), then evaluated it with every scripted baseline on seeds "
+        f"{ev.DEFAULT_EVAL_SEED}–{ev.DEFAULT_EVAL_SEED + args.episodes - 1}. "
+        f"Wall time {time.perf_counter() - t0:.0f} s (training {t_train:.0f} s).", "",
+        "## Results (mean ± std over episodes)", "", table, "",
+        "Plots: `eval/learning_curve.png`, `eval/tracking_error.png`, `eval/cables.png`, "
+        "`eval/path_3d.png`. Planning tables: `planning/report.md`.", "",
+    ]
+    with atomic_output(out / "report.md") as tmp:
+        tmp.write_text("\n".join(report), encoding="utf-8")
     print(f"report: {out / 'report.md'}")
     return 0
+
+
+def _positive_int(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {text!r}") from None
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {text!r}")
+    return value
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = ErrorParser(prog="python -m agents.demo", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("runs/demo"))
-    parser.add_argument("--speed", type=positive_float, default=1.0)
+    parser.add_argument("--algo", choices=sorted(DEMO_TIMESTEPS), default="ppo")
+    parser.add_argument("-n", "--n-timesteps", type=_positive_int, default=None)
+    parser.add_argument("--episodes", type=_positive_int, default=20)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--eval-freq", type=int, default=10_000)
+    parser.add_argument("--speed", type=positive_float, default=1.0,
+                        help="speed of the planning part (the env uses its own default)")
     parser.add_argument("--dt", type=positive_float, default=0.01)
+    parser.add_argument("--progress", action="store_true", help="show SB3's progress bar")
     args = parser.parse_args(argv)
-    return run_guarded(lambda: run(args.out, args.speed, args.dt), parser.prog)
+    if args.n_timesteps is None:
+        args.n_timesteps = DEMO_TIMESTEPS[args.algo]
+    return run_guarded(lambda: run(args), parser.prog)
 
 
 if __name__ == "__main__":

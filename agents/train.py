@@ -95,9 +95,11 @@ def train(
     command: str = "",
 ) -> Path:
     """Train and save one run; returns its folder. Bad input raises CliError/ValueError."""
+    import torch
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
+    torch.set_num_threads(1)  # small MLPs: threads only contend with the simulator processes
     check_env_id(env_id)
     cls = algo_class(algo)
     config = default_config_path(algo, env_id) if config is None else Path(config)
