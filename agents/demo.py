@@ -16,7 +16,13 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-from ucpr_gym.cli.common import ErrorParser, atomic_output, positive_float, run_guarded
+from ucpr_gym.cli.common import (
+    ErrorParser,
+    atomic_output,
+    positive_float,
+    positive_int,
+    run_guarded,
+)
 from ucpr_gym.model.kinematics import make_q
 from ucpr_gym.model.workspace import static_tensions
 from ucpr_gym.params import RobotParams, default_robot
@@ -124,22 +130,12 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {text!r}")
-    return value
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     parser = ErrorParser(prog="python -m agents.demo", description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("runs/demo"))
     parser.add_argument("--algo", choices=sorted(DEMO_TIMESTEPS), default="ppo")
-    parser.add_argument("-n", "--n-timesteps", type=_positive_int, default=None)
-    parser.add_argument("--episodes", type=_positive_int, default=20)
+    parser.add_argument("-n", "--n-timesteps", type=positive_int, default=None)
+    parser.add_argument("--episodes", type=positive_int, default=20)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--eval-freq", type=int, default=10_000)
     parser.add_argument("--speed", type=positive_float, default=1.0,

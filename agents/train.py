@@ -13,7 +13,6 @@ TensorBoard logs in ``tb/``. Training seeds are ``seed … seed+n_envs−1``; th
 
 from __future__ import annotations
 
-import argparse
 import shlex
 import sys
 from collections.abc import Sequence
@@ -31,21 +30,11 @@ from agents.common import (
     make_env_fn,
     parse_env_kwargs,
 )
-from ucpr_gym.cli.common import CliError, ErrorParser, run_guarded
+from ucpr_gym.cli.common import CliError, ErrorParser, positive_int, run_guarded
 
 __all__ = ["main", "train"]
 
 EVAL_SEED_OFFSET = 1000
-
-
-def _positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {text!r}") from None
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {text!r}")
-    return value
 
 
 def _next_run_dir(root: Path, env_id: str) -> Path:
@@ -175,15 +164,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
     parser.add_argument("--config", type=Path, default=None,
                         help="hyperparameter YAML (default configs/agents/<algo>_<task>.yaml)")
-    parser.add_argument("-n", "--n-timesteps", type=_positive_int, default=None)
+    parser.add_argument("-n", "--n-timesteps", type=positive_int, default=None)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("-f", "--log-folder", type=Path, default=Path("runs"))
-    parser.add_argument("--n-envs", type=_positive_int, default=None)
+    parser.add_argument("--n-envs", type=positive_int, default=None)
     parser.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy")
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE")
     parser.add_argument("--eval-freq", type=int, default=10_000,
                         help="evaluate every N steps (0: off)")
-    parser.add_argument("--eval-episodes", type=_positive_int, default=5)
+    parser.add_argument("--eval-episodes", type=positive_int, default=5)
     parser.add_argument("--resume", type=Path, default=None,
                         help="continue training a saved run folder or model.zip")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
