@@ -29,8 +29,8 @@ def tracking(error_m: float, scale_m: float) -> float:
 
 def tension_margin(tensions_n: np.ndarray, safe_n: float) -> float:
     """−Σ_i max(0, (T_safe − T_i) / T_safe)²: zero while every cable keeps ≥ T_safe."""
-    deficit = np.clip((safe_n - np.asarray(tensions_n, dtype=float)) / safe_n, 0.0, None)
-    return -float(np.sum(deficit**2))
+    deficit = np.maximum(safe_n - np.asarray(tensions_n, dtype=float), 0.0) / safe_n
+    return -float(deficit @ deficit)
 
 
 def slack(n_slack_cables: int) -> float:
@@ -41,13 +41,13 @@ def slack(n_slack_cables: int) -> float:
 def tension_smoothness(tension_rate_n_s: np.ndarray, scale_n_s: float) -> float:
     """−mean_i (dT_i/dt / scale)²: penalises tension ripple and jerky loading."""
     r = np.asarray(tension_rate_n_s, dtype=float) / scale_n_s
-    return -float(np.mean(r**2))
+    return -float(r @ r) / r.size
 
 
 def action_smoothness(action: np.ndarray, previous_action: np.ndarray) -> float:
     """−mean (a − a_prev)² over the action components (actions in [−1, 1])."""
     d = np.asarray(action, dtype=float) - np.asarray(previous_action, dtype=float)
-    return -float(np.mean(d**2))
+    return -float(d @ d) / d.size
 
 
 def clearance(min_clearance_m: float, safe_m: float) -> float:

@@ -186,6 +186,7 @@ class UcprTrackingEnv(gym.Env, EzPickle):
                             render_mode=render_mode,
                             render=RenderParams(width_px=int(width), height_px=int(height)))
         n_obs = 20 + 3 * len(self.lookahead_s)
+        self._lookahead_steps = tuple(round(h / self.dt) for h in self.lookahead_s)
         self.observation_space = gym.spaces.Box(-OBS_CLIP, OBS_CLIP, (n_obs,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (3,), np.float32)
         self._weight_n = self.nominal.end_effector_mass_kg * self.nominal.gravity_m_s2
@@ -335,24 +336,22 @@ class UcprTrackingEnv(gym.Env, EzPickle):
                      action: np.ndarray | None = None) -> np.ndarray:
         delay = self.sensor_delay_steps
         now, before = self._readings[-1 - delay], self._readings[-2 - delay]
-        k_obs = max(self._k - delay, 0)
-        ff, dt = self._ff, self.dt
+        k, k_obs = self._k, max(self._k - delay, 0)
+        ff = self._ff
+        obs = np.empty(self.observation_space.shape[0])
         err = now.p_m - ff.p_m[k_obs]
-        prev_err = before.p_m - ff.p_m[max(k_obs - 1, 0)]
-        err_rate = (err - prev_err) / dt
-        look = []
-        for h in self.lookahead_s:
-            j = min(self._k + round(h / dt), self.episode_steps)
-            look.append((ff.p_m[j] - now.p_m) / _LOOKAHEAD_SCALE_M)
-        phase = 2 * np.pi * ((self._k * dt) % self.loop_duration_s) / self.loop_duration_s
-        winch = (rest_length_m - ff.rest_length_m[self._k]) / _LENGTH_SCALE_M
-        obs = np.concatenate([
-            err / _ERR_SCALE_M, err_rate / _RATE_SCALE_M_S, *look,
-            now.tension_n / self._weight_n, winch,
-            self._prev_action if action is None else action,
-            self._correction_m / self.max_correction_m,
-            [np.sin(phase), np.cos(phase)],
-        ])
+        obs[0:3] = err / _ERR_SCALE_M
+        obs[3:6] = (err - (before.p_m - ff.p_m[max(k_obs - 1, 0)])) / (self.dt * _RATE_SCALE_M_S)
+        j = 6
+        for h in self._lookahead_steps:
+            obs[j:j + 3] = (ff.p_m[min(k + h, self.episode_steps)] - now.p_m) / _LOOKAHEAD_SCALE_M
+            j += 3
+        obs[j:j + 3] = now.tension_n / self._weight_n
+        obs[j + 3:j + 6] = (rest_length_m - ff.rest_length_m[k]) / _LENGTH_SCALE_M
+        obs[j + 6:j + 9] = self._prev_action if action is None else action
+        obs[j + 9:j + 12] = self._correction_m / self.max_correction_m
+        phase = 2 * np.pi * ((k * self.dt) % self.loop_duration_s) / self.loop_duration_s
+        obs[j + 12], obs[j + 13] = np.sin(phase), np.cos(phase)
         return np.clip(obs, -OBS_CLIP, OBS_CLIP).astype(np.float32)
 
     # --- rendering / closing -----------------------------------------------------------------
