@@ -20,6 +20,7 @@ __all__ = [
     "check_env_id",
     "default_config_path",
     "load_hyperparams",
+    "make_controller",
     "make_env_fn",
     "parse_env_kwargs",
 ]
@@ -27,7 +28,9 @@ __all__ = [
 ALGOS = ("ppo", "sac", "td3", "tqc")
 TASKS = {"UCPR-v0": "ucpr", "UCPR-Masts-v0": "masts"}
 _SCHEMA_KEYS = {"n_timesteps", "policy", "n_envs", "normalize", "env_kwargs", "policy_kwargs",
-                "noise_type", "noise_std"}
+                "noise_type", "noise_std", "residual_on"}
+#: ``residual_on`` values: the learned action is added to this scripted controller's.
+RESIDUAL_BASES = ("pid",)
 _ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU",
                 "gelu": "GELU"}
 
@@ -116,6 +119,9 @@ def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any]
         res["policy_kwargs"] = _policy_kwargs(res["policy_kwargs"], f"{where}")
     if "env_kwargs" in res and not isinstance(res["env_kwargs"], dict):
         raise ConfigError(f"{where}: env_kwargs must be a mapping")
+    base = res.get("residual_on")
+    if base is not None and base not in RESIDUAL_BASES:
+        raise ConfigError(f"{where}: residual_on must be one of {RESIDUAL_BASES}, got {base!r}")
     n = res.get("n_timesteps", 0)
     if isinstance(n, bool) or not isinstance(n, (int, float)) or n <= 0:
         raise ConfigError(f"{where}: n_timesteps must be a number > 0, got {n!r}")
@@ -138,9 +144,25 @@ def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
     return out
 
 
-def make_env_fn(env_id: str, env_kwargs: dict[str, Any]) -> gym.Env:
+def make_controller(name: str, env: gym.Env) -> Any:
+    """The scripted controller ``name`` of ``RESIDUAL_BASES`` for ``env``."""
+    from ucpr_gym.baselines import FeedbackController
+
+    if name == "pid":
+        return FeedbackController.for_env(env)
+    raise ConfigError(f"residual_on must be one of {RESIDUAL_BASES}, got {name!r}")
+
+
+def make_env_fn(env_id: str, env_kwargs: dict[str, Any], residual_on: str | None = None,
+                ) -> gym.Env:
     """``gymnasium.make`` for a UCPR env; the env ends its own episodes, so no extra TimeLimit.
 
+    ``residual_on`` wraps it so that actions are residuals on a scripted controller.
     Invalid kwargs raise ValueError from the environment's constructor.
     """
-    return gym.make(f"ucpr_gym:{env_id}", max_episode_steps=-1, **env_kwargs)
+    env = gym.make(f"ucpr_gym:{env_id}", max_episode_steps=-1, **env_kwargs)
+    if residual_on is not None:
+        from ucpr_gym.envs.wrappers import ResidualOnController
+
+        env = ResidualOnController(env, lambda e: make_controller(residual_on, e))
+    return env

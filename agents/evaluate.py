@@ -23,7 +23,14 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.common import ALGOS, algo_class, check_env_id, make_env_fn, parse_env_kwargs
+from agents.common import (
+    ALGOS,
+    algo_class,
+    check_env_id,
+    make_controller,
+    make_env_fn,
+    parse_env_kwargs,
+)
 from ucpr_gym.baselines import scripted_baselines
 from ucpr_gym.cli.common import CliError, ErrorParser, run_guarded
 from ucpr_gym.evaluation import METRICS, EvaluationResult, results_markdown, run_episode
@@ -34,15 +41,21 @@ DEFAULT_EVAL_SEED = 10_000
 
 
 class SB3Policy:
-    """A saved SB3 model (with its VecNormalize statistics) behind the baseline interface."""
+    """A saved SB3 model (with its VecNormalize statistics) behind the baseline interface.
+
+    ``base``: the scripted controller the model was trained as a residual on (its action is
+    added, as in :class:`ucpr_gym.envs.wrappers.ResidualOnController`).
+    """
 
     def __init__(self, name: str, model: Any, obs_rms: Any = None, clip_obs: float = 10.0,
-                 epsilon: float = 1e-8):
-        self.name, self.model = name, model
+                 epsilon: float = 1e-8, base: Any = None):
+        self.name, self.model, self.base = name, model, base
         self._rms, self._clip, self._eps = obs_rms, clip_obs, epsilon
 
     def reset(self) -> None:
-        """Stateless (MLP policies)."""
+        """MLP policies are stateless; a base controller is reset."""
+        if self.base is not None:
+            self.base.reset()
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         if self._rms is None:
@@ -52,7 +65,9 @@ class SB3Policy:
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         action, _ = self.model.predict(self.normalize(obs), deterministic=True)
-        return action
+        if self.base is not None:
+            action = np.clip(self.base.act(obs, info) + action, -1.0, 1.0)
+        return np.asarray(action, dtype=np.float32)
 
 
 def _run_files(path: Path) -> tuple[Path, Path | None, dict[str, Any]]:
@@ -93,8 +108,11 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
             vecnorm = pickle.load(fh)
         if vecnorm.norm_obs:
             rms, clip = vecnorm.obs_rms, vecnorm.clip_obs
-    label = name or f"{cfg.get('algo', 'model')}:{Path(model_file).parent.name}"
-    return SB3Policy(label, model, rms, clip), cfg
+    base_name = cfg.get("residual_on")
+    base = make_controller(base_name, env) if base_name else None
+    algo_label = cfg.get("algo", "model") + (f"+{base_name}" if base_name else "")
+    label = name or f"{algo_label}:{Path(model_file).parent.name}"
+    return SB3Policy(label, model, rms, clip, base=base), cfg
 
 
 def evaluate_policies(env_id: str, policies: list[Any], seeds: Sequence[int],

@@ -56,12 +56,13 @@ def _resolve_resume(path: Path) -> tuple[Path, Path | None]:
 
 
 def _make_vec(env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int, vec_env: str,
-              monitor_dir: Path | None):
+              monitor_dir: Path | None, residual_on: str | None = None):
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
-    return make_vec_env(lambda: make_env_fn(env_id, env_kwargs), n_envs=n_envs, seed=seed,
+    return make_vec_env(lambda: make_env_fn(env_id, env_kwargs, residual_on), n_envs=n_envs,
+                        seed=seed,
                         vec_env_cls=cls, monitor_dir=None if monitor_dir is None
                         else str(monitor_dir))
 
@@ -94,7 +95,8 @@ def train(
     config = default_config_path(algo, env_id) if config is None else Path(config)
     raw, hyper = load_hyperparams(config, algo, env_id)
     kwargs = {**hyper.pop("env_kwargs", {}), **(env_kwargs or {})}
-    make_env_fn(env_id, kwargs).close()  # bad env kwargs fail here, before any folder exists
+    residual_on = hyper.pop("residual_on", None)
+    make_env_fn(env_id, kwargs, residual_on).close()  # bad kwargs fail before any folder exists
     total = int(n_timesteps if n_timesteps is not None else hyper.pop("n_timesteps"))
     hyper.pop("n_timesteps", None)
     n_envs = int(n_envs if n_envs is not None else hyper.pop("n_envs", 1))
@@ -106,8 +108,8 @@ def train(
     resume_model, resume_norm = _resolve_resume(resume) if resume is not None else (None, None)
 
     run = _next_run_dir(Path(log_folder) / algo, env_id)
-    venv = _make_vec(env_id, kwargs, n_envs, seed, vec_env, run / "monitor")
-    eval_env = _make_vec(env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, "dummy", None)
+    venv = _make_vec(env_id, kwargs, n_envs, seed, vec_env, run / "monitor", residual_on)
+    eval_env = _make_vec(env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, "dummy", None, residual_on)
     if normalize:
         if resume_norm is not None:
             venv = VecNormalize.load(str(resume_norm), venv)
@@ -141,7 +143,8 @@ def train(
                                       verbose=verbose))
     resolved = {"env": env_id, "algo": algo, "config": str(config), "seed": seed,
                 "n_timesteps": total, "n_envs": n_envs, "vec_env": vec_env,
-                "env_kwargs": kwargs, "eval_freq": eval_freq, "eval_episodes": eval_episodes,
+                "env_kwargs": kwargs, "residual_on": residual_on, "eval_freq": eval_freq,
+                "eval_episodes": eval_episodes,
                 "resumed_from": None if resume_model is None else str(resume_model),
                 "hyperparams": raw}
     (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))

@@ -134,3 +134,16 @@ def test_evaluate_rejects_model_with_other_spaces(tmp_path, capsys):
                            "speed=16", "lookahead_s=[0.1]", "--out", str(tmp_path / "o")],
                  capsys)
     assert "trained on spaces" in err
+
+
+def test_residual_on_pid_trains_and_evaluates_as_pid_plus_model(tmp_path):
+    run = tr.train("UCPR-v0", "ppo", _config(tmp_path, "ppo", residual_on="pid"),
+                   log_folder=tmp_path / "runs", env_kwargs=FAST_ENV, eval_freq=0,
+                   progress_bar=False)
+    assert yaml.safe_load((run / "config.yml").read_text())["residual_on"] == "pid"
+    env = make_env_fn("UCPR-v0", FAST_ENV)
+    policy, _ = ev.load_model_policy(run, env)
+    assert policy.name.startswith("ppo+pid:") and policy.base is not None
+    env.close()
+    with pytest.raises(ValueError, match="residual_on must be one of"):
+        load_hyperparams(_config(tmp_path, "ppo", residual_on="lqr"), "ppo", "UCPR-v0")
