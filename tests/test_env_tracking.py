@@ -339,3 +339,14 @@ def test_golden_regression():
     np.testing.assert_allclose(obs, GOLDEN_OBS, rtol=1e-5, atol=1e-6)
     assert total == pytest.approx(-6.857386981470998, rel=1e-6)
     env.close()
+
+
+def test_spec_json_round_trip_and_time_limit_exact():
+    env = gym.make("UCPR-v0", planner="cycloid", max_episode_steps=7)
+    spec = gym.envs.registration.EnvSpec.from_json(env.spec.to_json())
+    assert spec == env.spec and spec.kwargs["planner"] == "cycloid"
+    env.reset(seed=0)
+    for k in range(7):
+        _, _, term, trunc, _ = env.step(np.zeros(3, np.float32))
+        assert not term and trunc == (k == 6)
+    env.close()
