@@ -19,6 +19,9 @@ TINY = {
     "sac": {"n_timesteps": 256, "policy": "MlpPolicy", "normalize": True,
             "learning_starts": 64, "batch_size": 32, "buffer_size": 1000,
             "policy_kwargs": {"net_arch": [16, 16]}},
+    "tqc": {"n_timesteps": 256, "policy": "MlpPolicy", "learning_starts": 64,
+            "batch_size": 32, "buffer_size": 1000, "top_quantiles_to_drop_per_net": 2,
+            "policy_kwargs": {"net_arch": [16, 16], "n_critics": 2, "n_quantiles": 5}},
     "td3": {"n_timesteps": 256, "policy": "MlpPolicy", "learning_starts": 64,
             "batch_size": 32, "buffer_size": 1000, "noise_type": "normal", "noise_std": 0.1,
             "policy_kwargs": {"net_arch": [16, 16]}},
@@ -32,8 +35,10 @@ def _config(tmp_path, algo, **extra):
     return path
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3", "tqc"])
 def test_train_writes_run_folder(tmp_path, algo):
+    if algo == "tqc":
+        pytest.importorskip("sb3_contrib")
     run = tr.train("UCPR-v0", algo, _config(tmp_path, algo), log_folder=tmp_path / "runs",
                    env_kwargs=FAST_ENV, eval_freq=128, eval_episodes=1, progress_bar=False)
     assert run == tmp_path / "runs" / algo / "UCPR-v0_1"
@@ -44,7 +49,7 @@ def test_train_writes_run_folder(tmp_path, algo):
     assert any((run / "tb").rglob("events.out.tfevents.*"))
     cfg = yaml.safe_load((run / "config.yml").read_text())
     assert cfg["env_kwargs"] == FAST_ENV and cfg["algo"] == algo
-    assert (run / "vecnormalize.pkl").is_file() == (algo != "td3")
+    assert (run / "vecnormalize.pkl").is_file() == (algo not in ("td3", "tqc"))
 
 
 def test_resume_continues_and_reload_predicts_equal(tmp_path):
