@@ -4,16 +4,21 @@ from __future__ import annotations
 
 from typing import Any
 
+from ucpr_gym.baselines.masts import FixedMasts, MastPlannerPolicy, mast_baselines
 from ucpr_gym.baselines.tracking import FeedbackController, ZeroCorrection, tracking_baselines
 
-__all__ = ["FeedbackController", "ZeroCorrection", "scripted_baselines", "tracking_baselines"]
+__all__ = ["FeedbackController", "FixedMasts", "MastPlannerPolicy", "ZeroCorrection",
+           "mast_baselines", "scripted_baselines", "tracking_baselines"]
 
 
 def scripted_baselines(env: Any) -> list[Any]:
     """Every scripted baseline that fits ``env`` (a UCPR environment, wrapped or not)."""
+    from ucpr_gym.envs.masts import UcprMastsEnv
     from ucpr_gym.envs.tracking import UcprTrackingEnv
 
     base = env.unwrapped
     if isinstance(base, UcprTrackingEnv):
         return tracking_baselines(env)
+    if isinstance(base, UcprMastsEnv):
+        return mast_baselines(env)
     raise ValueError(f"no scripted baselines for {type(base).__name__}")

@@ -11,6 +11,7 @@ import numpy as np
 from gymnasium.utils import EzPickle
 
 from ucpr_gym.envs import rewards
+from ucpr_gym.envs.common import SimEnvMixin
 from ucpr_gym.envs.randomization import EpisodeDomain, Randomization
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.model.statics import equilibrium_position
@@ -38,7 +39,7 @@ _REWARD_DEFAULTS = {"tracking": 1.0, "tension_margin": 1.0, "slack": 10.0,
 _OPTION_KEYS = ("planner", "path", "randomization")
 
 
-class UcprTrackingEnv(gym.Env, EzPickle):
+class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
     """Residual correction of a planned end-effector reference (``UCPR-v0``).
 
     ## Description
@@ -354,18 +355,7 @@ class UcprTrackingEnv(gym.Env, EzPickle):
         obs[j + 12], obs[j + 13] = np.sin(phase), np.cos(phase)
         return np.clip(obs, -OBS_CLIP, OBS_CLIP).astype(np.float32)
 
-    # --- rendering / closing -----------------------------------------------------------------
-
-    def render(self):
-        if self.render_mode is None:
-            gym.logger.warn("render() called without a render_mode")
-            return None
-        return self._sim.render()
-
-    def close(self) -> None:
-        if hasattr(self, "_sim"):
-            self._sim.close()
-        self._needs_reset = True
+    # rendering / closing: SimEnvMixin
 
 
 def _positive_int(name: str, value: object, allow_zero: bool = False) -> int:

@@ -1,0 +1,278 @@
+"""Model-based mast planning: batched cable-obstacle clearance and a receding-horizon search.
+
+Pure numpy (no pybullet), so that the scenario generator, the scripted baseline and the tests
+share one planner. Conventions: a mast configuration is ``m = [Δθ1..3, ΔH1..3]`` (rad, m),
+offsets from nominal in the *model's* coordinates.
+
+Clearance of a cable segment ``B + t (A − B)`` to a convex obstacle is a convex function of t,
+so a golden-section search on t ∈ [0, 1] finds its minimum; :func:`segment_clearance` runs it
+vectorised over any batch of segments (``_GOLDEN_ITERS`` iterations: the bracket shrinks to
+0.618^32 ≈ 2e-7 of the segment, 0.1 µm on a 0.6 m cable). It costs one point-distance
+evaluation per iteration for the whole batch, so the planner can score thousands of cable
+poses per decision (about 15x faster than :func:`ucpr_gym.geometry.segment_distances` on a
+batch of 2,000 segments; slower than it for a single pose, which is what the env uses).
+
+:class:`MastPlanner` decides a target configuration every ``replan_s``: cable i depends only on
+mast i, so per mast it scores a grid of (Δθ_i, ΔH_i) targets by the minimum clearance of cable i
+over the upcoming ``window_s`` of the reference *while the mast travels there* (rate- and
+acceleration-limited ramps from the current state, so a move that sweeps the cable through an
+obstacle scores 0), then combines the best candidates of the three masts into the
+configuration with the largest capped minimum clearance whose tensions stay ≥ T_min +
+``tension_margin_n`` along the window (statics plus the reference's acceleration, 3x3 solve).
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ucpr_gym.geometry import Box, Cylinder, Obstacle, Sphere, _distance, _params
+from ucpr_gym.model.dynamics import solve_tensions
+from ucpr_gym.model.kinematics import anchor_points, attachment_offsets, make_q
+from ucpr_gym.params import RobotParams
+
+__all__ = ["MastLimits", "MastPlanner", "mast_ramp", "plan_rollout", "pulleys", "rollout_margins",
+           "segment_clearance", "setpoint_step"]
+
+_GOLDEN_ITERS = 32
+_PLANNER_ITERS = 16  # 0.618^16 = 5e-4 of a 0.6 m cable: < 0.3 mm of distance
+_INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
+
+
+def segment_clearance(a_m: np.ndarray, b_m: np.ndarray, obstacles: Sequence[Obstacle],
+                      iterations: int = _GOLDEN_ITERS) -> np.ndarray:
+    """Distances of segments a→b (..., 3) to each obstacle, shape (..., n_obstacles); 0 if
+    they meet (golden-section search on the convex distance along the segment; fewer
+    ``iterations`` trade accuracy for speed: the bracket is 0.618^iterations of the segment,
+    and the distance is never underestimated)."""
+    a = np.asarray(a_m, dtype=float)
+    b = np.asarray(b_m, dtype=float)
+    shape = np.broadcast_shapes(a.shape, b.shape)[:-1]
+    a = np.broadcast_to(a, (*shape, 3)).reshape(-1, 3)
+    d = np.broadcast_to(b, (*shape, 3)).reshape(-1, 3) - a
+    out = np.zeros((a.shape[0], len(obstacles)))
+    for kind in (Sphere, Box, Cylinder):
+        idx = [k for k, o in enumerate(obstacles) if type(o) is kind]
+        if idx:
+            out[:, idx] = _golden(*_params([obstacles[k] for k in idx]), a, d, iterations)
+    return out.reshape(*shape, len(obstacles))
+
+
+def _golden(kind: type, centers: np.ndarray, extra: np.ndarray, a: np.ndarray,
+            d: np.ndarray, iterations: int) -> np.ndarray:
+    a_, d_ = a[:, None, None, :], d[:, None, None, :]
+
+    def f(t: np.ndarray) -> np.ndarray:  # t (S, O) -> distances (S, O)
+        return _distance(kind, centers, extra, a_ + t[..., None, None] * d_)[..., 0]
+
+    shape = (a.shape[0], centers.shape[0])
+    lo, hi = np.zeros(shape), np.ones(shape)
+    c, e = hi - _INV_PHI, lo + _INV_PHI  # interior points c < e
+    fc, fe = f(c), f(e)
+    best = np.minimum(np.minimum(f(lo), f(hi)), np.minimum(fc, fe))
+    for _ in range(iterations):
+        left = fc < fe  # the minimum lies in [lo, e]; else in [c, hi]
+        hi, lo = np.where(left, e, hi), np.where(left, lo, c)
+        x = np.where(left, hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo))
+        fx = f(x)
+        best = np.minimum(best, fx)
+        c, fc, e, fe = (np.where(left, x, e), np.where(left, fx, fe),
+                        np.where(left, c, x), np.where(left, fc, fx))
+    return best
+
+
+@dataclass(frozen=True)
+class MastLimits:
+    """Travel, rate and acceleration limits of the mast set-points, order θ1..3, H1..3."""
+
+    low: np.ndarray
+    high: np.ndarray
+    rate: np.ndarray
+    accel: np.ndarray
+
+    @classmethod
+    def of(cls, robot: RobotParams, angle_accel_rad_s2: float = 2.0,
+           height_accel_m_s2: float = 0.5) -> MastLimits:
+        m = robot.mast
+        return cls(low=np.array([m.angle_travel_rad[0]] * 3 + [m.height_travel_m[0]] * 3),
+                   high=np.array([m.angle_travel_rad[1]] * 3 + [m.height_travel_m[1]] * 3),
+                   rate=np.array([m.angle_rate_max_rad_s] * 3 + [m.height_rate_max_m_s] * 3),
+                   accel=np.array([angle_accel_rad_s2] * 3 + [height_accel_m_s2] * 3))
+
+
+def mast_ramp(start: np.ndarray, target: np.ndarray, tau_s: np.ndarray, rate: np.ndarray,
+              accel: np.ndarray) -> np.ndarray:
+    """Positions at times ``tau_s`` (k,) of rest-to-target moves (trapezoidal: accelerate,
+    cruise at ``rate``; decelerating into the target is neglected), broadcast over the
+    leading shape of ``start``/``target`` (..., n): result (..., k, n)."""
+    delta = np.asarray(target, float) - np.asarray(start, float)
+    tau = np.asarray(tau_s, float)[:, None]
+    t_acc = rate / accel
+    dist = np.where(tau < t_acc, 0.5 * accel * tau**2, rate * tau - 0.5 * rate * t_acc)
+    moved = np.minimum(np.abs(delta)[..., None, :], dist)
+    return np.asarray(start, float)[..., None, :] + np.sign(delta)[..., None, :] * moved
+
+
+def pulleys(robot: RobotParams, masts: np.ndarray) -> np.ndarray:
+    """Pulley positions (..., 3, 3) for mast configurations (..., 6)."""
+    m = np.asarray(masts, dtype=float)
+    q = make_q(np.zeros((*m.shape[:-1], 3)), m[..., :3], m[..., 3:])
+    return anchor_points(robot, q)
+
+
+class MastPlanner:
+    """Receding-horizon search for mast targets (see the module docstring).
+
+    Args:
+        robot: the nominal model.
+        obstacles: the scene.
+        reference_p_m, reference_a_m_s2: (N, 3) reference sampled every ``dt_s`` from t = 0.
+        dt_s: sample period of the reference.
+        window_s, window_samples: look-ahead and its samples.
+        angle_steps, height_steps: grid of candidate targets per mast over the travel.
+        clearance_cap_m: clearance beyond which more is not better (then less motion wins).
+        travel_weight: cost per unit of normalised target change (in metres of clearance).
+        tension_margin_n: required tension above T_min along the window.
+        top_k: candidates per mast combined when the best combination is tension-infeasible.
+    """
+
+    def __init__(self, robot: RobotParams, obstacles: Sequence[Obstacle],
+                 reference_p_m: np.ndarray, reference_a_m_s2: np.ndarray, dt_s: float,
+                 window_s: float = 3.0, window_samples: int = 16, angle_steps: int = 9,
+                 height_steps: int = 3, clearance_cap_m: float = 0.06,
+                 travel_weight: float = 0.01, tension_margin_n: float = 2.0, top_k: int = 8):
+        self.robot, self.obstacles = robot, tuple(obstacles)
+        self.p, self.acc, self.dt = np.asarray(reference_p_m), np.asarray(reference_a_m_s2), dt_s
+        self.limits = MastLimits.of(robot)
+        lim = self.limits
+        ang = np.linspace(lim.low[0], lim.high[0], angle_steps)
+        hgt = np.linspace(lim.low[3], lim.high[3], height_steps)
+        self.grid = np.array(list(itertools.product(ang, hgt)))  # (K, 2): Δθ_i, ΔH_i
+        self.tau = np.linspace(window_s / window_samples, window_s, window_samples)
+        self.cap, self.travel_weight = clearance_cap_m, travel_weight
+        self.t_min = robot.cable.tension_min_n + tension_margin_n
+        self.top_k = top_k
+        self.offsets = attachment_offsets(robot)
+        self._scale = np.array([lim.high[0]] * 3 + [lim.high[3]] * 3)
+        self._nominal = int(np.argmin(np.abs(self.grid).sum(-1)))
+        self._target: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the last target (a new episode)."""
+        self._target = None
+
+    def _window(self, k0: int) -> np.ndarray:
+        return np.minimum(k0 + np.round(self.tau / self.dt).astype(int), len(self.p) - 1)
+
+    def decide(self, k: int, masts_now: np.ndarray) -> np.ndarray:
+        """The target configuration (6,) at reference sample ``k`` from ``masts_now`` (6,).
+
+        The last target is kept while it gives every cable ``clearance_cap_m`` over the
+        window with feasible tension (one cheap check); otherwise the grid search runs.
+        """
+        now = np.asarray(masts_now, dtype=float)
+        if not self.obstacles:
+            return np.zeros(6)
+        idx = self._window(k)
+        p = self.p[idx]  # (k, 3)
+        lim, grid = self.limits, self.grid
+        if self._target is not None:  # fast path: the current target is still good enough
+            hold = mast_ramp(now, self._target, self.tau, lim.rate, lim.accel)  # (k, 6)
+            b = p[:, None, :] + self.offsets
+            clear = segment_clearance(b, pulleys(self.robot, hold), self.obstacles,
+                                      _PLANNER_ITERS).min()
+            if clear >= self.cap and self._tension_ok(p, self.acc[idx], hold[None])[0]:
+                return self._target.copy()
+        scores, trajs, cands = [], [], []
+        for i in range(3):
+            start = now[[i, 3 + i]]
+            cand = np.vstack([grid, start])  # the grid and holding still
+            traj = mast_ramp(start, cand, self.tau, lim.rate[[i, 3 + i]],
+                             lim.accel[[i, 3 + i]])  # (K, k, 2)
+            th = self.robot.mast_angles_rad[i] + traj[..., 0]
+            a = np.stack([self.robot.base_radius_m * np.cos(th),
+                          self.robot.base_radius_m * np.sin(th),
+                          self.robot.mast_heights_m[i] + traj[..., 1]], axis=-1)
+            b = p + self.offsets[i]
+            clear = segment_clearance(b, a, self.obstacles, _PLANNER_ITERS).min(axis=(-1, -2))
+            move = np.abs(cand - start) / self._scale[[i, 3 + i]]
+            scores.append(np.minimum(clear, self.cap) - self.travel_weight * move.sum(-1))
+            trajs.append(traj)
+            cands.append(cand)
+        # Couple the masts through the tensions: every combination of each mast's top_k
+        # candidates (plus holding still and nominal), scored by the worst of the three.
+        keep = [np.unique(np.concatenate([np.argsort(-sc)[: self.top_k],
+                                          [len(sc) - 1, self._nominal]])) for sc in scores]
+        ii, jj, kk = (g.ravel() for g in np.meshgrid(*keep, indexing="ij"))
+        s3 = np.stack([scores[0][ii], scores[1][jj], scores[2][kk]])
+        combo_score = s3.min(axis=0) + 0.1 * s3.sum(axis=0)  # worst first, then the others
+        sel = (trajs[0][ii], trajs[1][jj], trajs[2][kk])  # (C, k, 2) each
+        paths = np.concatenate([np.stack([t[..., 0] for t in sel], -1),
+                                np.stack([t[..., 1] for t in sel], -1)], -1)  # (C, k, 6)
+        ok = self._tension_ok(p, self.acc[idx], paths)
+        if not np.any(ok):
+            self._target = None
+            return np.zeros(6)  # nothing feasible: nominal, where the reference is feasible
+        c = int(np.argmax(np.where(ok, combo_score, -np.inf)))
+        best = [cands[0][ii[c]], cands[1][jj[c]], cands[2][kk[c]]]
+        self._target = np.array([best[0][0], best[1][0], best[2][0],
+                                 best[0][1], best[1][1], best[2][1]])
+        return self._target.copy()
+
+    def _tension_ok(self, p: np.ndarray, acc: np.ndarray, masts: np.ndarray) -> np.ndarray:
+        """Per leading index of ``masts`` (..., k, 6): tensions within [T_min + margin, T_max]
+        at every window sample."""
+        q = make_q(np.broadcast_to(p, (*masts.shape[:-1], 3)), masts[..., :3], masts[..., 3:])
+        qdd = np.zeros_like(q)
+        qdd[..., :3] = acc
+        tension = solve_tensions(self.robot, q, qdd)
+        return np.all((tension >= self.t_min) & (tension <= self.robot.cable.tension_max_n),
+                      axis=(-1, -2))
+
+
+def setpoint_step(pos: np.ndarray, vel: np.ndarray, target: np.ndarray, limits: MastLimits,
+                  dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """One step of the simulator's rate/acceleration-limited set-point law (vectorised
+    replica of ``SetpointBank.advance``: it stops on the target without overshoot)."""
+    e = target - pos
+    vd = np.sign(e) * np.minimum(limits.rate, np.sqrt(2.0 * limits.accel * np.abs(e)))
+    v = vel + np.clip(vd - vel, -limits.accel * dt_s, limits.accel * dt_s)
+    step = v * dt_s
+    arrive = ((e > 0) & (step >= e)) | ((e < 0) & (step <= e)) | (
+        (np.abs(e) < 1e-12) & (np.abs(v) <= limits.accel * dt_s))
+    return np.where(arrive, target, pos + step), np.where(arrive, 0.0, v)
+
+
+def plan_rollout(planner: MastPlanner, replan_steps: int, substeps: int = 2) -> np.ndarray:
+    """Mast configurations (N, 6) at every reference sample when ``planner`` runs from the
+    nominal state, deciding every ``replan_steps`` samples (set-points integrated at
+    ``dt/substeps``): the model-side verification the scenario generator uses."""
+    n = len(planner.p)
+    pos, vel, target = np.zeros(6), np.zeros(6), np.zeros(6)
+    planner.reset()
+    out = np.zeros((n, 6))
+    h = planner.dt / substeps
+    for k in range(1, n):
+        if (k - 1) % replan_steps == 0:
+            target = planner.decide(k - 1, pos)
+        for _ in range(substeps):
+            pos, vel = setpoint_step(pos, vel, target, planner.limits, h)
+        out[k] = pos
+    return out
+
+
+def rollout_margins(robot: RobotParams, obstacles: Sequence[Obstacle], p_m: np.ndarray,
+                    a_m_s2: np.ndarray, masts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per sample: min cable clearance (N,) and min raw tension (N,) for configurations (N, 6)."""
+    a = pulleys(robot, masts)  # (N, 3, 3)
+    b = p_m[:, None, :] + attachment_offsets(robot)
+    clear = segment_clearance(b, a, obstacles).min(axis=(-1, -2)) if obstacles else \
+        np.full(len(p_m), np.inf)
+    q = make_q(p_m, masts[:, :3], masts[:, 3:])
+    qdd = np.zeros_like(q)
+    qdd[:, :3] = a_m_s2
+    return clear, solve_tensions(robot, q, qdd).min(axis=-1)
