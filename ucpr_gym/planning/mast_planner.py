@@ -136,6 +136,8 @@ class MastPlanner:
         angle_steps, height_steps: grid of candidate targets per mast over the travel.
         clearance_cap_m: clearance beyond which more is not better (then less motion wins).
         travel_weight: cost per unit of normalised target change (in metres of clearance).
+        nominal_weight: cost per unit of normalised offset from nominal, so that a mast goes
+            back once the obstacle is passed (the nominal state has the most tension margin).
         tension_margin_n: required tension above T_min along the window.
         top_k: candidates per mast combined when the best combination is tension-infeasible.
     """
@@ -144,7 +146,8 @@ class MastPlanner:
                  reference_p_m: np.ndarray, reference_a_m_s2: np.ndarray, dt_s: float,
                  window_s: float = 3.0, window_samples: int = 16, angle_steps: int = 9,
                  height_steps: int = 3, clearance_cap_m: float = 0.06,
-                 travel_weight: float = 0.01, tension_margin_n: float = 2.0, top_k: int = 8):
+                 travel_weight: float = 0.01, tension_margin_n: float = 2.0, top_k: int = 8,
+                 nominal_weight: float = 0.02):
         self.robot, self.obstacles = robot, tuple(obstacles)
         self.p, self.acc, self.dt = np.asarray(reference_p_m), np.asarray(reference_a_m_s2), dt_s
         self.limits = MastLimits.of(robot)
@@ -154,6 +157,7 @@ class MastPlanner:
         self.grid = np.array(list(itertools.product(ang, hgt)))  # (K, 2): Δθ_i, ΔH_i
         self.tau = np.linspace(window_s / window_samples, window_s, window_samples)
         self.cap, self.travel_weight = clearance_cap_m, travel_weight
+        self.nominal_weight = nominal_weight
         self.t_min = robot.cable.tension_min_n + tension_margin_n
         self.top_k = top_k
         self.offsets = attachment_offsets(robot)
@@ -180,7 +184,9 @@ class MastPlanner:
         idx = self._window(k)
         p = self.p[idx]  # (k, 3)
         lim, grid = self.limits, self.grid
-        if self._target is not None:  # fast path: the current target is still good enough
+        if self._target is not None and not np.any(self._target):
+            # fast path: nominal is still good enough (away from nominal, search again so the
+            # masts return once the obstacle is passed)
             hold = mast_ramp(now, self._target, self.tau, lim.rate, lim.accel)  # (k, 6)
             b = p[:, None, :] + self.offsets
             clear = segment_clearance(b, pulleys(self.robot, hold), self.obstacles,
@@ -200,7 +206,9 @@ class MastPlanner:
             b = p + self.offsets[i]
             clear = segment_clearance(b, a, self.obstacles, _PLANNER_ITERS).min(axis=(-1, -2))
             move = np.abs(cand - start) / self._scale[[i, 3 + i]]
-            scores.append(np.minimum(clear, self.cap) - self.travel_weight * move.sum(-1))
+            offset = np.abs(cand) / self._scale[[i, 3 + i]]
+            scores.append(np.minimum(clear, self.cap) - self.travel_weight * move.sum(-1)
+                          - self.nominal_weight * offset.sum(-1))
             trajs.append(traj)
             cands.append(cand)
         # Couple the masts through the tensions: every combination of each mast's top_k
