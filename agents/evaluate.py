@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 import csv
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -115,24 +115,26 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
     return SB3Policy(label, model, rms, clip, base=base), cfg
 
 
-def evaluate_policies(env_id: str, policies: list[Any], seeds: Sequence[int],
+def evaluate_policies(env_id: str, policies: list[Callable[[Any], Any]], seeds: Sequence[int],
                       env_kwargs: dict[str, Any], video_dir: Path | None = None,
                       ) -> tuple[list[EvaluationResult], dict[str, list[dict]]]:
-    """Every policy on the same seeds; the first seed's step infos per policy for plots."""
+    """Every policy on the same seeds; the first seed's step infos per policy for plots.
+
+    ``policies`` are factories ``env -> policy``: a scripted baseline may bind to the env it
+    runs in (the mast planner reads the scene from it), so each is built on a fresh env.
+    With ``video_dir`` the first episode of each policy is also written as an mp4.
+    """
     results, traces = [], {}
-    for policy in policies:
-        env = make_env_fn(env_id, env_kwargs)
-        video_env = None
+    kwargs = {**env_kwargs, "render_mode": "rgb_array"} if video_dir is not None else env_kwargs
+    for factory in policies:
+        env = make_env_fn(env_id, kwargs)
         try:
+            policy = factory(env)
             episodes = []
             for k, seed in enumerate(seeds):
                 trace = [] if k == 0 else None
-                frames = None
-                run_env = env
-                if k == 0 and video_dir is not None:
-                    video_env = make_env_fn(env_id, {**env_kwargs, "render_mode": "rgb_array"})
-                    run_env, frames = video_env, []
-                episodes.append(run_episode(run_env, policy, seed, trace=trace, frames=frames))
+                frames = [] if k == 0 and video_dir is not None else None
+                episodes.append(run_episode(env, policy, seed, trace=trace, frames=frames))
                 if trace is not None:
                     traces[policy.name] = trace
                 if frames:
@@ -140,8 +142,6 @@ def evaluate_policies(env_id: str, policies: list[Any], seeds: Sequence[int],
                                  int(round(1 / env.unwrapped.dt)))
         finally:
             env.close()
-            if video_env is not None:
-                video_env.close()
         results.append(EvaluationResult(policy.name, tuple(episodes)))
     return results, traces
 
@@ -188,19 +188,19 @@ def run(args: argparse.Namespace) -> int:
     env_kwargs = cli_kwargs if args.env_kwargs is not None else (model_kwargs or [{}])[0]
     probe = make_env_fn(env_id, env_kwargs)
     try:
-        policies = [load_model_policy(p, probe)[0] for p in args.model]
-        if args.baselines == "all":
-            policies += scripted_baselines(probe)
-        elif args.baselines != "none":
-            wanted = args.baselines.split(",")
-            available = {b.name: b for b in scripted_baselines(probe)}
-            missing = [w for w in wanted if w not in available]
-            if missing:
-                raise CliError(f"--baselines: unknown {missing}; available: "
-                               f"{', '.join(available)}, all, none")
-            policies += [available[w] for w in wanted]
+        models = [load_model_policy(p, probe)[0] for p in args.model]
+        available = [b.name for b in scripted_baselines(probe)]
     finally:
         probe.close()
+    wanted = available if args.baselines == "all" else [] if args.baselines == "none" \
+        else args.baselines.split(",")
+    missing = [w for w in wanted if w not in available]
+    if missing:
+        raise CliError(f"--baselines: unknown {missing}; available: {', '.join(available)}, "
+                       "all, none")
+    policies: list[Callable[[Any], Any]] = [lambda env, m=m: m for m in models]
+    policies += [lambda env, w=w: next(b for b in scripted_baselines(env) if b.name == w)
+                 for w in wanted]
     if not policies:
         raise CliError("nothing to evaluate: give --model and/or --baselines")
     args.out.mkdir(parents=True, exist_ok=True)

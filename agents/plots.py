@@ -68,6 +68,16 @@ def plot_evaluation(out: Path, traces: dict[str, list[dict[str, Any]]],
     fig.savefig(written[-1], dpi=90)
     plt.close(fig)
 
+    if "reference_cable_length_m" in first[0]:
+        written.append(_plot_cables(out, traces, first, t_ref))
+    if "p_ref_m" in first[0]:
+        written.append(_plot_path(out, traces, first))
+    return written
+
+
+def _plot_cables(out: Path, traces: dict[str, list[dict[str, Any]]], first: list[dict[str, Any]],
+                 t_ref: np.ndarray) -> Path:
+    """Cable lengths and tensions vs the planned ones (paper Figs. 18-20 style)."""
     fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True, constrained_layout=True)
     ref_len, ref_t = _series(first, "reference_cable_length_m"), _series(first,
                                                                          "reference_tension_n")
@@ -85,10 +95,15 @@ def plot_evaluation(out: Path, traces: dict[str, list[dict[str, Any]]],
     axes[0, 1].legend(fontsize=7)
     axes[2, 0].set_xlabel("t [s]")
     axes[2, 1].set_xlabel("t [s]")
-    written.append(out / "cables.png")
-    fig.savefig(written[-1], dpi=90)
+    path = out / "cables.png"
+    fig.savefig(path, dpi=90)
     plt.close(fig)
+    return path
 
+
+def _plot_path(out: Path, traces: dict[str, list[dict[str, Any]]],
+               first: list[dict[str, Any]]) -> Path:
+    """3-D path of every policy vs the reference (paper Fig. 21 style)."""
     fig = plt.figure(figsize=(6, 5), constrained_layout=True)
     ax3 = fig.add_subplot(projection="3d")
     ax3.plot(*(1e3 * _series(first, "p_ref_m").T), "b-", lw=1.5, label="reference")
@@ -98,7 +113,7 @@ def plot_evaluation(out: Path, traces: dict[str, list[dict[str, Any]]],
     ax3.set_ylabel("y [mm]")
     ax3.set_zlabel("z [mm]")
     ax3.legend(fontsize=7)
-    written.append(out / "path_3d.png")
-    fig.savefig(written[-1], dpi=90)
+    path = out / "path_3d.png"
+    fig.savefig(path, dpi=90)
     plt.close(fig)
-    return written
+    return path

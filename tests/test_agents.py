@@ -152,3 +152,12 @@ def test_residual_on_pid_trains_and_evaluates_as_pid_plus_model(tmp_path):
     env.close()
     with pytest.raises(ValueError, match="residual_on must be one of"):
         load_hyperparams(_config(tmp_path, "ppo", residual_on="lqr"), "ppo", "UCPR-v0")
+
+
+def test_evaluate_masts_baselines_bind_to_their_env(tmp_path):
+    out = tmp_path / "masts"
+    assert ev.main(["--env", "UCPR-Masts-v0", "--episodes", "1", "--out", str(out),
+                    "--env-kwargs", "speed=8"]) == 0
+    table = (out / "results.md").read_text()
+    assert "| fixed_masts | 1 |" in table and "| mast_planner | 1 |" in table
+    assert (out / "tracking_error.png").is_file() and (out / "path_3d.png").is_file()
