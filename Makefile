@@ -41,6 +41,8 @@ bench: $(VENV)/.stamp-dev
 	$(PY) benchmarks/bench_planning.py
 	$(PY) benchmarks/bench_sim.py
 	$(PY) benchmarks/bench_env.py
+	$(PY) benchmarks/baseline_table.py
+	$(PY) benchmarks/bench_masts.py 20
 
 demo: $(VENV)/.stamp-dev
 	$(PY) -m agents.demo --out $(DEMO_DIR)
