@@ -2,13 +2,27 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import gymnasium as gym
 
 __all__ = ["SimEnvMixin"]
 
 
 class SimEnvMixin:
-    """``render`` and ``close`` of an environment that owns a ``UcprSim`` in ``self._sim``."""
+    """``render``, ``close`` and reset-option checks of an env that owns a ``UcprSim``
+    in ``self._sim``."""
+
+    def _reset_options(self, options: dict[str, Any] | None,
+                       allowed: Sequence[str]) -> dict[str, Any]:
+        """A copy of ``options``; raises if the env is closed or a key is unknown."""
+        self._sim.client  # noqa: B018 - clear error after close
+        options = dict(options or {})
+        unknown = sorted(set(options) - set(allowed))
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {unknown}; valid: {list(allowed)}")
+        return options
 
     def render(self):
         if self.render_mode is None:

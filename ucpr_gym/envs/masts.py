@@ -165,11 +165,7 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
         super().reset(seed=seed)
-        self._sim.client  # noqa: B018 - clear error after close
-        options = dict(options or {})
-        unknown = sorted(set(options) - set(_OPTION_KEYS))
-        if unknown:
-            raise ValueError(f"unknown reset option(s) {unknown}; valid: {list(_OPTION_KEYS)}")
+        options = self._reset_options(options, _OPTION_KEYS)
         rng = self.np_random
         if "obstacles" in options:
             obstacles = obstacles_from_config(options["obstacles"])
