@@ -6,6 +6,7 @@ from collections.abc import Sequence
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 __all__ = ["SimEnvMixin"]
 
@@ -13,6 +14,20 @@ __all__ = ["SimEnvMixin"]
 class SimEnvMixin:
     """``render``, ``close`` and reset-option checks of an env that owns a ``UcprSim``
     in ``self._sim``."""
+
+    def _checked_action(self, action: np.ndarray) -> np.ndarray:
+        """The action clipped to [-1, 1]; raises before reset, after close, on a wrong shape
+        or a non-finite value (nothing is changed then)."""
+        if self._needs_reset:
+            self._sim.client  # noqa: B018 - clear error after close
+            raise RuntimeError("call reset() before step() (the episode has ended or not begun)")
+        a = np.asarray(action, dtype=float)
+        shape = self.action_space.shape
+        if a.shape != shape:
+            raise ValueError(f"action must have shape {shape}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a.tolist()}")
+        return np.clip(a, -1.0, 1.0)
 
     def _reset_options(self, options: dict[str, Any] | None,
                        allowed: Sequence[str]) -> dict[str, Any]:

@@ -213,15 +213,7 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
         return lim.low + 0.5 * (action + 1.0) * (lim.high - lim.low)
 
     def step(self, action: np.ndarray):
-        if self._needs_reset:
-            self._sim.client  # noqa: B018 - clear error after close
-            raise RuntimeError("call reset() before step() (the episode has ended or not begun)")
-        a = np.asarray(action, dtype=float)
-        if a.shape != (6,):
-            raise ValueError(f"action must have shape (6,), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        a = np.clip(a, -1.0, 1.0)
+        a = self._checked_action(action)
         target = self._targets(a)
         k = self._k + 1
         cmd = self._feedforward.command(k, target, self._masts) \

@@ -267,15 +267,7 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
         return cmd + (moved - self._ff.cable_length_m[k]) * self._stretch[k]
 
     def step(self, action: np.ndarray):
-        if self._needs_reset:
-            self._sim.client  # noqa: B018 - clear error after close
-            raise RuntimeError("call reset() before step() (the episode has ended or not begun)")
-        a = np.asarray(action, dtype=float)
-        if a.shape != (3,):
-            raise ValueError(f"action must have shape (3,), got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        a = np.clip(a, -1.0, 1.0)
+        a = self._checked_action(action)
         cmd = self._correction(a) + self.domain.vibration_m((self._k + 1) * self.dt)
         events = self._sim.step(cmd, n_substeps=self.n_substeps, interpolate=True)
         self._k += 1
