@@ -29,6 +29,20 @@ class SimEnvMixin:
             raise ValueError(f"action must be finite, got {a.tolist()}")
         return np.clip(a, -1.0, 1.0)
 
+    def _settle(self, domain: Any, rest_length_m: np.ndarray, p_guess_m: np.ndarray) -> Any:
+        """Reset the simulator at rest where the *actual* robot of ``domain`` hangs on the
+        nominal start command ``rest_length_m``; draw the reference. Returns the sim state."""
+        from ucpr_gym.model.statics import equilibrium_position
+
+        d = domain
+        p0 = equilibrium_position(d.robot, rest_length_m, p_guess_m, d.mast_angle_offset_rad,
+                                  d.mast_height_offset_m)
+        state = self._sim.reset(p0, d.mast_angle_offset_rad, d.mast_height_offset_m,
+                                robot=d.robot)
+        if self.render_mode is not None:
+            self._sim.set_reference_path(self.reference.sample(self.reference.times(0.05))[0])
+        return state
+
     def _reset_options(self, options: dict[str, Any] | None,
                        allowed: Sequence[str]) -> dict[str, Any]:
         """A copy of ``options``; raises if the env is closed or a key is unknown."""

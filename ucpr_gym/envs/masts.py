@@ -14,7 +14,6 @@ from ucpr_gym.envs.mast_feedforward import MastFeedforward, obstacle_features
 from ucpr_gym.envs.randomization import EpisodeDomain, Randomization
 from ucpr_gym.envs.scenarios import ScenarioGenerator, obstacles_from_config
 from ucpr_gym.envs.tracking import _load_path, _load_robot, _positive_int
-from ucpr_gym.model.statics import equilibrium_position
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.mast_planner import MastLimits
 from ucpr_gym.planning.reference import Reference
@@ -180,12 +179,7 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
         self.domain: EpisodeDomain = rand.sample(self.nominal, SensorParams(), rng)
         d = self.domain
         self._sim.set_obstacles(obstacles)
-        p0 = equilibrium_position(d.robot, self._ff.command_m[0], self._ff.p_m[0],
-                                  d.mast_angle_offset_rad, d.mast_height_offset_m)
-        state = self._sim.reset(p0, d.mast_angle_offset_rad, d.mast_height_offset_m,
-                                robot=d.robot)
-        if self.render_mode is not None:
-            self._sim.set_reference_path(self.reference.sample(self.reference.times(0.05))[0])
+        state = self._settle(d, self._ff.command_m[0], self._ff.p_m[0])
         self._feedforward.reset()
         self._obs_features = obstacle_features(obstacles, self.max_obstacles)
         self._k, self._slack_run, self._collided, self._slack_steps = 0, 0, False, 0

@@ -14,7 +14,6 @@ from ucpr_gym.envs import rewards
 from ucpr_gym.envs.common import SimEnvMixin
 from ucpr_gym.envs.randomization import EpisodeDomain, Randomization
 from ucpr_gym.model.kinematics import cable_vectors, make_q
-from ucpr_gym.model.statics import equilibrium_position
 from ucpr_gym.params import RobotParams, default_robot, load_robot
 from ucpr_gym.planning.paths import Path, load_path, paper_path
 from ucpr_gym.planning.random_paths import random_path
@@ -228,12 +227,7 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
         self._stretch = self._ff.rest_length_m / self._ff.cable_length_m
         # Settle at rest for the actual robot holding the nominal start command.
         d = self.domain
-        p0 = equilibrium_position(d.robot, self._ff.command_m[0], self._ff.p_m[0],
-                                  d.mast_angle_offset_rad, d.mast_height_offset_m)
-        state = self._sim.reset(p0, d.mast_angle_offset_rad, d.mast_height_offset_m,
-                                robot=d.robot)
-        if self.render_mode is not None:
-            self._sim.set_reference_path(self.reference.sample(self.reference.times(0.05))[0])
+        state = self._settle(d, self._ff.command_m[0], self._ff.p_m[0])
         self._k = 0
         self._prev_action = np.zeros(3)
         self._correction_m = np.zeros(3)
