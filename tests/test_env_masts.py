@@ -212,11 +212,15 @@ def test_masts_move_and_end_effector_keeps_tracking():
 def test_episode_end_flags():
     env = gym.make(ID, max_episode_steps=-1)
     env.reset(seed=0)
-    done = False
+    done, failures = False, []
     while not done:
-        _, _, term, trunc, info = env.step(np.zeros(6, np.float32))
+        _, r, term, trunc, info = env.step(np.zeros(6, np.float32))
         done = term or trunc
+        failures.append(info["reward_terms"]["failure"])
     assert term and info["n_collisions"] > 0 and info["is_success"] is False
+    # The failure term is paid once, on the terminating step, and dominates its reward.
+    assert failures[-1] == -1.0 and not any(failures[:-1])
+    assert r <= -env.unwrapped.weights["failure"]
     env.close()
 
 

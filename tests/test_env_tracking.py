@@ -94,7 +94,7 @@ def test_spaces_and_info_contract():
                 "n_slack", "reward_terms", "measured_error_m"):
         assert key in info
     assert set(info["reward_terms"]) == {"tracking", "tension_margin", "slack",
-                                         "tension_smoothness", "action_smoothness"}
+                                         "tension_smoothness", "action_smoothness", "failure"}
     w = env.unwrapped.weights
     assert r == pytest.approx(sum(w[k] * v for k, v in info["reward_terms"].items()))
     env.close()
@@ -349,4 +349,19 @@ def test_spec_json_round_trip_and_time_limit_exact():
     for k in range(7):
         _, _, term, trunc, _ = env.step(np.zeros(3, np.float32))
         assert not term and trunc == (k == 6)
+    env.close()
+
+
+def test_failure_term_only_on_the_terminating_step():
+    env = UcprTrackingEnv(max_error_m=0.0005)  # the feedforward alone errs ~1.4 mm
+    env.reset(seed=3)
+    failures, term = [], False
+    while not term:
+        _, r, term, trunc, info = env.step(np.zeros(3, np.float32))
+        assert not trunc
+        failures.append(info["reward_terms"]["failure"])
+    assert failures[-1] == -1.0 and not any(failures[:-1])
+    w = env.weights
+    assert r == pytest.approx(sum(w[k] * v for k, v in info["reward_terms"].items()))
+    assert r < -w["failure"] + 1.0
     env.close()

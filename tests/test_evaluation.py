@@ -85,6 +85,7 @@ def test_reward_terms():
     assert rewards.tracking(0.002, 0.001) == -2.0
     assert rewards.tension_margin(np.array([10.0, 5.0, 2.5]), 5.0) == pytest.approx(-0.25)
     assert rewards.tension_margin(np.array([10.0, 6.0, 7.0]), 5.0) == 0.0
+    assert rewards.failure(True) == -1.0 and rewards.failure(False) == 0.0
     assert rewards.slack(2) == -2.0
     assert rewards.tension_smoothness(np.array([10.0, 0.0, -10.0]), 10.0) == pytest.approx(-2 / 3)
     assert rewards.action_smoothness(np.ones(3), np.zeros(3)) == -1.0

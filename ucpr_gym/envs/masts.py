@@ -28,7 +28,7 @@ __all__ = ["DEFAULT_MAST_SPEED", "UcprMastsEnv"]
 DEFAULT_MAST_SPEED = 4.0
 OBS_CLIP = 10.0
 _REWARD_DEFAULTS = {"clearance": 1.0, "collision": 10.0, "tracking": 0.1,
-                    "tension_margin": 1.0, "mast_effort": 0.1}
+                    "tension_margin": 1.0, "mast_effort": 0.1, "failure": 100.0}
 _OPTION_KEYS = ("obstacles", "randomization")
 
 
@@ -72,14 +72,17 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
 
     ## Rewards
     ``Σ w_k · term_k`` (weights ``reward_weights``; defaults clearance 1, collision 10,
-    tracking 0.1, tension_margin 1, mast_effort 0.1): clearance = −max(0, (d_safe − d)/d_safe)
-    of the smallest cable-obstacle distance d (``safe_clearance_m``); collision = −(cables
-    touching an obstacle, analytic distance on the simulator's true state); tracking =
-    −|p − p_ref| / 5 mm; tension_margin as in UCPR-v0 (``tension_safe_n``); mast_effort =
-    −mean((Δmast / (rate limit · dt))²). ``info``: every term, ``min_clearance_m``,
-    ``n_collisions``, ``cable_clearance_m``, ``mast_motion`` (6,), ``tension_margin_n``
-    (min tension − T_min), the measured mast state, the UCPR-v0 metrics, and at the end
-    ``is_success`` (loop done with no collision and no slack).
+    tracking 0.1, tension_margin 1, mast_effort 0.1, failure 100): clearance =
+    −max(0, (d_safe − d)/d_safe) of the smallest cable-obstacle distance d
+    (``safe_clearance_m``); collision = −(cables touching an obstacle, analytic distance on
+    the simulator's true state); tracking = −|p − p_ref| / 5 mm; tension_margin as in
+    UCPR-v0 (``tension_safe_n``); mast_effort = −mean((Δmast / (rate limit · dt))²);
+    failure = −1 on the step that terminates the episode (a PPO agent trained without it
+    learned to end episodes by slackening a cable, the cheapest way out of the clearance
+    penalties). ``info``: every term, ``min_clearance_m``, ``n_collisions``,
+    ``cable_clearance_m``, ``mast_motion`` (6,), ``tension_margin_n`` (min tension − T_min),
+    the measured mast state, the UCPR-v0 metrics, and at the end ``is_success`` (loop done
+    with no collision and no slack).
 
     ## Starting State
     Masts nominal (plus calibration error), end-effector settled at static equilibrium for the
@@ -238,13 +241,14 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
             "tension_margin": rewards.tension_margin(events.tension_min_n, self.tension_safe_n),
             "mast_effort": rewards.mast_effort(motion, self._effort_scale),
         }
-        reward = float(sum(self.weights[n] * v for n, v in terms.items()))
         self._slack_run = self._slack_run + 1 if n_slack else 0
         self._slack_steps += int(n_slack > 0)
         self._collided = self._collided or n_coll > 0
         terminated = bool(np.any(events.overload) or self._slack_run >= self.max_slack_steps
                           or err > self.max_error_m
                           or (self.terminate_on_collision and n_coll > 0))
+        terms["failure"] = rewards.failure(terminated)
+        reward = float(sum(self.weights[n] * v for n, v in terms.items()))
         truncated = bool(k >= self.episode_steps and not terminated)
         self._prev_action, self._prev_tension = a, state.tension_n.copy()
         info = {

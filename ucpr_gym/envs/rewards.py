@@ -14,6 +14,7 @@ __all__ = [
     "action_smoothness",
     "clearance",
     "collision",
+    "failure",
     "mast_effort",
     "slack",
     "tension_margin",
@@ -66,3 +67,12 @@ def mast_effort(mast_delta: np.ndarray, scale: np.ndarray) -> float:
     """−mean (Δmast / scale)²: the mast motion commanded in one step, per joint scale."""
     d = np.asarray(mast_delta, dtype=float) / np.asarray(scale, dtype=float)
     return -float(np.mean(d**2))
+
+
+def failure(terminated: bool) -> float:
+    """−1 on the step that ends the episode by a failure (``terminated``), else 0.
+
+    Every other term is ≤ 0, so without this one ending an episode early (a slack cable, an
+    overload) is the cheapest way out of paying them: agents learn to fail on purpose.
+    """
+    return -1.0 if terminated else 0.0

@@ -34,7 +34,8 @@ _RATE_SCALE_M_S = 0.05
 _LOOKAHEAD_SCALE_M = 0.05
 _LENGTH_SCALE_M = 0.005
 _REWARD_DEFAULTS = {"tracking": 1.0, "tension_margin": 1.0, "slack": 10.0,
-                    "tension_smoothness": 0.05, "action_smoothness": 0.1}
+                    "tension_smoothness": 0.05, "action_smoothness": 0.1,
+                    "failure": 100.0}
 _OPTION_KEYS = ("planner", "path", "randomization")
 
 
@@ -81,10 +82,12 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
     ## Rewards
     ``Σ w_k · term_k`` with the terms of :mod:`ucpr_gym.envs.rewards` and default weights
     ``reward_weights={"tracking": 1, "tension_margin": 1, "slack": 10,
-    "tension_smoothness": 0.05, "action_smoothness": 0.1}``: tracking = −|p_true − p_ref| / 5
-    mm; tension_margin = −Σ max(0, (T_safe − T)/T_safe)² with ``T_safe = tension_safe_n``;
-    slack = −(cables slack in the step); tension_smoothness = −mean((dT/dt)/50 N/s)²;
-    action_smoothness = −mean((a − a_prev)²). ``info`` holds every term (``reward_terms``) and
+    "tension_smoothness": 0.05, "action_smoothness": 0.1, "failure": 100}``: tracking =
+    −|p_true − p_ref| / 5 mm; tension_margin = −Σ max(0, (T_safe − T)/T_safe)² with
+    ``T_safe = tension_safe_n``; slack = −(cables slack in the step); tension_smoothness =
+    −mean((dT/dt)/50 N/s)²; action_smoothness = −mean((a − a_prev)²); failure = −1 on the
+    step that terminates the episode (every other term is ≤ 0, so without it failing early
+    would be the cheapest way out). ``info`` holds every term (``reward_terms``) and
     the raw metrics ``tracking_error_m``, ``path_error_m``, ``tensions_n``,
     ``tension_rate_n_s``, ``n_slack``, ``slack``, ``measured_error_m``.
 
@@ -279,12 +282,13 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
             "tension_smoothness": rewards.tension_smoothness(rate, 50.0),
             "action_smoothness": rewards.action_smoothness(a, self._prev_action),
         }
-        reward = float(sum(self.weights[n] * v for n, v in terms.items()))
         self._slack_run = self._slack_run + 1 if n_slack else 0
         self._sq_err += err**2
         self._slack_steps += int(n_slack > 0)
         terminated = bool(np.any(events.overload) or self._slack_run >= self.max_slack_steps
                           or err > self.max_error_m)
+        terms["failure"] = rewards.failure(terminated)
+        reward = float(sum(self.weights[n] * v for n, v in terms.items()))
         truncated = bool(k >= self.episode_steps and not terminated)
         obs = self._observation(state.rest_length_m, a)
         self._prev_action, self._prev_tension = a, state.tension_n.copy()
