@@ -22,6 +22,7 @@ __all__ = [
     "load_hyperparams",
     "make_controller",
     "make_env_fn",
+    "next_run_dir",
     "parse_env_kwargs",
 ]
 
@@ -166,3 +167,13 @@ def make_env_fn(env_id: str, env_kwargs: dict[str, Any], residual_on: str | None
 
         env = ResidualOnController(env, lambda e: make_controller(residual_on, e))
     return env
+
+
+def next_run_dir(root: Path, env_id: str) -> Path:
+    """Create and return ``root/<env_id>_<k>`` with the next free k (rl-zoo3 layout)."""
+    root.mkdir(parents=True, exist_ok=True)
+    taken = [int(p.name.rsplit("_", 1)[1]) for p in root.glob(f"{env_id}_*")
+             if p.name.rsplit("_", 1)[1].isdigit()]
+    run = root / f"{env_id}_{max(taken, default=0) + 1}"
+    run.mkdir()
+    return run

@@ -28,6 +28,7 @@ from agents.common import (
     default_config_path,
     load_hyperparams,
     make_env_fn,
+    next_run_dir,
     parse_env_kwargs,
 )
 from ucpr_gym.cli.common import CliError, ErrorParser, positive_int, run_guarded
@@ -35,15 +36,6 @@ from ucpr_gym.cli.common import CliError, ErrorParser, positive_int, run_guarded
 __all__ = ["main", "train"]
 
 EVAL_SEED_OFFSET = 1000
-
-
-def _next_run_dir(root: Path, env_id: str) -> Path:
-    root.mkdir(parents=True, exist_ok=True)
-    taken = [int(p.name.rsplit("_", 1)[1]) for p in root.glob(f"{env_id}_*")
-             if p.name.rsplit("_", 1)[1].isdigit()]
-    run = root / f"{env_id}_{max(taken, default=0) + 1}"
-    run.mkdir()
-    return run
 
 
 def _resolve_resume(path: Path) -> tuple[Path, Path | None]:
@@ -107,7 +99,7 @@ def train(
     noise_type, noise_std = hyper.pop("noise_type", None), hyper.pop("noise_std", 0.1)
     resume_model, resume_norm = _resolve_resume(resume) if resume is not None else (None, None)
 
-    run = _next_run_dir(Path(log_folder) / algo, env_id)
+    run = next_run_dir(Path(log_folder) / algo, env_id)
     venv = _make_vec(env_id, kwargs, n_envs, seed, vec_env, run / "monitor", residual_on)
     eval_env = _make_vec(env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, "dummy", None, residual_on)
     if normalize:

@@ -1,0 +1,147 @@
+"""agents.imitate: behaviour cloning + DAgger into an ordinary PPO run folder."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import yaml
+
+from agents import evaluate as ev
+from agents import imitate as im
+from agents import train as tr
+from agents.common import make_env_fn
+from ucpr_gym.baselines import FeedbackController, ZeroCorrection
+from ucpr_gym.evaluation import run_episode
+
+FAST_ENV = {"speed": 16.0}  # 250-step episodes
+TINY_PPO = {"UCPR-v0": {"n_timesteps": 128, "policy": "MlpPolicy", "n_envs": 1,
+                        "normalize": {"norm_obs": True, "norm_reward": True},
+                        "n_steps": 64, "batch_size": 64, "n_epochs": 1,
+                        "policy_kwargs": {"net_arch": [32, 32], "activation_fn": "tanh",
+                                          "log_std_init": -2.0}}}
+
+
+@pytest.fixture
+def tiny_config(tmp_path):
+    path = tmp_path / "ppo.yaml"
+    path.write_text(yaml.safe_dump(TINY_PPO))
+    return path
+
+
+def test_fit_actor_learns_a_linear_expert_and_leaves_the_critic(tiny_config):
+    import torch
+    from stable_baselines3 import PPO
+
+    env = make_env_fn("UCPR-v0", FAST_ENV)
+    model = PPO("MlpPolicy", env, seed=0, policy_kwargs={"net_arch": [32, 32],
+                                                        "log_std_init": -2.0})
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(3000, env.observation_space.shape[0])).astype(np.float32)
+    w = rng.normal(scale=0.2, size=(env.observation_space.shape[0], 3))
+    target = np.clip(obs @ w, -1, 1).astype(np.float32)
+    critic = {k: v.clone() for k, v in model.policy.state_dict().items()
+              if "value" in k or k == "log_std"}
+    with torch.no_grad():
+        before = float(((model.policy.get_distribution(torch.as_tensor(obs[:500]))
+                         .distribution.mean - torch.as_tensor(target[:500])) ** 2).mean())
+    train, val = im.fit_actor(model.policy, obs[500:], target[500:], epochs=40,
+                              val_obs=obs[:500], val_target=target[:500])
+    assert val < 0.1 * before and val < 0.02 and train < 0.02
+    after = model.policy.state_dict()
+    for k, v in critic.items():
+        assert torch.equal(after[k], v), k
+    env.close()
+
+
+def test_fit_critic_learns_returns_and_leaves_the_actor():
+    import torch
+    from stable_baselines3 import PPO
+
+    env = make_env_fn("UCPR-v0", FAST_ENV)
+    model = PPO("MlpPolicy", env, seed=0, policy_kwargs={"net_arch": [32, 32]})
+    rng = np.random.default_rng(1)
+    obs = rng.normal(size=(3000, env.observation_space.shape[0])).astype(np.float32)
+    target = 2.0 * np.tanh(obs[:, 0] - 0.5 * obs[:, 3]) - 1.0
+    actor = {k: v.clone() for k, v in model.policy.state_dict().items()
+             if "value" not in k}
+    mse = im.fit_critic(model.policy, obs, target, epochs=30)
+    assert mse < 0.1 * float(np.var(target))  # an untrained critic: ≈ var + mean²
+    after = model.policy.state_dict()
+    for k, v in actor.items():
+        assert torch.equal(after[k], v), k
+    env.close()
+
+
+def test_discounted_and_reward_statistics_match_vecnormalize():
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    reward = np.array([1.0, 1.0, 1.0, 2.0, -1.0])
+    episode = np.array([0, 0, 0, 1, 1])
+    np.testing.assert_allclose(im.discounted(reward, episode, 0.5), [1.75, 1.5, 1.0, 1.5, -1.0])
+    venv = DummyVecEnv([lambda: make_env_fn("UCPR-v0", FAST_ENV)])
+    mine, ref = VecNormalize(venv, gamma=0.9), VecNormalize(venv, gamma=0.9)
+    im.reward_statistics(mine, reward, episode)
+    for t, r in enumerate(reward):  # what VecNormalize.step_wait does, step by step
+        if t > 0 and episode[t] != episode[t - 1]:
+            ref.returns[:] = 0
+        ref._update_reward(np.array([r]))
+    assert mine.ret_rms.var == pytest.approx(ref.ret_rms.var)
+    assert mine.ret_rms.mean == pytest.approx(ref.ret_rms.mean)
+    venv.close()
+
+
+def test_collect_steps_with_the_driver_and_labels_with_the_expert():
+    env = make_env_fn("UCPR-v0", FAST_ENV)
+    expert = FeedbackController.for_env(env)
+    data = im.collect(env, expert, [5], driver=lambda obs: np.zeros(3, np.float32))
+    zero = run_episode(env, ZeroCorrection(), 5)
+    # The episode is the zero controller's (the driver stepped it) ...
+    assert data.returns[0] == pytest.approx(zero.episode_return)
+    # ... but the labels are the integrator's answers to those states, not zeros.
+    assert np.abs(data.expert_action).max() > 0.1
+    assert len(data.obs) == len(data.expert_action) == len(data.episode) == zero.steps
+    env.close()
+
+
+def test_imitate_writes_a_ppo_run_that_evaluates_and_fine_tunes(tmp_path, tiny_config):
+    run = im.imitate("UCPR-v0", "pid", tiny_config, episodes=2, dagger_rounds=1,
+                     dagger_episodes=1, epochs=3, log_folder=tmp_path / "runs",
+                     env_kwargs=FAST_ENV, verbose=0)
+    assert run == tmp_path / "runs" / "bc" / "UCPR-v0_1"
+    for name in ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt",
+                 "imitation.csv"):
+        assert (run / name).is_file(), name
+    cfg = yaml.safe_load((run / "config.yml").read_text())
+    assert cfg["algo"] == "ppo" and cfg["expert"] == "pid" and cfg["seeds"] == [0, 2]
+    rows = (run / "imitation.csv").read_text().splitlines()
+    assert rows[0].startswith("round,driver") and len(rows) == 3
+    env = make_env_fn("UCPR-v0", FAST_ENV)
+    policy, _ = ev.load_model_policy(run, env)
+    obs, _ = env.reset(seed=10_000)
+    assert policy.act(obs, {}).shape == (3,)
+    env.close()
+    tuned = tr.train("UCPR-v0", "ppo", tiny_config, n_timesteps=64,
+                     log_folder=tmp_path / "runs", env_kwargs=FAST_ENV, eval_freq=0,
+                     progress_bar=False, resume=run)
+    assert (tuned / "model.zip").is_file()
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [(["--env", "UCPR-v0", "--expert", "pdi"], "unknown --expert 'pdi'"),
+     (["--env", "UCPR-v1"], "did you mean 'UCPR-v0'"),
+     (["--env", "UCPR-v0", "--episodes", "0"], "expected an integer > 0"),
+     (["--env", "UCPR-v0", "--dagger", "-1"], "--dagger must be >= 0"),
+     (["--env", "UCPR-v0", "--seed", "9990"], "held-out evaluation seeds"),
+     (["--env", "UCPR-v0", "--lr", "nan"], "--lr must be"),
+     (["--env", "UCPR-v0", "--config", "/nonexistent.yaml"], "does not exist")],
+)
+def test_imitate_bad_input(tmp_path, capsys, argv, match):
+    try:
+        code = im.main([*argv, "-f", str(tmp_path), "--epochs", "1"])
+    except SystemExit as exc:  # argparse errors
+        code = exc.code
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert match in err and "\n" not in err and "Traceback" not in err, err
+    assert not (tmp_path / "bc").exists() or not any((tmp_path / "bc").iterdir())
