@@ -31,7 +31,7 @@ TASKS = {"UCPR-v0": "ucpr", "UCPR-Masts-v0": "masts"}
 _SCHEMA_KEYS = {"n_timesteps", "policy", "n_envs", "normalize", "env_kwargs", "policy_kwargs",
                 "noise_type", "noise_std", "residual_on"}
 #: ``residual_on`` values: the learned action is added to this scripted controller's.
-RESIDUAL_BASES = ("pid",)
+RESIDUAL_BASES = ("pid", "cascade")
 _ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU",
                 "gelu": "GELU"}
 
@@ -147,10 +147,12 @@ def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
 
 def make_controller(name: str, env: gym.Env) -> Any:
     """The scripted controller ``name`` of ``RESIDUAL_BASES`` for ``env``."""
-    from ucpr_gym.baselines import FeedbackController
+    from ucpr_gym.baselines import CascadeController, FeedbackController
 
     if name == "pid":
         return FeedbackController.for_env(env)
+    if name == "cascade":
+        return CascadeController.for_env(env)
     raise ConfigError(f"residual_on must be one of {RESIDUAL_BASES}, got {name!r}")
 
 

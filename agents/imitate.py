@@ -72,8 +72,12 @@ def collect(env: Any, expert: Any, seeds: Sequence[int],
     """Run one episode per seed; label every observation with ``expert.act``.
 
     ``driver`` (observation → action) steps the env instead of the expert (DAgger); the
-    expert is still asked at every step, so stateful experts (integrators, planners that hold
-    a target) keep their state as if they were in control of the same states.
+    expert is still asked at every step, so a stateful expert (a planner that holds its
+    target) keeps its state along the driver's states. DAgger labels are only consistent when
+    the expert's action is a function of what the policy observes: the ``pid`` integrator's
+    action depends on its integral, which the observation holds only while the pid itself
+    drives (measured on UCPR-v0: validation MSE 8e-6 after plain cloning, 0.19 after two
+    DAgger rounds), so clone it with ``--dagger 0``.
     """
     obs_l, act_l, ep_l, rew_l, returns, successes = [], [], [], [], [], []
     for i, seed in enumerate(seeds):
@@ -334,7 +338,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--env", required=True, help="environment id, e.g. UCPR-Masts-v0")
     parser.add_argument("--expert", default=None,
                         help="scripted baseline to imitate (default: the env's last, i.e. "
-                             "pid / mast_planner)")
+                             "cascade / mast_planner)")
     parser.add_argument("--config", type=Path, default=None,
                         help="PPO hyperparameter YAML (default configs/agents/ppo_<task>.yaml)")
     parser.add_argument("--episodes", type=positive_int, default=60,

@@ -78,12 +78,12 @@ def test_evaluate_model_and_baselines(tmp_path, capsys):
     assert ev.main(["--env", "UCPR-v0", "--model", str(run), "--episodes", "2",
                     "--out", str(out)]) == 0
     table = (out / "results.md").read_text()
-    for name in ("ppo:UCPR-v0_1", "zero", "pid"):
+    for name in ("ppo:UCPR-v0_1", "zero", "pid", "cascade"):
         assert f"| {name} | 2 |" in table
     for png in ("learning_curve", "tracking_error", "cables", "path_3d"):
         assert (out / f"{png}.png").read_bytes()[:4] == b"\x89PNG"
     rows = (out / "results.csv").read_text().splitlines()
-    assert len(rows) == 4 and rows[0].startswith("policy,episodes,")
+    assert len(rows) == 5 and rows[0].startswith("policy,episodes,")
     assert "results:" in capsys.readouterr().out
 
 

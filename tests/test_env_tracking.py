@@ -91,7 +91,7 @@ def test_spaces_and_info_contract():
     obs, r, term, trunc, info = env.step(np.zeros(3, np.float32))
     assert isinstance(r, float) and isinstance(term, bool) and isinstance(trunc, bool)
     for key in ("tracking_error_m", "path_error_m", "tensions_n", "tension_rate_n_s",
-                "n_slack", "reward_terms", "measured_error_m"):
+                "n_slack", "reward_terms", "measured_error_m", "winch_length_m"):
         assert key in info
     assert set(info["reward_terms"]) == {"tracking", "tension_margin", "slack",
                                          "tension_smoothness", "action_smoothness", "failure"}

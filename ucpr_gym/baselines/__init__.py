@@ -5,10 +5,15 @@ from __future__ import annotations
 from typing import Any
 
 from ucpr_gym.baselines.masts import FixedMasts, MastPlannerPolicy, mast_baselines
-from ucpr_gym.baselines.tracking import FeedbackController, ZeroCorrection, tracking_baselines
+from ucpr_gym.baselines.tracking import (
+    CascadeController,
+    FeedbackController,
+    ZeroCorrection,
+    tracking_baselines,
+)
 
-__all__ = ["FeedbackController", "FixedMasts", "MastPlannerPolicy", "ZeroCorrection",
-           "mast_baselines", "scripted_baselines", "tracking_baselines"]
+__all__ = ["CascadeController", "FeedbackController", "FixedMasts", "MastPlannerPolicy",
+           "ZeroCorrection", "mast_baselines", "scripted_baselines", "tracking_baselines"]
 
 
 def scripted_baselines(env: Any) -> list[Any]:

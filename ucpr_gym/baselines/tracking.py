@@ -7,7 +7,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["FeedbackController", "ZeroCorrection", "tracking_baselines"]
+from ucpr_gym.model.kinematics import cable_vectors, make_q
+from ucpr_gym.params import RobotParams
+
+__all__ = ["CascadeController", "FeedbackController", "ZeroCorrection", "tracking_baselines"]
 
 
 class ZeroCorrection:
@@ -73,9 +76,84 @@ class FeedbackController:
         return np.clip((dp - now) / self.max_step_m, -1.0, 1.0).astype(np.float32)
 
 
+class CascadeController(FeedbackController):
+    """The integral controller plus an inner loop on the winch encoders (pid + winch lag).
+
+    The feedforward's lag compensation ``τ·dL0/dt`` uses the nominal winch lag; a real lag
+    ``τ'`` leaves a rest-length error ``≈ (τ − τ')·dL0/dt`` that follows the reference
+    velocity, which an integrator on the (delayed, noisy) position error cannot follow
+    (measured: with the lag randomisation off, the pid's RMS error drops from 0.33 to 0.11 mm
+    after the first second). The encoders see it directly and without delay:
+    ``e_L = L_enc − L_target(δ − δ_w)``, the encoder reading minus the rest lengths the nominal
+    model asks for the outer loop's share of the current correction δ (:meth:`winch_targets`,
+    from ``info``'s reference position and tension). The inner loop integrates it into an
+    extra Cartesian correction ``δ_w ← δ_w + k_w · dt · U⁻¹ e_L`` (U: unit cable vectors, so a
+    too-long cable is shortened), clamped to the correction range; the env is sent the rate
+    towards ``δ_pid + δ_w``. Uses the nominal model and the plan only, like the feedforward.
+
+    Default gains (k_i = 2 /s, k_w = 20 /s, k_p = k_d = 0) from a grid k_i ∈ {2, 3, 5},
+    k_w ∈ {5, 10, 20, 40} on UCPR-v0's defaults, seeds 100-107, for the best return (the pid's
+    rule): RMS error 0.250 mm and ripple 32.7 N/s there, vs the pid's 0.400 mm and 35.8 N/s;
+    larger k_i cuts the error further (0.19 mm at k_i = 5) but feeds motion-capture noise into
+    the tension (ripple 48 N/s).
+    """
+
+    def __init__(self, robot: RobotParams, dt_s: float, max_correction_m: float,
+                 max_rate_m_s: float, kw: float = 20.0, name: str = "cascade",
+                 **gains: float):
+        super().__init__(dt_s, max_correction_m, max_rate_m_s, name=name,
+                         **({"ki": 2.0} | gains))
+        if not kw >= 0:
+            raise ValueError(f"kw must be >= 0, got {kw}")
+        self.robot, self.kw = robot, float(kw)
+        self._winch = np.zeros(3)
+
+    @classmethod
+    def for_env(cls, env: gym.Env, **gains: float) -> CascadeController:
+        """A controller with the nominal robot, control period and action scale of ``env``."""
+        base = env.unwrapped
+        if getattr(base, "action_mode", "cartesian") != "cartesian":
+            raise ValueError("CascadeController needs action_mode='cartesian', got "
+                             f"{base.action_mode!r}")
+        return cls(base.nominal, base.dt, base.max_correction_m, base.max_correction_rate_m_s,
+                   **gains)
+
+    def reset(self) -> None:
+        super().reset()
+        self._winch = np.zeros(3)
+
+    def winch_targets(self, p_m: np.ndarray, tension_n: np.ndarray,
+                      ) -> tuple[np.ndarray, np.ndarray]:
+        """Nominal rest lengths ``|A_i − p| / (1 + T_i/EA)`` (3,) for a commanded position
+        and the unit cable vectors (3, 3) there (masts nominal, as in UCPR-v0)."""
+        vec = cable_vectors(self.robot, make_q(np.asarray(p_m, dtype=float)))
+        length = np.linalg.norm(vec, axis=-1)
+        rest = length / (1.0 + np.asarray(tension_n) / self.robot.cable.stiffness_ea_n)
+        return rest, vec / length[:, None]
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        e = np.asarray(info["measured_error_m"], dtype=float)
+        limit = self.max_correction_m / self.ki if self.ki > 0 else np.inf
+        self._integral = np.clip(self._integral + e * self.dt_s, -limit, limit)
+        de = np.zeros(3) if self._prev is None else (e - self._prev) / self.dt_s
+        self._prev = e
+        outer = -(self.kp * e + self.ki * self._integral + self.kd * de)
+        now = np.asarray(info.get("correction_m", np.zeros(3)), dtype=float)
+        target_m, directions = self.winch_targets(
+            np.asarray(info["p_ref_m"], dtype=float) + now - self._winch,
+            info["reference_tension_n"])
+        err_l = np.asarray(info["winch_length_m"], dtype=float) - target_m
+        self._winch = np.clip(self._winch + self.kw * self.dt_s
+                              * np.linalg.solve(directions, err_l),
+                              -self.max_correction_m, self.max_correction_m)
+        return np.clip((outer + self._winch - now) / self.max_step_m, -1.0, 1.0
+                       ).astype(np.float32)
+
+
 def tracking_baselines(env: gym.Env) -> list[Any]:
     """Every scripted baseline for a ``UCPR-v0`` instance (same interface)."""
     out: list[Any] = [ZeroCorrection()]
     if getattr(env.unwrapped, "action_mode", "cartesian") == "cartesian":
         out.append(FeedbackController.for_env(env))
+        out.append(CascadeController.for_env(env))
     return out

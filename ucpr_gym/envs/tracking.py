@@ -89,7 +89,8 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
     step that terminates the episode (every other term is ≤ 0, so without it failing early
     would be the cheapest way out). ``info`` holds every term (``reward_terms``) and
     the raw metrics ``tracking_error_m``, ``path_error_m``, ``tensions_n``,
-    ``tension_rate_n_s``, ``n_slack``, ``slack``, ``measured_error_m``.
+    ``tension_rate_n_s``, ``n_slack``, ``slack``, ``measured_error_m``, ``winch_length_m``
+    (the winch encoders: rest lengths, as in the observation), ``correction_m``.
 
     ## Starting State
     At rest, settled in static equilibrium for the *actual* parameters with the winches at
@@ -242,7 +243,9 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
                                maxlen=self.sensor_delay_steps + 2)
         self._needs_reset = False
         info = {"planner": planner, "path": path.name, "domain": d.summary(),
-                "measured_error_m": reading.p_m - self._ff.p_m[0], "correction_m": np.zeros(3)}
+                "measured_error_m": reading.p_m - self._ff.p_m[0], "correction_m": np.zeros(3),
+                "winch_length_m": state.rest_length_m.copy(), "p_ref_m": self._ff.p_m[0].copy(),
+                "reference_tension_n": self._ff.tension_n[0].copy()}
         return self._observation(state.rest_length_m), info
 
     # --- stepping ----------------------------------------------------------------------------
@@ -308,6 +311,7 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
             "p_m": state.p_m.copy(),
             "p_ref_m": self._ff.p_m[k].copy(),
             "cable_length_m": state.cable_length_m.copy(),
+            "winch_length_m": state.rest_length_m.copy(),
             "reference_cable_length_m": self._ff.cable_length_m[k].copy(),
             "reference_tension_n": self._ff.tension_n[k].copy(),
         }

@@ -1,0 +1,71 @@
+"""The UCPR-v0 cascade baseline: its nominal winch model and what its inner loop removes."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ucpr_gym  # noqa: F401
+from ucpr_gym.baselines import (
+    CascadeController,
+    FeedbackController,
+    scripted_baselines,
+)
+from ucpr_gym.envs.randomization import Randomization
+from ucpr_gym.evaluation import evaluate
+
+
+def test_winch_targets_are_the_feedforward_rest_lengths():
+    env = gym.make("UCPR-v0")
+    ctrl = CascadeController.for_env(env)
+    obs, info = env.reset(seed=1)
+    for _ in range(40):
+        obs, _, _, _, info = env.step(np.full(3, 0.5, np.float32))
+    base = env.unwrapped
+    k = base._k
+    rest, directions = ctrl.winch_targets(info["p_ref_m"], info["reference_tension_n"])
+    np.testing.assert_allclose(rest, base._ff.rest_length_m[k], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(directions, axis=1), 1.0, atol=1e-12)
+    # A commanded shift δp changes the rest lengths by −U·δp to first order.
+    dp = np.array([1e-4, -2e-4, 5e-5])
+    shifted, _ = ctrl.winch_targets(info["p_ref_m"] + dp, info["reference_tension_n"])
+    ea = base.nominal.cable.stiffness_ea_n
+    first_order = -(directions @ dp) / (1.0 + info["reference_tension_n"] / ea)
+    np.testing.assert_allclose(shifted - rest, first_order, rtol=0,
+                               atol=float(dp @ dp) / rest.min())  # second-order remainder
+    env.close()
+
+
+def test_inner_loop_removes_the_winch_lag_error():
+    """Only the winch lag differs from the model (×2): the pid leaves a velocity-following
+    error that the encoder loop removes."""
+    rand = dataclasses.replace(Randomization.none(), winch_lag_scale=(2.0, 2.0))
+    mk = lambda: gym.make("UCPR-v0", randomization=rand)  # noqa: E731
+    env = mk()
+    pid = evaluate(mk, FeedbackController.for_env(env), [20, 21])
+    cascade = evaluate(mk, CascadeController.for_env(env), [20, 21])
+    env.close()
+    assert cascade.mean("rms_error_m") < 0.3 * pid.mean("rms_error_m")
+    assert cascade.mean("slack_events") == 0
+    assert cascade.mean("tension_ripple_n_s") < 1.1 * pid.mean("tension_ripple_n_s")
+
+
+def test_cascade_is_a_baseline_and_works_on_any_instance():
+    env_a, env_b = gym.make("UCPR-v0"), gym.make("UCPR-v0")
+    assert [b.name for b in scripted_baselines(env_a)] == ["zero", "pid", "cascade"]
+    ctrl = CascadeController.for_env(env_a)
+    for env in (env_b, env_a):  # bound to the nominal model, not to one instance
+        obs, info = env.reset(seed=3)
+        ctrl.reset()
+        a = ctrl.act(obs, info)
+        assert a.shape == (3,) and a.dtype == np.float32 and np.all(np.abs(a) <= 1)
+    with pytest.raises(ValueError, match="kw must be >= 0"):
+        CascadeController.for_env(env_a, kw=-1.0)
+    cable = gym.make("UCPR-v0", action_mode="cable")
+    with pytest.raises(ValueError, match="action_mode='cartesian'"):
+        CascadeController.for_env(cable)
+    for env in (env_a, env_b, cable):
+        env.close()
