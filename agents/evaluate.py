@@ -110,8 +110,10 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
             rms, clip = vecnorm.obs_rms, vecnorm.clip_obs
     base_name = cfg.get("residual_on")
     base = make_controller(base_name, env) if base_name else None
-    algo_label = cfg.get("algo", "model") + (f"+{base_name}" if base_name else "")
-    label = name or f"{algo_label}:{Path(model_file).parent.name}"
+    algo_label = ("bc" if str(cfg.get("method", "")).startswith("bc") else
+                  cfg.get("algo", "model")) + (f"+{base_name}" if base_name else "")
+    stem = "" if Path(model_file).name == "model.zip" else f"/{Path(model_file).stem}"
+    label = name or f"{algo_label}:{Path(model_file).parent.name}{stem}"
     return SB3Policy(label, model, rms, clip, base=base), cfg
 
 
@@ -189,6 +191,11 @@ def run(args: argparse.Namespace) -> int:
     probe = make_env_fn(env_id, env_kwargs)
     try:
         models = [load_model_policy(p, probe)[0] for p in args.model]
+        seen: dict[str, int] = {}
+        for m in models:  # one row per model: same-named run folders get a suffix
+            seen[m.name] = seen.get(m.name, 0) + 1
+            if seen[m.name] > 1:
+                m.name = f"{m.name}#{seen[m.name]}"
         available = [b.name for b in scripted_baselines(probe)]
     finally:
         probe.close()

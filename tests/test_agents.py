@@ -75,15 +75,17 @@ def test_evaluate_model_and_baselines(tmp_path, capsys):
     run = tr.train("UCPR-v0", "ppo", _config(tmp_path, "ppo"), log_folder=tmp_path / "runs",
                    env_kwargs=FAST_ENV, eval_freq=64, eval_episodes=1, progress_bar=False)
     out = tmp_path / "eval"
-    assert ev.main(["--env", "UCPR-v0", "--model", str(run), "--episodes", "2",
+    assert ev.main(["--env", "UCPR-v0", "--model", str(run), "--model",
+                    str(run / "best_model.zip"), "--model", str(run), "--episodes", "2",
                     "--out", str(out)]) == 0
     table = (out / "results.md").read_text()
-    for name in ("ppo:UCPR-v0_1", "zero", "pid", "cascade"):
+    for name in ("ppo:UCPR-v0_1", "ppo:UCPR-v0_1/best_model", "ppo:UCPR-v0_1#2", "zero",
+                 "pid", "cascade"):
         assert f"| {name} | 2 |" in table
     for png in ("learning_curve", "tracking_error", "cables", "path_3d"):
         assert (out / f"{png}.png").read_bytes()[:4] == b"\x89PNG"
     rows = (out / "results.csv").read_text().splitlines()
-    assert len(rows) == 5 and rows[0].startswith("policy,episodes,")
+    assert len(rows) == 7 and rows[0].startswith("policy,episodes,")
     assert "results:" in capsys.readouterr().out
 
 

@@ -117,6 +117,7 @@ def test_imitate_writes_a_ppo_run_that_evaluates_and_fine_tunes(tmp_path, tiny_c
     assert rows[0].startswith("round,driver") and len(rows) == 3
     env = make_env_fn("UCPR-v0", FAST_ENV)
     policy, _ = ev.load_model_policy(run, env)
+    assert policy.name == "bc:UCPR-v0_1"
     obs, _ = env.reset(seed=10_000)
     assert policy.act(obs, {}).shape == (3,)
     env.close()
