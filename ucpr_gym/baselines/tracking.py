@@ -65,13 +65,17 @@ class FeedbackController:
         self._integral = np.zeros(3)
         self._prev: np.ndarray | None = None
 
-    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+    def _pid_target(self, info: dict[str, Any]) -> np.ndarray:
+        """Update the PID state with this step's measured error; its correction δp (3,)."""
         e = np.asarray(info["measured_error_m"], dtype=float)
         limit = self.max_correction_m / self.ki if self.ki > 0 else np.inf
         self._integral = np.clip(self._integral + e * self.dt_s, -limit, limit)
         de = np.zeros(3) if self._prev is None else (e - self._prev) / self.dt_s
         self._prev = e
-        dp = -(self.kp * e + self.ki * self._integral + self.kd * de)
+        return -(self.kp * e + self.ki * self._integral + self.kd * de)
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        dp = self._pid_target(info)
         now = np.asarray(info.get("correction_m", np.zeros(3)), dtype=float)
         return np.clip((dp - now) / self.max_step_m, -1.0, 1.0).astype(np.float32)
 
@@ -132,12 +136,7 @@ class CascadeController(FeedbackController):
         return rest, vec / length[:, None]
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        e = np.asarray(info["measured_error_m"], dtype=float)
-        limit = self.max_correction_m / self.ki if self.ki > 0 else np.inf
-        self._integral = np.clip(self._integral + e * self.dt_s, -limit, limit)
-        de = np.zeros(3) if self._prev is None else (e - self._prev) / self.dt_s
-        self._prev = e
-        outer = -(self.kp * e + self.ki * self._integral + self.kd * de)
+        outer = self._pid_target(info)
         now = np.asarray(info.get("correction_m", np.zeros(3)), dtype=float)
         target_m, directions = self.winch_targets(
             np.asarray(info["p_ref_m"], dtype=float) + now - self._winch,
