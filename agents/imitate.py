@@ -100,29 +100,19 @@ def collect(env: Any, expert: Any, seeds: Sequence[int],
                     np.concatenate(ep_l), np.asarray(rew_l), returns, successes)
 
 
-def fit_actor(policy: Any, obs: np.ndarray, target: np.ndarray, epochs: int,
-              batch_size: int = 256, lr: float = 1e-3, seed: int = 0,
-              val_obs: np.ndarray | None = None, val_target: np.ndarray | None = None,
-              ) -> tuple[float, float]:
-    """Fit the Gaussian mean of an SB3 actor-critic ``policy`` to ``target`` (MSE).
-
-    Only the actor (its feature extractor, policy MLP and action layer) is trained; the
-    log-std and the critic keep their values. ``obs`` must already be normalised.
-    Returns the final (train, validation) mean-squared errors (validation NaN if none).
-    """
+def _regress(policy: Any, params: list, predict: Callable[[Any], Any], obs: np.ndarray,
+             target: np.ndarray, epochs: int, batch_size: int, lr: float, seed: int) -> Any:
+    """Minibatch Adam on ``mean((predict(x) − y)²)`` over ``params``; returns the loss fn."""
     import torch
 
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
-    params = [p for name, p in policy.named_parameters()
-              if not name.startswith(("value_net", "mlp_extractor.value_net", "log_std",
-                                      "vf_features_extractor"))]
     opt = torch.optim.Adam(params, lr=lr)
     x = torch.as_tensor(obs, dtype=torch.float32)
     y = torch.as_tensor(target, dtype=torch.float32)
 
     def mse(xb: Any, yb: Any) -> Any:
-        return ((policy.get_distribution(xb).distribution.mean - yb) ** 2).mean()
+        return ((predict(xb) - yb) ** 2).mean()
 
     policy.set_training_mode(True)
     for _ in range(epochs):
@@ -134,11 +124,31 @@ def fit_actor(policy: Any, obs: np.ndarray, target: np.ndarray, epochs: int,
             loss.backward()
             opt.step()
     policy.set_training_mode(False)
-    with torch.no_grad():
-        train_loss = float(mse(x, y))
-        val = float("nan") if val_obs is None or len(val_obs) == 0 else float(
-            mse(torch.as_tensor(val_obs), torch.as_tensor(val_target)))
-    return train_loss, val
+
+    def evaluate(o: np.ndarray, t: np.ndarray) -> float:
+        with torch.no_grad():
+            return float(mse(torch.as_tensor(o, dtype=torch.float32),
+                             torch.as_tensor(t, dtype=torch.float32)))
+    return evaluate
+
+
+def fit_actor(policy: Any, obs: np.ndarray, target: np.ndarray, epochs: int,
+              batch_size: int = 256, lr: float = 1e-3, seed: int = 0,
+              val_obs: np.ndarray | None = None, val_target: np.ndarray | None = None,
+              ) -> tuple[float, float]:
+    """Fit the Gaussian mean of an SB3 actor-critic ``policy`` to ``target`` (MSE).
+
+    Only the actor (its feature extractor, policy MLP and action layer) is trained; the
+    log-std and the critic keep their values. ``obs`` must already be normalised.
+    Returns the final (train, validation) mean-squared errors (validation NaN if none).
+    """
+    params = [p for name, p in policy.named_parameters()
+              if not name.startswith(("value_net", "mlp_extractor.value_net", "log_std",
+                                      "vf_features_extractor"))]
+    loss = _regress(policy, params, lambda x: policy.get_distribution(x).distribution.mean,
+                    obs, target, epochs, batch_size, lr, seed)
+    val = float("nan") if val_obs is None or len(val_obs) == 0 else loss(val_obs, val_target)
+    return loss(obs, target), val
 
 
 def discounted(reward: np.ndarray, episode: np.ndarray, gamma: float) -> np.ndarray:
@@ -176,27 +186,11 @@ def fit_critic(policy: Any, obs: np.ndarray, target: np.ndarray, epochs: int,
     So that PPO fine-tuning starts with advantages that mean something instead of a random
     critic's. Returns the final mean-squared error.
     """
-    import torch
-
-    torch.manual_seed(seed)
-    rng = np.random.default_rng(seed)
     params = [p for name, p in policy.named_parameters()
               if name.startswith(("value_net", "mlp_extractor.value_net"))]
-    opt = torch.optim.Adam(params, lr=lr)
-    x = torch.as_tensor(obs, dtype=torch.float32)
-    y = torch.as_tensor(target, dtype=torch.float32)
-    policy.set_training_mode(True)
-    for _ in range(epochs):
-        order = rng.permutation(len(x))
-        for start in range(0, len(x), batch_size):
-            idx = torch.as_tensor(order[start:start + batch_size])
-            loss = ((policy.predict_values(x[idx]).flatten() - y[idx]) ** 2).mean()
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-    policy.set_training_mode(False)
-    with torch.no_grad():
-        return float(((policy.predict_values(x).flatten() - y) ** 2).mean())
+    loss = _regress(policy, params, lambda x: policy.predict_values(x).flatten(), obs, target,
+                    epochs, batch_size, lr, seed)
+    return loss(obs, target)
 
 
 def _expert(env: Any, name: str) -> Any:
