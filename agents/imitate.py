@@ -80,6 +80,7 @@ def collect(env: Any, expert: Any, seeds: Sequence[int],
     DAgger rounds), so clone it with ``--dagger 0``.
     """
     obs_l, act_l, ep_l, rew_l, returns, successes = [], [], [], [], [], []
+    start = 0
     for i, seed in enumerate(seeds):
         obs, info = env.reset(seed=int(seed))
         expert.reset()
@@ -93,7 +94,8 @@ def collect(env: Any, expert: Any, seeds: Sequence[int],
             rew_l.append(float(r))
             ret += float(r)
             done = term or trunc
-        ep_l.append(np.full(len(obs_l) - sum(len(e) for e in ep_l), i))
+        ep_l.append(np.full(len(obs_l) - start, i))
+        start = len(obs_l)
         returns.append(ret)
         successes.append(bool(info.get("is_success", False)))
     return Rollouts(np.asarray(obs_l, np.float32), np.asarray(act_l, np.float32),

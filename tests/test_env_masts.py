@@ -1,17 +1,10 @@
-"""UCPR-Masts-v0 against the Gymnasium / SB3 conventions (checklist.md) and its specification."""
+"""UCPR-Masts-v0 against its specification (the shared contract: test_env_contract.py)."""
 
 from __future__ import annotations
-
-import gc
-import pickle
-import subprocess
-import sys
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import ucpr_gym
 from ucpr_gym.envs.masts import UcprMastsEnv
@@ -19,18 +12,6 @@ from ucpr_gym.envs.scenarios import obstacle_to_config
 from ucpr_gym.geometry import Box
 
 ID = "UCPR-Masts-v0"
-
-
-def _rollout(env, actions, seed):
-    obs, _ = env.reset(seed=seed)
-    out, rewards = [obs], []
-    for a in actions:
-        obs, r, term, trunc, _ = env.step(a)
-        out.append(obs)
-        rewards.append(r)
-        if term or trunc:
-            break
-    return np.array(out), np.array(rewards)
 
 
 def test_registered_and_spaces():
@@ -52,51 +33,6 @@ def test_registered_and_spaces():
     env.close()
 
 
-def test_make_without_prior_import():
-    code = ("import gymnasium as gym; e = gym.make('ucpr_gym:UCPR-Masts-v0'); e.reset(seed=0); "
-            "print(e.spec.id); e.close()")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=False)
-    assert res.returncode == 0 and ID in res.stdout, res.stderr
-
-
-@pytest.mark.parametrize("render_mode", [None, "rgb_array"])
-def test_gymnasium_check_env_no_warnings(render_mode):
-    env = gym.make(ID, render_mode=render_mode, width=64, height=48).unwrapped
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(env, skip_render_check=True)
-        if render_mode is not None:
-            env.reset(seed=0)
-            frame = env.render()
-            assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8 and frame.std() > 0
-    env.close()
-
-
-def test_sb3_check_env_no_warnings():
-    from stable_baselines3.common.env_checker import check_env as sb3_check
-
-    env = UcprMastsEnv()
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        sb3_check(env, warn=True)
-    env.close()
-
-
-def test_determinism_two_instances_and_after_an_episode():
-    actions = np.random.default_rng(0).uniform(-1, 1, (120, 6)).astype(np.float32)
-    a, b = gym.make(ID), gym.make(ID)
-    _rollout(b, actions[:30], seed=99)
-    oa, ra = _rollout(a, actions, seed=7)
-    ob, rb = _rollout(b, actions, seed=7)
-    np.testing.assert_array_equal(oa, ob)
-    np.testing.assert_array_equal(ra, rb)
-    oc, _ = _rollout(a, actions[:20], seed=8)
-    assert not np.array_equal(oa[:21], oc)
-    a.close()
-    b.close()
-
-
 def test_reset_options_replay_and_validation():
     env = UcprMastsEnv()
     _, info = env.reset(seed=3)
@@ -112,47 +48,6 @@ def test_reset_options_replay_and_validation():
     with pytest.raises(ValueError, match="'type'"):
         env.reset(options={"obstacles": [{"kind": "box"}]})
     env.close()
-
-
-def test_pickle_round_trip():
-    env = gym.make(ID, max_episode_steps=-1)
-    clone = pickle.loads(pickle.dumps(env))
-    a = np.full(6, 0.3, np.float32)
-    o1, _ = env.reset(seed=5)
-    o2, _ = clone.reset(seed=5)
-    np.testing.assert_array_equal(o1, o2)
-    np.testing.assert_array_equal(env.step(a)[0], clone.step(a)[0])
-    env.close()
-    clone.close()
-
-
-@pytest.mark.parametrize("mode", ["sync", "async"])
-def test_vector_envs_match_single(mode):
-    venv = gym.make_vec(ID, num_envs=2, vectorization_mode=mode)
-    obs, _ = venv.reset(seed=[11, 12])
-    single = gym.make(ID)
-    acts = np.random.default_rng(1).uniform(-1, 1, (5, 2, 6)).astype(np.float32)
-    for i, seed in enumerate((11, 12)):
-        so, _ = single.reset(seed=seed)
-        np.testing.assert_array_equal(obs[i], so)
-    vobs = [venv.step(a)[0] for a in acts]
-    so, _ = single.reset(seed=12)
-    for k in range(5):
-        so = single.step(acts[k, 1])[0]
-    np.testing.assert_array_equal(vobs[-1][1], so)
-    venv.close()
-    single.close()
-
-
-def test_sb3_subproc_vec_env():
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import SubprocVecEnv
-
-    venv = make_vec_env("ucpr_gym:UCPR-Masts-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
-    venv.reset()
-    obs, _, _, _ = venv.step(np.zeros((2, 6), np.float32))
-    assert obs.shape == (2, 51) and np.all(np.isfinite(obs))
-    venv.close()
 
 
 def test_bad_actions_and_lifecycle():
@@ -224,48 +119,3 @@ def test_episode_end_flags():
     env.close()
 
 
-def _open_connections() -> int:
-    import pybullet
-
-    return sum(pybullet.isConnected(physicsClientId=k) for k in range(64))
-
-
-def test_make_close_cycles_leave_nothing_open():
-    before = _open_connections()
-    layout = [Box((0.3, 0.0, 0.2), (0.03, 0.03, 0.2))]
-    for _ in range(10):
-        env = gym.make(ID)
-        env.reset(seed=0, options={"obstacles": layout})
-        env.step(np.zeros(6, np.float32))
-        env.close()
-    gc.collect()
-    assert _open_connections() == before
-
-
-@pytest.mark.slow
-def test_leak_200_cycles_bounded_memory():
-    import resource
-
-    layout = UcprMastsEnv().generator.sample(np.random.default_rng(0)).obstacles
-    for k in range(200):
-        env = gym.make(ID)
-        env.reset(seed=k, options={"obstacles": layout})
-        env.step(np.zeros(6, np.float32))
-        env.close()
-        if k == 20:
-            rss20 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    gc.collect()
-    assert _open_connections() == 0
-    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss20 < 100_000
-
-
-@pytest.mark.slow
-def test_soak_20000_random_steps_finite():
-    env = gym.make(ID)
-    env.reset(seed=0)
-    for _ in range(20_000):
-        obs, _, term, trunc, _ = env.step(env.action_space.sample())
-        assert np.all(np.isfinite(obs))
-        if term or trunc:
-            env.reset()
-    env.close()

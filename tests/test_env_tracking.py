@@ -1,35 +1,15 @@
-"""UCPR-v0 against the Gymnasium / SB3 conventions (checklist.md) and its own specification."""
+"""UCPR-v0 against its specification (the shared contract: test_env_contract.py)."""
 
 from __future__ import annotations
-
-import gc
-import pickle
-import subprocess
-import sys
-import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
 
 import ucpr_gym
 from ucpr_gym.baselines import FeedbackController, ZeroCorrection
 from ucpr_gym.envs.tracking import UcprTrackingEnv
 from ucpr_gym.evaluation import evaluate
-
-
-def _rollout(env, actions, seed):
-    obs, _ = env.reset(seed=seed)
-    out = [obs]
-    rewards = []
-    for a in actions:
-        obs, r, term, trunc, _ = env.step(a)
-        out.append(obs)
-        rewards.append(r)
-        if term or trunc:
-            break
-    return np.array(out), np.array(rewards)
 
 
 def test_registered_ids_and_dt():
@@ -38,49 +18,6 @@ def test_registered_ids_and_dt():
     assert env.spec.max_episode_steps == 500 == env.unwrapped.episode_steps
     assert env.unwrapped.dt == pytest.approx(0.02) and env.unwrapped.physics_dt == 1e-3
     env.close()
-
-
-def test_make_without_prior_import():
-    code = ("import gymnasium as gym; e = gym.make('ucpr_gym:UCPR-v0'); e.reset(seed=0); "
-            "print(e.spec.id); e.close()")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=False)
-    assert res.returncode == 0 and "UCPR-v0" in res.stdout, res.stderr
-
-
-@pytest.mark.parametrize("render_mode", [None, "rgb_array"])
-def test_gymnasium_check_env_no_warnings(render_mode):
-    # The render check of check_env would open every mode, "human" too (a GUI, which needs a
-    # display); rgb_array is checked by instantiating it here and by test_render_rgb_array_shape.
-    env = gym.make("UCPR-v0", render_mode=render_mode, width=64, height=48).unwrapped
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        check_env(env, skip_render_check=True)
-        if render_mode is not None:
-            env.reset(seed=0)
-            frame = env.render()
-            assert frame.shape == (48, 64, 3) and frame.dtype == np.uint8
-    env.close()
-
-
-def test_sb3_check_env_no_warnings():
-    from stable_baselines3.common.env_checker import check_env as sb3_check
-
-    env = UcprTrackingEnv()
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        sb3_check(env, warn=True)
-    env.close()
-
-
-def test_make_reset_step_no_passive_warning():
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        env = gym.make("UCPR-v0")
-        env.reset(seed=1)
-        for _ in range(3):
-            env.step(env.action_space.sample())
-        env.close()
 
 
 def test_spaces_and_info_contract():
@@ -100,20 +37,6 @@ def test_spaces_and_info_contract():
     env.close()
 
 
-def test_determinism_two_instances_and_after_an_episode():
-    actions = np.random.default_rng(0).uniform(-1, 1, (200, 3)).astype(np.float32)
-    a, b = gym.make("UCPR-v0"), gym.make("UCPR-v0")
-    _rollout(b, actions[:50], seed=99)  # b has a history
-    oa, ra = _rollout(a, actions, seed=7)
-    ob, rb = _rollout(b, actions, seed=7)
-    np.testing.assert_array_equal(oa, ob)
-    np.testing.assert_array_equal(ra, rb)
-    oc, _ = _rollout(a, actions[:20], seed=8)
-    assert not np.array_equal(oa[:21], oc)  # another seed: another episode
-    a.close()
-    b.close()
-
-
 def test_reset_options_replay_and_validation():
     env = UcprTrackingEnv(planner="random", path="random")
     _, info = env.reset(seed=3, options={"planner": "cycloid", "randomization": False})
@@ -124,47 +47,6 @@ def test_reset_options_replay_and_validation():
     with pytest.raises(ValueError, match="options\\['planner'\\] must be one of"):
         env.reset(options={"planner": "linear"})
     env.close()
-
-
-def test_pickle_round_trip():
-    env = gym.make("UCPR-v0", speed=4.0, max_episode_steps=-1)
-    clone = pickle.loads(pickle.dumps(env))
-    a = np.full(3, 0.3, np.float32)
-    o1, _ = env.reset(seed=5)
-    o2, _ = clone.reset(seed=5)
-    np.testing.assert_array_equal(o1, o2)
-    np.testing.assert_array_equal(env.step(a)[0], clone.step(a)[0])
-    env.close()
-    clone.close()
-
-
-@pytest.mark.parametrize("mode", ["sync", "async"])
-def test_vector_envs_match_single(mode):
-    venv = gym.make_vec("UCPR-v0", num_envs=2, vectorization_mode=mode)
-    obs, _ = venv.reset(seed=[11, 12])
-    single = gym.make("UCPR-v0")
-    acts = np.random.default_rng(1).uniform(-1, 1, (5, 2, 3)).astype(np.float32)
-    for i, seed in enumerate((11, 12)):
-        so, _ = single.reset(seed=seed)
-        np.testing.assert_array_equal(obs[i], so)
-    vobs = [venv.step(a)[0] for a in acts]
-    so, _ = single.reset(seed=12)
-    for k in range(5):
-        so = single.step(acts[k, 1])[0]
-    np.testing.assert_array_equal(vobs[-1][1], so)
-    venv.close()
-    single.close()
-
-
-def test_sb3_subproc_vec_env():
-    from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import SubprocVecEnv
-
-    venv = make_vec_env("ucpr_gym:UCPR-v0", n_envs=2, seed=0, vec_env_cls=SubprocVecEnv)
-    venv.reset()
-    obs, rew, done, info = venv.step(np.zeros((2, 3), np.float32))
-    assert obs.shape == (2, 26) and np.all(np.isfinite(obs))
-    venv.close()
 
 
 def test_bad_actions_and_lifecycle():
@@ -263,53 +145,6 @@ def test_feedback_baseline_beats_zero_correction():
     env.close()
     assert pid.mean("rms_error_m") < 0.5 * zero.mean("rms_error_m")
     assert pid.mean("slack_events") == 0
-
-
-def _open_connections() -> int:
-    import pybullet
-
-    return sum(pybullet.isConnected(physicsClientId=k) for k in range(64))
-
-
-def test_many_make_close_cycles_leave_nothing_open():
-    before = _open_connections()
-    for _ in range(50):
-        env = gym.make("UCPR-v0")
-        env.reset(seed=0)
-        env.step(np.zeros(3, np.float32))
-        env.close()
-    gc.collect()
-    assert _open_connections() == before
-
-
-@pytest.mark.slow
-def test_leak_200_cycles_bounded_memory():
-    import resource
-
-    for k in range(200):
-        env = gym.make("UCPR-v0")
-        env.reset(seed=k)
-        env.step(np.zeros(3, np.float32))
-        env.close()
-        if k == 20:
-            rss20 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    gc.collect()
-    assert _open_connections() == 0
-    assert resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss20 < 100_000  # < 100 MB
-
-
-@pytest.mark.slow
-def test_soak_20000_random_steps_finite():
-    env = gym.make("UCPR-v0")
-    env.reset(seed=0)
-    for _ in range(20_000):
-        obs, _, term, trunc, _ = env.step(env.action_space.sample())
-        assert np.all(np.isfinite(obs))
-        if term or trunc:
-            env.reset()
-    env.close()
-
-
 
 
 def test_human_mode_without_display_is_a_clear_error(monkeypatch):

@@ -57,9 +57,15 @@ class FeedbackController:
         """A controller with the control period and action scale of ``env``."""
         base = env.unwrapped
         if getattr(base, "action_mode", "cartesian") != "cartesian":
-            raise ValueError("FeedbackController needs action_mode='cartesian', got "
+            raise ValueError(f"{cls.__name__} needs action_mode='cartesian', got "
                              f"{base.action_mode!r}")
-        return cls(base.dt, base.max_correction_m, base.max_correction_rate_m_s, **gains)
+        return cls(*cls._model_args(base), base.dt, base.max_correction_m,
+                   base.max_correction_rate_m_s, **gains)
+
+    @staticmethod
+    def _model_args(base: gym.Env) -> tuple:
+        """Leading constructor arguments taken from the env (none: the pid is model-free)."""
+        return ()
 
     def reset(self) -> None:
         self._integral = np.zeros(3)
@@ -112,15 +118,10 @@ class CascadeController(FeedbackController):
         self.robot, self.kw = robot, float(kw)
         self._winch = np.zeros(3)
 
-    @classmethod
-    def for_env(cls, env: gym.Env, **gains: float) -> CascadeController:
-        """A controller with the nominal robot, control period and action scale of ``env``."""
-        base = env.unwrapped
-        if getattr(base, "action_mode", "cartesian") != "cartesian":
-            raise ValueError("CascadeController needs action_mode='cartesian', got "
-                             f"{base.action_mode!r}")
-        return cls(base.nominal, base.dt, base.max_correction_m, base.max_correction_rate_m_s,
-                   **gains)
+    @staticmethod
+    def _model_args(base: gym.Env) -> tuple:
+        """The nominal robot of the env (the only model the controller uses)."""
+        return (base.nominal,)
 
     def reset(self) -> None:
         super().reset()
