@@ -28,20 +28,36 @@ __all__ = [
 
 ALGOS = ("ppo", "sac", "td3", "tqc")
 TASKS = {"UCPR-v0": "ucpr", "UCPR-Masts-v0": "masts"}
-_SCHEMA_KEYS = {"n_timesteps", "policy", "n_envs", "normalize", "env_kwargs", "policy_kwargs",
-                "noise_type", "noise_std", "residual_on"}
+_SCHEMA_KEYS = {
+    "n_timesteps",
+    "policy",
+    "n_envs",
+    "normalize",
+    "env_kwargs",
+    "policy_kwargs",
+    "noise_type",
+    "noise_std",
+    "residual_on",
+}
 #: ``residual_on`` values: the learned action is added to this scripted controller's.
 RESIDUAL_BASES = ("pid", "cascade")
-_ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU",
-                "gelu": "GELU"}
+_ACTIVATIONS = {
+    "tanh": "Tanh",
+    "relu": "ReLU",
+    "elu": "ELU",
+    "leaky_relu": "LeakyReLU",
+    "gelu": "GELU",
+}
 
 
 def algo_class(algo: str) -> type:
     """The SB3 (or sb3-contrib) class of ``algo``."""
     if algo not in ALGOS:
         hint = difflib.get_close_matches(algo, ALGOS, n=1)
-        raise CliError(f"unknown --algo {algo!r}; valid: {', '.join(ALGOS)}"
-                       + (f" (did you mean {hint[0]!r}?)" if hint else ""))
+        raise CliError(
+            f"unknown --algo {algo!r}; valid: {', '.join(ALGOS)}"
+            + (f" (did you mean {hint[0]!r}?)" if hint else "")
+        )
     if algo == "tqc":
         try:
             from sb3_contrib import TQC
@@ -57,8 +73,10 @@ def check_env_id(env_id: str) -> str:
     """``env_id`` if registered by ucpr_gym, else a CliError suggesting the closest id."""
     if env_id not in ucpr_gym.ENV_IDS:
         hint = difflib.get_close_matches(env_id, ucpr_gym.ENV_IDS, n=1, cutoff=0.3)
-        raise CliError(f"unknown --env {env_id!r}; valid: {', '.join(ucpr_gym.ENV_IDS)}"
-                       + (f" (did you mean {hint[0]!r}?)" if hint else ""))
+        raise CliError(
+            f"unknown --env {env_id!r}; valid: {', '.join(ucpr_gym.ENV_IDS)}"
+            + (f" (did you mean {hint[0]!r}?)" if hint else "")
+        )
     return env_id
 
 
@@ -84,8 +102,9 @@ def _policy_kwargs(raw: Any, where: str) -> dict[str, Any]:
     if "activation_fn" in out:
         name = out["activation_fn"]
         if name not in _ACTIVATIONS:
-            raise ConfigError(f"{where}: policy_kwargs.activation_fn {name!r} not in "
-                              f"{sorted(_ACTIVATIONS)}")
+            raise ConfigError(
+                f"{where}: policy_kwargs.activation_fn {name!r} not in {sorted(_ACTIVATIONS)}"
+            )
         import torch.nn as nn
 
         out["activation_fn"] = getattr(nn, _ACTIVATIONS[name])
@@ -156,8 +175,11 @@ def make_controller(name: str, env: gym.Env) -> Any:
     raise ConfigError(f"residual_on must be one of {RESIDUAL_BASES}, got {name!r}")
 
 
-def make_env_fn(env_id: str, env_kwargs: dict[str, Any], residual_on: str | None = None,
-                ) -> gym.Env:
+def make_env_fn(
+    env_id: str,
+    env_kwargs: dict[str, Any],
+    residual_on: str | None = None,
+) -> gym.Env:
     """``gymnasium.make`` for a UCPR env; the env ends its own episodes, so no extra TimeLimit.
 
     ``residual_on`` wraps it so that actions are residuals on a scripted controller.
@@ -174,8 +196,11 @@ def make_env_fn(env_id: str, env_kwargs: dict[str, Any], residual_on: str | None
 def next_run_dir(root: Path, env_id: str) -> Path:
     """Create and return ``root/<env_id>_<k>`` with the next free k (rl-zoo3 layout)."""
     root.mkdir(parents=True, exist_ok=True)
-    taken = [int(p.name.rsplit("_", 1)[1]) for p in root.glob(f"{env_id}_*")
-             if p.name.rsplit("_", 1)[1].isdigit()]
+    taken = [
+        int(p.name.rsplit("_", 1)[1])
+        for p in root.glob(f"{env_id}_*")
+        if p.name.rsplit("_", 1)[1].isdigit()
+    ]
     run = root / f"{env_id}_{max(taken, default=0) + 1}"
     run.mkdir()
     return run

@@ -41,32 +41,47 @@ DEMO_TIMESTEPS = {"ppo": 150_000, "sac": 60_000, "td3": 60_000, "tqc": 60_000}
 def planning_report(robot: RobotParams, path: UcprPath, speed: float = 1.0) -> str:
     """Markdown tables: per-segment peaks of each planner, arc deviation, static tensions."""
     lines = [f"# Planning report: path '{path.name}', speed {speed:g}", ""]
-    lines += ["## Peak velocity and acceleration of every planned segment", "",
-              "| planner | axis | segment [s] | Δp [mm] | max abs v [mm/s] (at s) "
-              "| max abs a [mm/s²] (at s) |",
-              "|---|---|---|---|---|---|"]
+    lines += [
+        "## Peak velocity and acceleration of every planned segment",
+        "",
+        "| planner | axis | segment [s] | Δp [mm] | max abs v [mm/s] (at s) "
+        "| max abs a [mm/s²] (at s) |",
+        "|---|---|---|---|---|---|",
+    ]
     planned = [m for m in METHODS if m != "unplanned"]
     for method in planned:
         for s in segment_peaks(Reference(path, method, speed)):
             lines.append(
                 f"| {method} | {s.axis} | {s.t0_s:g}–{s.t1_s:g} | {1e3 * s.delta_m:+.1f} "
                 f"| {1e3 * s.v_peak_m_s:.3f} ({s.t_v_peak_s:.2f}) "
-                f"| {1e3 * s.a_peak_m_s2:.3f} ({s.t_a_peak_s:.2f}) |")
+                f"| {1e3 * s.a_peak_m_s2:.3f} ({s.t_a_peak_s:.2f}) |"
+            )
     arcs = tuple(k for k, seg in enumerate(path.segments) if isinstance(seg, ArcSegment))
     if arcs:
-        lines += ["", f"## Deviation from the given arc(s) (segments {list(arcs)})", "",
-                  "| planner | max distance to the arc [mm] | max time-matched error [mm] |",
-                  "|---|---|---|"]
+        lines += [
+            "",
+            f"## Deviation from the given arc(s) (segments {list(arcs)})",
+            "",
+            "| planner | max distance to the arc [mm] | max time-matched error [mm] |",
+            "|---|---|---|",
+        ]
         for method in planned:
             geo, timed = path_deviation_m(Reference(path, method, speed), arcs)
             lines.append(f"| {method} | {1e3 * geo:.3f} | {1e3 * timed:.3f} |")
     verts = path.vertices_m[:-1] if path.closed else path.vertices_m
     tens = static_tensions(robot, make_q(verts))
-    lines += ["", "## Static tensions at the vertices (masts nominal)", "",
-              "| vertex | x, y, z [mm] | T1 [N] | T2 [N] | T3 [N] |", "|---|---|---|---|---|"]
+    lines += [
+        "",
+        "## Static tensions at the vertices (masts nominal)",
+        "",
+        "| vertex | x, y, z [mm] | T1 [N] | T2 [N] | T3 [N] |",
+        "|---|---|---|---|---|",
+    ]
     for k, (v, t) in enumerate(zip(verts, tens, strict=True)):
-        lines.append(f"| P{k} | {', '.join(f'{1e3 * c:.0f}' for c in v)} "
-                     f"| {t[0]:.3f} | {t[1]:.3f} | {t[2]:.3f} |")
+        lines.append(
+            f"| P{k} | {', '.join(f'{1e3 * c:.0f}' for c in v)} "
+            f"| {t[0]:.3f} | {t[1]:.3f} | {t[2]:.3f} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -83,8 +98,10 @@ def run_planning(out: Path, speed: float = 1.0, dt_s: float = 0.01) -> str:
             write_csv(tmp, table, "m")
         with atomic_output(out / f"plan_{method}.png") as tmp:
             plot_plan(tmp, table, None if method == "unplanned" else unplanned, method, "mm")
-        print(f"{method:>10}: T in [{table.tensions_n.min():.2f}, {table.tensions_n.max():.2f}] N"
-              f" (inverse dynamics)  -> {out}/plan_{method}.csv, .png")
+        print(
+            f"{method:>10}: T in [{table.tensions_n.min():.2f}, {table.tensions_n.max():.2f}] N"
+            f" (inverse dynamics)  -> {out}/plan_{method}.csv, .png"
+        )
     report = planning_report(robot, path, speed)
     with atomic_output(out / "report.md") as tmp:
         tmp.write_text(report, encoding="utf-8")
@@ -101,28 +118,54 @@ def run(args: argparse.Namespace) -> int:
     print("== 1/3 planning the paper loop with every planner")
     run_planning(out / "planning", args.speed, args.dt)
     print(f"== 2/3 training {args.algo} on {DEMO_ENV} for {args.n_timesteps} steps")
-    run_dir = train(DEMO_ENV, args.algo, n_timesteps=args.n_timesteps, seed=args.seed,
-                    log_folder=out / "train", vec_env="subproc", eval_freq=args.eval_freq,
-                    eval_episodes=3, progress_bar=args.progress,
-                    command=f"python -m agents.demo --out {out}")
+    run_dir = train(
+        DEMO_ENV,
+        args.algo,
+        n_timesteps=args.n_timesteps,
+        seed=args.seed,
+        log_folder=out / "train",
+        vec_env="subproc",
+        eval_freq=args.eval_freq,
+        eval_episodes=3,
+        progress_bar=args.progress,
+        command=f"python -m agents.demo --out {out}",
+    )
     t_train = time.perf_counter() - t0
-    print(f"== 3/3 evaluating {run_dir.name} and the scripted baselines on "
-          f"{args.episodes} held-out seeds")
+    print(
+        f"== 3/3 evaluating {run_dir.name} and the scripted baselines on "
+        f"{args.episodes} held-out seeds"
+    )
     eval_dir = out / "eval"
-    code = ev.main(["--env", DEMO_ENV, "--model", str(run_dir), "--episodes",
-                    str(args.episodes), "--out", str(eval_dir)])
+    code = ev.main(
+        [
+            "--env",
+            DEMO_ENV,
+            "--model",
+            str(run_dir),
+            "--episodes",
+            str(args.episodes),
+            "--out",
+            str(eval_dir),
+        ]
+    )
     if code:
         return code
     table = (eval_dir / "results.md").read_text()
     report = [
-        "# ucpr_gym demo report", "",
+        "# ucpr_gym demo report",
+        "",
         f"Trained `{args.algo}` on `{DEMO_ENV}` for {args.n_timesteps} steps (seed {args.seed}; "
         f"run folder `{run_dir}`), then evaluated it with every scripted baseline on seeds "
         f"{ev.DEFAULT_EVAL_SEED}–{ev.DEFAULT_EVAL_SEED + args.episodes - 1}. "
-        f"Wall time {time.perf_counter() - t0:.0f} s (training {t_train:.0f} s).", "",
-        "## Results (mean ± std over episodes)", "", table, "",
+        f"Wall time {time.perf_counter() - t0:.0f} s (training {t_train:.0f} s).",
+        "",
+        "## Results (mean ± std over episodes)",
+        "",
+        table,
+        "",
         "Plots: `eval/learning_curve.png`, `eval/tracking_error.png`, `eval/cables.png`, "
-        "`eval/path_3d.png`. Planning tables: `planning/report.md`.", "",
+        "`eval/path_3d.png`. Planning tables: `planning/report.md`.",
+        "",
     ]
     with atomic_output(out / "report.md") as tmp:
         tmp.write_text("\n".join(report), encoding="utf-8")
@@ -138,8 +181,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--episodes", type=positive_int, default=20)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--eval-freq", type=int, default=10_000)
-    parser.add_argument("--speed", type=positive_float, default=1.0,
-                        help="speed of the planning part (the env uses its own default)")
+    parser.add_argument(
+        "--speed",
+        type=positive_float,
+        default=1.0,
+        help="speed of the planning part (the env uses its own default)",
+    )
     parser.add_argument("--dt", type=positive_float, default=0.01)
     parser.add_argument("--progress", action="store_true", help="show SB3's progress bar")
     args = parser.parse_args(argv)

@@ -47,8 +47,15 @@ class SB3Policy:
     added, as in :class:`ucpr_gym.envs.wrappers.ResidualOnController`).
     """
 
-    def __init__(self, name: str, model: Any, obs_rms: Any = None, clip_obs: float = 10.0,
-                 epsilon: float = 1e-8, base: Any = None):
+    def __init__(
+        self,
+        name: str,
+        model: Any,
+        obs_rms: Any = None,
+        clip_obs: float = 10.0,
+        epsilon: float = 1e-8,
+        base: Any = None,
+    ):
         self.name, self.model, self.base = name, model, base
         self._rms, self._clip, self._eps = obs_rms, clip_obs, epsilon
 
@@ -97,11 +104,12 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
     if model is None:
         raise CliError(f"--model: {model_file} is not a model of {', '.join(algos)}")
     base = env.unwrapped
-    if model.observation_space != base.observation_space \
-            or model.action_space != base.action_space:
-        raise CliError(f"--model {model_file}: trained on spaces {model.observation_space} / "
-                       f"{model.action_space}, but the env has {base.observation_space} / "
-                       f"{base.action_space}")
+    if model.observation_space != base.observation_space or model.action_space != base.action_space:
+        raise CliError(
+            f"--model {model_file}: trained on spaces {model.observation_space} / "
+            f"{model.action_space}, but the env has {base.observation_space} / "
+            f"{base.action_space}"
+        )
     rms, clip = None, 10.0
     if norm_file is not None:
         with open(norm_file, "rb") as fh:
@@ -110,16 +118,21 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
             rms, clip = vecnorm.obs_rms, vecnorm.clip_obs
     base_name = cfg.get("residual_on")
     base = make_controller(base_name, env) if base_name else None
-    algo_label = ("bc" if str(cfg.get("method", "")).startswith("bc") else
-                  cfg.get("algo", "model")) + (f"+{base_name}" if base_name else "")
+    algo_label = (
+        "bc" if str(cfg.get("method", "")).startswith("bc") else cfg.get("algo", "model")
+    ) + (f"+{base_name}" if base_name else "")
     stem = "" if Path(model_file).name == "model.zip" else f"/{Path(model_file).stem}"
     label = name or f"{algo_label}:{Path(model_file).parent.name}{stem}"
     return SB3Policy(label, model, rms, clip, base=base), cfg
 
 
-def evaluate_policies(env_id: str, policies: list[Callable[[Any], Any]], seeds: Sequence[int],
-                      env_kwargs: dict[str, Any], video_dir: Path | None = None,
-                      ) -> tuple[list[EvaluationResult], dict[str, list[dict]]]:
+def evaluate_policies(
+    env_id: str,
+    policies: list[Callable[[Any], Any]],
+    seeds: Sequence[int],
+    env_kwargs: dict[str, Any],
+    video_dir: Path | None = None,
+) -> tuple[list[EvaluationResult], dict[str, list[dict]]]:
     """Every policy on the same seeds; the first seed's step infos per policy for plots.
 
     ``policies`` are factories ``env -> policy``: a scripted baseline may bind to the env it
@@ -140,8 +153,11 @@ def evaluate_policies(env_id: str, policies: list[Callable[[Any], Any]], seeds: 
                 if trace is not None:
                     traces[policy.name] = trace
                 if frames:
-                    _write_video(video_dir / f"{_safe(policy.name)}.mp4", frames,
-                                 int(round(1 / env.unwrapped.dt)))
+                    _write_video(
+                        video_dir / f"{_safe(policy.name)}.mp4",
+                        frames,
+                        int(round(1 / env.unwrapped.dt)),
+                    )
         finally:
             env.close()
         results.append(EvaluationResult(policy.name, tuple(episodes)))
@@ -156,8 +172,9 @@ def _write_video(path: Path, frames: list[np.ndarray], fps: int) -> None:
     try:
         import imageio.v2 as imageio
     except ImportError:
-        raise CliError("--video needs imageio and imageio-ffmpeg "
-                       "(pip install 'ucpr_gym[video]')") from None
+        raise CliError(
+            "--video needs imageio and imageio-ffmpeg (pip install 'ucpr_gym[video]')"
+        ) from None
     imageio.mimsave(path, frames, fps=fps, macro_block_size=1)
 
 
@@ -183,10 +200,11 @@ def run(args: argparse.Namespace) -> int:
     cli_kwargs = parse_env_kwargs(args.env_kwargs)
     loaded = [_run_files(p) for p in args.model]
     model_kwargs = [cfg.get("env_kwargs", {}) for _, _, cfg in loaded]
-    if args.env_kwargs is None and model_kwargs and any(k != model_kwargs[0]
-                                                        for k in model_kwargs):
-        raise CliError("the models were trained with different env_kwargs; pass --env-kwargs "
-                       "to evaluate them on one environment")
+    if args.env_kwargs is None and model_kwargs and any(k != model_kwargs[0] for k in model_kwargs):
+        raise CliError(
+            "the models were trained with different env_kwargs; pass --env-kwargs "
+            "to evaluate them on one environment"
+        )
     env_kwargs = cli_kwargs if args.env_kwargs is not None else (model_kwargs or [{}])[0]
     probe = make_env_fn(env_id, env_kwargs)
     try:
@@ -199,21 +217,29 @@ def run(args: argparse.Namespace) -> int:
         available = [b.name for b in scripted_baselines(probe)]
     finally:
         probe.close()
-    wanted = available if args.baselines == "all" else [] if args.baselines == "none" \
+    wanted = (
+        available
+        if args.baselines == "all"
+        else []
+        if args.baselines == "none"
         else args.baselines.split(",")
+    )
     missing = [w for w in wanted if w not in available]
     if missing:
-        raise CliError(f"--baselines: unknown {missing}; available: {', '.join(available)}, "
-                       "all, none")
+        raise CliError(
+            f"--baselines: unknown {missing}; available: {', '.join(available)}, all, none"
+        )
     policies: list[Callable[[Any], Any]] = [lambda env, m=m: m for m in models]
-    policies += [lambda env, w=w: next(b for b in scripted_baselines(env) if b.name == w)
-                 for w in wanted]
+    policies += [
+        lambda env, w=w: next(b for b in scripted_baselines(env) if b.name == w) for w in wanted
+    ]
     if not policies:
         raise CliError("nothing to evaluate: give --model and/or --baselines")
     args.out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(args.seed, args.seed + args.episodes))
-    results, traces = evaluate_policies(env_id, policies, seeds, env_kwargs,
-                                        video_dir=args.out if args.video else None)
+    results, traces = evaluate_policies(
+        env_id, policies, seeds, env_kwargs, video_dir=args.out if args.video else None
+    )
     write_results(args.out, results)
     from agents.plots import plot_evaluation
 
@@ -226,10 +252,18 @@ def run(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = ErrorParser(prog="python -m agents.evaluate", description=__doc__.splitlines()[0])
     parser.add_argument("--env", required=True)
-    parser.add_argument("--model", type=Path, action="append", default=[],
-                        help="a run folder or model.zip (repeatable)")
-    parser.add_argument("--baselines", default="all",
-                        help="'all', 'none' or a comma-separated list of baseline names")
+    parser.add_argument(
+        "--model",
+        type=Path,
+        action="append",
+        default=[],
+        help="a run folder or model.zip (repeatable)",
+    )
+    parser.add_argument(
+        "--baselines",
+        default="all",
+        help="'all', 'none' or a comma-separated list of baseline names",
+    )
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--seed", type=int, default=DEFAULT_EVAL_SEED)
     parser.add_argument("--out", type=Path, required=True)

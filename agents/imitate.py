@@ -48,8 +48,16 @@ from agents.common import (
 from ucpr_gym.baselines import scripted_baselines
 from ucpr_gym.cli.common import CliError, ErrorParser, positive_int, run_guarded
 
-__all__ = ["Rollouts", "collect", "discounted", "fit_actor", "fit_critic", "imitate", "main",
-           "reward_statistics"]
+__all__ = [
+    "Rollouts",
+    "collect",
+    "discounted",
+    "fit_actor",
+    "fit_critic",
+    "imitate",
+    "main",
+    "reward_statistics",
+]
 
 HELD_OUT_SEED = 10_000
 VALIDATION_SHARE = 0.1
@@ -67,8 +75,12 @@ class Rollouts:
     successes: list[bool]
 
 
-def collect(env: Any, expert: Any, seeds: Sequence[int],
-            driver: Callable[[np.ndarray], np.ndarray] | None = None) -> Rollouts:
+def collect(
+    env: Any,
+    expert: Any,
+    seeds: Sequence[int],
+    driver: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> Rollouts:
     """Run one episode per seed; label every observation with ``expert.act``.
 
     ``driver`` (observation → action) steps the env instead of the expert (DAgger); the
@@ -98,12 +110,27 @@ def collect(env: Any, expert: Any, seeds: Sequence[int],
         start = len(obs_l)
         returns.append(ret)
         successes.append(bool(info.get("is_success", False)))
-    return Rollouts(np.asarray(obs_l, np.float32), np.asarray(act_l, np.float32),
-                    np.concatenate(ep_l), np.asarray(rew_l), returns, successes)
+    return Rollouts(
+        np.asarray(obs_l, np.float32),
+        np.asarray(act_l, np.float32),
+        np.concatenate(ep_l),
+        np.asarray(rew_l),
+        returns,
+        successes,
+    )
 
 
-def _regress(policy: Any, params: list, predict: Callable[[Any], Any], obs: np.ndarray,
-             target: np.ndarray, epochs: int, batch_size: int, lr: float, seed: int) -> Any:
+def _regress(
+    policy: Any,
+    params: list,
+    predict: Callable[[Any], Any],
+    obs: np.ndarray,
+    target: np.ndarray,
+    epochs: int,
+    batch_size: int,
+    lr: float,
+    seed: int,
+) -> Any:
     """Minibatch Adam on ``mean((predict(x) − y)²)`` over ``params``; returns the loss fn."""
     import torch
 
@@ -120,7 +147,7 @@ def _regress(policy: Any, params: list, predict: Callable[[Any], Any], obs: np.n
     for _ in range(epochs):
         order = rng.permutation(len(x))
         for start in range(0, len(x), batch_size):
-            idx = torch.as_tensor(order[start:start + batch_size])
+            idx = torch.as_tensor(order[start : start + batch_size])
             loss = mse(x[idx], y[idx])
             opt.zero_grad()
             loss.backward()
@@ -129,26 +156,50 @@ def _regress(policy: Any, params: list, predict: Callable[[Any], Any], obs: np.n
 
     def evaluate(o: np.ndarray, t: np.ndarray) -> float:
         with torch.no_grad():
-            return float(mse(torch.as_tensor(o, dtype=torch.float32),
-                             torch.as_tensor(t, dtype=torch.float32)))
+            return float(
+                mse(
+                    torch.as_tensor(o, dtype=torch.float32), torch.as_tensor(t, dtype=torch.float32)
+                )
+            )
+
     return evaluate
 
 
-def fit_actor(policy: Any, obs: np.ndarray, target: np.ndarray, epochs: int,
-              batch_size: int = 256, lr: float = 1e-3, seed: int = 0,
-              val_obs: np.ndarray | None = None, val_target: np.ndarray | None = None,
-              ) -> tuple[float, float]:
+def fit_actor(
+    policy: Any,
+    obs: np.ndarray,
+    target: np.ndarray,
+    epochs: int,
+    batch_size: int = 256,
+    lr: float = 1e-3,
+    seed: int = 0,
+    val_obs: np.ndarray | None = None,
+    val_target: np.ndarray | None = None,
+) -> tuple[float, float]:
     """Fit the Gaussian mean of an SB3 actor-critic ``policy`` to ``target`` (MSE).
 
     Only the actor (its feature extractor, policy MLP and action layer) is trained; the
     log-std and the critic keep their values. ``obs`` must already be normalised.
     Returns the final (train, validation) mean-squared errors (validation NaN if none).
     """
-    params = [p for name, p in policy.named_parameters()
-              if not name.startswith(("value_net", "mlp_extractor.value_net", "log_std",
-                                      "vf_features_extractor"))]
-    loss = _regress(policy, params, lambda x: policy.get_distribution(x).distribution.mean,
-                    obs, target, epochs, batch_size, lr, seed)
+    params = [
+        p
+        for name, p in policy.named_parameters()
+        if not name.startswith(
+            ("value_net", "mlp_extractor.value_net", "log_std", "vf_features_extractor")
+        )
+    ]
+    loss = _regress(
+        policy,
+        params,
+        lambda x: policy.get_distribution(x).distribution.mean,
+        obs,
+        target,
+        epochs,
+        batch_size,
+        lr,
+        seed,
+    )
     val = float("nan") if val_obs is None or len(val_obs) == 0 else loss(val_obs, val_target)
     return loss(obs, target), val
 
@@ -181,55 +232,92 @@ def reward_statistics(norm: Any, reward: np.ndarray, episode: np.ndarray) -> Non
     norm.ret_rms.update(running)
 
 
-def fit_critic(policy: Any, obs: np.ndarray, target: np.ndarray, epochs: int,
-               batch_size: int = 256, lr: float = 1e-3, seed: int = 0) -> float:
+def fit_critic(
+    policy: Any,
+    obs: np.ndarray,
+    target: np.ndarray,
+    epochs: int,
+    batch_size: int = 256,
+    lr: float = 1e-3,
+    seed: int = 0,
+) -> float:
     """Fit the value head of ``policy`` to ``target`` returns (MSE); the actor is untouched.
 
     So that PPO fine-tuning starts with advantages that mean something instead of a random
     critic's. Returns the final mean-squared error.
     """
-    params = [p for name, p in policy.named_parameters()
-              if name.startswith(("value_net", "mlp_extractor.value_net"))]
-    loss = _regress(policy, params, lambda x: policy.predict_values(x).flatten(), obs, target,
-                    epochs, batch_size, lr, seed)
+    params = [
+        p
+        for name, p in policy.named_parameters()
+        if name.startswith(("value_net", "mlp_extractor.value_net"))
+    ]
+    loss = _regress(
+        policy,
+        params,
+        lambda x: policy.predict_values(x).flatten(),
+        obs,
+        target,
+        epochs,
+        batch_size,
+        lr,
+        seed,
+    )
     return loss(obs, target)
 
 
 def _expert(env: Any, name: str) -> Any:
     experts = {b.name: b for b in scripted_baselines(env)}
     if name not in experts:
-        raise CliError(f"unknown --expert {name!r} for {env.spec.id if env.spec else env}; "
-                       f"valid: {', '.join(experts)}")
+        raise CliError(
+            f"unknown --expert {name!r} for {env.spec.id if env.spec else env}; "
+            f"valid: {', '.join(experts)}"
+        )
     return experts[name]
 
 
-def imitate(env_id: str, expert_name: str | None = None, config: Path | None = None,
-            episodes: int = 60, dagger_rounds: int = 2, dagger_episodes: int = 30,
-            epochs: int = 30, seed: int = 0, log_folder: Path = Path("runs"),
-            env_kwargs: dict[str, Any] | None = None, lr: float = 1e-3,
-            command: str | None = None, verbose: int = 1) -> Path:
+def imitate(
+    env_id: str,
+    expert_name: str | None = None,
+    config: Path | None = None,
+    episodes: int = 60,
+    dagger_rounds: int = 2,
+    dagger_episodes: int = 30,
+    epochs: int = 30,
+    seed: int = 0,
+    log_folder: Path = Path("runs"),
+    env_kwargs: dict[str, Any] | None = None,
+    lr: float = 1e-3,
+    command: str | None = None,
+    verbose: int = 1,
+) -> Path:
     """Behaviour cloning + DAgger from a scripted baseline; returns the run folder."""
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     check_env_id(env_id)
-    for name, value in (("episodes", episodes), ("dagger_episodes", dagger_episodes),
-                        ("epochs", epochs)):
+    for name, value in (
+        ("episodes", episodes),
+        ("dagger_episodes", dagger_episodes),
+        ("epochs", epochs),
+    ):
         if value <= 0:
             raise CliError(f"--{name.replace('_', '-')} must be > 0, got {value}")
     if dagger_rounds < 0:
         raise CliError(f"--dagger must be >= 0, got {dagger_rounds}")
     n_total = episodes + dagger_rounds * dagger_episodes
     if seed < 0 or seed + n_total > HELD_OUT_SEED:
-        raise CliError(f"episode seeds {seed}…{seed + n_total - 1} must lie in 0…"
-                       f"{HELD_OUT_SEED - 1} (held-out evaluation seeds start at "
-                       f"{HELD_OUT_SEED})")
+        raise CliError(
+            f"episode seeds {seed}…{seed + n_total - 1} must lie in 0…"
+            f"{HELD_OUT_SEED - 1} (held-out evaluation seeds start at "
+            f"{HELD_OUT_SEED})"
+        )
     config = Path(config) if config is not None else default_config_path("ppo", env_id)
     raw, hyper = load_hyperparams(config, "ppo", env_id)
     kwargs = {**hyper.pop("env_kwargs", {}), **(env_kwargs or {})}
     if hyper.pop("residual_on", None) is not None:
-        raise CliError(f"{config}: residual_on configs cannot be imitated (the expert is "
-                       "the whole action)")
+        raise CliError(
+            f"{config}: residual_on configs cannot be imitated (the expert is the whole action)"
+        )
     normalize = hyper.pop("normalize", False)
     norm_kwargs = normalize if isinstance(normalize, dict) else {}
     for key in ("n_timesteps", "n_envs"):
@@ -247,8 +335,9 @@ def imitate(env_id: str, expert_name: str | None = None, config: Path | None = N
         next_seed = seed
         data = collect(env, expert, range(next_seed, next_seed + episodes))
         next_seed += episodes
-        norm = VecNormalize(venv, training=False,
-                            **{"norm_obs": True, "norm_reward": True, **norm_kwargs})
+        norm = VecNormalize(
+            venv, training=False, **{"norm_obs": True, "norm_reward": True, **norm_kwargs}
+        )
         norm.norm_reward = bool(normalize) and norm.norm_reward
         if normalize:
             norm.obs_rms.mean = data.obs.mean(axis=0).astype(np.float64)
@@ -262,12 +351,17 @@ def imitate(env_id: str, expert_name: str | None = None, config: Path | None = N
             return model.predict(normalized(obs), deterministic=True)[0]
 
         rows = []
-        all_obs, all_act, all_ep, all_rew = (data.obs, data.expert_action, data.episode,
-                                             data.reward)
+        all_obs, all_act, all_ep, all_rew = (
+            data.obs,
+            data.expert_action,
+            data.episode,
+            data.reward,
+        )
         for round_k in range(dagger_rounds + 1):
             if round_k > 0:
-                data = collect(env, expert, range(next_seed, next_seed + dagger_episodes),
-                               driver=driver)
+                data = collect(
+                    env, expert, range(next_seed, next_seed + dagger_episodes), driver=driver
+                )
                 next_seed += dagger_episodes
                 offset = all_ep.max() + 1
                 all_obs = np.concatenate([all_obs, data.obs])
@@ -275,33 +369,52 @@ def imitate(env_id: str, expert_name: str | None = None, config: Path | None = N
                 all_ep = np.concatenate([all_ep, data.episode + offset])
                 all_rew = np.concatenate([all_rew, data.reward])
             n_ep = int(all_ep.max()) + 1
-            val_eps = np.arange(n_ep)[:: max(int(round(1 / VALIDATION_SHARE)), 1)] \
-                if n_ep >= 2 else np.array([], dtype=int)
+            val_eps = (
+                np.arange(n_ep)[:: max(int(round(1 / VALIDATION_SHARE)), 1)]
+                if n_ep >= 2
+                else np.array([], dtype=int)
+            )
             val = np.isin(all_ep, val_eps)
             x = normalized(all_obs)
-            train_loss, val_loss = fit_actor(model.policy, x[~val], all_act[~val], epochs,
-                                             lr=lr, seed=seed + round_k,
-                                             val_obs=x[val], val_target=all_act[val])
-            rows.append({"round": round_k, "driver": "expert" if round_k == 0 else "policy",
-                         "episodes": len(data.returns), "samples": len(all_obs),
-                         "train_mse": train_loss, "val_mse": val_loss,
-                         "mean_return": float(np.mean(data.returns)),
-                         "success_rate": float(np.mean(data.successes))})
+            train_loss, val_loss = fit_actor(
+                model.policy,
+                x[~val],
+                all_act[~val],
+                epochs,
+                lr=lr,
+                seed=seed + round_k,
+                val_obs=x[val],
+                val_target=all_act[val],
+            )
+            rows.append(
+                {
+                    "round": round_k,
+                    "driver": "expert" if round_k == 0 else "policy",
+                    "episodes": len(data.returns),
+                    "samples": len(all_obs),
+                    "train_mse": train_loss,
+                    "val_mse": val_loss,
+                    "mean_return": float(np.mean(data.returns)),
+                    "success_rate": float(np.mean(data.successes)),
+                }
+            )
             if verbose:
                 r = rows[-1]
-                print(f"round {round_k} ({r['driver']} drove {r['episodes']} episodes: return "
-                      f"{r['mean_return']:.1f}, success {r['success_rate']:.2f}); "
-                      f"{r['samples']} samples, train MSE {train_loss:.4g}, "
-                      f"validation MSE {val_loss:.4g}")
+                print(
+                    f"round {round_k} ({r['driver']} drove {r['episodes']} episodes: return "
+                    f"{r['mean_return']:.1f}, success {r['success_rate']:.2f}); "
+                    f"{r['samples']} samples, train MSE {train_loss:.4g}, "
+                    f"validation MSE {val_loss:.4g}"
+                )
         # The critic learns the discounted return of the (normalised) rewards of every episode.
         if norm.norm_reward:
             reward_statistics(norm, all_rew, all_ep)
         value_target = discounted(norm.normalize_reward(all_rew), all_ep, model.gamma)
-        value_mse = fit_critic(model.policy, normalized(all_obs), value_target, epochs,
-                               lr=lr, seed=seed)
+        value_mse = fit_critic(
+            model.policy, normalized(all_obs), value_target, epochs, lr=lr, seed=seed
+        )
         if verbose:
-            print(f"critic: value MSE {value_mse:.4g} (return std "
-                  f"{float(value_target.std()):.3g})")
+            print(f"critic: value MSE {value_mse:.4g} (return std {float(value_target.std()):.3g})")
         model.save(str(run / "model.zip"))
         if normalize:
             norm.training = True  # so that `agents.train --resume` keeps updating it
@@ -310,11 +423,23 @@ def imitate(env_id: str, expert_name: str | None = None, config: Path | None = N
             writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
             writer.writeheader()
             writer.writerows(rows)
-        resolved = {"env": env_id, "algo": "ppo", "method": "bc+dagger", "expert": expert.name,
-                    "config": str(config), "seed": seed, "episodes": episodes,
-                    "dagger_rounds": dagger_rounds, "dagger_episodes": dagger_episodes,
-                    "epochs": epochs, "lr": lr, "env_kwargs": kwargs, "residual_on": None,
-                    "seeds": [seed, seed + n_total - 1], "hyperparams": raw}
+        resolved = {
+            "env": env_id,
+            "algo": "ppo",
+            "method": "bc+dagger",
+            "expert": expert.name,
+            "config": str(config),
+            "seed": seed,
+            "episodes": episodes,
+            "dagger_rounds": dagger_rounds,
+            "dagger_episodes": dagger_episodes,
+            "epochs": epochs,
+            "lr": lr,
+            "env_kwargs": kwargs,
+            "residual_on": None,
+            "seeds": [seed, seed + n_total - 1],
+            "hyperparams": raw,
+        }
         (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
         (run / "command.txt").write_text((command or "agents.imitate.imitate(...)") + "\n")
         venv.close()
@@ -332,32 +457,54 @@ def imitate(env_id: str, expert_name: str | None = None, config: Path | None = N
 def main(argv: Sequence[str] | None = None) -> int:
     parser = ErrorParser(prog="python -m agents.imitate", description=__doc__.splitlines()[0])
     parser.add_argument("--env", required=True, help="environment id, e.g. UCPR-Masts-v0")
-    parser.add_argument("--expert", default=None,
-                        help="scripted baseline to imitate (default: the env's last, i.e. "
-                             "cascade / mast_planner)")
-    parser.add_argument("--config", type=Path, default=None,
-                        help="PPO hyperparameter YAML (default configs/agents/ppo_<task>.yaml)")
-    parser.add_argument("--episodes", type=positive_int, default=60,
-                        help="expert-driven episodes")
+    parser.add_argument(
+        "--expert",
+        default=None,
+        help="scripted baseline to imitate (default: the env's last, i.e. cascade / mast_planner)",
+    )
+    parser.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        help="PPO hyperparameter YAML (default configs/agents/ppo_<task>.yaml)",
+    )
+    parser.add_argument("--episodes", type=positive_int, default=60, help="expert-driven episodes")
     parser.add_argument("--dagger", type=int, default=2, help="DAgger rounds (0: plain BC)")
-    parser.add_argument("--dagger-episodes", type=positive_int, default=30,
-                        help="policy-driven episodes per DAgger round")
-    parser.add_argument("--epochs", type=positive_int, default=30,
-                        help="passes over the aggregated data per round")
+    parser.add_argument(
+        "--dagger-episodes",
+        type=positive_int,
+        default=30,
+        help="policy-driven episodes per DAgger round",
+    )
+    parser.add_argument(
+        "--epochs", type=positive_int, default=30, help="passes over the aggregated data per round"
+    )
     parser.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("-f", "--log-folder", type=Path, default=Path("runs"))
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE")
     args = parser.parse_args(argv)
-    command = shlex.join(["python", "-m", "agents.imitate",
-                          *(sys.argv[1:] if argv is None else argv)])
+    command = shlex.join(
+        ["python", "-m", "agents.imitate", *(sys.argv[1:] if argv is None else argv)]
+    )
 
     def body() -> int:
         if not (args.lr > 0 and np.isfinite(args.lr)):
             raise CliError(f"--lr must be a finite number > 0, got {args.lr}")
-        run = imitate(args.env, args.expert, args.config, args.episodes, args.dagger,
-                      args.dagger_episodes, args.epochs, args.seed, args.log_folder,
-                      parse_env_kwargs(args.env_kwargs), args.lr, command)
+        run = imitate(
+            args.env,
+            args.expert,
+            args.config,
+            args.episodes,
+            args.dagger,
+            args.dagger_episodes,
+            args.epochs,
+            args.seed,
+            args.log_folder,
+            parse_env_kwargs(args.env_kwargs),
+            args.lr,
+            command,
+        )
         print(f"run saved to {run}")
         return 0
 

@@ -32,8 +32,13 @@ def plot_learning_curves(out: Path, run_dirs: list[Path]) -> Path | None:
     fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
     for run, data in found:
         r = data["results"]
-        ax.errorbar(data["timesteps"], r.mean(axis=1), yerr=r.std(axis=1), capsize=2,
-                    label=Path(run).name if Path(run).is_dir() else Path(run).parent.name)
+        ax.errorbar(
+            data["timesteps"],
+            r.mean(axis=1),
+            yerr=r.std(axis=1),
+            capsize=2,
+            label=Path(run).name if Path(run).is_dir() else Path(run).parent.name,
+        )
     ax.set_xlabel("timesteps")
     ax.set_ylabel("evaluation return")
     ax.grid(alpha=0.3)
@@ -44,8 +49,9 @@ def plot_learning_curves(out: Path, run_dirs: list[Path]) -> Path | None:
     return path
 
 
-def plot_evaluation(out: Path, traces: dict[str, list[dict[str, Any]]],
-                    run_dirs: list[Path]) -> list[Path]:
+def plot_evaluation(
+    out: Path, traces: dict[str, list[dict[str, Any]]], run_dirs: list[Path]
+) -> list[Path]:
     """All evaluation figures into ``out``; returns the files written."""
     out = Path(out)
     written = []
@@ -58,8 +64,7 @@ def plot_evaluation(out: Path, traces: dict[str, list[dict[str, Any]]],
     t_ref = _series(first, "t_s")
     fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
     for name, trace in traces.items():
-        ax.plot(_series(trace, "t_s"), 1e3 * _series(trace, "tracking_error_m"), lw=1,
-                label=name)
+        ax.plot(_series(trace, "t_s"), 1e3 * _series(trace, "tracking_error_m"), lw=1, label=name)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("tracking error [mm]")
     ax.grid(alpha=0.3)
@@ -75,12 +80,18 @@ def plot_evaluation(out: Path, traces: dict[str, list[dict[str, Any]]],
     return written
 
 
-def _plot_cables(out: Path, traces: dict[str, list[dict[str, Any]]], first: list[dict[str, Any]],
-                 t_ref: np.ndarray) -> Path:
+def _plot_cables(
+    out: Path,
+    traces: dict[str, list[dict[str, Any]]],
+    first: list[dict[str, Any]],
+    t_ref: np.ndarray,
+) -> Path:
     """Cable lengths and tensions vs the planned ones (paper Figs. 18-20 style)."""
     fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True, constrained_layout=True)
-    ref_len, ref_t = _series(first, "reference_cable_length_m"), _series(first,
-                                                                         "reference_tension_n")
+    ref_len, ref_t = (
+        _series(first, "reference_cable_length_m"),
+        _series(first, "reference_tension_n"),
+    )
     for i in range(3):
         axes[i, 0].plot(t_ref, 1e3 * ref_len[:, i], "b-", lw=1.5, label="planned")
         axes[i, 1].plot(t_ref, ref_t[:, i], "b-", lw=1.5, label="planned (inverse dynamics)")
@@ -101,8 +112,9 @@ def _plot_cables(out: Path, traces: dict[str, list[dict[str, Any]]], first: list
     return path
 
 
-def _plot_path(out: Path, traces: dict[str, list[dict[str, Any]]],
-               first: list[dict[str, Any]]) -> Path:
+def _plot_path(
+    out: Path, traces: dict[str, list[dict[str, Any]]], first: list[dict[str, Any]]
+) -> Path:
     """3-D path of every policy vs the reference (paper Fig. 21 style)."""
     fig = plt.figure(figsize=(6, 5), constrained_layout=True)
     ax3 = fig.add_subplot(projection="3d")

@@ -47,16 +47,26 @@ def _resolve_resume(path: Path) -> tuple[Path, Path | None]:
     return model, vecnorm if vecnorm.is_file() else None
 
 
-def _make_vec(env_id: str, env_kwargs: dict[str, Any], n_envs: int, seed: int, vec_env: str,
-              monitor_dir: Path | None, residual_on: str | None = None):
+def _make_vec(
+    env_id: str,
+    env_kwargs: dict[str, Any],
+    n_envs: int,
+    seed: int,
+    vec_env: str,
+    monitor_dir: Path | None,
+    residual_on: str | None = None,
+):
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
-    return make_vec_env(lambda: make_env_fn(env_id, env_kwargs, residual_on), n_envs=n_envs,
-                        seed=seed,
-                        vec_env_cls=cls, monitor_dir=None if monitor_dir is None
-                        else str(monitor_dir))
+    return make_vec_env(
+        lambda: make_env_fn(env_id, env_kwargs, residual_on),
+        n_envs=n_envs,
+        seed=seed,
+        vec_env_cls=cls,
+        monitor_dir=None if monitor_dir is None else str(monitor_dir),
+    )
 
 
 def train(
@@ -107,9 +117,12 @@ def train(
             venv = VecNormalize.load(str(resume_norm), venv)
         else:
             venv = VecNormalize(venv, **{"norm_obs": True, "norm_reward": True, **norm_kwargs})
-        eval_env = VecNormalize(eval_env, training=False, norm_reward=False,
-                                **{k: v for k, v in norm_kwargs.items()
-                                   if k not in ("norm_reward",)})
+        eval_env = VecNormalize(
+            eval_env,
+            training=False,
+            norm_reward=False,
+            **{k: v for k, v in norm_kwargs.items() if k not in ("norm_reward",)},
+        )
     if noise_type is not None:
         import numpy as np
         from stable_baselines3.common.noise import NormalActionNoise
@@ -123,27 +136,54 @@ def train(
         if model.observation_space != venv.observation_space:
             raise CliError(f"--resume: model {resume_model} was trained on other spaces")
     else:
-        model = cls(policy, venv, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"),
-                    **hyper)
-    callbacks = [CheckpointCallback(save_freq=max(50_000 // n_envs, 1),
-                                    save_path=str(run / "checkpoints"), name_prefix="model",
-                                    save_vecnormalize=bool(normalize))]
+        model = cls(
+            policy, venv, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **hyper
+        )
+    callbacks = [
+        CheckpointCallback(
+            save_freq=max(50_000 // n_envs, 1),
+            save_path=str(run / "checkpoints"),
+            name_prefix="model",
+            save_vecnormalize=bool(normalize),
+        )
+    ]
     if eval_freq > 0:
-        callbacks.append(EvalCallback(eval_env, best_model_save_path=str(run),
-                                      log_path=str(run), eval_freq=max(eval_freq // n_envs, 1),
-                                      n_eval_episodes=eval_episodes, deterministic=True,
-                                      verbose=verbose))
-    resolved = {"env": env_id, "algo": algo, "config": str(config), "seed": seed,
-                "n_timesteps": total, "n_envs": n_envs, "vec_env": vec_env,
-                "env_kwargs": kwargs, "residual_on": residual_on, "eval_freq": eval_freq,
-                "eval_episodes": eval_episodes,
-                "resumed_from": None if resume_model is None else str(resume_model),
-                "hyperparams": raw}
+        callbacks.append(
+            EvalCallback(
+                eval_env,
+                best_model_save_path=str(run),
+                log_path=str(run),
+                eval_freq=max(eval_freq // n_envs, 1),
+                n_eval_episodes=eval_episodes,
+                deterministic=True,
+                verbose=verbose,
+            )
+        )
+    resolved = {
+        "env": env_id,
+        "algo": algo,
+        "config": str(config),
+        "seed": seed,
+        "n_timesteps": total,
+        "n_envs": n_envs,
+        "vec_env": vec_env,
+        "env_kwargs": kwargs,
+        "residual_on": residual_on,
+        "eval_freq": eval_freq,
+        "eval_episodes": eval_episodes,
+        "resumed_from": None if resume_model is None else str(resume_model),
+        "hyperparams": raw,
+    }
     (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
     (run / "command.txt").write_text((command or "agents.train.train(...)") + "\n")
     try:
-        model.learn(total_timesteps=total, callback=callbacks, progress_bar=progress_bar,
-                    reset_num_timesteps=resume_model is None, tb_log_name=algo)
+        model.learn(
+            total_timesteps=total,
+            callback=callbacks,
+            progress_bar=progress_bar,
+            reset_num_timesteps=resume_model is None,
+            tb_log_name=algo,
+        )
         model.save(str(run / "model.zip"))
         if normalize:
             venv.save(str(run / "vecnormalize.pkl"))
@@ -157,30 +197,53 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = ErrorParser(prog="python -m agents.train", description=__doc__.splitlines()[0])
     parser.add_argument("--env", required=True, help="environment id, e.g. UCPR-v0")
     parser.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
-    parser.add_argument("--config", type=Path, default=None,
-                        help="hyperparameter YAML (default configs/agents/<algo>_<task>.yaml)")
+    parser.add_argument(
+        "--config",
+        type=Path,
+        default=None,
+        help="hyperparameter YAML (default configs/agents/<algo>_<task>.yaml)",
+    )
     parser.add_argument("-n", "--n-timesteps", type=positive_int, default=None)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("-f", "--log-folder", type=Path, default=Path("runs"))
     parser.add_argument("--n-envs", type=positive_int, default=None)
     parser.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy")
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE")
-    parser.add_argument("--eval-freq", type=int, default=10_000,
-                        help="evaluate every N steps (0: off)")
+    parser.add_argument(
+        "--eval-freq", type=int, default=10_000, help="evaluate every N steps (0: off)"
+    )
     parser.add_argument("--eval-episodes", type=positive_int, default=5)
-    parser.add_argument("--resume", type=Path, default=None,
-                        help="continue training a saved run folder or model.zip")
+    parser.add_argument(
+        "--resume",
+        type=Path,
+        default=None,
+        help="continue training a saved run folder or model.zip",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("-v", "--verbose", type=int, default=0)
     args = parser.parse_args(argv)
-    command = shlex.join(["python", "-m", "agents.train", *(sys.argv[1:] if argv is None
-                                                           else argv)])
+    command = shlex.join(
+        ["python", "-m", "agents.train", *(sys.argv[1:] if argv is None else argv)]
+    )
 
     def body() -> int:
-        run = train(args.env, args.algo, args.config, args.n_timesteps, args.seed,
-                    args.log_folder, args.n_envs, args.vec_env,
-                    parse_env_kwargs(args.env_kwargs), args.eval_freq, args.eval_episodes,
-                    args.resume, not args.no_progress, args.verbose, command)
+        run = train(
+            args.env,
+            args.algo,
+            args.config,
+            args.n_timesteps,
+            args.seed,
+            args.log_folder,
+            args.n_envs,
+            args.vec_env,
+            parse_env_kwargs(args.env_kwargs),
+            args.eval_freq,
+            args.eval_episodes,
+            args.resume,
+            not args.no_progress,
+            args.verbose,
+            command,
+        )
         print(f"run saved to {run}")
         return 0
 

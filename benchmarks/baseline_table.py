@@ -29,6 +29,7 @@ def main() -> None:
     results = []
     t0 = time.perf_counter()
     for planner in METHODS:
+
         def make(planner=planner):
             return gym.make("UCPR-v0", planner=planner, speed=args.speed, max_episode_steps=-1)
 
@@ -37,11 +38,24 @@ def main() -> None:
             res = evaluate(make, policy, seeds)
             results.append(EvaluationResult(f"{policy.name} / {planner}", res.episodes))
         probe.close()
-    print(f"UCPR-v0, speed {args.speed:g}, seeds {seeds.start}-{seeds.stop - 1} "
-          f"({time.perf_counter() - t0:.0f} s)")
-    print(results_markdown(results, ["rms_error_m", "max_error_m", "slack_events",
-                                     "tension_ripple_n_s", "min_tension_n", "episode_return",
-                                     "success"]))
+    print(
+        f"UCPR-v0, speed {args.speed:g}, seeds {seeds.start}-{seeds.stop - 1} "
+        f"({time.perf_counter() - t0:.0f} s)"
+    )
+    print(
+        results_markdown(
+            results,
+            [
+                "rms_error_m",
+                "max_error_m",
+                "slack_events",
+                "tension_ripple_n_s",
+                "min_tension_n",
+                "episode_return",
+                "success",
+            ],
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -19,8 +19,11 @@ import ucpr_gym  # noqa: F401  (registers UCPR-v0)
 
 def _time_env(env: gym.Env, steps: int, seed: int) -> float:
     env.reset(seed=seed)
-    action = np.zeros(env.action_space.shape, env.action_space.dtype) \
-        if isinstance(env.action_space, gym.spaces.Box) else 0
+    action = (
+        np.zeros(env.action_space.shape, env.action_space.dtype)
+        if isinstance(env.action_space, gym.spaces.Box)
+        else 0
+    )
     t0 = time.perf_counter()
     for _ in range(steps):
         _, _, term, trunc, _ = env.step(action)
@@ -54,8 +57,10 @@ def main() -> None:
         rows["sub"].append(_time_substeps(raw, args.steps, r))
         rows["cart"].append(_time_env(cart, args.steps, r))
     t_env, t_sub, t_cart = (float(np.median(rows[k])) for k in ("env", "sub", "cart"))
-    print(f"UCPR-v0 (unwrapped), {raw.n_substeps} substeps of {raw.physics_dt * 1e3:g} ms per "
-          f"step, median of {args.repeats} x {args.steps} steps")
+    print(
+        f"UCPR-v0 (unwrapped), {raw.n_substeps} substeps of {raw.physics_dt * 1e3:g} ms per "
+        f"step, median of {args.repeats} x {args.steps} steps"
+    )
     print(f"  env step           {1e6 * t_env:9.1f} µs   ({1 / t_env:8.0f} steps/s)")
     print(f"  its substeps alone {1e6 * t_sub:9.1f} µs   -> env/substeps = {t_env / t_sub:.3f}")
     print(f"  CartPole-v1 step   {1e6 * t_cart:9.1f} µs   -> UCPR/CartPole = {t_env / t_cart:.0f}x")

@@ -15,8 +15,16 @@ import ucpr_gym  # noqa: F401 - registers the ids
 from ucpr_gym.baselines import FixedMasts, MastPlannerPolicy
 from ucpr_gym.evaluation import evaluate, results_markdown
 
-_COLS = ["rms_error_m", "max_error_m", "min_tension_n", "slack_events", "min_clearance_m",
-         "collisions", "mast_travel", "success"]
+_COLS = [
+    "rms_error_m",
+    "max_error_m",
+    "min_tension_n",
+    "slack_events",
+    "min_clearance_m",
+    "collisions",
+    "mast_travel",
+    "success",
+]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -30,12 +38,16 @@ def main(argv: list[str] | None = None) -> None:
     fixed = evaluate(lambda: gym.make("UCPR-Masts-v0"), FixedMasts(), seeds)
     print(results_markdown([fixed, planned], _COLS))
     for res in (fixed, planned):
-        print(f"{res.policy}: collision-free {np.mean(res.values('collisions') == 0):.2f}, "
-              f"success {res.mean('success'):.2f}, terminated {res.mean('terminated'):.2f}, "
-              f"worst clearance {1e3 * res.values('min_clearance_m').min():.1f} mm")
+        print(
+            f"{res.policy}: collision-free {np.mean(res.values('collisions') == 0):.2f}, "
+            f"success {res.mean('success'):.2f}, terminated {res.mean('terminated'):.2f}, "
+            f"worst clearance {1e3 * res.values('min_clearance_m').min():.1f} mm"
+        )
     ms = 1e3 * np.asarray(policy.decision_times_s)
-    print(f"planner decision: mean {ms.mean():.2f} ms, median {np.median(ms):.2f} ms, p95 "
-          f"{np.percentile(ms, 95):.2f} ms over {ms.size} decisions; wall {wall:.0f} s")
+    print(
+        f"planner decision: mean {ms.mean():.2f} ms, median {np.median(ms):.2f} ms, p95 "
+        f"{np.percentile(ms, 95):.2f} ms over {ms.size} decisions; wall {wall:.0f} s"
+    )
     stats = env.unwrapped.generator.stats
     print(f"scenarios: {stats}, planner rejection rate {stats.planner_rejection_rate:.3f}")
 

@@ -36,8 +36,10 @@ def main() -> None:
     args = parser.parse_args()
     robot, path = default_robot(), paper_path()
     print(f"paper loop ({path.duration_s:g} s) at 1 kHz, median of {args.repeats} runs")
-    print(f"{'method':>10} | {'samples':>7} | {'sample p,v,a,j':>14} | {'inverse dyn.':>12} "
-          f"| {'per sample':>10}")
+    print(
+        f"{'method':>10} | {'samples':>7} | {'sample p,v,a,j':>14} | {'inverse dyn.':>12} "
+        f"| {'per sample':>10}"
+    )
     for method in METHODS:
         ref = Reference(path, method)
         t = ref.times(1e-3)
@@ -46,8 +48,10 @@ def main() -> None:
         q, qdd = make_q(p), make_q(a)
         t_dyn = _median_s(lambda q=q, qdd=qdd: inverse_dynamics(robot, q, qdd), args.repeats)
         per = (t_sample + t_dyn) / t.size
-        print(f"{method:>10} | {t.size:>7} | {1e3 * t_sample:>11.2f} ms | {1e3 * t_dyn:>9.2f} ms "
-              f"| {1e6 * per:>7.3f} µs")
+        print(
+            f"{method:>10} | {t.size:>7} | {1e3 * t_sample:>11.2f} ms | {1e3 * t_dyn:>9.2f} ms "
+            f"| {1e6 * per:>7.3f} µs"
+        )
 
 
 if __name__ == "__main__":

@@ -34,8 +34,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--rounds", type=int, default=9, help="alternating blocks of each kind")
     args = ap.parse_args(argv)
     n = args.substeps
-    sim = UcprSim(obstacles=(Sphere((0.3, 0.3, 0.2), 0.05), Box((-0.3, 0.0, 0.1),
-                                                                (0.05, 0.05, 0.1))))
+    sim = UcprSim(
+        obstacles=(Sphere((0.3, 0.3, 0.2), 0.05), Box((-0.3, 0.0, 0.1), (0.05, 0.05, 0.1)))
+    )
     cid = sim._cid
     rng = np.random.default_rng(0)
     bare, full, env, floor = [], [], [], []
@@ -53,8 +54,9 @@ def main(argv: list[str] | None = None) -> int:
         t0 = time.perf_counter()
         for _ in range(n):
             pybullet.getJointStates(body, joints, physicsClientId=cid)
-            pybullet.setJointMotorControlArray(body, joints, pybullet.TORQUE_CONTROL,
-                                               forces=forces, physicsClientId=cid)
+            pybullet.setJointMotorControlArray(
+                body, joints, pybullet.TORQUE_CONTROL, forces=forces, physicsClientId=cid
+            )
             pybullet.stepSimulation(physicsClientId=cid)
         floor.append((time.perf_counter() - t0) / n)
 
@@ -75,12 +77,18 @@ def main(argv: list[str] | None = None) -> int:
     b, f, e, fl = (statistics.median(x) * 1e6 for x in (bare, full, env, floor))
     print(f"blocks: {args.rounds} x {n} substeps each, alternating (median shown)")
     print(f"bare stepSimulation      : {b:7.2f} us/substep  ({1e6 / b:8.0f} substeps/s)")
-    print(f"api floor (3 calls)      : {fl:7.2f} us/substep  ({1e6 / fl:8.0f} substeps/s)  "
-          f"ratio {fl / b:.2f}")
-    print(f"full robot substep       : {f:7.2f} us/substep  ({1e6 / f:8.0f} substeps/s)  "
-          f"ratio {f / b:.2f} (goal <= 1.5)")
-    print(f"env-like 50 Hz + reads   : {e:7.2f} us/substep  ({1e6 / e:8.0f} substeps/s)  "
-          f"ratio {e / b:.2f}; {e * 20 / 1e3:.2f} ms per 50 Hz control step")
+    print(
+        f"api floor (3 calls)      : {fl:7.2f} us/substep  ({1e6 / fl:8.0f} substeps/s)  "
+        f"ratio {fl / b:.2f}"
+    )
+    print(
+        f"full robot substep       : {f:7.2f} us/substep  ({1e6 / f:8.0f} substeps/s)  "
+        f"ratio {f / b:.2f} (goal <= 1.5)"
+    )
+    print(
+        f"env-like 50 Hz + reads   : {e:7.2f} us/substep  ({1e6 / e:8.0f} substeps/s)  "
+        f"ratio {e / b:.2f}; {e * 20 / 1e3:.2f} ms per 50 Hz control step"
+    )
     return 0
 
 

@@ -11,20 +11,45 @@ from agents import train as tr
 from agents.common import load_hyperparams, make_env_fn
 
 TINY = {
-    "ppo": {"n_timesteps": 128, "policy": "MlpPolicy", "n_envs": 2,
-            "normalize": {"norm_obs": True, "norm_reward": True}, "n_steps": 64,
-            "batch_size": 64, "n_epochs": 1, "learning_rate": "lin_3e-4",
-            "policy_kwargs": {"net_arch": [16, 16], "activation_fn": "tanh",
-                              "log_std_init": -2.0}},
-    "sac": {"n_timesteps": 256, "policy": "MlpPolicy", "normalize": True,
-            "learning_starts": 64, "batch_size": 32, "buffer_size": 1000,
-            "policy_kwargs": {"net_arch": [16, 16]}},
-    "tqc": {"n_timesteps": 256, "policy": "MlpPolicy", "learning_starts": 64,
-            "batch_size": 32, "buffer_size": 1000, "top_quantiles_to_drop_per_net": 2,
-            "policy_kwargs": {"net_arch": [16, 16], "n_critics": 2, "n_quantiles": 5}},
-    "td3": {"n_timesteps": 256, "policy": "MlpPolicy", "learning_starts": 64,
-            "batch_size": 32, "buffer_size": 1000, "noise_type": "normal", "noise_std": 0.1,
-            "policy_kwargs": {"net_arch": [16, 16]}},
+    "ppo": {
+        "n_timesteps": 128,
+        "policy": "MlpPolicy",
+        "n_envs": 2,
+        "normalize": {"norm_obs": True, "norm_reward": True},
+        "n_steps": 64,
+        "batch_size": 64,
+        "n_epochs": 1,
+        "learning_rate": "lin_3e-4",
+        "policy_kwargs": {"net_arch": [16, 16], "activation_fn": "tanh", "log_std_init": -2.0},
+    },
+    "sac": {
+        "n_timesteps": 256,
+        "policy": "MlpPolicy",
+        "normalize": True,
+        "learning_starts": 64,
+        "batch_size": 32,
+        "buffer_size": 1000,
+        "policy_kwargs": {"net_arch": [16, 16]},
+    },
+    "tqc": {
+        "n_timesteps": 256,
+        "policy": "MlpPolicy",
+        "learning_starts": 64,
+        "batch_size": 32,
+        "buffer_size": 1000,
+        "top_quantiles_to_drop_per_net": 2,
+        "policy_kwargs": {"net_arch": [16, 16], "n_critics": 2, "n_quantiles": 5},
+    },
+    "td3": {
+        "n_timesteps": 256,
+        "policy": "MlpPolicy",
+        "learning_starts": 64,
+        "batch_size": 32,
+        "buffer_size": 1000,
+        "noise_type": "normal",
+        "noise_std": 0.1,
+        "policy_kwargs": {"net_arch": [16, 16]},
+    },
 }
 FAST_ENV = {"speed": 16.0}  # 250-step episodes
 
@@ -39,11 +64,18 @@ def _config(tmp_path, algo, **extra):
 def test_train_writes_run_folder(tmp_path, algo):
     if algo == "tqc":
         pytest.importorskip("sb3_contrib")
-    run = tr.train("UCPR-v0", algo, _config(tmp_path, algo), log_folder=tmp_path / "runs",
-                   env_kwargs=FAST_ENV, eval_freq=128, eval_episodes=1, progress_bar=False)
+    run = tr.train(
+        "UCPR-v0",
+        algo,
+        _config(tmp_path, algo),
+        log_folder=tmp_path / "runs",
+        env_kwargs=FAST_ENV,
+        eval_freq=128,
+        eval_episodes=1,
+        progress_bar=False,
+    )
     assert run == tmp_path / "runs" / algo / "UCPR-v0_1"
-    for name in ("model.zip", "config.yml", "command.txt", "evaluations.npz",
-                 "best_model.zip"):
+    for name in ("model.zip", "config.yml", "command.txt", "evaluations.npz", "best_model.zip"):
         assert (run / name).is_file(), name
     assert list((run / "monitor").glob("*.monitor.csv"))
     assert any((run / "tb").rglob("events.out.tfevents.*"))
@@ -56,10 +88,25 @@ def test_resume_continues_and_reload_predicts_equal(tmp_path):
     from stable_baselines3 import PPO
 
     cfg = _config(tmp_path, "ppo")
-    first = tr.train("UCPR-v0", "ppo", cfg, log_folder=tmp_path / "runs", env_kwargs=FAST_ENV,
-                     eval_freq=0, progress_bar=False)
-    second = tr.train("UCPR-v0", "ppo", cfg, log_folder=tmp_path / "runs", env_kwargs=FAST_ENV,
-                      eval_freq=0, progress_bar=False, resume=first)
+    first = tr.train(
+        "UCPR-v0",
+        "ppo",
+        cfg,
+        log_folder=tmp_path / "runs",
+        env_kwargs=FAST_ENV,
+        eval_freq=0,
+        progress_bar=False,
+    )
+    second = tr.train(
+        "UCPR-v0",
+        "ppo",
+        cfg,
+        log_folder=tmp_path / "runs",
+        env_kwargs=FAST_ENV,
+        eval_freq=0,
+        progress_bar=False,
+        resume=first,
+    )
     assert PPO.load(first / "model.zip").num_timesteps == 128
     assert PPO.load(second / "model.zip").num_timesteps == 256
     env = make_env_fn("UCPR-v0", FAST_ENV)
@@ -72,15 +119,45 @@ def test_resume_continues_and_reload_predicts_equal(tmp_path):
 
 
 def test_evaluate_model_and_baselines(tmp_path, capsys):
-    run = tr.train("UCPR-v0", "ppo", _config(tmp_path, "ppo"), log_folder=tmp_path / "runs",
-                   env_kwargs=FAST_ENV, eval_freq=64, eval_episodes=1, progress_bar=False)
+    run = tr.train(
+        "UCPR-v0",
+        "ppo",
+        _config(tmp_path, "ppo"),
+        log_folder=tmp_path / "runs",
+        env_kwargs=FAST_ENV,
+        eval_freq=64,
+        eval_episodes=1,
+        progress_bar=False,
+    )
     out = tmp_path / "eval"
-    assert ev.main(["--env", "UCPR-v0", "--model", str(run), "--model",
-                    str(run / "best_model.zip"), "--model", str(run), "--episodes", "2",
-                    "--out", str(out)]) == 0
+    assert (
+        ev.main(
+            [
+                "--env",
+                "UCPR-v0",
+                "--model",
+                str(run),
+                "--model",
+                str(run / "best_model.zip"),
+                "--model",
+                str(run),
+                "--episodes",
+                "2",
+                "--out",
+                str(out),
+            ]
+        )
+        == 0
+    )
     table = (out / "results.md").read_text()
-    for name in ("ppo:UCPR-v0_1", "ppo:UCPR-v0_1/best_model", "ppo:UCPR-v0_1#2", "zero",
-                 "pid", "cascade"):
+    for name in (
+        "ppo:UCPR-v0_1",
+        "ppo:UCPR-v0_1/best_model",
+        "ppo:UCPR-v0_1#2",
+        "zero",
+        "pid",
+        "cascade",
+    ):
         assert f"| {name} | 2 |" in table
     for png in ("learning_curve", "tracking_error", "cables", "path_3d"):
         assert (out / f"{png}.png").read_bytes()[:4] == b"\x89PNG"
@@ -102,13 +179,15 @@ def _exit2(fn, argv, capsys):
 
 @pytest.mark.parametrize(
     ("argv", "match"),
-    [(["--env", "UCPR-v0", "--algo", "ppx"], "did you mean 'ppo'"),
-     (["--env", "UCPR-v1", "--algo", "ppo"], "did you mean 'UCPR-v0'"),
-     (["--env", "UCPR-v0", "--algo", "ppo", "-n", "0"], "expected an integer > 0"),
-     (["--env", "UCPR-v0", "--algo", "ppo", "--config", "/nonexistent.yaml"], "does not exist"),
-     (["--env", "UCPR-v0", "--algo", "ppo", "--env-kwargs", "speed"], "key=value"),
-     (["--env", "UCPR-v0", "--algo", "ppo", "--env-kwargs", "speed=-1"], "speed must be"),
-     (["--env", "UCPR-v0", "--algo", "ppo", "--resume", "/nonexistent"], "no model")],
+    [
+        (["--env", "UCPR-v0", "--algo", "ppx"], "did you mean 'ppo'"),
+        (["--env", "UCPR-v1", "--algo", "ppo"], "did you mean 'UCPR-v0'"),
+        (["--env", "UCPR-v0", "--algo", "ppo", "-n", "0"], "expected an integer > 0"),
+        (["--env", "UCPR-v0", "--algo", "ppo", "--config", "/nonexistent.yaml"], "does not exist"),
+        (["--env", "UCPR-v0", "--algo", "ppo", "--env-kwargs", "speed"], "key=value"),
+        (["--env", "UCPR-v0", "--algo", "ppo", "--env-kwargs", "speed=-1"], "speed must be"),
+        (["--env", "UCPR-v0", "--algo", "ppo", "--resume", "/nonexistent"], "no model"),
+    ],
 )
 def test_train_bad_input(tmp_path, capsys, argv, match):
     err = _exit2(tr.main, [*argv, "-f", str(tmp_path)], capsys)
@@ -124,10 +203,12 @@ def test_unknown_config_key(tmp_path, capsys):
 
 @pytest.mark.parametrize(
     ("argv", "match"),
-    [(["--env", "UCPR-v0", "--model", "/nonexistent", "--out", "X"], "no model"),
-     (["--env", "UCPR-v0", "--baselines", "pidd", "--out", "X"], "unknown ['pidd']"),
-     (["--env", "UCPR-v0", "--baselines", "none", "--out", "X"], "nothing to evaluate"),
-     (["--env", "UCPR-v0", "--episodes", "0", "--out", "X"], "--episodes must be > 0")],
+    [
+        (["--env", "UCPR-v0", "--model", "/nonexistent", "--out", "X"], "no model"),
+        (["--env", "UCPR-v0", "--baselines", "pidd", "--out", "X"], "unknown ['pidd']"),
+        (["--env", "UCPR-v0", "--baselines", "none", "--out", "X"], "nothing to evaluate"),
+        (["--env", "UCPR-v0", "--episodes", "0", "--out", "X"], "--episodes must be > 0"),
+    ],
 )
 def test_evaluate_bad_input(tmp_path, capsys, argv, match):
     argv = [a.replace("X", str(tmp_path / "out")) for a in argv]
@@ -135,18 +216,43 @@ def test_evaluate_bad_input(tmp_path, capsys, argv, match):
 
 
 def test_evaluate_rejects_model_with_other_spaces(tmp_path, capsys):
-    run = tr.train("UCPR-v0", "ppo", _config(tmp_path, "ppo"), log_folder=tmp_path / "runs",
-                   env_kwargs=FAST_ENV, eval_freq=0, progress_bar=False)
-    err = _exit2(ev.main, ["--env", "UCPR-v0", "--model", str(run), "--env-kwargs",
-                           "speed=16", "lookahead_s=[0.1]", "--out", str(tmp_path / "o")],
-                 capsys)
+    run = tr.train(
+        "UCPR-v0",
+        "ppo",
+        _config(tmp_path, "ppo"),
+        log_folder=tmp_path / "runs",
+        env_kwargs=FAST_ENV,
+        eval_freq=0,
+        progress_bar=False,
+    )
+    err = _exit2(
+        ev.main,
+        [
+            "--env",
+            "UCPR-v0",
+            "--model",
+            str(run),
+            "--env-kwargs",
+            "speed=16",
+            "lookahead_s=[0.1]",
+            "--out",
+            str(tmp_path / "o"),
+        ],
+        capsys,
+    )
     assert "trained on spaces" in err
 
 
 def test_residual_on_pid_trains_and_evaluates_as_pid_plus_model(tmp_path):
-    run = tr.train("UCPR-v0", "ppo", _config(tmp_path, "ppo", residual_on="pid"),
-                   log_folder=tmp_path / "runs", env_kwargs=FAST_ENV, eval_freq=0,
-                   progress_bar=False)
+    run = tr.train(
+        "UCPR-v0",
+        "ppo",
+        _config(tmp_path, "ppo", residual_on="pid"),
+        log_folder=tmp_path / "runs",
+        env_kwargs=FAST_ENV,
+        eval_freq=0,
+        progress_bar=False,
+    )
     assert yaml.safe_load((run / "config.yml").read_text())["residual_on"] == "pid"
     env = make_env_fn("UCPR-v0", FAST_ENV)
     policy, _ = ev.load_model_policy(run, env)
@@ -158,8 +264,21 @@ def test_residual_on_pid_trains_and_evaluates_as_pid_plus_model(tmp_path):
 
 def test_evaluate_masts_baselines_bind_to_their_env(tmp_path):
     out = tmp_path / "masts"
-    assert ev.main(["--env", "UCPR-Masts-v0", "--episodes", "1", "--out", str(out),
-                    "--env-kwargs", "speed=8"]) == 0
+    assert (
+        ev.main(
+            [
+                "--env",
+                "UCPR-Masts-v0",
+                "--episodes",
+                "1",
+                "--out",
+                str(out),
+                "--env-kwargs",
+                "speed=8",
+            ]
+        )
+        == 0
+    )
     table = (out / "results.md").read_text()
     assert "| fixed_masts | 1 |" in table and "| mast_planner | 1 |" in table
     assert (out / "tracking_error.png").is_file() and (out / "path_3d.png").is_file()

@@ -34,8 +34,9 @@ def test_winch_targets_are_the_feedforward_rest_lengths():
     shifted, _ = ctrl.winch_targets(info["p_ref_m"] + dp, info["reference_tension_n"])
     ea = base.nominal.cable.stiffness_ea_n
     first_order = -(directions @ dp) / (1.0 + info["reference_tension_n"] / ea)
-    np.testing.assert_allclose(shifted - rest, first_order, rtol=0,
-                               atol=float(dp @ dp) / rest.min())  # second-order remainder
+    np.testing.assert_allclose(
+        shifted - rest, first_order, rtol=0, atol=float(dp @ dp) / rest.min()
+    )  # second-order remainder
     env.close()
 
 

@@ -40,8 +40,24 @@ def test_plan_csv(tmp_path, method, capsys):
 def test_plan_units_speed_and_plot(tmp_path):
     out_m, out_mm, png = tmp_path / "m.csv", tmp_path / "mm.csv", tmp_path / "p.png"
     assert main(["plan", "--method", "quintic", "--speed", "4", "--out", str(out_m)]) == 0
-    assert main(["plan", "--method", "quintic", "--speed", "4", "--units", "mm",
-                 "--out", str(out_mm), "--plot", str(png)]) == 0
+    assert (
+        main(
+            [
+                "plan",
+                "--method",
+                "quintic",
+                "--speed",
+                "4",
+                "--units",
+                "mm",
+                "--out",
+                str(out_mm),
+                "--plot",
+                str(png),
+            ]
+        )
+        == 0
+    )
     _, m = _read(out_m)
     _, mm = _read(out_mm)
     assert m[-1, 0] == pytest.approx(20.0)
@@ -73,10 +89,14 @@ def _bad(tmp_path, capsys, argv):
         (["plan", "--method", "quintic", "--dt", "nan", "--out", "OUT"], "expected a finite"),
         (["plan", "--method", "quintic", "--speed", "-1", "--out", "OUT"], "--speed"),
         (["plan", "--method", "quintic"], "--out"),
-        (["plan", "--method", "quintic", "--path", "/nonexistent.yaml", "--out", "OUT"],
-         "no such file"),
-        (["plan", "--method", "quintic", "--robot", "/nonexistent.yaml", "--out", "OUT"],
-         "no such file"),
+        (
+            ["plan", "--method", "quintic", "--path", "/nonexistent.yaml", "--out", "OUT"],
+            "no such file",
+        ),
+        (
+            ["plan", "--method", "quintic", "--robot", "/nonexistent.yaml", "--out", "OUT"],
+            "no such file",
+        ),
         (["plan", "--method", "quintic", "--out", "/nonexistent-dir/x.csv"], "does not exist"),
     ],
 )
@@ -87,21 +107,38 @@ def test_bad_input(tmp_path, capsys, argv, match):
 def test_bad_yaml_and_invalid_robot(tmp_path, capsys):
     broken = tmp_path / "broken.yaml"
     broken.write_text("segments: [\n")
-    assert "invalid YAML" in _bad(tmp_path, capsys, ["plan", "--method", "quintic", "--path",
-                                                     str(broken), "--out", "OUT"])
+    assert "invalid YAML" in _bad(
+        tmp_path, capsys, ["plan", "--method", "quintic", "--path", str(broken), "--out", "OUT"]
+    )
     raw = yaml.safe_load(config_path("robot/paper.yaml").read_text())
     raw["mass"]["end_effector_mass_kg"] = 0
     robot = tmp_path / "robot.yaml"
     robot.write_text(yaml.safe_dump(raw))
-    err = _bad(tmp_path, capsys, ["plan", "--method", "quintic", "--robot", str(robot),
-                                  "--out", "OUT"])
+    err = _bad(
+        tmp_path, capsys, ["plan", "--method", "quintic", "--robot", str(robot), "--out", "OUT"]
+    )
     assert "mass.end_effector_mass_kg: must be > 0" in err and str(robot) in err
 
 
 def test_plan_needing_negative_tension(tmp_path, capsys):
     # The paper loop 40x faster: Z drops 0.1 m in 0.25 s, faster than free fall allows.
-    err = _bad(tmp_path, capsys, ["plan", "--method", "quintic", "--speed", "40", "--dt", "0.001",
-                                  "--out", "OUT", "--plot", str(tmp_path / "out.png")])
+    err = _bad(
+        tmp_path,
+        capsys,
+        [
+            "plan",
+            "--method",
+            "quintic",
+            "--speed",
+            "40",
+            "--dt",
+            "0.001",
+            "--out",
+            "OUT",
+            "--plot",
+            str(tmp_path / "out.png"),
+        ],
+    )
     assert "infeasible cable tension" in err and "below T_min" in err
     assert not (tmp_path / "out.png").exists()
 
@@ -110,13 +147,25 @@ def test_console_script_runs(tmp_path):
     out = tmp_path / "c.csv"
     script = Path(sys.executable).with_name("ucpr")  # installed by `pip install -e .`
     assert script.exists(), "the `ucpr` console script is not installed next to python"
-    res = subprocess.run([str(script), "plan", "--method", "cycloid", "--out", str(out)],
-                         capture_output=True, text=True, check=False)
+    res = subprocess.run(
+        [str(script), "plan", "--method", "cycloid", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert res.returncode == 0, res.stderr
     assert out.exists()
-    bad = subprocess.run([str(script), "plan", "--method", "cycloid", "--dt", "-1", "--out",
-                          str(out)], capture_output=True, text=True, check=False)
+    bad = subprocess.run(
+        [str(script), "plan", "--method", "cycloid", "--dt", "-1", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
-    help_ = subprocess.run([sys.executable, "-m", "ucpr_gym.cli", "plan", "--help"],
-                           capture_output=True, text=True, check=False)
+    help_ = subprocess.run(
+        [sys.executable, "-m", "ucpr_gym.cli", "plan", "--help"],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert help_.returncode == 0 and "--method" in help_.stdout

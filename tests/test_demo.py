@@ -25,8 +25,23 @@ def test_planning_report_speed_scales_peaks():
 
 
 def test_demo_train_evaluate_report(tmp_path, capsys):
-    assert main(["--out", str(tmp_path), "-n", "256", "--episodes", "2", "--eval-freq", "0",
-                 "--dt", "0.1"]) == 0
+    assert (
+        main(
+            [
+                "--out",
+                str(tmp_path),
+                "-n",
+                "256",
+                "--episodes",
+                "2",
+                "--eval-freq",
+                "0",
+                "--dt",
+                "0.1",
+            ]
+        )
+        == 0
+    )
     report = (tmp_path / "report.md").read_text()
     assert "| zero | 2 |" in report and "| pid | 2 |" in report and "ppo:" in report
     assert (tmp_path / "train" / "ppo" / "UCPR-v0_1" / "model.zip").is_file()

@@ -23,8 +23,10 @@ from ucpr_gym.geometry import Box
 
 IDS = ucpr_gym.ENV_IDS
 #: Reset options that skip the slow part of a reset (the mast scenario generator).
-FAST_RESET = {"UCPR-v0": {},
-              "UCPR-Masts-v0": {"obstacles": [Box((0.3, 0.0, 0.2), (0.03, 0.03, 0.2))]}}
+FAST_RESET = {
+    "UCPR-v0": {},
+    "UCPR-Masts-v0": {"obstacles": [Box((0.3, 0.0, 0.2), (0.03, 0.03, 0.2))]},
+}
 
 
 def test_every_id_is_covered():
@@ -50,10 +52,11 @@ def _actions(env, n, seed=0):
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_make_without_prior_import(env_id):
-    code = (f"import gymnasium as gym; e = gym.make('ucpr_gym:{env_id}'); e.reset(seed=0); "
-            "print(e.spec.id); e.close()")
-    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=False)
+    code = (
+        f"import gymnasium as gym; e = gym.make('ucpr_gym:{env_id}'); e.reset(seed=0); "
+        "print(e.spec.id); e.close()"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
     assert res.returncode == 0 and env_id in res.stdout, res.stderr
 
 

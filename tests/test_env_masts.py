@@ -24,9 +24,19 @@ def test_registered_and_spaces():
     assert len(info["obstacles"]) >= 1
     obs, r, term, trunc, info = env.step(np.zeros(6, np.float32))
     assert isinstance(r, float) and isinstance(term, bool) and isinstance(trunc, bool)
-    for key in ("tracking_error_m", "path_error_m", "tensions_n", "tension_rate_n_s", "n_slack",
-                "min_clearance_m", "n_collisions", "mast_motion", "tension_margin_n",
-                "reward_terms", "mast_measured"):
+    for key in (
+        "tracking_error_m",
+        "path_error_m",
+        "tensions_n",
+        "tension_rate_n_s",
+        "n_slack",
+        "min_clearance_m",
+        "n_collisions",
+        "mast_motion",
+        "tension_margin_n",
+        "reward_terms",
+        "mast_measured",
+    ):
         assert key in info
     w = env.unwrapped.weights
     assert r == pytest.approx(sum(w[k] * v for k, v in info["reward_terms"].items()))
@@ -55,9 +65,13 @@ def test_bad_actions_and_lifecycle():
     with pytest.raises(RuntimeError, match="call reset"):
         env.step(np.zeros(6, np.float32))
     env.reset(seed=0)
-    for bad, match in ((np.zeros(3), r"shape \(6,\), got \(3,\)"), (np.zeros((1, 6)), "shape"),
-                       (np.float32(0.0), "shape"), (np.array([0, np.nan, 0, 0, 0, 0]), "finite"),
-                       (np.array([np.inf, 0, 0, 0, 0, 0]), "finite")):
+    for bad, match in (
+        (np.zeros(3), r"shape \(6,\), got \(3,\)"),
+        (np.zeros((1, 6)), "shape"),
+        (np.float32(0.0), "shape"),
+        (np.array([0, np.nan, 0, 0, 0, 0]), "finite"),
+        (np.array([np.inf, 0, 0, 0, 0, 0]), "finite"),
+    ):
         with pytest.raises(ValueError, match=match):
             env.step(bad)
     clone = gym.make(ID).unwrapped
@@ -75,12 +89,14 @@ def test_bad_actions_and_lifecycle():
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
-    [({"speed": 0}, "speed must be a finite number > 0"),
-     ({"control_hz": 30}, "not a multiple"),
-     ({"render_mode": "ansi"}, "render_mode must be None or one of"),
-     ({"reward_weights": {"clearnce": 1.0}}, r"unknown reward weight\(s\) \['clearnce'\]"),
-     ({"max_obstacles": 0}, "max_obstacles must be an int >= 1"),
-     ({"randomization": {"mass": (1, 2)}}, r"unknown randomization key\(s\) \['mass'\]")],
+    [
+        ({"speed": 0}, "speed must be a finite number > 0"),
+        ({"control_hz": 30}, "not a multiple"),
+        ({"render_mode": "ansi"}, "render_mode must be None or one of"),
+        ({"reward_weights": {"clearnce": 1.0}}, r"unknown reward weight\(s\) \['clearnce'\]"),
+        ({"max_obstacles": 0}, "max_obstacles must be an int >= 1"),
+        ({"randomization": {"mass": (1, 2)}}, r"unknown randomization key\(s\) \['mass'\]"),
+    ],
 )
 def test_bad_constructor_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -117,5 +133,3 @@ def test_episode_end_flags():
     assert failures[-1] == -1.0 and not any(failures[:-1])
     assert r <= -env.unwrapped.weights["failure"]
     env.close()
-
-

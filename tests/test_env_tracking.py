@@ -27,11 +27,25 @@ def test_spaces_and_info_contract():
     assert env.action_space == gym.spaces.Box(-1, 1, (3,), np.float32)
     obs, r, term, trunc, info = env.step(np.zeros(3, np.float32))
     assert isinstance(r, float) and isinstance(term, bool) and isinstance(trunc, bool)
-    for key in ("tracking_error_m", "path_error_m", "tensions_n", "tension_rate_n_s",
-                "n_slack", "reward_terms", "measured_error_m", "winch_length_m"):
+    for key in (
+        "tracking_error_m",
+        "path_error_m",
+        "tensions_n",
+        "tension_rate_n_s",
+        "n_slack",
+        "reward_terms",
+        "measured_error_m",
+        "winch_length_m",
+    ):
         assert key in info
-    assert set(info["reward_terms"]) == {"tracking", "tension_margin", "slack",
-                                         "tension_smoothness", "action_smoothness", "failure"}
+    assert set(info["reward_terms"]) == {
+        "tracking",
+        "tension_margin",
+        "slack",
+        "tension_smoothness",
+        "action_smoothness",
+        "failure",
+    }
     w = env.unwrapped.weights
     assert r == pytest.approx(sum(w[k] * v for k, v in info["reward_terms"].items()))
     env.close()
@@ -54,9 +68,13 @@ def test_bad_actions_and_lifecycle():
     with pytest.raises(RuntimeError, match="call reset"):
         env.step(np.zeros(3, np.float32))
     env.reset(seed=0)
-    for bad, match in ((np.zeros(2), r"shape \(3,\), got \(2,\)"),
-                       (np.zeros((1, 3)), "shape"), (np.float32(0.0), "shape"),
-                       (np.array([0, np.nan, 0]), "finite"), (np.array([np.inf, 0, 0]), "finite")):
+    for bad, match in (
+        (np.zeros(2), r"shape \(3,\), got \(2,\)"),
+        (np.zeros((1, 3)), "shape"),
+        (np.float32(0.0), "shape"),
+        (np.array([0, np.nan, 0]), "finite"),
+        (np.array([np.inf, 0, 0]), "finite"),
+    ):
         with pytest.raises(ValueError, match=match):
             env.step(bad)
     # Out-of-range actions are clipped: +5 acts as +1.
@@ -75,16 +93,18 @@ def test_bad_actions_and_lifecycle():
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
-    [({"planner": "linear"}, "planner must be one of"),
-     ({"action_mode": "joint"}, "action_mode must be"),
-     ({"speed": 0}, "speed must be a finite number > 0"),
-     ({"control_hz": 30}, "not a multiple"),
-     ({"render_mode": "ansi"}, "render_mode must be None or one of"),
-     ({"reward_weights": {"trackng": 1.0}}, r"unknown reward weight\(s\) \['trackng'\]"),
-     ({"randomization": {"mass": (1, 2)}}, r"unknown randomization key\(s\) \['mass'\]"),
-     ({"randomization": {"payload_scale": (1.2, 0.8)}}, "low <= high"),
-     ({"path": "/nonexistent.yaml"}, "no such file"),
-     ({"n_loops": 0}, "n_loops must be an int >= 1")],
+    [
+        ({"planner": "linear"}, "planner must be one of"),
+        ({"action_mode": "joint"}, "action_mode must be"),
+        ({"speed": 0}, "speed must be a finite number > 0"),
+        ({"control_hz": 30}, "not a multiple"),
+        ({"render_mode": "ansi"}, "render_mode must be None or one of"),
+        ({"reward_weights": {"trackng": 1.0}}, r"unknown reward weight\(s\) \['trackng'\]"),
+        ({"randomization": {"mass": (1, 2)}}, r"unknown randomization key\(s\) \['mass'\]"),
+        ({"randomization": {"payload_scale": (1.2, 0.8)}}, "low <= high"),
+        ({"path": "/nonexistent.yaml"}, "no such file"),
+        ({"n_loops": 0}, "n_loops must be an int >= 1"),
+    ],
 )
 def test_bad_constructor_arguments(kwargs, match):
     with pytest.raises(ValueError, match=match):
@@ -154,12 +174,33 @@ def test_human_mode_without_display_is_a_clear_error(monkeypatch):
 
 
 GOLDEN_OBS = [
-    -4.517600685e-02, -1.954968870e-01, -9.603370726e-02, -1.297380030e-01, -2.407210469e-01,
-    -1.974631250e-01, 7.741494570e-03, 1.954968832e-02, 8.398941718e-03, 7.741494570e-03,
-    1.954968832e-02, -1.062366292e-01, 7.276664972e-01, 4.984639883e-01, 5.144762993e-01,
-    -3.224191442e-02, -6.372062117e-02, -4.079405335e-04, -1.869383305e-01, -3.467625380e-01,
-    -4.562912285e-01, 5.376727786e-03, 1.046412252e-02, 1.499266364e-02, 6.845471263e-01,
-    7.289686203e-01]
+    -4.517600685e-02,
+    -1.954968870e-01,
+    -9.603370726e-02,
+    -1.297380030e-01,
+    -2.407210469e-01,
+    -1.974631250e-01,
+    7.741494570e-03,
+    1.954968832e-02,
+    8.398941718e-03,
+    7.741494570e-03,
+    1.954968832e-02,
+    -1.062366292e-01,
+    7.276664972e-01,
+    4.984639883e-01,
+    5.144762993e-01,
+    -3.224191442e-02,
+    -6.372062117e-02,
+    -4.079405335e-04,
+    -1.869383305e-01,
+    -3.467625380e-01,
+    -4.562912285e-01,
+    5.376727786e-03,
+    1.046412252e-02,
+    1.499266364e-02,
+    6.845471263e-01,
+    7.289686203e-01,
+]
 
 
 def test_golden_regression():

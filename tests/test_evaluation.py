@@ -27,11 +27,16 @@ class _Scripted(gym.Env):
 
     def step(self, action):
         self.k += 1
-        info = {"tracking_error_m": 1e-3 * self.k, "path_error_m": 2e-3,
-                "tensions_n": np.array([10.0 + self.k, 20.0, 30.0 + self.offset]),
-                "tension_rate_n_s": np.array([3.0, 0.0, 4.0]), "n_slack": int(self.k == 2),
-                "min_clearance_m": 0.05 - 0.01 * self.k, "n_collisions": 0,
-                "mast_motion": np.full(6, 0.5 * float(action[0]))}
+        info = {
+            "tracking_error_m": 1e-3 * self.k,
+            "path_error_m": 2e-3,
+            "tensions_n": np.array([10.0 + self.k, 20.0, 30.0 + self.offset]),
+            "tension_rate_n_s": np.array([3.0, 0.0, 4.0]),
+            "n_slack": int(self.k == 2),
+            "min_clearance_m": 0.05 - 0.01 * self.k,
+            "n_collisions": 0,
+            "mast_motion": np.full(6, 0.5 * float(action[0])),
+        }
         done = self.k == self.n
         if done:
             info["is_success"] = True

@@ -70,10 +70,16 @@ def test_segment_distances_mixed_types_equal_one_by_one():
         segment_distances(a, b, ["wall"])
 
 
-@pytest.mark.parametrize("make", [lambda: Sphere((0, 0, 0), 0.0), lambda: Sphere((0, 0), 1.0),
-                                  lambda: Box((0, 0, 0), (1, -1, 1)),
-                                  lambda: Cylinder((0, 0, math.nan), 1, 1),
-                                  lambda: Cylinder((0, 0, 0), 1, 0)])
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda: Sphere((0, 0, 0), 0.0),
+        lambda: Sphere((0, 0), 1.0),
+        lambda: Box((0, 0, 0), (1, -1, 1)),
+        lambda: Cylinder((0, 0, math.nan), 1, 1),
+        lambda: Cylinder((0, 0, 0), 1, 0),
+    ],
+)
 def test_bad_obstacles_raise(make):
     with pytest.raises(ValueError):
         make()

@@ -14,11 +14,18 @@ from ucpr_gym.baselines import FeedbackController, ZeroCorrection
 from ucpr_gym.evaluation import run_episode
 
 FAST_ENV = {"speed": 16.0}  # 250-step episodes
-TINY_PPO = {"UCPR-v0": {"n_timesteps": 128, "policy": "MlpPolicy", "n_envs": 1,
-                        "normalize": {"norm_obs": True, "norm_reward": True},
-                        "n_steps": 64, "batch_size": 64, "n_epochs": 1,
-                        "policy_kwargs": {"net_arch": [32, 32], "activation_fn": "tanh",
-                                          "log_std_init": -2.0}}}
+TINY_PPO = {
+    "UCPR-v0": {
+        "n_timesteps": 128,
+        "policy": "MlpPolicy",
+        "n_envs": 1,
+        "normalize": {"norm_obs": True, "norm_reward": True},
+        "n_steps": 64,
+        "batch_size": 64,
+        "n_epochs": 1,
+        "policy_kwargs": {"net_arch": [32, 32], "activation_fn": "tanh", "log_std_init": -2.0},
+    }
+}
 
 
 @pytest.fixture
@@ -33,19 +40,29 @@ def test_fit_actor_learns_a_linear_expert_and_leaves_the_critic(tiny_config):
     from stable_baselines3 import PPO
 
     env = make_env_fn("UCPR-v0", FAST_ENV)
-    model = PPO("MlpPolicy", env, seed=0, policy_kwargs={"net_arch": [32, 32],
-                                                        "log_std_init": -2.0})
+    model = PPO(
+        "MlpPolicy", env, seed=0, policy_kwargs={"net_arch": [32, 32], "log_std_init": -2.0}
+    )
     rng = np.random.default_rng(0)
     obs = rng.normal(size=(3000, env.observation_space.shape[0])).astype(np.float32)
     w = rng.normal(scale=0.2, size=(env.observation_space.shape[0], 3))
     target = np.clip(obs @ w, -1, 1).astype(np.float32)
-    critic = {k: v.clone() for k, v in model.policy.state_dict().items()
-              if "value" in k or k == "log_std"}
+    critic = {
+        k: v.clone() for k, v in model.policy.state_dict().items() if "value" in k or k == "log_std"
+    }
     with torch.no_grad():
-        before = float(((model.policy.get_distribution(torch.as_tensor(obs[:500]))
-                         .distribution.mean - torch.as_tensor(target[:500])) ** 2).mean())
-    train, val = im.fit_actor(model.policy, obs[500:], target[500:], epochs=40,
-                              val_obs=obs[:500], val_target=target[:500])
+        before = float(
+            (
+                (
+                    model.policy.get_distribution(torch.as_tensor(obs[:500])).distribution.mean
+                    - torch.as_tensor(target[:500])
+                )
+                ** 2
+            ).mean()
+        )
+    train, val = im.fit_actor(
+        model.policy, obs[500:], target[500:], epochs=40, val_obs=obs[:500], val_target=target[:500]
+    )
     assert val < 0.1 * before and val < 0.02 and train < 0.02
     after = model.policy.state_dict()
     for k, v in critic.items():
@@ -62,8 +79,7 @@ def test_fit_critic_learns_returns_and_leaves_the_actor():
     rng = np.random.default_rng(1)
     obs = rng.normal(size=(3000, env.observation_space.shape[0])).astype(np.float32)
     target = 2.0 * np.tanh(obs[:, 0] - 0.5 * obs[:, 3]) - 1.0
-    actor = {k: v.clone() for k, v in model.policy.state_dict().items()
-             if "value" not in k}
+    actor = {k: v.clone() for k, v in model.policy.state_dict().items() if "value" not in k}
     mse = im.fit_critic(model.policy, obs, target, epochs=30)
     assert mse < 0.1 * float(np.var(target))  # an untrained critic: ≈ var + mean²
     after = model.policy.state_dict()
@@ -104,12 +120,20 @@ def test_collect_steps_with_the_driver_and_labels_with_the_expert():
 
 
 def test_imitate_writes_a_ppo_run_that_evaluates_and_fine_tunes(tmp_path, tiny_config):
-    run = im.imitate("UCPR-v0", "pid", tiny_config, episodes=2, dagger_rounds=1,
-                     dagger_episodes=1, epochs=3, log_folder=tmp_path / "runs",
-                     env_kwargs=FAST_ENV, verbose=0)
+    run = im.imitate(
+        "UCPR-v0",
+        "pid",
+        tiny_config,
+        episodes=2,
+        dagger_rounds=1,
+        dagger_episodes=1,
+        epochs=3,
+        log_folder=tmp_path / "runs",
+        env_kwargs=FAST_ENV,
+        verbose=0,
+    )
     assert run == tmp_path / "runs" / "bc" / "UCPR-v0_1"
-    for name in ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt",
-                 "imitation.csv"):
+    for name in ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt", "imitation.csv"):
         assert (run / name).is_file(), name
     cfg = yaml.safe_load((run / "config.yml").read_text())
     assert cfg["algo"] == "ppo" and cfg["expert"] == "pid" and cfg["seeds"] == [0, 2]
@@ -121,21 +145,31 @@ def test_imitate_writes_a_ppo_run_that_evaluates_and_fine_tunes(tmp_path, tiny_c
     obs, _ = env.reset(seed=10_000)
     assert policy.act(obs, {}).shape == (3,)
     env.close()
-    tuned = tr.train("UCPR-v0", "ppo", tiny_config, n_timesteps=64,
-                     log_folder=tmp_path / "runs", env_kwargs=FAST_ENV, eval_freq=0,
-                     progress_bar=False, resume=run)
+    tuned = tr.train(
+        "UCPR-v0",
+        "ppo",
+        tiny_config,
+        n_timesteps=64,
+        log_folder=tmp_path / "runs",
+        env_kwargs=FAST_ENV,
+        eval_freq=0,
+        progress_bar=False,
+        resume=run,
+    )
     assert (tuned / "model.zip").is_file()
 
 
 @pytest.mark.parametrize(
     ("argv", "match"),
-    [(["--env", "UCPR-v0", "--expert", "pdi"], "unknown --expert 'pdi'"),
-     (["--env", "UCPR-v1"], "did you mean 'UCPR-v0'"),
-     (["--env", "UCPR-v0", "--episodes", "0"], "expected an integer > 0"),
-     (["--env", "UCPR-v0", "--dagger", "-1"], "--dagger must be >= 0"),
-     (["--env", "UCPR-v0", "--seed", "9990"], "held-out evaluation seeds"),
-     (["--env", "UCPR-v0", "--lr", "nan"], "--lr must be"),
-     (["--env", "UCPR-v0", "--config", "/nonexistent.yaml"], "does not exist")],
+    [
+        (["--env", "UCPR-v0", "--expert", "pdi"], "unknown --expert 'pdi'"),
+        (["--env", "UCPR-v1"], "did you mean 'UCPR-v0'"),
+        (["--env", "UCPR-v0", "--episodes", "0"], "expected an integer > 0"),
+        (["--env", "UCPR-v0", "--dagger", "-1"], "--dagger must be >= 0"),
+        (["--env", "UCPR-v0", "--seed", "9990"], "held-out evaluation seeds"),
+        (["--env", "UCPR-v0", "--lr", "nan"], "--lr must be"),
+        (["--env", "UCPR-v0", "--config", "/nonexistent.yaml"], "does not exist"),
+    ],
 )
 def test_imitate_bad_input(tmp_path, capsys, argv, match):
     try:

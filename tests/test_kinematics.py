@@ -27,8 +27,9 @@ def _random_q(robot, rng, n):
 def test_lengths_by_hand_at_p0(robot):
     # P0 = (0, 0, 0.3): every cable spans (R - r) horizontally and H - z - h vertically.
     expected = math.hypot(0.5 - 0.05, 0.66 - 0.3 - 0.02)
-    np.testing.assert_allclose(cable_lengths(robot, make_q([0, 0, 0.3])), [expected] * 3,
-                               rtol=0, atol=1e-15)
+    np.testing.assert_allclose(
+        cable_lengths(robot, make_q([0, 0, 0.3])), [expected] * 3, rtol=0, atol=1e-15
+    )
 
 
 def test_lengths_by_hand_with_moved_mast(robot):

@@ -15,14 +15,23 @@ from ucpr_gym.planning.report import arc_distance_m, path_deviation_m, segment_p
 def paper_eq_20_22_mm(t: np.ndarray) -> np.ndarray:
     """The paper's eq. 20-22 literally (mm)."""
     w = np.pi / 40
-    x = np.piecewise(t, [t <= 10, (t > 10) & (t <= 20), (t > 20) & (t <= 60),
-                         (t > 60) & (t <= 70), t > 70],
-                     [lambda t: 10 * t, 100.0, lambda t: 100 * np.cos(w * (t - 20)), -100.0,
-                      lambda t: 10 * t - 800])
+    x = np.piecewise(
+        t,
+        [t <= 10, (t > 10) & (t <= 20), (t > 20) & (t <= 60), (t > 60) & (t <= 70), t > 70],
+        [
+            lambda t: 10 * t,
+            100.0,
+            lambda t: 100 * np.cos(w * (t - 20)),
+            -100.0,
+            lambda t: 10 * t - 800,
+        ],
+    )
     y = np.piecewise(t, [(t > 20) & (t <= 60)], [lambda t: -100 * np.sin(w * (t - 20)), 0.0])
-    z = np.piecewise(t, [t <= 10, (t > 10) & (t <= 20), (t > 20) & (t <= 60),
-                         (t > 60) & (t <= 70), t > 70],
-                     [300.0, lambda t: -10 * t + 400, 200.0, lambda t: 10 * t - 400, 300.0])
+    z = np.piecewise(
+        t,
+        [t <= 10, (t > 10) & (t <= 20), (t > 20) & (t <= 60), (t > 60) & (t <= 70), t > 70],
+        [300.0, lambda t: -10 * t + 400, 200.0, lambda t: 10 * t - 400, 300.0],
+    )
     return np.column_stack([x, y, z])
 
 
@@ -31,8 +40,15 @@ def test_paper_path_equals_eq_20_22(rng):
     assert path.closed and path.duration_s == 80.0 and len(path.segments) == 6
     t = np.sort(rng.uniform(0, 80, 1000))
     np.testing.assert_allclose(1e3 * path.sample(t)[0], paper_eq_20_22_mm(t), atol=1e-9)
-    expected_vertices = [[0, 0, 300], [100, 0, 300], [100, 0, 200], [0, -100, 200],
-                         [-100, 0, 200], [-100, 0, 300], [0, 0, 300]]
+    expected_vertices = [
+        [0, 0, 300],
+        [100, 0, 300],
+        [100, 0, 200],
+        [0, -100, 200],
+        [-100, 0, 200],
+        [-100, 0, 300],
+        [0, 0, 300],
+    ]
     np.testing.assert_allclose(1e3 * path.vertices_m, expected_vertices, atol=1e-12)
 
 
@@ -121,11 +137,21 @@ def _write(tmp_path, data):
 
 
 def test_user_path_roundtrip(tmp_path):
-    data = {"name": "square", "start_m": [0, 0, 0.25],
-            "segments": [{"type": "line", "to_m": [0.05, 0, 0.25], "duration_s": 2},
-                         {"type": "line", "to_m": [0.05, 0.05, 0.25], "duration_s": 2},
-                         {"type": "arc", "to_m": [0, 0, 0.25], "center_m": [0.025, 0.025, 0.25],
-                          "axis": [0, 0, 1], "duration_s": 3}]}
+    data = {
+        "name": "square",
+        "start_m": [0, 0, 0.25],
+        "segments": [
+            {"type": "line", "to_m": [0.05, 0, 0.25], "duration_s": 2},
+            {"type": "line", "to_m": [0.05, 0.05, 0.25], "duration_s": 2},
+            {
+                "type": "arc",
+                "to_m": [0, 0, 0.25],
+                "center_m": [0.025, 0.025, 0.25],
+                "axis": [0, 0, 1],
+                "duration_s": 3,
+            },
+        ],
+    }
     path = load_path(_write(tmp_path, data))
     assert path.closed and path.duration_s == 7
     assert path.segments[2].angle_rad == pytest.approx(np.pi)
@@ -138,19 +164,55 @@ def test_user_path_roundtrip(tmp_path):
     ("data", "match"),
     [
         ({"start_m": [0, 0, 0.3], "segments": []}, "non-empty list"),
-        ({"start_m": [0, 0], "segments": [{"type": "line", "to_m": [0, 0, 0], "duration_s": 1}]},
-         "start_m: expected a list of 3"),
+        (
+            {"start_m": [0, 0], "segments": [{"type": "line", "to_m": [0, 0, 0], "duration_s": 1}]},
+            "start_m: expected a list of 3",
+        ),
         ({"start_m": [0, 0, 0.3], "segments": [{"type": "spline"}]}, "expected 'line' or 'arc'"),
-        ({"start_m": [0, 0, 0.3], "segments": [{"type": "line", "to_m": [0, 0, 0],
-                                                "duration_s": 0}]}, "duration_s: must be"),
-        ({"start_m": [0, 0, 0.3], "segments": [{"type": "line", "to_m": [0, 0, 0],
-                                                "duration_s": 1, "speed": 2}]}, "unknown key"),
-        ({"start_m": [0.1, 0, 0.3], "segments": [{"type": "arc", "to_m": [0, 0.2, 0.3],
-                                                  "center_m": [0, 0, 0.3], "axis": [0, 0, 1],
-                                                  "duration_s": 1}]}, "equal radii"),
-        ({"start_m": [0.1, 0, 0.3], "segments": [{"type": "arc", "to_m": [0, 0.1, 0.3],
-                                                  "center_m": [0, 0, 0.3], "axis": [1, 0, 0],
-                                                  "duration_s": 1}]}, "not perpendicular"),
+        (
+            {
+                "start_m": [0, 0, 0.3],
+                "segments": [{"type": "line", "to_m": [0, 0, 0], "duration_s": 0}],
+            },
+            "duration_s: must be",
+        ),
+        (
+            {
+                "start_m": [0, 0, 0.3],
+                "segments": [{"type": "line", "to_m": [0, 0, 0], "duration_s": 1, "speed": 2}],
+            },
+            "unknown key",
+        ),
+        (
+            {
+                "start_m": [0.1, 0, 0.3],
+                "segments": [
+                    {
+                        "type": "arc",
+                        "to_m": [0, 0.2, 0.3],
+                        "center_m": [0, 0, 0.3],
+                        "axis": [0, 0, 1],
+                        "duration_s": 1,
+                    }
+                ],
+            },
+            "equal radii",
+        ),
+        (
+            {
+                "start_m": [0.1, 0, 0.3],
+                "segments": [
+                    {
+                        "type": "arc",
+                        "to_m": [0, 0.1, 0.3],
+                        "center_m": [0, 0, 0.3],
+                        "axis": [1, 0, 0],
+                        "duration_s": 1,
+                    }
+                ],
+            },
+            "not perpendicular",
+        ),
         ({"start_m": [0, 0, 0.3], "segs": []}, "unknown key"),
     ],
 )

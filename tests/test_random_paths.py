@@ -38,8 +38,9 @@ def test_same_seed_same_loop_and_arcs_appear(robot):
     b = random_path(robot, np.random.default_rng(3))
     c = random_path(robot, np.random.default_rng(4))
     assert a == b and a != c
-    kinds = {type(s) for k in range(10) for s in
-             random_path(robot, np.random.default_rng(k)).segments}
+    kinds = {
+        type(s) for k in range(10) for s in random_path(robot, np.random.default_rng(k)).segments
+    }
     assert ArcSegment in kinds
 
 

@@ -20,8 +20,13 @@ def _exact_segment_box(a: np.ndarray, b: np.ndarray, box: Box) -> float:
     a_l = rot @ (a - np.asarray(box.center_m))
     d_l = rot @ (b - a)
     h = np.asarray(box.half_extents_m)
-    res = lsq_linear(np.hstack([np.eye(3), -d_l[:, None]]), a_l,
-                     bounds=(np.r_[-h, 0.0], np.r_[h, 1.0]), tol=1e-12, method="bvls")
+    res = lsq_linear(
+        np.hstack([np.eye(3), -d_l[:, None]]),
+        a_l,
+        bounds=(np.r_[-h, 0.0], np.r_[h, 1.0]),
+        tol=1e-12,
+        method="bvls",
+    )
     return float(np.linalg.norm(res.fun))
 
 
@@ -29,8 +34,11 @@ def test_collision_detection_matches_analytic_segment_box_1000_cases():
     rng = np.random.default_rng(0)
     exact, sim, planner = [], [], []
     for _ in range(1000):
-        box = Box(tuple(rng.uniform(-0.3, 0.3, 3)), tuple(rng.uniform(0.01, 0.15, 3)),
-                  float(rng.uniform(-np.pi, np.pi)))
+        box = Box(
+            tuple(rng.uniform(-0.3, 0.3, 3)),
+            tuple(rng.uniform(0.01, 0.15, 3)),
+            float(rng.uniform(-np.pi, np.pi)),
+        )
         a, b = rng.uniform(-0.5, 0.5, 3), rng.uniform(-0.5, 0.5, 3)
         exact.append(_exact_segment_box(a, b, box))
         sim.append(segment_distances(a[None], b[None], [box])[0, 0])  # UcprSim.clearance
@@ -46,11 +54,18 @@ def test_collision_detection_matches_analytic_segment_box_1000_cases():
 
 def test_planner_clearance_matches_geometry_for_cylinders():
     rng = np.random.default_rng(1)
-    cyl = [Cylinder(tuple(rng.uniform(-0.3, 0.3, 3)), float(rng.uniform(0.02, 0.1)),
-                    float(rng.uniform(0.05, 0.5))) for _ in range(3)]
+    cyl = [
+        Cylinder(
+            tuple(rng.uniform(-0.3, 0.3, 3)),
+            float(rng.uniform(0.02, 0.1)),
+            float(rng.uniform(0.05, 0.5)),
+        )
+        for _ in range(3)
+    ]
     a, b = rng.uniform(-0.5, 0.5, (300, 3)), rng.uniform(-0.5, 0.5, (300, 3))
-    np.testing.assert_allclose(segment_clearance(a, b, cyl), segment_distances(a, b, cyl),
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        segment_clearance(a, b, cyl), segment_distances(a, b, cyl), atol=1e-6
+    )
 
 
 @pytest.fixture(scope="module")
@@ -73,8 +88,7 @@ def _check_scenarios(env, seeds):
             c = np.asarray(o.center_m)
             assert np.hypot(*c[:2]) < r - 0.06 and 2 * c[2] < min(gen.robot.mast_heights_m)
         # Replaying it reproduces it.
-        assert obstacles_from_config([obstacle_to_config(o) for o in sc.obstacles]) \
-            == sc.obstacles
+        assert obstacles_from_config([obstacle_to_config(o) for o in sc.obstacles]) == sc.obstacles
 
 
 def test_generated_scenarios_collide_fixed_and_are_solved(env):

@@ -18,8 +18,12 @@ def _drive(sim: UcprSim, k: int) -> None:
     """A fixed, non-trivial command sequence (winches and masts moving)."""
     base = np.array([0.52, 0.5, 0.48])
     cmd = base + 0.004 * np.sin(0.3 * k + np.arange(3))
-    sim.step(cmd, (0.05 * math.sin(0.1 * k), 0.0, -0.02), (0.01, 0.0, 0.02 * math.cos(0.1 * k)),
-             n_substeps=7)
+    sim.step(
+        cmd,
+        (0.05 * math.sin(0.1 * k), 0.0, -0.02),
+        (0.01, 0.0, 0.02 * math.cos(0.1 * k)),
+        n_substeps=7,
+    )
 
 
 def _snapshot(sim: UcprSim) -> tuple[bytes, ...]:
@@ -70,8 +74,9 @@ def test_save_restore_reproduces_bitwise():
 
 def test_render_shapes_and_physics_unchanged_by_rendering():
     params = RenderParams(width_px=160, height_px=120)
-    rs = UcprSim(obstacles=(Sphere((0.15, 0.0, 0.45), 0.04),), render_mode="rgb_array",
-                 render=params)
+    rs = UcprSim(
+        obstacles=(Sphere((0.15, 0.0, 0.45), 0.04),), render_mode="rgb_array", render=params
+    )
     plain = UcprSim(obstacles=(Sphere((0.15, 0.0, 0.45), 0.04),))
     for s in (rs, plain):
         s.reset(p_m=(0.02, 0.0, 0.3))
@@ -107,8 +112,17 @@ def test_close_twice_and_use_after_close():
             call()
 
 
-@pytest.mark.parametrize("cmd", [(math.nan, 0.5, 0.5), (0.5, math.inf, 0.5), (0.5, 0.5, 0.0),
-                                 (0.5, -0.1, 0.5), (0.5, 0.5), "abc"])
+@pytest.mark.parametrize(
+    "cmd",
+    [
+        (math.nan, 0.5, 0.5),
+        (0.5, math.inf, 0.5),
+        (0.5, 0.5, 0.0),
+        (0.5, -0.1, 0.5),
+        (0.5, 0.5),
+        "abc",
+    ],
+)
 def test_bad_length_commands_raise_and_change_nothing(cmd):
     with UcprSim() as sim:
         before = _snapshot(sim)
@@ -173,8 +187,10 @@ def test_randomised_parameters_reset_to_their_own_equilibrium():
         for scale in (0.8, 1.25):
             robot = nominal.replace(
                 end_effector_mass_kg=nominal.end_effector_mass_kg * scale,
-                cable=type(nominal.cable)(**{**nominal.cable.__dict__,
-                                             "stiffness_ea_n": 6e4 * scale}))
+                cable=type(nominal.cable)(
+                    **{**nominal.cable.__dict__, "stiffness_ea_n": 6e4 * scale}
+                ),
+            )
             st = sim.reset(p_m=(0.02, 0.01, 0.26), robot=robot)
             sim.step(st.rest_length_m, n_substeps=500)
             st2 = sim.state()
@@ -269,7 +285,12 @@ def test_only_the_sim_package_imports_pybullet():
 
     root = Path(ucpr_gym.__file__).parent
     offenders = [
-        str(p.relative_to(root)) for p in root.rglob("*.py") if p.parent.name != "sim"
-        and any(line.lstrip().startswith(("import pybullet", "from pybullet"))
-                for line in p.read_text(encoding="utf-8").splitlines())]
+        str(p.relative_to(root))
+        for p in root.rglob("*.py")
+        if p.parent.name != "sim"
+        and any(
+            line.lstrip().startswith(("import pybullet", "from pybullet"))
+            for line in p.read_text(encoding="utf-8").splitlines()
+        )
+    ]
     assert offenders == []

@@ -22,8 +22,23 @@ def test_help(capsys):
 
 def test_csv_columns_and_plot(tmp_path, capsys):
     out, png = tmp_path / "sim.csv", tmp_path / "sim.png"
-    assert main(["--method", "quintic", "--speed", "16", "--dt", "0.01", "--out", str(out),
-                 "--plot", str(png)]) == 0
+    assert (
+        main(
+            [
+                "--method",
+                "quintic",
+                "--speed",
+                "16",
+                "--dt",
+                "0.01",
+                "--out",
+                str(out),
+                "--plot",
+                str(png),
+            ]
+        )
+        == 0
+    )
     header, data = _read(out)
     assert header == ",".join(SIM_COLUMNS)
     assert header == "t,x,y,z,x_ref,y_ref,z_ref,l1,l2,l3,T1,T2,T3,Tm1,Tm2,Tm3"
@@ -40,8 +55,23 @@ def test_csv_columns_and_plot(tmp_path, capsys):
 def test_units_mm(tmp_path):
     m, mm = tmp_path / "m.csv", tmp_path / "mm.csv"
     for path, units in ((m, "m"), (mm, "mm")):
-        assert main(["--method", "cycloid", "--speed", "16", "--dt", "0.05", "--units", units,
-                     "--out", str(path)]) == 0
+        assert (
+            main(
+                [
+                    "--method",
+                    "cycloid",
+                    "--speed",
+                    "16",
+                    "--dt",
+                    "0.05",
+                    "--units",
+                    units,
+                    "--out",
+                    str(path),
+                ]
+            )
+            == 0
+        )
     a, b = _read(m)[1], _read(mm)[1]
     assert np.allclose(b[:, 1:10], 1000 * a[:, 1:10], rtol=1e-8)
     assert np.allclose(b[:, 10:], a[:, 10:])  # tensions stay in N
@@ -52,19 +82,35 @@ def test_video(tmp_path):
     import imageio.v2 as imageio
 
     video = tmp_path / "sim.mp4"
-    assert main(["--method", "double_s", "--speed", "16", "--out", str(tmp_path / "s.csv"),
-                 "--video", str(video)]) == 0
+    assert (
+        main(
+            [
+                "--method",
+                "double_s",
+                "--speed",
+                "16",
+                "--out",
+                str(tmp_path / "s.csv"),
+                "--video",
+                str(video),
+            ]
+        )
+        == 0
+    )
     reader = imageio.get_reader(video)
     frame = reader.get_data(0)
     assert frame.shape == (240, 320, 3) and reader.count_frames() >= 100
     reader.close()
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--method", "quintic", "--dt", "0.0125"], "multiple of the physics step"),
-    (["--method", "quintic", "--speed", "400"], "infeasible cable tension"),
-    (["--method", "quintic", "--robot", "nope.yaml"], "no such file"),
-])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--method", "quintic", "--dt", "0.0125"], "multiple of the physics step"),
+        (["--method", "quintic", "--speed", "400"], "infeasible cable tension"),
+        (["--method", "quintic", "--robot", "nope.yaml"], "no such file"),
+    ],
+)
 def test_bad_input_one_line_exit_2_no_output(tmp_path, capsys, argv, message):
     out, png = tmp_path / "x.csv", tmp_path / "x.png"
     assert main([*argv, "--out", str(out), "--plot", str(png)]) == 2
@@ -73,8 +119,10 @@ def test_bad_input_one_line_exit_2_no_output(tmp_path, capsys, argv, message):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("argv", [["--method", "spline"], ["--method", "quintic", "--speed",
-                                                          "-1"], ["--method", "quintic"]])
+@pytest.mark.parametrize(
+    "argv",
+    [["--method", "spline"], ["--method", "quintic", "--speed", "-1"], ["--method", "quintic"]],
+)
 def test_bad_arguments_exit_2(tmp_path, capsys, argv):
     extra = [] if argv == ["--method", "quintic"] else ["--out", str(tmp_path / "x.csv")]
     with pytest.raises(SystemExit) as exc:

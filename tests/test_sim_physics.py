@@ -69,8 +69,10 @@ def test_quintic_loop_tracks_reference(loops):
     late = tr.t_s >= 1.0
     err = np.linalg.norm(tr.p_m - tr.p_ref_m, axis=1)[late]
     rel = (np.abs(tr.tension_n - tr.tension_model_n) / tr.tension_model_n)[late]
-    print(f"quintic speed 1: max tracking error {err.max() * 1e3:.4f} mm, "
-          f"max tension error {rel.max() * 100:.4f} %")
+    print(
+        f"quintic speed 1: max tracking error {err.max() * 1e3:.4f} mm, "
+        f"max tension error {rel.max() * 100:.4f} %"
+    )
     assert err.max() < 1e-3
     assert rel.max() < 0.02
     assert not tr.slack_periods.any() and not tr.overload_periods.any()
@@ -86,8 +88,10 @@ def _transients(tr) -> tuple[float, float]:
 def test_unplanned_loop_has_sharper_tension_transients(loops):
     rate_q, dev_q = _transients(loops["quintic"])
     rate_u, dev_u = _transients(loops["unplanned"])
-    print(f"max |dT/dt|: unplanned {rate_u:.1f} N/s vs quintic {rate_q:.2f} N/s; "
-          f"max |T - Tm|: unplanned {dev_u:.3f} N vs quintic {dev_q:.4f} N")
+    print(
+        f"max |dT/dt|: unplanned {rate_u:.1f} N/s vs quintic {rate_q:.2f} N/s; "
+        f"max |T - Tm|: unplanned {dev_u:.3f} N vs quintic {dev_q:.4f} N"
+    )
     assert rate_u > 100 * rate_q
     assert dev_u > 100 * dev_q
 
@@ -111,9 +115,11 @@ def test_masts_follow_targets_within_limits(sim):
         assert np.allclose(sim.pulley_positions_bullet(), st.pulley_m, atol=1e-6)
         assert np.allclose(st.pulley_m, anchor_points(robot, st.q), atol=1e-12)
     st = sim.state()
-    print(f"mast errors: angle {np.abs(st.mast_angle_rad - target_a).max():.2e} rad, "
-          f"height {np.abs(st.mast_height_m - target_h).max():.2e} m; "
-          f"peak rates {max_rate_a:.4f} rad/s, {max_rate_h:.4f} m/s")
+    print(
+        f"mast errors: angle {np.abs(st.mast_angle_rad - target_a).max():.2e} rad, "
+        f"height {np.abs(st.mast_height_m - target_h).max():.2e} m; "
+        f"peak rates {max_rate_a:.4f} rad/s, {max_rate_h:.4f} m/s"
+    )
     assert np.allclose(st.mast_angle_rad, target_a, atol=1e-6)
     assert np.allclose(st.mast_height_m, target_h, atol=1e-6)
     assert max_rate_a <= m.angle_rate_max_rad_s * 1.02

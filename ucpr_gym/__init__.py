@@ -15,8 +15,10 @@ ENV_IDS = ("UCPR-v0", "UCPR-Masts-v0")
 # UCPR-v0 defaults: the 80 s paper loop at speed 8 (10 s) with 50 Hz control -> 500 steps.
 # UCPR-Masts-v0: the same loop at speed 4 (20 s, so the masts can move in time) -> 1000 steps.
 _MAX_STEPS = {"UCPR-v0": 500, "UCPR-Masts-v0": 1000}
-_ENTRY = {"UCPR-v0": "ucpr_gym.envs.tracking:UcprTrackingEnv",
-          "UCPR-Masts-v0": "ucpr_gym.envs.masts:UcprMastsEnv"}
+_ENTRY = {
+    "UCPR-v0": "ucpr_gym.envs.tracking:UcprTrackingEnv",
+    "UCPR-Masts-v0": "ucpr_gym.envs.masts:UcprMastsEnv",
+}
 
 for _id in ENV_IDS:
     if _id not in registry:

@@ -96,10 +96,14 @@ class _Accumulator:
         self.mast_travel += float(np.sum(np.abs(info.get("mast_motion", 0.0))))
 
 
-def run_episode(env: gym.Env, policy: Policy, seed: int,
-                options: dict[str, Any] | None = None,
-                trace: list[dict[str, Any]] | None = None,
-                frames: list[np.ndarray] | None = None) -> EpisodeMetrics:
+def run_episode(
+    env: gym.Env,
+    policy: Policy,
+    seed: int,
+    options: dict[str, Any] | None = None,
+    trace: list[dict[str, Any]] | None = None,
+    frames: list[np.ndarray] | None = None,
+) -> EpisodeMetrics:
     """Run one episode from ``env.reset(seed=seed, options=options)`` to its end.
 
     ``trace`` (a list) receives every step's ``info``; ``frames`` every rendered frame
@@ -124,13 +128,21 @@ def run_episode(env: gym.Env, policy: Policy, seed: int,
     err, perr = np.asarray(acc.err), np.asarray(acc.path_err)
     tens, rates = np.asarray(acc.tensions), np.asarray(acc.rates)
     return EpisodeMetrics(
-        seed=int(seed), steps=steps, episode_return=total,
-        rms_error_m=float(np.sqrt(np.mean(err**2))), max_error_m=float(err.max()),
-        rms_path_error_m=float(np.sqrt(np.mean(perr**2))), max_path_error_m=float(perr.max()),
-        min_tension_n=float(tens.min()), max_tension_n=float(tens.max()),
-        slack_events=acc.slack, tension_ripple_n_s=float(np.sqrt(np.mean(rates**2))),
-        min_clearance_m=acc.clearance, collisions=acc.collisions,
-        mast_travel=acc.mast_travel, success=bool(info.get("is_success", False)),
+        seed=int(seed),
+        steps=steps,
+        episode_return=total,
+        rms_error_m=float(np.sqrt(np.mean(err**2))),
+        max_error_m=float(err.max()),
+        rms_path_error_m=float(np.sqrt(np.mean(perr**2))),
+        max_path_error_m=float(perr.max()),
+        min_tension_n=float(tens.min()),
+        max_tension_n=float(tens.max()),
+        slack_events=acc.slack,
+        tension_ripple_n_s=float(np.sqrt(np.mean(rates**2))),
+        min_clearance_m=acc.clearance,
+        collisions=acc.collisions,
+        mast_travel=acc.mast_travel,
+        success=bool(info.get("is_success", False)),
         terminated=bool(terminated),
     )
 
@@ -168,8 +180,12 @@ class EvaluationResult:
         return [{"policy": self.policy, **asdict(e)} for e in self.episodes]
 
 
-def evaluate(make_env: Callable[[], gym.Env], policy: Policy, seeds: Sequence[int],
-             options: dict[str, Any] | None = None) -> EvaluationResult:
+def evaluate(
+    make_env: Callable[[], gym.Env],
+    policy: Policy,
+    seeds: Sequence[int],
+    options: dict[str, Any] | None = None,
+) -> EvaluationResult:
     """Evaluate ``policy`` on one fresh environment over ``seeds`` (same seeds for everyone)."""
     seeds = [int(s) for s in seeds]
     if not seeds:
@@ -182,17 +198,25 @@ def evaluate(make_env: Callable[[], gym.Env], policy: Policy, seeds: Sequence[in
     return EvaluationResult(policy.name, episodes)
 
 
-_TABLE = (("rms_error_m", "RMS err [mm]", 1e3), ("max_error_m", "max err [mm]", 1e3),
-          ("rms_path_error_m", "RMS path err [mm]", 1e3), ("min_tension_n", "min T [N]", 1.0),
-          ("max_tension_n", "max T [N]", 1.0), ("slack_events", "slack", 1.0),
-          ("tension_ripple_n_s", "ripple RMS dT/dt [N/s]", 1.0),
-          ("min_clearance_m", "min clearance [mm]", 1e3), ("collisions", "collisions", 1.0),
-          ("mast_travel", "mast travel", 1.0), ("episode_return", "return", 1.0),
-          ("success", "success", 1.0))
+_TABLE = (
+    ("rms_error_m", "RMS err [mm]", 1e3),
+    ("max_error_m", "max err [mm]", 1e3),
+    ("rms_path_error_m", "RMS path err [mm]", 1e3),
+    ("min_tension_n", "min T [N]", 1.0),
+    ("max_tension_n", "max T [N]", 1.0),
+    ("slack_events", "slack", 1.0),
+    ("tension_ripple_n_s", "ripple RMS dT/dt [N/s]", 1.0),
+    ("min_clearance_m", "min clearance [mm]", 1e3),
+    ("collisions", "collisions", 1.0),
+    ("mast_travel", "mast travel", 1.0),
+    ("episode_return", "return", 1.0),
+    ("success", "success", 1.0),
+)
 
 
-def results_markdown(results: Sequence[EvaluationResult],
-                     metrics: Sequence[str] | None = None) -> str:
+def results_markdown(
+    results: Sequence[EvaluationResult], metrics: Sequence[str] | None = None
+) -> str:
     """A Markdown table, one row per policy, ``mean ± std`` per metric."""
     cols = [c for c in _TABLE if metrics is None or c[0] in metrics]
     head = "| policy | episodes | " + " | ".join(c[1] for c in cols) + " |"

@@ -18,8 +18,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Box", "Cylinder", "Obstacle", "Sphere", "point_distance", "segment_distance",
-           "segment_distances"]
+__all__ = [
+    "Box",
+    "Cylinder",
+    "Obstacle",
+    "Sphere",
+    "point_distance",
+    "segment_distance",
+    "segment_distances",
+]
 
 # Grid refinement: 257 samples, then four rounds of 33 inside the best bracket; the bracket
 # shrinks to (2/256)·(1/16)^4 ≈ 1.2e-7 of the segment (a sub-micrometre distance error).
@@ -35,8 +42,12 @@ def _vec3(value: Sequence[float], name: str) -> tuple[float, float, float]:
 
 
 def _positive(value: float, name: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-            or value <= 0:
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, float))
+        or not math.isfinite(value)
+        or value <= 0
+    ):
         raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
     return float(value)
 
@@ -96,8 +107,9 @@ def _params(obstacles: Sequence[Obstacle]) -> tuple[type, np.ndarray, np.ndarray
     if kind is Sphere:
         extra = np.array([[o.radius_m] for o in obstacles])
     elif kind is Box:
-        extra = np.array([[*o.half_extents_m, math.cos(o.yaw_rad), math.sin(o.yaw_rad)]
-                          for o in obstacles])
+        extra = np.array(
+            [[*o.half_extents_m, math.cos(o.yaw_rad), math.sin(o.yaw_rad)] for o in obstacles]
+        )
     elif kind is Cylinder:
         extra = np.array([[o.radius_m, o.height_m / 2] for o in obstacles])
     else:
@@ -105,8 +117,7 @@ def _params(obstacles: Sequence[Obstacle]) -> tuple[type, np.ndarray, np.ndarray
     return kind, centers, extra
 
 
-def _distance(kind: type, centers: np.ndarray, extra: np.ndarray,
-              points: np.ndarray) -> np.ndarray:
+def _distance(kind: type, centers: np.ndarray, extra: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Distances of points (..., O, n, 3) to O same-type obstacles; shape (..., O, n)."""
     p = points - centers[:, None, :]
     x, y, z = p[..., 0], p[..., 1], p[..., 2]
@@ -131,8 +142,9 @@ def point_distance(obstacle: Obstacle, points_m: np.ndarray) -> np.ndarray:
     return _distance(kind, centers, extra, p[..., None, None, :])[..., 0, 0]
 
 
-def _segment_group(kind: type, centers: np.ndarray, extra: np.ndarray, a: np.ndarray,
-                   d: np.ndarray) -> np.ndarray:
+def _segment_group(
+    kind: type, centers: np.ndarray, extra: np.ndarray, a: np.ndarray, d: np.ndarray
+) -> np.ndarray:
     """Distances (S, O) of segments a + t d (S, 3) to O same-type obstacles."""
     n_obs = centers.shape[0]
     a_, d_ = a[:, None, None, :], d[:, None, None, :]
@@ -172,15 +184,17 @@ def segment_distance(obstacle: Obstacle, a_m: np.ndarray, b_m: np.ndarray) -> np
     return _segment_group(*_params([obstacle]), a, d)[:, 0].reshape(shape)
 
 
-def segment_distances(a_m: np.ndarray, b_m: np.ndarray,
-                      obstacles: Sequence[Obstacle]) -> np.ndarray:
+def segment_distances(
+    a_m: np.ndarray, b_m: np.ndarray, obstacles: Sequence[Obstacle]
+) -> np.ndarray:
     """Distances of segments a→b (S, 3) to each obstacle: shape (S, len(obstacles)).
 
     Obstacles of one type are handled together, so the cost grows with the number of types,
     not of obstacles.
     """
-    a, d, _ = _segments(np.asarray(a_m, dtype=float).reshape(-1, 3),
-                        np.asarray(b_m, dtype=float).reshape(-1, 3))
+    a, d, _ = _segments(
+        np.asarray(a_m, dtype=float).reshape(-1, 3), np.asarray(b_m, dtype=float).reshape(-1, 3)
+    )
     if not all(type(o) in (Sphere, Box, Cylinder) for o in obstacles):
         raise TypeError(f"not obstacles: {obstacles!r}")
     out = np.zeros((a.shape[0], len(obstacles)))

@@ -105,8 +105,13 @@ class RobotParams:
 
 # YAML section -> RobotParams attributes it holds (keys are the attribute names).
 _SECTIONS = {
-    "geometry": ("base_radius_m", "mast_angles_rad", "mast_heights_m", "platform_radius_m",
-                 "platform_offset_m"),
+    "geometry": (
+        "base_radius_m",
+        "mast_angles_rad",
+        "mast_heights_m",
+        "platform_radius_m",
+        "platform_offset_m",
+    ),
     "mass": ("end_effector_mass_kg", "mast_mass_kg", "gravity_m_s2"),
 }
 _KEY = {attr: f"{sec}.{attr}" for sec, attrs in _SECTIONS.items() for attr in attrs}
@@ -211,8 +216,10 @@ def _validate_robot(p: RobotParams, source: str) -> None:
     m, c, w = p.mast, p.cable, p.winch
     for name in ("angle_rate_max_rad_s", "height_rate_max_m_s", "torque_max_n_m", "force_max_n"):
         _positive(getattr(m, name), f"{source}: mast.{name}")
-    for name, (lo, hi) in (("angle_travel_rad", m.angle_travel_rad),
-                           ("height_travel_m", m.height_travel_m)):
+    for name, (lo, hi) in (
+        ("angle_travel_rad", m.angle_travel_rad),
+        ("height_travel_m", m.height_travel_m),
+    ):
         if not lo <= 0 <= hi:
             raise ConfigError(
                 f"{source}: mast.{name} must satisfy min <= 0 <= max, got {[lo, hi]!r}"

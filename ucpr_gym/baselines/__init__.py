@@ -12,8 +12,16 @@ from ucpr_gym.baselines.tracking import (
     tracking_baselines,
 )
 
-__all__ = ["CascadeController", "FeedbackController", "FixedMasts", "MastPlannerPolicy",
-           "ZeroCorrection", "mast_baselines", "scripted_baselines", "tracking_baselines"]
+__all__ = [
+    "CascadeController",
+    "FeedbackController",
+    "FixedMasts",
+    "MastPlannerPolicy",
+    "ZeroCorrection",
+    "mast_baselines",
+    "scripted_baselines",
+    "tracking_baselines",
+]
 
 
 def scripted_baselines(env: Any) -> list[Any]:

@@ -35,8 +35,9 @@ class MastPlannerPolicy:
     ``decision_times_s`` collects the wall-clock time of every decision.
     """
 
-    def __init__(self, env: gym.Env, replan_s: float = 0.5, name: str = "mast_planner",
-                 **planner_kwargs: Any):
+    def __init__(
+        self, env: gym.Env, replan_s: float = 0.5, name: str = "mast_planner", **planner_kwargs: Any
+    ):
         self.env, self.name = env.unwrapped, name
         self.replan_steps = max(1, round(replan_s / self.env.dt))
         self.planner_kwargs = planner_kwargs
@@ -46,8 +47,14 @@ class MastPlannerPolicy:
 
     def reset(self) -> None:
         e = self.env
-        self._planner = MastPlanner(e.nominal, e.obstacles, e.generator.p_m, e.generator.a_m_s2,
-                                    e.dt, **(e.generator.planner_kwargs | self.planner_kwargs))
+        self._planner = MastPlanner(
+            e.nominal,
+            e.obstacles,
+            e.generator.p_m,
+            e.generator.a_m_s2,
+            e.dt,
+            **(e.generator.planner_kwargs | self.planner_kwargs),
+        )
         self._action = np.zeros(6, dtype=np.float32)
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:

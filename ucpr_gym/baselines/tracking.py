@@ -41,11 +41,21 @@ class FeedbackController:
     the cable tension (ripple and slack), so the tuned controller is a pure integrator.
     """
 
-    def __init__(self, dt_s: float, max_correction_m: float, max_rate_m_s: float,
-                 kp: float = 0.0, ki: float = 3.0, kd: float = 0.0, name: str = "pid"):
+    def __init__(
+        self,
+        dt_s: float,
+        max_correction_m: float,
+        max_rate_m_s: float,
+        kp: float = 0.0,
+        ki: float = 3.0,
+        kd: float = 0.0,
+        name: str = "pid",
+    ):
         if not (dt_s > 0 and max_correction_m > 0 and max_rate_m_s > 0):
-            raise ValueError(f"dt_s, max_correction_m and max_rate_m_s must be > 0, got {dt_s}, "
-                             f"{max_correction_m}, {max_rate_m_s}")
+            raise ValueError(
+                f"dt_s, max_correction_m and max_rate_m_s must be > 0, got {dt_s}, "
+                f"{max_correction_m}, {max_rate_m_s}"
+            )
         self.name = name
         self.dt_s, self.max_correction_m = float(dt_s), float(max_correction_m)
         self.max_step_m = float(max_rate_m_s) * self.dt_s
@@ -57,10 +67,16 @@ class FeedbackController:
         """A controller with the control period and action scale of ``env``."""
         base = env.unwrapped
         if getattr(base, "action_mode", "cartesian") != "cartesian":
-            raise ValueError(f"{cls.__name__} needs action_mode='cartesian', got "
-                             f"{base.action_mode!r}")
-        return cls(*cls._model_args(base), base.dt, base.max_correction_m,
-                   base.max_correction_rate_m_s, **gains)
+            raise ValueError(
+                f"{cls.__name__} needs action_mode='cartesian', got {base.action_mode!r}"
+            )
+        return cls(
+            *cls._model_args(base),
+            base.dt,
+            base.max_correction_m,
+            base.max_correction_rate_m_s,
+            **gains,
+        )
 
     @staticmethod
     def _model_args(base: gym.Env) -> tuple:
@@ -108,11 +124,17 @@ class CascadeController(FeedbackController):
     the tension (ripple 48 N/s).
     """
 
-    def __init__(self, robot: RobotParams, dt_s: float, max_correction_m: float,
-                 max_rate_m_s: float, kw: float = 20.0, name: str = "cascade",
-                 **gains: float):
-        super().__init__(dt_s, max_correction_m, max_rate_m_s, name=name,
-                         **({"ki": 2.0} | gains))
+    def __init__(
+        self,
+        robot: RobotParams,
+        dt_s: float,
+        max_correction_m: float,
+        max_rate_m_s: float,
+        kw: float = 20.0,
+        name: str = "cascade",
+        **gains: float,
+    ):
+        super().__init__(dt_s, max_correction_m, max_rate_m_s, name=name, **({"ki": 2.0} | gains))
         if not kw >= 0:
             raise ValueError(f"kw must be >= 0, got {kw}")
         self.robot, self.kw = robot, float(kw)
@@ -127,8 +149,11 @@ class CascadeController(FeedbackController):
         super().reset()
         self._winch = np.zeros(3)
 
-    def winch_targets(self, p_m: np.ndarray, tension_n: np.ndarray,
-                      ) -> tuple[np.ndarray, np.ndarray]:
+    def winch_targets(
+        self,
+        p_m: np.ndarray,
+        tension_n: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Nominal rest lengths ``|A_i − p| / (1 + T_i/EA)`` (3,) for a commanded position
         and the unit cable vectors (3, 3) there (masts nominal, as in UCPR-v0)."""
         vec = cable_vectors(self.robot, make_q(np.asarray(p_m, dtype=float)))
@@ -141,13 +166,15 @@ class CascadeController(FeedbackController):
         now = np.asarray(info.get("correction_m", np.zeros(3)), dtype=float)
         target_m, directions = self.winch_targets(
             np.asarray(info["p_ref_m"], dtype=float) + now - self._winch,
-            info["reference_tension_n"])
+            info["reference_tension_n"],
+        )
         err_l = np.asarray(info["winch_length_m"], dtype=float) - target_m
-        self._winch = np.clip(self._winch + self.kw * self.dt_s
-                              * np.linalg.solve(directions, err_l),
-                              -self.max_correction_m, self.max_correction_m)
-        return np.clip((outer + self._winch - now) / self.max_step_m, -1.0, 1.0
-                       ).astype(np.float32)
+        self._winch = np.clip(
+            self._winch + self.kw * self.dt_s * np.linalg.solve(directions, err_l),
+            -self.max_correction_m,
+            self.max_correction_m,
+        )
+        return np.clip((outer + self._winch - now) / self.max_step_m, -1.0, 1.0).astype(np.float32)
 
 
 def tracking_baselines(env: gym.Env) -> list[Any]:

@@ -19,8 +19,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ucpr`` console script; returns the exit code."""
     parser = ErrorParser(prog="ucpr", description="Under-constrained cable robot tools.")
     parser.add_argument("--version", action="version", version=f"ucpr_gym {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND",
-                                parser_class=ErrorParser)
+    sub = parser.add_subparsers(
+        dest="command", required=True, metavar="COMMAND", parser_class=ErrorParser
+    )
     modules = {}
     for name, module in COMMANDS.items():
         modules[name] = importlib.import_module(f"ucpr_gym.cli.{module}")

@@ -60,18 +60,36 @@ def positive_int(text: str) -> int:
 
 def add_reference_args(parser: argparse.ArgumentParser) -> None:
     """The options every trajectory command shares (method, path, robot, dt, speed, units)."""
-    parser.add_argument("--method", required=True, choices=METHODS,
-                        help="planner applied per axis between knots, or the given path itself")
-    parser.add_argument("--path", type=Path, default=None,
-                        help="path YAML (default: the paper loop, configs/paths/paper.yaml)")
-    parser.add_argument("--robot", type=Path, default=None,
-                        help="robot YAML (default: configs/robot/paper.yaml)")
-    parser.add_argument("--dt", type=positive_float, default=0.01,
-                        help="output sample period in s (default 0.01)")
-    parser.add_argument("--speed", type=positive_float, default=1.0,
-                        help="time-scale factor: 2 runs the loop in half the time (default 1)")
-    parser.add_argument("--units", choices=("m", "mm"), default="m",
-                        help="length unit of positions, velocities, accelerations, cable lengths")
+    parser.add_argument(
+        "--method",
+        required=True,
+        choices=METHODS,
+        help="planner applied per axis between knots, or the given path itself",
+    )
+    parser.add_argument(
+        "--path",
+        type=Path,
+        default=None,
+        help="path YAML (default: the paper loop, configs/paths/paper.yaml)",
+    )
+    parser.add_argument(
+        "--robot", type=Path, default=None, help="robot YAML (default: configs/robot/paper.yaml)"
+    )
+    parser.add_argument(
+        "--dt", type=positive_float, default=0.01, help="output sample period in s (default 0.01)"
+    )
+    parser.add_argument(
+        "--speed",
+        type=positive_float,
+        default=1.0,
+        help="time-scale factor: 2 runs the loop in half the time (default 1)",
+    )
+    parser.add_argument(
+        "--units",
+        choices=("m", "mm"),
+        default="m",
+        help="length unit of positions, velocities, accelerations, cable lengths",
+    )
 
 
 @contextlib.contextmanager

@@ -23,8 +23,12 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     add_reference_args(p)
     p.add_argument("--out", type=Path, required=True, help="output CSV file")
-    p.add_argument("--plot", type=Path, default=None,
-                   help="also write a PNG: planned vs unplanned p, v, a, cable lengths, tensions")
+    p.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        help="also write a PNG: planned vs unplanned p, v, a, cable lengths, tensions",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
@@ -44,6 +48,8 @@ def run(args: argparse.Namespace) -> int:
                 plot_plan(png_tmp, table, unplanned, args.method, args.units)
         else:
             write_csv(csv_tmp, table, args.units)
-    print(f"wrote {args.out} ({len(table.t_s)} samples, {reference.duration_s:g} s)"
-          + (f" and {args.plot}" if args.plot else ""))
+    print(
+        f"wrote {args.out} ({len(table.t_s)} samples, {reference.duration_s:g} s)"
+        + (f" and {args.plot}" if args.plot else "")
+    )
     return 0

@@ -24,8 +24,24 @@ from ucpr_gym.planning.reference import Reference
 
 __all__ = ["SIM_COLUMNS", "add_parser", "main", "run"]
 
-SIM_COLUMNS = ("t", "x", "y", "z", "x_ref", "y_ref", "z_ref", "l1", "l2", "l3",
-               "T1", "T2", "T3", "Tm1", "Tm2", "Tm3")
+SIM_COLUMNS = (
+    "t",
+    "x",
+    "y",
+    "z",
+    "x_ref",
+    "y_ref",
+    "z_ref",
+    "l1",
+    "l2",
+    "l3",
+    "T1",
+    "T2",
+    "T3",
+    "Tm1",
+    "Tm2",
+    "Tm3",
+)
 VIDEO_FPS = 25
 
 
@@ -40,12 +56,20 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
     )
     add_reference_args(p)
     p.add_argument("--out", type=Path, required=True, help="output CSV file")
-    p.add_argument("--plot", type=Path, default=None,
-                   help="also write a PNG: simulated vs planned vs unplanned cable lengths and "
-                   "tensions, and the 3-D path vs the reference")
-    p.add_argument("--video", type=Path, default=None,
-                   help=f"also write an mp4 ({VIDEO_FPS} fps of simulated time; needs imageio "
-                   "and imageio-ffmpeg)")
+    p.add_argument(
+        "--plot",
+        type=Path,
+        default=None,
+        help="also write a PNG: simulated vs planned vs unplanned cable lengths and "
+        "tensions, and the 3-D path vs the reference",
+    )
+    p.add_argument(
+        "--video",
+        type=Path,
+        default=None,
+        help=f"also write an mp4 ({VIDEO_FPS} fps of simulated time; needs imageio "
+        "and imageio-ffmpeg)",
+    )
 
 
 def _simulate(robot, reference: Reference, dt_s: float, frame_dt_s: float | None = None):
@@ -57,8 +81,10 @@ def _simulate(robot, reference: Reference, dt_s: float, frame_dt_s: float | None
         try:
             sim.params.substeps(dt_s)
         except ValueError:
-            raise CliError(f"--dt {dt_s:g} must be a multiple of the physics step "
-                           f"{sim.params.physics_dt_s:g} s") from None
+            raise CliError(
+                f"--dt {dt_s:g} must be a multiple of the physics step "
+                f"{sim.params.physics_dt_s:g} s"
+            ) from None
         if mode is not None:
             pts = reference.sample(np.linspace(0.0, reference.duration_s, 400))[0]
             sim.set_reference_path(pts)
@@ -67,21 +93,35 @@ def _simulate(robot, reference: Reference, dt_s: float, frame_dt_s: float | None
 
 def _write_csv(path: Path, trace, units: str) -> None:
     k = 1000.0 if units == "mm" else 1.0
-    data = np.column_stack([trace.t_s, trace.p_m * k, trace.p_ref_m * k,
-                            trace.cable_length_m * k, trace.tension_n, trace.tension_model_n])
-    np.savetxt(path, data, delimiter=",", header=",".join(SIM_COLUMNS), comments="",
-               fmt="%.9g")
+    data = np.column_stack(
+        [
+            trace.t_s,
+            trace.p_m * k,
+            trace.p_ref_m * k,
+            trace.cable_length_m * k,
+            trace.tension_n,
+            trace.tension_model_n,
+        ]
+    )
+    np.savetxt(path, data, delimiter=",", header=",".join(SIM_COLUMNS), comments="", fmt="%.9g")
 
 
 def _write_video(path: Path, frames: Sequence[np.ndarray]) -> None:
     try:
         import imageio.v2 as imageio
     except ImportError:
-        raise CliError("--video needs imageio and imageio-ffmpeg "
-                       "(pip install imageio imageio-ffmpeg)") from None
+        raise CliError(
+            "--video needs imageio and imageio-ffmpeg (pip install imageio imageio-ffmpeg)"
+        ) from None
     try:
-        with imageio.get_writer(path, format="FFMPEG", fps=VIDEO_FPS, codec="libx264",
-                                macro_block_size=1, ffmpeg_log_level="error") as writer:
+        with imageio.get_writer(
+            path,
+            format="FFMPEG",
+            fps=VIDEO_FPS,
+            codec="libx264",
+            macro_block_size=1,
+            ffmpeg_log_level="error",
+        ) as writer:
             for frame in frames:
                 writer.append_data(frame)
     except (ImportError, RuntimeError) as exc:
@@ -97,8 +137,9 @@ def run(args: argparse.Namespace) -> int:
         with contextlib.suppress(ImportError):
             import imageio_ffmpeg  # noqa: F401 - checked before the long run
         if "imageio_ffmpeg" not in sys.modules:
-            raise CliError("--video needs imageio and imageio-ffmpeg "
-                           "(pip install imageio imageio-ffmpeg)")
+            raise CliError(
+                "--video needs imageio and imageio-ffmpeg (pip install imageio imageio-ffmpeg)"
+            )
     with contextlib.ExitStack() as stack:
         csv_tmp = stack.enter_context(atomic_output(args.out))
         png_tmp = None if args.plot is None else stack.enter_context(atomic_output(args.plot))
@@ -111,16 +152,20 @@ def run(args: argparse.Namespace) -> int:
         if png_tmp is not None:
             from ucpr_gym.sim.plots import plot_simulation
 
-            other = trace if args.method == "unplanned" else _simulate(robot, unplanned_ref,
-                                                                       args.dt)
-            plot_simulation(png_tmp, trace, other, robot, reference, unplanned_ref,
-                            args.method, args.units)
+            other = (
+                trace if args.method == "unplanned" else _simulate(robot, unplanned_ref, args.dt)
+            )
+            plot_simulation(
+                png_tmp, trace, other, robot, reference, unplanned_ref, args.method, args.units
+            )
         if mp4_tmp is not None:
             _write_video(mp4_tmp, trace.frames)
     err = np.linalg.norm(trace.p_m - trace.p_ref_m, axis=1).max()
     extra = "".join(f" and {p}" for p in (args.plot, args.video) if p is not None)
-    print(f"wrote {args.out} ({len(trace.t_s)} samples, {reference.duration_s:g} s; max "
-          f"tracking error {err * 1e3:.3f} mm){extra}")
+    print(
+        f"wrote {args.out} ({len(trace.t_s)} samples, {reference.duration_s:g} s; max "
+        f"tracking error {err * 1e3:.3f} mm){extra}"
+    )
     return 0
 
 

@@ -35,16 +35,17 @@ class SimEnvMixin:
         from ucpr_gym.model.statics import equilibrium_position
 
         d = domain
-        p0 = equilibrium_position(d.robot, rest_length_m, p_guess_m, d.mast_angle_offset_rad,
-                                  d.mast_height_offset_m)
-        state = self._sim.reset(p0, d.mast_angle_offset_rad, d.mast_height_offset_m,
-                                robot=d.robot)
+        p0 = equilibrium_position(
+            d.robot, rest_length_m, p_guess_m, d.mast_angle_offset_rad, d.mast_height_offset_m
+        )
+        state = self._sim.reset(p0, d.mast_angle_offset_rad, d.mast_height_offset_m, robot=d.robot)
         if self.render_mode is not None:
             self._sim.set_reference_path(self.reference.sample(self.reference.times(0.05))[0])
         return state
 
-    def _reset_options(self, options: dict[str, Any] | None,
-                       allowed: Sequence[str]) -> dict[str, Any]:
+    def _reset_options(
+        self, options: dict[str, Any] | None, allowed: Sequence[str]
+    ) -> dict[str, Any]:
         """A copy of ``options``; raises if the env is closed or a key is unknown."""
         self._sim.client  # noqa: B018 - clear error after close
         options = dict(options or {})

@@ -31,8 +31,15 @@ class MastFeedforward:
     at nominal the command is the UCPR-v0 feedforward.
     """
 
-    def __init__(self, robot: RobotParams, plan: FeedforwardPlan, acc_m_s2: np.ndarray,
-                 dt_s: float, limits: MastLimits, physics_dt_s: float):
+    def __init__(
+        self,
+        robot: RobotParams,
+        plan: FeedforwardPlan,
+        acc_m_s2: np.ndarray,
+        dt_s: float,
+        limits: MastLimits,
+        physics_dt_s: float,
+    ):
         self.robot, self.plan, self.acc, self.dt = robot, plan, acc_m_s2, dt_s
         self.n_sub = max(1, round(dt_s / physics_dt_s))
         self._bank = SetpointBank(limits.rate.tolist(), limits.accel.tolist(), physics_dt_s)
@@ -75,6 +82,12 @@ def obstacle_features(obstacles: Sequence[Obstacle], max_n: int) -> np.ndarray:
             half, box, yaw = (o.radius_m, o.radius_m, o.height_m / 2), 0.0, 0.0
         else:
             half, box, yaw = (o.radius_m,) * 3, 0.0, 0.0
-        out[j] = [1.0, *(np.asarray(o.center_m) / 0.5), *(np.asarray(half) / 0.2), box,
-                  np.cos(2 * yaw), np.sin(2 * yaw)]
+        out[j] = [
+            1.0,
+            *(np.asarray(o.center_m) / 0.5),
+            *(np.asarray(half) / 0.2),
+            box,
+            np.cos(2 * yaw),
+            np.sin(2 * yaw),
+        ]
     return out

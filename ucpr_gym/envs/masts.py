@@ -27,8 +27,14 @@ __all__ = ["DEFAULT_MAST_SPEED", "UcprMastsEnv"]
 
 DEFAULT_MAST_SPEED = 4.0
 OBS_CLIP = 10.0
-_REWARD_DEFAULTS = {"clearance": 1.0, "collision": 10.0, "tracking": 0.1,
-                    "tension_margin": 1.0, "mast_effort": 0.1, "failure": 100.0}
+_REWARD_DEFAULTS = {
+    "clearance": 1.0,
+    "collision": 10.0,
+    "tracking": 0.1,
+    "tension_margin": 1.0,
+    "mast_effort": 0.1,
+    "failure": 100.0,
+}
 _OPTION_KEYS = ("obstacles", "randomization")
 
 
@@ -105,21 +111,51 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
 
-    def __init__(self, speed: float = DEFAULT_MAST_SPEED, control_hz: int = 50,
-                 max_obstacles: int = 1, lookahead_s: tuple[float, ...] = (0.5, 1.5, 3.0),
-                 reward_weights: dict[str, float] | None = None, safe_clearance_m: float = 0.03,
-                 tension_safe_n: float = 3.0, terminate_on_collision: bool = True,
-                 randomization: bool | dict[str, Any] | Randomization = True,
-                 robot: str | RobotParams | None = None, path: str = "paper",
-                 planner: str = "quintic", max_error_m: float = 0.05, max_slack_s: float = 0.1,
-                 render_mode: str | None = None, width: int = 320, height: int = 240):
-        EzPickle.__init__(self, speed, control_hz, max_obstacles, lookahead_s, reward_weights,
-                          safe_clearance_m, tension_safe_n, terminate_on_collision,
-                          randomization, robot, path, planner, max_error_m, max_slack_s,
-                          render_mode, width, height)
+    def __init__(
+        self,
+        speed: float = DEFAULT_MAST_SPEED,
+        control_hz: int = 50,
+        max_obstacles: int = 1,
+        lookahead_s: tuple[float, ...] = (0.5, 1.5, 3.0),
+        reward_weights: dict[str, float] | None = None,
+        safe_clearance_m: float = 0.03,
+        tension_safe_n: float = 3.0,
+        terminate_on_collision: bool = True,
+        randomization: bool | dict[str, Any] | Randomization = True,
+        robot: str | RobotParams | None = None,
+        path: str = "paper",
+        planner: str = "quintic",
+        max_error_m: float = 0.05,
+        max_slack_s: float = 0.1,
+        render_mode: str | None = None,
+        width: int = 320,
+        height: int = 240,
+    ):
+        EzPickle.__init__(
+            self,
+            speed,
+            control_hz,
+            max_obstacles,
+            lookahead_s,
+            reward_weights,
+            safe_clearance_m,
+            tension_safe_n,
+            terminate_on_collision,
+            randomization,
+            robot,
+            path,
+            planner,
+            max_error_m,
+            max_slack_s,
+            render_mode,
+            width,
+            height,
+        )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or one of "
-                             f"{self.metadata['render_modes']}, got {render_mode!r}")
+            raise ValueError(
+                f"render_mode must be None or one of "
+                f"{self.metadata['render_modes']}, got {render_mode!r}"
+            )
         self.nominal = _load_robot(robot)
         self.speed = check_positive("speed", speed)
         self.max_obstacles = _positive_int("max_obstacles", max_obstacles)
@@ -130,10 +166,13 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
         self.terminate_on_collision = bool(terminate_on_collision)
         unknown = sorted(set(reward_weights or {}) - set(_REWARD_DEFAULTS))
         if unknown:
-            raise ValueError(f"unknown reward weight(s) {unknown}; "
-                             f"valid: {sorted(_REWARD_DEFAULTS)}")
-        self.weights = {**_REWARD_DEFAULTS,
-                        **{k: float(v) for k, v in (reward_weights or {}).items()}}
+            raise ValueError(
+                f"unknown reward weight(s) {unknown}; valid: {sorted(_REWARD_DEFAULTS)}"
+            )
+        self.weights = {
+            **_REWARD_DEFAULTS,
+            **{k: float(v) for k, v in (reward_weights or {}).items()},
+        }
         self.randomization = Randomization.from_config(randomization)
         self.sim_params = SimParams()
         self.dt = 1.0 / check_positive("control_hz", control_hz)
@@ -143,21 +182,31 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
         self.episode_steps = round(self.reference.duration_s / self.dt)
         times = np.arange(self.episode_steps + 1) * self.dt
         self._ff = FeedforwardExecutor(self.nominal, self.reference).plan(
-            np.minimum(times, self.reference.duration_s))
+            np.minimum(times, self.reference.duration_s)
+        )
         self._acc = self.reference.sample(np.minimum(times, self.reference.duration_s))[2]
         self._given = self.reference.scaled_path.sample(
-            np.minimum(times, self.reference.duration_s))[0]
-        self.generator = ScenarioGenerator(self.nominal, self._ff.p_m, self._acc, self.dt,
-                                           n_obstacles=(1, self.max_obstacles))
-        self.limits = MastLimits.of(self.nominal, self.sim_params.actuators
-                                    .mast_angle_accel_max_rad_s2,
-                                    self.sim_params.actuators.mast_height_accel_max_m_s2)
-        self._feedforward = MastFeedforward(self.nominal, self._ff, self._acc, self.dt, self.limits,
-                                            self.sim_params.physics_dt_s)
+            np.minimum(times, self.reference.duration_s)
+        )[0]
+        self.generator = ScenarioGenerator(
+            self.nominal, self._ff.p_m, self._acc, self.dt, n_obstacles=(1, self.max_obstacles)
+        )
+        self.limits = MastLimits.of(
+            self.nominal,
+            self.sim_params.actuators.mast_angle_accel_max_rad_s2,
+            self.sim_params.actuators.mast_height_accel_max_m_s2,
+        )
+        self._feedforward = MastFeedforward(
+            self.nominal, self._ff, self._acc, self.dt, self.limits, self.sim_params.physics_dt_s
+        )
         self.render_mode = render_mode
-        self._sim = UcprSim(self.nominal, self.sim_params, SensorParams.ideal(),
-                            render_mode=render_mode,
-                            render=RenderParams(width_px=int(width), height_px=int(height)))
+        self._sim = UcprSim(
+            self.nominal,
+            self.sim_params,
+            SensorParams.ideal(),
+            render_mode=render_mode,
+            render=RenderParams(width_px=int(width), height_px=int(height)),
+        )
         n_obs = 32 + 3 * len(self.lookahead_s) + 10 * self.max_obstacles
         self.observation_space = gym.spaces.Box(-OBS_CLIP, OBS_CLIP, (n_obs,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (6,), np.float32)
@@ -172,13 +221,18 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
         if "obstacles" in options:
             obstacles = obstacles_from_config(options["obstacles"])
             if len(obstacles) > self.max_obstacles:
-                raise ValueError(f"options['obstacles'] has {len(obstacles)} obstacles; this "
-                                 f"env observes at most max_obstacles={self.max_obstacles}")
+                raise ValueError(
+                    f"options['obstacles'] has {len(obstacles)} obstacles; this "
+                    f"env observes at most max_obstacles={self.max_obstacles}"
+                )
         else:
             obstacles = self.generator.sample(rng).obstacles
         self.obstacles = obstacles
-        rand = Randomization.from_config(options["randomization"]) \
-            if "randomization" in options else self.randomization
+        rand = (
+            Randomization.from_config(options["randomization"])
+            if "randomization" in options
+            else self.randomization
+        )
         self.domain: EpisodeDomain = rand.sample(self.nominal, SensorParams(), rng)
         d = self.domain
         self._sim.set_obstacles(obstacles)
@@ -194,14 +248,23 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
         self._prev_masts = self._masts.copy()
         self._clear = self._sim.clearance(state)
         self._needs_reset = False
-        info = {"obstacles": obstacles, "t_s": 0.0, "k": 0, "domain": d.summary(),
-                "mast_measured": self._masts.copy()}
+        info = {
+            "obstacles": obstacles,
+            "t_s": 0.0,
+            "k": 0,
+            "domain": d.summary(),
+            "mast_measured": self._masts.copy(),
+        }
         return self._observation(), info
 
     def _measured_masts(self, reading) -> np.ndarray:
         """Encoder readings in the model's coordinates (the calibration error is unknown)."""
-        return np.concatenate([reading.mast_angle_rad - self.domain.mast_angle_offset_rad,
-                               reading.mast_height_m - self.domain.mast_height_offset_m])
+        return np.concatenate(
+            [
+                reading.mast_angle_rad - self.domain.mast_angle_offset_rad,
+                reading.mast_height_m - self.domain.mast_height_offset_m,
+            ]
+        )
 
     def _targets(self, action: np.ndarray) -> np.ndarray:
         """Mast targets (6,) in model coordinates from the action (the one place it is
@@ -213,15 +276,19 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
         a = self._checked_action(action)
         target = self._targets(a)
         k = self._k + 1
-        cmd = self._feedforward.command(k, target, self._masts) \
-            + self.domain.vibration_m(k * self.dt)
+        cmd = self._feedforward.command(k, target, self._masts) + self.domain.vibration_m(
+            k * self.dt
+        )
         d = self.domain
         lim = self.limits
-        sim_target = np.clip(target + np.concatenate([d.mast_angle_offset_rad,
-                                                      d.mast_height_offset_m]),
-                             lim.low, lim.high)
-        events = self._sim.step(cmd, sim_target[:3], sim_target[3:], n_substeps=self.n_substeps,
-                                interpolate=True)
+        sim_target = np.clip(
+            target + np.concatenate([d.mast_angle_offset_rad, d.mast_height_offset_m]),
+            lim.low,
+            lim.high,
+        )
+        events = self._sim.step(
+            cmd, sim_target[:3], sim_target[3:], n_substeps=self.n_substeps, interpolate=True
+        )
         self._k = k
         state = self._sim.state()
         self._reading = read_sensors(state, d.sensors, self.np_random)
@@ -244,9 +311,12 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
         self._slack_run = self._slack_run + 1 if n_slack else 0
         self._slack_steps += int(n_slack > 0)
         self._collided = self._collided or n_coll > 0
-        terminated = bool(np.any(events.overload) or self._slack_run >= self.max_slack_steps
-                          or err > self.max_error_m
-                          or (self.terminate_on_collision and n_coll > 0))
+        terminated = bool(
+            np.any(events.overload)
+            or self._slack_run >= self.max_slack_steps
+            or err > self.max_error_m
+            or (self.terminate_on_collision and n_coll > 0)
+        )
         terms["failure"] = rewards.failure(terminated)
         reward = float(sum(self.weights[n] * v for n, v in terms.items()))
         truncated = bool(k >= self.episode_steps and not terminated)
@@ -254,34 +324,54 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
         info = {
             "tracking_error_m": err,
             "path_error_m": float(np.linalg.norm(state.p_m - self._given[k])),
-            "tensions_n": state.tension_n.copy(), "tension_rate_n_s": rate,
-            "n_slack": n_slack, "min_clearance_m": min_clear, "n_collisions": n_coll,
-            "cable_clearance_m": clear.min_distance_m.copy(), "mast_motion": motion,
-            "tension_margin_n": float(events.tension_min_n.min()
-                                      - self.nominal.cable.tension_min_n),
-            "overload": bool(np.any(events.overload)), "reward_terms": terms,
-            "t_s": k * self.dt, "k": k, "mast_measured": self._masts.copy(),
-            "mast_target": target, "p_m": state.p_m.copy(), "p_ref_m": self._ff.p_m[k].copy(),
+            "tensions_n": state.tension_n.copy(),
+            "tension_rate_n_s": rate,
+            "n_slack": n_slack,
+            "min_clearance_m": min_clear,
+            "n_collisions": n_coll,
+            "cable_clearance_m": clear.min_distance_m.copy(),
+            "mast_motion": motion,
+            "tension_margin_n": float(
+                events.tension_min_n.min() - self.nominal.cable.tension_min_n
+            ),
+            "overload": bool(np.any(events.overload)),
+            "reward_terms": terms,
+            "t_s": k * self.dt,
+            "k": k,
+            "mast_measured": self._masts.copy(),
+            "mast_target": target,
+            "p_m": state.p_m.copy(),
+            "p_ref_m": self._ff.p_m[k].copy(),
         }
         if terminated or truncated:
             self._needs_reset = True
-            info["is_success"] = bool(truncated and not self._collided
-                                      and self._slack_steps == 0)
+            info["is_success"] = bool(truncated and not self._collided and self._slack_steps == 0)
         return self._observation(), reward, terminated, truncated, info
 
     def _observation(self) -> np.ndarray:
         r, k, dt = self._reading, self._k, self.dt
-        look = [(self._ff.p_m[min(k + round(h / dt), self.episode_steps)] - r.p_m) / 0.1
-                for h in self.lookahead_s]
+        look = [
+            (self._ff.p_m[min(k + round(h / dt), self.episode_steps)] - r.p_m) / 0.1
+            for h in self.lookahead_s
+        ]
         lim = self.limits
         rate = (self._masts - self._prev_masts) / dt / lim.rate
         phase = 2 * np.pi * k / self.episode_steps
         feats = self._obs_features.copy()
         feats[:, 1:4] -= np.where(feats[:, :1] > 0, r.p_m / 0.5, 0.0)
         clear = np.minimum(self._clear.min_distance_m / 0.1, OBS_CLIP)
-        obs = np.concatenate([r.p_m / 0.2, (r.p_m - self._ff.p_m[k]) / 0.005, *look,
-                              self._masts / lim.high, rate, self._prev_action, feats.ravel(),
-                              clear, r.tension_n / self._weight_n,
-                              [np.sin(phase), np.cos(phase)]])
+        obs = np.concatenate(
+            [
+                r.p_m / 0.2,
+                (r.p_m - self._ff.p_m[k]) / 0.005,
+                *look,
+                self._masts / lim.high,
+                rate,
+                self._prev_action,
+                feats.ravel(),
+                clear,
+                r.tension_n / self._weight_n,
+                [np.sin(phase), np.cos(phase)],
+            ]
+        )
         return np.clip(obs, -OBS_CLIP, OBS_CLIP).astype(np.float32)
-

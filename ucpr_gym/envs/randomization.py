@@ -51,24 +51,35 @@ class Randomization:
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
-            ok = isinstance(v, (tuple, list)) and len(v) == 2 and all(
-                isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
-                for x in v)
+            ok = (
+                isinstance(v, (tuple, list))
+                and len(v) == 2
+                and all(
+                    isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x)
+                    for x in v
+                )
+            )
             if not ok or v[0] > v[1]:
-                raise ValueError(f"randomization {f.name} must be (low, high) finite numbers "
-                                 f"with low <= high, got {v!r}")
+                raise ValueError(
+                    f"randomization {f.name} must be (low, high) finite numbers "
+                    f"with low <= high, got {v!r}"
+                )
             object.__setattr__(self, f.name, (float(v[0]), float(v[1])))
             if f.name.endswith("_scale") and f.name != "sensor_noise_scale" and v[0] <= 0:
                 raise ValueError(f"randomization {f.name} must be > 0, got {v!r}")
-            if f.name in ("sensor_noise_scale", "vibration_amplitude_m",
-                          "vibration_freq_hz") and v[0] < 0:
+            if (
+                f.name in ("sensor_noise_scale", "vibration_amplitude_m", "vibration_freq_hz")
+                and v[0] < 0
+            ):
                 raise ValueError(f"randomization {f.name} must be >= 0, got {v!r}")
 
     @classmethod
     def none(cls) -> Randomization:
         """No randomisation: the simulated robot is the nominal one, sensors ideal."""
-        return cls(**{f.name: (1.0, 1.0) if f.name.endswith("_scale") else (0.0, 0.0)
-                      for f in fields(cls)} | {"sensor_noise_scale": (0.0, 0.0)})
+        return cls(
+            **{f.name: (1.0, 1.0) if f.name.endswith("_scale") else (0.0, 0.0) for f in fields(cls)}
+            | {"sensor_noise_scale": (0.0, 0.0)}
+        )
 
     @classmethod
     def from_config(cls, value: bool | dict[str, Any] | Randomization | None) -> Randomization:
@@ -83,25 +94,33 @@ class Randomization:
             names = {f.name for f in fields(cls)}
             unknown = sorted(set(value) - names)
             if unknown:
-                raise ValueError(f"unknown randomization key(s) {unknown}; "
-                                 f"valid: {sorted(names)}")
+                raise ValueError(f"unknown randomization key(s) {unknown}; valid: {sorted(names)}")
             return cls(**{k: tuple(v) for k, v in value.items()})
-        raise ValueError(f"randomization must be True, False, a dict or Randomization, "
-                         f"got {value!r}")
+        raise ValueError(
+            f"randomization must be True, False, a dict or Randomization, got {value!r}"
+        )
 
-    def sample(self, nominal: RobotParams, sensors: SensorParams,
-               rng: np.random.Generator) -> EpisodeDomain:
+    def sample(
+        self, nominal: RobotParams, sensors: SensorParams, rng: np.random.Generator
+    ) -> EpisodeDomain:
         """Draw one episode's actual robot, sensors, calibration offsets and vibration."""
-        u = {f.name: float(rng.uniform(*getattr(self, f.name))) for f in fields(self)
-             if not f.name.startswith(("mast_", "vibration_"))}
+        u = {
+            f.name: float(rng.uniform(*getattr(self, f.name)))
+            for f in fields(self)
+            if not f.name.startswith(("mast_", "vibration_"))
+        }
         cable, winch = nominal.cable, nominal.winch
         actual = nominal.replace(
             end_effector_mass_kg=nominal.end_effector_mass_kg * u["payload_scale"],
-            cable=type(cable)(cable.stiffness_ea_n * u["stiffness_scale"],
-                              cable.damping_n_s_m * u["damping_scale"],
-                              cable.tension_min_n, cable.tension_max_n),
-            winch=type(winch)(winch.rate_max_m_s, winch.accel_max_m_s2,
-                              winch.lag_s * u["winch_lag_scale"]),
+            cable=type(cable)(
+                cable.stiffness_ea_n * u["stiffness_scale"],
+                cable.damping_n_s_m * u["damping_scale"],
+                cable.tension_min_n,
+                cable.tension_max_n,
+            ),
+            winch=type(winch)(
+                winch.rate_max_m_s, winch.accel_max_m_s2, winch.lag_s * u["winch_lag_scale"]
+            ),
         )
         k = u["sensor_noise_scale"]
         noisy = type(sensors)(*(getattr(sensors, f.name) * k for f in fields(sensors)))
@@ -131,7 +150,8 @@ class EpisodeDomain:
     def vibration_m(self, t_s: float) -> np.ndarray:
         """Winch length disturbance at time ``t_s`` (3,)."""
         return self.vibration_amplitude_m * np.sin(
-            2 * np.pi * self.vibration_freq_hz * t_s + self.vibration_phase_rad)
+            2 * np.pi * self.vibration_freq_hz * t_s + self.vibration_phase_rad
+        )
 
     def summary(self) -> dict[str, Any]:
         """The drawn values, for ``info`` and replay."""

@@ -110,16 +110,19 @@ class ScenarioGenerator:
     def __post_init__(self) -> None:
         lo, hi = self.n_obstacles
         if not (isinstance(lo, int) and isinstance(hi, int) and 1 <= lo <= hi):
-            raise ValueError(f"n_obstacles must be (min, max) ints with 1 <= min <= max, got "
-                             f"{self.n_obstacles!r}")
+            raise ValueError(
+                f"n_obstacles must be (min, max) ints with 1 <= min <= max, got "
+                f"{self.n_obstacles!r}"
+            )
         self._offsets = attachment_offsets(self.robot)
         self._pulleys = pulleys(self.robot, np.zeros(6))
         self._k_lead = min(int(round(self.lead_s / self.dt_s)), len(self.p_m) - 1)
         self._aims = self._targets()
 
     def planner(self, obstacles: Sequence[Obstacle]) -> MastPlanner:
-        return MastPlanner(self.robot, obstacles, self.p_m, self.a_m_s2, self.dt_s,
-                           **self.planner_kwargs)
+        return MastPlanner(
+            self.robot, obstacles, self.p_m, self.a_m_s2, self.dt_s, **self.planner_kwargs
+        )
 
     def verify(self, obstacles: Sequence[Obstacle]) -> tuple[float, float, float]:
         """(nominal min clearance, planned min clearance, planned min tension) of a layout."""
@@ -157,7 +160,7 @@ class ScenarioGenerator:
         """Aim points: nominal cable points at fractions s of every cable and sample from
         ``lead_s`` on, with their distance to the nominal cables of the first ``lead_s``."""
         s = np.linspace(0.35, 0.7, 8)
-        b = self.p_m[self._k_lead:, None, :] + self._offsets  # (n, cable, 3)
+        b = self.p_m[self._k_lead :, None, :] + self._offsets  # (n, cable, 3)
         pts = b[:, :, None, :] + s[:, None] * (self._pulleys[:, None, :] - b[:, :, None, :])
         start_b = self.p_m[: self._k_lead + 1, None, :] + self._offsets
         seg_a = start_b.reshape(-1, 3)
@@ -172,8 +175,10 @@ class ScenarioGenerator:
         pts, dist = self._aims
         ok = np.flatnonzero(dist >= _REACH * _MIN_HALF_WIDTH_M + self.start_clearance_m)
         if ok.size == 0:
-            raise RuntimeError("the reference never takes a cable far enough from where it "
-                               "starts: no obstacle can be aimed at it")
+            raise RuntimeError(
+                "the reference never takes a cable far enough from where it "
+                "starts: no obstacle can be aimed at it"
+            )
         j = ok[int(rng.integers(ok.size))]
         c = pts[j]
         w_max = min(0.06, (dist[j] - self.start_clearance_m) / _REACH)
@@ -182,8 +187,11 @@ class ScenarioGenerator:
         cx, cy = c[0] + r * np.cos(phi), c[1] + r * np.sin(phi)
         top = c[2] + rng.uniform(0.02, 0.06)
         if rng.uniform() < 0.5:
-            return Box((cx, cy, top / 2), (w, w * rng.uniform(1.0, 1.5), top / 2),
-                       float(rng.uniform(-np.pi / 2, np.pi / 2)))
+            return Box(
+                (cx, cy, top / 2),
+                (w, w * rng.uniform(1.0, 1.5), top / 2),
+                float(rng.uniform(-np.pi / 2, np.pi / 2)),
+            )
         return Cylinder((cx, cy, top / 2), w, top)
 
     def _fits(self, o: Obstacle, others: Sequence[Obstacle]) -> bool:
@@ -199,8 +207,11 @@ class ScenarioGenerator:
         start = self.p_m[: self._k_lead + 1, None, :] + self._offsets  # masts start nominal
         if segment_clearance(start, self._pulleys, [o]).min() < self.start_clearance_m:
             return False
-        return all(np.hypot(*(center[:2] - np.asarray(p.center_m)[:2]))
-                   >= reach + _bounding_radius(p) + 0.02 for p in others)
+        return all(
+            np.hypot(*(center[:2] - np.asarray(p.center_m)[:2]))
+            >= reach + _bounding_radius(p) + 0.02
+            for p in others
+        )
 
 
 def _bounding_radius(o: Obstacle) -> float:
@@ -214,11 +225,19 @@ def _bounding_radius(o: Obstacle) -> float:
 def obstacle_to_config(o: Obstacle) -> dict[str, Any]:
     """A plain dict (YAML/JSON-able) describing ``o``; :func:`obstacles_from_config` inverts."""
     if isinstance(o, Box):
-        return {"type": "box", "center_m": list(o.center_m),
-                "half_extents_m": list(o.half_extents_m), "yaw_rad": o.yaw_rad}
+        return {
+            "type": "box",
+            "center_m": list(o.center_m),
+            "half_extents_m": list(o.half_extents_m),
+            "yaw_rad": o.yaw_rad,
+        }
     if isinstance(o, Cylinder):
-        return {"type": "cylinder", "center_m": list(o.center_m), "radius_m": o.radius_m,
-                "height_m": o.height_m}
+        return {
+            "type": "cylinder",
+            "center_m": list(o.center_m),
+            "radius_m": o.radius_m,
+            "height_m": o.height_m,
+        }
     return {"type": "sphere", "center_m": list(o.center_m), "radius_m": o.radius_m}
 
 
@@ -233,8 +252,10 @@ def obstacles_from_config(items: Sequence[Any]) -> tuple[Obstacle, ...]:
             out.append(item)
             continue
         if not isinstance(item, dict) or item.get("type") not in kinds:
-            raise ValueError(f"obstacle {k} must be an Obstacle or a dict with 'type' in "
-                             f"{sorted(kinds)}, got {item!r}")
+            raise ValueError(
+                f"obstacle {k} must be an Obstacle or a dict with 'type' in "
+                f"{sorted(kinds)}, got {item!r}"
+            )
         args = {key: v for key, v in item.items() if key != "type"}
         try:
             out.append(kinds[item["type"]](**args))

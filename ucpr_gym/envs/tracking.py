@@ -33,9 +33,14 @@ _ERR_SCALE_M = 0.005
 _RATE_SCALE_M_S = 0.05
 _LOOKAHEAD_SCALE_M = 0.05
 _LENGTH_SCALE_M = 0.005
-_REWARD_DEFAULTS = {"tracking": 1.0, "tension_margin": 1.0, "slack": 10.0,
-                    "tension_smoothness": 0.05, "action_smoothness": 0.1,
-                    "failure": 100.0}
+_REWARD_DEFAULTS = {
+    "tracking": 1.0,
+    "tension_margin": 1.0,
+    "slack": 10.0,
+    "tension_smoothness": 0.05,
+    "action_smoothness": 0.1,
+    "failure": 100.0,
+}
 _OPTION_KEYS = ("planner", "path", "randomization")
 
 
@@ -145,13 +150,34 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
         width: int = 320,
         height: int = 240,
     ):
-        EzPickle.__init__(self, planner, path, speed, control_hz, action_mode, max_correction_m,
-                          max_correction_rate_m_s, lookahead_s, n_loops, reward_weights,
-                          tension_safe_n, randomization, sensor_delay_steps, robot,
-                          success_rms_m, max_error_m, max_slack_s, render_mode, width, height)
+        EzPickle.__init__(
+            self,
+            planner,
+            path,
+            speed,
+            control_hz,
+            action_mode,
+            max_correction_m,
+            max_correction_rate_m_s,
+            lookahead_s,
+            n_loops,
+            reward_weights,
+            tension_safe_n,
+            randomization,
+            sensor_delay_steps,
+            robot,
+            success_rms_m,
+            max_error_m,
+            max_slack_s,
+            render_mode,
+            width,
+            height,
+        )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode must be None or one of "
-                             f"{self.metadata['render_modes']}, got {render_mode!r}")
+            raise ValueError(
+                f"render_mode must be None or one of "
+                f"{self.metadata['render_modes']}, got {render_mode!r}"
+            )
         if planner not in (*METHODS, "random"):
             raise ValueError(f"planner must be one of {(*METHODS, 'random')}, got {planner!r}")
         if action_mode not in ("cartesian", "cable"):
@@ -160,15 +186,17 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
         self.planner, self.action_mode = planner, action_mode
         self.speed = check_positive("speed", speed)
         self.max_correction_m = check_positive("max_correction_m", max_correction_m)
-        self.max_correction_rate_m_s = check_positive("max_correction_rate_m_s",
-                                                      max_correction_rate_m_s)
+        self.max_correction_rate_m_s = check_positive(
+            "max_correction_rate_m_s", max_correction_rate_m_s
+        )
         self.tension_safe_n = check_positive("tension_safe_n", tension_safe_n)
         self.success_rms_m = check_positive("success_rms_m", success_rms_m)
         self.max_error_m = check_positive("max_error_m", max_error_m)
         self.lookahead_s = tuple(check_positive("lookahead_s entry", h) for h in lookahead_s)
         self.n_loops = _positive_int("n_loops", n_loops)
-        self.sensor_delay_steps = _positive_int("sensor_delay_steps", sensor_delay_steps,
-                                                allow_zero=True)
+        self.sensor_delay_steps = _positive_int(
+            "sensor_delay_steps", sensor_delay_steps, allow_zero=True
+        )
         self.weights = dict(_REWARD_DEFAULTS)
         unknown = sorted(set(reward_weights or {}) - set(_REWARD_DEFAULTS))
         if unknown:
@@ -182,13 +210,18 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
         self.dt = 1.0 / check_positive("control_hz", control_hz)
         self.n_substeps = self.sim_params.substeps(self.dt)
         self.max_slack_steps = max(1, round(check_positive("max_slack_s", max_slack_s) / self.dt))
-        self.loop_duration_s = (self._fixed_path.duration_s if self._fixed_path else 80.0) \
-            / self.speed
+        self.loop_duration_s = (
+            self._fixed_path.duration_s if self._fixed_path else 80.0
+        ) / self.speed
         self.episode_steps = round(self.n_loops * self.loop_duration_s / self.dt)
         self.render_mode = render_mode
-        self._sim = UcprSim(self.nominal, self.sim_params, SensorParams.ideal(),
-                            render_mode=render_mode,
-                            render=RenderParams(width_px=int(width), height_px=int(height)))
+        self._sim = UcprSim(
+            self.nominal,
+            self.sim_params,
+            SensorParams.ideal(),
+            render_mode=render_mode,
+            render=RenderParams(width_px=int(width), height_px=int(height)),
+        )
         n_obs = 20 + 3 * len(self.lookahead_s)
         self._lookahead_steps = tuple(round(h / self.dt) for h in self.lookahead_s)
         self.observation_space = gym.spaces.Box(-OBS_CLIP, OBS_CLIP, (n_obs,), np.float32)
@@ -213,10 +246,15 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
         elif not isinstance(path, Path):
             path = _load_path(path)
         if abs(path.duration_s / self.speed - self.loop_duration_s) > 1e-9:
-            raise ValueError(f"path '{path.name}' lasts {path.duration_s} s; this env was built "
-                             f"for {self.loop_duration_s * self.speed} s loops")
-        rand = Randomization.from_config(options["randomization"]) \
-            if "randomization" in options else self.randomization
+            raise ValueError(
+                f"path '{path.name}' lasts {path.duration_s} s; this env was built "
+                f"for {self.loop_duration_s * self.speed} s loops"
+            )
+        rand = (
+            Randomization.from_config(options["randomization"])
+            if "randomization" in options
+            else self.randomization
+        )
         self.domain: EpisodeDomain = rand.sample(self.nominal, SensorParams(), rng)
         self.reference = Reference(path, planner, self.speed)
         self._executor = FeedforwardExecutor(self.nominal, self.reference)
@@ -239,13 +277,20 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
         self._slack_run = 0
         self._sq_err, self._slack_steps = 0.0, 0
         reading = read_sensors(state, d.sensors, rng)
-        self._readings = deque([reading] * (self.sensor_delay_steps + 2),
-                               maxlen=self.sensor_delay_steps + 2)
+        self._readings = deque(
+            [reading] * (self.sensor_delay_steps + 2), maxlen=self.sensor_delay_steps + 2
+        )
         self._needs_reset = False
-        info = {"planner": planner, "path": path.name, "domain": d.summary(),
-                "measured_error_m": reading.p_m - self._ff.p_m[0], "correction_m": np.zeros(3),
-                "winch_length_m": state.rest_length_m.copy(), "p_ref_m": self._ff.p_m[0].copy(),
-                "reference_tension_n": self._ff.tension_n[0].copy()}
+        info = {
+            "planner": planner,
+            "path": path.name,
+            "domain": d.summary(),
+            "measured_error_m": reading.p_m - self._ff.p_m[0],
+            "correction_m": np.zeros(3),
+            "winch_length_m": state.rest_length_m.copy(),
+            "p_ref_m": self._ff.p_m[0].copy(),
+            "reference_tension_n": self._ff.tension_n[0].copy(),
+        }
         return self._observation(state.rest_length_m), info
 
     # --- stepping ----------------------------------------------------------------------------
@@ -257,8 +302,9 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
         """
         k = self._k + 1
         step = action * (self.max_correction_rate_m_s * self.dt)
-        self._correction_m = np.clip(self._correction_m + step, -self.max_correction_m,
-                                     self.max_correction_m)
+        self._correction_m = np.clip(
+            self._correction_m + step, -self.max_correction_m, self.max_correction_m
+        )
         cmd = self._ff.command_m[k].copy()
         if self.action_mode == "cable":
             return cmd + self._correction_m
@@ -288,8 +334,11 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
         self._slack_run = self._slack_run + 1 if n_slack else 0
         self._sq_err += err**2
         self._slack_steps += int(n_slack > 0)
-        terminated = bool(np.any(events.overload) or self._slack_run >= self.max_slack_steps
-                          or err > self.max_error_m)
+        terminated = bool(
+            np.any(events.overload)
+            or self._slack_run >= self.max_slack_steps
+            or err > self.max_error_m
+        )
         terms["failure"] = rewards.failure(terminated)
         reward = float(sum(self.weights[n] * v for n, v in terms.items()))
         truncated = bool(k >= self.episode_steps and not terminated)
@@ -319,12 +368,14 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
             self._needs_reset = True
             rms = float(np.sqrt(self._sq_err / k))
             info["rms_tracking_error_m"] = rms
-            info["is_success"] = bool(truncated and self._slack_steps == 0
-                                      and rms < self.success_rms_m)
+            info["is_success"] = bool(
+                truncated and self._slack_steps == 0 and rms < self.success_rms_m
+            )
         return obs, reward, terminated, truncated, info
 
-    def _observation(self, rest_length_m: np.ndarray,
-                     action: np.ndarray | None = None) -> np.ndarray:
+    def _observation(
+        self, rest_length_m: np.ndarray, action: np.ndarray | None = None
+    ) -> np.ndarray:
         delay = self.sensor_delay_steps
         now, before = self._readings[-1 - delay], self._readings[-2 - delay]
         k, k_obs = self._k, max(self._k - delay, 0)
@@ -335,12 +386,12 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
         obs[3:6] = (err - (before.p_m - ff.p_m[max(k_obs - 1, 0)])) / (self.dt * _RATE_SCALE_M_S)
         j = 6
         for h in self._lookahead_steps:
-            obs[j:j + 3] = (ff.p_m[min(k + h, self.episode_steps)] - now.p_m) / _LOOKAHEAD_SCALE_M
+            obs[j : j + 3] = (ff.p_m[min(k + h, self.episode_steps)] - now.p_m) / _LOOKAHEAD_SCALE_M
             j += 3
-        obs[j:j + 3] = now.tension_n / self._weight_n
-        obs[j + 3:j + 6] = (rest_length_m - ff.rest_length_m[k]) / _LENGTH_SCALE_M
-        obs[j + 6:j + 9] = self._prev_action if action is None else action
-        obs[j + 9:j + 12] = self._correction_m / self.max_correction_m
+        obs[j : j + 3] = now.tension_n / self._weight_n
+        obs[j + 3 : j + 6] = (rest_length_m - ff.rest_length_m[k]) / _LENGTH_SCALE_M
+        obs[j + 6 : j + 9] = self._prev_action if action is None else action
+        obs[j + 9 : j + 12] = self._correction_m / self.max_correction_m
         phase = 2 * np.pi * ((k * self.dt) % self.loop_duration_s) / self.loop_duration_s
         obs[j + 12], obs[j + 13] = np.sin(phase), np.cos(phase)
         return np.clip(obs, -OBS_CLIP, OBS_CLIP).astype(np.float32)

@@ -24,8 +24,7 @@ class ResidualOnController(gym.Wrapper):
         scale: weight k of the agent's action (> 0).
     """
 
-    def __init__(self, env: gym.Env, make_controller: Callable[[gym.Env], Any],
-                 scale: float = 1.0):
+    def __init__(self, env: gym.Env, make_controller: Callable[[gym.Env], Any], scale: float = 1.0):
         super().__init__(env)
         if not scale > 0:
             raise ValueError(f"scale must be > 0, got {scale!r}")
@@ -43,8 +42,9 @@ class ResidualOnController(gym.Wrapper):
     def step(self, action: np.ndarray):
         a = np.asarray(action, dtype=np.float32)
         if a.shape != self.action_space.shape or not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite with shape {self.action_space.shape}, "
-                             f"got {a!r}")
+            raise ValueError(
+                f"action must be finite with shape {self.action_space.shape}, got {a!r}"
+            )
         base = np.asarray(self.controller.act(self._obs, self._info), dtype=np.float32)
         total = np.clip(base + self.scale * a, -1.0, 1.0).astype(np.float32)
         obs, reward, terminated, truncated, info = self.env.step(total)

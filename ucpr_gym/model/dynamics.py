@@ -100,8 +100,10 @@ class FeasibilityReport:
         for idx, cable, value, bound in self.violations[:3]:
             when = f"t={float(np.asarray(times_s)[idx]):.3f} s" if times_s is not None else f"{idx}"
             kind = "below T_min" if value < bound else "above T_max"
-            parts.append(f"cable {cable} at {when}: T={value:.3f} N {kind}={bound:g} N "
-                         f"(by {abs(value - bound):.3f} N)")
+            parts.append(
+                f"cable {cable} at {when}: T={value:.3f} N {kind}={bound:g} N "
+                f"(by {abs(value - bound):.3f} N)"
+            )
         more = f" (+{self.n_violations - 3} more)" if self.n_violations > 3 else ""
         return "; ".join(parts) + more
 

@@ -53,10 +53,16 @@ def make_q(
     if p_m.shape[-1:] != (3,):
         raise ValueError(f"positions must have shape (..., 3), got {p_m.shape}")
     shape = p_m.shape[:-1]
-    dth = np.zeros((*shape, 3)) if mast_angle_rad is None else np.broadcast_to(mast_angle_rad,
-                                                                               (*shape, 3))
-    dh = np.zeros((*shape, 3)) if mast_height_m is None else np.broadcast_to(mast_height_m,
-                                                                            (*shape, 3))
+    dth = (
+        np.zeros((*shape, 3))
+        if mast_angle_rad is None
+        else np.broadcast_to(mast_angle_rad, (*shape, 3))
+    )
+    dh = (
+        np.zeros((*shape, 3))
+        if mast_height_m is None
+        else np.broadcast_to(mast_height_m, (*shape, 3))
+    )
     return np.concatenate([p_m, dth, dh], axis=-1)
 
 
@@ -75,8 +81,9 @@ def attachment_offsets(robot: RobotParams) -> np.ndarray:
     """r_Bi of eq. 3 (in the end-effector frame = world orientation), shape (3, 3)."""
     th = np.asarray(robot.mast_angles_rad)
     rr = robot.platform_radius_m
-    return np.stack([rr * np.cos(th), rr * np.sin(th), np.full(3, robot.platform_offset_m)],
-                    axis=-1)
+    return np.stack(
+        [rr * np.cos(th), rr * np.sin(th), np.full(3, robot.platform_offset_m)], axis=-1
+    )
 
 
 def attachment_points(robot: RobotParams, p_m: np.ndarray) -> np.ndarray:

@@ -64,6 +64,8 @@ def equilibrium_position(
     res = np.abs(residual(p)).max()
     tensions = elastic_tensions(robot, make_q(p, mast_angle_rad, mast_height_m), l0)
     if res > 1e-7 * max(1.0, float(weight[2])) or np.any(tensions <= 0):
-        raise ValueError(f"no taut static equilibrium for rest lengths {l0.tolist()} m near "
-                         f"{np.asarray(p_guess_m).tolist()} (residual {res:.3g} N: {msg})")
+        raise ValueError(
+            f"no taut static equilibrium for rest lengths {l0.tolist()} m near "
+            f"{np.asarray(p_guess_m).tolist()} (residual {res:.3g} N: {msg})"
+        )
     return p

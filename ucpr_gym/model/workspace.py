@@ -31,8 +31,12 @@ def feasibility_margin(robot: RobotParams, q: np.ndarray) -> np.ndarray:
         try:
             t = static_tensions(robot, q)
         except np.linalg.LinAlgError:
-            t = np.stack([static_tensions(robot, qk) if _solvable(robot, qk)
-                          else np.full(3, -np.inf) for qk in q.reshape(-1, NQ)])
+            t = np.stack(
+                [
+                    static_tensions(robot, qk) if _solvable(robot, qk) else np.full(3, -np.inf)
+                    for qk in q.reshape(-1, NQ)
+                ]
+            )
             t = t.reshape(q.shape[:-1] + (3,))
     c = robot.cable
     margin = np.minimum(t - c.tension_min_n, c.tension_max_n - t).min(axis=-1)
@@ -79,5 +83,6 @@ def sample_feasible_positions(
         have += len(ok)
         if have >= n:
             return np.concatenate(out)[:n]
-    raise ValueError(f"could not find {n} feasible positions with margin {margin_n} N "
-                     f"in z range {z_range_m}")
+    raise ValueError(
+        f"could not find {n} feasible positions with margin {margin_n} N in z range {z_range_m}"
+    )

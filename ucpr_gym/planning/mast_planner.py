@@ -35,16 +35,25 @@ from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import anchor_points, attachment_offsets, make_q
 from ucpr_gym.params import RobotParams
 
-__all__ = ["MastLimits", "MastPlanner", "mast_ramp", "plan_rollout", "pulleys", "rollout_margins",
-           "segment_clearance", "setpoint_step"]
+__all__ = [
+    "MastLimits",
+    "MastPlanner",
+    "mast_ramp",
+    "plan_rollout",
+    "pulleys",
+    "rollout_margins",
+    "segment_clearance",
+    "setpoint_step",
+]
 
 _GOLDEN_ITERS = 32
 _PLANNER_ITERS = 16  # 0.618^16 = 5e-4 of a 0.6 m cable: < 0.3 mm of distance
 _INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
 
 
-def segment_clearance(a_m: np.ndarray, b_m: np.ndarray, obstacles: Sequence[Obstacle],
-                      iterations: int = _GOLDEN_ITERS) -> np.ndarray:
+def segment_clearance(
+    a_m: np.ndarray, b_m: np.ndarray, obstacles: Sequence[Obstacle], iterations: int = _GOLDEN_ITERS
+) -> np.ndarray:
     """Distances of segments a→b (..., 3) to each obstacle, shape (..., n_obstacles); 0 if
     they meet (golden-section search on the convex distance along the segment; fewer
     ``iterations`` trade accuracy for speed: the bracket is 0.618^iterations of the segment,
@@ -62,8 +71,14 @@ def segment_clearance(a_m: np.ndarray, b_m: np.ndarray, obstacles: Sequence[Obst
     return out.reshape(*shape, len(obstacles))
 
 
-def _golden(kind: type, centers: np.ndarray, extra: np.ndarray, a: np.ndarray,
-            d: np.ndarray, iterations: int) -> np.ndarray:
+def _golden(
+    kind: type,
+    centers: np.ndarray,
+    extra: np.ndarray,
+    a: np.ndarray,
+    d: np.ndarray,
+    iterations: int,
+) -> np.ndarray:
     a_, d_ = a[:, None, None, :], d[:, None, None, :]
 
     def f(t: np.ndarray) -> np.ndarray:  # t (S, O) -> distances (S, O)
@@ -80,8 +95,12 @@ def _golden(kind: type, centers: np.ndarray, extra: np.ndarray, a: np.ndarray,
         x = np.where(left, hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo))
         fx = f(x)
         best = np.minimum(best, fx)
-        c, fc, e, fe = (np.where(left, x, e), np.where(left, fx, fe),
-                        np.where(left, c, x), np.where(left, fc, fx))
+        c, fc, e, fe = (
+            np.where(left, x, e),
+            np.where(left, fx, fe),
+            np.where(left, c, x),
+            np.where(left, fc, fx),
+        )
     return best
 
 
@@ -95,17 +114,21 @@ class MastLimits:
     accel: np.ndarray
 
     @classmethod
-    def of(cls, robot: RobotParams, angle_accel_rad_s2: float = 2.0,
-           height_accel_m_s2: float = 0.5) -> MastLimits:
+    def of(
+        cls, robot: RobotParams, angle_accel_rad_s2: float = 2.0, height_accel_m_s2: float = 0.5
+    ) -> MastLimits:
         m = robot.mast
-        return cls(low=np.array([m.angle_travel_rad[0]] * 3 + [m.height_travel_m[0]] * 3),
-                   high=np.array([m.angle_travel_rad[1]] * 3 + [m.height_travel_m[1]] * 3),
-                   rate=np.array([m.angle_rate_max_rad_s] * 3 + [m.height_rate_max_m_s] * 3),
-                   accel=np.array([angle_accel_rad_s2] * 3 + [height_accel_m_s2] * 3))
+        return cls(
+            low=np.array([m.angle_travel_rad[0]] * 3 + [m.height_travel_m[0]] * 3),
+            high=np.array([m.angle_travel_rad[1]] * 3 + [m.height_travel_m[1]] * 3),
+            rate=np.array([m.angle_rate_max_rad_s] * 3 + [m.height_rate_max_m_s] * 3),
+            accel=np.array([angle_accel_rad_s2] * 3 + [height_accel_m_s2] * 3),
+        )
 
 
-def mast_ramp(start: np.ndarray, target: np.ndarray, tau_s: np.ndarray, rate: np.ndarray,
-              accel: np.ndarray) -> np.ndarray:
+def mast_ramp(
+    start: np.ndarray, target: np.ndarray, tau_s: np.ndarray, rate: np.ndarray, accel: np.ndarray
+) -> np.ndarray:
     """Positions at times ``tau_s`` (k,) of rest-to-target moves (trapezoidal: accelerate,
     cruise at ``rate``; decelerating into the target is neglected), broadcast over the
     leading shape of ``start``/``target`` (..., n): result (..., k, n)."""
@@ -142,12 +165,23 @@ class MastPlanner:
         top_k: candidates per mast combined when the best combination is tension-infeasible.
     """
 
-    def __init__(self, robot: RobotParams, obstacles: Sequence[Obstacle],
-                 reference_p_m: np.ndarray, reference_a_m_s2: np.ndarray, dt_s: float,
-                 window_s: float = 3.0, window_samples: int = 16, angle_steps: int = 9,
-                 height_steps: int = 3, clearance_cap_m: float = 0.06,
-                 travel_weight: float = 0.01, tension_margin_n: float = 2.0, top_k: int = 8,
-                 nominal_weight: float = 0.02):
+    def __init__(
+        self,
+        robot: RobotParams,
+        obstacles: Sequence[Obstacle],
+        reference_p_m: np.ndarray,
+        reference_a_m_s2: np.ndarray,
+        dt_s: float,
+        window_s: float = 3.0,
+        window_samples: int = 16,
+        angle_steps: int = 9,
+        height_steps: int = 3,
+        clearance_cap_m: float = 0.06,
+        travel_weight: float = 0.01,
+        tension_margin_n: float = 2.0,
+        top_k: int = 8,
+        nominal_weight: float = 0.02,
+    ):
         self.robot, self.obstacles = robot, tuple(obstacles)
         self.p, self.acc, self.dt = np.asarray(reference_p_m), np.asarray(reference_a_m_s2), dt_s
         self.limits = MastLimits.of(robot)
@@ -189,46 +223,60 @@ class MastPlanner:
             # masts return once the obstacle is passed)
             hold = mast_ramp(now, self._target, self.tau, lim.rate, lim.accel)  # (k, 6)
             b = p[:, None, :] + self.offsets
-            clear = segment_clearance(b, pulleys(self.robot, hold), self.obstacles,
-                                      _PLANNER_ITERS).min()
+            clear = segment_clearance(
+                b, pulleys(self.robot, hold), self.obstacles, _PLANNER_ITERS
+            ).min()
             if clear >= self.cap and self._tension_ok(p, self.acc[idx], hold[None])[0]:
                 return self._target.copy()
         scores, trajs, cands = [], [], []
         for i in range(3):
             start = now[[i, 3 + i]]
             cand = np.vstack([grid, start])  # the grid and holding still
-            traj = mast_ramp(start, cand, self.tau, lim.rate[[i, 3 + i]],
-                             lim.accel[[i, 3 + i]])  # (K, k, 2)
+            traj = mast_ramp(
+                start, cand, self.tau, lim.rate[[i, 3 + i]], lim.accel[[i, 3 + i]]
+            )  # (K, k, 2)
             th = self.robot.mast_angles_rad[i] + traj[..., 0]
-            a = np.stack([self.robot.base_radius_m * np.cos(th),
-                          self.robot.base_radius_m * np.sin(th),
-                          self.robot.mast_heights_m[i] + traj[..., 1]], axis=-1)
+            a = np.stack(
+                [
+                    self.robot.base_radius_m * np.cos(th),
+                    self.robot.base_radius_m * np.sin(th),
+                    self.robot.mast_heights_m[i] + traj[..., 1],
+                ],
+                axis=-1,
+            )
             b = p + self.offsets[i]
             clear = segment_clearance(b, a, self.obstacles, _PLANNER_ITERS).min(axis=(-1, -2))
             move = np.abs(cand - start) / self._scale[[i, 3 + i]]
             offset = np.abs(cand) / self._scale[[i, 3 + i]]
-            scores.append(np.minimum(clear, self.cap) - self.travel_weight * move.sum(-1)
-                          - self.nominal_weight * offset.sum(-1))
+            scores.append(
+                np.minimum(clear, self.cap)
+                - self.travel_weight * move.sum(-1)
+                - self.nominal_weight * offset.sum(-1)
+            )
             trajs.append(traj)
             cands.append(cand)
         # Couple the masts through the tensions: every combination of each mast's top_k
         # candidates (plus holding still and nominal), scored by the worst of the three.
-        keep = [np.unique(np.concatenate([np.argsort(-sc)[: self.top_k],
-                                          [len(sc) - 1, self._nominal]])) for sc in scores]
+        keep = [
+            np.unique(np.concatenate([np.argsort(-sc)[: self.top_k], [len(sc) - 1, self._nominal]]))
+            for sc in scores
+        ]
         ii, jj, kk = (g.ravel() for g in np.meshgrid(*keep, indexing="ij"))
         s3 = np.stack([scores[0][ii], scores[1][jj], scores[2][kk]])
         combo_score = s3.min(axis=0) + 0.1 * s3.sum(axis=0)  # worst first, then the others
         sel = (trajs[0][ii], trajs[1][jj], trajs[2][kk])  # (C, k, 2) each
-        paths = np.concatenate([np.stack([t[..., 0] for t in sel], -1),
-                                np.stack([t[..., 1] for t in sel], -1)], -1)  # (C, k, 6)
+        paths = np.concatenate(
+            [np.stack([t[..., 0] for t in sel], -1), np.stack([t[..., 1] for t in sel], -1)], -1
+        )  # (C, k, 6)
         ok = self._tension_ok(p, self.acc[idx], paths)
         if not np.any(ok):
             self._target = None
             return np.zeros(6)  # nothing feasible: nominal, where the reference is feasible
         c = int(np.argmax(np.where(ok, combo_score, -np.inf)))
         best = [cands[0][ii[c]], cands[1][jj[c]], cands[2][kk[c]]]
-        self._target = np.array([best[0][0], best[1][0], best[2][0],
-                                 best[0][1], best[1][1], best[2][1]])
+        self._target = np.array(
+            [best[0][0], best[1][0], best[2][0], best[0][1], best[1][1], best[2][1]]
+        )
         return self._target.copy()
 
     def _tension_ok(self, p: np.ndarray, acc: np.ndarray, masts: np.ndarray) -> np.ndarray:
@@ -238,20 +286,25 @@ class MastPlanner:
         qdd = np.zeros_like(q)
         qdd[..., :3] = acc
         tension = solve_tensions(self.robot, q, qdd)
-        return np.all((tension >= self.t_min) & (tension <= self.robot.cable.tension_max_n),
-                      axis=(-1, -2))
+        return np.all(
+            (tension >= self.t_min) & (tension <= self.robot.cable.tension_max_n), axis=(-1, -2)
+        )
 
 
-def setpoint_step(pos: np.ndarray, vel: np.ndarray, target: np.ndarray, limits: MastLimits,
-                  dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+def setpoint_step(
+    pos: np.ndarray, vel: np.ndarray, target: np.ndarray, limits: MastLimits, dt_s: float
+) -> tuple[np.ndarray, np.ndarray]:
     """One step of the simulator's rate/acceleration-limited set-point law (vectorised
     replica of ``SetpointBank.advance``: it stops on the target without overshoot)."""
     e = target - pos
     vd = np.sign(e) * np.minimum(limits.rate, np.sqrt(2.0 * limits.accel * np.abs(e)))
     v = vel + np.clip(vd - vel, -limits.accel * dt_s, limits.accel * dt_s)
     step = v * dt_s
-    arrive = ((e > 0) & (step >= e)) | ((e < 0) & (step <= e)) | (
-        (np.abs(e) < 1e-12) & (np.abs(v) <= limits.accel * dt_s))
+    arrive = (
+        ((e > 0) & (step >= e))
+        | ((e < 0) & (step <= e))
+        | ((np.abs(e) < 1e-12) & (np.abs(v) <= limits.accel * dt_s))
+    )
     return np.where(arrive, target, pos + step), np.where(arrive, 0.0, v)
 
 
@@ -273,13 +326,21 @@ def plan_rollout(planner: MastPlanner, replan_steps: int, substeps: int = 2) -> 
     return out
 
 
-def rollout_margins(robot: RobotParams, obstacles: Sequence[Obstacle], p_m: np.ndarray,
-                    a_m_s2: np.ndarray, masts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def rollout_margins(
+    robot: RobotParams,
+    obstacles: Sequence[Obstacle],
+    p_m: np.ndarray,
+    a_m_s2: np.ndarray,
+    masts: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
     """Per sample: min cable clearance (N,) and min raw tension (N,) for configurations (N, 6)."""
     a = pulleys(robot, masts)  # (N, 3, 3)
     b = p_m[:, None, :] + attachment_offsets(robot)
-    clear = segment_clearance(b, a, obstacles).min(axis=(-1, -2)) if obstacles else \
-        np.full(len(p_m), np.inf)
+    clear = (
+        segment_clearance(b, a, obstacles).min(axis=(-1, -2))
+        if obstacles
+        else np.full(len(p_m), np.inf)
+    )
     q = make_q(p_m, masts[:, :3], masts[:, 3:])
     qdd = np.zeros_like(q)
     qdd[:, :3] = a_m_s2

@@ -40,8 +40,7 @@ class LineSegment:
     end_m: tuple[float, float, float]
     duration_s: float
 
-    def evaluate(self, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                   np.ndarray]:
+    def evaluate(self, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """p, v, a, j at times ``tau_s`` (N,) since the segment start; each (N, 3)."""
         s, e = np.asarray(self.start_m), np.asarray(self.end_m)
         vel = (e - s) / self.duration_s
@@ -82,8 +81,7 @@ class ArcSegment:
     def radius_m(self) -> float:
         return self._frame()[3]
 
-    def evaluate(self, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
-                                                   np.ndarray]:
+    def evaluate(self, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """p, v, a, j at times ``tau_s`` (N,) since the segment start; each (N, 3)."""
         c, e1, e2, rho, angle = self._frame()
         w = angle / self.duration_s
@@ -179,8 +177,9 @@ class Path:
     def scaled(self, speed: float) -> Path:
         """The same path run ``speed`` times faster (every duration divided by speed)."""
         speed = check_positive("speed", speed)
-        segs = tuple(type(s)(**{**s.__dict__, "duration_s": s.duration_s / speed})
-                     for s in self.segments)
+        segs = tuple(
+            type(s)(**{**s.__dict__, "duration_s": s.duration_s / speed}) for s in self.segments
+        )
         return Path(self.name, segs)
 
 
@@ -188,15 +187,23 @@ class Path:
 
 
 def _vec3(value: Any, where: str) -> tuple[float, float, float]:
-    ok = isinstance(value, (list, tuple)) and len(value) == 3 and all(
-        isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v) for v in value)
+    ok = (
+        isinstance(value, (list, tuple))
+        and len(value) == 3
+        and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v)
+            for v in value
+        )
+    )
     if not ok:
         raise ConfigError(f"{where}: expected a list of 3 finite numbers, got {value!r}")
     return tuple(float(v) for v in value)  # type: ignore[return-value]
 
 
-_SEG_KEYS = {"line": {"type", "to_m", "duration_s"},
-             "arc": {"type", "to_m", "center_m", "axis", "duration_s"}}
+_SEG_KEYS = {
+    "line": {"type", "to_m", "duration_s"},
+    "arc": {"type", "to_m", "center_m", "axis", "duration_s"},
+}
 
 
 def _segment(raw: Any, start: tuple[float, float, float], where: str) -> Segment:
@@ -207,13 +214,18 @@ def _segment(raw: Any, start: tuple[float, float, float], where: str) -> Segment
         raise ConfigError(f"{where}.type: expected 'line' or 'arc', got {kind!r}")
     keys = _SEG_KEYS[kind]
     if set(raw) - keys:
-        raise ConfigError(f"{where}: unknown key(s) {sorted(set(raw) - keys)}; "
-                          f"allowed for {kind}: {sorted(keys)}")
+        raise ConfigError(
+            f"{where}: unknown key(s) {sorted(set(raw) - keys)}; allowed for {kind}: {sorted(keys)}"
+        )
     if keys - set(raw):
         raise ConfigError(f"{where}: missing key(s) {sorted(keys - set(raw))}")
     dur = raw["duration_s"]
-    if isinstance(dur, bool) or not isinstance(dur, (int, float)) or not np.isfinite(dur) \
-            or dur <= 0:
+    if (
+        isinstance(dur, bool)
+        or not isinstance(dur, (int, float))
+        or not np.isfinite(dur)
+        or dur <= 0
+    ):
         raise ConfigError(f"{where}.duration_s: must be a finite number > 0, got {dur!r}")
     end = _vec3(raw["to_m"], f"{where}.to_m")
     if kind == "line":  # to_m == start is a dwell (the end-effector holds still)
@@ -229,12 +241,15 @@ def _segment(raw: Any, start: tuple[float, float, float], where: str) -> Segment
     if r0 < 1e-9:
         raise ConfigError(f"{where}.center_m: {center!r} coincides with the arc start {start!r}")
     if abs(r1 - r0) > _GEOM_TOL * r0:
-        raise ConfigError(f"{where}.to_m: {end!r} is {r1:.6g} m from center_m but the start is "
-                          f"{r0:.6g} m from it (an arc needs equal radii)")
+        raise ConfigError(
+            f"{where}.to_m: {end!r} is {r1:.6g} m from center_m but the start is "
+            f"{r0:.6g} m from it (an arc needs equal radii)"
+        )
     for name, d in (("start", d0), ("to_m", d1)):
         if abs(d @ k) > _GEOM_TOL * r0:
-            raise ConfigError(f"{where}.axis: {axis!r} is not perpendicular to the {name} "
-                              "radius of the arc")
+            raise ConfigError(
+                f"{where}.axis: {axis!r} is not perpendicular to the {name} radius of the arc"
+            )
     return ArcSegment(start, end, center, tuple(float(v) for v in k), float(dur))
 
 
@@ -244,8 +259,9 @@ def path_from_dict(data: Any, source: str = "<dict>") -> Path:
         raise ConfigError(f"{source}: expected a mapping with keys name, start_m, segments")
     allowed = {"name", "start_m", "segments"}
     if set(data) - allowed:
-        raise ConfigError(f"{source}: unknown key(s) {sorted(set(data) - allowed)}; "
-                          f"allowed: {sorted(allowed)}")
+        raise ConfigError(
+            f"{source}: unknown key(s) {sorted(set(data) - allowed)}; allowed: {sorted(allowed)}"
+        )
     if {"start_m", "segments"} - set(data):
         raise ConfigError(f"{source}: missing key(s) {sorted({'start_m', 'segments'} - set(data))}")
     name = data.get("name", FsPath(source).stem)

@@ -141,10 +141,10 @@ def random_path(
                 segments.append(LineSegment(tuple(a), tuple(b), length / spec.path_speed_m_s))
         if duration_s is not None:
             k = check_positive("duration_s", duration_s) / sum(s.duration_s for s in segments)
-            segments = [type(s)(**{**s.__dict__, "duration_s": s.duration_s * k})
-                        for s in segments]
+            segments = [type(s)(**{**s.__dict__, "duration_s": s.duration_s * k}) for s in segments]
         path = Path("random", tuple(segments))
         if _feasible(robot, path, speed, spec.margin_n):
             return path
-    raise ValueError(f"no tension-feasible random loop found in {max_tries} tries "
-                     f"(speed={speed}, spec={spec})")
+    raise ValueError(
+        f"no tension-feasible random loop found in {max_tries} tries (speed={speed}, spec={spec})"
+    )

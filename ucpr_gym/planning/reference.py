@@ -58,11 +58,19 @@ class Reference:
             for axis in range(3):
                 knots = scaled.knot_times_s(axis)
                 pos = scaled.sample(knots)[0][:, axis]
-                segs.append(tuple(
-                    AxisSegment(axis, float(t0), float(t1),
-                                make_profile(self.method, float(p0), float(p1), float(t1 - t0)))
-                    for t0, t1, p0, p1 in zip(knots[:-1], knots[1:], pos[:-1], pos[1:],
-                                              strict=True)))
+                segs.append(
+                    tuple(
+                        AxisSegment(
+                            axis,
+                            float(t0),
+                            float(t1),
+                            make_profile(self.method, float(p0), float(p1), float(t1 - t0)),
+                        )
+                        for t0, t1, p0, p1 in zip(
+                            knots[:-1], knots[1:], pos[:-1], pos[1:], strict=True
+                        )
+                    )
+                )
         object.__setattr__(self, "_segments", tuple(segs))
 
     @property

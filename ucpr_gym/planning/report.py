@@ -37,9 +37,18 @@ def segment_peaks(reference: Reference, n: int = 20001) -> list[SegmentPeaks]:
             tau = np.linspace(0.0, prof.duration_s, n)
             _, v, a, _ = prof(tau)
             iv, ia = int(np.argmax(np.abs(v))), int(np.argmax(np.abs(a)))
-            out.append(SegmentPeaks("xyz"[axis], seg.t0_s, seg.t1_s, prof.p1 - prof.p0,
-                                    float(abs(v[iv])), seg.t0_s + tau[iv],
-                                    float(abs(a[ia])), seg.t0_s + tau[ia]))
+            out.append(
+                SegmentPeaks(
+                    "xyz"[axis],
+                    seg.t0_s,
+                    seg.t1_s,
+                    prof.p1 - prof.p0,
+                    float(abs(v[iv])),
+                    seg.t0_s + tau[iv],
+                    float(abs(a[ia])),
+                    seg.t0_s + tau[ia],
+                )
+            )
     return out
 
 
@@ -56,8 +65,9 @@ def arc_distance_m(arc: ArcSegment, points_m: np.ndarray) -> np.ndarray:
     return np.linalg.norm(points_m - nearest, axis=1)
 
 
-def path_deviation_m(reference: Reference, seg_indices: tuple[int, ...],
-                     n: int = 20001) -> tuple[float, float]:
+def path_deviation_m(
+    reference: Reference, seg_indices: tuple[int, ...], n: int = 20001
+) -> tuple[float, float]:
     """Max deviation of the planned path from the given arcs ``seg_indices`` over their time.
 
     Returns (geometric, time-matched): the largest distance of a planned point to the nearest

@@ -16,8 +16,24 @@ from ucpr_gym.planning.reference import Reference
 
 __all__ = ["PLAN_COLUMNS", "PlanTable", "plan_table", "write_csv"]
 
-PLAN_COLUMNS = ("t", "x", "y", "z", "vx", "vy", "vz", "ax", "ay", "az",
-                "l1", "l2", "l3", "T1", "T2", "T3")
+PLAN_COLUMNS = (
+    "t",
+    "x",
+    "y",
+    "z",
+    "vx",
+    "vy",
+    "vz",
+    "ax",
+    "ay",
+    "az",
+    "l1",
+    "l2",
+    "l3",
+    "T1",
+    "T2",
+    "T3",
+)
 _UNIT_SCALE = {"m": 1.0, "mm": 1000.0}
 
 
@@ -37,8 +53,16 @@ class PlanTable:
         if units not in _UNIT_SCALE:
             raise ValueError(f"units must be 'm' or 'mm', got {units!r}")
         k = _UNIT_SCALE[units]
-        return np.column_stack([self.t_s, k * self.p_m, k * self.v_m_s, k * self.a_m_s2,
-                                k * self.lengths_m, self.tensions_n])
+        return np.column_stack(
+            [
+                self.t_s,
+                k * self.p_m,
+                k * self.v_m_s,
+                k * self.a_m_s2,
+                k * self.lengths_m,
+                self.tensions_n,
+            ]
+        )
 
 
 def plan_table(reference: Reference, robot: RobotParams, dt_s: float) -> PlanTable:

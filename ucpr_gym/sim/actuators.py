@@ -105,8 +105,11 @@ class SetpointBank:
             dv = max(-a * dt, min(a * dt, vd - v))
             v += dv
             step = v * dt
-            if (e > 0 and step >= e) or (e < 0 and step <= e) or (abs(e) < 1e-12 and
-                                                                  abs(v) <= a * dt):
+            if (
+                (e > 0 and step >= e)
+                or (e < 0 and step <= e)
+                or (abs(e) < 1e-12 and abs(v) <= a * dt)
+            ):
                 p, v = tgt, 0.0  # arrive exactly
             else:
                 p += step

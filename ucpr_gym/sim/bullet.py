@@ -25,14 +25,17 @@ class BulletWorld:
         solver_iterations: constraint-solver iterations per step.
     """
 
-    def __init__(self, dt_s: float, gravity_m_s2: float, gui: bool = False,
-                 solver_iterations: int = 10):
+    def __init__(
+        self, dt_s: float, gravity_m_s2: float, gui: bool = False, solver_iterations: int = 10
+    ):
         mode = pybullet.GUI if gui else pybullet.DIRECT
         if gui and sys.platform.startswith("linux") and not os.environ.get("DISPLAY"):
             # PyBullet's GUI would end the whole process ("cannot connect to X server").
-            raise RuntimeError("render_mode='human' opens the PyBullet GUI, which needs a "
-                               "display (DISPLAY is not set); use render_mode='rgb_array' "
-                               "on a headless machine")
+            raise RuntimeError(
+                "render_mode='human' opens the PyBullet GUI, which needs a "
+                "display (DISPLAY is not set); use render_mode='rgb_array' "
+                "on a headless machine"
+            )
         if gui:
             self._client: BulletClient | None = BulletClient(connection_mode=mode)
         else:
@@ -45,8 +48,9 @@ class BulletWorld:
         c.setTimeStep(self.dt_s)
         c.setGravity(0.0, 0.0, -float(gravity_m_s2))
         # Deterministic solver settings; no split impulse or ERP needed without contacts.
-        c.setPhysicsEngineParameter(numSolverIterations=int(solver_iterations),
-                                    deterministicOverlappingPairs=1)
+        c.setPhysicsEngineParameter(
+            numSolverIterations=int(solver_iterations), deterministicOverlappingPairs=1
+        )
         if gui:
             c.configureDebugVisualizer(c.COV_ENABLE_GUI, 0)
         self._states: set[int] = set()

@@ -29,19 +29,15 @@ __all__ = ["ActuatorParams", "RenderParams", "SensorParams", "SimParams"]
 def _check_positive(obj: object, *names: str) -> None:
     for name in names:
         v = getattr(obj, name)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-                or v <= 0:
-            raise ValueError(f"{type(obj).__name__}.{name} must be a finite number > 0, "
-                             f"got {v!r}")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            raise ValueError(f"{type(obj).__name__}.{name} must be a finite number > 0, got {v!r}")
 
 
 def _check_nonnegative(obj: object, *names: str) -> None:
     for name in names:
         v = getattr(obj, name)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) \
-                or v < 0:
-            raise ValueError(f"{type(obj).__name__}.{name} must be a finite number >= 0, "
-                             f"got {v!r}")
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+            raise ValueError(f"{type(obj).__name__}.{name} must be a finite number >= 0, got {v!r}")
 
 
 @dataclass(frozen=True)
@@ -64,8 +60,9 @@ class ActuatorParams:
         _check_positive(self, *(f.name for f in fields(self)))
         for name in ("mast_position_gain", "mast_velocity_gain"):
             if getattr(self, name) > 1:
-                raise ValueError(f"ActuatorParams.{name} must be in (0, 1], "
-                                 f"got {getattr(self, name)!r}")
+                raise ValueError(
+                    f"ActuatorParams.{name} must be in (0, 1], got {getattr(self, name)!r}"
+                )
 
 
 @dataclass(frozen=True)
@@ -107,8 +104,10 @@ class SimParams:
     def __post_init__(self) -> None:
         _check_positive(self, "physics_dt_s")
         if self.physics_dt_s > 0.01:
-            raise ValueError(f"SimParams.physics_dt_s must be <= 0.01 s for stable cables, "
-                             f"got {self.physics_dt_s!r}")
+            raise ValueError(
+                f"SimParams.physics_dt_s must be <= 0.01 s for stable cables, "
+                f"got {self.physics_dt_s!r}"
+            )
         it = self.solver_iterations
         if isinstance(it, bool) or not isinstance(it, int) or it < 1:
             raise ValueError(f"SimParams.solver_iterations must be an int >= 1, got {it!r}")
@@ -121,13 +120,19 @@ class SimParams:
         Raises:
             ValueError: if ``control_dt_s`` is not a positive multiple of ``physics_dt_s``.
         """
-        if isinstance(control_dt_s, bool) or not isinstance(control_dt_s, (int, float)) \
-                or not math.isfinite(control_dt_s) or control_dt_s <= 0:
+        if (
+            isinstance(control_dt_s, bool)
+            or not isinstance(control_dt_s, (int, float))
+            or not math.isfinite(control_dt_s)
+            or control_dt_s <= 0
+        ):
             raise ValueError(f"control_dt_s must be a finite number > 0, got {control_dt_s!r}")
         n = round(control_dt_s / self.physics_dt_s)
         if n < 1 or abs(n * self.physics_dt_s - control_dt_s) > 1e-9 * control_dt_s:
-            raise ValueError(f"control_dt_s={control_dt_s!r} is not a multiple of "
-                             f"physics_dt_s={self.physics_dt_s!r}")
+            raise ValueError(
+                f"control_dt_s={control_dt_s!r} is not a multiple of "
+                f"physics_dt_s={self.physics_dt_s!r}"
+            )
         return n
 
 

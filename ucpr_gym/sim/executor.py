@@ -58,20 +58,31 @@ class FeedforwardExecutor:
         lag_compensation: add ``τ·dL0/dt`` for the winch's first-order lag.
     """
 
-    def __init__(self, robot: RobotParams, reference: Reference,
-                 mast_angle_rad: np.ndarray | None = None,
-                 mast_height_m: np.ndarray | None = None,
-                 prestretch: bool = True, lag_compensation: bool = True):
+    def __init__(
+        self,
+        robot: RobotParams,
+        reference: Reference,
+        mast_angle_rad: np.ndarray | None = None,
+        mast_height_m: np.ndarray | None = None,
+        prestretch: bool = True,
+        lag_compensation: bool = True,
+    ):
         self.robot = robot
         self.reference = reference
-        self.mast_angle_rad = np.zeros(3) if mast_angle_rad is None else np.asarray(
-            mast_angle_rad, dtype=float).reshape(3)
-        self.mast_height_m = np.zeros(3) if mast_height_m is None else np.asarray(
-            mast_height_m, dtype=float).reshape(3)
-        for name, v, (lo, hi) in (("mast_angle_rad", self.mast_angle_rad,
-                                   robot.mast.angle_travel_rad),
-                                  ("mast_height_m", self.mast_height_m,
-                                   robot.mast.height_travel_m)):
+        self.mast_angle_rad = (
+            np.zeros(3)
+            if mast_angle_rad is None
+            else np.asarray(mast_angle_rad, dtype=float).reshape(3)
+        )
+        self.mast_height_m = (
+            np.zeros(3)
+            if mast_height_m is None
+            else np.asarray(mast_height_m, dtype=float).reshape(3)
+        )
+        for name, v, (lo, hi) in (
+            ("mast_angle_rad", self.mast_angle_rad, robot.mast.angle_travel_rad),
+            ("mast_height_m", self.mast_height_m, robot.mast.height_travel_m),
+        ):
             if not np.all(np.isfinite(v)) or np.any(v < lo) or np.any(v > hi):
                 raise ValueError(f"{name} {v.tolist()!r} must be finite and within [{lo}, {hi}]")
         self.prestretch = prestretch
@@ -113,7 +124,14 @@ class FeedforwardExecutor:
         else:
             rest, rest_dot = length, l_dot
         cmd = rest + robot.winch.lag_s * rest_dot if self.lag_compensation else rest.copy()
-        return FeedforwardPlan(t_s=t, p_m=p, v_m_s=v, cable_length_m=length, tension_n=tension,
-                               rest_length_m=rest, command_m=cmd,
-                               mast_angle_rad=self.mast_angle_rad.copy(),
-                               mast_height_m=self.mast_height_m.copy())
+        return FeedforwardPlan(
+            t_s=t,
+            p_m=p,
+            v_m_s=v,
+            cable_length_m=length,
+            tension_n=tension,
+            rest_length_m=rest,
+            command_m=cmd,
+            mast_angle_rad=self.mast_angle_rad.copy(),
+            mast_height_m=self.mast_height_m.copy(),
+        )

@@ -35,8 +35,11 @@ def run_substeps(sim: UcprSim, cmds: list) -> tuple[list[float], list[float], bo
     torque_mode = pybullet.TORQUE_CONTROL
     R = sim.robot.base_radius_m
     ea, damp = sim.robot.cable.stiffness_ea_n, sim.robot.cable.damping_n_s_m
-    (th0, h0, ox0, oy0, oz0, _, _), (th1, h1, ox1, oy1, oz1, _, _), \
-        (th2, h2, ox2, oy2, oz2, _, _) = sim._cables
+    (
+        (th0, h0, ox0, oy0, oz0, _, _),
+        (th1, h1, ox1, oy1, oz1, _, _),
+        (th2, h2, ox2, oy2, oz2, _, _),
+    ) = sim._cables
     l0 = sim._winch.l0_m
     advance, mast = sim._winch.advance, sim._mast
     cos, sin, sqrt = math.cos, math.sin, math.sqrt
@@ -45,16 +48,29 @@ def run_substeps(sim: UcprSim, cmds: list) -> tuple[list[float], list[float], bo
     hi0 = hi1 = hi2 = -inf
     fx = 0.0
     for c0, c1, c2 in cmds:
-        (x, vx, _, _), (y, vy, _, _), (z, vz, _, _), (a0, w0, _, _), (e0, u0, _, _), \
-            (a1, w1, _, _), (e1, u1, _, _), (a2, w2, _, _), (e2, u2, _, _) = get_states()
+        (
+            (x, vx, _, _),
+            (y, vy, _, _),
+            (z, vz, _, _),
+            (a0, w0, _, _),
+            (e0, u0, _, _),
+            (a1, w1, _, _),
+            (e1, u1, _, _),
+            (a2, w2, _, _),
+            (e2, u2, _, _),
+        ) = get_states()
         # cable 0
         a = th0 + a0
         ax, ay = R * cos(a), R * sin(a)
         dx, dy, dz = ax - x - ox0, ay - y - oy0, h0 + e0 - z - oz0
         L = sqrt(dx * dx + dy * dy + dz * dz)
         r = l0[0]
-        t = ea * (L - r) / r + damp * (dx * (-ay * w0 - vx) + dy * (ax * w0 - vy)
-                                       + dz * (u0 - vz)) / L if L > r else 0.0
+        t = (
+            ea * (L - r) / r
+            + damp * (dx * (-ay * w0 - vx) + dy * (ax * w0 - vy) + dz * (u0 - vz)) / L
+            if L > r
+            else 0.0
+        )
         if t < 0.0:
             t = 0.0
         if t < lo0:
@@ -70,8 +86,12 @@ def run_substeps(sim: UcprSim, cmds: list) -> tuple[list[float], list[float], bo
         dx, dy, dz = ax - x - ox1, ay - y - oy1, h1 + e1 - z - oz1
         L = sqrt(dx * dx + dy * dy + dz * dz)
         r = l0[1]
-        t = ea * (L - r) / r + damp * (dx * (-ay * w1 - vx) + dy * (ax * w1 - vy)
-                                       + dz * (u1 - vz)) / L if L > r else 0.0
+        t = (
+            ea * (L - r) / r
+            + damp * (dx * (-ay * w1 - vx) + dy * (ax * w1 - vy) + dz * (u1 - vz)) / L
+            if L > r
+            else 0.0
+        )
         if t < 0.0:
             t = 0.0
         if t < lo1:
@@ -88,8 +108,12 @@ def run_substeps(sim: UcprSim, cmds: list) -> tuple[list[float], list[float], bo
         dx, dy, dz = ax - x - ox2, ay - y - oy2, h2 + e2 - z - oz2
         L = sqrt(dx * dx + dy * dy + dz * dz)
         r = l0[2]
-        t = ea * (L - r) / r + damp * (dx * (-ay * w2 - vx) + dy * (ax * w2 - vy)
-                                       + dz * (u2 - vz)) / L if L > r else 0.0
+        t = (
+            ea * (L - r) / r
+            + damp * (dx * (-ay * w2 - vx) + dy * (ax * w2 - vy) + dz * (u2 - vz)) / L
+            if L > r
+            else 0.0
+        )
         if t < 0.0:
             t = 0.0
         if t < lo2:
@@ -100,8 +124,13 @@ def run_substeps(sim: UcprSim, cmds: list) -> tuple[list[float], list[float], bo
         fx, fy = fx + k * dx, fy + k * dy
         q2, p2 = -k * (ax * dy - ay * dx), -k * dz
         fz -= p2
-        set_motors(body, joints, torque_mode, forces=(fx, fy, fz, q0, p0, q1, p1, q2, p2),
-                   physicsClientId=cid)
+        set_motors(
+            body,
+            joints,
+            torque_mode,
+            forces=(fx, fy, fz, q0, p0, q1, p1, q2, p2),
+            physicsClientId=cid,
+        )
         step_sim(physicsClientId=cid)
         advance(c0, c1, c2)
         if mast.moving and mast.advance():

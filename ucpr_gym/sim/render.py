@@ -34,18 +34,25 @@ def add_obstacle_body(c: BulletClient, obstacle: Obstacle) -> int:
     orn = (0.0, 0.0, 0.0, 1.0)
     if isinstance(obstacle, Sphere):
         col = c.createCollisionShape(pybullet.GEOM_SPHERE, radius=obstacle.radius_m)
-        vis = c.createVisualShape(pybullet.GEOM_SPHERE, radius=obstacle.radius_m,
-                                  rgbaColor=_OBSTACLE_RGBA)
+        vis = c.createVisualShape(
+            pybullet.GEOM_SPHERE, radius=obstacle.radius_m, rgbaColor=_OBSTACLE_RGBA
+        )
     elif isinstance(obstacle, Box):
         col = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=obstacle.half_extents_m)
-        vis = c.createVisualShape(pybullet.GEOM_BOX, halfExtents=obstacle.half_extents_m,
-                                  rgbaColor=_OBSTACLE_RGBA)
+        vis = c.createVisualShape(
+            pybullet.GEOM_BOX, halfExtents=obstacle.half_extents_m, rgbaColor=_OBSTACLE_RGBA
+        )
         orn = c.getQuaternionFromEuler((0.0, 0.0, obstacle.yaw_rad))
     elif isinstance(obstacle, Cylinder):
-        col = c.createCollisionShape(pybullet.GEOM_CYLINDER, radius=obstacle.radius_m,
-                                     height=obstacle.height_m)
-        vis = c.createVisualShape(pybullet.GEOM_CYLINDER, radius=obstacle.radius_m,
-                                  length=obstacle.height_m, rgbaColor=_OBSTACLE_RGBA)
+        col = c.createCollisionShape(
+            pybullet.GEOM_CYLINDER, radius=obstacle.radius_m, height=obstacle.height_m
+        )
+        vis = c.createVisualShape(
+            pybullet.GEOM_CYLINDER,
+            radius=obstacle.radius_m,
+            length=obstacle.height_m,
+            rgbaColor=_OBSTACLE_RGBA,
+        )
     else:
         raise TypeError(f"not an obstacle: {obstacle!r}")
     return c.createMultiBody(0.0, col, vis, obstacle.center_m, orn)
@@ -68,10 +75,12 @@ class Renderer:
     def __init__(self, c: BulletClient, robot: RobotParams, params: RenderParams, mode: str):
         self._c, self.params, self.mode = c, params, mode
         p = params
-        self._view = c.computeViewMatrixFromYawPitchRoll(p.target_m, p.distance_m, p.yaw_deg,
-                                                         p.pitch_deg, 0.0, 2)
-        self._proj = c.computeProjectionMatrixFOV(p.fov_deg, p.width_px / p.height_px,
-                                                  _NEAR_M, _FAR_M)
+        self._view = c.computeViewMatrixFromYawPitchRoll(
+            p.target_m, p.distance_m, p.yaw_deg, p.pitch_deg, 0.0, 2
+        )
+        self._proj = c.computeProjectionMatrixFOV(
+            p.fov_deg, p.width_px / p.height_px, _NEAR_M, _FAR_M
+        )
         if mode == "human":
             c.resetDebugVisualizerCamera(p.distance_m, p.yaw_deg, p.pitch_deg, p.target_m)
         self._cable_bodies: list[list[int]] = []
@@ -85,15 +94,21 @@ class Renderer:
         for row in self._cable_bodies:
             for b in row:
                 c.removeBody(b)
-        reach = math.hypot(2 * robot.base_radius_m,
-                           max(robot.mast_heights_m) + robot.mast.height_travel_m[1] + 0.1)
+        reach = math.hypot(
+            2 * robot.base_radius_m, max(robot.mast_heights_m) + robot.mast.height_travel_m[1] + 0.1
+        )
         self._seg_len = 1.05 * reach / CABLE_SEGMENTS
-        vis = c.createVisualShape(pybullet.GEOM_CYLINDER, radius=self.params.cable_radius_m,
-                                  length=self._seg_len, rgbaColor=_CABLE_RGBA)
+        vis = c.createVisualShape(
+            pybullet.GEOM_CYLINDER,
+            radius=self.params.cable_radius_m,
+            length=self._seg_len,
+            rgbaColor=_CABLE_RGBA,
+        )
         far = [(0.0, 0.0, -100.0 - k) for k in range(CABLE_SEGMENTS)]
         self._cable_bodies = [
             list(c.createMultiBody(0.0, -1, vis, batchPositions=far, useMaximalCoordinates=True))
-            for _ in range(3)]
+            for _ in range(3)
+        ]
 
     def set_path(self, points_m: np.ndarray | None) -> None:
         c = self._c
@@ -105,14 +120,17 @@ class Renderer:
             return
         pts = np.asarray(points_m, dtype=float)
         if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 2 or not np.all(np.isfinite(pts)):
-            raise ValueError(f"reference path must be (N >= 2, 3) finite points, got shape "
-                             f"{pts.shape}")
+            raise ValueError(
+                f"reference path must be (N >= 2, 3) finite points, got shape {pts.shape}"
+            )
         self._path = pts
         if self.mode == "human":
             step = max(1, len(pts) // 200)
             sub = pts[::step]
-            self._path_lines = [c.addUserDebugLine(a.tolist(), b.tolist(), _PATH_RGB / 255, 2)
-                                for a, b in zip(sub[:-1], sub[1:], strict=True)]
+            self._path_lines = [
+                c.addUserDebugLine(a.tolist(), b.tolist(), _PATH_RGB / 255, 2)
+                for a, b in zip(sub[:-1], sub[1:], strict=True)
+            ]
 
     def _place_cables(self, b_m: np.ndarray, a_m: np.ndarray) -> None:
         c, s, n = self._c, self._seg_len, CABLE_SEGMENTS
@@ -135,8 +153,13 @@ class Renderer:
             return None
         p = self.params
         w, h, rgba, depth, _ = self._c.getCameraImage(
-            p.width_px, p.height_px, self._view, self._proj, renderer=pybullet.ER_TINY_RENDERER,
-            flags=pybullet.ER_NO_SEGMENTATION_MASK)
+            p.width_px,
+            p.height_px,
+            self._view,
+            self._proj,
+            renderer=pybullet.ER_TINY_RENDERER,
+            flags=pybullet.ER_NO_SEGMENTATION_MASK,
+        )
         img = np.array(rgba, dtype=np.uint8).reshape(h, w, 4)[:, :, :3].copy()
         if self._path is not None:
             self._overlay(img, np.asarray(depth, dtype=float).reshape(h, w))

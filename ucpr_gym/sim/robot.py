@@ -75,19 +75,29 @@ class UcprSim:
         render: camera and image settings.
     """
 
-    def __init__(self, robot: RobotParams | None = None, params: SimParams | None = None,
-                 sensors: SensorParams | None = None, obstacles: tuple[Obstacle, ...] = (),
-                 render_mode: str | None = None, render: RenderParams | None = None):
+    def __init__(
+        self,
+        robot: RobotParams | None = None,
+        params: SimParams | None = None,
+        sensors: SensorParams | None = None,
+        obstacles: tuple[Obstacle, ...] = (),
+        render_mode: str | None = None,
+        render: RenderParams | None = None,
+    ):
         if render_mode is not None and render_mode not in RENDER_MODES:
-            raise ValueError(f"render_mode must be None or one of {RENDER_MODES}, "
-                             f"got {render_mode!r}")
+            raise ValueError(
+                f"render_mode must be None or one of {RENDER_MODES}, got {render_mode!r}"
+            )
         self.robot = default_robot() if robot is None else robot
         self.params = SimParams() if params is None else params
         self.sensors = SensorParams() if sensors is None else sensors
         self.render_mode = render_mode
-        self._world = BulletWorld(self.params.physics_dt_s, self.robot.gravity_m_s2,
-                                  gui=render_mode == "human",
-                                  solver_iterations=self.params.solver_iterations)
+        self._world = BulletWorld(
+            self.params.physics_dt_s,
+            self.robot.gravity_m_s2,
+            gui=render_mode == "human",
+            solver_iterations=self.params.solver_iterations,
+        )
         c = self._world.client
         self._body = build_robot(c, self.robot)
         self._bind(c)
@@ -123,17 +133,26 @@ class UcprSim:
         self._winch = WinchBank(w.rate_max_m_s, w.accel_max_m_s2, w.lag_s, dt)
         self._mast = SetpointBank(
             [m.angle_rate_max_rad_s] * 3 + [m.height_rate_max_m_s] * 3,
-            [a.mast_angle_accel_max_rad_s2] * 3 + [a.mast_height_accel_max_m_s2] * 3, dt)
+            [a.mast_angle_accel_max_rad_s2] * 3 + [a.mast_height_accel_max_m_s2] * 3,
+            dt,
+        )
         off = attachment_offsets(robot)
         self._cables = tuple(
             (th, h, float(off[i, 0]), float(off[i, 1]), float(off[i, 2]), 3 + 2 * i, 4 + 2 * i)
-            for i, (th, h) in enumerate(zip(robot.mast_angles_rad, robot.mast_heights_m,
-                                            strict=True)))
+            for i, (th, h) in enumerate(
+                zip(robot.mast_angles_rad, robot.mast_heights_m, strict=True)
+            )
+        )
         self._motor_forces = [m.torque_max_n_m] * 3 + [m.force_max_n] * 3
 
     def _geometry_key(self, robot: RobotParams) -> tuple:
-        return (robot.base_radius_m, robot.mast_angles_rad, robot.mast_heights_m,
-                robot.platform_radius_m, robot.platform_offset_m)
+        return (
+            robot.base_radius_m,
+            robot.mast_angles_rad,
+            robot.mast_heights_m,
+            robot.platform_radius_m,
+            robot.platform_offset_m,
+        )
 
     @property
     def client(self):
@@ -165,9 +184,13 @@ class UcprSim:
 
     # --- reset / commands --------------------------------------------------------------------
 
-    def reset(self, p_m: object = DEFAULT_POSITION_M, mast_angle_rad: object = (0.0, 0.0, 0.0),
-              mast_height_m: object = (0.0, 0.0, 0.0),
-              robot: RobotParams | None = None) -> SimState:
+    def reset(
+        self,
+        p_m: object = DEFAULT_POSITION_M,
+        mast_angle_rad: object = (0.0, 0.0, 0.0),
+        mast_height_m: object = (0.0, 0.0, 0.0),
+        robot: RobotParams | None = None,
+    ) -> SimState:
         """Put the robot at rest in static equilibrium at ``p_m`` with the masts at the given
         offsets, for the *simulated* parameters (``robot`` replaces them, e.g. randomised).
 
@@ -186,9 +209,11 @@ class UcprSim:
         q = make_q(np.array(p), np.array(ang), np.array(hgt))
         tension = solve_tensions(new, q, np.zeros(9))
         if not np.all(np.isfinite(tension)) or np.any(tension <= 0):
-            raise ValueError(f"p_m={list(p)!r} with mast offsets {list(ang)!r} rad, "
-                             f"{list(hgt)!r} m cannot be held by the cables (static tensions "
-                             f"{np.round(tension, 3).tolist()!r} N must be > 0)")
+            raise ValueError(
+                f"p_m={list(p)!r} with mast offsets {list(ang)!r} rad, "
+                f"{list(hgt)!r} m cannot be held by the cables (static tensions "
+                f"{np.round(tension, 3).tolist()!r} N must be > 0)"
+            )
         if new != self.robot:
             if self._geometry_key(new) != self._geometry_key(self.robot):
                 c.removeBody(self._body)
@@ -225,8 +250,9 @@ class UcprSim:
             out.append(math.sqrt(dx * dx + dy * dy + dz * dz))
         return out
 
-    def _check_mast(self, value: object, name: str,
-                    robot: RobotParams | None = None) -> tuple[float, float, float]:
+    def _check_mast(
+        self, value: object, name: str, robot: RobotParams | None = None
+    ) -> tuple[float, float, float]:
         v = check_vector3(value, name)
         mast = (robot or self.robot).mast
         lo, hi = mast.angle_travel_rad if name == "mast_angle_rad" else mast.height_travel_m
@@ -239,16 +265,27 @@ class UcprSim:
         a = self.params.actuators
         sp = self._mast
         pybullet.setJointMotorControlArray(
-            self._body, list(_MAST_ORDER), pybullet.POSITION_CONTROL, targetPositions=sp.pos,
-            targetVelocities=sp.vel, forces=self._motor_forces,
-            positionGains=[a.mast_position_gain] * 6, velocityGains=[a.mast_velocity_gain] * 6,
-            physicsClientId=self._cid)
+            self._body,
+            list(_MAST_ORDER),
+            pybullet.POSITION_CONTROL,
+            targetPositions=sp.pos,
+            targetVelocities=sp.vel,
+            forces=self._motor_forces,
+            positionGains=[a.mast_position_gain] * 6,
+            velocityGains=[a.mast_velocity_gain] * 6,
+            physicsClientId=self._cid,
+        )
 
     # --- stepping ----------------------------------------------------------------------------
 
-    def step(self, length_cmd_m: object, mast_angle_rad: object | None = None,
-             mast_height_m: object | None = None, n_substeps: int = 1,
-             interpolate: bool = False) -> StepEvents:
+    def step(
+        self,
+        length_cmd_m: object,
+        mast_angle_rad: object | None = None,
+        mast_height_m: object | None = None,
+        n_substeps: int = 1,
+        interpolate: bool = False,
+    ) -> StepEvents:
         """Set the winch commands (and optionally new mast targets) and run physics substeps.
 
         Args:
@@ -266,8 +303,11 @@ class UcprSim:
         """
         self.client  # noqa: B018 - raises if closed
         cmd = check_lengths(length_cmd_m)
-        if isinstance(n_substeps, bool) or not isinstance(n_substeps, (int, np.integer)) \
-                or n_substeps < 1:
+        if (
+            isinstance(n_substeps, bool)
+            or not isinstance(n_substeps, (int, np.integer))
+            or n_substeps < 1
+        ):
             raise ValueError(f"n_substeps must be an int >= 1, got {n_substeps!r}")
         n = int(n_substeps)
         self._set_mast_targets(mast_angle_rad, mast_height_m)
@@ -279,8 +319,12 @@ class UcprSim:
         self._cmd = cmd
         return self._run(cmds)
 
-    def step_sequence(self, length_cmds_m: np.ndarray, mast_angle_rad: object | None = None,
-                      mast_height_m: object | None = None) -> StepEvents:
+    def step_sequence(
+        self,
+        length_cmds_m: np.ndarray,
+        mast_angle_rad: object | None = None,
+        mast_height_m: object | None = None,
+    ) -> StepEvents:
         """Run one physics substep per row of ``length_cmds_m`` (N, 3) (e.g. a feedforward
         sampled at the physics rate); mast targets as in :meth:`step`."""
         self.client  # noqa: B018 - raises if closed
@@ -295,10 +339,10 @@ class UcprSim:
         self._cmd = cmds[-1]
         return self._run(cmds)
 
-    def _set_mast_targets(self, mast_angle_rad: object | None,
-                          mast_height_m: object | None) -> None:
-        ang = None if mast_angle_rad is None else self._check_mast(mast_angle_rad,
-                                                                   "mast_angle_rad")
+    def _set_mast_targets(
+        self, mast_angle_rad: object | None, mast_height_m: object | None
+    ) -> None:
+        ang = None if mast_angle_rad is None else self._check_mast(mast_angle_rad, "mast_angle_rad")
         hgt = None if mast_height_m is None else self._check_mast(mast_height_m, "mast_height_m")
         if ang is not None or hgt is not None:
             tgt = self._mast.target
@@ -310,8 +354,12 @@ class UcprSim:
         if not ok:
             raise RuntimeError(f"the simulation diverged at t = {self.time_s:.4f} s")
         lo_a, hi_a = np.array(lo), np.array(hi)
-        return StepEvents(slack=lo_a <= 0.0, overload=hi_a > self.robot.cable.tension_max_n,
-                          tension_min_n=lo_a, tension_max_n=hi_a)
+        return StepEvents(
+            slack=lo_a <= 0.0,
+            overload=hi_a > self.robot.cable.tension_max_n,
+            tension_min_n=lo_a,
+            tension_max_n=hi_a,
+        )
 
     # --- reading -----------------------------------------------------------------------------
 
@@ -340,24 +388,32 @@ class UcprSim:
         ang = [js[j][0] for j in MAST_ANGLE_JOINTS]
         hgt = [js[j][0] for j in MAST_HEIGHT_JOINTS]
         return SimState(
-            time_s=self.time_s, p_m=np.array([x, y, z]), v_m_s=np.array([vx, vy, vz]),
-            mast_angle_rad=np.array(ang), mast_height_m=np.array(hgt),
+            time_s=self.time_s,
+            p_m=np.array([x, y, z]),
+            v_m_s=np.array([vx, vy, vz]),
+            mast_angle_rad=np.array(ang),
+            mast_height_m=np.array(hgt),
             mast_angle_rate_rad_s=np.array([js[j][1] for j in MAST_ANGLE_JOINTS]),
             mast_height_rate_m_s=np.array([js[j][1] for j in MAST_HEIGHT_JOINTS]),
-            pulley_m=np.array(pulley), cable_length_m=np.array(length),
-            rest_length_m=np.array(l0), winch_rate_m_s=np.array(self._winch.v_m_s),
+            pulley_m=np.array(pulley),
+            cable_length_m=np.array(length),
+            rest_length_m=np.array(l0),
+            winch_rate_m_s=np.array(self._winch.v_m_s),
             tension_n=np.array(tension),
             mast_torque_n_m=np.array([js[j][3] for j in MAST_ANGLE_JOINTS]),
-            mast_force_n=np.array([js[j][3] for j in MAST_HEIGHT_JOINTS]))
+            mast_force_n=np.array([js[j][3] for j in MAST_HEIGHT_JOINTS]),
+        )
 
     def pulley_positions_bullet(self) -> np.ndarray:
         """Pulley positions as PyBullet's link frames give them (3, 3) (for validation)."""
-        states = self.client.getLinkStates(self._body, list(MAST_HEIGHT_JOINTS),
-                                          computeForwardKinematics=1)
+        states = self.client.getLinkStates(
+            self._body, list(MAST_HEIGHT_JOINTS), computeForwardKinematics=1
+        )
         return np.array([s[4] for s in states])
 
-    def read_sensors(self, rng: np.random.Generator | None = None,
-                     state: SimState | None = None) -> SensorReading:
+    def read_sensors(
+        self, rng: np.random.Generator | None = None, state: SimState | None = None
+    ) -> SensorReading:
         """Noisy sensor readings of the current state (or of ``state``; noise from ``rng``)."""
         return read_sensors(self.state() if state is None else state, self.sensors, rng)
 
@@ -385,16 +441,16 @@ class UcprSim:
         """Snapshot physics and actuator state; :meth:`restore_state` reproduces it bitwise."""
         sid = self._world.save_state()
         self._snapshots.add(sid)
-        py = (self._winch.get_state(), self._mast.get_state(), tuple(self._cmd),
-              self._step_count)
+        py = (self._winch.get_state(), self._mast.get_state(), tuple(self._cmd), self._step_count)
         return SimSnapshot(owner=id(self), bullet_state=sid, python_state=py)
 
     def restore_state(self, snapshot: SimSnapshot) -> None:
         """Return to a snapshot of this instance."""
         self.client  # noqa: B018 - raises if closed
         if snapshot.owner != id(self) or snapshot.bullet_state not in self._snapshots:
-            raise ValueError("snapshot does not belong to this simulator (or was dropped by a "
-                             "scene change)")
+            raise ValueError(
+                "snapshot does not belong to this simulator (or was dropped by a scene change)"
+            )
         self._world.restore_state(snapshot.bullet_state)
         winch, mast, cmd, count = snapshot.python_state
         self._winch.set_state(winch)

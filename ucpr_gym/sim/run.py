@@ -41,8 +41,9 @@ class Trace:
     frames: tuple[np.ndarray, ...] = ()
 
 
-def run_feedforward(sim: UcprSim, executor: FeedforwardExecutor, sample_dt_s: float,
-                    frame_dt_s: float | None = None) -> Trace:
+def run_feedforward(
+    sim: UcprSim, executor: FeedforwardExecutor, sample_dt_s: float, frame_dt_s: float | None = None
+) -> Trace:
     """Reset ``sim`` at the reference start and feed it the feedforward at the physics rate.
 
     Args:
@@ -61,8 +62,7 @@ def run_feedforward(sim: UcprSim, executor: FeedforwardExecutor, sample_dt_s: fl
     n_phys = (n_samples - 1) * n_sub
     t_phys = np.minimum(np.arange(n_phys + 1) * dt, executor.duration_s)
     plan = executor.plan(t_phys)
-    sim.reset(p_m=plan.p_m[0], mast_angle_rad=plan.mast_angle_rad,
-              mast_height_m=plan.mast_height_m)
+    sim.reset(p_m=plan.p_m[0], mast_angle_rad=plan.mast_angle_rad, mast_height_m=plan.mast_height_m)
     keys = ("p_m", "cable_length_m", "tension_n", "mast_torque_n_m", "mast_force_n")
     rec = {k: np.empty((n_samples, 3)) for k in keys}
     slack = np.zeros(3, dtype=int)
@@ -75,12 +75,20 @@ def run_feedforward(sim: UcprSim, executor: FeedforwardExecutor, sample_dt_s: fl
         if frame_every is not None and k % frame_every == 0:
             frames.append(sim.render())
         if k + 1 < n_samples:
-            ev = sim.step_sequence(plan.command_m[k * n_sub:(k + 1) * n_sub])
+            ev = sim.step_sequence(plan.command_m[k * n_sub : (k + 1) * n_sub])
             slack += ev.slack
             overload += ev.overload
     idx = np.arange(n_samples) * n_sub
-    return Trace(t_s=t_phys[idx], p_m=rec["p_m"], p_ref_m=plan.p_m[idx],
-                 cable_length_m=rec["cable_length_m"], tension_n=rec["tension_n"],
-                 tension_model_n=plan.tension_n[idx], mast_torque_n_m=rec["mast_torque_n_m"],
-                 mast_force_n=rec["mast_force_n"], slack_periods=slack,
-                 overload_periods=overload, frames=tuple(frames))
+    return Trace(
+        t_s=t_phys[idx],
+        p_m=rec["p_m"],
+        p_ref_m=plan.p_m[idx],
+        cable_length_m=rec["cable_length_m"],
+        tension_n=rec["tension_n"],
+        tension_model_n=plan.tension_n[idx],
+        mast_torque_n_m=rec["mast_torque_n_m"],
+        mast_force_n=rec["mast_force_n"],
+        slack_periods=slack,
+        overload_periods=overload,
+        frames=tuple(frames),
+    )

@@ -19,8 +19,14 @@ import math
 from ucpr_gym.params import RobotParams
 from ucpr_gym.sim._pybullet import BulletClient, pybullet
 
-__all__ = ["EE_JOINTS", "MAST_ANGLE_JOINTS", "MAST_HEIGHT_JOINTS", "NJ", "build_robot",
-           "set_masses"]
+__all__ = [
+    "EE_JOINTS",
+    "MAST_ANGLE_JOINTS",
+    "MAST_HEIGHT_JOINTS",
+    "NJ",
+    "build_robot",
+    "set_masses",
+]
 
 NJ = 9
 EE_JOINTS = (0, 1, 2)
@@ -28,32 +34,57 @@ MAST_ANGLE_JOINTS = (3, 5, 7)
 MAST_HEIGHT_JOINTS = (4, 6, 8)
 _TINY_KG = 1e-9
 _IDENT = (0.0, 0.0, 0.0, 1.0)
-_GREY, _BLUE, _STEEL, _ORANGE = ((0.6, 0.6, 0.6, 1), (0.15, 0.25, 0.55, 1),
-                                 (0.75, 0.75, 0.8, 1), (0.95, 0.5, 0.1, 1))
+_GREY, _BLUE, _STEEL, _ORANGE = (
+    (0.6, 0.6, 0.6, 1),
+    (0.15, 0.25, 0.55, 1),
+    (0.75, 0.75, 0.8, 1),
+    (0.95, 0.5, 0.1, 1),
+)
 
 
 def _visuals(c: BulletClient, robot: RobotParams) -> tuple[int, list[int]]:
     """Visual shapes: base disc, mast poles, carriages with pulleys, end-effector."""
     R = robot.base_radius_m
     lo, hi = robot.mast.height_travel_m
-    base = c.createVisualShape(pybullet.GEOM_CYLINDER, radius=R + 0.06, length=0.02,
-                               visualFramePosition=(0, 0, -0.01), rgbaColor=_GREY)
+    base = c.createVisualShape(
+        pybullet.GEOM_CYLINDER,
+        radius=R + 0.06,
+        length=0.02,
+        visualFramePosition=(0, 0, -0.01),
+        rgbaColor=_GREY,
+    )
     links: list[int] = [-1, -1]
     ee_h = max(2 * abs(robot.platform_offset_m), 0.02)
-    links.append(c.createVisualShape(pybullet.GEOM_CYLINDER,
-                                     radius=max(robot.platform_radius_m, 0.02), length=ee_h,
-                                     visualFramePosition=(0, 0, robot.platform_offset_m
-                                                          - ee_h / 2), rgbaColor=_ORANGE))
+    links.append(
+        c.createVisualShape(
+            pybullet.GEOM_CYLINDER,
+            radius=max(robot.platform_radius_m, 0.02),
+            length=ee_h,
+            visualFramePosition=(0, 0, robot.platform_offset_m - ee_h / 2),
+            rgbaColor=_ORANGE,
+        )
+    )
     for th, h in zip(robot.mast_angles_rad, robot.mast_heights_m, strict=True):
         pole = max(h + lo - 0.03, 0.01)
-        links.append(c.createVisualShape(
-            pybullet.GEOM_CYLINDER, radius=0.02, length=pole, rgbaColor=_BLUE,
-            visualFramePosition=(R * math.cos(th), R * math.sin(th), pole / 2)))
+        links.append(
+            c.createVisualShape(
+                pybullet.GEOM_CYLINDER,
+                radius=0.02,
+                length=pole,
+                rgbaColor=_BLUE,
+                visualFramePosition=(R * math.cos(th), R * math.sin(th), pole / 2),
+            )
+        )
         rod = hi - lo + 0.04
-        links.append(c.createVisualShapeArray(
-            shapeTypes=[pybullet.GEOM_CYLINDER, pybullet.GEOM_SPHERE], radii=[0.01, 0.025],
-            lengths=[rod, 0.0], visualFramePositions=[(0, 0, -rod / 2), (0, 0, 0)],
-            rgbaColors=[_STEEL, _GREY]))
+        links.append(
+            c.createVisualShapeArray(
+                shapeTypes=[pybullet.GEOM_CYLINDER, pybullet.GEOM_SPHERE],
+                radii=[0.01, 0.025],
+                lengths=[rod, 0.0],
+                visualFramePositions=[(0, 0, -rod / 2), (0, 0, 0)],
+                rgbaColors=[_STEEL, _GREY],
+            )
+        )
     return base, links
 
 
@@ -74,22 +105,39 @@ def build_robot(c: BulletClient, robot: RobotParams) -> int:
         types += [pybullet.JOINT_REVOLUTE, pybullet.JOINT_PRISMATIC]
         axes += [(0.0, 0.0, 1.0), (0.0, 0.0, 1.0)]
     body = c.createMultiBody(
-        baseMass=0.0, baseCollisionShapeIndex=-1, baseVisualShapeIndex=base_vis,
-        basePosition=(0.0, 0.0, 0.0), baseOrientation=_IDENT,
-        linkMasses=masses, linkCollisionShapeIndices=[-1] * NJ,
-        linkVisualShapeIndices=link_vis, linkPositions=positions,
-        linkOrientations=[_IDENT] * NJ, linkInertialFramePositions=[(0.0, 0.0, 0.0)] * NJ,
-        linkInertialFrameOrientations=[_IDENT] * NJ, linkParentIndices=parents,
-        linkJointTypes=types, linkJointAxis=axes)
+        baseMass=0.0,
+        baseCollisionShapeIndex=-1,
+        baseVisualShapeIndex=base_vis,
+        basePosition=(0.0, 0.0, 0.0),
+        baseOrientation=_IDENT,
+        linkMasses=masses,
+        linkCollisionShapeIndices=[-1] * NJ,
+        linkVisualShapeIndices=link_vis,
+        linkPositions=positions,
+        linkOrientations=[_IDENT] * NJ,
+        linkInertialFramePositions=[(0.0, 0.0, 0.0)] * NJ,
+        linkInertialFrameOrientations=[_IDENT] * NJ,
+        linkParentIndices=parents,
+        linkJointTypes=types,
+        linkJointAxis=axes,
+    )
     for j in range(NJ):
         # No Bullet damping or friction: the cable law is the only dissipation.
-        c.changeDynamics(body, j, linearDamping=0.0, angularDamping=0.0, jointDamping=0.0,
-                         lateralFriction=0.0, localInertiaDiagonal=(0.0, 0.0, 0.0),
-                         maxJointVelocity=1e3)
+        c.changeDynamics(
+            body,
+            j,
+            linearDamping=0.0,
+            angularDamping=0.0,
+            jointDamping=0.0,
+            lateralFriction=0.0,
+            localInertiaDiagonal=(0.0, 0.0, 0.0),
+            maxJointVelocity=1e3,
+        )
     c.changeDynamics(body, -1, linearDamping=0.0, angularDamping=0.0)
     # The end-effector joints are free: switch off PyBullet's default velocity motors.
-    c.setJointMotorControlArray(body, list(EE_JOINTS), pybullet.VELOCITY_CONTROL,
-                                forces=[0.0, 0.0, 0.0])
+    c.setJointMotorControlArray(
+        body, list(EE_JOINTS), pybullet.VELOCITY_CONTROL, forces=[0.0, 0.0, 0.0]
+    )
     return body
 
 

@@ -30,21 +30,28 @@ class SensorReading:
     mast_height_m: np.ndarray
 
 
-def read_sensors(state: SimState, sensors: SensorParams,
-                 rng: np.random.Generator | None) -> SensorReading:
+def read_sensors(
+    state: SimState, sensors: SensorParams, rng: np.random.Generator | None
+) -> SensorReading:
     """Readings of ``state`` with noise from ``rng``.
 
     Raises:
         ValueError: if a noise level is non-zero and no Generator is given (use
             ``SensorParams.ideal()`` for the zero-noise mode).
     """
-    sigmas = (sensors.tension_noise_n, sensors.position_noise_m, sensors.mast_angle_noise_rad,
-              sensors.mast_height_noise_m)
+    sigmas = (
+        sensors.tension_noise_n,
+        sensors.position_noise_m,
+        sensors.mast_angle_noise_rad,
+        sensors.mast_height_noise_m,
+    )
     values = (state.tension_n, state.p_m, state.mast_angle_rad, state.mast_height_m)
     if rng is None:
         if any(s > 0 for s in sigmas):
-            raise ValueError("read_sensors needs a numpy Generator when noise is non-zero "
-                             f"({sensors!r}); use SensorParams.ideal() for no noise")
+            raise ValueError(
+                "read_sensors needs a numpy Generator when noise is non-zero "
+                f"({sensors!r}); use SensorParams.ideal() for no noise"
+            )
         noisy = [np.array(v, dtype=float) for v in values]
     else:
         if not isinstance(rng, np.random.Generator):
