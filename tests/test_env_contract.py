@@ -89,13 +89,19 @@ def test_sb3_check_env_no_warnings(env_id):
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_make_reset_step_no_passive_warning(env_id):
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        env = gym.make(env_id)
+    env = gym.make(env_id)
+    wrapper, names = env, []
+    while isinstance(wrapper, gym.Wrapper):
+        names.append(type(wrapper).__name__)
+        wrapper = wrapper.env
+    assert "PassiveEnvChecker" in names  # gym.make wraps the env in the passive checker
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
         env.reset(seed=1, options=FAST_RESET[env_id])
         for _ in range(3):
             env.step(env.action_space.sample())
         env.close()
+    assert [str(w.message) for w in caught] == []
 
 
 @pytest.mark.parametrize("env_id", IDS)

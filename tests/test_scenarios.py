@@ -97,9 +97,10 @@ def test_generated_scenarios_collide_fixed_and_are_solved(env):
 
 
 @pytest.mark.slow
-def test_generated_scenarios_100_seeds(env):
+def test_generated_scenarios_100_seeds(env, report):
     _check_scenarios(env, range(100, 200))
-    print("rejection", env.generator.stats, env.generator.stats.planner_rejection_rate)
+    stats = env.generator.stats
+    report(f"rejection: {stats}, planner rejection rate {stats.planner_rejection_rate}")
 
 
 def test_generator_is_seeded(env):

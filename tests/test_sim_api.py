@@ -259,23 +259,29 @@ def test_mast_setpoints_do_not_overshoot():
 
 
 def test_many_instances_release_their_servers():
+    import gc
     import resource
 
     from ucpr_gym.sim._pybullet import pybullet
 
-    ids = []
+    def connected() -> list[int]:
+        return [i for i in range(64) if pybullet.isConnected(i)]
+
+    before = connected()
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     for _ in range(40):
         sim = UcprSim()
         sim.step(sim.state().rest_length_m, n_substeps=5)
-        ids.append(sim._cid)
+        assert len(connected()) == len(before) + 1
         sim.close()
-        assert not pybullet.isConnected(ids[-1])
-    for _ in range(10):  # dropped without close(): released by the garbage collector
-        UcprSim()
-    assert max(ids) < 8  # ids are reused: no server is left behind
+        assert connected() == before  # close() releases the server at once
     growth_mb = (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss0) / 1024
-    assert growth_mb < 100
+    assert growth_mb < 100  # nor does a closed instance keep its memory
+    dropped = [UcprSim() for _ in range(10)]
+    assert len(connected()) == len(before) + 10
+    del dropped, sim  # dropped without close(): released by the garbage collector
+    gc.collect()
+    assert connected() == before  # no server is left behind
 
 
 def test_only_the_sim_package_imports_pybullet():

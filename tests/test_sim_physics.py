@@ -22,7 +22,7 @@ def sim():
     s.close()
 
 
-def test_static_equilibrium_at_random_poses(sim):
+def test_static_equilibrium_at_random_poses(sim, report):
     """Start 5 mm off the commanded equilibrium, settle, compare with the 3x3 solve."""
     robot = sim.robot
     rng = np.random.default_rng(3)
@@ -48,7 +48,7 @@ def test_static_equilibrium_at_random_poses(sim):
         tested += 1
         # the settled position is where the commanded rest lengths put it
         assert np.linalg.norm(st.p_m - p) < 2e-4
-    print(f"static equilibrium at {tested} poses: worst relative tension error {worst:.2e}")
+    report(f"static equilibrium at {tested} poses: worst relative tension error {worst:.2e}")
     assert tested >= 20
     assert worst < 0.01
 
@@ -64,12 +64,12 @@ def loops():
     return out
 
 
-def test_quintic_loop_tracks_reference(loops):
+def test_quintic_loop_tracks_reference(loops, report):
     tr = loops["quintic"]
     late = tr.t_s >= 1.0
     err = np.linalg.norm(tr.p_m - tr.p_ref_m, axis=1)[late]
     rel = (np.abs(tr.tension_n - tr.tension_model_n) / tr.tension_model_n)[late]
-    print(
+    report(
         f"quintic speed 1: max tracking error {err.max() * 1e3:.4f} mm, "
         f"max tension error {rel.max() * 100:.4f} %"
     )
@@ -85,10 +85,10 @@ def _transients(tr) -> tuple[float, float]:
     return float(rate), float(dev)
 
 
-def test_unplanned_loop_has_sharper_tension_transients(loops):
+def test_unplanned_loop_has_sharper_tension_transients(loops, report):
     rate_q, dev_q = _transients(loops["quintic"])
     rate_u, dev_u = _transients(loops["unplanned"])
-    print(
+    report(
         f"max |dT/dt|: unplanned {rate_u:.1f} N/s vs quintic {rate_q:.2f} N/s; "
         f"max |T - Tm|: unplanned {dev_u:.3f} N vs quintic {dev_q:.4f} N"
     )
@@ -96,7 +96,7 @@ def test_unplanned_loop_has_sharper_tension_transients(loops):
     assert dev_u > 100 * dev_q
 
 
-def test_masts_follow_targets_within_limits(sim):
+def test_masts_follow_targets_within_limits(sim, report):
     robot = sim.robot
     m = robot.mast
     sim.reset(p_m=(0.0, 0.0, 0.25))
@@ -115,7 +115,7 @@ def test_masts_follow_targets_within_limits(sim):
         assert np.allclose(sim.pulley_positions_bullet(), st.pulley_m, atol=1e-6)
         assert np.allclose(st.pulley_m, anchor_points(robot, st.q), atol=1e-12)
     st = sim.state()
-    print(
+    report(
         f"mast errors: angle {np.abs(st.mast_angle_rad - target_a).max():.2e} rad, "
         f"height {np.abs(st.mast_height_m - target_h).max():.2e} m; "
         f"peak rates {max_rate_a:.4f} rad/s, {max_rate_h:.4f} m/s"
@@ -126,7 +126,7 @@ def test_masts_follow_targets_within_limits(sim):
     assert max_rate_h <= m.height_rate_max_m_s * 1.02
 
 
-def test_mast_efforts_match_model_quasi_static(sim):
+def test_mast_efforts_match_model_quasi_static(sim, report):
     robot = sim.robot
     worst_t = worst_f = 0.0
     for a, h in (((0.0, 0.0, 0.0), (0.0, 0.0, 0.0)), ((0.3, -0.2, 0.1), (0.1, -0.1, 0.05))):
@@ -153,26 +153,26 @@ def test_mast_efforts_match_model_quasi_static(sim):
         assert np.allclose(model.tensions_n, st0.tension_n, rtol=1e-6)
         worst_t = max(worst_t, np.abs(st1.mast_torque_n_m - model.mast_torques_n_m).max())
         worst_f = max(worst_f, np.abs(st1.mast_force_n - model.mast_forces_n).max())
-    print(f"mast efforts vs model: torque {worst_t:.2e} N m, force {worst_f:.2e} N")
+    report(f"mast efforts vs model: torque {worst_t:.2e} N m, force {worst_f:.2e} N")
     assert worst_t < 1e-3  # N m (rail torques up to ~10 N m while accelerating)
     assert worst_f < 1e-2  # N (of ~200 N)
 
 
-def test_slack_cable_has_zero_tension_and_overload_is_reported(sim):
+def test_slack_cable_has_zero_tension_and_overload_is_reported(sim, report):
     st = sim.reset(p_m=(0.0, 0.0, 0.3))
     span = st.cable_length_m
     cmd = st.rest_length_m.copy()
     cmd[0] = span[0] + 0.5  # much longer than its span, wherever the end-effector swings
     ev = sim.step(cmd, n_substeps=500)
     st = sim.state()
-    print(f"slack cable tension {st.tension_n[0]!r} N; others {st.tension_n[1:]}")
+    report(f"slack cable tension {st.tension_n[0]!r} N; others {st.tension_n[1:]}")
     assert st.tension_n[0] == 0.0 and ev.slack[0] and ev.tension_min_n[0] == 0.0
     # a 40 kg payload needs ~217 N per cable: overload (T_max = 200 N)
     robot = sim.robot
     heavy = robot.replace(end_effector_mass_kg=40.0)
     st = sim.reset(p_m=(0.0, 0.0, 0.3), robot=heavy)
     ev = sim.step(st.rest_length_m, n_substeps=20)
-    print(f"overload: max tensions {ev.tension_max_n} N")
+    report(f"overload: max tensions {ev.tension_max_n} N")
     assert ev.overload.all() and not ev.slack.any()
     assert np.all(ev.tension_max_n > robot.cable.tension_max_n)
     sim.reset(robot=robot)
