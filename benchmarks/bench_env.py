@@ -3,7 +3,7 @@ runs (same run), and against a CartPole-v1 step.
 
     python benchmarks/bench_env.py [--steps 2000] [--repeats 5]
 
-Medians of ``--repeats`` runs. Goal (issue 4): env step ≤ 1.3× its substeps.
+Medians of ``--repeats`` runs. Goal: env step ≤ 1.3× its substeps.
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Every registered UCPR environment against the Gymnasium / SB3 conventions (checklist.md).
+"""Every registered UCPR environment against the Gymnasium / SB3 conventions (docs/design.md §3).
 
 The same contract for each id: checkers with warnings as errors, exact determinism, pickling,
 vector envs, SB3's SubprocVecEnv, and no leaked PyBullet connections or memory. What is

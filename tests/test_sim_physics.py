@@ -1,4 +1,4 @@
-"""The simulator against the analytic model (issue 3 acceptance tests, physics part)."""
+"""The simulator against the analytic model (docs/physics.md §11)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""One evaluation loop for every policy, scripted or learned, on the same seeds (DESIGN §6).
+"""One evaluation loop for every policy, scripted or learned, on the same seeds (docs/design.md §4).
 
 A policy has ``name``, ``reset()`` and ``act(obs, info) -> action``. The loop reads the metrics
 from the environment's per-step ``info`` (the contract every UCPR environment keeps):

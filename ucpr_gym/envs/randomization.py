@@ -1,4 +1,4 @@
-"""Per-episode randomisation of what a real robot has and its nominal model lacks (DESIGN §5).
+"""Per-episode randomisation of what a real robot has and its model lacks (docs/physics.md §10).
 
 Each range is ``(low, high)`` and is sampled uniformly with the environment's one RNG at every
 reset. Multiplicative ranges scale the nominal value; ``(1.0, 1.0)`` switches a factor off and
@@ -6,8 +6,8 @@ reset. Multiplicative ranges scale the nominal value; ``(1.0, 1.0)`` switches a 
 
 Defaults and why:
 
-- ``payload_scale`` ±20 %: an unknown payload — the largest single effect (≈ 6 mm RMS sag
-  for an uncompensated feedforward, DESIGN §5).
+- ``payload_scale`` ±20 %: an unknown payload (on the stiff default cables it sags only
+  ~0.03 mm; the tracking error comes from the other factors, docs/physics.md §10).
 - ``stiffness_scale`` 0.7–1.3 and ``damping_scale`` 0.5–1.5: rope EA varies with load
   history and construction (steel wire rope ±30 %); damping is rarely known better than ×2.
 - ``winch_lag_scale`` 0.5–2: servo drive tuning.

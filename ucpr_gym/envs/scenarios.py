@@ -23,8 +23,8 @@ A full layout is then accepted only if the scripted planner solves it (a *planne
 otherwise): :func:`~ucpr_gym.planning.mast_planner.plan_rollout` runs the planner from the
 nominal masts over the whole reference on the nominal model, and every cable must keep
 ``accept_clearance_m`` from every obstacle and every tension T_min + ``tension_margin_n``.
-:attr:`ScenarioGenerator.stats` counts both kinds of rejection (see the issue's report for the
-rates of the defaults).
+:attr:`ScenarioGenerator.stats` counts both kinds of rejection (docs/design.md §4 gives the
+rate of the defaults).
 """
 
 from __future__ import annotations

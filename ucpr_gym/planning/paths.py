@@ -161,7 +161,7 @@ class Path:
         """Vertex times that are planning knots for ``axis`` (0 = x, 1 = y, 2 = z).
 
         A vertex is a knot unless the axis passes through it with a continuous non-zero
-        velocity (DESIGN §3; why X is not split at P3). The start and end are always knots:
+        velocity (docs/physics.md §2; why X is not split at P3). The start and end are always knots:
         the robot starts and ends at rest.
         """
         if axis not in (0, 1, 2):

@@ -5,7 +5,7 @@ For each time t the reference gives p, v, a, j; with the masts at their commande
 tensions T (eq. 19) and, differentiating ``U T = m_e (a + g e_z)``, their rates
 ``Ṫ = U⁻¹ (m_e j − U̇ T)``. The rest length that stretches to L under T is the pre-stretch
 ``L0 = L / (1 + T/EA)``; the first-order winch lag τ is cancelled by commanding
-``c = L0 + τ·dL0/dt`` (DESIGN §5). This is the scripted controller later baselines build on.
+``c = L0 + τ·dL0/dt`` (docs/physics.md §5). The scripted controller later baselines build on.
 """
 
 from __future__ import annotations
