@@ -7,6 +7,9 @@ PIP := $(PY) -m pip --disable-pip-version-check -q
 # CPU-only PyTorch that lies on this machine's disk; installed before anything that needs torch,
 # so pip never pulls a multi-GB CUDA build.
 TORCH_SPEC ?= torch==2.13.0
+# The exact ruff of the `dev` extra (keep both pins equal: tests/test_repository.py checks it),
+# so `ruff format` never drifts between machines.
+RUFF_SPEC ?= ruff==0.17.7
 DEMO_DIR ?= runs/demo
 
 .PHONY: help venv test test-slow lint demo bench clean
@@ -34,8 +37,14 @@ test: $(VENV)/.stamp-dev
 test-slow: $(VENV)/.stamp-dev
 	$(PY) -m pytest -q -m slow
 
-lint: $(VENV)/.stamp-dev
+# Lint needs ruff only (no torch, no package install).
+$(VENV)/.stamp-lint: Makefile | $(VENV)/bin/python
+	$(PIP) install "$(RUFF_SPEC)"
+	touch $@
+
+lint: $(VENV)/.stamp-lint
 	$(VENV)/bin/ruff check .
+	$(VENV)/bin/ruff format --check .
 
 bench: $(VENV)/.stamp-dev
 	$(PY) benchmarks/bench_planning.py
