@@ -12,9 +12,9 @@ __version__ = "0.1.0"
 #: Every environment id this package registers.
 ENV_IDS = ("UCPR-v0", "UCPR-Masts-v0")
 
-# UCPR-v0 defaults: the 80 s paper loop at speed 8 (10 s) with 50 Hz control -> 500 steps.
-# UCPR-Masts-v0: the same loop at speed 4 (20 s, so the masts can move in time) -> 1000 steps.
-_MAX_STEPS = {"UCPR-v0": 500, "UCPR-Masts-v0": 1000}
+# No fixed max_episode_steps: the horizon follows speed, control_hz and n_loops (the defaults
+# give 500 steps for UCPR-v0 and 1000 for UCPR-Masts-v0); each env truncates itself when its
+# loop is done and reports that horizon in env.spec.max_episode_steps (envs/horizon.py).
 _ENTRY = {
     "UCPR-v0": "ucpr_gym.envs.tracking:UcprTrackingEnv",
     "UCPR-Masts-v0": "ucpr_gym.envs.masts:UcprMastsEnv",
@@ -22,4 +22,4 @@ _ENTRY = {
 
 for _id in ENV_IDS:
     if _id not in registry:
-        register(id=_id, entry_point=_ENTRY[_id], max_episode_steps=_MAX_STEPS[_id])
+        register(id=_id, entry_point=_ENTRY[_id])

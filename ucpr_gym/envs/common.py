@@ -8,12 +8,14 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ucpr_gym.envs.horizon import SpecFollowsHorizon
+
 __all__ = ["SimEnvMixin"]
 
 
-class SimEnvMixin:
+class SimEnvMixin(SpecFollowsHorizon):
     """``render``, ``close`` and reset-option checks of an env that owns a ``UcprSim``
-    in ``self._sim``."""
+    in ``self._sim``; its ``spec.max_episode_steps`` is its ``episode_steps``."""
 
     def _checked_action(self, action: np.ndarray) -> np.ndarray:
         """The action clipped to [-1, 1]; raises before reset, after close, on a wrong shape

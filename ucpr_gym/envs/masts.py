@@ -95,7 +95,8 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
     actual parameters; obstacles from the seeded generator or ``options["obstacles"]``.
 
     ## Episode End
-    Truncated after the loop (``80 s / speed · control_hz`` steps: 1000 by default).
+    Truncated after the loop (``80 s / speed · control_hz`` steps: 1000 by default; the
+    id has no fixed ``max_episode_steps``, ``env.spec.max_episode_steps`` reports this one).
     Terminated on a collision (``terminate_on_collision``), cable overload, slack lasting
     ``max_slack_s`` or a tracking error above ``max_error_m``.
 

@@ -103,9 +103,9 @@ class UcprTrackingEnv(SimEnvMixin, gym.Env, EzPickle):
 
     ## Episode End
     The environment truncates by itself after ``episode_steps`` steps, when the ``n_loops``
-    loops are done (``n_loops · 80 s / speed · control_hz``; 500 for the defaults, which is the
-    registered ``max_episode_steps``). For other settings pass ``max_episode_steps=-1`` (no
-    extra TimeLimit) or ``env.unwrapped.episode_steps`` to ``gymnasium.make``.
+    loops are done (``n_loops · 80 s / speed · control_hz``; 500 for the defaults). The id is
+    registered without a fixed ``max_episode_steps``; ``env.spec.max_episode_steps`` reports
+    ``episode_steps`` for every setting.
     Truncated when the ``n_loops`` loops are done (``info["is_success"]``: no slack step and
     RMS tracking error below ``success_rms_m``). Terminated on cable overload (T > T_max in a
     substep), slack lasting ``max_slack_s``, or tracking error above ``max_error_m``.
