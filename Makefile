@@ -8,11 +8,16 @@ PIP := $(PY) -m pip --disable-pip-version-check -q
 # so pip never pulls a multi-GB CUDA build.
 TORCH_SPEC ?= torch==2.13.0
 DEMO_DIR ?= runs/demo
+# `make demo DEMO_STEPS=20000` trains for fewer (or more) steps than the algorithm's default;
+# DEMO_EPISODES sets the evaluation episodes per policy (default 20).
+DEMO_STEPS ?=
+DEMO_EPISODES ?=
+DEMO_ARGS = $(if $(DEMO_STEPS),-n $(DEMO_STEPS)) $(if $(DEMO_EPISODES),--episodes $(DEMO_EPISODES))
 
 .PHONY: help venv test test-slow lint demo bench clean
 
 help:
-	@echo "make demo   - set up and run the main job (writes $(DEMO_DIR)/)"
+	@echo "make demo   - set up and run the main job (writes $(DEMO_DIR)/; DEMO_STEPS=N to shorten)"
 	@echo "make test   - set up and run the fast test suite (not 'slow')"
 	@echo "make test-slow / lint / bench / clean"
 
@@ -45,7 +50,7 @@ bench: $(VENV)/.stamp-dev
 	$(PY) benchmarks/bench_masts.py 20
 
 demo: $(VENV)/.stamp-dev
-	$(PY) -m agents.demo --out $(DEMO_DIR)
+	$(PY) -m agents.demo --out $(DEMO_DIR) $(DEMO_ARGS)
 
 clean:
 	rm -rf $(VENV) runs/demo .pytest_cache .ruff_cache

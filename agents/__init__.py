@@ -1,1 +1,5 @@
-"""Scripts: the demo (and, later, training and evaluation). Each has main(argv=None)."""
+"""Repository entry points ``python -m agents.{train,evaluate,imitate,demo}``.
+
+Thin shims: the code lives in :mod:`ucpr_gym.training`, which installs with the package as the
+``ucpr train|evaluate|imitate|demo`` commands.
+"""

@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
+import shlex
+import shutil
+import subprocess
+from pathlib import Path
+
 import pytest
+import yaml
 
 from agents.demo import main, planning_report, run_planning
 from ucpr_gym.params import default_robot
@@ -25,26 +31,20 @@ def test_planning_report_speed_scales_peaks():
 
 
 def test_demo_train_evaluate_report(tmp_path, capsys):
-    assert (
-        main(
-            [
-                "--out",
-                str(tmp_path),
-                "-n",
-                "256",
-                "--episodes",
-                "2",
-                "--eval-freq",
-                "0",
-                "--dt",
-                "0.1",
-            ]
-        )
-        == 0
-    )
+    argv = ["--out", str(tmp_path), "-n", "256", "--episodes", "2", "--eval-freq", "0"]
+    argv += ["--dt", "0.1"]
+    assert main(argv) == 0
     report = (tmp_path / "report.md").read_text()
     assert "| zero | 2 |" in report and "| pid | 2 |" in report and "ppo:" in report
-    assert (tmp_path / "train" / "ppo" / "UCPR-v0_1" / "model.zip").is_file()
+    run = tmp_path / "train" / "ppo" / "UCPR-v0_1"
+    assert (run / "model.zip").is_file()
+    # the command that ran, and the steps PPO really took (whole rollouts of 512 x 4 envs)
+    assert (run / "command.txt").read_text() == shlex.join(
+        ["python", "-m", "agents.demo", *argv]
+    ) + "\n"
+    cfg = yaml.safe_load((run / "config.yml").read_text())
+    assert (cfg["n_timesteps"], cfg["n_timesteps_trained"]) == (256, 2048)
+    assert "for 2048 steps" in report
     assert (tmp_path / "eval" / "cables.png").is_file()
     assert "report:" in capsys.readouterr().out
 
@@ -54,3 +54,20 @@ def test_demo_bad_flag(capsys):
         main(["-n", "0"])
     assert exc.value.code == 2
     assert "expected an integer > 0" in capsys.readouterr().err
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="needs make")
+def test_make_demo_passes_the_budget(tmp_path):
+    repo = Path(__file__).resolve().parents[1]
+    out = subprocess.run(
+        ["make", "-n", "-C", str(repo), "demo", "DEMO_STEPS=3000", "DEMO_EPISODES=3"],
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.splitlines()
+    line = next(x for x in out if "agents.demo" in x)
+    assert shlex.split(line)[-4:] == ["-n", "3000", "--episodes", "3"]
+    plain = subprocess.run(
+        ["make", "-n", "-C", str(repo), "demo"], capture_output=True, text=True, check=True
+    ).stdout
+    assert "-n " not in next(x for x in plain.splitlines() if "agents.demo" in x)

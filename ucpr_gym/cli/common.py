@@ -14,6 +14,7 @@ from ucpr_gym.planning.reference import METHODS
 
 __all__ = [
     "CliError",
+    "DefaultsHelpFormatter",
     "ErrorParser",
     "add_reference_args",
     "atomic_output",
@@ -29,8 +30,27 @@ class CliError(Exception):
     """A user error: printed as one line on stderr, exit code 2."""
 
 
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """Appends ``(default: X)`` to an option's help unless the help names its default already
+    (e.g. "default: the config's value") or there is none to show (None, False, [])."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if "default" in text or not action.option_strings or default is argparse.SUPPRESS:
+            return text
+        if default is None or default is False or default == []:
+            return text
+        return f"{text} (default: %(default)s)"
+
+
 class ErrorParser(argparse.ArgumentParser):
-    """An ArgumentParser whose errors are one line on stderr and exit code 2."""
+    """An ArgumentParser whose errors are one line on stderr and exit code 2; option help shows
+    the defaults (:class:`DefaultsHelpFormatter`)."""
+
+    def __init__(self, *args, **kwargs) -> None:
+        kwargs.setdefault("formatter_class", DefaultsHelpFormatter)
+        super().__init__(*args, **kwargs)
 
     def error(self, message: str) -> None:  # type: ignore[override]
         self.exit(EXIT_USAGE, f"{self.prog}: error: {message}\n")
@@ -88,7 +108,7 @@ def add_reference_args(parser: argparse.ArgumentParser) -> None:
         "--units",
         choices=("m", "mm"),
         default="m",
-        help="length unit of positions, velocities, accelerations, cable lengths",
+        help="length unit of positions, velocities, accelerations, cable lengths (default m)",
     )
 
 

@@ -1,8 +1,10 @@
-"""Shared pieces of the agent scripts: algorithms, hyperparameter YAML, env construction."""
+"""Shared pieces of the training commands: algorithms, hyperparameter YAML, env construction,
+the vec-env class and the check that the ``train`` extra is installed."""
 
 from __future__ import annotations
 
 import difflib
+import importlib
 import inspect
 from pathlib import Path
 from typing import Any
@@ -16,6 +18,8 @@ from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
 __all__ = [
     "ALGOS",
     "TASKS",
+    "TRAIN_EXTRA_HINT",
+    "VEC_ENVS",
     "algo_class",
     "check_env_id",
     "default_config_path",
@@ -24,9 +28,18 @@ __all__ = [
     "make_env_fn",
     "next_run_dir",
     "parse_env_kwargs",
+    "require_extra",
+    "vec_env_class",
 ]
 
 ALGOS = ("ppo", "sac", "td3", "tqc")
+#: ``--vec-env`` choices (see :func:`vec_env_class`).
+VEC_ENVS = ("dummy", "subproc")
+#: How to install what the training commands import (CPU torch first, or pip pulls CUDA).
+TRAIN_EXTRA_HINT = (
+    "pip install torch --index-url https://download.pytorch.org/whl/cpu, "
+    "then pip install 'ucpr_gym[train]'"
+)
 TASKS = {"UCPR-v0": "ucpr", "UCPR-Masts-v0": "masts"}
 _SCHEMA_KEYS = {
     "n_timesteps",
@@ -48,6 +61,24 @@ _ACTIVATIONS = {
     "leaky_relu": "LeakyReLU",
     "gelu": "GELU",
 }
+
+
+def require_extra(modules: tuple[str, ...], hint: str = TRAIN_EXTRA_HINT) -> None:
+    """Raise a one-line CliError naming the first of ``modules`` that cannot be imported."""
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            raise CliError(f"this command needs {name}, which is not installed: {hint}") from None
+
+
+def vec_env_class(vec_env: str, n_envs: int) -> type:
+    """The SB3 VecEnv class for ``--vec-env`` (one process per env only when it pays)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    if vec_env not in VEC_ENVS:
+        raise CliError(f"unknown --vec-env {vec_env!r}; valid: {', '.join(VEC_ENVS)}")
+    return SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
 
 
 def algo_class(algo: str) -> type:

@@ -1,8 +1,11 @@
-"""The main job (``make demo``): plan the paper loop with every planner, train a residual agent
-on UCPR-v0 from a shipped config, evaluate it against the scripted baselines on held-out seeds
-and write one report.
+"""The main job: plan, train, evaluate and report on UCPR-v0 in one command.
 
-    python -m agents.demo --out runs/demo [--algo ppo] [-n 150000] [--episodes 20]
+It plans the paper loop with every planner, trains an agent on UCPR-v0 from a shipped config,
+evaluates it against the scripted baselines on held-out seeds and writes one report.
+
+    ucpr demo --out runs/demo [--algo ppo] [-n 150000] [--episodes 20]
+
+(``python -m agents.demo`` in a repository checkout; ``make demo DEMO_STEPS=N`` there.)
 
 ``runs/demo/`` then holds ``planning/`` (CSVs, plots and the planning report of every planner),
 ``train/`` (the SB3 run folder), ``eval/`` (results tables and plots) and ``report.md``.
@@ -11,10 +14,13 @@ and write one report.
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
+
+import yaml
 
 from ucpr_gym.cli.common import (
     ErrorParser,
@@ -31,6 +37,7 @@ from ucpr_gym.planning.paths import Path as UcprPath
 from ucpr_gym.planning.reference import METHODS, Reference
 from ucpr_gym.planning.report import path_deviation_m, segment_peaks
 from ucpr_gym.planning.table import plan_table, write_csv
+from ucpr_gym.training.common import require_extra
 
 __all__ = ["main", "planning_report", "run_planning"]
 
@@ -109,8 +116,8 @@ def run_planning(out: Path, speed: float = 1.0, dt_s: float = 0.01) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from agents import evaluate as ev
-    from agents.train import train
+    from ucpr_gym.training import evaluate as ev
+    from ucpr_gym.training.train import train
 
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
@@ -128,8 +135,9 @@ def run(args: argparse.Namespace) -> int:
         eval_freq=args.eval_freq,
         eval_episodes=3,
         progress_bar=args.progress,
-        command=f"python -m agents.demo --out {out}",
+        command=args.command,
     )
+    trained = yaml.safe_load((run_dir / "config.yml").read_text())["n_timesteps_trained"]
     t_train = time.perf_counter() - t0
     print(
         f"== 3/3 evaluating {run_dir.name} and the scripted baselines on "
@@ -154,7 +162,7 @@ def run(args: argparse.Namespace) -> int:
     report = [
         "# ucpr_gym demo report",
         "",
-        f"Trained `{args.algo}` on `{DEMO_ENV}` for {args.n_timesteps} steps (seed {args.seed}; "
+        f"Trained `{args.algo}` on `{DEMO_ENV}` for {trained} steps (seed {args.seed}; "
         f"run folder `{run_dir}`), then evaluated it with every scripted baseline on seeds "
         f"{ev.DEFAULT_EVAL_SEED}–{ev.DEFAULT_EVAL_SEED + args.episodes - 1}. "
         f"Wall time {time.perf_counter() - t0:.0f} s (training {t_train:.0f} s).",
@@ -173,26 +181,61 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = ErrorParser(prog="python -m agents.demo", description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("runs/demo"))
-    parser.add_argument("--algo", choices=sorted(DEMO_TIMESTEPS), default="ppo")
-    parser.add_argument("-n", "--n-timesteps", type=positive_int, default=None)
-    parser.add_argument("--episodes", type=positive_int, default=20)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--eval-freq", type=int, default=10_000)
+def build_parser(prog: str = "python -m agents.demo") -> ErrorParser:
+    """The command-line options of ``ucpr demo``."""
+    summary = " ".join(__doc__.split("\n\n")[:2]).replace("\n", " ")
+    parser = ErrorParser(prog=prog, description=summary)
+    parser.add_argument(
+        "--out", type=Path, default=Path("runs/demo"), help="output folder of the whole job"
+    )
+    parser.add_argument(
+        "--algo", choices=sorted(DEMO_TIMESTEPS), default="ppo", help="SB3 algorithm to train"
+    )
+    budgets = ", ".join(f"{a} {n}" for a, n in DEMO_TIMESTEPS.items())
+    parser.add_argument(
+        "-n",
+        "--n-timesteps",
+        type=positive_int,
+        default=None,
+        help=f"training steps (default: {budgets}); PPO rounds up to whole rollouts",
+    )
+    parser.add_argument(
+        "--episodes", type=positive_int, default=20, help="evaluation episodes per policy"
+    )
+    parser.add_argument("--seed", type=int, default=0, help="training seed")
+    parser.add_argument(
+        "--eval-freq",
+        type=int,
+        default=10_000,
+        help="evaluate every N steps while training (0: off)",
+    )
     parser.add_argument(
         "--speed",
         type=positive_float,
         default=1.0,
         help="speed of the planning part (the env uses its own default)",
     )
-    parser.add_argument("--dt", type=positive_float, default=0.01)
+    parser.add_argument(
+        "--dt", type=positive_float, default=0.01, help="sample period of the planning tables in s"
+    )
     parser.add_argument("--progress", action="store_true", help="show SB3's progress bar")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None, prog: str = "python -m agents.demo") -> int:
+    """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
+    args.command = shlex.join([*prog.split(), *argv])
     if args.n_timesteps is None:
         args.n_timesteps = DEMO_TIMESTEPS[args.algo]
-    return run_guarded(lambda: run(args), parser.prog)
+
+    def body() -> int:
+        require_extra(("stable_baselines3", "torch", "matplotlib"))
+        return run(args)
+
+    return run_guarded(body, parser.prog)
 
 
 if __name__ == "__main__":

@@ -1,14 +1,15 @@
 """Evaluate trained models and every scripted baseline on the same held-out seeds.
 
-    python -m agents.evaluate --env UCPR-v0 [--model RUN_DIR_OR_ZIP ...] [--baselines all]
+    ucpr evaluate --env UCPR-v0 [--model RUN_DIR_OR_ZIP ...] [--baselines all]
         [--episodes 20] [--seed 10000] --out DIR [--env-kwargs key=value ...] [--video]
 
+(``python -m agents.evaluate ...`` in a repository checkout.)
 Writes ``DIR/results.csv`` (one row per policy: mean and std of every metric),
 ``DIR/episodes.csv`` (one row per episode), ``DIR/results.md`` (mean ± std table) and PNG plots:
 learning curves, tracking error over time, cable tensions and lengths vs the reference, and the
 3-D path vs the reference (first seed). ``--video`` writes an mp4 of the first episode of each
 policy. Seeds ``seed … seed+episodes−1`` (default from 10,000) are disjoint from the training
-seeds of ``agents.train``.
+seeds of ``ucpr train``.
 """
 
 from __future__ import annotations
@@ -23,21 +24,28 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.common import (
+from ucpr_gym.baselines import scripted_baselines
+from ucpr_gym.cli.common import CliError, ErrorParser, run_guarded
+from ucpr_gym.evaluation import METRICS, EvaluationResult, results_markdown, run_episode
+from ucpr_gym.training.common import (
     ALGOS,
     algo_class,
     check_env_id,
     make_controller,
     make_env_fn,
     parse_env_kwargs,
+    require_extra,
 )
-from ucpr_gym.baselines import scripted_baselines
-from ucpr_gym.cli.common import CliError, ErrorParser, run_guarded
-from ucpr_gym.evaluation import METRICS, EvaluationResult, results_markdown, run_episode
 
 __all__ = ["SB3Policy", "evaluate_policies", "load_model_policy", "main"]
 
 DEFAULT_EVAL_SEED = 10_000
+DEFAULT_EPISODES = 20
+#: Names of the scripted baselines of each env (``scripted_baselines(env)``, default kwargs).
+BASELINE_NAMES = {
+    "UCPR-v0": ("zero", "pid", "cascade"),
+    "UCPR-Masts-v0": ("fixed_masts", "mast_planner"),
+}
 
 
 class SB3Policy:
@@ -195,6 +203,9 @@ def write_results(out: Path, results: list[EvaluationResult]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     env_id = check_env_id(args.env)
+    require_extra(("matplotlib",), "pip install 'ucpr_gym[plot]' (or the train extra)")
+    if args.model:
+        require_extra(("stable_baselines3", "torch"))
     if args.episodes <= 0:
         raise CliError(f"--episodes must be > 0, got {args.episodes}")
     cli_kwargs = parse_env_kwargs(args.env_kwargs)
@@ -241,7 +252,7 @@ def run(args: argparse.Namespace) -> int:
         env_id, policies, seeds, env_kwargs, video_dir=args.out if args.video else None
     )
     write_results(args.out, results)
-    from agents.plots import plot_evaluation
+    from ucpr_gym.training.plots import plot_evaluation
 
     plot_evaluation(args.out, traces, [p for p in args.model])
     print(results_markdown(results, [m for m in METRICS if m != "steps"]))
@@ -249,26 +260,57 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = ErrorParser(prog="python -m agents.evaluate", description=__doc__.splitlines()[0])
-    parser.add_argument("--env", required=True)
+def build_parser(prog: str = "python -m agents.evaluate") -> ErrorParser:
+    """The command-line options of ``ucpr evaluate``."""
+    names = "; ".join(f"{env}: {', '.join(b)}" for env, b in BASELINE_NAMES.items())
+    parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
+    parser.add_argument("--env", required=True, help="environment id: UCPR-v0 or UCPR-Masts-v0")
     parser.add_argument(
         "--model",
         type=Path,
         action="append",
         default=[],
-        help="a run folder or model.zip (repeatable)",
+        help="a run folder or model.zip (repeatable; default: no model, baselines only)",
     )
     parser.add_argument(
         "--baselines",
         default="all",
-        help="'all', 'none' or a comma-separated list of baseline names",
+        help=f"'all', 'none' or a comma-separated list of scripted baselines ({names})",
     )
-    parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--seed", type=int, default=DEFAULT_EVAL_SEED)
-    parser.add_argument("--out", type=Path, required=True)
-    parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE")
-    parser.add_argument("--video", action="store_true")
+    parser.add_argument(
+        "--episodes",
+        type=int,
+        default=DEFAULT_EPISODES,
+        help="episodes per policy, on seeds seed … seed+episodes−1",
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=DEFAULT_EVAL_SEED,
+        help="first evaluation seed (held out: training uses seeds below it)",
+    )
+    parser.add_argument(
+        "--out", type=Path, required=True, help="output folder (results.csv, .md, plots)"
+    )
+    parser.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=None,
+        metavar="KEY=VALUE",
+        help="environment arguments, values parsed as YAML (default: the models' env_kwargs "
+        "from config.yml, else the env's defaults)",
+    )
+    parser.add_argument(
+        "--video",
+        action="store_true",
+        help="also write an mp4 of each policy's first episode (needs the video extra)",
+    )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None, prog: str = "python -m agents.evaluate") -> int:
+    """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
     return run_guarded(lambda: run(args), parser.prog)
 

@@ -1,9 +1,10 @@
 """Distil a scripted baseline into an SB3 PPO policy: behaviour cloning, then DAgger.
 
-    python -m agents.imitate --env UCPR-Masts-v0 [--expert mast_planner] [--config FILE]
+    ucpr imitate --env UCPR-Masts-v0 [--expert mast_planner] [--config FILE]
         [--episodes 60] [--dagger 2] [--dagger-episodes 30] [--epochs 30] [--seed 0]
         [-f runs] [--env-kwargs key=value ...]
 
+(``python -m agents.imitate ...`` in a repository checkout.)
 The expert (a scripted baseline of the env, by name) drives ``--episodes`` episodes; the
 policy is fitted to its actions (mean-squared error of the Gaussian mean, the action
 ``predict(deterministic=True)`` returns). Each DAgger round then lets the *policy* drive
@@ -11,8 +12,8 @@ policy is fitted to its actions (mean-squared error of the Gaussian mean, the ac
 aggregates and refits (Ross et al., 2011), so the policy learns to recover from its own
 mistakes, not only the expert's states. The network, its initial log-std and the
 observation normalisation follow the PPO config (default ``configs/agents/ppo_<task>.yaml``),
-so the result is an ordinary PPO run folder: ``agents.evaluate --model`` scores it and
-``agents.train --algo ppo --resume`` fine-tunes it with reinforcement learning.
+so the result is an ordinary PPO run folder: ``ucpr evaluate --model`` scores it and
+``ucpr train --algo ppo --resume`` fine-tunes it with reinforcement learning.
 
 Writes ``<log-folder>/bc/<env>_<k>/``: ``model.zip``, ``vecnormalize.pkl`` (observation
 statistics of the expert's episodes), ``config.yml``, ``command.txt`` and ``imitation.csv``
@@ -37,16 +38,17 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents.common import (
+from ucpr_gym.baselines import scripted_baselines
+from ucpr_gym.cli.common import CliError, ErrorParser, positive_int, run_guarded
+from ucpr_gym.training.common import (
     check_env_id,
     default_config_path,
     load_hyperparams,
     make_env_fn,
     next_run_dir,
     parse_env_kwargs,
+    require_extra,
 )
-from ucpr_gym.baselines import scripted_baselines
-from ucpr_gym.cli.common import CliError, ErrorParser, positive_int, run_guarded
 
 __all__ = [
     "Rollouts",
@@ -291,6 +293,7 @@ def imitate(
     verbose: int = 1,
 ) -> Path:
     """Behaviour cloning + DAgger from a scripted baseline; returns the run folder."""
+    require_extra(("stable_baselines3", "torch"))
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
@@ -417,7 +420,7 @@ def imitate(
             print(f"critic: value MSE {value_mse:.4g} (return std {float(value_target.std()):.3g})")
         model.save(str(run / "model.zip"))
         if normalize:
-            norm.training = True  # so that `agents.train --resume` keeps updating it
+            norm.training = True  # so that `ucpr train --resume` keeps updating it
             norm.save(str(run / "vecnormalize.pkl"))
         with open(run / "imitation.csv", "w", newline="") as fh:
             writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
@@ -441,7 +444,9 @@ def imitate(
             "hyperparams": raw,
         }
         (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
-        (run / "command.txt").write_text((command or "agents.imitate.imitate(...)") + "\n")
+        (run / "command.txt").write_text(
+            (command or "ucpr_gym.training.imitate.imitate(...)") + "\n"
+        )
         venv.close()
     except BaseException:
         if run is not None and not (run / "model.zip").is_file():
@@ -454,8 +459,9 @@ def imitate(
     return run
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = ErrorParser(prog="python -m agents.imitate", description=__doc__.splitlines()[0])
+def build_parser(prog: str = "python -m agents.imitate") -> ErrorParser:
+    """The command-line options of ``ucpr imitate``."""
+    parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("--env", required=True, help="environment id, e.g. UCPR-Masts-v0")
     parser.add_argument(
         "--expert",
@@ -466,7 +472,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--config",
         type=Path,
         default=None,
-        help="PPO hyperparameter YAML (default configs/agents/ppo_<task>.yaml)",
+        help="PPO hyperparameter YAML (default: the shipped configs/agents/ppo_<task>.yaml)",
     )
     parser.add_argument("--episodes", type=positive_int, default=60, help="expert-driven episodes")
     parser.add_argument("--dagger", type=int, default=2, help="DAgger rounds (0: plain BC)")
@@ -480,13 +486,29 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--epochs", type=positive_int, default=30, help="passes over the aggregated data per round"
     )
     parser.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("-f", "--log-folder", type=Path, default=Path("runs"))
-    parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE")
-    args = parser.parse_args(argv)
-    command = shlex.join(
-        ["python", "-m", "agents.imitate", *(sys.argv[1:] if argv is None else argv)]
+    parser.add_argument(
+        "--seed", type=int, default=0, help="episode seeds are seed, seed+1, … (below 10000)"
     )
+    parser.add_argument(
+        "-f", "--log-folder", type=Path, default=Path("runs"), help="root of the run folders"
+    )
+    parser.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=None,
+        metavar="KEY=VALUE",
+        help="environment arguments, values parsed as YAML; they override the config's "
+        "env_kwargs (default: none)",
+    )
+    return parser
+
+
+def main(argv: Sequence[str] | None = None, prog: str = "python -m agents.imitate") -> int:
+    """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(prog)
+    args = parser.parse_args(argv)
+    command = shlex.join([*prog.split(), *argv])
 
     def body() -> int:
         if not (args.lr > 0 and np.isfinite(args.lr)):

@@ -1,14 +1,16 @@
 """Train an SB3 agent on a UCPR environment from an rl-zoo3-style hyperparameter YAML.
 
-    python -m agents.train --env UCPR-v0 --algo ppo [--config FILE] [-n N] [--seed S]
+    ucpr train --env UCPR-v0 --algo ppo [--config FILE] [-n N] [--seed S]
         [-f runs] [--n-envs K] [--vec-env {dummy,subproc}] [--env-kwargs key=value ...]
         [--eval-freq N] [--eval-episodes N] [--resume RUN_DIR_OR_MODEL]
 
-Each run writes ``<log-folder>/<algo>/<env>_<k>/``: ``model.zip``, ``vecnormalize.pkl`` (when
-normalising), ``config.yml`` (the resolved settings), ``command.txt``, ``evaluations.npz`` and
-``best_model.zip`` (EvalCallback), ``checkpoints/``, Monitor CSVs in ``monitor/`` and
-TensorBoard logs in ``tb/``. Training seeds are ``seed … seed+n_envs−1``; the EvalCallback uses
-``seed + 1000``; ``agents.evaluate`` defaults to held-out seeds from 10,000.
+(``python -m agents.train ...`` in a repository checkout.) Each run writes
+``<log-folder>/<algo>/<env>_<k>/``: ``model.zip``, ``vecnormalize.pkl`` (when normalising),
+``config.yml`` (the resolved settings and ``n_timesteps_trained``, the steps actually taken:
+PPO rounds ``-n`` up to whole rollouts of ``n_steps × n_envs``), ``command.txt``,
+``evaluations.npz`` and ``best_model.zip`` (EvalCallback), ``checkpoints/``, Monitor CSVs in
+``monitor/`` and TensorBoard logs in ``tb/``. Training seeds are ``seed … seed+n_envs−1``; the
+EvalCallback uses ``seed + 1000``; ``ucpr evaluate`` defaults to held-out seeds from 10,000.
 """
 
 from __future__ import annotations
@@ -21,8 +23,10 @@ from typing import Any
 
 import yaml
 
-from agents.common import (
+from ucpr_gym.cli.common import CliError, ErrorParser, positive_int, run_guarded
+from ucpr_gym.training.common import (
     ALGOS,
+    VEC_ENVS,
     algo_class,
     check_env_id,
     default_config_path,
@@ -30,8 +34,9 @@ from agents.common import (
     make_env_fn,
     next_run_dir,
     parse_env_kwargs,
+    require_extra,
+    vec_env_class,
 )
-from ucpr_gym.cli.common import CliError, ErrorParser, positive_int, run_guarded
 
 __all__ = ["main", "train"]
 
@@ -57,14 +62,12 @@ def _make_vec(
     residual_on: str | None = None,
 ):
     from stable_baselines3.common.env_util import make_vec_env
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
     return make_vec_env(
         lambda: make_env_fn(env_id, env_kwargs, residual_on),
         n_envs=n_envs,
         seed=seed,
-        vec_env_cls=cls,
+        vec_env_cls=vec_env_class(vec_env, n_envs),
         monitor_dir=None if monitor_dir is None else str(monitor_dir),
     )
 
@@ -86,7 +89,12 @@ def train(
     verbose: int = 0,
     command: str = "",
 ) -> Path:
-    """Train and save one run; returns its folder. Bad input raises CliError/ValueError."""
+    """Train and save one run; returns its folder. Bad input raises CliError/ValueError.
+
+    ``config.yml`` records ``n_timesteps`` (asked) and ``n_timesteps_trained`` (taken: PPO
+    collects whole rollouts of ``n_steps × n_envs``, off-policy algorithms steps of ``n_envs``).
+    """
+    require_extra(("stable_baselines3", "torch"))
     import torch
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecNormalize
@@ -175,7 +183,8 @@ def train(
         "hyperparams": raw,
     }
     (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
-    (run / "command.txt").write_text((command or "agents.train.train(...)") + "\n")
+    (run / "command.txt").write_text((command or "ucpr_gym.training.train.train(...)") + "\n")
+    start = model.num_timesteps if resume_model is not None else 0
     try:
         model.learn(
             total_timesteps=total,
@@ -187,44 +196,86 @@ def train(
         model.save(str(run / "model.zip"))
         if normalize:
             venv.save(str(run / "vecnormalize.pkl"))
+        resolved["n_timesteps_trained"] = int(model.num_timesteps - start)
+        (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
     finally:
         venv.close()
         eval_env.close()
     return run
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = ErrorParser(prog="python -m agents.train", description=__doc__.splitlines()[0])
-    parser.add_argument("--env", required=True, help="environment id, e.g. UCPR-v0")
-    parser.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
+def build_parser(prog: str = "python -m agents.train") -> ErrorParser:
+    """The command-line options of :func:`train` (shared by ``ucpr train``)."""
+    parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
+    parser.add_argument("--env", required=True, help="environment id: UCPR-v0 or UCPR-Masts-v0")
+    parser.add_argument("--algo", required=True, help=f"SB3 algorithm: {', '.join(ALGOS)}")
     parser.add_argument(
         "--config",
         type=Path,
         default=None,
-        help="hyperparameter YAML (default configs/agents/<algo>_<task>.yaml)",
+        help="hyperparameter YAML (default: the shipped configs/agents/<algo>_<task>.yaml)",
     )
-    parser.add_argument("-n", "--n-timesteps", type=positive_int, default=None)
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("-f", "--log-folder", type=Path, default=Path("runs"))
-    parser.add_argument("--n-envs", type=positive_int, default=None)
-    parser.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy")
-    parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE")
+    parser.add_argument(
+        "-n",
+        "--n-timesteps",
+        type=positive_int,
+        default=None,
+        help="environment steps to train (default: the config's n_timesteps); PPO rounds up to "
+        "whole rollouts of n_steps × n_envs (-n 2000 trains 2048 steps with ppo_ucpr.yaml), "
+        "off-policy algorithms to a multiple of n_envs; config.yml records both numbers",
+    )
+    parser.add_argument(
+        "--seed", type=int, default=0, help="training seeds are seed … seed+n_envs−1"
+    )
+    parser.add_argument(
+        "-f", "--log-folder", type=Path, default=Path("runs"), help="root of the run folders"
+    )
+    parser.add_argument(
+        "--n-envs",
+        type=positive_int,
+        default=None,
+        help="parallel training envs (default: the config's n_envs, else 1)",
+    )
+    parser.add_argument(
+        "--vec-env",
+        choices=VEC_ENVS,
+        default="dummy",
+        help="dummy: all envs in this process; subproc: one process per env",
+    )
+    parser.add_argument(
+        "--env-kwargs",
+        nargs="*",
+        default=None,
+        metavar="KEY=VALUE",
+        help="environment arguments, values parsed as YAML (e.g. speed=4); they override the "
+        "config's env_kwargs (default: none)",
+    )
     parser.add_argument(
         "--eval-freq", type=int, default=10_000, help="evaluate every N steps (0: off)"
     )
-    parser.add_argument("--eval-episodes", type=positive_int, default=5)
+    parser.add_argument(
+        "--eval-episodes",
+        type=positive_int,
+        default=5,
+        help="episodes per evaluation (seeds from seed+1000)",
+    )
     parser.add_argument(
         "--resume",
         type=Path,
         default=None,
-        help="continue training a saved run folder or model.zip",
+        help="continue training a saved run folder or model.zip (default: a new model)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
-    parser.add_argument("-v", "--verbose", type=int, default=0)
+    parser.add_argument("-v", "--verbose", type=int, default=0, help="SB3 verbosity (0, 1, 2)")
+    return parser
+
+
+def main(argv: Sequence[str] | None = None, prog: str = "python -m agents.train") -> int:
+    """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
-    command = shlex.join(
-        ["python", "-m", "agents.train", *(sys.argv[1:] if argv is None else argv)]
-    )
+    command = shlex.join([*prog.split(), *argv])
 
     def body() -> int:
         run = train(
@@ -244,10 +295,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.verbose,
             command,
         )
-        print(f"run saved to {run}")
+        _print_done(run)
         return 0
 
     return run_guarded(body, parser.prog)
+
+
+def _print_done(run: Path) -> None:
+    cfg = yaml.safe_load((run / "config.yml").read_text())
+    asked, taken = cfg["n_timesteps"], cfg["n_timesteps_trained"]
+    note = "" if asked == taken else f" (asked for {asked}; PPO trains whole rollouts)"
+    if asked != taken and cfg["algo"] != "ppo":
+        note = f" (asked for {asked}; steps come in multiples of n_envs)"
+    print(f"trained {taken} steps{note}; run saved to {run}")
 
 
 if __name__ == "__main__":
