@@ -297,8 +297,9 @@ def build_parser(prog: str = "python -m agents.evaluate") -> ErrorParser:
         nargs="*",
         default=None,
         metavar="KEY=VALUE",
-        help="environment arguments, values parsed as YAML (default: the models' env_kwargs "
-        "from config.yml, else the env's defaults)",
+        help="environment arguments, values parsed as YAML; a bare --env-kwargs evaluates "
+        "every model on the env's defaults (default: the models' env_kwargs from config.yml, "
+        "else the env's defaults)",
     )
     parser.add_argument(
         "--video",
