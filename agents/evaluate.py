@@ -9,4 +9,4 @@ from ucpr_gym.training.evaluate import *  # noqa: F403 - re-exported for scripts
 from ucpr_gym.training.evaluate import __all__, main  # noqa: F401
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(prog="python -m agents.evaluate"))

@@ -39,9 +39,7 @@ def test_demo_train_evaluate_report(tmp_path, capsys):
     run = tmp_path / "train" / "ppo" / "UCPR-v0_1"
     assert (run / "model.zip").is_file()
     # the command that ran, and the steps PPO really took (whole rollouts of 512 x 4 envs)
-    assert (run / "command.txt").read_text() == shlex.join(
-        ["python", "-m", "agents.demo", *argv]
-    ) + "\n"
+    assert (run / "command.txt").read_text() == shlex.join(["ucpr", "demo", *argv]) + "\n"
     cfg = yaml.safe_load((run / "config.yml").read_text())
     assert (cfg["n_timesteps"], cfg["n_timesteps_trained"]) == (256, 2048)
     assert "for 2048 steps" in report

@@ -158,6 +158,15 @@ def test_python_m_agents_still_works_in_the_repository():
         check=False,
     )
     assert res.returncode == 0 and res.stdout.startswith("usage: python -m agents.train")
+    res = subprocess.run(
+        [sys.executable, "-m", "agents.train", "--env", "UCPR-v1", "--algo", "ppo"],
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    assert res.returncode == 2
+    assert res.stderr.startswith("python -m agents.train: error: unknown --env 'UCPR-v1'")
 
 
 def test_version_banner(capsys):

@@ -181,7 +181,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser(prog: str = "python -m agents.demo") -> ErrorParser:
+def build_parser(prog: str = "ucpr demo") -> ErrorParser:
     """The command-line options of ``ucpr demo``."""
     summary = " ".join(__doc__.split("\n\n")[:2]).replace("\n", " ")
     parser = ErrorParser(prog=prog, description=summary)
@@ -222,7 +222,7 @@ def build_parser(prog: str = "python -m agents.demo") -> ErrorParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None, prog: str = "python -m agents.demo") -> int:
+def main(argv: Sequence[str] | None = None, prog: str = "ucpr demo") -> int:
     """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(prog)

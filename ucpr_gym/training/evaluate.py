@@ -260,7 +260,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser(prog: str = "python -m agents.evaluate") -> ErrorParser:
+def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
     """The command-line options of ``ucpr evaluate``."""
     names = "; ".join(f"{env}: {', '.join(b)}" for env, b in BASELINE_NAMES.items())
     parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
@@ -309,7 +309,7 @@ def build_parser(prog: str = "python -m agents.evaluate") -> ErrorParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None, prog: str = "python -m agents.evaluate") -> int:
+def main(argv: Sequence[str] | None = None, prog: str = "ucpr evaluate") -> int:
     """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
     parser = build_parser(prog)
     args = parser.parse_args(argv)

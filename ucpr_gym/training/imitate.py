@@ -293,11 +293,11 @@ def imitate(
     verbose: int = 1,
 ) -> Path:
     """Behaviour cloning + DAgger from a scripted baseline; returns the run folder."""
+    check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    check_env_id(env_id)
     for name, value in (
         ("episodes", episodes),
         ("dagger_episodes", dagger_episodes),
@@ -459,7 +459,7 @@ def imitate(
     return run
 
 
-def build_parser(prog: str = "python -m agents.imitate") -> ErrorParser:
+def build_parser(prog: str = "ucpr imitate") -> ErrorParser:
     """The command-line options of ``ucpr imitate``."""
     parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("--env", required=True, help="environment id, e.g. UCPR-Masts-v0")
@@ -503,7 +503,7 @@ def build_parser(prog: str = "python -m agents.imitate") -> ErrorParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None, prog: str = "python -m agents.imitate") -> int:
+def main(argv: Sequence[str] | None = None, prog: str = "ucpr imitate") -> int:
     """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(prog)

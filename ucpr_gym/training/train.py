@@ -94,13 +94,13 @@ def train(
     ``config.yml`` records ``n_timesteps`` (asked) and ``n_timesteps_trained`` (taken: PPO
     collects whole rollouts of ``n_steps × n_envs``, off-policy algorithms steps of ``n_envs``).
     """
+    check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
     import torch
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(1)  # small MLPs: threads only contend with the simulator processes
-    check_env_id(env_id)
     cls = algo_class(algo)
     config = default_config_path(algo, env_id) if config is None else Path(config)
     raw, hyper = load_hyperparams(config, algo, env_id)
@@ -204,7 +204,7 @@ def train(
     return run
 
 
-def build_parser(prog: str = "python -m agents.train") -> ErrorParser:
+def build_parser(prog: str = "ucpr train") -> ErrorParser:
     """The command-line options of :func:`train` (shared by ``ucpr train``)."""
     parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("--env", required=True, help="environment id: UCPR-v0 or UCPR-Masts-v0")
@@ -270,7 +270,7 @@ def build_parser(prog: str = "python -m agents.train") -> ErrorParser:
     return parser
 
 
-def main(argv: Sequence[str] | None = None, prog: str = "python -m agents.train") -> int:
+def main(argv: Sequence[str] | None = None, prog: str = "ucpr train") -> int:
     """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(prog)
