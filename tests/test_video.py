@@ -9,7 +9,7 @@ import pytest
 
 def test_record_video_writes_a_short_mp4(tmp_path):
     pytest.importorskip("moviepy", reason="the video extra is not installed")
-    imageio = pytest.importorskip("imageio.v2")
+    imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg")
     env = gym.make("UCPR-v0", render_mode="rgb_array", width=96, height=64, speed=16.0)
     env = gym.wrappers.RecordVideo(
         env, str(tmp_path / "videos"), episode_trigger=lambda k: k == 0, disable_logger=True
@@ -20,7 +20,14 @@ def test_record_video_writes_a_short_mp4(tmp_path):
         env.step(zero)
     env.close()  # writes the clip of the unfinished episode
     (video,) = (tmp_path / "videos").glob("*.mp4")
-    frames = imageio.mimread(video)
-    assert len(frames) == 6  # the reset frame and one per step
-    assert frames[0].shape[:2] == (64, 96)
-    assert np.ptp(np.asarray(frames[0], float)) > 0  # a rendered scene, not a blank frame
+    n_frames, _ = imageio_ffmpeg.count_frames_and_secs(str(video))
+    assert n_frames == 6  # the reset frame and one per step
+    # decode the first frame (closing the reader explicitly, so that ffmpeg's pipes close)
+    frames = imageio_ffmpeg.read_frames(str(video))
+    try:
+        meta, first = next(frames), next(frames)
+    finally:
+        frames.close()
+    assert tuple(meta["size"]) == (96, 64)
+    pixels = np.frombuffer(first, np.uint8).reshape(64, 96, 3)
+    assert np.ptp(pixels) > 0  # a rendered scene, not a blank frame
