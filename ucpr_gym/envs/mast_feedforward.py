@@ -6,11 +6,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ucpr_gym.control.mast_limits import MastLimits
 from ucpr_gym.geometry import Box, Cylinder, Obstacle
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import cable_lengths, make_q
 from ucpr_gym.params import RobotParams
-from ucpr_gym.planning.mast_planner import MastLimits
 from ucpr_gym.sim.actuators import SetpointBank
 from ucpr_gym.sim.executor import FeedforwardPlan
 

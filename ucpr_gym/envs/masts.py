@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.utils import EzPickle
 
+from ucpr_gym.control.mast_limits import MastLimits
 from ucpr_gym.envs import rewards
 from ucpr_gym.envs.common import SimEnvMixin
 from ucpr_gym.envs.mast_feedforward import MastFeedforward, obstacle_features
@@ -15,9 +16,8 @@ from ucpr_gym.envs.randomization import EpisodeDomain, Randomization
 from ucpr_gym.envs.scenarios import ScenarioGenerator, obstacles_from_config
 from ucpr_gym.envs.tracking import _load_path, _load_robot, _positive_int
 from ucpr_gym.params import RobotParams
-from ucpr_gym.planning.mast_planner import MastLimits
 from ucpr_gym.planning.reference import Reference
-from ucpr_gym.sim.config import RenderParams, SensorParams, SimParams
+from ucpr_gym.settings import RenderParams, SensorParams, SimParams
 from ucpr_gym.sim.executor import FeedforwardExecutor
 from ucpr_gym.sim.robot import UcprSim
 from ucpr_gym.sim.sensors import read_sensors
@@ -189,13 +189,14 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
             np.minimum(times, self.reference.duration_s)
         )[0]
         self.generator = ScenarioGenerator(
-            self.nominal, self._ff.p_m, self._acc, self.dt, n_obstacles=(1, self.max_obstacles)
-        )
-        self.limits = MastLimits.of(
             self.nominal,
-            self.sim_params.actuators.mast_angle_accel_max_rad_s2,
-            self.sim_params.actuators.mast_height_accel_max_m_s2,
+            self._ff.p_m,
+            self._acc,
+            self.dt,
+            n_obstacles=(1, self.max_obstacles),
+            planner_kwargs={"actuators": self.sim_params.actuators},
         )
+        self.limits = MastLimits.from_params(self.nominal, self.sim_params.actuators)
         self._feedforward = MastFeedforward(
             self.nominal, self._ff, self._acc, self.dt, self.limits, self.sim_params.physics_dt_s
         )

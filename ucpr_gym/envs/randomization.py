@@ -27,7 +27,7 @@ from typing import Any
 import numpy as np
 
 from ucpr_gym.params import RobotParams
-from ucpr_gym.sim.config import SensorParams
+from ucpr_gym.settings import SensorParams
 
 __all__ = ["EpisodeDomain", "Randomization"]
 

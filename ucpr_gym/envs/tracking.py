@@ -18,7 +18,7 @@ from ucpr_gym.params import RobotParams, default_robot, load_robot
 from ucpr_gym.planning.paths import Path, load_path, paper_path
 from ucpr_gym.planning.random_paths import random_path
 from ucpr_gym.planning.reference import METHODS, Reference
-from ucpr_gym.sim.config import RenderParams, SensorParams, SimParams
+from ucpr_gym.settings import RenderParams, SensorParams, SimParams
 from ucpr_gym.sim.executor import FeedforwardExecutor
 from ucpr_gym.sim.robot import UcprSim
 from ucpr_gym.sim.sensors import read_sensors

@@ -26,24 +26,24 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import numpy as np
 
+from ucpr_gym.control.mast_limits import MastLimits
+from ucpr_gym.control.setpoints import setpoint_step
 from ucpr_gym.geometry import Box, Cylinder, Obstacle, Sphere, _distance, _params
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import anchor_points, attachment_offsets, make_q
 from ucpr_gym.params import RobotParams
+from ucpr_gym.settings import ActuatorParams
 
 __all__ = [
-    "MastLimits",
     "MastPlanner",
     "mast_ramp",
     "plan_rollout",
     "pulleys",
     "rollout_margins",
     "segment_clearance",
-    "setpoint_step",
 ]
 
 _GOLDEN_ITERS = 32
@@ -104,28 +104,6 @@ def _golden(
     return best
 
 
-@dataclass(frozen=True)
-class MastLimits:
-    """Travel, rate and acceleration limits of the mast set-points, order θ1..3, H1..3."""
-
-    low: np.ndarray
-    high: np.ndarray
-    rate: np.ndarray
-    accel: np.ndarray
-
-    @classmethod
-    def of(
-        cls, robot: RobotParams, angle_accel_rad_s2: float = 2.0, height_accel_m_s2: float = 0.5
-    ) -> MastLimits:
-        m = robot.mast
-        return cls(
-            low=np.array([m.angle_travel_rad[0]] * 3 + [m.height_travel_m[0]] * 3),
-            high=np.array([m.angle_travel_rad[1]] * 3 + [m.height_travel_m[1]] * 3),
-            rate=np.array([m.angle_rate_max_rad_s] * 3 + [m.height_rate_max_m_s] * 3),
-            accel=np.array([angle_accel_rad_s2] * 3 + [height_accel_m_s2] * 3),
-        )
-
-
 def mast_ramp(
     start: np.ndarray, target: np.ndarray, tau_s: np.ndarray, rate: np.ndarray, accel: np.ndarray
 ) -> np.ndarray:
@@ -163,6 +141,8 @@ class MastPlanner:
             back once the obstacle is passed (the nominal state has the most tension margin).
         tension_margin_n: required tension above T_min along the window.
         top_k: candidates per mast combined when the best combination is tension-infeasible.
+        actuators: the simulator's actuator settings (set-point accelerations; default
+            ``ActuatorParams()``).
     """
 
     def __init__(
@@ -181,10 +161,11 @@ class MastPlanner:
         tension_margin_n: float = 2.0,
         top_k: int = 8,
         nominal_weight: float = 0.02,
+        actuators: ActuatorParams | None = None,
     ):
         self.robot, self.obstacles = robot, tuple(obstacles)
         self.p, self.acc, self.dt = np.asarray(reference_p_m), np.asarray(reference_a_m_s2), dt_s
-        self.limits = MastLimits.of(robot)
+        self.limits = MastLimits.from_params(robot, actuators)
         lim = self.limits
         ang = np.linspace(lim.low[0], lim.high[0], angle_steps)
         hgt = np.linspace(lim.low[3], lim.high[3], height_steps)
@@ -291,23 +272,6 @@ class MastPlanner:
         )
 
 
-def setpoint_step(
-    pos: np.ndarray, vel: np.ndarray, target: np.ndarray, limits: MastLimits, dt_s: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """One step of the simulator's rate/acceleration-limited set-point law (vectorised
-    replica of ``SetpointBank.advance``: it stops on the target without overshoot)."""
-    e = target - pos
-    vd = np.sign(e) * np.minimum(limits.rate, np.sqrt(2.0 * limits.accel * np.abs(e)))
-    v = vel + np.clip(vd - vel, -limits.accel * dt_s, limits.accel * dt_s)
-    step = v * dt_s
-    arrive = (
-        ((e > 0) & (step >= e))
-        | ((e < 0) & (step <= e))
-        | ((np.abs(e) < 1e-12) & (np.abs(v) <= limits.accel * dt_s))
-    )
-    return np.where(arrive, target, pos + step), np.where(arrive, 0.0, v)
-
-
 def plan_rollout(planner: MastPlanner, replan_steps: int, substeps: int = 2) -> np.ndarray:
     """Mast configurations (N, 6) at every reference sample when ``planner`` runs from the
     nominal state, deciding every ``replan_steps`` samples (set-points integrated at
@@ -321,7 +285,8 @@ def plan_rollout(planner: MastPlanner, replan_steps: int, substeps: int = 2) -> 
         if (k - 1) % replan_steps == 0:
             target = planner.decide(k - 1, pos)
         for _ in range(substeps):
-            pos, vel = setpoint_step(pos, vel, target, planner.limits, h)
+            lim = planner.limits
+            pos, vel = setpoint_step(pos, vel, target, lim.rate, lim.accel, h)
         out[k] = pos
     return out
 

@@ -17,8 +17,8 @@ import numpy as np
 
 from ucpr_gym.geometry import Box, Cylinder, Obstacle, Sphere
 from ucpr_gym.params import RobotParams
+from ucpr_gym.settings import RenderParams
 from ucpr_gym.sim._pybullet import BulletClient, pybullet
-from ucpr_gym.sim.config import RenderParams
 
 __all__ = ["CABLE_SEGMENTS", "Renderer", "add_obstacle_body"]
 

@@ -28,14 +28,15 @@ import math
 
 import numpy as np
 
+from ucpr_gym.control.mast_limits import MastLimits
 from ucpr_gym.geometry import Obstacle, segment_distances
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import attachment_offsets, make_q
 from ucpr_gym.params import RobotParams, default_robot
+from ucpr_gym.settings import RenderParams, SensorParams, SimParams
 from ucpr_gym.sim._pybullet import pybullet
 from ucpr_gym.sim.actuators import SetpointBank, WinchBank
 from ucpr_gym.sim.bullet import BulletWorld
-from ucpr_gym.sim.config import RenderParams, SensorParams, SimParams
 from ucpr_gym.sim.kernel import run_substeps
 from ucpr_gym.sim.scene import (
     EE_JOINTS,
@@ -129,13 +130,10 @@ class UcprSim:
         """Cache the per-substep constants of ``robot``."""
         self.robot = robot
         dt = self.params.physics_dt_s
-        w, m, a = robot.winch, robot.mast, self.params.actuators
+        w, m = robot.winch, robot.mast
         self._winch = WinchBank(w.rate_max_m_s, w.accel_max_m_s2, w.lag_s, dt)
-        self._mast = SetpointBank(
-            [m.angle_rate_max_rad_s] * 3 + [m.height_rate_max_m_s] * 3,
-            [a.mast_angle_accel_max_rad_s2] * 3 + [a.mast_height_accel_max_m_s2] * 3,
-            dt,
-        )
+        limits = MastLimits.from_params(robot, self.params.actuators)
+        self._mast = SetpointBank(limits.rate.tolist(), limits.accel.tolist(), dt)
         off = attachment_offsets(robot)
         self._cables = tuple(
             (th, h, float(off[i, 0]), float(off[i, 1]), float(off[i, 2]), 3 + 2 * i, 4 + 2 * i)

@@ -1,6 +1,6 @@
 """Sensor readings: tension load cells, motion capture of the end-effector, mast encoders.
 
-Gaussian noise with the standard deviations of :class:`~ucpr_gym.sim.config.SensorParams`,
+Gaussian noise with the standard deviations of :class:`~ucpr_gym.settings.SensorParams`,
 drawn from the caller's ``numpy.random.Generator`` (the only source of randomness).
 """
 
@@ -11,7 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ucpr_gym.sim.config import SensorParams
+from ucpr_gym.settings import SensorParams
 
 if TYPE_CHECKING:
     from ucpr_gym.sim.robot import SimState

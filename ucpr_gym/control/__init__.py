@@ -1,0 +1,30 @@
+"""Control laws in pure numpy (no pybullet): one vectorised home for each law.
+
+- :mod:`~ucpr_gym.control.cable`: the cable law and the pre-stretch of a rest length.
+- :mod:`~ucpr_gym.control.winch`: the winch (first-order lag, rate and acceleration limits).
+- :mod:`~ucpr_gym.control.setpoints`: the mast set-point law.
+- :mod:`~ucpr_gym.control.mast_limits`: the mast limits from the robot and actuator settings.
+
+Each function broadcasts over any leading batch shape; the simulator's unrolled per-substep
+loop copies the laws in plain floats and is tested equal to these.
+"""
+
+from ucpr_gym.control.cable import (
+    cable_length_rate_m_s,
+    cable_tension_n,
+    prestretched_rest_length_m,
+    stretched_length_m,
+)
+from ucpr_gym.control.mast_limits import MastLimits
+from ucpr_gym.control.setpoints import setpoint_step
+from ucpr_gym.control.winch import winch_step
+
+__all__ = [
+    "MastLimits",
+    "cable_length_rate_m_s",
+    "cable_tension_n",
+    "prestretched_rest_length_m",
+    "setpoint_step",
+    "stretched_length_m",
+    "winch_step",
+]
