@@ -14,6 +14,7 @@ from ucpr_gym.control import (
     cable_length_rate_m_s,
     cable_tension_n,
     prestretched_rest_length_m,
+    prestretched_rest_length_rate_m_s,
     setpoint_step,
     stretched_length_m,
     winch_step,
@@ -189,3 +190,15 @@ def test_control_and_settings_import_without_pybullet():
         "sys.exit(1 if 'pybullet' in sys.modules else 0)"
     )
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0
+
+
+def test_prestretch_rate_is_the_derivative_of_the_prestretch(rng):
+    length, l_dot = rng.uniform(0.3, 0.8, 5), rng.standard_normal(5)
+    tension, t_dot = rng.uniform(1.0, 150.0, 5), 100.0 * rng.standard_normal(5)
+    ea, h = 1e5, 1e-6
+    fd = (
+        prestretched_rest_length_m(length + h * l_dot, tension + h * t_dot, ea)
+        - prestretched_rest_length_m(length - h * l_dot, tension - h * t_dot, ea)
+    ) / (2 * h)
+    got = prestretched_rest_length_rate_m_s(length, l_dot, tension, t_dot, ea)
+    np.testing.assert_allclose(got, fd, rtol=1e-6, atol=1e-9)

@@ -7,6 +7,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ucpr_gym.control.cable import prestretched_rest_length_m
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.params import RobotParams
 
@@ -158,7 +159,7 @@ class CascadeController(FeedbackController):
         and the unit cable vectors (3, 3) there (masts nominal, as in UCPR-v0)."""
         vec = cable_vectors(self.robot, make_q(np.asarray(p_m, dtype=float)))
         length = np.linalg.norm(vec, axis=-1)
-        rest = length / (1.0 + np.asarray(tension_n) / self.robot.cable.stiffness_ea_n)
+        rest = prestretched_rest_length_m(length, tension_n, self.robot.cable.stiffness_ea_n)
         return rest, vec / length[:, None]
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:

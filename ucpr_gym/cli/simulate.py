@@ -73,7 +73,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _simulate(robot, reference: Reference, dt_s: float, frame_dt_s: float | None = None):
-    from ucpr_gym.sim import FeedforwardExecutor, UcprSim
+    from ucpr_gym.control.feedforward import FeedforwardExecutor
+    from ucpr_gym.sim import UcprSim
     from ucpr_gym.sim.run import run_feedforward
 
     mode = "rgb_array" if frame_dt_s is not None else None
@@ -150,7 +151,7 @@ def run(args: argparse.Namespace) -> int:
         trace = _simulate(robot, reference, args.dt, frame_dt)
         _write_csv(csv_tmp, trace, args.units)
         if png_tmp is not None:
-            from ucpr_gym.sim.plots import plot_simulation
+            from ucpr_gym.figures.simulation import plot_simulation
 
             other = (
                 trace if args.method == "unplanned" else _simulate(robot, unplanned_ref, args.dt)

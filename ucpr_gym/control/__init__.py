@@ -13,6 +13,7 @@ from ucpr_gym.control.cable import (
     cable_length_rate_m_s,
     cable_tension_n,
     prestretched_rest_length_m,
+    prestretched_rest_length_rate_m_s,
     stretched_length_m,
 )
 from ucpr_gym.control.mast_limits import MastLimits
@@ -24,6 +25,7 @@ __all__ = [
     "cable_length_rate_m_s",
     "cable_tension_n",
     "prestretched_rest_length_m",
+    "prestretched_rest_length_rate_m_s",
     "setpoint_step",
     "stretched_length_m",
     "winch_step",

@@ -19,6 +19,7 @@ __all__ = [
     "cable_length_rate_m_s",
     "cable_tension_n",
     "prestretched_rest_length_m",
+    "prestretched_rest_length_rate_m_s",
     "stretched_length_m",
 ]
 
@@ -75,6 +76,21 @@ def prestretched_rest_length_m(
 ) -> np.ndarray:
     """The rest length ``L0 = L/(1 + T/EA)`` that stretches to L under the tension T."""
     return np.asarray(length_m, dtype=float) / (1.0 + np.asarray(tension_n) / stiffness_ea_n)
+
+
+def prestretched_rest_length_rate_m_s(
+    length_m: ArrayLike,
+    length_rate_m_s: ArrayLike,
+    tension_n: ArrayLike,
+    tension_rate_n_s: ArrayLike,
+    stiffness_ea_n: ArrayLike,
+) -> np.ndarray:
+    """The time derivative of the pre-stretch, ``dL0/dt = (L̇·s − L·Ṫ/EA)/s²`` with
+    ``s = 1 + T/EA`` (what a winch-lag compensation ``c = L0 + τ·dL0/dt`` needs)."""
+    s = 1.0 + np.asarray(tension_n, dtype=float) / stiffness_ea_n
+    length = np.asarray(length_m, dtype=float)
+    ea = stiffness_ea_n
+    return (np.asarray(length_rate_m_s) * s - length * np.asarray(tension_rate_n_s) / ea) / s**2
 
 
 def stretched_length_m(

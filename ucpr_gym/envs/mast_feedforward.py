@@ -6,13 +6,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ucpr_gym.control.cable import prestretched_rest_length_m
+from ucpr_gym.control.feedforward import FeedforwardPlan
 from ucpr_gym.control.mast_limits import MastLimits
 from ucpr_gym.geometry import Box, Cylinder, Obstacle
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import cable_lengths, make_q
 from ucpr_gym.params import RobotParams
 from ucpr_gym.sim.actuators import SetpointBank
-from ucpr_gym.sim.executor import FeedforwardPlan
 
 __all__ = ["OBSTACLE_FEATURES", "MastFeedforward", "obstacle_features"]
 
@@ -54,7 +55,7 @@ class MastFeedforward:
         qdd = np.zeros_like(q)
         qdd[:, :3] = self.acc[idx]
         tension = np.maximum(solve_tensions(self.robot, q, qdd), 0.0)
-        return cable_lengths(self.robot, q) / (1.0 + tension / self._ea)
+        return prestretched_rest_length_m(cable_lengths(self.robot, q), tension, self._ea)
 
     def command(self, k: int, target: np.ndarray, measured: np.ndarray) -> np.ndarray:
         """Winch commands (3,) for step k (state now: step k − 1, masts ``measured``)."""

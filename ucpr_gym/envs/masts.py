@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.utils import EzPickle
 
+from ucpr_gym.control.feedforward import FeedforwardExecutor
 from ucpr_gym.control.mast_limits import MastLimits
 from ucpr_gym.envs import rewards
 from ucpr_gym.envs.common import SimEnvMixin
@@ -18,7 +19,6 @@ from ucpr_gym.envs.tracking import _load_path, _load_robot, _positive_int
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.reference import Reference
 from ucpr_gym.settings import RenderParams, SensorParams, SimParams
-from ucpr_gym.sim.executor import FeedforwardExecutor
 from ucpr_gym.sim.robot import UcprSim
 from ucpr_gym.sim.sensors import read_sensors
 from ucpr_gym.validation import check_positive

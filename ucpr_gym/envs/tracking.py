@@ -10,6 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.utils import EzPickle
 
+from ucpr_gym.control.feedforward import FeedforwardExecutor
 from ucpr_gym.envs import rewards
 from ucpr_gym.envs.common import SimEnvMixin
 from ucpr_gym.envs.randomization import EpisodeDomain, Randomization
@@ -19,7 +20,6 @@ from ucpr_gym.planning.paths import Path, load_path, paper_path
 from ucpr_gym.planning.random_paths import random_path
 from ucpr_gym.planning.reference import METHODS, Reference
 from ucpr_gym.settings import RenderParams, SensorParams, SimParams
-from ucpr_gym.sim.executor import FeedforwardExecutor
 from ucpr_gym.sim.robot import UcprSim
 from ucpr_gym.sim.sensors import read_sensors
 from ucpr_gym.validation import check_positive

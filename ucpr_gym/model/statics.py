@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import fsolve
 
+from ucpr_gym.control.cable import cable_tension_n, stretched_length_m
 from ucpr_gym.model.kinematics import cable_vectors, forward_kinematics, make_q
 from ucpr_gym.model.workspace import static_tensions
 from ucpr_gym.params import RobotParams
@@ -21,8 +22,7 @@ __all__ = ["elastic_tensions", "equilibrium_position"]
 def elastic_tensions(robot: RobotParams, q: np.ndarray, rest_lengths_m: np.ndarray) -> np.ndarray:
     """Static cable-law tensions max(0, EA (L − L0)/L0) at poses q (..., 9), shape (..., 3)."""
     length = np.linalg.norm(cable_vectors(robot, q), axis=-1)
-    l0 = np.asarray(rest_lengths_m, dtype=float)
-    return np.maximum(robot.cable.stiffness_ea_n * (length - l0) / l0, 0.0)
+    return cable_tension_n(length, rest_lengths_m, 0.0, robot.cable.stiffness_ea_n, 0.0)
 
 
 def equilibrium_position(
@@ -55,7 +55,7 @@ def equilibrium_position(
 
     guess = np.asarray(p_guess_m, dtype=float)
     t_guess = static_tensions(robot, make_q(guess, mast_angle_rad, mast_height_m))
-    stretched = l0 * (1.0 + np.clip(t_guess, 0.0, None) / robot.cable.stiffness_ea_n)
+    stretched = stretched_length_m(l0, np.clip(t_guess, 0.0, None), robot.cable.stiffness_ea_n)
     try:
         guess = forward_kinematics(robot, stretched, mast_angle_rad, mast_height_m)
     except ValueError:

@@ -4,8 +4,8 @@ Main entry point: :class:`UcprSim`; the scripted feedforward controller is
 :class:`FeedforwardExecutor` (pure numpy, no pybullet).
 """
 
+from ucpr_gym.control.feedforward import FeedforwardExecutor, FeedforwardPlan
 from ucpr_gym.settings import ActuatorParams, RenderParams, SensorParams, SimParams
-from ucpr_gym.sim.executor import FeedforwardExecutor, FeedforwardPlan
 from ucpr_gym.sim.robot import (
     DEFAULT_POSITION_M,
     Clearance,

@@ -4,7 +4,7 @@
   winch. The drum velocity command is ``(c − L0)/τ`` (a first-order lag of time constant τ
   towards the command c), clipped to ±rate_max, and the drum velocity changes by at most
   accel_max·dt per step. Away from the limits L0 is exactly a first-order lag of c, so a
-  feedforward ``c = L0_des + τ·dL0_des/dt`` cancels it (DESIGN §5).
+  feedforward ``c = L0_des + τ·dL0_des/dt`` cancels it.
 - :class:`SetpointBank`: rate- and acceleration-limited set-points for the mast joints. A
   set-point moves towards its target and brakes in time to stop on it
   (``v = sign(e)·min(rate_max, sqrt(2·a_max·|e|))``), so it never overshoots.

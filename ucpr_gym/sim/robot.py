@@ -28,6 +28,7 @@ import math
 
 import numpy as np
 
+from ucpr_gym.control.cable import cable_tension_n, prestretched_rest_length_m
 from ucpr_gym.control.mast_limits import MastLimits
 from ucpr_gym.geometry import Obstacle, segment_distances
 from ucpr_gym.model.dynamics import solve_tensions
@@ -231,9 +232,8 @@ class UcprSim:
         self._mast.reset((*ang, *hgt))
         self._send_mast_targets()
         length = self._lengths(p, ang, hgt)
-        ea = self.robot.cable.stiffness_ea_n
-        l0 = [L / (1.0 + t / ea) for L, t in zip(length, tension.tolist(), strict=True)]
-        self._winch.reset(l0)
+        l0 = prestretched_rest_length_m(length, tension, self.robot.cable.stiffness_ea_n)
+        self._winch.reset(l0.tolist())
         self._cmd = list(l0)
         self._step_count = 0
         return self.state()
@@ -369,20 +369,19 @@ class UcprSim:
         js = self._get_states()
         (x, vx, _, _), (y, vy, _, _), (z, vz, _, _) = js[0], js[1], js[2]
         R = self.robot.base_radius_m
-        ea, damp = self.robot.cable.stiffness_ea_n, self.robot.cable.damping_n_s_m
         l0 = self._winch.l0_m
-        pulley, length, tension = [], [], []
-        for i, (th, h, ox, oy, oz, ja, jh) in enumerate(self._cables):
+        pulley, length, rate = [], [], []
+        for th, h, ox, oy, oz, ja, jh in self._cables:
             a, w = th + js[ja][0], js[ja][1]
             hz, hd = h + js[jh][0], js[jh][1]
             ax, ay = R * math.cos(a), R * math.sin(a)
             dx, dy, dz = ax - x - ox, ay - y - oy, hz - z - oz
             L = math.sqrt(dx * dx + dy * dy + dz * dz)
-            ld = (dx * (-ay * w - vx) + dy * (ax * w - vy) + dz * (hd - vz)) / L
-            t = ea * (L - l0[i]) / l0[i] + damp * ld if L > l0[i] else 0.0
             pulley.append((ax, ay, hz))
             length.append(L)
-            tension.append(t if t > 0.0 else 0.0)
+            rate.append((dx * (-ay * w - vx) + dy * (ax * w - vy) + dz * (hd - vz)) / L)
+        cable = self.robot.cable
+        tension = cable_tension_n(length, l0, rate, cable.stiffness_ea_n, cable.damping_n_s_m)
         ang = [js[j][0] for j in MAST_ANGLE_JOINTS]
         hgt = [js[j][0] for j in MAST_HEIGHT_JOINTS]
         return SimState(
@@ -397,7 +396,7 @@ class UcprSim:
             cable_length_m=np.array(length),
             rest_length_m=np.array(l0),
             winch_rate_m_s=np.array(self._winch.v_m_s),
-            tension_n=np.array(tension),
+            tension_n=tension,
             mast_torque_n_m=np.array([js[j][3] for j in MAST_ANGLE_JOINTS]),
             mast_force_n=np.array([js[j][3] for j in MAST_HEIGHT_JOINTS]),
         )

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ucpr_gym.sim.executor import FeedforwardExecutor
+from ucpr_gym.control.feedforward import FeedforwardExecutor
 from ucpr_gym.sim.robot import UcprSim
 
 __all__ = ["Trace", "run_feedforward"]

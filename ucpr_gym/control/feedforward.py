@@ -5,7 +5,7 @@ For each time t the reference gives p, v, a, j; with the masts at their commande
 tensions T (eq. 19) and, differentiating ``U T = m_e (a + g e_z)``, their rates
 ``Ṫ = U⁻¹ (m_e j − U̇ T)``. The rest length that stretches to L under T is the pre-stretch
 ``L0 = L / (1 + T/EA)``; the first-order winch lag τ is cancelled by commanding
-``c = L0 + τ·dL0/dt`` (DESIGN §5). This is the scripted controller later baselines build on.
+``c = L0 + τ·dL0/dt``. This is the scripted controller later baselines build on.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ucpr_gym.control.cable import prestretched_rest_length_m, prestretched_rest_length_rate_m_s
 from ucpr_gym.model.dynamics import inverse_dynamics
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.params import RobotParams
@@ -118,9 +119,8 @@ class FeedforwardExecutor:
         t_dot = np.linalg.solve(np.swapaxes(u, -1, -2), rhs[..., None])[..., 0]
         if self.prestretch:
             ea = robot.cable.stiffness_ea_n
-            s = 1.0 + tension / ea
-            rest = length / s
-            rest_dot = (l_dot * s - length * t_dot / ea) / s**2
+            rest = prestretched_rest_length_m(length, tension, ea)
+            rest_dot = prestretched_rest_length_rate_m_s(length, l_dot, tension, t_dot, ea)
         else:
             rest, rest_dot = length, l_dot
         cmd = rest + robot.winch.lag_s * rest_dot if self.lag_compensation else rest.copy()

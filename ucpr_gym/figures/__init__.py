@@ -1,0 +1,1 @@
+"""Figures of simulation results (matplotlib, imported lazily by the CLI; no pybullet)."""
