@@ -18,7 +18,7 @@ from ucpr_gym.params import default_robot
 from ucpr_gym.settings import SimParams
 from ucpr_gym.sim import UcprSim
 from ucpr_gym.sim.actuators import SetpointBank, WinchBank
-from ucpr_gym.sim.scene import EE_JOINTS, MAST_ANGLE_JOINTS, MAST_HEIGHT_JOINTS
+from ucpr_gym.sim.joints import EE_JOINTS, MAST_ANGLE_JOINTS, MAST_HEIGHT_JOINTS
 
 
 def _law_tensions(sim: UcprSim) -> np.ndarray:
@@ -54,7 +54,7 @@ def test_substep_loop_and_state_apply_the_cable_law_on_random_states():
     rng = np.random.default_rng(7)
     slack = pushing = taut = 0
     with UcprSim() as sim:
-        c, body = sim.client, sim._body
+        c, body = sim.client, sim.body_id
         for _ in range(60):
             ang = rng.uniform(-0.3, 0.3, 3)
             hgt = rng.uniform(-0.1, 0.1, 3)

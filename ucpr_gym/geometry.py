@@ -23,6 +23,8 @@ __all__ = [
     "Cylinder",
     "Obstacle",
     "Sphere",
+    "grouped_point_distances",
+    "obstacle_arrays",
     "point_distance",
     "segment_distance",
     "segment_distances",
@@ -100,7 +102,7 @@ class Cylinder:
 Obstacle = Sphere | Box | Cylinder
 
 
-def _params(obstacles: Sequence[Obstacle]) -> tuple[type, np.ndarray, np.ndarray]:
+def obstacle_arrays(obstacles: Sequence[Obstacle]) -> tuple[type, np.ndarray, np.ndarray]:
     """Centres (O, 3) and shape parameters (O, k) of same-type obstacles."""
     kind = type(obstacles[0])
     centers = np.array([o.center_m for o in obstacles], dtype=float)
@@ -117,7 +119,9 @@ def _params(obstacles: Sequence[Obstacle]) -> tuple[type, np.ndarray, np.ndarray
     return kind, centers, extra
 
 
-def _distance(kind: type, centers: np.ndarray, extra: np.ndarray, points: np.ndarray) -> np.ndarray:
+def grouped_point_distances(
+    kind: type, centers: np.ndarray, extra: np.ndarray, points: np.ndarray
+) -> np.ndarray:
     """Distances of points (..., O, n, 3) to O same-type obstacles; shape (..., O, n)."""
     p = points - centers[:, None, :]
     x, y, z = p[..., 0], p[..., 1], p[..., 2]
@@ -138,8 +142,8 @@ def _distance(kind: type, centers: np.ndarray, extra: np.ndarray, points: np.nda
 def point_distance(obstacle: Obstacle, points_m: np.ndarray) -> np.ndarray:
     """Euclidean distance from points (..., 3) to the obstacle, 0 inside; shape (...)."""
     p = np.asarray(points_m, dtype=float)
-    kind, centers, extra = _params([obstacle])
-    return _distance(kind, centers, extra, p[..., None, None, :])[..., 0, 0]
+    kind, centers, extra = obstacle_arrays([obstacle])
+    return grouped_point_distances(kind, centers, extra, p[..., None, None, :])[..., 0, 0]
 
 
 def _segment_group(
@@ -153,14 +157,14 @@ def _segment_group(
         rel = centers[None, :, :] - a[:, None, :]
         t = np.sum(rel * d[:, None, :], axis=-1) / np.where(dd > 0, dd, 1.0)
         t = np.clip(np.where(dd > 0, t, 0.0), 0.0, 1.0)
-        return _distance(kind, centers, extra, a_ + t[..., None, None] * d_)[..., 0]
+        return grouped_point_distances(kind, centers, extra, a_ + t[..., None, None] * d_)[..., 0]
     # Convex in t: sample, keep the bracket around the best sample, sample it again.
     shape = (a.shape[0], n_obs)
     lo, width = np.zeros(shape), np.ones(shape)
     best = np.full(shape, np.inf)
     for n, grid in zip(_GRID, _GRIDS, strict=True):
         t = lo[..., None] + width[..., None] * grid
-        f = _distance(kind, centers, extra, a_ + t[..., None] * d_)
+        f = grouped_point_distances(kind, centers, extra, a_ + t[..., None] * d_)
         k = f.argmin(axis=-1)
         best = np.minimum(best, f.min(axis=-1))
         step = width / (n - 1)
@@ -181,7 +185,7 @@ def _segments(a_m: np.ndarray, b_m: np.ndarray) -> tuple[np.ndarray, np.ndarray,
 def segment_distance(obstacle: Obstacle, a_m: np.ndarray, b_m: np.ndarray) -> np.ndarray:
     """Minimum distance between segments a→b (..., 3) and the obstacle, 0 if they meet."""
     a, d, shape = _segments(a_m, b_m)
-    return _segment_group(*_params([obstacle]), a, d)[:, 0].reshape(shape)
+    return _segment_group(*obstacle_arrays([obstacle]), a, d)[:, 0].reshape(shape)
 
 
 def segment_distances(
@@ -201,5 +205,5 @@ def segment_distances(
     for kind in (Sphere, Box, Cylinder):
         idx = [k for k, o in enumerate(obstacles) if type(o) is kind]
         if idx:
-            out[:, idx] = _segment_group(*_params([obstacles[k] for k in idx]), a, d)
+            out[:, idx] = _segment_group(*obstacle_arrays([obstacles[k] for k in idx]), a, d)
     return out

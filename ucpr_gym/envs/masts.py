@@ -19,8 +19,8 @@ from ucpr_gym.envs.tracking import _load_path, _load_robot, _positive_int
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.reference import Reference
 from ucpr_gym.settings import RenderParams, SensorParams, SimParams
-from ucpr_gym.sim.robot import UcprSim
 from ucpr_gym.sim.sensors import read_sensors
+from ucpr_gym.sim.simulator import UcprSim
 from ucpr_gym.validation import check_positive
 
 __all__ = ["DEFAULT_MAST_SPEED", "UcprMastsEnv"]

@@ -20,8 +20,8 @@ from ucpr_gym.planning.paths import Path, load_path, paper_path
 from ucpr_gym.planning.random_paths import random_path
 from ucpr_gym.planning.reference import METHODS, Reference
 from ucpr_gym.settings import RenderParams, SensorParams, SimParams
-from ucpr_gym.sim.robot import UcprSim
 from ucpr_gym.sim.sensors import read_sensors
+from ucpr_gym.sim.simulator import UcprSim
 from ucpr_gym.validation import check_positive
 
 __all__ = ["DEFAULT_SPEED", "UcprTrackingEnv"]

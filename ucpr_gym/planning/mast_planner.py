@@ -31,7 +31,14 @@ import numpy as np
 
 from ucpr_gym.control.mast_limits import MastLimits
 from ucpr_gym.control.setpoints import setpoint_step
-from ucpr_gym.geometry import Box, Cylinder, Obstacle, Sphere, _distance, _params
+from ucpr_gym.geometry import (
+    Box,
+    Cylinder,
+    Obstacle,
+    Sphere,
+    grouped_point_distances,
+    obstacle_arrays,
+)
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import anchor_points, attachment_offsets, make_q
 from ucpr_gym.params import RobotParams
@@ -67,7 +74,7 @@ def segment_clearance(
     for kind in (Sphere, Box, Cylinder):
         idx = [k for k, o in enumerate(obstacles) if type(o) is kind]
         if idx:
-            out[:, idx] = _golden(*_params([obstacles[k] for k in idx]), a, d, iterations)
+            out[:, idx] = _golden(*obstacle_arrays([obstacles[k] for k in idx]), a, d, iterations)
     return out.reshape(*shape, len(obstacles))
 
 
@@ -82,7 +89,7 @@ def _golden(
     a_, d_ = a[:, None, None, :], d[:, None, None, :]
 
     def f(t: np.ndarray) -> np.ndarray:  # t (S, O) -> distances (S, O)
-        return _distance(kind, centers, extra, a_ + t[..., None, None] * d_)[..., 0]
+        return grouped_point_distances(kind, centers, extra, a_ + t[..., None, None] * d_)[..., 0]
 
     shape = (a.shape[0], centers.shape[0])
     lo, hi = np.zeros(shape), np.ones(shape)

@@ -63,12 +63,13 @@ class BulletWorld:
         return self._client
 
     @property
+    def client_id(self) -> int:
+        """The physics client id (``physicsClientId`` of the module-level pybullet calls)."""
+        return self.client._client
+
+    @property
     def closed(self) -> bool:
         return self._client is None
-
-    def step(self) -> None:
-        """One physics step."""
-        self.client.stepSimulation()
 
     def save_state(self) -> int:
         """Snapshot of all bodies in memory; returns its id."""
@@ -82,11 +83,15 @@ class BulletWorld:
             raise ValueError(f"unknown state id {state_id!r} (not saved by this simulator)")
         self.client.restoreState(stateId=state_id)
 
-    def remove_state(self, state_id: int) -> None:
-        """Free a snapshot."""
-        if state_id in self._states:
-            self._states.discard(state_id)
-            self.client.removeState(state_id)
+    def has_state(self, state_id: int) -> bool:
+        """Whether ``state_id`` is a live snapshot of this world."""
+        return state_id in self._states
+
+    def remove_states(self) -> None:
+        """Free every snapshot (e.g. when the set of bodies changes)."""
+        for sid in self._states:
+            self.client.removeState(sid)
+        self._states.clear()
 
     def close(self) -> None:
         """Disconnect; idempotent."""

@@ -12,36 +12,40 @@ position-controlled while the cable reaction is added to their joints.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 from ucpr_gym.sim._pybullet import pybullet
-from ucpr_gym.sim.scene import NJ
-
-if TYPE_CHECKING:
-    from ucpr_gym.sim.robot import UcprSim
+from ucpr_gym.sim.cables import Cables
+from ucpr_gym.sim.joints import NJ
+from ucpr_gym.sim.multibody import RobotBody
 
 __all__ = ["run_substeps"]
 
 
-def run_substeps(sim: UcprSim, cmds: list) -> tuple[list[float], list[float], bool]:
-    """Run one substep per winch command triple in ``cmds``.
+def run_substeps(
+    body: RobotBody, cables: Cables, cmds: list
+) -> tuple[list[float], list[float], bool]:
+    """Run one substep of ``body`` and ``cables`` per winch command triple in ``cmds``.
+
+    The cable law here is an unrolled copy of :func:`ucpr_gym.control.cable.cable_tension_n`
+    (tested equal), as are the winch and set-point updates of ``cables``.
 
     Returns:
         Per cable minimum and maximum tension over the substeps, and whether the last
         forces were finite.
     """
-    get_states, set_motors, step_sim = sim._get_states, sim._fn_set, sim._fn_step
-    body, cid, joints = sim._body, sim._cid, list(range(NJ))
+    get_states, set_motors, step_sim = body.read_joints, body.set_motors, body.step
+    bid, cid, joints = body.body_id, body.client_id, list(range(NJ))
     torque_mode = pybullet.TORQUE_CONTROL
-    R = sim.robot.base_radius_m
-    ea, damp = sim.robot.cable.stiffness_ea_n, sim.robot.cable.damping_n_s_m
+    R = cables.base_radius_m
+    ea, damp = cables.stiffness_ea_n, cables.damping_n_s_m
     (
         (th0, h0, ox0, oy0, oz0, _, _),
         (th1, h1, ox1, oy1, oz1, _, _),
         (th2, h2, ox2, oy2, oz2, _, _),
-    ) = sim._cables
-    l0 = sim._winch.l0_m
-    advance, mast = sim._winch.advance, sim._mast
+    ) = cables.anchors
+    l0 = cables.winch.l0_m
+    advance, mast = cables.winch.advance, cables.mast
+    send = body.send_mast_targets
     cos, sin, sqrt = math.cos, math.sin, math.sqrt
     inf = math.inf
     lo0 = lo1 = lo2 = inf
@@ -125,7 +129,7 @@ def run_substeps(sim: UcprSim, cmds: list) -> tuple[list[float], list[float], bo
         q2, p2 = -k * (ax * dy - ay * dx), -k * dz
         fz -= p2
         set_motors(
-            body,
+            bid,
             joints,
             torque_mode,
             forces=(fx, fy, fz, q0, p0, q1, p1, q2, p2),
@@ -134,5 +138,5 @@ def run_substeps(sim: UcprSim, cmds: list) -> tuple[list[float], list[float], bo
         step_sim(physicsClientId=cid)
         advance(c0, c1, c2)
         if mast.moving and mast.advance():
-            sim._send_mast_targets()
+            send(cables)
     return [lo0, lo1, lo2], [hi0, hi1, hi2], math.isfinite(fx)

@@ -1,4 +1,4 @@
-"""Rendering: TinyRenderer images (headless) or the PyBullet GUI, plus obstacle bodies.
+"""Rendering: TinyRenderer images (headless) or the PyBullet GUI.
 
 Cables are thin bodies (debug lines are not rendered off-screen): each is a row of
 ``CABLE_SEGMENTS`` overlapping thin cylinders spread from B_i to A_i, moved only when a frame is
@@ -15,47 +15,16 @@ import math
 
 import numpy as np
 
-from ucpr_gym.geometry import Box, Cylinder, Obstacle, Sphere
 from ucpr_gym.params import RobotParams
 from ucpr_gym.settings import RenderParams
 from ucpr_gym.sim._pybullet import BulletClient, pybullet
 
-__all__ = ["CABLE_SEGMENTS", "Renderer", "add_obstacle_body"]
+__all__ = ["CABLE_SEGMENTS", "Renderer"]
 
 CABLE_SEGMENTS = 8
 _NEAR_M, _FAR_M = 0.01, 20.0
-_OBSTACLE_RGBA = (0.8, 0.2, 0.2, 1.0)
 _CABLE_RGBA = (0.1, 0.1, 0.1, 1.0)
 _PATH_RGB = np.array([30, 170, 60], dtype=np.uint8)
-
-
-def add_obstacle_body(c: BulletClient, obstacle: Obstacle) -> int:
-    """A static body (collision + visual shape) for ``obstacle``; returns its id."""
-    orn = (0.0, 0.0, 0.0, 1.0)
-    if isinstance(obstacle, Sphere):
-        col = c.createCollisionShape(pybullet.GEOM_SPHERE, radius=obstacle.radius_m)
-        vis = c.createVisualShape(
-            pybullet.GEOM_SPHERE, radius=obstacle.radius_m, rgbaColor=_OBSTACLE_RGBA
-        )
-    elif isinstance(obstacle, Box):
-        col = c.createCollisionShape(pybullet.GEOM_BOX, halfExtents=obstacle.half_extents_m)
-        vis = c.createVisualShape(
-            pybullet.GEOM_BOX, halfExtents=obstacle.half_extents_m, rgbaColor=_OBSTACLE_RGBA
-        )
-        orn = c.getQuaternionFromEuler((0.0, 0.0, obstacle.yaw_rad))
-    elif isinstance(obstacle, Cylinder):
-        col = c.createCollisionShape(
-            pybullet.GEOM_CYLINDER, radius=obstacle.radius_m, height=obstacle.height_m
-        )
-        vis = c.createVisualShape(
-            pybullet.GEOM_CYLINDER,
-            radius=obstacle.radius_m,
-            length=obstacle.height_m,
-            rgbaColor=_OBSTACLE_RGBA,
-        )
-    else:
-        raise TypeError(f"not an obstacle: {obstacle!r}")
-    return c.createMultiBody(0.0, col, vis, obstacle.center_m, orn)
 
 
 def _z_to(u: np.ndarray) -> tuple[float, float, float, float]:

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ucpr_gym.control.feedforward import FeedforwardExecutor
-from ucpr_gym.sim.robot import UcprSim
+from ucpr_gym.sim.simulator import UcprSim
 
 __all__ = ["Trace", "run_feedforward"]
 

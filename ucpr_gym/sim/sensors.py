@@ -7,14 +7,11 @@ drawn from the caller's ``numpy.random.Generator`` (the only source of randomnes
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from ucpr_gym.settings import SensorParams
-
-if TYPE_CHECKING:
-    from ucpr_gym.sim.robot import SimState
+from ucpr_gym.sim.state import SimState
 
 __all__ = ["SensorReading", "read_sensors"]
 

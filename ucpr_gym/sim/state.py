@@ -8,8 +8,19 @@ from dataclasses import dataclass
 import numpy as np
 
 from ucpr_gym.model.kinematics import make_q
+from ucpr_gym.params import MastParams
 
-__all__ = ["Clearance", "SimSnapshot", "SimState", "StepEvents", "check_lengths", "check_vector3"]
+__all__ = [
+    "Clearance",
+    "SimSnapshot",
+    "SimState",
+    "StepEvents",
+    "check_command_rows",
+    "check_lengths",
+    "check_mast_offsets",
+    "check_substeps",
+    "check_vector3",
+]
 
 
 @dataclass(frozen=True)
@@ -103,3 +114,34 @@ def check_lengths(value: object) -> list[float]:
         if not (math.isfinite(v) and v > 0.0):
             raise ValueError(f"length_cmd_m[{k}] must be finite and > 0, got {v!r}")
     return out
+
+
+def check_mast_offsets(value: object, name: str, mast: MastParams) -> tuple[float, float, float]:
+    """Three mast offsets within the travel of ``mast`` (``name`` says angle or height)."""
+    v = check_vector3(value, name)
+    lo, hi = mast.angle_travel_rad if name == "mast_angle_rad" else mast.height_travel_m
+    for k, x in enumerate(v):
+        if not lo - 1e-12 <= x <= hi + 1e-12:
+            raise ValueError(f"{name}[{k}] = {x!r} is beyond the mast travel [{lo}, {hi}]")
+    return v
+
+
+def check_substeps(n_substeps: object) -> int:
+    if (
+        isinstance(n_substeps, bool)
+        or not isinstance(n_substeps, (int, np.integer))
+        or n_substeps < 1
+    ):
+        raise ValueError(f"n_substeps must be an int >= 1, got {n_substeps!r}")
+    return int(n_substeps)
+
+
+def check_command_rows(length_cmds_m: object) -> list[list[float]]:
+    """Rows (N >= 1, 3) of finite positive winch commands, as lists of floats."""
+    arr = np.asarray(length_cmds_m, dtype=float)
+    if arr.ndim != 2 or arr.shape[1] != 3 or arr.shape[0] < 1:
+        raise ValueError(f"length_cmds_m must have shape (N >= 1, 3), got {arr.shape}")
+    if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
+        bad = arr[~(np.isfinite(arr) & (arr > 0))][0]
+        raise ValueError(f"length commands must be finite and > 0, got {bad!r}")
+    return arr.tolist()

@@ -1,4 +1,6 @@
-"""Build the UCPR multibody in a PyBullet world (one body, nine joints, no collision shapes).
+"""The UCPR multibody in a PyBullet world (one body, nine joints, no collision shapes).
+
+:func:`build_robot` creates it, :class:`RobotBody` binds the per-substep joint calls to it.
 
 Joints (in this order, indices 0-8): end-effector prismatic X, Y, Z (world axes from the
 origin, so the joint positions *are* P = [x, y, z] and the end-effector can only translate);
@@ -16,22 +18,20 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ucpr_gym.params import RobotParams
 from ucpr_gym.sim._pybullet import BulletClient, pybullet
+from ucpr_gym.sim.cables import Cables
+from ucpr_gym.sim.joints import EE_JOINTS, MAST_HEIGHT_JOINTS, MAST_JOINTS, NJ
 
 __all__ = [
-    "EE_JOINTS",
-    "MAST_ANGLE_JOINTS",
-    "MAST_HEIGHT_JOINTS",
-    "NJ",
+    "RobotBody",
     "build_robot",
+    "geometry_key",
     "set_masses",
 ]
 
-NJ = 9
-EE_JOINTS = (0, 1, 2)
-MAST_ANGLE_JOINTS = (3, 5, 7)
-MAST_HEIGHT_JOINTS = (4, 6, 8)
 _TINY_KG = 1e-9
 _IDENT = (0.0, 0.0, 0.0, 1.0)
 _GREY, _BLUE, _STEEL, _ORANGE = (
@@ -141,8 +141,66 @@ def build_robot(c: BulletClient, robot: RobotParams) -> int:
     return body
 
 
+def geometry_key(robot: RobotParams) -> tuple:
+    """What the multibody's shape is built from (a change needs a new body; masses can be
+    changed in place with :func:`set_masses`)."""
+    return (
+        robot.base_radius_m,
+        robot.mast_angles_rad,
+        robot.mast_heights_m,
+        robot.platform_radius_m,
+        robot.platform_offset_m,
+    )
+
+
 def set_masses(c: BulletClient, body: int, robot: RobotParams) -> None:
     """Apply m_e and m_c of ``robot`` to an existing body (per-episode randomisation)."""
     c.changeDynamics(body, EE_JOINTS[2], mass=robot.end_effector_mass_kg)
     for j in MAST_HEIGHT_JOINTS:
         c.changeDynamics(body, j, mass=robot.mast_mass_kg)
+
+
+class RobotBody:
+    """The robot body ``body_id`` in the physics server ``client_id`` and its joint calls.
+
+    Attributes:
+        read_joints: ``() -> getJointStates`` of the nine joints, in joint order.
+        set_motors: ``pybullet.setJointMotorControlArray``.
+        step: ``pybullet.stepSimulation``.
+    """
+
+    __slots__ = ("body_id", "client_id", "read_joints", "set_motors", "step")
+
+    def __init__(self, client_id: int, body_id: int):
+        self.client_id, self.body_id = client_id, body_id
+        joints = list(range(NJ))
+        get = pybullet.getJointStates
+        self.read_joints = lambda: get(body_id, joints, physicsClientId=client_id)
+        self.set_motors = pybullet.setJointMotorControlArray
+        self.step = pybullet.stepSimulation
+
+    def send_mast_targets(self, cables: Cables) -> None:
+        """Position-control the six mast joints towards the set-points of ``cables.mast``
+        with its motor limits and gains."""
+        sp = cables.mast
+        pybullet.setJointMotorControlArray(
+            self.body_id,
+            list(MAST_JOINTS),
+            pybullet.POSITION_CONTROL,
+            targetPositions=sp.pos,
+            targetVelocities=sp.vel,
+            forces=cables.motor_forces,
+            positionGains=cables.position_gains,
+            velocityGains=cables.velocity_gains,
+            physicsClientId=self.client_id,
+        )
+
+    def pulley_positions(self) -> np.ndarray:
+        """Pulley positions as PyBullet's link frames give them (3, 3)."""
+        states = pybullet.getLinkStates(
+            self.body_id,
+            list(MAST_HEIGHT_JOINTS),
+            computeForwardKinematics=1,
+            physicsClientId=self.client_id,
+        )
+        return np.array([s[4] for s in states])
