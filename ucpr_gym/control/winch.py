@@ -4,7 +4,7 @@ The drum velocity demand is ``(c − L0)/τ`` (a first-order lag of time constan
 command c; ``τ < dt`` acts as ``τ = dt``: the drum tries to reach the command in one step),
 clipped to ±rate_max; the drum velocity changes by at most accel_max·dt per step; then
 ``L0 += v·dt``. Away from the limits L0 is exactly a first-order lag of c, so a feedforward
-``c = L0_des + τ·dL0_des/dt`` cancels it.
+``c = L0_des + τ·dL0_des/dt`` cancels it (docs/physics.md §6).
 """
 
 from __future__ import annotations
