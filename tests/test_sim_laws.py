@@ -121,3 +121,29 @@ def test_setpoint_bank_equals_setpoint_step_on_random_targets():
         np.testing.assert_allclose(bank.vel, vel, rtol=0, atol=1e-12)
         arrived += int(np.sum(pos == target))
     assert arrived > 1000 and not bank.moving
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_setpoint_bank_equals_setpoint_step_on_edge_states(sign):
+    """One step from states that reach each branch of the law: at rest on target, passing
+    through it, a residual error below / above 1e-12 while moving away at ≤ a·dt after the
+    step, and at the rate limit far away."""
+    rate, accel, dt = 0.5, 2.0, 1e-3
+    cases = [  # (pos, vel, target)
+        (0.1, 0.0, 0.1),
+        (0.1, 0.001, 0.1),
+        (0.1, -0.003, 0.1 + 1e-13),
+        (0.1, -0.003, 0.1 + 5e-10),
+        (0.1, -0.01, 0.1 + 1e-13),
+        (0.0, 0.5, 0.3),
+        (0.0, 0.0, 1e-13),
+    ]
+    pos, vel, tgt = (sign * np.array(c) for c in zip(*cases, strict=True))
+    bank = SetpointBank([rate] * len(cases), [accel] * len(cases), dt)
+    bank.set_state((pos.tolist(), vel.tolist(), tgt.tolist(), True))
+    bank.advance()
+    p, v = setpoint_step(pos, vel, tgt, rate, accel, dt)
+    np.testing.assert_array_equal(bank.pos, p)
+    np.testing.assert_array_equal(bank.vel, v)
+    # the cases do reach the branches: arrived exactly on the tiny error, not on 5e-10
+    assert p[2] == tgt[2] and v[2] == 0.0 and p[3] != tgt[3] and p[0] == tgt[0]
