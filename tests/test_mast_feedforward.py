@@ -6,13 +6,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ucpr_gym.control.feedforward import FeedforwardExecutor
 from ucpr_gym.envs.mast_feedforward import MastFeedforward
 from ucpr_gym.envs.masts import UcprMastsEnv
-
-try:  # the feedforward executor moves from ucpr_gym.sim to ucpr_gym.control in the refactor
-    from ucpr_gym.control.feedforward import FeedforwardExecutor
-except ImportError:  # pragma: no cover - before the move
-    from ucpr_gym.sim.executor import FeedforwardExecutor
 
 
 @pytest.fixture(scope="module")

@@ -8,11 +8,7 @@ import numpy as np
 import pytest
 
 from ucpr_gym.envs.randomization import Randomization
-
-try:  # the settings module moves out of ucpr_gym.sim in the refactor
-    from ucpr_gym.settings import SensorParams
-except ImportError:  # pragma: no cover - before the move
-    from ucpr_gym.sim.config import SensorParams
+from ucpr_gym.settings import SensorParams
 
 
 def _draw(rand: Randomization, robot, seed: int):
