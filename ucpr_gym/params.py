@@ -15,7 +15,13 @@ from typing import Any
 
 import numpy as np
 
-from ucpr_gym.config_io import ConfigError, config_path, load_yaml
+from ucpr_gym.config_io import (
+    ConfigError,
+    check_magnitude,
+    config_path,
+    load_yaml,
+    short_repr,
+)
 
 __all__ = [
     "CableParams",
@@ -125,12 +131,16 @@ _VECTOR_LEN = {
 
 
 def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{where}: expected a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise ConfigError(f"{where}: expected a finite number, got {value!r}")
-    return value
+    """``value`` as a float: a finite real number, 0 or of a magnitude in NUMBER_MAGNITUDE."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ConfigError(f"{where}: expected a number, got {short_repr(value)}")
+    try:
+        number = float(value)
+    except OverflowError:
+        raise ConfigError(f"{where}: {short_repr(value)} is too large") from None
+    if not math.isfinite(number):
+        raise ConfigError(f"{where}: expected a finite number, got {short_repr(value)}")
+    return check_magnitude(number, where)
 
 
 def _convert(key: str, value: Any, where: str) -> float | tuple[float, ...]:
@@ -138,20 +148,22 @@ def _convert(key: str, value: Any, where: str) -> float | tuple[float, ...]:
     if n is None:
         return _number(value, where)
     if not isinstance(value, (list, tuple)) or len(value) != n:
-        raise ConfigError(f"{where}: expected a list of {n} numbers, got {value!r}")
+        raise ConfigError(f"{where}: expected a list of {n} numbers, got {short_repr(value)}")
     return tuple(_number(v, f"{where}[{k}]") for k, v in enumerate(value))
 
 
 def _section(data: Any, name: str, source: str) -> dict[str, Any]:
     if not isinstance(data, dict):
-        raise ConfigError(f"{source}: section '{name}' must be a mapping, got {data!r}")
+        raise ConfigError(f"{source}: section '{name}' must be a mapping, got {short_repr(data)}")
     return data
 
 
 def _check_keys(got: dict[str, Any], allowed: list[str], where: str) -> None:
     unknown = sorted(set(got) - set(allowed))
     if unknown:
-        raise ConfigError(f"{where}: unknown key(s) {unknown}; allowed: {sorted(allowed)}")
+        raise ConfigError(
+            f"{where}: unknown key(s) {short_repr(unknown)}; allowed: {sorted(allowed)}"
+        )
     missing = [k for k in allowed if k not in got]
     if missing:
         raise ConfigError(f"{where}: missing key(s) {missing}")
@@ -202,7 +214,25 @@ def _positive(value: float, where: str) -> None:
         raise ConfigError(f"{where}: must be > 0, got {value!r}")
 
 
+def _check_numbers(p: Any, source: str, prefix: str = "") -> None:
+    """Every scalar field (recursively) is a finite number of a supported magnitude.
+
+    Covers dicts and ``replace`` as well as files (the YAML loader checks magnitudes itself).
+    """
+    for f in fields(p):
+        value = getattr(p, f.name)
+        where = f"{source}: " + (f"{prefix}.{f.name}" if prefix else _KEY.get(f.name, f.name))
+        if dataclasses.is_dataclass(value):
+            _check_numbers(value, source, f.name)
+        elif isinstance(value, tuple):
+            for k, v in enumerate(value):
+                _number(v, f"{where}[{k}]")
+        else:
+            _number(value, where)
+
+
 def _validate_robot(p: RobotParams, source: str) -> None:
+    _check_numbers(p, source)
     for name in ("base_radius_m", "end_effector_mass_kg", "mast_mass_kg", "gravity_m_s2"):
         _positive(getattr(p, name), f"{source}: {_KEY[name]}")
     for k, h in enumerate(p.mast_heights_m):

@@ -3,10 +3,26 @@
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
-__all__ = ["check_positive", "check_times"]
+__all__ = [
+    "MAX_SAMPLES",
+    "SAMPLE_BYTES",
+    "available_memory_bytes",
+    "check_positive",
+    "check_sample_count",
+    "check_times",
+]
+
+# Bound on a sample grid (every planned or simulated trajectory is sampled on one): at most
+# MAX_SAMPLES samples and at most MEMORY_FRACTION of the available memory at SAMPLE_BYTES per
+# sample. SAMPLE_BYTES covers the ~0.7 kB per sample that planning a table (positions,
+# velocities, accelerations, jerks, cable lengths, inverse dynamics) needs at its peak.
+MAX_SAMPLES = 10_000_000
+SAMPLE_BYTES = 1024
+MEMORY_FRACTION = 0.5
 
 
 def check_positive(name: str, value: object) -> float:
@@ -25,3 +41,57 @@ def check_times(t_s: np.ndarray, duration_s: float) -> None:
     if t_s.size and (t_s.min() < -tol or t_s.max() > duration_s + tol):
         bad = t_s[(t_s < -tol) | (t_s > duration_s + tol)][0]
         raise ValueError(f"sample time {float(bad)!r} s outside [0, {duration_s}] s")
+
+
+def available_memory_bytes() -> int | None:
+    """Memory available to new allocations (Linux ``MemAvailable``), or None if unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
+def _bytes(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if n < 1000 or unit == "TB":
+            return f"{n:.3g} {unit}"
+        n /= 1000
+    return f"{n:.3g} TB"  # pragma: no cover
+
+
+def check_sample_count(duration_s: float, dt_s: float, bytes_per_sample: int = SAMPLE_BYTES) -> int:
+    """Upper bound on the samples of the grid 0, dt, 2 dt, ..., duration; checked before any
+    allocation.
+
+    Raises:
+        ValueError: more than MAX_SAMPLES samples, or more than MEMORY_FRACTION of the
+            available memory at ``bytes_per_sample``; the message gives the sample count, the
+            bytes and the smallest ``dt`` that fits.
+    """
+    duration_s = float(duration_s)
+    dt_s = check_positive("dt", dt_s)
+    limit = MAX_SAMPLES
+    avail = available_memory_bytes()
+    if avail is not None:
+        limit = max(2, min(limit, int(avail * MEMORY_FRACTION) // bytes_per_sample))
+    ratio = duration_s / dt_s
+    n = ratio + 2 if math.isfinite(ratio) else math.inf  # floor(ratio) + 1, plus the end point
+    if n <= limit:
+        return int(n)
+    fit = duration_s / max(limit - 2, 1)
+    scale = 10.0 ** (math.floor(math.log10(fit)) - 2)
+    fit = math.ceil(fit / scale) * scale  # 3 significant digits, rounded up so that it fits
+    count = f"{n:,.0f}" if math.isfinite(n) else "infinitely many"
+    raise ValueError(
+        f"sampling {duration_s:g} s every dt = {dt_s:g} s needs {count} samples "
+        f"(~{_bytes(n * bytes_per_sample)}); the limit is {limit:,} samples ({MAX_SAMPLES:,} "
+        f"or {MEMORY_FRACTION:g} of the available memory at ~{bytes_per_sample} B each): "
+        f"use dt >= {fit:.3g} s"
+    )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from ucpr_gym.cli.common import add_reference_args, atomic_output
+from ucpr_gym.cli.common import add_force_arg, add_reference_args, atomic_output
 from ucpr_gym.params import load_robot
 from ucpr_gym.planning.paths import load_path, paper_path
 from ucpr_gym.planning.reference import Reference
@@ -22,7 +22,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         f"{','.join(PLAN_COLUMNS)} (tensions in N from inverse dynamics, masts nominal).",
     )
     add_reference_args(p)
-    p.add_argument("--out", type=Path, required=True, help="output CSV file")
+    p.add_argument("--out", type=Path, required=True, help="output CSV file ('-' for stdout)")
+    add_force_arg(p)
     p.add_argument(
         "--plot",
         type=Path,
@@ -39,11 +40,11 @@ def run(args: argparse.Namespace) -> int:
     unplanned = None
     if args.plot is not None:
         unplanned = plan_table(Reference(path, "unplanned", args.speed), robot, args.dt)
-    with atomic_output(args.out) as csv_tmp:
+    with atomic_output(args.out, args.force) as csv_tmp:
         if args.plot is not None:
             from ucpr_gym.plots import plot_plan
 
-            with atomic_output(args.plot) as png_tmp:
+            with atomic_output(args.plot, args.force) as png_tmp:
                 write_csv(csv_tmp, table, args.units)
                 plot_plan(png_tmp, table, unplanned, args.method, args.units)
         else:

@@ -14,15 +14,18 @@ import numpy as np
 from ucpr_gym.cli.common import (
     CliError,
     ErrorParser,
+    add_force_arg,
     add_reference_args,
     atomic_output,
     run_guarded,
 )
+from ucpr_gym.csv_stream import write_csv_chunks
 from ucpr_gym.params import load_robot
 from ucpr_gym.planning.paths import load_path, paper_path
 from ucpr_gym.planning.reference import Reference
+from ucpr_gym.validation import check_sample_count
 
-__all__ = ["SIM_COLUMNS", "add_parser", "main", "run"]
+__all__ = ["SIM_COLUMNS", "add_parser", "check_dt", "main", "run"]
 
 SIM_COLUMNS = (
     "t",
@@ -55,7 +58,8 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "lengths, simulated tensions (N, no sensor noise) and inverse-dynamics tensions Tm (N).",
     )
     add_reference_args(p)
-    p.add_argument("--out", type=Path, required=True, help="output CSV file")
+    p.add_argument("--out", type=Path, required=True, help="output CSV file ('-' for stdout)")
+    add_force_arg(p)
     p.add_argument(
         "--plot",
         type=Path,
@@ -93,17 +97,48 @@ def _simulate(robot, reference: Reference, dt_s: float, frame_dt_s: float | None
 
 def _write_csv(path: Path, trace, units: str) -> None:
     k = 1000.0 if units == "mm" else 1.0
-    data = np.column_stack(
-        [
-            trace.t_s,
-            trace.p_m * k,
-            trace.p_ref_m * k,
-            trace.cable_length_m * k,
-            trace.tension_n,
-            trace.tension_model_n,
-        ]
-    )
-    np.savetxt(path, data, delimiter=",", header=",".join(SIM_COLUMNS), comments="", fmt="%.9g")
+
+    def rows(s: slice) -> np.ndarray:
+        return np.column_stack(
+            [
+                trace.t_s[s],
+                trace.p_m[s] * k,
+                trace.p_ref_m[s] * k,
+                trace.cable_length_m[s] * k,
+                trace.tension_n[s],
+                trace.tension_model_n[s],
+            ]
+        )
+
+    write_csv_chunks(path, SIM_COLUMNS, len(trace.t_s), rows)
+
+
+def check_dt(dt_s: float, duration_s: float) -> None:
+    """``--dt`` must be a multiple of the physics step and at most the plan's duration.
+
+    Checked before the simulator starts or any output is opened; the sample count is bounded
+    like every sample grid (:func:`ucpr_gym.validation.check_sample_count`).
+    """
+    from ucpr_gym.sim import SimParams
+
+    physics_dt_s = SimParams().physics_dt_s
+    if dt_s < physics_dt_s * (1 - 1e-9):
+        raise CliError(
+            f"--dt {dt_s:g} is smaller than the physics step {physics_dt_s:g} s; "
+            f"use a multiple of {physics_dt_s:g} s"
+        )
+    try:
+        SimParams().substeps(dt_s)
+    except ValueError:
+        raise CliError(
+            f"--dt {dt_s:g} must be a multiple of the physics step {physics_dt_s:g} s"
+        ) from None
+    if dt_s > duration_s:
+        raise CliError(
+            f"--dt {dt_s:g} is longer than the plan ({duration_s:g} s at this --speed): "
+            f"it would record only the start; use --dt <= {duration_s:g}"
+        )
+    check_sample_count(duration_s, dt_s)
 
 
 def _write_video(path: Path, frames: Sequence[np.ndarray]) -> None:
@@ -133,6 +168,7 @@ def run(args: argparse.Namespace) -> int:
     path = paper_path() if args.path is None else load_path(args.path)
     reference = Reference(path, args.method, args.speed)
     unplanned_ref = Reference(path, "unplanned", args.speed)
+    check_dt(args.dt, reference.duration_s)
     if args.video is not None:
         with contextlib.suppress(ImportError):
             import imageio_ffmpeg  # noqa: F401 - checked before the long run
@@ -141,9 +177,15 @@ def run(args: argparse.Namespace) -> int:
                 "--video needs imageio and imageio-ffmpeg (pip install imageio imageio-ffmpeg)"
             )
     with contextlib.ExitStack() as stack:
-        csv_tmp = stack.enter_context(atomic_output(args.out))
-        png_tmp = None if args.plot is None else stack.enter_context(atomic_output(args.plot))
-        mp4_tmp = None if args.video is None else stack.enter_context(atomic_output(args.video))
+        csv_tmp = stack.enter_context(atomic_output(args.out, args.force))
+        png_tmp = (
+            None if args.plot is None else stack.enter_context(atomic_output(args.plot, args.force))
+        )
+        mp4_tmp = (
+            None
+            if args.video is None
+            else stack.enter_context(atomic_output(args.video, args.force))
+        )
         frame_dt = None
         if args.video is not None:
             frame_dt = max(1, round(1.0 / VIDEO_FPS / args.dt)) * args.dt

@@ -14,7 +14,7 @@ import numpy as np
 
 from ucpr_gym.planning.paths import Path
 from ucpr_gym.planning.profiles import PROFILES, make_profile
-from ucpr_gym.validation import check_positive, check_times
+from ucpr_gym.validation import check_positive, check_sample_count, check_times
 
 __all__ = ["METHODS", "AxisSegment", "Reference"]
 
@@ -109,6 +109,7 @@ class Reference:
     def times(self, dt_s: float) -> np.ndarray:
         """Sample times 0, dt, 2 dt, ... up to and including the duration."""
         dt_s = check_positive("dt", dt_s)
+        check_sample_count(self.duration_s, dt_s)  # before allocating (bounded memory)
         n = int(np.floor(self.duration_s / dt_s + 1e-9))
         t = np.arange(n + 1) * dt_s
         if self.duration_s - t[-1] > 1e-9 * max(1.0, self.duration_s):

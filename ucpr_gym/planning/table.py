@@ -3,12 +3,12 @@ the inverse-dynamics tensions with the masts at their nominal state (``ucpr plan
 
 from __future__ import annotations
 
-import csv
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
+from ucpr_gym.csv_stream import write_csv_chunks
 from ucpr_gym.model.dynamics import inverse_dynamics
 from ucpr_gym.model.kinematics import cable_lengths, make_q
 from ucpr_gym.params import RobotParams
@@ -81,8 +81,11 @@ def plan_table(reference: Reference, robot: RobotParams, dt_s: float) -> PlanTab
 
 
 def write_csv(path: Path, table: PlanTable, units: str = "m") -> None:
-    """Write the table with a header row of PLAN_COLUMNS."""
-    with open(path, "w", newline="", encoding="utf-8") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(PLAN_COLUMNS)
-        writer.writerows(np.char.mod("%.9g", table.as_array(units)).tolist())
+    """Write the table with a header row of PLAN_COLUMNS (streamed in chunks: flat memory)."""
+
+    def rows(s: slice) -> np.ndarray:
+        return PlanTable(*(getattr(table, f.name)[s] for f in fields(table))).as_array(units)
+
+    rows(slice(0, 0))  # a bad ``units`` fails before the file is opened
+    # "\r\n" as csv.writer wrote it before streaming
+    write_csv_chunks(path, PLAN_COLUMNS, len(table.t_s), rows, newline="\r\n")
