@@ -44,7 +44,7 @@ __all__ = [
     "truncate",
 ]
 
-MAX_CONFIG_BYTES = 1 << 20  # 1 MiB: the shipped configs are ~2 kB
+MAX_CONFIG_BYTES = 256 * 1024  # the shipped configs are ~2 kB; PyYAML parses ~50 kB/s at worst
 MAX_DEPTH = 32  # nested mappings/sequences; the shipped configs use 3
 MAX_INT_DIGITS = 18
 NUMBER_MAGNITUDE = (1e-12, 1e12)  # |x| of every non-zero number in a config file

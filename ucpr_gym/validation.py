@@ -82,7 +82,8 @@ def check_sample_count(duration_s: float, dt_s: float, bytes_per_sample: int = S
     if avail is not None:
         limit = max(2, min(limit, int(avail * MEMORY_FRACTION) // bytes_per_sample))
     ratio = duration_s / dt_s
-    n = ratio + 2 if math.isfinite(ratio) else math.inf  # floor(ratio) + 1, plus the end point
+    # floor(ratio) + 1 grid points, plus the end point (as Reference.times counts them)
+    n = math.floor(ratio + 1e-9) + 2 if ratio < 1e300 else math.inf
     if n <= limit:
         return int(n)
     fit = duration_s / max(limit - 2, 1)
