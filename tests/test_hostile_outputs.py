@@ -168,6 +168,33 @@ def test_unwritable_directory_is_one_line(tmp_path, capsys, monkeypatch):
     assert "Permission denied" in err and not out.exists() and not _partials(tmp_path)
 
 
+def _chattr(flag: str, *paths: Path) -> bool:
+    try:
+        res = subprocess.run(["chattr", flag, *map(str, paths)], capture_output=True, check=False)
+    except OSError:
+        return False
+    return res.returncode == 0
+
+
+def test_immutable_file_and_directory_are_one_line(tmp_path, capsys):
+    out = tmp_path / "plan.csv"
+    out.write_text("old\n")
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    if not _chattr("+i", out, locked):
+        pytest.skip("chattr +i is not available here (needs root and a supporting filesystem)")
+    try:
+        err = _fails([*PLAN, "--out", str(out)], capsys)
+        assert "not writable" in err
+        err = _fails([*PLAN, "--force", "--out", str(out)], capsys)
+        assert "Operation not permitted" in err
+        err = _fails([*PLAN, "--out", str(locked / "plan.csv")], capsys)
+        assert "Operation not permitted" in err
+    finally:
+        _chattr("-i", out, locked)
+    assert out.read_text() == "old\n" and not _partials(tmp_path) and not list(locked.iterdir())
+
+
 def test_replace_failure_is_one_line_and_leaves_nothing(tmp_path, monkeypatch):
     out = tmp_path / "plan.csv"
     out.write_text("old\n")

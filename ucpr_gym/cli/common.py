@@ -243,10 +243,15 @@ def atomic_output(path: Path, force: bool = False) -> Iterator[Path]:
             with _direct_output(path) as target:
                 yield target
             return
-        if not force and (not mode & 0o222 or not os.access(real, os.W_OK)):
+        if not force and not mode & 0o222:
             raise CliError(
                 f"cannot write {path}: it is read-only (mode {stat.S_IMODE(mode):04o}); "
                 "pass --force to replace it"
+            )
+        if not force and not os.access(real, os.W_OK):
+            raise CliError(
+                f"cannot write {path}: it is not writable by you (permission denied, or an "
+                "immutable file); pass --force to try replacing it"
             )
     parent = real.parent
     if not parent.is_dir():
@@ -272,7 +277,8 @@ def atomic_output(path: Path, force: bool = False) -> Iterator[Path]:
                     os.chown(tmp_path, st.st_uid, st.st_gid)
             os.replace(tmp_path, real)
         except OSError as exc:
-            raise CliError(f"cannot write {path}: {exc.strerror}") from None
+            hint = " (an immutable or protected file?)" if exc.errno == errno.EPERM else ""
+            raise CliError(f"cannot write {path}: {exc.strerror}{hint}") from None
     finally:
         shutil.rmtree(tmp_dir, ignore_errors=True)
 
