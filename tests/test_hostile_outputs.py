@@ -219,6 +219,14 @@ def test_full_disk_is_one_line_and_leaves_nothing(tmp_path):
     assert out.read_text() == "old\n" and not _partials(tmp_path)
 
 
+def test_full_device_is_one_line(capsys):
+    if not os.path.exists("/dev/full") or not stat.S_ISCHR(os.stat("/dev/full").st_mode):
+        pytest.skip("no /dev/full")
+    err = _fails([*PLAN, "--out", "/dev/full"], capsys)  # written in place: ENOSPC
+    assert "No space left on device" in err
+    assert stat.S_ISCHR(os.stat("/dev/full").st_mode)
+
+
 def test_file_size_limit_is_one_line_and_leaves_nothing(tmp_path):
     out = tmp_path / "plan.csv"
     out.write_text("old\n")
