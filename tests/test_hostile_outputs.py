@@ -17,7 +17,13 @@ from pathlib import Path
 import pytest
 
 from ucpr_gym.cli import main
-from ucpr_gym.cli.common import TMP_PREFIX, CliError, atomic_output, clean_stale_partials
+from ucpr_gym.cli.common import (
+    TMP_PREFIX,
+    CliError,
+    atomic_output,
+    clean_stale_partials,
+    writes_in_place,
+)
 
 PLAN = ["plan", "--method", "quintic", "--dt", "0.05"]
 HEADER = "t,x,y,z,vx,vy,vz,ax,ay,az,l1,l2,l3,T1,T2,T3"
@@ -109,10 +115,17 @@ def test_fifo_is_written_in_place(tmp_path, capsys):
     assert not _partials(tmp_path)
 
 
+def _devnull_siblings() -> list[str]:
+    folder, name = os.path.split(os.devnull)
+    return sorted(n for n in os.listdir(folder) if n.startswith((name, TMP_PREFIX)))
+
+
 def test_devnull_is_written_in_place(tmp_path, capsys):
+    before = _devnull_siblings()
     code, _ = _run_main([*PLAN, "--out", os.devnull, "--plot", str(tmp_path / "p.png")], capsys)
     assert code == 0
     assert stat.S_ISCHR(os.stat(os.devnull).st_mode)
+    assert _devnull_siblings() == before  # nothing written next to the device either
     assert (tmp_path / "p.png").read_bytes()[:4] == b"\x89PNG"
 
 
@@ -127,6 +140,17 @@ def test_char_device_node_in_tmp_is_written_in_place(tmp_path, capsys):
     assert code == 0
     assert stat.S_ISCHR(os.stat(node).st_mode)
     assert not _partials(tmp_path)
+
+
+def test_writes_in_place_classifies_destinations(tmp_path):
+    fifo, link, regular = tmp_path / "fifo", tmp_path / "link", tmp_path / "r.csv"
+    os.mkfifo(fifo)
+    link.symlink_to(fifo)
+    regular.write_text("x")
+    for path in ("-", "/dev/stdout", "/dev/fd/1", os.devnull, fifo, link):
+        assert writes_in_place(Path(path)), path
+    for path in (regular, tmp_path / "new.csv", tmp_path):
+        assert not writes_in_place(path), path
 
 
 def test_directory_is_refused(tmp_path, capsys):

@@ -53,6 +53,7 @@ __all__ = [
     "positive_float",
     "positive_int",
     "run_guarded",
+    "writes_in_place",
 ]
 
 EXIT_USAGE = 2
@@ -177,6 +178,20 @@ def clean_stale_partials(directory: Path) -> None:
         pid_text = entry.name[len(TMP_PREFIX) :].split("-", 1)[0]
         if pid_text.isdigit() and not _pid_alive(int(pid_text)):
             shutil.rmtree(entry.path, ignore_errors=True)
+
+
+def writes_in_place(path: Path) -> bool:
+    """True if :func:`atomic_output` writes ``path`` in place: standard output, ``/dev/fd/N``,
+    a character device or a FIFO (symlinks followed). Such a destination has no directory of
+    its own, so a command should write no sidecar files "next to" it."""
+    path = Path(path)
+    if _is_stream_name(path):
+        return True
+    try:
+        mode = os.stat(os.path.realpath(path)).st_mode
+    except OSError:
+        return False
+    return stat.S_ISCHR(mode) or stat.S_ISFIFO(mode)
 
 
 def _umask() -> int:

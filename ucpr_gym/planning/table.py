@@ -3,7 +3,7 @@ the inverse-dynamics tensions with the masts at their nominal state (``ucpr plan
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -84,7 +84,8 @@ def write_csv(path: Path, table: PlanTable, units: str = "m") -> None:
     """Write the table with a header row of PLAN_COLUMNS (streamed in chunks: flat memory)."""
 
     def rows(s: slice) -> np.ndarray:
-        return PlanTable(*(getattr(table, f.name)[s] for f in fields(table))).as_array(units)
+        cut = {f.name: getattr(table, f.name) for f in fields(table)}
+        return replace(table, **{k: v[s] for k, v in cut.items() if v is not None}).as_array(units)
 
     rows(slice(0, 0))  # a bad ``units`` fails before the file is opened
     # "\r\n" as csv.writer wrote it before streaming
