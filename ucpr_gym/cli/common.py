@@ -1,33 +1,52 @@
-"""Shared CLI plumbing: argument types, one-line errors with exit code 2, atomic outputs."""
+"""Shared CLI plumbing: argument types, one-line errors with exit code 2, safe outputs.
+
+Outputs: :mod:`ucpr_gym.cli.outputs` (re-exported here).
+
+:func:`run_guarded` turns user errors, I/O errors (full disk, ``ulimit -f``, permissions) and
+``MemoryError`` into one line on stderr with exit code 2, SIGINT into exit code 130 and SIGTERM
+into 143, each after the temporary files are removed.
+"""
 
 from __future__ import annotations
 
 import argparse
 import contextlib
-import os
+import math
+import signal
 import sys
-import tempfile
+import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
+from ucpr_gym.cli.errors import EXIT_INTERRUPTED, EXIT_TERMINATED, EXIT_USAGE, CliError
+from ucpr_gym.cli.outputs import (
+    TMP_PREFIX,
+    add_force_arg,
+    atomic_output,
+    clean_stale_partials,
+    writes_in_place,
+)
+from ucpr_gym.cli.outputs import guard_stdout as _guard_stdout
+from ucpr_gym.config_io import NUMBER_MAGNITUDE, truncate
 from ucpr_gym.planning.reference import METHODS
 
 __all__ = [
+    "EXIT_INTERRUPTED",
+    "EXIT_TERMINATED",
+    "EXIT_USAGE",
+    "TMP_PREFIX",
     "CliError",
     "DefaultsHelpFormatter",
     "ErrorParser",
+    "add_force_arg",
     "add_reference_args",
     "atomic_output",
+    "clean_stale_partials",
     "positive_float",
     "positive_int",
     "run_guarded",
+    "writes_in_place",
 ]
-
-EXIT_USAGE = 2
-
-
-class CliError(Exception):
-    """A user error: printed as one line on stderr, exit code 2."""
 
 
 class DefaultsHelpFormatter(argparse.HelpFormatter):
@@ -57,13 +76,18 @@ class ErrorParser(argparse.ArgumentParser):
 
 
 def positive_float(text: str) -> float:
-    """argparse type: a finite number > 0."""
+    """argparse type: a finite number > 0 in the supported range [1e-12, 1e12]."""
     try:
         value = float(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+        raise argparse.ArgumentTypeError(
+            f"expected a number > 0, got {truncate(text, 40)!r}"
+        ) from None
+    lo, hi = NUMBER_MAGNITUDE
+    if not math.isfinite(value) or not lo <= value <= hi:
+        raise argparse.ArgumentTypeError(
+            f"expected a finite number in [{lo:g}, {hi:g}], got {truncate(text, 40)!r}"
+        )
     return value
 
 
@@ -72,9 +96,11 @@ def positive_int(text: str) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected an integer > 0, got {truncate(text, 40)!r}"
+        ) from None
     if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {truncate(text, 40)!r}")
     return value
 
 
@@ -112,41 +138,62 @@ def add_reference_args(parser: argparse.ArgumentParser) -> None:
     )
 
 
-@contextlib.contextmanager
-def atomic_output(path: Path) -> Iterator[Path]:
-    """Yield a temporary path next to ``path``; it replaces ``path`` only if the block succeeds.
+class _Terminated(BaseException):
+    """SIGTERM, raised in the main thread so that ``finally`` blocks remove temporary files."""
 
-    An unwritable destination raises CliError before any work is written; on error nothing is
-    left behind (no partial output file).
-    """
-    path = Path(path)
-    parent = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
-        raise CliError(f"cannot write {path}: it is a directory")
-    if not parent.is_dir():
-        raise CliError(f"cannot write {path}: directory {parent} does not exist")
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise _Terminated
+
+
+@contextlib.contextmanager
+def _signals() -> Iterator[None]:
+    """SIGTERM raises _Terminated; SIGXFSZ is ignored (``ulimit -f`` then raises EFBIG)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    saved = {}
+    wanted = {signal.SIGTERM: _raise_terminated}
+    if hasattr(signal, "SIGXFSZ"):
+        wanted[signal.SIGXFSZ] = signal.SIG_IGN
+    for sig, handler in wanted.items():
+        if signal.getsignal(sig) == signal.SIG_DFL:  # never override the caller's own handler
+            saved[sig] = signal.SIG_DFL
+            signal.signal(sig, handler)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=path.suffix, dir=parent)
-    except OSError as exc:
-        raise CliError(f"cannot write {path}: {exc.strerror}") from None
-    os.close(fd)
-    tmp_path = Path(tmp)
-    umask = os.umask(0)
-    os.umask(umask)
-    try:
-        yield tmp_path
-        os.chmod(tmp_path, 0o666 & ~umask)  # mkstemp makes 0600; give the usual mode
-        os.replace(tmp_path, path)
+        yield
     finally:
-        if tmp_path.exists():
-            tmp_path.unlink()
+        for sig, handler in saved.items():
+            signal.signal(sig, handler)
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc)
+    return truncate(text.splitlines()[0]) if text.strip() else type(exc).__name__
 
 
 def run_guarded(fn: Callable[[], int | None], prog: str) -> int:
-    """Run a command body; user errors (CliError, ValueError) become one stderr line, exit 2."""
+    """Run a command body; every failure of a start is one stderr line and an exit code.
+
+    User errors (CliError, ValueError), I/O errors (OSError: full disk, ``ulimit -f``,
+    permissions) and MemoryError give exit code 2, SIGINT 130, SIGTERM 143. Messages are cut
+    to one line of at most 300 characters.
+    """
     try:
-        return int(fn() or 0)
+        with _guard_stdout(), _signals():
+            return int(fn() or 0)
     except (CliError, ValueError) as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"{prog}: error: {msg}", file=sys.stderr)
-        return EXIT_USAGE
+        msg = _one_line(exc)
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        msg = truncate(f"{where}{exc.strerror or _one_line(exc)}")
+    except MemoryError:
+        msg = "out of memory"
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except _Terminated:
+        print(f"{prog}: terminated", file=sys.stderr)
+        return EXIT_TERMINATED
+    print(f"{prog}: error: {msg}", file=sys.stderr)
+    return EXIT_USAGE
