@@ -81,6 +81,21 @@ class ArcSegment:
     def radius_m(self) -> float:
         return self._frame()[3]
 
+    def axis_turn_times_s(self, axis: int) -> np.ndarray:
+        """Times strictly inside the arc where its velocity along ``axis`` changes sign.
+
+        Along the arc ``v_axis ∝ −sin φ e1[axis] + cos φ e2[axis]``, which vanishes at
+        ``φ = atan2(e2[axis], e1[axis]) + kπ``; those inside (0, angle) are the axis extrema.
+        """
+        _, e1, e2, _, angle = self._frame()
+        if np.hypot(e1[axis], e2[axis]) < 1e-12:  # the axis is along the arc's axis: no motion
+            return np.empty(0)
+        phi0 = float(np.arctan2(e2[axis], e1[axis])) % np.pi
+        phis = phi0 + np.pi * np.arange(3)
+        tol = 1e-9 * angle
+        inside = phis[(phis > tol) & (phis < angle - tol)]
+        return inside / angle * self.duration_s
+
     def evaluate(self, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """p, v, a, j at times ``tau_s`` (N,) since the segment start; each (N, 3)."""
         c, e1, e2, rho, angle = self._frame()
@@ -158,11 +173,14 @@ class Path:
         return arrive, leave
 
     def knot_times_s(self, axis: int) -> np.ndarray:
-        """Vertex times that are planning knots for ``axis`` (0 = x, 1 = y, 2 = z).
+        """Planning knots for ``axis`` (0 = x, 1 = y, 2 = z), sorted.
 
         A vertex is a knot unless the axis passes through it with a continuous non-zero
-        velocity (DESIGN §3; why X is not split at P3). The start and end are always knots:
-        the robot starts and ends at rest.
+        velocity (why X is not split at P3 of the paper loop). The start and end are always
+        knots: the robot starts and ends at rest. Inside an arc, every time where the axis
+        velocity changes sign (an extreme of that coordinate) is a knot too, so per-axis
+        rest-to-rest planning keeps every extreme of the given path (a half circle whose end
+        points share y still bulges in y).
         """
         if axis not in (0, 1, 2):
             raise ValueError(f"axis must be 0, 1 or 2, got {axis!r}")
@@ -172,7 +190,13 @@ class Path:
         tol = 1e-9 * scale
         through = (np.abs(va) > tol) & (np.abs(vl) > tol) & (np.abs(va - vl) <= tol)
         through[[0, -1]] = False
-        return self.vertex_times_s[~through]
+        times = self.vertex_times_s
+        turns = [
+            times[k] + seg.axis_turn_times_s(axis)
+            for k, seg in enumerate(self.segments)
+            if isinstance(seg, ArcSegment)
+        ]
+        return np.sort(np.concatenate([times[~through], *turns]))
 
     def scaled(self, speed: float) -> Path:
         """The same path run ``speed`` times faster (every duration divided by speed)."""

@@ -1,0 +1,346 @@
+"""Can the robot's actuators run a planned reference? Cable tensions, winch drums, mast drives.
+
+Checked on an internal grid of at least ``rate_hz`` samples per second (1 kHz by default, plus
+every vertex time), independent of any output sample period, so a coarse ``--dt`` cannot hide a
+peak between samples:
+
+- cable tensions in [T_min, T_max] (inverse dynamics of the end-effector rows, eq. 19);
+- winch drum speed |dl/dt| and acceleration |d²l/dt²| against ``robot.winch`` (the drum pays out
+  the cable length; the pre-stretch correction T/EA is below 1e-3 of it for this robot);
+- mast angle and height rates against ``robot.mast`` when a mast trajectory is given.
+
+Each check also gives the **uniform speed factor** k that makes it hold: running the same
+geometric plan k times faster multiplies velocities by k and accelerations by k², so tensions
+become ``T_static + k²(T − T_static)``, drum speeds ``k·l̇``, drum accelerations ``k²·l̈`` and
+mast rates ``k·rate``. The plan is feasible iff the smallest factor is ≥ 1; a larger factor is
+head-room (the plan could run that much faster).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ucpr_gym.model.dynamics import solve_tensions
+from ucpr_gym.model.kinematics import cable_vectors, make_q
+from ucpr_gym.params import RobotParams
+from ucpr_gym.validation import check_positive
+
+__all__ = [
+    "MastMotion",
+    "PlanFeasibility",
+    "PlanInfeasibleError",
+    "Violation",
+    "cable_rates",
+    "check_feasibility",
+    "feasibility",
+]
+
+_TOL = 1e-9  # relative slack on every limit (round-off, not engineering margin)
+
+
+@dataclass(frozen=True)
+class MastMotion:
+    """Mast offsets over the samples: angles Δθ (rad) and heights ΔH (m), their rates and
+    accelerations, each (N, 3)."""
+
+    angle_rad: np.ndarray
+    angle_rate_rad_s: np.ndarray
+    angle_acc_rad_s2: np.ndarray
+    height_m: np.ndarray
+    height_rate_m_s: np.ndarray
+    height_acc_m_s2: np.ndarray
+
+
+def cable_rates(
+    robot: RobotParams,
+    p_m: np.ndarray,
+    v_m_s: np.ndarray,
+    a_m_s2: np.ndarray,
+    masts: MastMotion | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Cable lengths, rates and accelerations (N, 3) along a trajectory, analytically.
+
+    With l = A − B the cable vector, ``dl/dt = u·l̇`` and ``d²l/dt² = u·l̈ + (|l̇|² − (u·l̇)²)/l``,
+    where ``B`` moves with the end-effector and ``A`` with the mast (angle about the base centre,
+    height along the mast).
+    """
+    p = np.asarray(p_m, dtype=float)
+    if masts is None:
+        q = make_q(p)
+        a_dot = np.zeros((len(p), 3, 3))
+        a_ddot = np.zeros((len(p), 3, 3))
+    else:
+        q = make_q(p, masts.angle_rad, masts.height_m)
+        ang = np.asarray(robot.mast_angles_rad) + masts.angle_rad
+        r = robot.base_radius_m
+        w, wd = masts.angle_rate_rad_s, masts.angle_acc_rad_s2
+        c, s = np.cos(ang), np.sin(ang)
+        a_dot = np.stack([-r * s * w, r * c * w, masts.height_rate_m_s], axis=-1)
+        a_ddot = np.stack(
+            [-r * c * w**2 - r * s * wd, -r * s * w**2 + r * c * wd, masts.height_acc_m_s2],
+            axis=-1,
+        )
+    d = cable_vectors(robot, q)
+    length = np.linalg.norm(d, axis=-1)
+    u = d / length[..., None]
+    d_dot = a_dot - np.asarray(v_m_s, dtype=float)[:, None, :]
+    d_ddot = a_ddot - np.asarray(a_m_s2, dtype=float)[:, None, :]
+    l_dot = np.sum(u * d_dot, axis=-1)
+    l_ddot = np.sum(u * d_ddot, axis=-1) + (np.sum(d_dot**2, axis=-1) - l_dot**2) / length
+    return length, l_dot, l_ddot
+
+
+@dataclass(frozen=True)
+class Violation:
+    """The worst sample of one checked quantity.
+
+    Attributes:
+        quantity: "cable tension", "winch speed", "winch acceleration", "mast angle rate" or
+            "mast height rate".
+        time_s: when (reference clock).
+        segment: 1-based index of the given path segment being run then.
+        actuator: cable (or mast) number 1..3.
+        value: the needed value (signed; tension in N, rates in SI units).
+        limit: the bound it is compared with (T_min or T_max for a tension, else the magnitude
+            limit).
+        unit: unit of ``value`` and ``limit``.
+        speed_factor: the uniform speed factor at which this quantity just fits (0: no speed
+            fits, e.g. a static tension outside the range).
+    """
+
+    quantity: str
+    time_s: float
+    segment: int
+    actuator: int
+    value: float
+    limit: float
+    unit: str
+    speed_factor: float
+
+    @property
+    def violated(self) -> bool:
+        return self.speed_factor < 1.0 - _TOL
+
+    @property
+    def who(self) -> str:
+        """ "cable 2" or "mast 2"."""
+        return f"{'mast' if self.quantity.startswith('mast') else 'cable'} {self.actuator}"
+
+    def describe(self) -> str:
+        where = f"{self.who} at t={self.time_s:.3f} s (segment {self.segment})"
+        if self.quantity == "cable tension":
+            kind = "below T_min" if self.value < self.limit else "above T_max"
+            return f"{where}: T={self.value:.3f} N {kind}={self.limit:g} N"
+        return (
+            f"{where}: |{self.quantity}|={abs(self.value):.4g} {self.unit} above the limit "
+            f"{self.limit:g} {self.unit}"
+        )
+
+
+@dataclass(frozen=True)
+class PlanFeasibility:
+    """Result of :func:`feasibility`.
+
+    Attributes:
+        checks: the worst sample of every checked quantity (violated or not), the most limiting
+            (smallest speed factor) first.
+        speed_factor: the uniform speed factor at which every limit just holds (≥ 1: feasible).
+        n_samples: size of the grid checked.
+    """
+
+    checks: tuple[Violation, ...]
+    speed_factor: float
+    n_samples: int
+
+    @property
+    def feasible(self) -> bool:
+        return self.speed_factor >= 1.0 - _TOL
+
+    @property
+    def violations(self) -> tuple[Violation, ...]:
+        return tuple(c for c in self.checks if c.violated)
+
+    @property
+    def worst(self) -> Violation:
+        return self.checks[0]
+
+
+class PlanInfeasibleError(ValueError):
+    """A plan needs more than some actuator can give.
+
+    The fields repeat the worst violation (times, not sample indices): ``quantity``, ``time_s``,
+    ``segment``, ``actuator``, ``value``, ``limit``, ``unit`` and the uniform ``speed_factor``
+    that would make the whole plan feasible; ``result`` is the full :class:`PlanFeasibility`.
+    """
+
+    def __init__(self, result: PlanFeasibility, speed: float = 1.0):
+        self.result = result
+        w = result.worst
+        self.quantity, self.time_s, self.segment = w.quantity, w.time_s, w.segment
+        self.actuator, self.value, self.limit, self.unit = w.actuator, w.value, w.limit, w.unit
+        self.speed_factor = result.speed_factor
+        if result.speed_factor > 0:
+            fix = (
+                f"every limit holds at speed factor {result.speed_factor:.4g} "
+                f"(--speed {speed * result.speed_factor:.4g})"
+            )
+        else:
+            fix = "no speed is feasible (the path leaves the tension-feasible workspace there)"
+        others = [v.quantity for v in result.violations[1:]]
+        also = f"; also violated: {', '.join(others)}" if others else ""
+        super().__init__(f"infeasible {w.quantity}: {w.describe()}; {fix}{also}")
+
+
+def _breakpoints(reference) -> np.ndarray:
+    """Times where a planned axis changes law: its knots and every double-S phase boundary
+    (acceleration peaks sit on them, between grid points)."""
+    out = [reference.scaled_path.vertex_times_s]
+    for axis in range(3):
+        for seg in getattr(reference, "axis_segments", lambda _: ())(axis):
+            phases = getattr(seg.profile, "phase_durations_s", ())
+            out.append(seg.t0_s + np.concatenate([[0.0], np.cumsum(phases)]))
+    return np.clip(np.concatenate(out), 0.0, reference.duration_s)
+
+
+def _grid(reference, rate_hz: float) -> np.ndarray:
+    n = max(int(np.ceil(reference.duration_s * rate_hz)) + 1, 2001)
+    return np.union1d(np.linspace(0.0, reference.duration_s, n), _breakpoints(reference))
+
+
+def _segment_of(t: float, vertex_times_s: np.ndarray) -> int:
+    k = np.searchsorted(vertex_times_s, t, side="right") - 1
+    return int(np.clip(k, 0, len(vertex_times_s) - 2)) + 1
+
+
+def _magnitude_check(name, unit, values, limit, power, t, vtimes) -> Violation:
+    """Worst |values| (N, 3) against ``limit``; factor = (limit/|value|)^(1/power)."""
+    mag = np.abs(values)
+    n, k = np.unravel_index(int(np.argmax(mag)), mag.shape)
+    peak = float(mag[n, k])
+    factor = np.inf if peak == 0 else (limit / peak) ** (1.0 / power)
+    return Violation(
+        name,
+        float(t[n]),
+        _segment_of(t[n], vtimes),
+        int(k) + 1,
+        float(values[n, k]),
+        limit,
+        unit,
+        float(factor),
+    )
+
+
+def feasibility(
+    robot: RobotParams,
+    t_s: np.ndarray,
+    p_m: np.ndarray,
+    v_m_s: np.ndarray,
+    a_m_s2: np.ndarray,
+    vertex_times_s: np.ndarray,
+    masts: MastMotion | None = None,
+    tension_margin_n: float = 0.0,
+) -> PlanFeasibility:
+    """Check sampled trajectory arrays (N,) / (N, 3) against every actuator limit.
+
+    ``vertex_times_s`` name the given path's segments in the result. The tension range checked
+    is [T_min + tension_margin_n, T_max].
+    """
+    t = np.asarray(t_s, dtype=float)
+    vtimes = np.asarray(vertex_times_s, dtype=float)
+    if tension_margin_n < 0 or not np.isfinite(tension_margin_n):
+        raise ValueError(f"tension margin must be a finite number >= 0 N, got {tension_margin_n!r}")
+    lo = robot.cable.tension_min_n + tension_margin_n
+    hi = robot.cable.tension_max_n
+    if not lo < hi:
+        raise ValueError(f"tension margin {tension_margin_n!r} N leaves no range below T_max={hi}")
+    ang = None if masts is None else masts.angle_rad
+    hgt = None if masts is None else masts.height_m
+    q = make_q(np.asarray(p_m, dtype=float), ang, hgt)
+    qdd = np.zeros_like(q)
+    qdd[:, :3] = a_m_s2
+    tension = solve_tensions(robot, q, qdd)
+    static = solve_tensions(robot, q, np.zeros_like(q))
+    dyn = tension - static
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k2 = np.where(dyn < 0, (static - lo) / -dyn, np.where(dyn > 0, (hi - static) / dyn, np.inf))
+    k2 = np.where((static < lo) | (static > hi), 0.0, k2)
+    n, c = np.unravel_index(int(np.argmin(k2)), k2.shape)
+    value = float(tension[n, c])
+    bound = lo if (dyn[n, c] < 0 or static[n, c] < lo) else hi
+    if np.isinf(k2[n, c]):  # nothing moves the tensions: report the tightest static one
+        m = np.minimum(tension - lo, hi - tension)
+        n, c = np.unravel_index(int(np.argmin(m)), m.shape)
+        value = float(tension[n, c])
+        bound = lo if value - lo < hi - value else hi
+    checks = [
+        Violation(
+            "cable tension",
+            float(t[n]),
+            _segment_of(t[n], vtimes),
+            int(c) + 1,
+            value,
+            bound,
+            "N",
+            float(np.sqrt(k2[n, c])),
+        )
+    ]
+    _, l_dot, l_ddot = cable_rates(robot, p_m, v_m_s, a_m_s2, masts)
+    w = robot.winch
+    checks.append(_magnitude_check("winch speed", "m/s", l_dot, w.rate_max_m_s, 1, t, vtimes))
+    checks.append(
+        _magnitude_check("winch acceleration", "m/s²", l_ddot, w.accel_max_m_s2, 2, t, vtimes)
+    )
+    if masts is not None:
+        m = robot.mast
+        checks.append(
+            _magnitude_check(
+                "mast angle rate",
+                "rad/s",
+                masts.angle_rate_rad_s,
+                m.angle_rate_max_rad_s,
+                1,
+                t,
+                vtimes,
+            )
+        )
+        checks.append(
+            _magnitude_check(
+                "mast height rate",
+                "m/s",
+                masts.height_rate_m_s,
+                m.height_rate_max_m_s,
+                1,
+                t,
+                vtimes,
+            )
+        )
+    checks.sort(key=lambda v: v.speed_factor)
+    return PlanFeasibility(tuple(checks), checks[0].speed_factor, int(t.size))
+
+
+def check_feasibility(
+    reference,
+    robot: RobotParams,
+    rate_hz: float = 1000.0,
+    masts=None,
+    tension_margin_n: float = 0.0,
+) -> PlanFeasibility:
+    """Check a :class:`~ucpr_gym.planning.reference.Reference` (or any object with
+    ``duration_s``, ``scaled_path`` and ``sample``) on a ``rate_hz`` grid.
+
+    ``masts`` is an optional callable ``t -> MastMotion`` on the same clock.
+
+    Raises:
+        PlanInfeasibleError: some limit is exceeded; the fields name the worst violation.
+    """
+    rate_hz = check_positive("check rate (Hz)", rate_hz)
+    vtimes = reference.scaled_path.vertex_times_s
+    t = _grid(reference, rate_hz)
+    p, v, a, _ = reference.sample(t)
+    motion = None if masts is None else masts(t)
+    result = feasibility(robot, t, p, v, a, vtimes, motion, tension_margin_n)
+    if not result.feasible:
+        raise PlanInfeasibleError(result, getattr(reference, "speed", 1.0))
+    return result
