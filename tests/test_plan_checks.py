@@ -181,7 +181,7 @@ def test_static_tension_outside_range_has_no_speed(robot):
         {"start_m": [0.0, 0.0, 0.3], "segments": [{"type": "line", "to_m": [0.45, 0.0, 0.3],
                                                     "duration_s": 10.0}]}
     )  # fmt: skip
-    with pytest.raises(PlanInfeasibleError, match="no speed is feasible") as err:
+    with pytest.raises(PlanInfeasibleError, match="no slower speed is feasible") as err:
         check_feasibility(Reference(far, "quintic"), robot)
     assert err.value.speed_factor == 0.0 and err.value.quantity == "cable tension"
 

@@ -58,14 +58,14 @@ def positive_int(text: str) -> int:
     return value
 
 
-def add_reference_args(parser: argparse.ArgumentParser) -> None:
+def add_reference_args(
+    parser: argparse.ArgumentParser,
+    methods: tuple[str, ...] = METHODS,
+    method_help: str = "planner applied per axis between knots, or the given path itself",
+    speed_help: str = "time-scale factor: 2 runs the loop in half the time (default 1)",
+) -> None:
     """The options every trajectory command shares (method, path, robot, dt, speed, units)."""
-    parser.add_argument(
-        "--method",
-        required=True,
-        choices=METHODS,
-        help="planner applied per axis between knots, or the given path itself",
-    )
+    parser.add_argument("--method", required=True, choices=methods, help=method_help)
     parser.add_argument(
         "--path",
         type=Path,
@@ -82,7 +82,7 @@ def add_reference_args(parser: argparse.ArgumentParser) -> None:
         "--speed",
         type=positive_float,
         default=1.0,
-        help="time-scale factor: 2 runs the loop in half the time (default 1)",
+        help=speed_help,
     )
     parser.add_argument(
         "--units",

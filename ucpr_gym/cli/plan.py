@@ -1,5 +1,8 @@
 """``ucpr plan``: sample a planned reference of the end-effector and write CSV (and a plot).
 
+``--method topp`` times the given path itself as fast as the robot allows
+(:func:`ucpr_gym.planning.topp.time_optimal`); ``--speed`` is then a fraction of that speed.
+
 Before anything is written the plan is checked on an internal 1 kHz grid (independent of
 ``--dt``): its distance from the given path against ``--max-deviation-m``, and every actuator
 (cable tensions, winch drum speed and acceleration) against the robot's limits. A failed check
@@ -13,12 +16,12 @@ import argparse
 import json
 from pathlib import Path
 
-from ucpr_gym.cli.common import add_reference_args, atomic_output, positive_float
+from ucpr_gym.cli.common import CliError, add_reference_args, atomic_output, positive_float
 from ucpr_gym.params import load_robot
 from ucpr_gym.planning.deviation import PathDeviation, check_deviation
-from ucpr_gym.planning.feasibility import PlanFeasibility, check_feasibility
+from ucpr_gym.planning.feasibility import PlanFeasibility, check_feasibility, max_tension_rate
 from ucpr_gym.planning.paths import load_path, paper_path
-from ucpr_gym.planning.reference import Reference
+from ucpr_gym.planning.reference import METHODS, Reference
 from ucpr_gym.planning.table import PLAN_COLUMNS, plan_table, write_csv
 
 __all__ = ["DEFAULT_MAX_DEVIATION_M", "add_parser", "meta_path", "run"]
@@ -38,7 +41,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "robot's cable-tension and winch limits; a violation exits 2 naming the worst one and "
         "the speed factor that would fix it.",
     )
-    add_reference_args(p)
+    add_reference_args(
+        p,
+        (*METHODS, "topp"),
+        method_help="planner applied per axis between knots, the given path itself, or topp: "
+        "the time-optimal timing of the given path under the tension and winch limits",
+        speed_help="time-scale factor: 2 runs the loop in half the time; with topp, the "
+        "fraction of the time-optimal speed (default 1)",
+    )
     p.add_argument("--out", type=Path, required=True, help="output CSV file")
     p.add_argument(
         "--plot",
@@ -52,6 +62,35 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default=DEFAULT_MAX_DEVIATION_M,
         help="largest allowed distance of the planned path from the given one, in m "
         f"(default {DEFAULT_MAX_DEVIATION_M:g})",
+    )
+    topp = p.add_argument_group("topp (time-optimal timing; needs the 'topp' extra: toppra)")
+    topp.add_argument(
+        "--tension-margin-n",
+        type=positive_float,
+        default=0.5,
+        help="keep tensions >= T_min + this margin, in N (default 0.5)",
+    )
+    topp.add_argument(
+        "--ee-speed-max", type=positive_float, default=None, help="end-effector speed limit, m/s"
+    )
+    topp.add_argument(
+        "--ee-accel-max",
+        type=positive_float,
+        default=None,
+        help="per-axis end-effector acceleration limit, m/s²",
+    )
+    topp.add_argument(
+        "--smooth-s",
+        type=positive_float,
+        default=None,
+        help="filter ṡ(t) over this window (s) for a bounded tension rate, then slow down "
+        "uniformly until every limit holds again (default: the bang-bang optimum)",
+    )
+    topp.add_argument(
+        "--grid",
+        type=int,
+        default=2000,
+        help="number of grid intervals along the path (default 2000)",
     )
 
 
@@ -89,17 +128,60 @@ def _meta(args, reference: Reference, dev: PathDeviation, feas: PlanFeasibility)
     }
 
 
+def _topp(args, path, robot):
+    try:
+        import toppra  # noqa: F401
+
+        from ucpr_gym.planning.topp import time_optimal
+        from ucpr_gym.planning.topp_constraints import ToppLimits
+    except ImportError:
+        raise CliError("--method topp needs toppra: pip install 'ucpr_gym[topp]'") from None
+    if args.grid < 10:
+        raise CliError(f"--grid must be an integer >= 10, got {args.grid}")
+    limits = ToppLimits(args.tension_margin_n, args.ee_speed_max, args.ee_accel_max)
+    plan = time_optimal(path, robot, limits, n_grid=args.grid)
+    optimal_s = plan.optimal_duration_s
+    if args.smooth_s is not None:
+        from ucpr_gym.planning.topp_smooth import smooth
+
+        plan = smooth(plan, args.smooth_s)
+    return plan.at_speed(args.speed), optimal_s
+
+
+def _topp_meta(plan, optimal_s: float, smooth_s: float | None) -> dict:
+    runs = plan.active_constraints()
+    share: dict[str, float] = {}
+    for t0, t1, name in runs:
+        share[name] = share.get(name, 0.0) + (t1 - t0)
+    return {
+        "optimal_duration_s": optimal_s,
+        "smooth_s": smooth_s,
+        "smoothed_duration_s": plan.optimal_duration_s if smooth_s else None,
+        "tension_margin_n": plan.limits.tension_margin_n,
+        "active_time_s": share,
+        "active_runs": [{"t0_s": a, "t1_s": b, "constraint": n} for a, b, n in runs],
+    }
+
+
 def run(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     path = paper_path() if args.path is None else load_path(args.path)
-    reference = Reference(path, args.method, args.speed)
+    if args.method == "topp":
+        reference, optimal_s = _topp(args, path, robot)
+    else:
+        reference = Reference(path, args.method, args.speed)
     dev = check_deviation(reference, args.max_deviation_m)
     feas = check_feasibility(reference, robot)
     table = plan_table(reference, robot, args.dt)
     unplanned = None
-    if args.plot is not None:
-        unplanned = plan_table(Reference(path, "unplanned", args.speed), robot, args.dt)
+    if args.plot is not None:  # the given path run in the same time as the plan
+        same = args.speed * path.duration_s / reference.duration_s if args.method == "topp" else 1
+        unplanned = plan_table(Reference(path, "unplanned", args.speed * same), robot, args.dt)
     meta = _meta(args, reference, dev, feas)
+    rate, rate_t = max_tension_rate(reference, robot)
+    meta["max_tension_rate_n_s"], meta["max_tension_rate_time_s"] = rate, rate_t
+    if args.method == "topp":
+        meta["topp"] = _topp_meta(reference, optimal_s, args.smooth_s)
     with atomic_output(args.out) as csv_tmp, atomic_output(meta_path(args.out)) as meta_tmp:
         write_csv(csv_tmp, table, args.units)
         meta_tmp.write_text(json.dumps(meta, indent=1) + "\n", encoding="utf-8")
@@ -114,7 +196,19 @@ def run(args: argparse.Namespace) -> int:
         + (f" and {args.plot}" if args.plot else "")
         + f"; max deviation from the given path {1e3 * dev.max_m:.3f} mm at t={dev.time_s:.3f} s "
         f"(segment {dev.segment}); most limiting: {w.quantity} ({w.who} at t={w.time_s:.3f} s)"
-        f", every limit holds up to speed factor {feas.speed_factor:.4g} "
-        f"(--speed {reference.speed * feas.speed_factor:.4g})"
+        f", every limit holds up to speed factor {feas.speed_factor:.5g} "
+        f"(--speed {reference.speed * feas.speed_factor:.5g}); max |dT/dt| {rate:.4g} N/s at "
+        f"t={rate_t:.3f} s (1 kHz differences)"
     )
+    if args.method == "topp":
+        shares = ", ".join(
+            f"{name} {t:.3f} s" for name, t in sorted(meta["topp"]["active_time_s"].items())
+        )
+        smoothed = (
+            f"; smoothed over {args.smooth_s:g} s: {reference.optimal_duration_s:.4f} s "
+            f"(+{100 * (reference.optimal_duration_s / optimal_s - 1):.1f} %)"
+            if args.smooth_s
+            else ""
+        )
+        print(f"time-optimal duration {optimal_s:.4f} s{smoothed}; active: {shares}")
     return 0

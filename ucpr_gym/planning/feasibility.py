@@ -184,10 +184,13 @@ class PlanInfeasibleError(ValueError):
         if result.speed_factor > 0:
             fix = (
                 f"every limit holds at speed factor {result.speed_factor:.4g} "
-                f"(--speed {speed * result.speed_factor:.4g})"
+                f"(--speed {speed * result.speed_factor:.5g})"
             )
         else:
-            fix = "no speed is feasible (the path leaves the tension-feasible workspace there)"
+            fix = (
+                "no slower speed is feasible: at rest the tension there is outside the range "
+                "(the path leaves the static tension-feasible workspace)"
+            )
         others = [v.quantity for v in result.violations[1:]]
         also = f"; also violated: {', '.join(others)}" if others else ""
         super().__init__(f"infeasible {w.quantity}: {w.describe()}; {fix}{also}")
@@ -265,10 +268,14 @@ def feasibility(
     dyn = tension - static
     with np.errstate(divide="ignore", invalid="ignore"):
         k2 = np.where(dyn < 0, (static - lo) / -dyn, np.where(dyn > 0, (hi - static) / dyn, np.inf))
-    k2 = np.where((static < lo) | (static > hi), 0.0, k2)
+    outside = (static < lo) | (static > hi)
+    k2 = np.where(outside, 0.0, k2)
     n, c = np.unravel_index(int(np.argmin(k2)), k2.shape)
     value = float(tension[n, c])
     bound = lo if (dyn[n, c] < 0 or static[n, c] < lo) else hi
+    if outside[n, c]:  # report the tension at rest, the one no slow-down changes
+        value = float(static[n, c])
+        bound = lo if value < lo else hi
     if np.isinf(k2[n, c]):  # nothing moves the tensions: report the tightest static one
         m = np.minimum(tension - lo, hi - tension)
         n, c = np.unravel_index(int(np.argmin(m)), m.shape)
@@ -344,3 +351,18 @@ def check_feasibility(
     if not result.feasible:
         raise PlanInfeasibleError(result, getattr(reference, "speed", 1.0))
     return result
+
+
+def max_tension_rate(reference, robot: RobotParams, rate_hz: float = 1000.0) -> tuple[float, float]:
+    """Largest |dT/dt| (N/s) of the inverse-dynamics tensions and when, by differences on a
+    uniform ``rate_hz`` grid (masts nominal). A tension jump ΔT reads as ΔT · rate_hz."""
+    rate_hz = check_positive("rate (Hz)", rate_hz)
+    n = max(int(np.ceil(reference.duration_s * rate_hz)), 2)
+    t = np.linspace(0.0, reference.duration_s, n + 1)
+    p, _, a, _ = reference.sample(t)
+    q = make_q(p)
+    qdd = np.zeros_like(q)
+    qdd[:, :3] = a
+    rate = np.abs(np.diff(solve_tensions(robot, q, qdd), axis=0)) / np.diff(t)[:, None]
+    k = int(np.argmax(rate.max(axis=1)))
+    return float(rate[k].max()), float(0.5 * (t[k] + t[k + 1]))
