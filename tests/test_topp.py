@@ -194,3 +194,22 @@ def test_cli_topp_csv_and_meta(tmp_path, capsys, plan):
     assert meta["topp"]["optimal_duration_s"] == pytest.approx(plan.duration_s)
     assert sum(meta["topp"]["active_time_s"].values()) == pytest.approx(plan.duration_s)
     assert data[:, 13:16].min() >= default_robot().cable.tension_min_n + MARGIN - 1e-6
+
+
+def test_reference_topp_is_a_fraction_of_the_optimal_speed(plan, robot, rng):
+    half = Reference(paper_path(), "topp", 0.5, robot=robot)
+    assert half.duration_s == pytest.approx(2 * plan.duration_s, rel=1e-12)
+    assert half.axis_segments(0) == ()
+    t = rng.uniform(0, half.duration_s, 20)
+    for got, want in zip(half.sample(t), plan.at_speed(0.5).sample(t), strict=True):
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+    _, v, a, _ = half.sample(t)
+    _, v1, a1, _ = plan.sample(t / 2)
+    np.testing.assert_allclose(v, 0.5 * v1, atol=1e-12)
+    np.testing.assert_allclose(a, 0.25 * a1, atol=1e-12)
+    check_feasibility(half, robot)
+    assert Reference(paper_path(), "topp", 0.5).duration_s == pytest.approx(half.duration_s)
+    smoothed = Reference(paper_path(), "topp", 1.0, topp_smooth_s=0.05)
+    assert smoothed.duration_s > plan.duration_s
+    with pytest.raises(ValueError, match="topp_smooth_s"):
+        Reference(paper_path(), "topp", 1.0, topp_smooth_s=-1.0)

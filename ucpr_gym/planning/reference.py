@@ -4,21 +4,43 @@
 the rest-to-rest profiles of :mod:`ucpr_gym.planning.profiles` (``"quintic"``, ``"cycloid"``,
 ``"double_s"``), applied per axis between that axis's knots (:meth:`Path.knot_times_s`).
 ``speed`` time-scales the loop: speed 2 runs it in half the time.
+
+``method="topp"`` is the time-optimal timing of the path itself
+(:func:`ucpr_gym.planning.topp.time_optimal`, needs ``toppra``) for ``robot`` (default: the
+paper's robot); ``speed`` is then the fraction of the time-optimal speed (1: at the limits) and
+``topp_smooth_s`` optionally smooths it (:func:`ucpr_gym.planning.topp_smooth.smooth`). The
+optimal timing is computed once per (path, robot, smoothing) and cached.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from ucpr_gym.params import RobotParams, default_robot
 from ucpr_gym.planning.paths import Path
 from ucpr_gym.planning.profiles import PROFILES, make_profile
 from ucpr_gym.validation import check_positive, check_times
 
-__all__ = ["METHODS", "AxisSegment", "Reference"]
+__all__ = ["ALL_METHODS", "METHODS", "TOPP", "AxisSegment", "Reference"]
 
 METHODS = ("unplanned", *PROFILES)
+TOPP = "topp"
+ALL_METHODS = (*METHODS, TOPP)
+
+
+@functools.lru_cache(maxsize=32)
+def _optimal(path: Path, robot: RobotParams, smooth_s: float | None):
+    from ucpr_gym.planning.topp import time_optimal
+
+    plan = time_optimal(path, robot)
+    if smooth_s is not None:
+        from ucpr_gym.planning.topp_smooth import smooth
+
+        plan = smooth(plan, smooth_s)
+    return plan
 
 
 @dataclass(frozen=True)
@@ -37,20 +59,34 @@ class Reference:
 
     Attributes:
         path: the given path (at its own timing; ``speed`` is applied on top).
-        method: "unplanned", "quintic", "cycloid" or "double_s".
-        speed: time-scale factor > 0.
+        method: "unplanned", "quintic", "cycloid", "double_s" or "topp".
+        speed: time-scale factor > 0 (with "topp": fraction of the time-optimal speed).
+        robot: the robot whose limits "topp" meets (None: the paper's robot).
+        topp_smooth_s: optional smoothing window of the "topp" timing, s.
     """
 
     path: Path
     method: str = "quintic"
     speed: float = 1.0
+    robot: RobotParams | None = None
+    topp_smooth_s: float | None = None
     _scaled: Path = field(init=False, repr=False, compare=False)
     _segments: tuple[tuple[AxisSegment, ...], ...] = field(init=False, repr=False, compare=False)
+    _topp: object = field(init=False, repr=False, compare=False, default=None)
 
     def __post_init__(self) -> None:
-        if self.method not in METHODS:
-            raise ValueError(f"unknown method {self.method!r}; valid: {', '.join(METHODS)}")
+        if self.method not in ALL_METHODS:
+            raise ValueError(f"unknown method {self.method!r}; valid: {', '.join(ALL_METHODS)}")
         object.__setattr__(self, "speed", check_positive("speed", self.speed))
+        if self.method == TOPP:
+            if self.topp_smooth_s is not None:
+                check_positive("topp_smooth_s", self.topp_smooth_s)
+            robot = default_robot() if self.robot is None else self.robot
+            plan = _optimal(self.path, robot, self.topp_smooth_s).at_speed(self.speed)
+            object.__setattr__(self, "_topp", plan)
+            object.__setattr__(self, "_scaled", plan.scaled_path)
+            object.__setattr__(self, "_segments", ())
+            return
         scaled = self.path.scaled(self.speed)
         object.__setattr__(self, "_scaled", scaled)
         segs: list[tuple[AxisSegment, ...]] = []
@@ -75,7 +111,7 @@ class Reference:
 
     @property
     def duration_s(self) -> float:
-        return self._scaled.duration_s
+        return self._topp.duration_s if self._topp is not None else self._scaled.duration_s
 
     @property
     def scaled_path(self) -> Path:
@@ -83,8 +119,8 @@ class Reference:
         return self._scaled
 
     def axis_segments(self, axis: int) -> tuple[AxisSegment, ...]:
-        """The planned pieces of one axis (empty for "unplanned")."""
-        if self.method == "unplanned":
+        """The planned pieces of one axis (empty for "unplanned" and "topp")."""
+        if self.method in ("unplanned", TOPP):
             return ()
         return self._segments[axis]
 
@@ -93,6 +129,8 @@ class Reference:
         t = np.atleast_1d(np.asarray(t_s, dtype=float))
         if self.method == "unplanned":
             return self._scaled.sample(t)
+        if self._topp is not None:
+            return self._topp.sample(t)
         check_times(t, self.duration_s)
         out = [np.empty((t.size, 3)) for _ in range(4)]
         for axis, pieces in enumerate(self._segments):
