@@ -208,7 +208,7 @@ def test_cli_slow_winch_coarse_dt_still_fails(tmp_path, capsys, robot):
             capsys,
             ["plan", "--method", "quintic", "--speed", "8", "--dt", dt, "--robot", str(rfile)],
         )
-        assert "winch speed" in err and "speed factor 0.4029" in err and "--speed 3.223" in err
+        assert "winch speed" in err and "speed factor 0.4029" in err and "--speed 3.2234" in err
         assert "segment 6" in err and "t=" in err
 
 

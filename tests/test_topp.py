@@ -184,8 +184,10 @@ def test_cli_no_feasible_timing(tmp_path, capsys):
 
 
 def test_cli_topp_csv_and_meta(tmp_path, capsys, plan):
-    out = tmp_path / "topp.csv"
-    assert main(["plan", "--method", "topp", "--dt", "0.001", "--out", str(out)]) == 0
+    out, png = tmp_path / "topp.csv", tmp_path / "topp.png"
+    argv = ["plan", "--method", "topp", "--dt", "0.001", "--out", str(out), "--plot", str(png)]
+    assert main(argv) == 0
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     text = capsys.readouterr().out
     assert "time-optimal duration" in text and "active:" in text
     data = np.loadtxt(out, delimiter=",", skiprows=1)

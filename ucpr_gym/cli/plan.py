@@ -189,7 +189,8 @@ def run(args: argparse.Namespace) -> int:
             from ucpr_gym.plots import plot_plan
 
             with atomic_output(args.plot) as png_tmp:
-                plot_plan(png_tmp, table, unplanned, args.method, args.units)
+                topp = reference if args.method == "topp" else None
+                plot_plan(png_tmp, table, unplanned, args.method, args.units, topp)
     w = feas.worst
     print(
         f"wrote {args.out} ({len(table.t_s)} samples, {reference.duration_s:g} s)"

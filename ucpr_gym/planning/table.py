@@ -47,6 +47,7 @@ class PlanTable:
     a_m_s2: np.ndarray
     lengths_m: np.ndarray
     tensions_n: np.ndarray
+    j_m_s3: np.ndarray | None = None  # jerk (not a CSV column)
 
     def as_array(self, units: str = "m") -> np.ndarray:
         """Columns of PLAN_COLUMNS, lengths (and their rates) in ``units`` ("m" or "mm")."""
@@ -73,11 +74,11 @@ def plan_table(reference: Reference, robot: RobotParams, dt_s: float) -> PlanTab
             names the first samples (with their times) and cables.
     """
     t = reference.times(dt_s)
-    p, v, a, _ = reference.sample(t)
+    p, v, a, j = reference.sample(t)
     q = make_q(p)
     qdd = make_q(a)
     dyn = inverse_dynamics(robot, q, qdd, times_s=t)
-    return PlanTable(t, p, v, a, cable_lengths(robot, q), dyn.tensions_n)
+    return PlanTable(t, p, v, a, cable_lengths(robot, q), dyn.tensions_n, j)
 
 
 def write_csv(path: Path, table: PlanTable, units: str = "m") -> None:
