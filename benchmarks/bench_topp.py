@@ -62,8 +62,10 @@ def main() -> None:
         argv = ["plan", "--method", "topp", "--out", out]
         with contextlib.redirect_stdout(io.StringIO()):
             cli = _median_s(lambda: ucpr(argv), args.repeats)
-    print(f"\nmedian of {args.repeats} runs: time_optimal() {lib:.3f} s, `ucpr plan --method topp` "
-          f"{cli:.3f} s (paper loop, 2000 grid intervals)\n")  # fmt: skip
+    print(
+        f"\nmedian of {args.repeats} runs: time_optimal() {lib:.3f} s, `ucpr plan --method topp` "
+        f"{cli:.3f} s (paper loop, 2000 grid intervals)\n"
+    )
     print(f"{'timing':>26} | {'duration [s]':>12} | {'max |dT/dt| [N/s]':>17} | limiting")
     rows = [("fixed (paper)", Reference(path, "quintic"), "")]
     for method in ("quintic", "cycloid", "double_s"):

@@ -115,10 +115,14 @@ def test_cable_rates_are_derivatives(robot, rng):
 
     p, v, a, _ = ref.sample(t)
     ang, hgt, w = masts(t)
-    motion = MastMotion(ang, w * 0.1 * np.cos(w * t)[:, None] * np.array([1.0, -0.5, 0.3]),
-                        -w * w * ang, hgt,
-                        -w * 0.05 * np.sin(w * t)[:, None] * np.array([1.0, 0.2, -0.7]),
-                        -w * w * hgt)  # fmt: skip
+    motion = MastMotion(
+        ang,
+        w * 0.1 * np.cos(w * t)[:, None] * np.array([1.0, -0.5, 0.3]),
+        -w * w * ang,
+        hgt,
+        -w * 0.05 * np.sin(w * t)[:, None] * np.array([1.0, 0.2, -0.7]),
+        -w * w * hgt,
+    )
     length, l_dot, l_ddot = cable_rates(robot, p, v, a, motion)
 
     def lengths(tt):
@@ -178,9 +182,11 @@ def test_slow_winch_fails_with_worst_violation_and_fix(robot):
 
 def test_static_tension_outside_range_has_no_speed(robot):
     far = path_from_dict(
-        {"start_m": [0.0, 0.0, 0.3], "segments": [{"type": "line", "to_m": [0.45, 0.0, 0.3],
-                                                    "duration_s": 10.0}]}
-    )  # fmt: skip
+        {
+            "start_m": [0.0, 0.0, 0.3],
+            "segments": [{"type": "line", "to_m": [0.45, 0.0, 0.3], "duration_s": 10.0}],
+        }
+    )
     with pytest.raises(PlanInfeasibleError, match="no slower speed is feasible") as err:
         check_feasibility(Reference(far, "quintic"), robot)
     assert err.value.speed_factor == 0.0 and err.value.quantity == "cable tension"

@@ -59,8 +59,9 @@ def test_meets_every_limit_at_1khz_and_2_percent_faster_fails(plan, robot):
         check_feasibility(plan.at_speed(1.02), robot)
     assert err.value.quantity in ("winch speed", "winch acceleration", "cable tension")
     # rest at the start, the end and every corner; continuous velocity everywhere else
-    np.testing.assert_allclose(plan.sample(plan.scaled_path.vertex_times_s[[0, 1, 2, 4, 5, 6]])[1],
-                               0.0, atol=1e-9)  # fmt: skip
+    np.testing.assert_allclose(
+        plan.sample(plan.scaled_path.vertex_times_s[[0, 1, 2, 4, 5, 6]])[1], 0.0, atol=1e-9
+    )
     assert np.abs(np.diff(v, axis=0)).max() < 0.02  # m/s per ms
 
 
@@ -133,10 +134,14 @@ def test_smoothing_bounds_the_tension_rate_at_a_cost(plan, robot):
 
 def test_no_feasible_timing_names_the_place(robot):
     far = path_from_dict(
-        {"start_m": [0.0, 0.0, 0.3], "segments": [
-            {"type": "line", "to_m": [0.1, 0.0, 0.3], "duration_s": 1.0},
-            {"type": "line", "to_m": [0.45, 0.0, 0.3], "duration_s": 1.0}]}
-    )  # fmt: skip
+        {
+            "start_m": [0.0, 0.0, 0.3],
+            "segments": [
+                {"type": "line", "to_m": [0.1, 0.0, 0.3], "duration_s": 1.0},
+                {"type": "line", "to_m": [0.45, 0.0, 0.3], "duration_s": 1.0},
+            ],
+        }
+    )
     with pytest.raises(ToppInfeasibleError, match="no feasible timing.*segment 2") as err:
         time_optimal(far, robot, n_grid=200)
     assert err.value.segment == 2 and 0.1 < err.value.s_m <= 0.45
@@ -177,8 +182,14 @@ def test_cli_bad_input(tmp_path, capsys, argv, match):
 
 def test_cli_no_feasible_timing(tmp_path, capsys):
     pfile = tmp_path / "far.yaml"
-    pfile.write_text(yaml.safe_dump({"start_m": [0.0, 0.0, 0.3], "segments": [
-        {"type": "line", "to_m": [0.45, 0.0, 0.3], "duration_s": 1.0}]}))  # fmt: skip
+    pfile.write_text(
+        yaml.safe_dump(
+            {
+                "start_m": [0.0, 0.0, 0.3],
+                "segments": [{"type": "line", "to_m": [0.45, 0.0, 0.3], "duration_s": 1.0}],
+            }
+        )
+    )
     err = _bad(tmp_path, capsys, ["--path", str(pfile), "--grid", "200"])
     assert "no feasible timing" in err and "segment 1" in err
 

@@ -22,7 +22,7 @@ from ucpr_gym.planning.deviation import PathDeviation, check_deviation
 from ucpr_gym.planning.feasibility import PlanFeasibility, check_feasibility, max_tension_rate
 from ucpr_gym.planning.paths import load_path, paper_path
 from ucpr_gym.planning.reference import METHODS, Reference
-from ucpr_gym.planning.table import PLAN_COLUMNS, plan_table, write_csv
+from ucpr_gym.planning.table import MAST_COLUMNS, PLAN_COLUMNS, plan_table, write_csv
 
 __all__ = ["DEFAULT_MAX_DEVIATION_M", "add_parser", "meta_path", "run"]
 
@@ -62,6 +62,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         default=DEFAULT_MAX_DEVIATION_M,
         help="largest allowed distance of the planned path from the given one, in m "
         f"(default {DEFAULT_MAX_DEVIATION_M:g})",
+    )
+    p.add_argument(
+        "--masts",
+        type=Path,
+        default=None,
+        help="mast set-point YAML (targets over the path's own time; see "
+        "ucpr_gym.planning.mast_setpoints): plan with the masts moving, check the mast rates, "
+        f"and add the columns {','.join(MAST_COLUMNS)}",
     )
     topp = p.add_argument_group("topp (time-optimal timing; needs the 'topp' extra: toppra)")
     topp.add_argument(
@@ -163,6 +171,22 @@ def _topp_meta(plan, optimal_s: float, smooth_s: float | None) -> dict:
     }
 
 
+def _masts(args, path, robot):
+    if args.masts is None:
+        return None
+    from ucpr_gym.planning.mast_setpoints import load_masts
+
+    if args.method == "topp":
+        raise CliError("--masts works with the per-axis methods, not with --method topp")
+    schedule = load_masts(args.masts, robot)
+    if schedule.times_s[-1] > path.duration_s + 1e-9:
+        raise CliError(
+            f"{args.masts}: the last waypoint t_s={schedule.times_s[-1]:g} s is after the end "
+            f"of the path ({path.duration_s:g} s)"
+        )
+    return schedule.scaled(args.speed)
+
+
 def run(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     path = paper_path() if args.path is None else load_path(args.path)
@@ -170,15 +194,16 @@ def run(args: argparse.Namespace) -> int:
         reference, optimal_s = _topp(args, path, robot)
     else:
         reference = Reference(path, args.method, args.speed)
+    masts = _masts(args, path, robot)
     dev = check_deviation(reference, args.max_deviation_m)
-    feas = check_feasibility(reference, robot)
-    table = plan_table(reference, robot, args.dt)
+    feas = check_feasibility(reference, robot, masts=masts)
+    table = plan_table(reference, robot, args.dt, masts)
     unplanned = None
     if args.plot is not None:  # the given path run in the same time as the plan
         same = args.speed * path.duration_s / reference.duration_s if args.method == "topp" else 1
         unplanned = plan_table(Reference(path, "unplanned", args.speed * same), robot, args.dt)
     meta = _meta(args, reference, dev, feas)
-    rate, rate_t = max_tension_rate(reference, robot)
+    rate, rate_t = max_tension_rate(reference, robot, masts=masts)
     meta["max_tension_rate_n_s"], meta["max_tension_rate_time_s"] = rate, rate_t
     if args.method == "topp":
         meta["topp"] = _topp_meta(reference, optimal_s, args.smooth_s)

@@ -353,14 +353,18 @@ def check_feasibility(
     return result
 
 
-def max_tension_rate(reference, robot: RobotParams, rate_hz: float = 1000.0) -> tuple[float, float]:
+def max_tension_rate(
+    reference, robot: RobotParams, rate_hz: float = 1000.0, masts=None
+) -> tuple[float, float]:
     """Largest |dT/dt| (N/s) of the inverse-dynamics tensions and when, by differences on a
-    uniform ``rate_hz`` grid (masts nominal). A tension jump ΔT reads as ΔT · rate_hz."""
+    uniform ``rate_hz`` grid (masts nominal, or ``masts(t) -> MastMotion``). A tension jump ΔT
+    reads as ΔT · rate_hz."""
     rate_hz = check_positive("rate (Hz)", rate_hz)
     n = max(int(np.ceil(reference.duration_s * rate_hz)), 2)
     t = np.linspace(0.0, reference.duration_s, n + 1)
     p, _, a, _ = reference.sample(t)
-    q = make_q(p)
+    m = None if masts is None else masts(t)
+    q = make_q(p) if m is None else make_q(p, m.angle_rad, m.height_m)
     qdd = np.zeros_like(q)
     qdd[:, :3] = a
     rate = np.abs(np.diff(solve_tensions(robot, q, qdd), axis=0)) / np.diff(t)[:, None]
