@@ -121,3 +121,39 @@ def test_cli_masts_bad_input(tmp_path, capsys):
     late["waypoints"][2]["t_s"] = 90.0
     sfile.write_text(yaml.safe_dump(late))
     assert "after the end of the path" in _bad(tmp_path, capsys, base)
+
+
+def test_cli_obstacles_let_the_mast_planner_clear_the_cables(tmp_path, capsys, robot):
+    ofile, out = tmp_path / "obst.yaml", tmp_path / "o.csv"
+    # fixed masts: cable 2 passes through this ball during the loop
+    ofile.write_text(
+        yaml.safe_dump(
+            {"obstacles": [{"type": "sphere", "center_m": [-0.2, 0.25, 0.45], "radius_m": 0.03}]}
+        )
+    )
+    argv = ["plan", "--method", "quintic", "--speed", "4", "--obstacles", str(ofile)]
+    assert main([*argv, "--dt", "0.05", "--out", str(out)]) == 0
+    assert "smallest cable-obstacle clearance" in capsys.readouterr().out
+    with open(out, newline="") as fh:
+        rows = list(csv.reader(fh))
+    assert tuple(rows[0]) == PLAN_COLUMNS + MAST_COLUMNS
+    data = np.array(rows[1:], dtype=float)
+    moved = np.abs(data[:, 16:19] - np.array(robot.mast_angles_rad)).max(axis=0)
+    assert moved[1] > 0.1  # mast 2 turned out of the way
+    travel = robot.mast.angle_travel_rad
+    assert np.all(np.abs(data[:, 16:19] - np.array(robot.mast_angles_rad)) <= travel[1] + 1e-9)
+    wall = tmp_path / "wall.yaml"  # a plate across every cable cannot be avoided
+    wall.write_text(
+        yaml.safe_dump(
+            {
+                "obstacles": [
+                    {"type": "box", "center_m": [0.0, 0.0, 0.5], "half_extents_m": [0.6, 0.6, 0.02]}
+                ]
+            }
+        )
+    )
+    err = _bad(tmp_path, capsys, ["plan", "--method", "quintic", "--obstacles", str(wall)])
+    assert "could not keep the cables clear" in err
+    assert "--obstacles" in _bad(
+        tmp_path, capsys, ["plan", "--method", "topp", "--obstacles", str(ofile)]
+    )

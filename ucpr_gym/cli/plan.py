@@ -71,6 +71,14 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         "ucpr_gym.planning.mast_setpoints): plan with the masts moving, check the mast rates, "
         f"and add the columns {','.join(MAST_COLUMNS)}",
     )
+    p.add_argument(
+        "--obstacles",
+        type=Path,
+        default=None,
+        help="obstacle YAML ({obstacles: [{type: sphere|box|cylinder, center_m: ..., ...}]}): "
+        "the mast planner chooses the mast set-points along the plan (as --masts, with the "
+        "smallest cable clearance reported)",
+    )
     topp = p.add_argument_group("topp (time-optimal timing; needs the 'topp' extra: toppra)")
     topp.add_argument(
         "--tension-margin-n",
@@ -171,6 +179,27 @@ def _topp_meta(plan, optimal_s: float, smooth_s: float | None) -> dict:
     }
 
 
+def _obstacle_masts(args, reference, robot):
+    from ucpr_gym.config_io import load_yaml
+    from ucpr_gym.envs.scenarios import obstacles_from_config
+    from ucpr_gym.planning.mast_setpoints import masts_for_obstacles
+
+    data = load_yaml(args.obstacles)
+    if not isinstance(data, dict) or set(data) != {"obstacles"} or not data["obstacles"]:
+        raise CliError(f"{args.obstacles}: expected a mapping with a non-empty list 'obstacles'")
+    try:
+        obstacles = obstacles_from_config(data["obstacles"])
+    except ValueError as exc:
+        raise CliError(f"{args.obstacles}: {exc}") from None
+    masts, clearance, when = masts_for_obstacles(reference, robot, obstacles)
+    if clearance <= 0.0:
+        raise CliError(
+            f"the mast planner could not keep the cables clear of the obstacles in "
+            f"{args.obstacles}: a cable touches one at t={when:.3f} s"
+        )
+    return masts, clearance
+
+
 def _masts(args, path, robot):
     if args.masts is None:
         return None
@@ -178,6 +207,8 @@ def _masts(args, path, robot):
 
     if args.method == "topp":
         raise CliError("--masts works with the per-axis methods, not with --method topp")
+    if args.obstacles is not None:
+        raise CliError("give either --masts or --obstacles, not both")
     schedule = load_masts(args.masts, robot)
     if schedule.times_s[-1] > path.duration_s + 1e-9:
         raise CliError(
@@ -194,7 +225,11 @@ def run(args: argparse.Namespace) -> int:
         reference, optimal_s = _topp(args, path, robot)
     else:
         reference = Reference(path, args.method, args.speed)
-    masts = _masts(args, path, robot)
+    masts, clearance = _masts(args, path, robot), None
+    if args.obstacles is not None and masts is None:
+        if args.method == "topp":
+            raise CliError("--obstacles works with the per-axis methods, not with --method topp")
+        masts, clearance = _obstacle_masts(args, reference, robot)
     dev = check_deviation(reference, args.max_deviation_m)
     feas = check_feasibility(reference, robot, masts=masts)
     table = plan_table(reference, robot, args.dt, masts)
@@ -207,6 +242,8 @@ def run(args: argparse.Namespace) -> int:
     meta["max_tension_rate_n_s"], meta["max_tension_rate_time_s"] = rate, rate_t
     if args.method == "topp":
         meta["topp"] = _topp_meta(reference, optimal_s, args.smooth_s)
+    if clearance is not None:
+        meta["min_cable_clearance_m"] = clearance
     with atomic_output(args.out) as csv_tmp, atomic_output(meta_path(args.out)) as meta_tmp:
         write_csv(csv_tmp, table, args.units)
         meta_tmp.write_text(json.dumps(meta, indent=1) + "\n", encoding="utf-8")
@@ -226,6 +263,8 @@ def run(args: argparse.Namespace) -> int:
         f"(--speed {reference.speed * feas.speed_factor:.5g}); max |dT/dt| {rate:.4g} N/s at "
         f"t={rate_t:.3f} s (1 kHz differences)"
     )
+    if clearance is not None:
+        print(f"mast planner: smallest cable-obstacle clearance {1e3 * clearance:.1f} mm")
     if args.method == "topp":
         shares = ", ".join(
             f"{name} {t:.3f} s" for name, t in sorted(meta["topp"]["active_time_s"].items())

@@ -25,7 +25,13 @@ from ucpr_gym.planning.feasibility import MastMotion
 from ucpr_gym.planning.profiles import Quintic
 from ucpr_gym.validation import check_positive
 
-__all__ = ["MastSchedule", "load_masts", "masts_from_dict"]
+__all__ = [
+    "MastSchedule",
+    "SampledMasts",
+    "load_masts",
+    "masts_for_obstacles",
+    "masts_from_dict",
+]
 
 
 @dataclass(frozen=True)
@@ -107,3 +113,42 @@ def masts_from_dict(data, robot: RobotParams, source: str = "<dict>") -> MastSch
 def load_masts(path: str | Path, robot: RobotParams) -> MastSchedule:
     """Load a mast schedule YAML file (see the module docstring)."""
     return masts_from_dict(load_yaml(path), robot, str(path))
+
+
+class SampledMasts:
+    """Mast offsets known at sample times (N,) as (N, 6) ``[Δθ1..3, ΔH1..3]``, interpolated
+    linearly; rates and accelerations by central differences of the samples."""
+
+    def __init__(self, times_s: np.ndarray, masts: np.ndarray):
+        self.times_s = np.asarray(times_s, dtype=float)
+        self.values = np.asarray(masts, dtype=float)
+        self.rates = np.gradient(self.values, self.times_s, axis=0)
+        self.accels = np.gradient(self.rates, self.times_s, axis=0)
+
+    def _at(self, table: np.ndarray, t: np.ndarray) -> np.ndarray:
+        return np.column_stack([np.interp(t, self.times_s, table[:, c]) for c in range(6)])
+
+    def __call__(self, t_s: np.ndarray) -> MastMotion:
+        t = np.atleast_1d(np.asarray(t_s, dtype=float))
+        v, r, a = self._at(self.values, t), self._at(self.rates, t), self._at(self.accels, t)
+        return MastMotion(v[:, :3], r[:, :3], a[:, :3], v[:, 3:], r[:, 3:], a[:, 3:])
+
+
+def masts_for_obstacles(
+    reference, robot: RobotParams, obstacles, dt_s: float = 0.01, replan_s: float = 0.5
+) -> tuple[SampledMasts, float, float]:
+    """Let :class:`~ucpr_gym.planning.mast_planner.MastPlanner` choose the mast set-points along
+    ``reference`` (decisions every ``replan_s``, the simulator's set-point law in between).
+
+    Returns the mast motion, the smallest cable-obstacle clearance along it (m) and when.
+    """
+    from ucpr_gym.planning.mast_planner import MastPlanner, plan_rollout, rollout_margins
+
+    dt_s = check_positive("dt", dt_s)
+    t = reference.times(dt_s)
+    p, _, a, _ = reference.sample(t)
+    planner = MastPlanner(robot, obstacles, p, a, dt_s)
+    masts = plan_rollout(planner, max(int(round(replan_s / dt_s)), 1))
+    clearance, _ = rollout_margins(robot, obstacles, p, a, masts)
+    k = int(np.argmin(clearance))
+    return SampledMasts(t, masts), float(clearance[k]), float(t[k])
