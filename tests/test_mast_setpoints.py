@@ -113,6 +113,8 @@ def test_cli_masts_bad_input(tmp_path, capsys):
     assert "infeasible mast height rate: mast 1" in err and "speed factor" in err
     err = _bad(tmp_path, capsys, ["plan", "--method", "topp", "--masts", str(sfile)])
     assert "--masts" in err and "topp" in err
+    err = _bad(tmp_path, capsys, [*base, "--obstacles", str(sfile)])
+    assert "either --masts or --obstacles" in err
     bad = yaml.safe_load(yaml.safe_dump(SCHEDULE))
     bad["waypoints"][1]["angle_rad"] = [0.0, 0.9, 0.0]
     sfile.write_text(yaml.safe_dump(bad))

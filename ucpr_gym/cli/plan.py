@@ -205,10 +205,6 @@ def _masts(args, path, robot):
         return None
     from ucpr_gym.planning.mast_setpoints import load_masts
 
-    if args.method == "topp":
-        raise CliError("--masts works with the per-axis methods, not with --method topp")
-    if args.obstacles is not None:
-        raise CliError("give either --masts or --obstacles, not both")
     schedule = load_masts(args.masts, robot)
     if schedule.times_s[-1] > path.duration_s + 1e-9:
         raise CliError(
@@ -219,6 +215,11 @@ def _masts(args, path, robot):
 
 
 def run(args: argparse.Namespace) -> int:
+    for flag in ("masts", "obstacles"):
+        if getattr(args, flag) is not None and args.method == "topp":
+            raise CliError(f"--{flag} works with the per-axis methods, not with --method topp")
+    if args.masts is not None and args.obstacles is not None:
+        raise CliError("give either --masts or --obstacles, not both")
     robot = load_robot(args.robot)
     path = paper_path() if args.path is None else load_path(args.path)
     if args.method == "topp":
@@ -226,9 +227,7 @@ def run(args: argparse.Namespace) -> int:
     else:
         reference = Reference(path, args.method, args.speed)
     masts, clearance = _masts(args, path, robot), None
-    if args.obstacles is not None and masts is None:
-        if args.method == "topp":
-            raise CliError("--obstacles works with the per-axis methods, not with --method topp")
+    if args.obstacles is not None:
         masts, clearance = _obstacle_masts(args, reference, robot)
     dev = check_deviation(reference, args.max_deviation_m)
     feas = check_feasibility(reference, robot, masts=masts)

@@ -21,7 +21,7 @@ import numpy as np
 
 from ucpr_gym.config_io import ConfigError, load_yaml
 from ucpr_gym.params import RobotParams
-from ucpr_gym.planning.feasibility import MastMotion
+from ucpr_gym.planning.cable_rates import MastMotion
 from ucpr_gym.planning.profiles import Quintic
 from ucpr_gym.validation import check_positive
 

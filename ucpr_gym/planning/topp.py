@@ -286,7 +286,7 @@ class ToppPlan:
         return runs
 
     def _rate(self) -> np.ndarray:
-        from ucpr_gym.planning.feasibility import cable_rates
+        from ucpr_gym.planning.cable_rates import cable_rates
 
         p, dp = self.apath(self.s_m, 0), self.apath(self.s_m, 1)
         return cable_rates(self.robot, p, dp, np.zeros_like(p))[1]
