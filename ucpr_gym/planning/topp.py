@@ -175,12 +175,14 @@ class ToppPlan:
             feasible ṡ there (the limit curve), at the optimal clock.
         t_nodes_s: optimal times at the grid points.
         speed: fraction of the optimal speed (durations are divided by it).
+        smoothing: (window_s, slow-down factor) when made by :func:`topp_smooth.smooth`.
     """
 
     method = "topp"
 
-    def __init__(self, path, robot, limits, s_m, sd_m_s, sd_limit_m_s, speed=1.0):
+    def __init__(self, path, robot, limits, s_m, sd_m_s, sd_limit_m_s, speed=1.0, smoothing=None):
         self.path, self.robot, self.limits = path, robot, limits
+        self.smoothing = smoothing
         self.speed = check_positive("speed", speed)
         self.apath = ArcLengthPath(path)
         self.s_m, self.sd_m_s, self.sd_limit_m_s = s_m, sd_m_s, sd_limit_m_s
@@ -193,7 +195,14 @@ class ToppPlan:
     def at_speed(self, speed: float) -> ToppPlan:
         """The same plan run at another fraction of the optimal speed."""
         return ToppPlan(
-            self.path, self.robot, self.limits, self.s_m, self.sd_m_s, self.sd_limit_m_s, speed
+            self.path,
+            self.robot,
+            self.limits,
+            self.s_m,
+            self.sd_m_s,
+            self.sd_limit_m_s,
+            speed,
+            self.smoothing,
         )
 
     @property

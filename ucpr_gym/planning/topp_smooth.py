@@ -68,6 +68,4 @@ def smooth(plan: ToppPlan, window_s: float = 0.02, rate_hz: float = 1000.0) -> T
         tension_margin_n=plan.limits.tension_margin_n,
     )
     k = min(1.0, LIMIT_FRACTION * res.speed_factor)
-    out = ToppPlan(plan.path, plan.robot, plan.limits, s_m, k * sd, limit)
-    out.smoothing = (window_s, k)
-    return out
+    return ToppPlan(plan.path, plan.robot, plan.limits, s_m, k * sd, limit, 1.0, (window_s, k))
