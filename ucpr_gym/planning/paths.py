@@ -176,11 +176,11 @@ class Path:
         """Planning knots for ``axis`` (0 = x, 1 = y, 2 = z), sorted.
 
         A vertex is a knot unless the axis passes through it with a continuous non-zero
-        velocity (docs/physics.md §2; why X is not split at P3 of the paper loop). The start and
-        end are always knots: the robot starts and ends at rest. Inside an arc, every time where the axis
-        velocity changes sign (an extreme of that coordinate) is a knot too, so per-axis
-        rest-to-rest planning keeps every extreme of the given path (a half circle whose end
-        points share y still bulges in y).
+        velocity (docs/physics.md §2; why X is not split at P3 of the paper loop). The start
+        and end are always knots: the robot starts and ends at rest. Inside an arc, every time
+        where the axis velocity changes sign (an extreme of that coordinate) is a knot too, so
+        per-axis rest-to-rest planning keeps every extreme of the given path (a half circle
+        whose end points share y still bulges in y).
         """
         if axis not in (0, 1, 2):
             raise ValueError(f"axis must be 0, 1 or 2, got {axis!r}")
