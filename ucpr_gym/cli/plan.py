@@ -31,6 +31,7 @@ from ucpr_gym.planning.feasibility import PlanFeasibility, check_feasibility, ma
 from ucpr_gym.planning.paths import load_path, paper_path
 from ucpr_gym.planning.reference import METHODS, Reference
 from ucpr_gym.planning.table import MAST_COLUMNS, PLAN_COLUMNS, plan_table, write_csv
+from ucpr_gym.validation import check_sample_count
 
 __all__ = ["DEFAULT_MAX_DEVIATION_M", "add_parser", "meta_path", "run"]
 
@@ -235,6 +236,7 @@ def run(args: argparse.Namespace) -> int:
         reference, optimal_s = _topp(args, path, robot)
     else:
         reference = Reference(path, args.method, args.speed)
+    check_sample_count(reference.duration_s, args.dt)  # the output grid fits, before any work
     masts, clearance = _masts(args, path, robot), None
     if args.obstacles is not None:
         masts, clearance = _obstacle_masts(args, reference, robot)

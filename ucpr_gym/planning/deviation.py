@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ucpr_gym.planning.feasibility import MAX_CHECK_SAMPLES
 from ucpr_gym.planning.paths import ArcSegment, LineSegment, Path
 from ucpr_gym.planning.reference import Reference
 from ucpr_gym.planning.report import arc_distance_m
@@ -70,7 +71,8 @@ def max_deviation(reference: Reference, rate_hz: float = 1000.0, min_samples: in
     on ``speed``, so a slow loop is not searched more finely than a fast one).
     """
     check_positive("rate_hz", rate_hz)
-    n = max(int(np.ceil(reference.duration_s * rate_hz)) + 1, int(min_samples))
+    n = max(int(np.ceil(min(reference.duration_s * rate_hz, 1e15))) + 1, int(min_samples))
+    n = min(n, MAX_CHECK_SAMPLES)  # bounded memory for very slow plans
     t = np.linspace(0.0, reference.duration_s, n)
     t = np.union1d(t, reference.scaled_path.vertex_times_s)
     dist = distance_to_path_m(reference.path, reference.sample(t)[0])

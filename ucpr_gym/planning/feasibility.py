@@ -157,8 +157,15 @@ def _breakpoints(reference) -> np.ndarray:
     return np.clip(np.concatenate(out), 0.0, reference.duration_s)
 
 
+# A check grid never exceeds this many points (bounded memory for very slow plans, whose
+# smooth per-axis profiles need no 1 kHz sampling; every breakpoint is added on top).
+MAX_CHECK_SAMPLES = 2_000_001
+
+
 def _grid(reference, rate_hz: float) -> np.ndarray:
-    n = max(int(np.ceil(reference.duration_s * rate_hz)) + 1, 2001)
+    n = min(
+        max(int(np.ceil(min(reference.duration_s * rate_hz, 1e15))) + 1, 2001), MAX_CHECK_SAMPLES
+    )
     return np.union1d(np.linspace(0.0, reference.duration_s, n), _breakpoints(reference))
 
 
