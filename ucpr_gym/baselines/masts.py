@@ -31,7 +31,8 @@ class MastPlannerPolicy:
 
     It reads the scene and the reference from the environment at :meth:`reset` (called by
     the evaluation loop after ``env.reset``), decides new mast targets every ``replan_s``
-    from the measured mast state (``info["mast_measured"]``) and holds them in between.
+    from the measured mast state (``info["mast_measured"]``) and holds them in between; the
+    env's :meth:`~ucpr_gym.envs.masts.UcprMastsEnv.action_for_targets` turns them into actions.
     ``decision_times_s`` collects the wall-clock time of every decision.
     """
 
@@ -65,8 +66,7 @@ class MastPlannerPolicy:
             t0 = time.perf_counter()
             target = self._planner.decide(k, np.asarray(info["mast_measured"], dtype=float))
             self.decision_times_s.append(time.perf_counter() - t0)
-            lim = self._planner.limits
-            self._action = (2 * (target - lim.low) / (lim.high - lim.low) - 1).astype(np.float32)
+            self._action = self.env.action_for_targets(target).astype(np.float32)
         return self._action.copy()
 
 

@@ -7,6 +7,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ucpr_gym.envs.tracking_task import action_for_correction
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.params import RobotParams
 
@@ -31,9 +32,11 @@ class FeedbackController:
 
     ``δp = −(k_p e + k_i ∫e dt + k_d ė)`` with e = ``info["measured_error_m"]`` (the motion
     capture error, noisy and delayed like the observation). The env's action is the rate of
-    its correction, so the controller sends ``(δp − δ_now) / (rate_max · dt)`` (clipped), with
-    δ_now = ``info["correction_m"]``. The integral is clamped to the correction range
-    (anti-windup). Works with ``action_mode="cartesian"``.
+    its correction, so the controller sends the action that moves δ_now =
+    ``info["correction_m"]`` to δp, ``clip((δp − δ_now) / (rate_max · dt), ±1)``, from the
+    env's own inverse scaling (``env.unwrapped.action_for_correction``; the same function of
+    :mod:`ucpr_gym.envs.tracking_task` for a controller built without an env). The integral
+    is clamped to the correction range (anti-windup). Works with ``action_mode="cartesian"``.
 
     Default gains (k_p = 0, k_i = 3 /s, k_d = 0) were tuned on UCPR-v0's defaults by a grid
     over k_p ∈ {0, 0.05, 0.1, 0.2, 0.5}, k_i ∈ {2, …, 20} on seeds 100-107 for the best
@@ -60,6 +63,7 @@ class FeedbackController:
         self.dt_s, self.max_correction_m = float(dt_s), float(max_correction_m)
         self.max_step_m = float(max_rate_m_s) * self.dt_s
         self.kp, self.ki, self.kd = float(kp), float(ki), float(kd)
+        self.env: gym.Env | None = None
         self.reset()
 
     @classmethod
@@ -70,13 +74,15 @@ class FeedbackController:
             raise ValueError(
                 f"{cls.__name__} needs action_mode='cartesian', got {base.action_mode!r}"
             )
-        return cls(
+        ctrl = cls(
             *cls._model_args(base),
             base.dt,
             base.max_correction_m,
             base.max_correction_rate_m_s,
             **gains,
         )
+        ctrl.env = base
+        return ctrl
 
     @staticmethod
     def _model_args(base: gym.Env) -> tuple:
@@ -96,10 +102,18 @@ class FeedbackController:
         self._prev = e
         return -(self.kp * e + self.ki * self._integral + self.kd * de)
 
-    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        dp = self._pid_target(info)
+    def _action_towards(self, target_m: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        """The env's action that moves its correction from ``info["correction_m"]`` to
+        ``target_m`` (clipped to ±1 by the rate limit)."""
         now = np.asarray(info.get("correction_m", np.zeros(3)), dtype=float)
-        return np.clip((dp - now) / self.max_step_m, -1.0, 1.0).astype(np.float32)
+        if self.env is not None:
+            action = self.env.action_for_correction(target_m, now)
+        else:
+            action = action_for_correction(target_m, now, self.max_step_m)
+        return action.astype(np.float32)
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        return self._action_towards(self._pid_target(info), info)
 
 
 class CascadeController(FeedbackController):
@@ -174,7 +188,7 @@ class CascadeController(FeedbackController):
             -self.max_correction_m,
             self.max_correction_m,
         )
-        return np.clip((outer + self._winch - now) / self.max_step_m, -1.0, 1.0).astype(np.float32)
+        return self._action_towards(outer + self._winch, info)
 
 
 def tracking_baselines(env: gym.Env) -> list[Any]:

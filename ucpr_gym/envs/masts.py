@@ -4,41 +4,27 @@ from __future__ import annotations
 
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from gymnasium.utils import EzPickle
 
-from ucpr_gym.envs import rewards
-from ucpr_gym.envs.common import SimEnvMixin
+from ucpr_gym.envs.arguments import load_path_arg, positive_int
+from ucpr_gym.envs.base import UcprEnvBase
 from ucpr_gym.envs.mast_feedforward import MastFeedforward, obstacle_features
-from ucpr_gym.envs.randomization import EpisodeDomain, Randomization
+from ucpr_gym.envs.masts_task import REWARD_DEFAULTS, MastsTask
+from ucpr_gym.envs.randomization import Randomization
 from ucpr_gym.envs.scenarios import ScenarioGenerator, obstacles_from_config
-from ucpr_gym.envs.tracking import _load_path, _load_robot, _positive_int
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.mast_planner import MastLimits
 from ucpr_gym.planning.reference import Reference
-from ucpr_gym.sim.config import RenderParams, SensorParams, SimParams
 from ucpr_gym.sim.executor import FeedforwardExecutor
-from ucpr_gym.sim.robot import UcprSim
-from ucpr_gym.sim.sensors import read_sensors
 from ucpr_gym.validation import check_positive
 
 __all__ = ["DEFAULT_MAST_SPEED", "UcprMastsEnv"]
 
 DEFAULT_MAST_SPEED = 4.0
-OBS_CLIP = 10.0
-_REWARD_DEFAULTS = {
-    "clearance": 1.0,
-    "collision": 10.0,
-    "tracking": 0.1,
-    "tension_margin": 1.0,
-    "mast_effort": 0.1,
-    "failure": 100.0,
-}
-_OPTION_KEYS = ("obstacles", "randomization")
 
 
-class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
+class UcprMastsEnv(UcprEnvBase, EzPickle):
     """Reconfigure the masts so that no cable touches an obstacle (``UCPR-Masts-v0``).
 
     ## Description
@@ -53,7 +39,9 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
 
     ## Action Space
     ``Box(-1, 1, (6,), float32)``: mast angle (3) and height (3) *targets*, scaled linearly to
-    the travel (±30°, ±0.2 m by default; 0 = nominal) in :meth:`_targets` only. Targets, not
+    the travel (±30°, ±0.2 m by default; 0 = nominal) only by
+    :func:`~ucpr_gym.envs.masts_task.targets_from_action` (:meth:`action_for_targets`
+    inverts it, for scripted policies). Targets, not
     rates: the simulator's set-points move to them rate- and acceleration-limited (0.5 rad/s,
     2 rad/s²; 0.05 m/s, 0.5 m/s²), so a jumping target never makes a pulley jump, the decision
     the task asks for is a configuration, and zero is the fixed-mast baseline. Neighbouring
@@ -63,18 +51,24 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
     ## Observation Space
     ``Box(-10, 10, (32 + 3·len(lookahead_s) + 10·max_obstacles,), float32)``, clipped to ±10.
 
-    | entries | meaning | scale |
-    |---|---|---|
-    | 3 | measured end-effector position | / 0.2 m |
-    | 3 | measured tracking error | / 5 mm |
-    | 3 per lookahead | ``p_ref(t + h) − p_meas`` | / 0.1 m |
-    | 6 | measured mast angles, heights | / travel |
-    | 6 | their rates | / rate limit |
-    | 6 | previous action (targets) | 1 |
-    | 10 per obstacle | mask, centre − p_meas, half size, box, cos 2ψ, sin 2ψ | /0.5 m, /0.2 m |
-    | 3 | per-cable clearance (min over obstacles) | / 0.1 m, ≤ 10 |
-    | 3 | measured tensions | / (m_e g) |
-    | 2 | loop phase sin, cos | 1 |
+    | group | entries | meaning | scale |
+    |---|---|---|---|
+    | ``p`` | 3 | measured end-effector position | / 0.2 m |
+    | ``err`` | 3 | measured tracking error | / 5 mm |
+    | ``lookahead_<h>s`` | 3 each | ``p_ref(t + h) − p_meas`` | / 0.1 m |
+    | ``mast`` | 6 | measured mast angles, heights | / travel |
+    | ``mast_rate`` | 6 | their rates | / rate limit |
+    | ``prev_action`` | 6 | previous action (targets) | 1 |
+    | ``obstacle_<j>`` | 10 each | mask, centre − p_meas, half size, box, cos 2ψ, sin 2ψ | ¹ |
+    | ``clearance`` | 3 | per-cable clearance (min over obstacles) | / 0.1 m, ≤ 10 |
+    | ``tension`` | 3 | measured tensions | / (m_e g) |
+    | ``phase`` | 2 | loop phase sin, cos | 1 |
+
+    ¹ centre / 0.5 m, half size / 0.2 m, the rest 1; ``j`` = 0 … max_obstacles − 1 (rows of
+    missing obstacles are zero). In this order; ``env.unwrapped.observation_names`` names
+    every entry (``p_x``, ``mast_angle_1``, ``obstacle_0_dx``, ...) and
+    ``env.unwrapped.observation_slices`` maps each group to its slice; both come from
+    :func:`~ucpr_gym.envs.masts_task.masts_layout`, which the observation code uses.
 
     ## Rewards
     ``Σ w_k · term_k`` (weights ``reward_weights``; defaults clearance 1, collision 10,
@@ -110,6 +104,7 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
+    _option_keys = ("obstacles", "randomization")
 
     def __init__(
         self,
@@ -151,43 +146,28 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
             width,
             height,
         )
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be None or one of "
-                f"{self.metadata['render_modes']}, got {render_mode!r}"
-            )
-        self.nominal = _load_robot(robot)
-        self.speed = check_positive("speed", speed)
-        self.max_obstacles = _positive_int("max_obstacles", max_obstacles)
-        self.lookahead_s = tuple(check_positive("lookahead_s entry", h) for h in lookahead_s)
+        self.render_mode = self._checked_render_mode(render_mode, self.metadata["render_modes"])
+        self.max_obstacles = positive_int("max_obstacles", max_obstacles)
         self.safe_clearance_m = check_positive("safe_clearance_m", safe_clearance_m)
-        self.tension_safe_n = check_positive("tension_safe_n", tension_safe_n)
-        self.max_error_m = check_positive("max_error_m", max_error_m)
         self.terminate_on_collision = bool(terminate_on_collision)
-        unknown = sorted(set(reward_weights or {}) - set(_REWARD_DEFAULTS))
-        if unknown:
-            raise ValueError(
-                f"unknown reward weight(s) {unknown}; valid: {sorted(_REWARD_DEFAULTS)}"
-            )
-        self.weights = {
-            **_REWARD_DEFAULTS,
-            **{k: float(v) for k, v in (reward_weights or {}).items()},
-        }
-        self.randomization = Randomization.from_config(randomization)
-        self.sim_params = SimParams()
-        self.dt = 1.0 / check_positive("control_hz", control_hz)
-        self.n_substeps = self.sim_params.substeps(self.dt)
-        self.max_slack_steps = max(1, round(check_positive("max_slack_s", max_slack_s) / self.dt))
-        self.reference = Reference(_load_path(path), planner, self.speed)
-        self.episode_steps = round(self.reference.duration_s / self.dt)
-        times = np.arange(self.episode_steps + 1) * self.dt
-        self._ff = FeedforwardExecutor(self.nominal, self.reference).plan(
-            np.minimum(times, self.reference.duration_s)
+        self._init_common(
+            robot=robot,
+            speed=speed,
+            control_hz=control_hz,
+            lookahead_s=lookahead_s,
+            reward_weights_given=reward_weights,
+            reward_defaults=REWARD_DEFAULTS,
+            tension_safe_n=tension_safe_n,
+            max_error_m=max_error_m,
+            randomization=randomization,
+            max_slack_s=max_slack_s,
         )
-        self._acc = self.reference.sample(np.minimum(times, self.reference.duration_s))[2]
-        self._given = self.reference.scaled_path.sample(
-            np.minimum(times, self.reference.duration_s)
-        )[0]
+        self.reference = Reference(load_path_arg(path), planner, self.speed)
+        self.episode_steps = round(self.reference.duration_s / self.dt)
+        times = np.minimum(np.arange(self.episode_steps + 1) * self.dt, self.reference.duration_s)
+        self._ff = FeedforwardExecutor(self.nominal, self.reference).plan(times)
+        self._acc = self.reference.sample(times)[2]
+        self._given = self.reference.scaled_path.sample(times)[0]
         self.generator = ScenarioGenerator(
             self.nominal, self._ff.p_m, self._acc, self.dt, n_obstacles=(1, self.max_obstacles)
         )
@@ -199,25 +179,34 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
         self._feedforward = MastFeedforward(
             self.nominal, self._ff, self._acc, self.dt, self.limits, self.sim_params.physics_dt_s
         )
-        self.render_mode = render_mode
-        self._sim = UcprSim(
-            self.nominal,
-            self.sim_params,
-            SensorParams.ideal(),
-            render_mode=render_mode,
-            render=RenderParams(width_px=int(width), height_px=int(height)),
+        self.task = MastsTask(
+            dt_s=self.dt,
+            lookahead_s=self.lookahead_s,
+            lookahead_steps=tuple(round(h / self.dt) for h in self.lookahead_s),
+            max_obstacles=self.max_obstacles,
+            mast_low=self.limits.low,
+            mast_high=self.limits.high,
+            mast_rate=self.limits.rate,
+            safe_clearance_m=self.safe_clearance_m,
+            tension_safe_n=self.tension_safe_n,
+            weight_n=self._weight_n,
+            max_error_m=self.max_error_m,
+            max_slack_steps=self.max_slack_steps,
+            episode_steps=self.episode_steps,
+            terminate_on_collision=self.terminate_on_collision,
+            weights=self.weights,
         )
-        n_obs = 32 + 3 * len(self.lookahead_s) + 10 * self.max_obstacles
-        self.observation_space = gym.spaces.Box(-OBS_CLIP, OBS_CLIP, (n_obs,), np.float32)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, (6,), np.float32)
-        self._weight_n = self.nominal.end_effector_mass_kg * self.nominal.gravity_m_s2
-        self._effort_scale = self.limits.rate * self.dt
-        self._needs_reset = True
+        self._effort_scale = self.task.effort_scale
+        self._build_sim_and_spaces(6, width, height)
 
-    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None):
-        super().reset(seed=seed)
-        options = self._reset_options(options, _OPTION_KEYS)
-        rng = self.np_random
+    def action_for_targets(self, targets: np.ndarray) -> np.ndarray:
+        """The action (6,) whose mast targets (model coordinates, θ1..3, H1..3) are
+        ``targets``: the inverse of the env's scaling, in [−1, 1] within the travel."""
+        return self.task.action_for_targets(np.asarray(targets, dtype=float))
+
+    # --- hooks -------------------------------------------------------------------------------
+
+    def _start_episode(self, options: dict[str, Any], rng: np.random.Generator):
         if "obstacles" in options:
             obstacles = obstacles_from_config(options["obstacles"])
             if len(obstacles) > self.max_obstacles:
@@ -228,150 +217,83 @@ class UcprMastsEnv(SimEnvMixin, gym.Env, EzPickle):
         else:
             obstacles = self.generator.sample(rng).obstacles
         self.obstacles = obstacles
-        rand = (
-            Randomization.from_config(options["randomization"])
-            if "randomization" in options
-            else self.randomization
-        )
-        self.domain: EpisodeDomain = rand.sample(self.nominal, SensorParams(), rng)
-        d = self.domain
+        d = self._sample_domain(options, rng)
+        self._mast_offset = np.concatenate([d.mast_angle_offset_rad, d.mast_height_offset_m])
         self._sim.set_obstacles(obstacles)
         state = self._settle(d, self._ff.command_m[0], self._ff.p_m[0])
         self._feedforward.reset()
         self._obs_features = obstacle_features(obstacles, self.max_obstacles)
-        self._k, self._slack_run, self._collided, self._slack_steps = 0, 0, False, 0
-        self._prev_action = np.zeros(6)
-        self._prev_tension = state.tension_n.copy()
-        self._true_masts = np.concatenate([state.mast_angle_rad, state.mast_height_m])
-        self._reading = read_sensors(state, d.sensors, rng)
-        self._masts = self._measured_masts(self._reading)
-        self._prev_masts = self._masts.copy()
-        self._clear = self._sim.clearance(state)
-        self._needs_reset = False
-        info = {
-            "obstacles": obstacles,
-            "t_s": 0.0,
-            "k": 0,
-            "domain": d.summary(),
-            "mast_measured": self._masts.copy(),
-        }
-        return self._observation(), info
+        self._collided = False
+        return state, {"obstacles": obstacles, "t_s": 0.0, "k": 0, "domain": d.summary()}
 
-    def _measured_masts(self, reading) -> np.ndarray:
-        """Encoder readings in the model's coordinates (the calibration error is unknown)."""
-        return np.concatenate(
-            [
-                reading.mast_angle_rad - self.domain.mast_angle_offset_rad,
-                reading.mast_height_m - self.domain.mast_height_offset_m,
-            ]
-        )
+    def _reset_info(self, state) -> dict[str, Any]:
+        return {"mast_measured": self._masts.copy()}
 
-    def _targets(self, action: np.ndarray) -> np.ndarray:
-        """Mast targets (6,) in model coordinates from the action (the one place it is
-        scaled): ``low + (a + 1)/2 · (high − low)``, so 0 is the middle of the travel."""
-        lim = self.limits
-        return lim.low + 0.5 * (action + 1.0) * (lim.high - lim.low)
+    def _commands(self, action: np.ndarray, k: int) -> tuple[np.ndarray, ...]:
+        """Winch commands and mast set-points for step k from the action."""
+        self._target = target = self.task.targets(action)
+        cmd = self._feedforward.command(k, target, self._masts)
+        sim_target = self.task.sim_targets(target, self._mast_offset)
+        return cmd, sim_target[:3], sim_target[3:]
 
-    def step(self, action: np.ndarray):
-        a = self._checked_action(action)
-        target = self._targets(a)
-        k = self._k + 1
-        cmd = self._feedforward.command(k, target, self._masts) + self.domain.vibration_m(
-            k * self.dt
+    def _sense(self, state, reading, first: bool) -> None:
+        self._reading = reading
+        masts = self.task.measured_masts(
+            np.concatenate([reading.mast_angle_rad, reading.mast_height_m]), self._mast_offset
         )
-        d = self.domain
-        lim = self.limits
-        sim_target = np.clip(
-            target + np.concatenate([d.mast_angle_offset_rad, d.mast_height_offset_m]),
-            lim.low,
-            lim.high,
-        )
-        events = self._sim.step(
-            cmd, sim_target[:3], sim_target[3:], n_substeps=self.n_substeps, interpolate=True
-        )
-        self._k = k
-        state = self._sim.state()
-        self._reading = read_sensors(state, d.sensors, self.np_random)
-        self._prev_masts, self._masts = self._masts, self._measured_masts(self._reading)
-        self._clear = clear = self._sim.clearance(state)
-        n_coll = int(np.count_nonzero(clear.colliding))
-        min_clear = float(clear.min_distance_m.min())
-        err = float(np.linalg.norm(state.p_m - self._ff.p_m[k]))
-        rate = (state.tension_n - self._prev_tension) / self.dt
-        n_slack = int(np.count_nonzero(events.slack))
         true_masts = np.concatenate([state.mast_angle_rad, state.mast_height_m])
-        motion, self._true_masts = true_masts - self._true_masts, true_masts
-        terms = {
-            "clearance": rewards.clearance(min_clear, self.safe_clearance_m),
-            "collision": rewards.collision(n_coll),
-            "tracking": rewards.tracking(err, 0.005),
-            "tension_margin": rewards.tension_margin(events.tension_min_n, self.tension_safe_n),
-            "mast_effort": rewards.mast_effort(motion, self._effort_scale),
-        }
-        self._slack_run = self._slack_run + 1 if n_slack else 0
-        self._slack_steps += int(n_slack > 0)
-        self._collided = self._collided or n_coll > 0
-        terminated = bool(
-            np.any(events.overload)
-            or self._slack_run >= self.max_slack_steps
-            or err > self.max_error_m
-            or (self.terminate_on_collision and n_coll > 0)
+        self._clear = self._sim.clearance(state)
+        if first:
+            self._masts, self._prev_masts = masts, masts.copy()
+            self._true_masts = true_masts
+            return
+        self._prev_masts, self._masts = self._masts, masts
+        self._motion, self._true_masts = true_masts - self._true_masts, true_masts
+        self._n_coll = int(np.count_nonzero(self._clear.colliding))
+        self._collided = self._collided or self._n_coll > 0
+
+    def _observation(self) -> np.ndarray:
+        r, k = self._reading, self._k
+        ahead = [min(k + h, self.episode_steps) for h in self.task.lookahead_steps]
+        return self.task.observation(
+            r.p_m,
+            self._ff.p_m[k],
+            self._ff.p_m[ahead],
+            self._masts,
+            self._prev_masts,
+            self._prev_action,
+            self._obs_features,
+            self._clear.min_distance_m,
+            r.tension_n,
+            k,
         )
-        terms["failure"] = rewards.failure(terminated)
-        reward = float(sum(self.weights[n] * v for n, v in terms.items()))
-        truncated = bool(k >= self.episode_steps and not terminated)
-        self._prev_action, self._prev_tension = a, state.tension_n.copy()
-        info = {
-            "tracking_error_m": err,
-            "path_error_m": float(np.linalg.norm(state.p_m - self._given[k])),
-            "tensions_n": state.tension_n.copy(),
-            "tension_rate_n_s": rate,
-            "n_slack": n_slack,
-            "min_clearance_m": min_clear,
-            "n_collisions": n_coll,
-            "cable_clearance_m": clear.min_distance_m.copy(),
-            "mast_motion": motion,
+
+    def _reward_terms(self, state, events, action, error_m, rate_n_s, n_slack):
+        return self.task.reward_terms(
+            float(self._clear.min_distance_m.min()),
+            self._n_coll,
+            error_m,
+            events.tension_min_n,
+            self._motion,
+        )
+
+    def _terminated(self, events, error_m: float):
+        return self.task.terminated(events.overload, self._slack_run, error_m, self._n_coll)
+
+    def _info(self, state, events) -> dict[str, Any]:
+        return {
+            "min_clearance_m": float(self._clear.min_distance_m.min()),
+            "n_collisions": self._n_coll,
+            "cable_clearance_m": self._clear.min_distance_m.copy(),
+            "mast_motion": self._motion,
             "tension_margin_n": float(
                 events.tension_min_n.min() - self.nominal.cable.tension_min_n
             ),
-            "overload": bool(np.any(events.overload)),
-            "reward_terms": terms,
-            "t_s": k * self.dt,
-            "k": k,
+            "k": self._k,
             "mast_measured": self._masts.copy(),
-            "mast_target": target,
-            "p_m": state.p_m.copy(),
-            "p_ref_m": self._ff.p_m[k].copy(),
+            "mast_target": self._target,
         }
-        if terminated or truncated:
-            self._needs_reset = True
-            info["is_success"] = bool(truncated and not self._collided and self._slack_steps == 0)
-        return self._observation(), reward, terminated, truncated, info
 
-    def _observation(self) -> np.ndarray:
-        r, k, dt = self._reading, self._k, self.dt
-        look = [
-            (self._ff.p_m[min(k + round(h / dt), self.episode_steps)] - r.p_m) / 0.1
-            for h in self.lookahead_s
-        ]
-        lim = self.limits
-        rate = (self._masts - self._prev_masts) / dt / lim.rate
-        phase = 2 * np.pi * k / self.episode_steps
-        feats = self._obs_features.copy()
-        feats[:, 1:4] -= np.where(feats[:, :1] > 0, r.p_m / 0.5, 0.0)
-        clear = np.minimum(self._clear.min_distance_m / 0.1, OBS_CLIP)
-        obs = np.concatenate(
-            [
-                r.p_m / 0.2,
-                (r.p_m - self._ff.p_m[k]) / 0.005,
-                *look,
-                self._masts / lim.high,
-                rate,
-                self._prev_action,
-                feats.ravel(),
-                clear,
-                r.tension_n / self._weight_n,
-                [np.sin(phase), np.cos(phase)],
-            ]
-        )
-        return np.clip(obs, -OBS_CLIP, OBS_CLIP).astype(np.float32)
+    def _episode_summary(self, truncated: bool) -> dict[str, Any]:
+        success = self.task.is_success(truncated, self._collided, self._slack_steps)
+        return {"is_success": bool(success)}

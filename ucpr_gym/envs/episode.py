@@ -1,0 +1,65 @@
+"""Episode rules shared by the UCPR tasks, over a leading batch axis.
+
+Pure functions of plain arrays (batch shape ``(...)``: ``()`` for one env, ``(N,)`` for N);
+the single PyBullet envs and a batched backend call the same ones:
+
+- :func:`tracking_error` ``(p_m (...,3), p_ref_m (...,3)) -> (...)`` — |p − p_ref|.
+- :func:`tension_rate` ``(tension_n, previous_tension_n, dt_s) -> (...,3)``.
+- :func:`slack_count` ``(slack (...,3) bool) -> (...) int`` — cables slack in the step.
+- :func:`next_slack_run` ``(slack_run (...), n_slack (...)) -> (...)`` — steps in a row
+  with a slack cable.
+- :func:`failed` ``(overload (...,3), slack_run, max_slack_steps, error_m, max_error_m)
+  -> (...) bool`` — overload, a slack run of ``max_slack_steps`` or a lost track.
+- :func:`truncated` ``(k, episode_steps, terminated) -> (...) bool``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "failed",
+    "next_slack_run",
+    "slack_count",
+    "tension_rate",
+    "tracking_error",
+    "truncated",
+]
+
+
+def tracking_error(p_m: np.ndarray, p_ref_m: np.ndarray) -> np.ndarray:
+    """Euclidean distance |p − p_ref| (...) of (..., 3) positions."""
+    d = p_m - p_ref_m
+    return np.sqrt(np.vecdot(d, d))
+
+
+def tension_rate(tension_n: np.ndarray, previous_tension_n: np.ndarray, dt_s: float) -> np.ndarray:
+    """Finite-difference tension rate (T − T_prev) / dt (..., 3)."""
+    return (tension_n - previous_tension_n) / dt_s
+
+
+def slack_count(slack: np.ndarray) -> np.ndarray:
+    """Number of cables that went slack in the step (...) from the per-cable flags."""
+    return np.count_nonzero(slack, axis=-1)
+
+
+def next_slack_run(slack_run: np.ndarray, n_slack: np.ndarray) -> np.ndarray:
+    """Steps in a row with a slack cable, after a step with ``n_slack`` slack cables."""
+    return np.where(n_slack > 0, slack_run + 1, 0)
+
+
+def failed(
+    overload: np.ndarray,
+    slack_run: np.ndarray,
+    max_slack_steps: int,
+    error_m: np.ndarray,
+    max_error_m: float,
+) -> np.ndarray:
+    """Failure (...) bool: a cable overloaded in the step, a slack run of ``max_slack_steps``
+    steps, or a tracking error above ``max_error_m``."""
+    return np.any(overload, axis=-1) | (slack_run >= max_slack_steps) | (error_m > max_error_m)
+
+
+def truncated(k: np.ndarray, episode_steps: int, terminated: np.ndarray) -> np.ndarray:
+    """The episode's steps are done (``k ≥ episode_steps``) and it did not terminate."""
+    return (k >= episode_steps) & ~np.asarray(terminated)
