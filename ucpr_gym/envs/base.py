@@ -152,7 +152,7 @@ class UcprEnvBase(gym.Env):
             "tensions_n": state.tension_n.copy(),
             "tension_rate_n_s": rate,
             "n_slack": n_slack,
-            "overload": bool(np.any(events.overload)),
+            "overload": bool(events.overload.any()),
             "reward_terms": {name: float(v) for name, v in terms.items()},
             "t_s": k * self.dt,
             "p_m": state.p_m.copy(),

@@ -40,12 +40,12 @@ def tension_rate(tension_n: np.ndarray, previous_tension_n: np.ndarray, dt_s: fl
 
 def slack_count(slack: np.ndarray) -> np.ndarray:
     """Number of cables that went slack in the step (...) from the per-cable flags."""
-    return np.count_nonzero(slack, axis=-1)
+    return np.sum(slack, axis=-1)
 
 
 def next_slack_run(slack_run: np.ndarray, n_slack: np.ndarray) -> np.ndarray:
     """Steps in a row with a slack cable, after a step with ``n_slack`` slack cables."""
-    return np.where(n_slack > 0, slack_run + 1, 0)
+    return (slack_run + 1) * (n_slack > 0)
 
 
 def failed(
@@ -57,9 +57,10 @@ def failed(
 ) -> np.ndarray:
     """Failure (...) bool: a cable overloaded in the step, a slack run of ``max_slack_steps``
     steps, or a tracking error above ``max_error_m``."""
-    return np.any(overload, axis=-1) | (slack_run >= max_slack_steps) | (error_m > max_error_m)
+    over = np.asarray(overload).any(axis=-1)
+    return over | (slack_run >= max_slack_steps) | (error_m > max_error_m)
 
 
 def truncated(k: np.ndarray, episode_steps: int, terminated: np.ndarray) -> np.ndarray:
     """The episode's steps are done (``k ≥ episode_steps``) and it did not terminate."""
-    return (k >= episode_steps) & ~np.asarray(terminated)
+    return np.logical_and(k >= episode_steps, np.logical_not(terminated))

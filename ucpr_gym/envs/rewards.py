@@ -57,9 +57,8 @@ def action_smoothness(action: np.ndarray, previous_action: np.ndarray) -> np.nda
 
 def clearance(min_clearance_m: np.ndarray, safe_m: float) -> np.ndarray:
     """Hinge −max(0, (d_safe − d) / d_safe) (...): zero while every cable keeps d_safe from
-    the obstacles; zero for an infinite distance (no obstacle)."""
-    d = np.asarray(min_clearance_m, dtype=float)
-    return np.where(np.isfinite(d), -np.maximum(0.0, (safe_m - d) / safe_m), 0.0)
+    the obstacles, and for an infinite distance (no obstacle)."""
+    return -np.maximum(0.0, (safe_m - np.asarray(min_clearance_m, dtype=float)) / safe_m)
 
 
 def collision(n_colliding_cables: np.ndarray) -> np.ndarray:
@@ -79,7 +78,7 @@ def failure(terminated: np.ndarray) -> np.ndarray:
     Every other term is ≤ 0, so without this one ending an episode early (a slack cable, an
     overload) is the cheapest way out of paying them: agents learn to fail on purpose.
     """
-    return np.where(terminated, -1.0, 0.0)
+    return 0.0 - np.asarray(terminated, dtype=float)
 
 
 def weighted_sum(terms: Mapping[str, np.ndarray], weights: Mapping[str, float]) -> np.ndarray:

@@ -205,7 +205,7 @@ class TrackingTask:
         obs[..., sl["winch_length"]] = (rest_length_m - rest_length_ref_m) / LENGTH_SCALE_M
         obs[..., sl["prev_action"]] = previous_action
         obs[..., sl["correction"]] = correction_m / self.max_correction_m
-        phase = 2 * np.pi * np.remainder(t_s, self.loop_duration_s) / self.loop_duration_s
+        phase = 2 * np.pi * (t_s % self.loop_duration_s) / self.loop_duration_s
         i = sl["phase"].start
         obs[..., i], obs[..., i + 1] = np.sin(phase), np.cos(phase)
         return np.clip(obs, -OBS_CLIP, OBS_CLIP).astype(np.float32)
