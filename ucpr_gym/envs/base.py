@@ -30,7 +30,7 @@ import gymnasium as gym
 import numpy as np
 
 from ucpr_gym.envs import episode
-from ucpr_gym.envs.arguments import check_render_mode, load_robot_arg, reward_weights
+from ucpr_gym.envs.arguments import load_robot_arg, reward_weights
 from ucpr_gym.envs.randomization import EpisodeDomain, Randomization
 from ucpr_gym.params import RobotParams
 from ucpr_gym.sim.config import RenderParams, SensorParams, SimParams
@@ -96,10 +96,6 @@ class UcprEnvBase(gym.Env):
         self.observation_space = gym.spaces.Box(-clip, clip, (self.task.layout.size,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (n_actions,), np.float32)
         self._needs_reset = True
-
-    @staticmethod
-    def _checked_render_mode(render_mode: str | None, allowed: Sequence[str]) -> str | None:
-        return check_render_mode(render_mode, allowed)
 
     @property
     def observation_names(self) -> tuple[str, ...]:

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from gymnasium.utils import EzPickle
 
-from ucpr_gym.envs.arguments import load_path_arg, positive_int
+from ucpr_gym.envs.arguments import check_render_mode, load_path_arg, positive_int
 from ucpr_gym.envs.base import UcprEnvBase
 from ucpr_gym.envs.mast_feedforward import MastFeedforward, obstacle_features
 from ucpr_gym.envs.masts_task import REWARD_DEFAULTS, MastsTask
@@ -146,7 +146,7 @@ class UcprMastsEnv(UcprEnvBase, EzPickle):
             width,
             height,
         )
-        self.render_mode = self._checked_render_mode(render_mode, self.metadata["render_modes"])
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         self.max_obstacles = positive_int("max_obstacles", max_obstacles)
         self.safe_clearance_m = check_positive("safe_clearance_m", safe_clearance_m)
         self.terminate_on_collision = bool(terminate_on_collision)

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from gymnasium.utils import EzPickle
 
-from ucpr_gym.envs.arguments import load_path_arg, positive_int
+from ucpr_gym.envs.arguments import check_render_mode, load_path_arg, positive_int
 from ucpr_gym.envs.base import UcprEnvBase
 from ucpr_gym.envs.randomization import Randomization
 from ucpr_gym.envs.tracking_task import REWARD_DEFAULTS, TrackingTask
@@ -24,6 +24,8 @@ __all__ = ["DEFAULT_SPEED", "UcprTrackingEnv"]
 
 DEFAULT_SPEED = 8.0
 DEFAULT_CONTROL_HZ = 50
+#: Duration of a random path's loop at speed 1 (that of the paper's loop).
+RANDOM_LOOP_S = 80.0
 
 
 class UcprTrackingEnv(UcprEnvBase, EzPickle):
@@ -163,7 +165,7 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
             width,
             height,
         )
-        self.render_mode = self._checked_render_mode(render_mode, self.metadata["render_modes"])
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         if planner not in (*METHODS, "random"):
             raise ValueError(f"planner must be one of {(*METHODS, 'random')}, got {planner!r}")
         if action_mode not in ("cartesian", "cable"):
@@ -193,7 +195,7 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
         self._path_choice = path
         self._fixed_path = None if path == "random" else load_path_arg(path)
         self.loop_duration_s = (
-            self._fixed_path.duration_s if self._fixed_path else 80.0
+            self._fixed_path.duration_s if self._fixed_path else RANDOM_LOOP_S
         ) / self.speed
         self.episode_steps = round(self.n_loops * self.loop_duration_s / self.dt)
         self._lookahead_steps = tuple(round(h / self.dt) for h in self.lookahead_s)
@@ -236,7 +238,9 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
             raise ValueError(f"options['planner'] must be one of {METHODS}, got {planner!r}")
         path = options.get("path")
         if path is None:
-            path = self._fixed_path or random_path(self.nominal, rng, self.speed, duration_s=80.0)
+            path = self._fixed_path or random_path(
+                self.nominal, rng, self.speed, duration_s=RANDOM_LOOP_S
+            )
         elif not isinstance(path, Path):
             path = load_path_arg(path)
         if abs(path.duration_s / self.speed - self.loop_duration_s) > 1e-9:
