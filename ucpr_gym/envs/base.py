@@ -12,13 +12,20 @@ hooks (in the spirit of gym-pybullet-drones' ``BaseAviary._compute*`` and Gymnas
   state and sensor reading;
 - ``_observation() -> obs``;
 - ``_reward_terms(state, events, action, error_m, rate_n_s, n_slack) -> terms`` and
-  ``_terminated(events, error_m) -> bool`` (the failure rule);
+  ``_failure(events, error_m) -> bool`` (whether the step terminates the episode);
 - ``_info(state, events) -> dict`` (task-specific entries) and ``_episode_summary(truncated)``.
 
 The computations behind the hooks are the task modules' pure, batched functions
 (:mod:`ucpr_gym.envs.tracking_task`, :mod:`ucpr_gym.envs.masts_task`,
 :mod:`ucpr_gym.envs.episode`), which a batched backend calls too. The reward is
 ``self.task.reward(terms, terminated)`` and the truncation ``self.task.truncated(k, ...)``.
+
+Randomness comes from ``self.np_random`` alone, drawn in this order: at reset the task's
+scenario (UCPR-v0: the planner if ``"random"``, then a random path; UCPR-Masts-v0: the
+obstacle layout), then the episode's domain (:meth:`Randomization.sample
+<ucpr_gym.envs.randomization.Randomization.sample>`), then one sensor reading; at every
+step one sensor reading. A batched backend that draws the same way from a per-env
+Generator reproduces the single env's episodes.
 """
 
 from __future__ import annotations
@@ -44,9 +51,11 @@ __all__ = ["UcprEnvBase"]
 class UcprEnvBase(gym.Env):
     """An env that owns a :class:`~ucpr_gym.sim.robot.UcprSim` and a task (module docstring).
 
-    Subclasses set ``self.task`` (with ``layout`` and ``reward``/``truncated``), ``self._ff``
-    (the feedforward plan, for ``p_m``), ``self._given`` (the given path's samples) and
-    ``_option_keys`` before :meth:`_build_sim_and_spaces`.
+    A subclass checks its own arguments, calls :meth:`_init_common`, sets ``self.task`` (with
+    ``layout``, ``obs_clip``, ``reward`` and ``truncated``) and calls
+    :meth:`_build_sim_and_spaces` last; ``self._ff`` (the feedforward plan, whose ``p_m`` is
+    the reference) and ``self._given`` (the given path's samples) are set at construction or
+    by ``_start_episode``. ``_option_keys`` lists the reset options it accepts.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
@@ -138,7 +147,7 @@ class UcprEnvBase(gym.Env):
         self._slack_run = int(episode.next_slack_run(self._slack_run, n_slack))
         self._sq_err += err**2
         self._slack_steps += int(n_slack > 0)
-        terminated = bool(self._terminated(events, err))
+        terminated = bool(self._failure(events, err))
         reward, terms = self.task.reward(terms, terminated)
         truncated = bool(self.task.truncated(k, terminated))
         self._prev_action, self._prev_tension = a, state.tension_n.copy()
@@ -234,7 +243,7 @@ class UcprEnvBase(gym.Env):
     ) -> dict[str, Any]:
         raise NotImplementedError
 
-    def _terminated(self, events: Any, error_m: float) -> Any:
+    def _failure(self, events: Any, error_m: float) -> Any:
         raise NotImplementedError
 
     def _reset_info(self, state: Any) -> dict[str, Any]:

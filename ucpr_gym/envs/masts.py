@@ -277,7 +277,7 @@ class UcprMastsEnv(UcprEnvBase, EzPickle):
             self._motion,
         )
 
-    def _terminated(self, events, error_m: float):
+    def _failure(self, events, error_m: float):
         return self.task.terminated(events.overload, self._slack_run, error_m, self._n_coll)
 
     def _info(self, state, events) -> dict[str, Any]:

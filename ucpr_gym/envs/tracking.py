@@ -320,7 +320,7 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
             error_m, events.tension_min_n, rate_n_s, n_slack, action, self._prev_action
         )
 
-    def _terminated(self, events, error_m: float):
+    def _failure(self, events, error_m: float):
         return self.task.terminated(events.overload, self._slack_run, error_m)
 
     def _info(self, state, events) -> dict[str, Any]:
