@@ -40,7 +40,7 @@ def tension_rate(tension_n: np.ndarray, previous_tension_n: np.ndarray, dt_s: fl
 
 def slack_count(slack: np.ndarray) -> np.ndarray:
     """Number of cables that went slack in the step (...) from the per-cable flags."""
-    return np.sum(slack, axis=-1)
+    return np.asarray(slack).sum(axis=-1)
 
 
 def next_slack_run(slack_run: np.ndarray, n_slack: np.ndarray) -> np.ndarray:
@@ -63,4 +63,4 @@ def failed(
 
 def truncated(k: np.ndarray, episode_steps: int, terminated: np.ndarray) -> np.ndarray:
     """The episode's steps are done (``k ≥ episode_steps``) and it did not terminate."""
-    return np.logical_and(k >= episode_steps, np.logical_not(terminated))
+    return (np.asarray(k) >= episode_steps) & np.logical_not(terminated)

@@ -176,13 +176,16 @@ class UcprMastsEnv(UcprEnvBase, EzPickle):
             self.sim_params.actuators.mast_angle_accel_max_rad_s2,
             self.sim_params.actuators.mast_height_accel_max_m_s2,
         )
+        self._lookahead_steps = tuple(round(h / self.dt) for h in self.lookahead_s)
+        steps = np.arange(self.episode_steps + 1)[:, None] + np.array(self._lookahead_steps, int)
+        self._ahead = self._ff.p_m[np.minimum(steps, self.episode_steps)]  # (N, lookahead, xyz)
         self._feedforward = MastFeedforward(
             self.nominal, self._ff, self._acc, self.dt, self.limits, self.sim_params.physics_dt_s
         )
         self.task = MastsTask(
             dt_s=self.dt,
             lookahead_s=self.lookahead_s,
-            lookahead_steps=tuple(round(h / self.dt) for h in self.lookahead_s),
+            lookahead_steps=self._lookahead_steps,
             max_obstacles=self.max_obstacles,
             mast_low=self.limits.low,
             mast_high=self.limits.high,
@@ -243,6 +246,7 @@ class UcprMastsEnv(UcprEnvBase, EzPickle):
         )
         true_masts = np.concatenate([state.mast_angle_rad, state.mast_height_m])
         self._clear = self._sim.clearance(state)
+        self._min_clear = float(self._clear.min_distance_m.min())
         if first:
             self._masts, self._prev_masts = masts, masts.copy()
             self._true_masts = true_masts
@@ -254,11 +258,10 @@ class UcprMastsEnv(UcprEnvBase, EzPickle):
 
     def _observation(self) -> np.ndarray:
         r, k = self._reading, self._k
-        ahead = [min(k + h, self.episode_steps) for h in self.task.lookahead_steps]
         return self.task.observation(
             r.p_m,
             self._ff.p_m[k],
-            self._ff.p_m[ahead],
+            self._ahead[k],
             self._masts,
             self._prev_masts,
             self._prev_action,
@@ -270,7 +273,7 @@ class UcprMastsEnv(UcprEnvBase, EzPickle):
 
     def _reward_terms(self, state, events, action, error_m, rate_n_s, n_slack):
         return self.task.reward_terms(
-            float(self._clear.min_distance_m.min()),
+            self._min_clear,
             self._n_coll,
             error_m,
             events.tension_min_n,
@@ -282,7 +285,7 @@ class UcprMastsEnv(UcprEnvBase, EzPickle):
 
     def _info(self, state, events) -> dict[str, Any]:
         return {
-            "min_clearance_m": float(self._clear.min_distance_m.min()),
+            "min_clearance_m": self._min_clear,
             "n_collisions": self._n_coll,
             "cable_clearance_m": self._clear.min_distance_m.copy(),
             "mast_motion": self._motion,

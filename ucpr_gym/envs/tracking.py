@@ -260,6 +260,8 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
         self._given = self.reference.scaled_path.sample(times)[0]
         self._cable_vec = cable_vectors(self.nominal, make_q(self._ff.p_m))  # (N, cable, xyz)
         self._stretch = self._ff.rest_length_m / self._ff.cable_length_m
+        steps = np.arange(self.episode_steps + 1)[:, None] + np.array(self._lookahead_steps, int)
+        self._ahead = self._ff.p_m[np.minimum(steps, self.episode_steps)]  # (N, lookahead, xyz)
         # Settle at rest for the actual robot holding the nominal start command.
         state = self._settle(d, self._ff.command_m[0], self._ff.p_m[0])
         self._correction_m = np.zeros(3)
@@ -300,13 +302,12 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
         now, before = self._readings[-1 - delay], self._readings[-2 - delay]
         k, k_obs = self._k, max(self._k - delay, 0)
         p = self._ff.p_m
-        ahead = [min(k + h, self.episode_steps) for h in self._lookahead_steps]
         return self.task.observation(
             now.p_m,
             before.p_m,
             p[k_obs],
             p[max(k_obs - 1, 0)],
-            p[ahead],
+            self._ahead[k],
             now.tension_n,
             self._rest_length,
             self._ff.rest_length_m[k],
