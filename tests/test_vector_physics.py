@@ -1,0 +1,153 @@
+"""The batched physics equals ``UcprSim`` (PyBullet) substep for substep."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from ucpr_gym.envs.randomization import Randomization
+from ucpr_gym.params import default_robot
+from ucpr_gym.settings import ActuatorParams, SensorParams, SimParams
+from ucpr_gym.sim.robot import UcprSim
+from ucpr_gym.vector.physics import BatchedUcpr
+
+P0 = np.array([0.01, -0.02, 0.28])
+
+
+def _robots(n, seed):
+    rng = np.random.default_rng(seed)
+    rand = Randomization()
+    return [rand.sample(default_robot(), SensorParams(), rng).robot for _ in range(n)]
+
+
+def _run(robots, commands, mast_targets=None, params=None, starts=None, substeps=1):
+    """Drive N UcprSims and one BatchedUcpr with the same commands (steps, N, 3); returns the
+    largest deviations of positions, tensions, mast joints and efforts, and both event lists."""
+    n = len(robots)
+    params = params or SimParams()
+    sims = [UcprSim(r, params, SensorParams.ideal()) for r in robots]
+    batch = BatchedUcpr(n, robots[0], params)
+    rng = np.random.default_rng(1)
+    starts = starts or [
+        (P0 + rng.uniform(-0.01, 0.01, 3), rng.uniform(-3e-3, 3e-3, 3), rng.uniform(-2e-3, 2e-3, 3))
+        for _ in range(n)
+    ]
+    for i, (sim, (p, a, h)) in enumerate(zip(sims, starts, strict=True)):
+        sim.reset(p, a, h)
+        batch.reset_one(i, robots[i], p, a, h)
+    l0 = np.array([s.state().rest_length_m for s in sims])
+    dev = dict.fromkeys(("p", "v", "tension", "mast", "effort", "rest"), 0.0)
+    ev_sim, ev_batch = [], []
+    try:
+        for k, cmd in enumerate(commands):
+            cmd = l0 + cmd
+            if mast_targets is not None and k in mast_targets:
+                tgt = mast_targets[k]
+                batch.set_mast_targets(tgt)
+                ev = [
+                    s.step(c, tgt[i, :3], tgt[i, 3:], n_substeps=substeps, interpolate=True)
+                    for i, (s, c) in enumerate(zip(sims, cmd, strict=True))
+                ]
+            else:
+                ev = [
+                    s.step(c, n_substeps=substeps, interpolate=True)
+                    for s, c in zip(sims, cmd, strict=True)
+                ]
+            eb = batch.step(cmd, substeps)
+            ev_sim.append(np.array([e.tension_min_n for e in ev]))
+            ev_batch.append(eb.tension_min_n)
+            st = [s.state() for s in sims]
+            bs = batch.state()
+
+            def upd(key, a, b):
+                dev[key] = max(dev[key], float(np.max(np.abs(a - b))))
+
+            upd("p", np.array([s.p_m for s in st]), bs.p_m)
+            upd("v", np.array([s.v_m_s for s in st]), bs.v_m_s)
+            upd("tension", np.array([s.tension_n for s in st]), bs.tension_n)
+            upd("rest", np.array([s.rest_length_m for s in st]), bs.rest_length_m)
+            upd(
+                "mast",
+                np.array([s.q[3:] for s in st]),
+                np.hstack([bs.mast_angle_rad, bs.mast_height_m]),
+            )
+            upd(
+                "effort",
+                np.array([np.r_[s.mast_torque_n_m, s.mast_force_n] for s in st]),
+                np.hstack([bs.mast_torque_n_m, bs.mast_force_n]),
+            )
+    finally:
+        for s in sims:
+            s.close()
+    return dev, np.array(ev_sim), np.array(ev_batch)
+
+
+def _wiggle(steps, n, amp_m, seed):
+    rng = np.random.default_rng(seed)
+    f = rng.uniform(0.5, 3.0, (n, 3))
+    ph = rng.uniform(0, 2 * np.pi, (n, 3))
+    t = np.arange(steps)[:, None, None] * 0.02
+    return amp_m * np.sin(2 * np.pi * f * t + ph)
+
+
+def test_static_hold_stays_put():
+    robots = _robots(3, 0)
+    dev, _, _ = _run(robots, np.zeros((200, 3, 3)), substeps=5)
+    assert dev["p"] < 1e-12 and dev["tension"] < 1e-7 and dev["mast"] < 1e-15
+
+
+def test_randomised_robots_follow_commands():
+    robots = _robots(4, 1)
+    dev, _, _ = _run(robots, _wiggle(150, 4, 2e-3, 2), substeps=20)
+    assert dev["p"] < 1e-10, dev
+    assert dev["v"] < 1e-8, dev
+    assert dev["tension"] < 1e-6, dev
+    assert dev["effort"] < 1e-6, dev
+
+
+def test_slack_cables_match():
+    robots = _robots(3, 3)
+    cmd = _wiggle(120, 3, 4e-3, 4) + np.array([0.0, 0.0, 0.02])  # lengthen: slack, then taut
+    cmd[60:] = _wiggle(60, 3, 4e-3, 5)
+    dev, ev_sim, ev_batch = _run(robots, cmd, substeps=20)
+    assert np.any(ev_sim <= 0.0), "the commands must slacken a cable"
+    np.testing.assert_array_equal(ev_sim <= 0.0, ev_batch <= 0.0)
+    assert dev["p"] < 1e-9 and dev["tension"] < 1e-5, dev
+
+
+def test_moving_masts_match():
+    robots = _robots(2, 6)
+    targets = {
+        5: np.array([[0.1, -0.05, 0.02, 0.02, 0.0, -0.01], [-0.08, 0.03, 0.0, -0.015, 0.01, 0.0]]),
+        60: np.array([[0.0, 0.0, 0.05, 0.0, 0.01, 0.0], [0.02, 0.03, -0.02, 0.0, 0.0, 0.01]]),
+    }
+    dev, _, _ = _run(robots, _wiggle(120, 2, 1e-3, 7), mast_targets=targets, substeps=20)
+    assert dev["p"] < 1e-10 and dev["mast"] < 1e-12 and dev["effort"] < 1e-6, dev
+
+
+@pytest.mark.parametrize("velocity_gain", [1.0, 0.6])
+def test_force_limited_mast_motors_match(velocity_gain):
+    """Motors too weak for the cable load: the impulse clamps and the masts give way."""
+    nominal = default_robot()
+    weak = nominal.replace(mast=replace(nominal.mast, torque_max_n_m=0.5, force_max_n=205.0))
+    params = SimParams(actuators=ActuatorParams(mast_velocity_gain=velocity_gain))
+    dev, _, _ = _run([weak, weak], _wiggle(60, 2, 1e-3, 8), params=params, substeps=20)
+    assert dev["p"] < 1e-9 and dev["mast"] < 1e-11 and dev["effort"] < 1e-6, dev
+
+
+def test_independent_robots_do_not_interact():
+    """A robot's trajectory does not depend on the others in the batch."""
+    robots = _robots(3, 9)
+    cmd = _wiggle(50, 3, 2e-3, 10)
+    one = BatchedUcpr(1, robots[1])
+    many = BatchedUcpr(3, robots[0])
+    for i, r in enumerate(robots):
+        many.reset_one(i, r, P0, np.zeros(3), np.zeros(3))
+    one.reset_one(0, robots[1], P0, np.zeros(3), np.zeros(3))
+    l0 = many.l0.copy()
+    for c in cmd:
+        many.step(l0 + c, 20)
+        one.step(l0[1:2] + c[1:2], 20)
+    np.testing.assert_array_equal(many.state().p_m[1], one.state().p_m[0])

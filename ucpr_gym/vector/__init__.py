@@ -1,0 +1,6 @@
+"""Batched backends: N robots stepped at once in numpy, as native Gymnasium vector envs.
+
+- :mod:`~ucpr_gym.vector.physics`: the batched simulator (no pybullet), equal to
+  :class:`ucpr_gym.sim.robot.UcprSim` substep for substep.
+- :mod:`~ucpr_gym.vector.tracking`: ``UCPR-v0`` as a ``gymnasium.vector.VectorEnv``.
+"""

@@ -1,0 +1,343 @@
+"""Batched UCPR physics: N robots stepped at once in numpy (no pybullet).
+
+The same model as :class:`ucpr_gym.sim.robot.UcprSim`, integrated the way PyBullet integrates
+that multibody (semi-implicit Euler):
+
+- the end-effector is a point mass on three world-axis prismatic joints; the X joint moves the
+  X, Y and Z links (``m_e + 2e-9`` kg, the X and Y links carry 1e-9 kg each), the Y joint the
+  Y and Z links (``m_e + 1e-9``), the Z joint ``m_e`` under gravity;
+- per substep the cable law (:func:`ucpr_gym.control.cable_tension_n`, slack included) gives
+  the tensions, their sum pulls the end-effector and the equal and opposite pulley forces act
+  on the mast joints (``τ_θ = (A × F)_z``, ``f_H = F_z``); a mast joint is a point mass m_c at
+  radius R (``I_θ = m_c R²``), the cylinder under gravity;
+- the mast joints are held by Bullet's multibody joint motors (``POSITION_CONTROL``): after the
+  external forces have updated the joint velocity ``q̇'``, the motor applies the impulse
+  ``clip(m·(v* − q̇'), ±F_max·dt)`` towards ``v* = k_p·(q* − q)/dt + q̇' + k_d·(q̇* − q̇')``
+  (``btMultiBodyJointMotor``; the mass matrix of these joints is diagonal, so the solver's
+  iterations converge in the first one), and reports ``impulse/dt`` as the joint's effort;
+- then the positions advance with the new velocities, the winches take one step of
+  :func:`ucpr_gym.control.winch_step` and the mast set-points one of
+  :func:`ucpr_gym.control.setpoint_step`; the motors' targets are the set-points.
+
+While no mast moves and no motor can reach its force limit (the common case of ``UCPR-v0``),
+the motors hold the masts exactly, so the pulleys stay put and the substep skips the mast
+dynamics (the efforts are then computed from the last substep on demand).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ucpr_gym.control import cable_tension_n, prestretched_rest_length_m, setpoint_step, winch_step
+from ucpr_gym.model.dynamics import solve_tensions
+from ucpr_gym.model.kinematics import attachment_offsets, make_q
+from ucpr_gym.params import RobotParams
+from ucpr_gym.settings import SimParams
+
+__all__ = ["BatchEvents", "BatchState", "BatchedUcpr", "TINY_LINK_MASS_KG"]
+
+TINY_LINK_MASS_KG = 1e-9
+"""Mass of the end-effector's X and Y links and of the mast's revolute link in the multibody."""
+
+
+@dataclass(frozen=True)
+class BatchState:
+    """The true state of every robot (leading axis N; mast values are offsets)."""
+
+    p_m: np.ndarray
+    v_m_s: np.ndarray
+    mast_angle_rad: np.ndarray
+    mast_height_m: np.ndarray
+    mast_angle_rate_rad_s: np.ndarray
+    mast_height_rate_m_s: np.ndarray
+    pulley_m: np.ndarray
+    cable_length_m: np.ndarray
+    rest_length_m: np.ndarray
+    winch_rate_m_s: np.ndarray
+    tension_n: np.ndarray
+    mast_torque_n_m: np.ndarray
+    mast_force_n: np.ndarray
+
+
+@dataclass(frozen=True)
+class BatchEvents:
+    """Per robot and cable, over the substeps of one step (as :class:`StepEvents`)."""
+
+    slack: np.ndarray
+    overload: np.ndarray
+    tension_min_n: np.ndarray
+    tension_max_n: np.ndarray
+    finite: np.ndarray
+
+
+class BatchedUcpr:
+    """N simulated UCPRs with per-robot parameters.
+
+    Args:
+        num_envs: N.
+        robot: parameters every robot starts with (:meth:`reset_one` replaces them per robot).
+        params: physics step and actuator settings (shared).
+    """
+
+    def __init__(self, num_envs: int, robot: RobotParams, params: SimParams | None = None):
+        n = int(num_envs)
+        self.num_envs = n
+        self.params = SimParams() if params is None else params
+        self.dt = self.params.physics_dt_s
+        a = self.params.actuators
+        self.kp, self.kd = a.mast_position_gain, a.mast_velocity_gain
+        z3, z6 = (lambda: np.zeros((n, 3))), (lambda: np.zeros((n, 6)))
+        # state
+        self.p, self.v, self.q, self.qd = z3(), z3(), z6(), z6()
+        self.l0, self.wrate = np.ones((n, 3)), z3()
+        self.sp_pos, self.sp_vel, self.sp_target = z6(), z6(), z6()
+        self.prev_cmd = np.ones((n, 3))
+        self.impulse = z6()
+        # per-robot constants
+        self.robots: list[RobotParams] = [robot] * n
+        self.radius = np.zeros((n, 1))
+        self.theta0, self.height0 = z3(), z3()
+        self.offset = np.zeros((n, 3, 3))
+        self.dt_inv_m = z3()
+        self.gravity_dt = z3()
+        self.m6, self.inv_m6, self.g6, self.imax = z6(), z6(), z6(), z6()
+        self.ea, self.damp, self.t_max = (np.ones((n, 1)) for _ in range(3))
+        self.w_rate, self.w_accel, self.w_lag = (np.ones((n, 1)) for _ in range(3))
+        self.sp_rate, self.sp_accel = z6(), z6()
+        for i in range(n):
+            self._set_robot(i, robot)
+        # caches of the pulley geometry (valid while the masts do not move)
+        self._aoff = np.zeros((n, 3, 3))  # A − attachment offset
+        self._pulley = np.zeros((n, 3, 3))
+        self._adot = np.zeros((n, 3, 3))
+        self._geometry_valid = False
+        self._static = True  # no mast moves and every set-point rests on its target
+        self._d = np.zeros((n, 3, 3))
+        self._k = z3()
+        self._efforts_valid = True
+        # With k_d = 1 a motor at rest on its target cancels any force below its limit exactly.
+        self._exact_hold = self.kd == 1.0
+
+    # --- set-up ------------------------------------------------------------------------------
+
+    def _set_robot(self, i: int, robot: RobotParams) -> None:
+        self.robots[i] = robot
+        m_e, m_c, g = robot.end_effector_mass_kg, robot.mast_mass_kg, robot.gravity_m_s2
+        self.radius[i] = robot.base_radius_m
+        self.theta0[i] = robot.mast_angles_rad
+        self.height0[i] = robot.mast_heights_m
+        self.offset[i] = attachment_offsets(robot)
+        tiny = TINY_LINK_MASS_KG
+        self.dt_inv_m[i] = self.dt / np.array([m_e + 2 * tiny, m_e + tiny, m_e])
+        self.gravity_dt[i] = (0.0, 0.0, g * self.dt)
+        inertia = m_c * robot.base_radius_m**2
+        self.m6[i] = [inertia] * 3 + [m_c] * 3
+        self.inv_m6[i] = 1.0 / self.m6[i]
+        self.g6[i] = [0.0] * 3 + [g] * 3
+        m = robot.mast
+        self.imax[i] = np.array([m.torque_max_n_m] * 3 + [m.force_max_n] * 3) * self.dt
+        c, w = robot.cable, robot.winch
+        self.ea[i], self.damp[i], self.t_max[i] = c.stiffness_ea_n, c.damping_n_s_m, c.tension_max_n
+        self.w_rate[i], self.w_accel[i], self.w_lag[i] = w.rate_max_m_s, w.accel_max_m_s2, w.lag_s
+        act = self.params.actuators
+        self.sp_rate[i] = [m.angle_rate_max_rad_s] * 3 + [m.height_rate_max_m_s] * 3
+        self.sp_accel[i] = [act.mast_angle_accel_max_rad_s2] * 3 + [
+            act.mast_height_accel_max_m_s2
+        ] * 3
+
+    def reset_one(
+        self,
+        i: int,
+        robot: RobotParams,
+        p_m: np.ndarray,
+        mast_angle_rad: np.ndarray,
+        mast_height_m: np.ndarray,
+    ) -> None:
+        """Put robot ``i`` (now with parameters ``robot``) at rest in static equilibrium at
+        ``p_m`` with the masts at the given offsets, as :meth:`UcprSim.reset` does.
+
+        Raises:
+            ValueError: a pose the cables cannot hold (a static tension ≤ 0); nothing changes.
+        """
+        p = np.asarray(p_m, dtype=float)
+        ang = np.asarray(mast_angle_rad, dtype=float)
+        hgt = np.asarray(mast_height_m, dtype=float)
+        tension = solve_tensions(robot, make_q(p, ang, hgt), np.zeros(9))
+        if not np.all(np.isfinite(tension)) or np.any(tension <= 0):
+            raise ValueError(
+                f"p_m={p.tolist()!r} with mast offsets {ang.tolist()!r} rad, "
+                f"{hgt.tolist()!r} m cannot be held by the cables (static tensions "
+                f"{np.round(tension, 3).tolist()!r} N must be > 0)"
+            )
+        if robot is not self.robots[i]:
+            self._set_robot(i, robot)
+        length = _lengths(robot, attachment_offsets(robot), p, ang, hgt)
+        l0 = prestretched_rest_length_m(length, tension, robot.cable.stiffness_ea_n)
+        self.p[i], self.v[i] = p, 0.0
+        self.q[i, :3], self.q[i, 3:], self.qd[i] = ang, hgt, 0.0
+        self.sp_pos[i], self.sp_vel[i], self.sp_target[i] = self.q[i], 0.0, self.q[i]
+        self.l0[i], self.wrate[i], self.prev_cmd[i] = l0, 0.0, l0
+        self._geometry_valid = False
+
+    def set_mast_targets(self, targets: np.ndarray) -> None:
+        """New mast targets (N, 6): θ1..3 then H1..3 offsets (within travel: caller's job)."""
+        np.copyto(self.sp_target, targets)
+        if not np.array_equal(self.sp_target, self.sp_pos):
+            self._static = False
+
+    # --- stepping ----------------------------------------------------------------------------
+
+    def _update_geometry(self) -> None:
+        q, qd = self.q, self.qd
+        ang = self.theta0 + q[:, :3]
+        ax, ay = self.radius * np.cos(ang), self.radius * np.sin(ang)
+        az = self.height0 + q[:, 3:]
+        pulley = self._pulley
+        pulley[:, :, 0], pulley[:, :, 1], pulley[:, :, 2] = ax, ay, az
+        np.subtract(pulley, self.offset, out=self._aoff)
+        w = qd[:, :3]
+        adot = self._adot
+        adot[:, :, 0], adot[:, :, 1], adot[:, :, 2] = -ay * w, ax * w, qd[:, 3:]
+        self._geometry_valid = True
+
+    def step(self, command_m: np.ndarray, n_substeps: int, interpolate: bool = True) -> BatchEvents:
+        """Run ``n_substeps`` physics substeps towards the winch commands (N, 3).
+
+        With ``interpolate`` the commands ramp linearly from the previous ones over the
+        substeps (first-order hold), as ``UcprSim.step(..., interpolate=True)``.
+        """
+        cmd = np.asarray(command_m, dtype=float)
+        n = int(n_substeps)
+        prev = self.prev_cmd
+        diff = cmd - prev
+        lo = np.full((self.num_envs, 3), np.inf)
+        hi = np.full((self.num_envs, 3), -np.inf)
+        dt = self.dt
+        # Tension above which a motor could reach its force limit while holding a mast.
+        hold_bound = min(
+            float(np.min(self.imax[:, :3] / (dt * self.radius))),
+            float(np.min(self.imax[:, 3:] / dt - self.m6[:, 3:] * self.g6[:, 3:])),
+        )
+        d, k = self._d, self._k
+        f = np.empty((self.num_envs, 3))
+        for s in range(n):
+            c = prev + ((s + 1) / n) * diff if interpolate else cmd
+            if not self._geometry_valid:
+                self._update_geometry()
+            np.subtract(self._aoff, self.p[:, None, :], out=d)
+            length = np.sqrt(np.einsum("nij,nij->ni", d, d))
+            if self._static:
+                rate = np.einsum("nij,nj->ni", d, self.v)
+                np.negative(rate, out=rate)
+            else:
+                rate = np.einsum("nij,nij->ni", d, self._adot - self.v[:, None, :])
+            rate /= length
+            t = cable_tension_n(length, self.l0, rate, self.ea, self.damp)
+            np.minimum(lo, t, out=lo)
+            np.maximum(hi, t, out=hi)
+            np.divide(t, length, out=k)
+            np.einsum("ni,nij->nj", k, d, out=f)
+            if not self._static or not self._exact_hold or t.max() >= hold_bound:
+                self._mast_dynamics(d, k)
+            else:
+                self._efforts_valid = False
+            f *= self.dt_inv_m
+            f -= self.gravity_dt
+            self.v += f
+            self.p += self.v * dt
+            self.l0, self.wrate = winch_step(
+                self.l0, self.wrate, c, self.w_rate, self.w_accel, self.w_lag, dt
+            )
+            if not self._static:
+                self.sp_pos, self.sp_vel = setpoint_step(
+                    self.sp_pos, self.sp_vel, self.sp_target, self.sp_rate, self.sp_accel, dt
+                )
+                self._static = bool(
+                    not self.qd.any()
+                    and not self.sp_vel.any()
+                    and np.array_equal(self.sp_pos, self.sp_target)
+                    and np.array_equal(self.q, self.sp_pos)
+                )
+        self.prev_cmd = cmd.copy()
+        return BatchEvents(
+            slack=lo <= 0.0,
+            overload=hi > self.t_max,
+            tension_min_n=lo,
+            tension_max_n=hi,
+            finite=np.isfinite(f).all(axis=1),
+        )
+
+    def _generalised_forces(self, d: np.ndarray, k: np.ndarray) -> np.ndarray:
+        """Cable efforts on the mast joints (N, 6): ``τ_θ = (A × F)_z``, ``f_H = F_z``."""
+        a = self._pulley
+        tau = -k * (a[:, :, 0] * d[:, :, 1] - a[:, :, 1] * d[:, :, 0])
+        return np.concatenate([tau, -k * d[:, :, 2]], axis=1)
+
+    def _mast_dynamics(self, d: np.ndarray, k: np.ndarray) -> None:
+        """Mast joints: external forces, Bullet's joint-motor impulse, position update."""
+        dt = self.dt
+        qd1 = self.qd + dt * (self._generalised_forces(d, k) * self.inv_m6 - self.g6)
+        target = self.kp * (self.sp_pos - self.q) / dt + qd1 + self.kd * (self.sp_vel - qd1)
+        imp = np.clip((target - qd1) * self.m6, -self.imax, self.imax)
+        self.impulse = imp
+        self._efforts_valid = True
+        qd = np.where(np.abs(imp) < self.imax, target, qd1 + imp * self.inv_m6)
+        if np.array_equal(qd, self.qd) and not qd.any():
+            return
+        self.qd = qd
+        self.q = self.q + dt * qd
+        self._geometry_valid = False
+        self._static = False
+
+    # --- reading -----------------------------------------------------------------------------
+
+    def efforts(self) -> np.ndarray:
+        """The mast motor efforts of the last substep (N, 6): impulse / dt."""
+        if not self._efforts_valid:
+            # Holding masts at rest: the impulse cancels the external forces exactly.
+            qd1 = self.dt * (self._generalised_forces(self._d, self._k) * self.inv_m6 - self.g6)
+            self.impulse = np.clip(-qd1 * self.m6, -self.imax, self.imax)
+            self._efforts_valid = True
+        return self.impulse / self.dt
+
+    def state(self) -> BatchState:
+        """The true state now; tensions from the cable law at this state (fresh arrays)."""
+        if not self._geometry_valid:
+            self._update_geometry()
+        d = self._aoff - self.p[:, None, :]
+        length = np.sqrt(np.einsum("nij,nij->ni", d, d))
+        rate = np.einsum("nij,nij->ni", d, self._adot - self.v[:, None, :]) / length
+        t = cable_tension_n(length, self.l0, rate, self.ea, self.damp)
+        eff = self.efforts()
+        return BatchState(
+            p_m=self.p.copy(),
+            v_m_s=self.v.copy(),
+            mast_angle_rad=self.q[:, :3].copy(),
+            mast_height_m=self.q[:, 3:].copy(),
+            mast_angle_rate_rad_s=self.qd[:, :3].copy(),
+            mast_height_rate_m_s=self.qd[:, 3:].copy(),
+            pulley_m=self._pulley.copy(),
+            cable_length_m=length,
+            rest_length_m=self.l0.copy(),
+            winch_rate_m_s=self.wrate.copy(),
+            tension_n=t,
+            mast_torque_n_m=eff[:, :3],
+            mast_force_n=eff[:, 3:],
+        )
+
+
+def _lengths(
+    robot: RobotParams, offset: np.ndarray, p: np.ndarray, ang: np.ndarray, hgt: np.ndarray
+) -> np.ndarray:
+    """Cable lengths |A − B| of one robot, in the operation order of ``UcprSim.reset``."""
+    r = robot.base_radius_m
+    out = []
+    for i, (th, h) in enumerate(zip(robot.mast_angles_rad, robot.mast_heights_m, strict=True)):
+        dx = r * math.cos(th + ang[i]) - p[0] - offset[i, 0]
+        dy = r * math.sin(th + ang[i]) - p[1] - offset[i, 1]
+        dz = h + hgt[i] - p[2] - offset[i, 2]
+        out.append(math.sqrt(dx * dx + dy * dy + dz * dz))
+    return np.array(out)
