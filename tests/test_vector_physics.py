@@ -11,6 +11,7 @@ from ucpr_gym.envs.randomization import Randomization
 from ucpr_gym.params import default_robot
 from ucpr_gym.settings import ActuatorParams, SensorParams, SimParams
 from ucpr_gym.sim.robot import UcprSim
+from ucpr_gym.vector.kernel import AVAILABLE
 from ucpr_gym.vector.physics import BatchedUcpr
 
 P0 = np.array([0.01, -0.02, 0.28])
@@ -22,13 +23,23 @@ def _robots(n, seed):
     return [rand.sample(default_robot(), SensorParams(), rng).robot for _ in range(n)]
 
 
-def _run(robots, commands, mast_targets=None, params=None, starts=None, substeps=1):
+BACKENDS = ["numpy", pytest.param("numba", marks=pytest.mark.skipif(not AVAILABLE, reason="numba"))]
+
+
+@pytest.fixture(params=BACKENDS)
+def backend(request):
+    return request.param
+
+
+def _run(
+    robots, commands, mast_targets=None, params=None, starts=None, substeps=1, backend="numpy"
+):
     """Drive N UcprSims and one BatchedUcpr with the same commands (steps, N, 3); returns the
     largest deviations of positions, tensions, mast joints and efforts, and both event lists."""
     n = len(robots)
     params = params or SimParams()
     sims = [UcprSim(r, params, SensorParams.ideal()) for r in robots]
-    batch = BatchedUcpr(n, robots[0], params)
+    batch = BatchedUcpr(n, robots[0], params, backend=backend)
     rng = np.random.default_rng(1)
     starts = starts or [
         (P0 + rng.uniform(-0.01, 0.01, 3), rng.uniform(-3e-3, 3e-3, 3), rng.uniform(-2e-3, 2e-3, 3))
@@ -92,48 +103,52 @@ def _wiggle(steps, n, amp_m, seed):
     return amp_m * np.sin(2 * np.pi * f * t + ph)
 
 
-def test_static_hold_stays_put():
+def test_static_hold_stays_put(backend):
     robots = _robots(3, 0)
-    dev, _, _ = _run(robots, np.zeros((200, 3, 3)), substeps=5)
+    dev, _, _ = _run(robots, np.zeros((200, 3, 3)), substeps=5, backend=backend)
     assert dev["p"] < 1e-12 and dev["tension"] < 1e-7 and dev["mast"] < 1e-15
 
 
-def test_randomised_robots_follow_commands():
+def test_randomised_robots_follow_commands(backend):
     robots = _robots(4, 1)
-    dev, _, _ = _run(robots, _wiggle(150, 4, 2e-3, 2), substeps=20)
+    dev, _, _ = _run(robots, _wiggle(150, 4, 2e-3, 2), substeps=20, backend=backend)
     assert dev["p"] < 1e-10, dev
     assert dev["v"] < 1e-8, dev
     assert dev["tension"] < 1e-6, dev
     assert dev["effort"] < 1e-6, dev
 
 
-def test_slack_cables_match():
+def test_slack_cables_match(backend):
     robots = _robots(3, 3)
     cmd = _wiggle(120, 3, 4e-3, 4) + np.array([0.0, 0.0, 0.02])  # lengthen: slack, then taut
     cmd[60:] = _wiggle(60, 3, 4e-3, 5)
-    dev, ev_sim, ev_batch = _run(robots, cmd, substeps=20)
+    dev, ev_sim, ev_batch = _run(robots, cmd, substeps=20, backend=backend)
     assert np.any(ev_sim <= 0.0), "the commands must slacken a cable"
     np.testing.assert_array_equal(ev_sim <= 0.0, ev_batch <= 0.0)
     assert dev["p"] < 1e-9 and dev["tension"] < 1e-5, dev
 
 
-def test_moving_masts_match():
+def test_moving_masts_match(backend):
     robots = _robots(2, 6)
     targets = {
         5: np.array([[0.1, -0.05, 0.02, 0.02, 0.0, -0.01], [-0.08, 0.03, 0.0, -0.015, 0.01, 0.0]]),
         60: np.array([[0.0, 0.0, 0.05, 0.0, 0.01, 0.0], [0.02, 0.03, -0.02, 0.0, 0.0, 0.01]]),
     }
-    dev, _, _ = _run(robots, _wiggle(120, 2, 1e-3, 7), mast_targets=targets, substeps=20)
+    dev, _, _ = _run(
+        robots, _wiggle(120, 2, 1e-3, 7), mast_targets=targets, substeps=20, backend=backend
+    )
     assert dev["p"] < 1e-10 and dev["mast"] < 1e-12 and dev["effort"] < 1e-6, dev
 
 
 @pytest.mark.parametrize("velocity_gain", [1.0, 0.6])
-def test_force_limited_mast_motors_match(velocity_gain):
+def test_force_limited_mast_motors_match(velocity_gain, backend):
     """Motors too weak for the cable load: the impulse clamps and the masts give way."""
     nominal = default_robot()
     weak = nominal.replace(mast=replace(nominal.mast, torque_max_n_m=0.5, force_max_n=205.0))
     params = SimParams(actuators=ActuatorParams(mast_velocity_gain=velocity_gain))
-    dev, _, _ = _run([weak, weak], _wiggle(60, 2, 1e-3, 8), params=params, substeps=20)
+    dev, _, _ = _run(
+        [weak, weak], _wiggle(60, 2, 1e-3, 8), params=params, substeps=20, backend=backend
+    )
     assert dev["p"] < 1e-9 and dev["mast"] < 1e-11 and dev["effort"] < 1e-6, dev
 
 
@@ -151,3 +166,41 @@ def test_independent_robots_do_not_interact():
         many.step(l0 + c, 20)
         one.step(l0[1:2] + c[1:2], 20)
     np.testing.assert_array_equal(many.state().p_m[1], one.state().p_m[0])
+
+
+@pytest.mark.skipif(not AVAILABLE, reason="needs numba")
+def test_compiled_loop_equals_the_numpy_laws():
+    """The compiled substep loop (a copy of the cable and winch laws) equals the numpy path,
+    which calls the laws of ucpr_gym.control, step by step on random robots, states and
+    commands with slack cables and winches at their rate and acceleration limits."""
+    robots = _robots(64, 11)
+    rng = np.random.default_rng(12)
+    fast, slow = (BatchedUcpr(64, robots[0], backend=b) for b in ("numba", "numpy"))
+    for i, r in enumerate(robots):
+        p, ang = P0 + rng.uniform(-0.05, 0.05, 3), rng.uniform(-3e-3, 3e-3, 3)
+        for b in (fast, slow):
+            b.reset_one(i, r, p, ang, np.zeros(3))
+    v0 = rng.normal(0.0, 0.05, (64, 3))
+    fast.v[:], slow.v[:] = v0, v0
+    l0 = fast.l0.copy()
+    slack_seen = limit_seen = False
+    for step in range(40):
+        cmd = l0 + rng.normal(0.0, 0.004, (64, 3)) + 0.03 * (step % 10 < 2)
+        rate_before = slow.wrate.copy()
+        ef, es = fast.step(cmd, 20, interpolate=step % 2 == 0), slow.step(cmd, 20, step % 2 == 0)
+        slack_seen |= bool(es.slack.any())
+        # acceleration-limited all step long: the drum rate changed by 20·a_max·dt
+        accel_dt = 20 * slow.w_accel * slow.dt
+        limit_seen |= bool(np.any(np.abs(slow.wrate - rate_before) >= accel_dt - 1e-12))
+        for a, b in ((fast.p, slow.p), (fast.v, slow.v), (fast.l0, slow.l0)):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(ef.tension_min_n, es.tension_min_n, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(ef.tension_max_n, es.tension_max_n, rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(fast.efforts(), slow.efforts(), rtol=1e-12, atol=1e-9)
+        # Start the next step from the same state: rounding differences (1e-16) grow through
+        # slack impacts over many steps; the laws' equality is per step.
+        fast.p, fast.v, fast.l0, fast.wrate = (
+            x.copy() for x in (slow.p, slow.v, slow.l0, slow.wrate)
+        )
+    assert slack_seen and limit_seen
+    assert fast.compiled_steps >= 15  # the compiled loop ran (not only the numpy fallback)

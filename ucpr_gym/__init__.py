@@ -19,7 +19,14 @@ _ENTRY = {
     "UCPR-v0": "ucpr_gym.envs.tracking:UcprTrackingEnv",
     "UCPR-Masts-v0": "ucpr_gym.envs.masts:UcprMastsEnv",
 }
+# Native batched vector envs (``gymnasium.make_vec(id, num_envs=N)``).
+_VECTOR_ENTRY = {"UCPR-v0": "ucpr_gym.vector.tracking:UcprTrackingVectorEnv"}
 
 for _id in ENV_IDS:
     if _id not in registry:
-        register(id=_id, entry_point=_ENTRY[_id], max_episode_steps=_MAX_STEPS[_id])
+        register(
+            id=_id,
+            entry_point=_ENTRY[_id],
+            vector_entry_point=_VECTOR_ENTRY.get(_id),
+            max_episode_steps=_MAX_STEPS[_id],
+        )

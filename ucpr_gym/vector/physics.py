@@ -36,8 +36,11 @@ from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import attachment_offsets, make_q
 from ucpr_gym.params import RobotParams
 from ucpr_gym.settings import SimParams
+from ucpr_gym.vector import kernel
 
-__all__ = ["BatchEvents", "BatchState", "BatchedUcpr", "TINY_LINK_MASS_KG"]
+__all__ = ["BACKENDS", "BatchEvents", "BatchState", "BatchedUcpr", "TINY_LINK_MASS_KG"]
+
+BACKENDS = ("auto", "numpy", "numba")
 
 TINY_LINK_MASS_KG = 1e-9
 """Mass of the end-effector's X and Y links and of the mast's revolute link in the multibody."""
@@ -80,9 +83,24 @@ class BatchedUcpr:
         num_envs: N.
         robot: parameters every robot starts with (:meth:`reset_one` replaces them per robot).
         params: physics step and actuator settings (shared).
+        backend: "numpy", "numba" (the compiled loop of :mod:`ucpr_gym.vector.kernel` while
+            the masts are held) or "auto" (numba if it is installed).
     """
 
-    def __init__(self, num_envs: int, robot: RobotParams, params: SimParams | None = None):
+    def __init__(
+        self,
+        num_envs: int,
+        robot: RobotParams,
+        params: SimParams | None = None,
+        backend: str = "auto",
+    ):
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
+        if backend == "numba" and not kernel.AVAILABLE:
+            raise ValueError("backend='numba' needs numba (pip install numba)")
+        self.backend = "numba" if backend == "auto" and kernel.AVAILABLE else backend
+        self.backend = "numpy" if self.backend == "auto" else self.backend
+        self.compiled_steps = 0  # steps run by the compiled loop (diagnostics)
         n = int(num_envs)
         self.num_envs = n
         self.params = SimParams() if params is None else params
@@ -209,7 +227,7 @@ class BatchedUcpr:
         With ``interpolate`` the commands ramp linearly from the previous ones over the
         substeps (first-order hold), as ``UcprSim.step(..., interpolate=True)``.
         """
-        cmd = np.asarray(command_m, dtype=float)
+        cmd = np.ascontiguousarray(command_m, dtype=float)
         n = int(n_substeps)
         prev = self.prev_cmd
         diff = cmd - prev
@@ -222,6 +240,10 @@ class BatchedUcpr:
             float(np.min(self.imax[:, 3:] / dt - self.m6[:, 3:] * self.g6[:, 3:])),
         )
         d, k = self._d, self._k
+        if self.backend == "numba" and self._static and self._exact_hold:
+            events = self._step_compiled(cmd, n, interpolate, hold_bound, lo, hi)
+            if events is not None:
+                return events
         f = np.empty((self.num_envs, 3))
         for s in range(n):
             c = prev + ((s + 1) / n) * diff if interpolate else cmd
@@ -268,6 +290,52 @@ class BatchedUcpr:
             tension_min_n=lo,
             tension_max_n=hi,
             finite=np.isfinite(f).all(axis=1),
+        )
+
+    def _step_compiled(self, cmd, n, interpolate, hold_bound, lo, hi) -> BatchEvents | None:
+        """All substeps in the compiled loop; None (state untouched) if a motor might reach
+        its force limit, so that the numpy path runs the step instead."""
+        if not self._geometry_valid:
+            self._update_geometry()
+        saved = (self.p.copy(), self.v.copy(), self.l0.copy(), self.wrate.copy())
+        ok = kernel.run_static_substeps(
+            self._aoff,
+            self.p,
+            self.v,
+            self.l0,
+            self.wrate,
+            self.prev_cmd,
+            cmd,
+            n,
+            interpolate,
+            self.ea,
+            self.damp,
+            self.dt_inv_m,
+            self.gravity_dt,
+            self.w_rate,
+            self.w_accel,
+            self.w_lag,
+            self.dt,
+            hold_bound,
+            lo,
+            hi,
+            self._d,
+            self._k,
+        )
+        if not ok:
+            self.p, self.v, self.l0, self.wrate = saved
+            lo.fill(np.inf)
+            hi.fill(-np.inf)
+            return None
+        self._efforts_valid = False
+        self.prev_cmd = cmd.copy()
+        self.compiled_steps += 1
+        return BatchEvents(
+            slack=lo <= 0.0,
+            overload=hi > self.t_max,
+            tension_min_n=lo,
+            tension_max_n=hi,
+            finite=np.isfinite(self.p).all(axis=1) & np.isfinite(self.v).all(axis=1),
         )
 
     def _generalised_forces(self, d: np.ndarray, k: np.ndarray) -> np.ndarray:
