@@ -8,11 +8,14 @@ import numpy as np
 import pytest
 
 from ucpr_gym.envs.randomization import Randomization
+from ucpr_gym.model.kinematics import cable_vectors, make_q
+from ucpr_gym.model.statics import equilibrium_position
 from ucpr_gym.params import default_robot
 from ucpr_gym.settings import ActuatorParams, SensorParams, SimParams
 from ucpr_gym.sim.robot import UcprSim
 from ucpr_gym.vector.kernel import AVAILABLE
 from ucpr_gym.vector.physics import BatchedUcpr
+from ucpr_gym.vector.statics import equilibrium_positions
 
 P0 = np.array([0.01, -0.02, 0.28])
 
@@ -204,3 +207,31 @@ def test_compiled_loop_equals_the_numpy_laws():
         )
     assert slack_seen and limit_seen
     assert fast.compiled_steps >= 15  # the compiled loop ran (not only the numpy fallback)
+
+
+def test_batched_equilibrium_equals_the_single_solver():
+    """Newton on the cable law (vector.statics) finds equilibrium_position's answer."""
+    robots = _robots(32, 13)
+    rng = np.random.default_rng(14)
+    batch = BatchedUcpr(32, robots[0])
+    ang = rng.uniform(-3e-3, 3e-3, (32, 3))
+    hgt = rng.uniform(-2e-3, 2e-3, (32, 3))
+    guess = P0 + rng.uniform(-0.05, 0.05, (32, 3))
+    nominal = default_robot()
+    # rest lengths that hold the nominal robot at the guess (pre-stretched), like a plan
+    length = np.linalg.norm(cable_vectors(nominal, make_q(guess)), axis=-1)
+    rest = length / (1.0 + 15.0 / nominal.cable.stiffness_ea_n)
+    for i, r in enumerate(robots):
+        batch.place_masts(i, r, ang[i], hgt[i])
+    ea = np.array([[r.cable.stiffness_ea_n] for r in robots])
+    weight = np.array([r.end_effector_mass_kg * r.gravity_m_s2 for r in robots])
+    p, ok = equilibrium_positions(batch.pulley_minus_offset(np.arange(32)), rest, ea, weight, guess)
+    assert ok.all()
+    for i, r in enumerate(robots):
+        single = equilibrium_position(r, rest[i], guess[i], ang[i], hgt[i])
+        np.testing.assert_allclose(p[i], single, rtol=0, atol=1e-12)
+    # a pose no taut equilibrium is near: reported, not returned as converged
+    _, ok = equilibrium_positions(
+        batch.pulley_minus_offset(np.arange(2)), rest[:2] * 3.0, ea[:2], weight[:2], guess[:2]
+    )
+    assert not ok.any()

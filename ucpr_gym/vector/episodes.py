@@ -26,6 +26,7 @@ from ucpr_gym.planning.reference import METHODS, Reference
 from ucpr_gym.settings import SensorParams
 from ucpr_gym.sim.executor import FeedforwardExecutor
 from ucpr_gym.vector.physics import BatchedUcpr, BatchState
+from ucpr_gym.vector.statics import equilibrium_positions
 
 __all__ = ["TrackingEpisodes"]
 
@@ -105,8 +106,8 @@ class TrackingEpisodes:
     def start(
         self, i: int, rng: np.random.Generator, options: dict[str, Any], physics: BatchedUcpr
     ) -> None:
-        """Start sub-env ``i``'s episode (draws as ``UcprTrackingEnv.reset`` up to its first
-        sensor reading, which :meth:`first_readings` draws)."""
+        """Start sub-env ``i``'s episode: draw as ``UcprTrackingEnv.reset`` up to its first
+        sensor reading (which :meth:`first_readings` draws); :meth:`settle` then places it."""
         env = self.env
         saved = self._noise_rng[i]
         if saved is not None and saved[0] is rng:  # rewind: the single env drew k readings
@@ -122,15 +123,7 @@ class TrackingEpisodes:
         rand = options.get("randomization", env.randomization)
         d = rand.sample(env.nominal, SensorParams(), rng)
         slot = self._plan_slot(i, planner, path)
-        row0 = self.bank[slot, 0]
-        p0 = equilibrium_position(
-            d.robot,
-            row0[_COLS["command"]],
-            row0[_COLS["p"]],
-            d.mast_angle_offset_rad,
-            d.mast_height_offset_m,
-        )
-        physics.reset_one(i, d.robot, p0, d.mast_angle_offset_rad, d.mast_height_offset_m)
+        physics.place_masts(i, d.robot, d.mast_angle_offset_rad, d.mast_height_offset_m)
         self.slot[i] = slot
         self.domains[i] = d
         s = d.sensors
@@ -146,6 +139,22 @@ class TrackingEpisodes:
         self.k[i] = self.slack_run[i] = self.slack_steps[i] = 0
         self.sq_err[i] = 0.0
         self.prev_action[i] = self.correction[i] = 0.0
+
+    def settle(self, idx: np.ndarray, physics: BatchedUcpr) -> None:
+        """Reset the robots ``idx`` (started by :meth:`start`) at rest where they hang on the
+        nominal start command, as the single env's ``_settle`` (one batched Newton solve;
+        the single env's solver where it does not converge)."""
+        row0 = self.bank[self.slot[idx], 0]
+        command, guess = row0[:, _COLS["command"]], row0[:, _COLS["p"]]
+        robots = [self.domains[i].robot for i in idx]
+        ea = np.array([[r.cable.stiffness_ea_n] for r in robots])
+        weight = np.array([r.end_effector_mass_kg * r.gravity_m_s2 for r in robots])
+        p0, ok = equilibrium_positions(physics.pulley_minus_offset(idx), command, ea, weight, guess)
+        for j, i in enumerate(idx):
+            d = self.domains[i]
+            ang, hgt = d.mast_angle_offset_rad, d.mast_height_offset_m
+            p = p0[j] if ok[j] else equilibrium_position(d.robot, command[j], guess[j], ang, hgt)
+            physics.reset_one(i, d.robot, p, ang, hgt)
 
     def _plan_slot(self, i: int, planner: str, path: Path) -> int:
         """The bank row of the feedforward plan of ``planner`` on ``path``."""

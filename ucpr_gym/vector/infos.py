@@ -33,14 +33,18 @@ def add_batch(
     """
     if not mask.any():
         return infos
+    every = bool(mask.all())
     for key, value in values.items():
         if isinstance(value, dict):
             array = add_batch(infos.get(key, {}), value, mask, num_envs)
         else:
             array = infos.get(key)
-            if array is None:
-                array = _empty_like(value, num_envs)
-            array[mask] = value[mask]
+            if array is None and every:
+                array = value.copy()  # every sub-env sets it: the batch array itself
+            else:
+                if array is None:
+                    array = _empty_like(value, num_envs)
+                array[mask] = value[mask]
         key_mask = infos.get(f"_{key}", np.zeros(num_envs, dtype=np.bool_))
         key_mask |= mask
         infos[key], infos[f"_{key}"] = array, key_mask

@@ -200,6 +200,22 @@ class BatchedUcpr:
         self.l0[i], self.wrate[i], self.prev_cmd[i] = l0, 0.0, l0
         self._geometry_valid = False
 
+    def place_masts(
+        self, i: int, robot: RobotParams, mast_angle_rad: np.ndarray, mast_height_m: np.ndarray
+    ) -> None:
+        """Give robot ``i`` the parameters ``robot`` and put its masts at the given offsets
+        (before :meth:`reset_one`, so that :meth:`pulley_minus_offset` sees them)."""
+        if robot is not self.robots[i]:
+            self._set_robot(i, robot)
+        self.q[i, :3], self.q[i, 3:], self.qd[i] = mast_angle_rad, mast_height_m, 0.0
+        self._geometry_valid = False
+
+    def pulley_minus_offset(self, idx: np.ndarray) -> np.ndarray:
+        """A_i − r_Bi (len(idx), cable, xyz) of the robots ``idx`` at their mast state."""
+        if not self._geometry_valid:
+            self._update_geometry()
+        return self._aoff[idx].copy()
+
     def set_mast_targets(self, targets: np.ndarray) -> None:
         """New mast targets (N, 6): θ1..3 then H1..3 offsets (within travel: caller's job)."""
         np.copyto(self.sp_target, targets)

@@ -173,8 +173,10 @@ class UcprTrackingVectorEnv(VectorEnv):
     def _reset_envs(self, mask: np.ndarray, options: dict[str, Any]) -> dict[str, Any]:
         """Start new episodes in the sub-envs of ``mask``; returns their reset info (batch)."""
         ep = self.episodes
-        for i in np.flatnonzero(mask):
+        idx = np.flatnonzero(mask)
+        for i in idx:
             ep.start(i, self._rngs[i], options, self.physics)
+        ep.settle(idx, self.physics)
         state = self.physics.state()
         return ep.first_readings(mask, state, self._rngs)
 
