@@ -61,8 +61,8 @@ class BatchState:
     rest_length_m: np.ndarray
     winch_rate_m_s: np.ndarray
     tension_n: np.ndarray
-    mast_torque_n_m: np.ndarray
-    mast_force_n: np.ndarray
+    mast_torque_n_m: np.ndarray | None
+    mast_force_n: np.ndarray | None
 
 
 @dataclass(frozen=True)
@@ -143,6 +143,7 @@ class BatchedUcpr:
 
     def _set_robot(self, i: int, robot: RobotParams) -> None:
         self.robots[i] = robot
+        self._hold_bound = None
         m_e, m_c, g = robot.end_effector_mass_kg, robot.mast_mass_kg, robot.gravity_m_s2
         self.radius[i] = robot.base_radius_m
         self.theta0[i] = robot.mast_angles_rad
@@ -250,11 +251,13 @@ class BatchedUcpr:
         lo = np.full((self.num_envs, 3), np.inf)
         hi = np.full((self.num_envs, 3), -np.inf)
         dt = self.dt
-        # Tension above which a motor could reach its force limit while holding a mast.
-        hold_bound = min(
-            float(np.min(self.imax[:, :3] / (dt * self.radius))),
-            float(np.min(self.imax[:, 3:] / dt - self.m6[:, 3:] * self.g6[:, 3:])),
-        )
+        if self._hold_bound is None:
+            # Tension above which a motor could reach its force limit while holding a mast.
+            self._hold_bound = min(
+                float(np.min(self.imax[:, :3] / (dt * self.radius))),
+                float(np.min(self.imax[:, 3:] / dt - self.m6[:, 3:] * self.g6[:, 3:])),
+            )
+        hold_bound = self._hold_bound
         d, k = self._d, self._k
         if self.backend == "numba" and self._static and self._exact_hold:
             events = self._step_compiled(cmd, n, interpolate, hold_bound, lo, hi)
@@ -387,15 +390,16 @@ class BatchedUcpr:
             self._efforts_valid = True
         return self.impulse / self.dt
 
-    def state(self) -> BatchState:
-        """The true state now; tensions from the cable law at this state (fresh arrays)."""
+    def state(self, efforts: bool = True) -> BatchState:
+        """The true state now; tensions from the cable law at this state (fresh arrays).
+        Without ``efforts`` the mast efforts are left out (None)."""
         if not self._geometry_valid:
             self._update_geometry()
         d = self._aoff - self.p[:, None, :]
         length = np.sqrt(np.einsum("nij,nij->ni", d, d))
         rate = np.einsum("nij,nij->ni", d, self._adot - self.v[:, None, :]) / length
         t = cable_tension_n(length, self.l0, rate, self.ea, self.damp)
-        eff = self.efforts()
+        eff = self.efforts() if efforts else None
         return BatchState(
             p_m=self.p.copy(),
             v_m_s=self.v.copy(),
@@ -408,8 +412,8 @@ class BatchedUcpr:
             rest_length_m=self.l0.copy(),
             winch_rate_m_s=self.wrate.copy(),
             tension_n=t,
-            mast_torque_n_m=eff[:, :3],
-            mast_force_n=eff[:, 3:],
+            mast_torque_n_m=None if eff is None else eff[:, :3],
+            mast_force_n=None if eff is None else eff[:, 3:],
         )
 
 

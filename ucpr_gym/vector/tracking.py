@@ -177,7 +177,7 @@ class UcprTrackingVectorEnv(VectorEnv):
         for i in idx:
             ep.start(i, self._rngs[i], options, self.physics)
         ep.settle(idx, self.physics)
-        state = self.physics.state()
+        state = self.physics.state(efforts=False)
         return ep.first_readings(mask, state, self._rngs)
 
     # --- step --------------------------------------------------------------------------------
@@ -194,7 +194,7 @@ class UcprTrackingVectorEnv(VectorEnv):
         if not events.finite.all():
             bad = int(np.flatnonzero(~events.finite)[0])
             raise RuntimeError(f"the simulation of sub-env {bad} diverged at step {ep.k[bad]}")
-        state = self.physics.state()
+        state = self.physics.state(efforts=False)  # UCPR-v0 does not use the mast efforts
         ep.sense(state)
         k = ep.k
         err = episode.tracking_error(state.p_m, ep.row("p"))
