@@ -20,7 +20,10 @@ _ENTRY = {
     "UCPR-Masts-v0": "ucpr_gym.envs.masts:UcprMastsEnv",
 }
 # Native batched vector envs (``gymnasium.make_vec(id, num_envs=N)``).
-_VECTOR_ENTRY = {"UCPR-v0": "ucpr_gym.vector.tracking:UcprTrackingVectorEnv"}
+_VECTOR_ENTRY = {
+    "UCPR-v0": "ucpr_gym.vector.tracking:UcprTrackingVectorEnv",
+    "UCPR-Masts-v0": "ucpr_gym.vector.masts:UcprMastsVectorEnv",
+}
 
 for _id in ENV_IDS:
     if _id not in registry:
