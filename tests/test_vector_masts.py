@@ -101,3 +101,10 @@ def test_bad_input_and_keyword_errors():
         vec.step(a)
     assert vec.k.tolist() == [0, 0]
     vec.close()
+
+
+@pytest.mark.slow
+def test_hundred_seeds_equal_the_pybullet_env():
+    """100 seeds (10 sub-envs × 10 batches) over 100 steps with random mast targets."""
+    ends = sum(_compare(10, seed, 100, {}) for seed in range(0, 100, 10))
+    assert ends >= 1  # collisions / slack end some episodes, which then autoreset
