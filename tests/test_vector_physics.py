@@ -12,7 +12,7 @@ from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.model.statics import equilibrium_position
 from ucpr_gym.params import default_robot
 from ucpr_gym.settings import ActuatorParams, SensorParams, SimParams
-from ucpr_gym.sim.robot import UcprSim
+from ucpr_gym.sim import UcprSim
 from ucpr_gym.vector.kernel import AVAILABLE
 from ucpr_gym.vector.physics import BatchedUcpr
 from ucpr_gym.vector.statics import equilibrium_positions

@@ -4,7 +4,7 @@
   (``gymnasium.make_vec("UCPR-v0", num_envs=N)``), equal to N PyBullet envs step for step;
   :mod:`~ucpr_gym.vector.masts` the same for ``UCPR-Masts-v0``.
 - :mod:`~ucpr_gym.vector.physics`: the batched simulator (no pybullet), equal to
-  :class:`ucpr_gym.sim.robot.UcprSim` substep for substep; :mod:`~ucpr_gym.vector.kernel` its
+  :class:`ucpr_gym.sim.UcprSim` substep for substep; :mod:`~ucpr_gym.vector.kernel` its
   compiled loop (numba, optional) while the masts are held; :mod:`~ucpr_gym.vector.statics`
   the batched static equilibrium of the resets.
 - :mod:`~ucpr_gym.vector.episodes` (per-sub-env episode data) and

@@ -24,7 +24,7 @@ from ucpr_gym.planning.paths import Path
 from ucpr_gym.planning.random_paths import random_path
 from ucpr_gym.planning.reference import METHODS, Reference
 from ucpr_gym.settings import SensorParams
-from ucpr_gym.sim.executor import FeedforwardExecutor
+from ucpr_gym.sim import FeedforwardExecutor
 from ucpr_gym.vector.physics import BatchedUcpr, BatchState
 from ucpr_gym.vector.statics import equilibrium_positions
 

@@ -1,6 +1,6 @@
 """Batched UCPR physics: N robots stepped at once in numpy (no pybullet).
 
-The same model as :class:`ucpr_gym.sim.robot.UcprSim`, integrated the way PyBullet integrates
+The same model as :class:`ucpr_gym.sim.UcprSim`, integrated the way PyBullet integrates
 that multibody (semi-implicit Euler):
 
 - the end-effector is a point mass on three world-axis prismatic joints; the X joint moves the

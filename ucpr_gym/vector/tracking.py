@@ -17,7 +17,7 @@ from ucpr_gym.envs import episode
 from ucpr_gym.envs.arguments import check_render_mode
 from ucpr_gym.envs.tracking import UcprTrackingEnv
 from ucpr_gym.settings import RenderParams, SensorParams
-from ucpr_gym.sim.robot import UcprSim
+from ucpr_gym.sim import UcprSim
 from ucpr_gym.vector.episodes import TrackingEpisodes
 from ucpr_gym.vector.infos import add_batch, add_final_obs
 from ucpr_gym.vector.physics import BatchedUcpr
