@@ -1,0 +1,337 @@
+"""An SB3 ``VecEnv`` over any Gymnasium ``VectorEnv`` with same-step autoreset.
+
+Stable-Baselines3 does not accept a Gymnasium ``VectorEnv``. :class:`SB3VecEnvAdapter` maps
+one onto SB3's API so that a batched environment (``gymnasium.make_vec(id, num_envs=N)``)
+trains under ``VecNormalize``, ``VecMonitor`` and ``EvalCallback`` exactly like a
+``DummyVecEnv`` of the same single envs:
+
+- ``reset()`` uses the seeds of :meth:`seed` once (sub-env i gets ``seed + i``, as SB3's own
+  VecEnvs do) and the options of ``set_options`` (one dict shared by every sub-env: a Gymnasium
+  ``VectorEnv`` takes a single ``options`` mapping).
+- ``step_wait()`` returns ``(obs, rewards float32, dones = terminated | truncated, infos)``
+  with one dict per sub-env: the step's own info (for an ended sub-env, Gymnasium's
+  ``final_info`` row) plus ``TimeLimit.truncated = truncated and not terminated`` and, on done,
+  ``terminal_observation`` (Gymnasium's ``final_obs`` row). The returned observation of an
+  ended sub-env is the first one of its next episode, and that reset's info goes to
+  ``reset_infos``. ``is_success`` and ``episode`` keys pass through, so SB3's success-rate and
+  episode logging work.
+
+The vector env must declare ``metadata["autoreset_mode"] = AutoresetMode.SAME_STEP`` (the mode
+whose returned observation is the one SB3 expects after a done).
+
+Importing this module imports stable-baselines3 (the ``train`` extra); nothing in the core
+package imports it.
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, SyncVectorEnv, VectorEnv, VectorWrapper
+
+try:
+    from stable_baselines3.common.env_util import is_wrapped
+    from stable_baselines3.common.vec_env.base_vec_env import (
+        VecEnv,
+        VecEnvIndices,
+        VecEnvObs,
+        VecEnvStepReturn,
+    )
+except ImportError as exc:  # pragma: no cover - exercised only without the extra
+    raise ImportError(
+        "ucpr_gym.vector.sb3_adapter needs stable-baselines3 (pip install 'ucpr_gym[train]')"
+    ) from exc
+
+__all__ = ["SB3VecEnvAdapter", "unbatch_info"]
+
+_FINAL_KEYS = ("final_obs", "_final_obs", "final_info", "_final_info")
+
+
+def _column(value: Any, n: int) -> list[Any]:
+    """The n per-sub-env entries of one batched info value (numpy scalars become Python's)."""
+    if isinstance(value, np.ndarray):
+        if value.dtype != object and value.ndim == 1:
+            return value.tolist()
+        return list(value.copy()) if value.dtype != object else list(value)
+    return list(value)
+
+
+def unbatch_info(infos: dict[str, Any], n: int) -> list[dict[str, Any]]:
+    """Split a Gymnasium vector ``info`` (arrays with ``_key`` masks) into n per-sub-env dicts.
+
+    A key ``k`` is data when its mask ``_k`` exists (entries are taken where the mask is true);
+    a key without a mask is taken for every sub-env unless it is the mask of another key.
+    Nested dicts (e.g. ``reward_terms``, ``episode``) are split recursively.
+    """
+    out: list[dict[str, Any]] = [{} for _ in range(n)]
+    for key, value in infos.items():
+        mask = infos.get(f"_{key}")
+        if mask is None and key.startswith("_") and key[1:] in infos:
+            continue  # the mask of key[1:]
+        if isinstance(value, dict):
+            col = unbatch_info(value, n)
+        else:
+            col = _column(value, n)
+            if len(col) != n:
+                raise ValueError(f"info[{key!r}] has {len(col)} entries, expected num_envs={n}")
+        rows = range(n) if mask is None or mask.all() else np.flatnonzero(mask).tolist()
+        for i in rows:
+            out[i][key] = col[i]
+    return out
+
+
+def _sub_obs(obs: Any, i: int) -> Any:
+    """Row i of a batched observation (array, dict or tuple of arrays), copied."""
+    if isinstance(obs, dict):
+        return {k: _sub_obs(v, i) for k, v in obs.items()}
+    if isinstance(obs, tuple):
+        return tuple(_sub_obs(v, i) for v in obs)
+    return np.array(obs[i])
+
+
+def _copy_obs(obs: Any) -> Any:
+    if isinstance(obs, dict):
+        return {k: _copy_obs(v) for k, v in obs.items()}
+    if isinstance(obs, tuple):
+        return tuple(_copy_obs(v) for v in obs)
+    return np.array(obs)
+
+
+class SB3VecEnvAdapter(VecEnv):
+    """An SB3 ``VecEnv`` stepping a Gymnasium ``VectorEnv`` with same-step autoreset.
+
+    Args:
+        venv: the vector env, e.g. ``gymnasium.make_vec("UCPR-v0", num_envs=256)`` or a
+            ``SyncVectorEnv(..., autoreset_mode=AutoresetMode.SAME_STEP)``.
+
+    ``get_attr`` / ``set_attr`` / ``env_method`` / ``env_is_wrapped`` act on each sub-env of a
+    ``SyncVectorEnv``; on other vector envs with Gymnasium's ``get_attr``/``set_attr``/``call``
+    (``AsyncVectorEnv``) they go through those (``env_method`` then needs every index); on a
+    batched env without per-sub-env objects they act on the vector env itself, whose attributes
+    all sub-envs share. ``get_images`` returns what the vector env's ``render()`` draws (every
+    sub-env of a ``SyncVectorEnv``; sub-env 0 only of a batched env that draws one).
+    """
+
+    def __init__(self, venv: VectorEnv):
+        if not isinstance(venv, VectorEnv):
+            raise ValueError(
+                f"venv must be a gymnasium.vector.VectorEnv, got {type(venv).__name__}"
+            )
+        mode = venv.metadata.get("autoreset_mode", AutoresetMode.NEXT_STEP)
+        if mode not in (AutoresetMode.SAME_STEP, AutoresetMode.SAME_STEP.value):
+            raise ValueError(
+                f"venv autoreset_mode is {mode!r}; SB3VecEnvAdapter needs "
+                "AutoresetMode.SAME_STEP (e.g. SyncVectorEnv(..., "
+                "autoreset_mode=AutoresetMode.SAME_STEP))"
+            )
+        self.venv = venv
+        self._base = venv.unwrapped
+        self._actions: Any = None
+        self._was_reset = False
+        self._closed = False
+        super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+
+    # -- reset / step -------------------------------------------------------------------
+    def _pending_seed(self) -> int | list[int | None] | None:
+        seeds = list(self._seeds)
+        if all(s is None for s in seeds):
+            return None
+        if all(s is not None for s in seeds) and seeds == list(
+            range(seeds[0], seeds[0] + self.num_envs)
+        ):
+            return int(seeds[0])
+        return seeds
+
+    def _pending_options(self) -> dict[str, Any] | None:
+        opts = [o for o in self._options]
+        if not any(opts):
+            return None
+        if any(o != opts[0] for o in opts[1:]):
+            raise ValueError(
+                "per-sub-env reset options differ; a Gymnasium VectorEnv takes one options "
+                "dict for all sub-envs (pass one dict to set_options)"
+            )
+        return dict(opts[0])
+
+    def reset(self) -> VecEnvObs:
+        """Reset every sub-env with the pending seeds and options (used once, as in SB3)."""
+        self._check_open()
+        options = self._pending_options()
+        obs, infos = self.venv.reset(seed=self._pending_seed(), options=options)
+        self.reset_infos = unbatch_info(infos, self.num_envs)
+        self._seeds = [None for _ in range(self.num_envs)]
+        self._options = [{} for _ in range(self.num_envs)]
+        self._was_reset = True
+        self._actions = None
+        return _copy_obs(obs)
+
+    def step_async(self, actions: np.ndarray) -> None:
+        """Store the actions of every sub-env; shape ``(num_envs, *single action shape)``."""
+        self._check_open()
+        if not self._was_reset:
+            raise RuntimeError("reset() must be called before step_async()")
+        actions = np.asarray(actions)
+        expected = self.venv.action_space.shape
+        if expected is not None and actions.shape != tuple(expected):
+            raise ValueError(
+                f"actions must have shape {tuple(expected)} (num_envs={self.num_envs}), "
+                f"got {actions.shape}"
+            )
+        self._actions = actions
+
+    def step_wait(self) -> VecEnvStepReturn:
+        """Step the vector env with the stored actions; see the module docstring."""
+        self._check_open()
+        if self._actions is None:
+            raise RuntimeError("step_wait() called without a pending step_async()")
+        actions, self._actions = self._actions, None
+        obs, rewards, terminated, truncated, infos = self.venv.step(actions)
+        n = self.num_envs
+        terminated = np.asarray(terminated, dtype=bool)
+        truncated = np.asarray(truncated, dtype=bool)
+        dones = terminated | truncated
+        step_infos = unbatch_info({k: v for k, v in infos.items() if k not in _FINAL_KEYS}, n)
+        if dones.any():
+            ended = np.flatnonzero(dones).tolist()
+            final_mask = np.asarray(infos.get("_final_obs", np.zeros(n, bool)), dtype=bool)
+            missing = [i for i in ended if not final_mask[i]]
+            if missing:
+                raise RuntimeError(
+                    f"sub-env {missing[0]} ended without infos['final_obs']; "
+                    "is the vector env's autoreset mode really SAME_STEP?"
+                )
+            finals = unbatch_info(infos["final_info"], n) if "final_info" in infos else None
+            for i in ended:
+                reset_info = step_infos[i]
+                info = finals[i] if finals is not None else {}
+                if "episode" in reset_info:  # from a vector RecordEpisodeStatistics
+                    info["episode"] = reset_info.pop("episode")
+                info["terminal_observation"] = _sub_obs(infos["final_obs"], i)
+                self.reset_infos[i] = reset_info
+                step_infos[i] = info
+        for i, info in enumerate(step_infos):
+            info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
+        return (
+            _copy_obs(obs),
+            np.asarray(rewards, dtype=np.float32).copy(),
+            dones,
+            step_infos,
+        )
+
+    def close(self) -> None:
+        if not self._closed:
+            self.venv.close()
+            self._closed = True
+
+    def _check_open(self) -> None:
+        if self._closed:
+            raise RuntimeError("the VecEnv is closed")
+
+    # -- attributes and methods of the sub-envs ----------------------------------------
+    def _indices(self, indices: VecEnvIndices) -> list[int]:
+        idx = list(self._get_indices(indices))
+        bad = [i for i in idx if isinstance(i, bool) or not 0 <= int(i) < self.num_envs]
+        if bad:
+            raise ValueError(f"env index {bad[0]!r} out of range 0..{self.num_envs - 1}")
+        return [int(i) for i in idx]
+
+    def _sub_envs(self) -> list[gym.Env] | None:
+        return list(self._base.envs) if isinstance(self._base, SyncVectorEnv) else None
+
+    def _has_gym_calls(self) -> bool:
+        return all(callable(getattr(self._base, m, None)) for m in ("call", "get_attr"))
+
+    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
+        """``attr_name`` of each selected sub-env (see the class docstring)."""
+        idx = self._indices(indices)
+        envs = self._sub_envs()
+        if envs is not None:
+            return [envs[i].get_wrapper_attr(attr_name) for i in idx]
+        if self._has_gym_calls():
+            values = self._base.get_attr(attr_name)
+            return [values[i] for i in idx]
+        return [getattr(self.venv, attr_name)] * len(idx)
+
+    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
+        """Set ``attr_name`` on each selected sub-env (a batched env: all of them, once)."""
+        idx = self._indices(indices)
+        envs = self._sub_envs()
+        if envs is not None:
+            for i in idx:
+                setattr(envs[i], attr_name, value)
+            return
+        if callable(getattr(self._base, "set_attr", None)):
+            values = list(self._base.get_attr(attr_name)) if len(idx) < self.num_envs else None
+            new = [value if values is None or i in idx else values[i] for i in range(self.num_envs)]
+            self._base.set_attr(attr_name, new)
+            return
+        if len(idx) != self.num_envs:
+            raise ValueError(
+                f"set_attr({attr_name!r}) on a batched env acts on every sub-env; "
+                f"indices={indices!r} selects {len(idx)} of {self.num_envs}"
+            )
+        setattr(self._base, attr_name, value)
+
+    def env_method(
+        self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs
+    ) -> list[Any]:
+        """Call ``method_name`` on each selected sub-env (see the class docstring)."""
+        idx = self._indices(indices)
+        envs = self._sub_envs()
+        if envs is not None:
+            return [
+                envs[i].get_wrapper_attr(method_name)(*method_args, **method_kwargs) for i in idx
+            ]
+        if len(idx) != self.num_envs:
+            raise ValueError(
+                f"env_method({method_name!r}) on {type(self._base).__name__} calls every "
+                f"sub-env; indices={indices!r} selects {len(idx)} of {self.num_envs}"
+            )
+        if self._has_gym_calls():
+            return list(self._base.call(method_name, *method_args, **method_kwargs))
+        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
+        return [result] * len(idx)
+
+    def env_is_wrapped(
+        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
+    ) -> list[bool]:
+        """Whether each selected sub-env (or the vector env's wrapper chain) has the wrapper."""
+        idx = self._indices(indices)
+        envs = self._sub_envs()
+        if envs is not None:
+            return [is_wrapped(envs[i], wrapper_class) for i in idx]
+        env, found = self.venv, False
+        while isinstance(env, VectorWrapper):
+            found = found or isinstance(env, wrapper_class)
+            env = env.env
+        return [found] * len(idx)
+
+    # -- rendering ----------------------------------------------------------------------
+    def get_images(self) -> Sequence[np.ndarray | None]:
+        """The frames the vector env's ``render()`` returns (needs ``render_mode="rgb_array"``)."""
+        if self.render_mode != "rgb_array":
+            warnings.warn(
+                f"The render mode is {self.render_mode}, but this method assumes it is "
+                "`rgb_array` to obtain images.",
+                stacklevel=2,
+            )
+            return [None for _ in range(self.num_envs)]
+        frames = self.venv.render()
+        if frames is None:
+            return [None for _ in range(self.num_envs)]
+        if isinstance(frames, np.ndarray) and frames.ndim == 3:
+            return [frames]
+        return list(frames)
+
+    def seed(self, seed: int | None = None) -> Sequence[int | None]:
+        """Seeds ``seed … seed + num_envs − 1`` for the next :meth:`reset` (SB3 semantics)."""
+        if seed is not None and (isinstance(seed, bool) or not isinstance(seed, (int, np.integer))):
+            raise ValueError(f"seed must be an int or None, got {seed!r}")
+        return super().seed(None if seed is None else int(seed))
+
+    def __repr__(self) -> str:
+        return f"SB3VecEnvAdapter({self.venv!r})"
