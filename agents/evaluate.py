@@ -2,13 +2,16 @@
 
     python -m agents.evaluate --env UCPR-v0 [--model RUN_DIR_OR_ZIP ...] [--baselines all]
         [--episodes 20] [--seed 10000] --out DIR [--env-kwargs key=value ...] [--video]
+        [--backend {pybullet,batched}]
 
 Writes ``DIR/results.csv`` (one row per policy: mean and std of every metric),
 ``DIR/episodes.csv`` (one row per episode), ``DIR/results.md`` (mean ± std table) and PNG plots:
 learning curves, tracking error over time, cable tensions and lengths vs the reference, and the
 3-D path vs the reference (first seed). ``--video`` writes an mp4 of the first episode of each
 policy. Seeds ``seed … seed+episodes−1`` (default from 10,000) are disjoint from the training
-seeds of ``agents.train``.
+seeds of ``agents.train``. ``--backend batched`` runs the models on the env id's batched backend
+(its ``vector_entry_point``, one robot) instead of the PyBullet env; scripted baselines need
+the PyBullet env.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from agents.common import (
     make_env_fn,
     parse_env_kwargs,
 )
+from agents.native_vec import BatchedEnvView, has_native_backend
 from ucpr_gym.baselines import scripted_baselines
 from ucpr_gym.cli.common import CliError, ErrorParser, run_guarded
 from ucpr_gym.evaluation import METRICS, EvaluationResult, results_markdown, run_episode
@@ -38,6 +42,7 @@ from ucpr_gym.evaluation import METRICS, EvaluationResult, results_markdown, run
 __all__ = ["SB3Policy", "evaluate_policies", "load_model_policy", "main"]
 
 DEFAULT_EVAL_SEED = 10_000
+BATCHED = "batched"
 
 
 class SB3Policy:
@@ -132,17 +137,19 @@ def evaluate_policies(
     seeds: Sequence[int],
     env_kwargs: dict[str, Any],
     video_dir: Path | None = None,
+    backend: str = "pybullet",
 ) -> tuple[list[EvaluationResult], dict[str, list[dict]]]:
     """Every policy on the same seeds; the first seed's step infos per policy for plots.
 
     ``policies`` are factories ``env -> policy``: a scripted baseline may bind to the env it
     runs in (the mast planner reads the scene from it), so each is built on a fresh env.
     With ``video_dir`` the first episode of each policy is also written as an mp4.
+    ``backend="batched"`` runs them on the env id's batched backend (one robot).
     """
     results, traces = [], {}
     kwargs = {**env_kwargs, "render_mode": "rgb_array"} if video_dir is not None else env_kwargs
     for factory in policies:
-        env = make_env_fn(env_id, kwargs)
+        env = BatchedEnvView(env_id, kwargs) if backend == BATCHED else make_env_fn(env_id, kwargs)
         try:
             policy = factory(env)
             episodes = []
@@ -195,6 +202,12 @@ def write_results(out: Path, results: list[EvaluationResult]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     env_id = check_env_id(args.env)
+    if args.backend == BATCHED and args.baselines not in (None, "none"):
+        raise CliError("--backend batched evaluates --model only; scripted baselines need pybullet")
+    if args.backend == BATCHED and not has_native_backend(env_id):
+        raise CliError(
+            f"--backend batched: {env_id} has no batched backend (no vector_entry_point)"
+        )
     if args.episodes <= 0:
         raise CliError(f"--episodes must be > 0, got {args.episodes}")
     cli_kwargs = parse_env_kwargs(args.env_kwargs)
@@ -219,7 +232,7 @@ def run(args: argparse.Namespace) -> int:
         probe.close()
     wanted = (
         available
-        if args.baselines == "all"
+        if (args.baselines or "all") == "all"
         else []
         if args.baselines == "none"
         else args.baselines.split(",")
@@ -238,7 +251,12 @@ def run(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(args.seed, args.seed + args.episodes))
     results, traces = evaluate_policies(
-        env_id, policies, seeds, env_kwargs, video_dir=args.out if args.video else None
+        env_id,
+        policies,
+        seeds,
+        env_kwargs,
+        video_dir=args.out if args.video else None,
+        backend=args.backend,
     )
     write_results(args.out, results)
     from agents.plots import plot_evaluation
@@ -261,15 +279,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument(
         "--baselines",
-        default="all",
-        help="'all', 'none' or a comma-separated list of baseline names",
+        default=None,
+        help="'all', 'none' or a comma-separated list of baseline names (default: all; none "
+        "with --backend batched)",
     )
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--seed", type=int, default=DEFAULT_EVAL_SEED)
     parser.add_argument("--out", type=Path, required=True)
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE")
     parser.add_argument("--video", action="store_true")
+    parser.add_argument(
+        "--backend",
+        choices=("pybullet", BATCHED),
+        default="pybullet",
+        help="pybullet: the single PyBullet env (default); batched: the env id's batched "
+        "backend (its vector_entry_point), one robot",
+    )
     args = parser.parse_args(argv)
+    if args.baselines is None:
+        args.baselines = "none" if args.backend == BATCHED else "all"
     return run_guarded(lambda: run(args), parser.prog)
 
 

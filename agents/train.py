@@ -1,7 +1,7 @@
 """Train an SB3 agent on a UCPR environment from an rl-zoo3-style hyperparameter YAML.
 
     python -m agents.train --env UCPR-v0 --algo ppo [--config FILE] [-n N] [--seed S]
-        [-f runs] [--n-envs K] [--vec-env {dummy,subproc}] [--env-kwargs key=value ...]
+        [-f runs] [--n-envs K] [--vec-env {native,dummy,subproc}] [--env-kwargs key=value ...]
         [--eval-freq N] [--eval-episodes N] [--resume RUN_DIR_OR_MODEL]
 
 Each run writes ``<log-folder>/<algo>/<env>_<k>/``: ``model.zip``, ``vecnormalize.pkl`` (when
@@ -31,6 +31,7 @@ from agents.common import (
     next_run_dir,
     parse_env_kwargs,
 )
+from agents.native_vec import NATIVE, default_vec_env, make_native_vec_env
 from ucpr_gym.cli.common import CliError, ErrorParser, positive_int, run_guarded
 
 __all__ = ["main", "train"]
@@ -59,6 +60,8 @@ def _make_vec(
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
+    if vec_env == NATIVE:
+        return make_native_vec_env(env_id, n_envs, seed, env_kwargs, monitor_dir)
     cls = SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
     return make_vec_env(
         lambda: make_env_fn(env_id, env_kwargs, residual_on),
@@ -77,7 +80,7 @@ def train(
     seed: int = 0,
     log_folder: Path = Path("runs"),
     n_envs: int | None = None,
-    vec_env: str = "dummy",
+    vec_env: str | None = None,
     env_kwargs: dict[str, Any] | None = None,
     eval_freq: int = 10_000,
     eval_episodes: int = 5,
@@ -86,7 +89,11 @@ def train(
     verbose: int = 0,
     command: str = "",
 ) -> Path:
-    """Train and save one run; returns its folder. Bad input raises CliError/ValueError."""
+    """Train and save one run; returns its folder. Bad input raises CliError/ValueError.
+
+    ``vec_env=None`` picks ``native`` (the batched backend) where the env id has one and no
+    ``residual_on`` is set, else ``dummy``; the evaluation env is then batched too (one env).
+    """
     import torch
     from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecNormalize
@@ -108,10 +115,16 @@ def train(
     policy = hyper.pop("policy", "MlpPolicy")
     noise_type, noise_std = hyper.pop("noise_type", None), hyper.pop("noise_std", 0.1)
     resume_model, resume_norm = _resolve_resume(resume) if resume is not None else (None, None)
+    vec_env = default_vec_env(env_id, residual_on) if vec_env is None else vec_env
+    if vec_env == NATIVE:
+        if residual_on is not None:
+            raise CliError("--vec-env native cannot apply residual_on; use dummy or subproc")
+        make_native_vec_env(env_id, 1, None, kwargs).close()  # fails before any folder exists
 
     run = next_run_dir(Path(log_folder) / algo, env_id)
     venv = _make_vec(env_id, kwargs, n_envs, seed, vec_env, run / "monitor", residual_on)
-    eval_env = _make_vec(env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, "dummy", None, residual_on)
+    eval_vec = NATIVE if vec_env == NATIVE else "dummy"
+    eval_env = _make_vec(env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, eval_vec, None, residual_on)
     if normalize:
         if resume_norm is not None:
             venv = VecNormalize.load(str(resume_norm), venv)
@@ -207,7 +220,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("-f", "--log-folder", type=Path, default=Path("runs"))
     parser.add_argument("--n-envs", type=positive_int, default=None)
-    parser.add_argument("--vec-env", choices=("dummy", "subproc"), default="dummy")
+    parser.add_argument(
+        "--vec-env",
+        choices=(NATIVE, "dummy", "subproc"),
+        default=None,
+        help="native: the env id's batched backend (its vector_entry_point) through the SB3 "
+        "adapter; dummy: all envs in this process; subproc: one process per env (default: "
+        "native where the env id has a batched backend and no residual_on, else dummy)",
+    )
     parser.add_argument("--env-kwargs", nargs="*", default=None, metavar="KEY=VALUE")
     parser.add_argument(
         "--eval-freq", type=int, default=10_000, help="evaluate every N steps (0: off)"

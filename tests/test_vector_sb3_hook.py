@@ -1,0 +1,181 @@
+"""``agents.train --vec-env native`` and ``agents.evaluate --backend batched``.
+
+Until an id has its own batched backend, the tests give ``UCPR-v0`` a ``vector_entry_point``
+that returns a same-step ``SyncVectorEnv`` of the PyBullet env: a legitimate vector entry
+point with exactly the batched env's contract, so a run on it must equal a DummyVecEnv run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+from gymnasium.vector import AutoresetMode, SyncVectorEnv
+
+pytest.importorskip("stable_baselines3")
+
+from agents import evaluate as ev  # noqa: E402
+from agents import train as tr  # noqa: E402
+from agents.native_vec import (  # noqa: E402
+    BatchedEnvView,
+    default_vec_env,
+    has_native_backend,
+    make_native_vec_env,
+)
+
+FAST_ENV = {"speed": 16.0, "control_hz": 10}  # 50-step episodes
+PPO_TINY = {
+    "n_timesteps": 128,
+    "policy": "MlpPolicy",
+    "n_envs": 2,
+    "normalize": {"norm_obs": True, "norm_reward": True},
+    "n_steps": 64,
+    "batch_size": 64,
+    "n_epochs": 1,
+    "policy_kwargs": {"net_arch": [16, 16]},
+}
+
+
+def _sync_same_step(num_envs: int = 1, max_episode_steps: int | None = None, **kwargs):
+    return SyncVectorEnv(
+        [
+            lambda: gym.make("UCPR-v0", max_episode_steps=max_episode_steps, **kwargs)
+            for _ in range(num_envs)
+        ],
+        autoreset_mode=AutoresetMode.SAME_STEP,
+    )
+
+
+@pytest.fixture
+def native_ucpr(monkeypatch):
+    spec = gym.spec("UCPR-v0")
+    patched = dataclasses.replace(spec, vector_entry_point=_sync_same_step)
+    monkeypatch.setitem(gym.registry, "UCPR-v0", patched)
+    return "UCPR-v0"
+
+
+def _config(tmp_path):
+    path = tmp_path / "ppo.yaml"
+    path.write_text(yaml.safe_dump({"UCPR-v0": PPO_TINY}))
+    return path
+
+
+def test_default_vec_env_follows_the_vector_entry_point(native_ucpr):
+    assert has_native_backend("UCPR-v0") and default_vec_env("UCPR-v0") == "native"
+    assert default_vec_env("UCPR-v0", residual_on="pid") == "dummy"
+    assert not has_native_backend("No-Such-Env-v0")
+
+
+def test_native_vec_env_equals_dummy_vec_env(native_ucpr):
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from agents.common import make_env_fn
+
+    native = make_native_vec_env("UCPR-v0", 2, 5, FAST_ENV)
+    dummy = make_vec_env(lambda: make_env_fn("UCPR-v0", FAST_ENV), n_envs=2, seed=5)
+    np.testing.assert_array_equal(native.reset(), dummy.reset())
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        act = rng.uniform(-1, 1, (2, 3)).astype(np.float32)
+        (oa, ra, da, ia), (od, rd, dd, id_) = native.step(act), dummy.step(act)
+        np.testing.assert_array_equal(oa, od)
+        np.testing.assert_array_equal(ra, rd)
+        np.testing.assert_array_equal(da, dd)
+        for a, d in zip(ia, id_, strict=True):
+            assert ("episode" in a) == ("episode" in d)
+            if "episode" in d:  # VecMonitor sums float32 rewards, Monitor Python floats
+                assert a["episode"]["l"] == d["episode"]["l"]
+                assert a["episode"]["r"] == pytest.approx(d["episode"]["r"], rel=1e-6)
+            assert a.get("is_success") == d.get("is_success")
+    native.close()
+    dummy.close()
+
+
+def test_train_native_by_default_and_evaluate_on_both_backends(native_ucpr, tmp_path):
+    run = tr.train(
+        "UCPR-v0",
+        "ppo",
+        _config(tmp_path),
+        log_folder=tmp_path / "runs",
+        env_kwargs=FAST_ENV,
+        eval_freq=64,
+        eval_episodes=1,
+        progress_bar=False,
+    )
+    cfg = yaml.safe_load((run / "config.yml").read_text())
+    assert cfg["vec_env"] == "native"
+    for name in ("model.zip", "vecnormalize.pkl", "evaluations.npz", "best_model.zip"):
+        assert (run / name).is_file(), name
+    assert (run / "monitor" / "native.monitor.csv").is_file()
+    tables = {}
+    for backend in ("pybullet", "batched"):
+        out = tmp_path / backend
+        argv = ["--env", "UCPR-v0", "--model", str(run), "--episodes", "2", "--out", str(out)]
+        assert ev.main([*argv, "--backend", backend, "--baselines", "none"]) == 0
+        tables[backend] = (out / "results.csv").read_text()
+    assert tables["pybullet"] == tables["batched"]  # the same episodes, metric for metric
+
+
+def test_cli_vec_env_native_and_help(native_ucpr, tmp_path, capsys):
+    argv = ["--env", "UCPR-v0", "--algo", "ppo", "--config", str(_config(tmp_path))]
+    argv += ["-f", str(tmp_path / "runs"), "--vec-env", "native", "--eval-freq", "0"]
+    assert tr.main([*argv, "--no-progress", "--env-kwargs", "speed=16", "control_hz=10"]) == 0
+    cfg = yaml.safe_load(next((tmp_path / "runs").rglob("config.yml")).read_text())
+    assert cfg["vec_env"] == "native"
+    capsys.readouterr()
+    with pytest.raises(SystemExit):
+        tr.main(["--help"])
+    assert "native where the env id has a batched backend" in " ".join(
+        capsys.readouterr().out.split()
+    )
+
+
+def test_batched_view_matches_the_single_env(native_ucpr):
+    view, env = BatchedEnvView("UCPR-v0", FAST_ENV), gym.make("UCPR-v0", **FAST_ENV)
+    assert view.observation_space == env.observation_space
+    for seed in (0, 1):
+        (ov, iv), (oe, ie) = view.reset(seed=seed), env.reset(seed=seed)
+        np.testing.assert_array_equal(ov, oe)
+        done = False
+        while not done:
+            a = np.full(3, 0.9, np.float32)
+            (ov, rv, tv, trv, iv), (oe, re, te, tre, ie) = view.step(a), env.step(a)
+            np.testing.assert_array_equal(ov, oe)
+            assert (rv, tv, trv, iv["tracking_error_m"]) == (re, te, tre, ie["tracking_error_m"])
+            done = te or tre
+    view.close()
+    env.close()
+
+
+def _exit2(fn, argv, capsys):
+    try:
+        code = fn(argv)
+    except SystemExit as exc:
+        code = exc.code
+    assert code == 2
+    return capsys.readouterr().err.strip()
+
+
+def test_native_bad_input(native_ucpr, tmp_path, capsys):
+    base = ["--env", "UCPR-v0", "--algo", "ppo", "-f", str(tmp_path), "--vec-env", "native"]
+    assert "speed must be" in _exit2(tr.main, [*base, "--env-kwargs", "speed=-1"], capsys)
+    cfg = tmp_path / "res.yaml"
+    cfg.write_text(yaml.safe_dump({"UCPR-v0": {**PPO_TINY, "residual_on": "pid"}}))
+    assert "cannot apply residual_on" in _exit2(tr.main, [*base, "--config", str(cfg)], capsys)
+    assert not (tmp_path / "ppo").exists()
+    argv = ["--env", "UCPR-v0", "--model", "x", "--out", str(tmp_path / "e"), "--backend"]
+    err = _exit2(ev.main, [*argv, "batched", "--baselines", "pid"], capsys)
+    assert "scripted baselines need pybullet" in err
+    assert not (tmp_path / "e").exists()
+
+
+def test_without_a_vector_entry_point_native_is_refused(tmp_path, capsys):
+    if has_native_backend("UCPR-v0"):
+        pytest.skip("UCPR-v0 has its own batched backend")
+    assert default_vec_env("UCPR-v0") == "dummy"
+    argv = ["--env", "UCPR-v0", "--algo", "ppo", "-f", str(tmp_path), "--vec-env", "native"]
+    assert "no batched backend" in _exit2(tr.main, argv, capsys)
+    assert not (tmp_path / "ppo").exists()
