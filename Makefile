@@ -43,6 +43,7 @@ bench: $(VENV)/.stamp-dev
 	$(PY) benchmarks/bench_env.py
 	$(PY) benchmarks/baseline_table.py
 	$(PY) benchmarks/bench_masts.py 20
+	$(PY) benchmarks/bench_vector.py
 
 demo: $(VENV)/.stamp-dev
 	$(PY) -m agents.demo --out $(DEMO_DIR)

@@ -179,3 +179,31 @@ def test_without_a_vector_entry_point_native_is_refused(tmp_path, capsys):
     argv = ["--env", "UCPR-v0", "--algo", "ppo", "-f", str(tmp_path), "--vec-env", "native"]
     assert "no batched backend" in _exit2(tr.main, argv, capsys)
     assert not (tmp_path / "ppo").exists()
+
+
+def test_native_vec_env_class_for_make_vec_env(native_ucpr):
+    """The rl-zoo3 hook: ``make_vec_env(..., vec_env_cls=NativeVecEnv)`` steps the batched env."""
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from ucpr_gym.vector.sb3_adapter import NativeVecEnv, SB3VecEnvAdapter
+
+    def make():
+        return gym.make("UCPR-v0", **FAST_ENV)
+
+    native = make_vec_env(make, n_envs=3, seed=4, vec_env_cls=NativeVecEnv)
+    dummy = make_vec_env(make, n_envs=3, seed=4)
+    assert isinstance(native.venv, SB3VecEnvAdapter) and native.num_envs == 3
+    assert native.get_attr("episode_steps") == [50, 50, 50]  # FAST_ENV reached the sub-envs
+    np.testing.assert_array_equal(native.reset(), dummy.reset())
+    act = np.random.default_rng(1).uniform(-1, 1, (40, 3, 3)).astype(np.float32)
+    for a in act:
+        (oa, ra, da, _), (od, rd, dd, _) = native.step(a), dummy.step(a)
+        np.testing.assert_array_equal(oa, od)
+        np.testing.assert_array_equal(ra, rd)
+        np.testing.assert_array_equal(da, dd)
+    native.close()
+    dummy.close()
+    with pytest.raises(ValueError, match="no vector_entry_point"):
+        NativeVecEnv([lambda: gym.make("Pendulum-v1")])
+    with pytest.raises(ValueError, match="needs AutoresetMode.SAME_STEP"):
+        NativeVecEnv([lambda: gym.make("CartPole-v1")])  # its vector env autoresets next step

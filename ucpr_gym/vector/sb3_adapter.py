@@ -26,7 +26,7 @@ package imports it.
 from __future__ import annotations
 
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -41,12 +41,13 @@ try:
         VecEnvObs,
         VecEnvStepReturn,
     )
+    from stable_baselines3.common.vec_env.vec_monitor import VecMonitor
 except ImportError as exc:  # pragma: no cover - exercised only without the extra
     raise ImportError(
         "ucpr_gym.vector.sb3_adapter needs stable-baselines3 (pip install 'ucpr_gym[train]')"
     ) from exc
 
-__all__ = ["SB3VecEnvAdapter", "unbatch_info"]
+__all__ = ["NativeVecEnv", "SB3VecEnvAdapter", "unbatch_info"]
 
 _FINAL_KEYS = ("final_obs", "_final_obs", "final_info", "_final_info")
 
@@ -335,3 +336,31 @@ class SB3VecEnvAdapter(VecEnv):
 
     def __repr__(self) -> str:
         return f"SB3VecEnvAdapter({self.venv!r})"
+
+
+class NativeVecEnv(VecMonitor):
+    """A ``vec_env_cls`` that swaps SB3-made single envs for their id's batched backend.
+
+    For code that builds VecEnvs through SB3's ``make_vec_env(..., vec_env_cls=...)``, e.g.
+    rl-zoo3 (``ExperimentManager.default_vec_env_cls = NativeVecEnv``): calls ``env_fns[0]()``
+    once to read its ``spec`` (the id and the kwargs it was made with), closes it, and steps
+    ``SB3VecEnvAdapter(gymnasium.make_vec(id, num_envs=len(env_fns),
+    vectorization_mode="vector_entry_point", **kwargs))`` under this ``VecMonitor``. The
+    single-env wrappers the functions would apply (``Monitor``, rl-zoo3's ``env_wrapper``) are
+    not: VecMonitor takes Monitor's place (without a CSV file); use VecEnv wrappers (rl-zoo3's
+    ``vec_env_wrapper``) for the rest.
+    """
+
+    def __init__(self, env_fns: Sequence[Callable[[], gym.Env]], **_: Any):
+        if len(env_fns) == 0:
+            raise ValueError("env_fns is empty; expected at least one env function")
+        probe = env_fns[0]()
+        spec = probe.spec
+        probe.close()
+        if spec is None or gym.spec(spec.id).vector_entry_point is None:
+            name = None if spec is None else spec.id
+            raise ValueError(f"env id {name!r} has no vector_entry_point (no batched backend)")
+        venv = gym.make_vec(
+            spec.id, num_envs=len(env_fns), vectorization_mode="vector_entry_point", **spec.kwargs
+        )
+        super().__init__(SB3VecEnvAdapter(venv))
