@@ -51,8 +51,9 @@ def make_native_vec_env(
     """The batched env of ``env_id`` as an SB3 VecEnv, seeded ``seed … seed+n_envs−1``.
 
     ``gymnasium.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point",
-    **env_kwargs)`` in :class:`~ucpr_gym.vector.sb3_adapter.SB3VecEnvAdapter` under
-    ``VecMonitor`` (writing ``monitor_dir/native.monitor.csv`` when given).
+    max_episode_steps=-1, **env_kwargs)`` (no extra time limit, as ``make_env_fn``) in
+    :class:`~ucpr_gym.vector.sb3_adapter.SB3VecEnvAdapter` under ``VecMonitor`` (writing
+    ``monitor_dir/native.monitor.csv`` when given).
 
     Raises:
         CliError: ``env_id`` has no batched backend.
@@ -68,7 +69,11 @@ def make_native_vec_env(
     from ucpr_gym.vector.sb3_adapter import SB3VecEnvAdapter
 
     venv = gym.make_vec(
-        env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **(env_kwargs or {})
+        env_id,
+        num_envs=n_envs,
+        vectorization_mode="vector_entry_point",
+        max_episode_steps=-1,  # as make_env_fn: the env ends its own episodes
+        **(env_kwargs or {}),
     )
     adapter = SB3VecEnvAdapter(venv)
     if seed is not None:
@@ -98,7 +103,11 @@ class BatchedEnvView(gym.Env):
             )
         self._unbatch = unbatch_info
         self.venv = gym.make_vec(
-            env_id, num_envs=1, vectorization_mode="vector_entry_point", **(env_kwargs or {})
+            env_id,
+            num_envs=1,
+            vectorization_mode="vector_entry_point",
+            max_episode_steps=-1,
+            **(env_kwargs or {}),
         )
         self.observation_space = self.venv.single_observation_space
         self.action_space = self.venv.single_action_space

@@ -360,7 +360,12 @@ class NativeVecEnv(VecMonitor):
         if spec is None or gym.spec(spec.id).vector_entry_point is None:
             name = None if spec is None else spec.id
             raise ValueError(f"env id {name!r} has no vector_entry_point (no batched backend)")
+        limit = -1 if spec.max_episode_steps is None else spec.max_episode_steps
         venv = gym.make_vec(
-            spec.id, num_envs=len(env_fns), vectorization_mode="vector_entry_point", **spec.kwargs
+            spec.id,
+            num_envs=len(env_fns),
+            vectorization_mode="vector_entry_point",
+            max_episode_steps=limit,  # the TimeLimit the functions applied (-1: none)
+            **spec.kwargs,
         )
         super().__init__(SB3VecEnvAdapter(venv))
