@@ -125,18 +125,19 @@ def ppo_fps(env_id: str, n_batched: int, total: int) -> None:
 
     from ucpr_gym.vector.sb3_adapter import SB3VecEnvAdapter
 
+    if not _has_batched(env_id):
+        print(f"{env_id}: no vector_entry_point: PPO comparison skipped")
+        return
     torch.set_num_threads(1)
-    rows = []
     subproc = make_vec_env(
         lambda: gym.make(f"ucpr_gym:{env_id}"), n_envs=4, seed=0, vec_env_cls=SubprocVecEnv
     )
-    rows.append(("4 SubprocVecEnv PyBullet", 4, subproc))
-    if _has_batched(env_id):
-        adapter = SB3VecEnvAdapter(gym.make_vec(env_id, num_envs=n_batched))
-        adapter.seed(0)
-        rows.append(("batched via SB3VecEnvAdapter", n_batched, VecMonitor(adapter)))
-    else:
-        print(f"{env_id}: no vector_entry_point: PPO on the batched env skipped")
+    adapter = SB3VecEnvAdapter(gym.make_vec(env_id, num_envs=n_batched))
+    adapter.seed(0)
+    rows = [
+        ("4 SubprocVecEnv PyBullet", 4, subproc),
+        ("batched via SB3VecEnvAdapter", n_batched, VecMonitor(adapter)),
+    ]
     fps, trained = [], []
     for _, n, venv in rows:
         model = PPO("MlpPolicy", venv, n_steps=max(ROLLOUT // n, 1), seed=0, device="cpu")
@@ -150,11 +151,15 @@ def ppo_fps(env_id: str, n_batched: int, total: int) -> None:
         print(f"  {label:<30} n_envs={n:<5} {k:>7} steps {f:>8,.0f} steps/s   ×{f / fps[0]:.1f}")
 
 
+RSS_CAP_GIB = 4  # the child's address-space limit: a runaway fails alone, not the machine
+
 _RSS_CODE = """
 import resource, sys
+cap = int(float(sys.argv[3]) * 2**30)
+resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
 import gymnasium as gym, numpy as np
 import ucpr_gym
-env = gym.make_vec(sys.argv[1], num_envs=int(sys.argv[2]))
+env = gym.make_vec(sys.argv[1], num_envs=int(sys.argv[2]), vectorization_mode="vector_entry_point")
 env.reset(seed=0)
 rng = np.random.default_rng(0)
 space = env.single_action_space
@@ -172,11 +177,18 @@ def peak_rss(env_id: str, n: int) -> None:
     kib = {}
     for k in (1, n):
         out = subprocess.run(
-            [sys.executable, "-c", _RSS_CODE, env_id, str(k)],
-            check=True,
+            [sys.executable, "-c", _RSS_CODE, env_id, str(k), str(RSS_CAP_GIB)],
+            env={**os.environ, "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)},
             capture_output=True,
             text=True,
         )
+        if out.returncode != 0:
+            last = (out.stderr.strip().splitlines() or ["no message"])[-1]
+            print(
+                f"\n{env_id}: N = {k} failed under a {RSS_CAP_GIB} GiB address-space cap "
+                f"(exit {out.returncode}): {last}"
+            )
+            return
         kib[k] = int(out.stdout.split()[-1])
     print(
         f"\n{env_id}: peak RSS with N = {n}: {kib[n] / 1024:.0f} MiB "
