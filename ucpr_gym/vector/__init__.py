@@ -1,6 +1,8 @@
-"""Vectorised UCPR environments and their adapters.
+"""Batched backends: N robots stepped at once in numpy, as native Gymnasium vector envs.
 
-``ucpr_gym.vector.sb3_adapter`` (needs stable-baselines3) turns any Gymnasium ``VectorEnv``
-with same-step autoreset into an SB3 ``VecEnv``; it is not imported here, so the core package
-does not depend on SB3.
+- :mod:`~ucpr_gym.vector.physics`: the batched simulator (no pybullet), equal to
+  :class:`ucpr_gym.sim.robot.UcprSim` substep for substep.
+- :mod:`~ucpr_gym.vector.tracking`: ``UCPR-v0`` as a ``gymnasium.vector.VectorEnv``.
+- :mod:`~ucpr_gym.vector.sb3_adapter` (needs stable-baselines3, so not imported here): an SB3
+  ``VecEnv`` over any Gymnasium ``VectorEnv`` with same-step autoreset.
 """
