@@ -173,10 +173,12 @@ def test_native_bad_input(native_ucpr, tmp_path, capsys):
 
 
 def test_without_a_vector_entry_point_native_is_refused(tmp_path, capsys):
-    if has_native_backend("UCPR-v0"):
-        pytest.skip("UCPR-v0 has its own batched backend")
-    assert default_vec_env("UCPR-v0") == "dummy"
-    argv = ["--env", "UCPR-v0", "--algo", "ppo", "-f", str(tmp_path), "--vec-env", "native"]
+    plain = [i for i in ("UCPR-Masts-v0", "UCPR-v0") if not has_native_backend(i)]
+    if not plain:
+        pytest.skip("every id has its own batched backend")
+    env_id = plain[0]
+    assert default_vec_env(env_id) == "dummy"
+    argv = ["--env", env_id, "--algo", "ppo", "-f", str(tmp_path), "--vec-env", "native"]
     assert "no batched backend" in _exit2(tr.main, argv, capsys)
     assert not (tmp_path / "ppo").exists()
 
@@ -207,3 +209,67 @@ def test_native_vec_env_class_for_make_vec_env(native_ucpr):
         NativeVecEnv([lambda: gym.make("Pendulum-v1")])
     with pytest.raises(ValueError, match="needs AutoresetMode.SAME_STEP"):
         NativeVecEnv([lambda: gym.make("CartPole-v1")])  # its vector env autoresets next step
+
+
+@pytest.mark.parametrize("env_id", ["UCPR-v0", "UCPR-Masts-v0"])
+def test_adapter_over_the_real_batched_env_equals_dummy_vec_env(env_id):
+    """The registered batched backend through the adapter, against DummyVecEnv of PyBullet envs
+    (to the backend's equivalence tolerance: obs 1e-5 absolute, rewards 1e-5 relative)."""
+    if not has_native_backend(env_id):
+        pytest.skip(f"{env_id} has no batched backend yet")
+    from stable_baselines3.common.env_util import make_vec_env
+
+    from agents.common import make_env_fn
+
+    native = make_native_vec_env(env_id, 3, 11, FAST_ENV)
+    dummy = make_vec_env(lambda: make_env_fn(env_id, FAST_ENV), n_envs=3, seed=11)
+    np.testing.assert_allclose(native.reset(), dummy.reset(), atol=1e-5, rtol=0)
+    rng = np.random.default_rng(4)
+    n_done = 0
+    for _ in range(120):
+        act = rng.uniform(-1, 1, (3, 3)).astype(np.float32)
+        (oa, ra, da, ia), (od, rd, dd, id_) = native.step(act), dummy.step(act)
+        np.testing.assert_array_equal(da, dd)
+        np.testing.assert_allclose(oa, od, atol=1e-5, rtol=0)
+        np.testing.assert_allclose(ra, rd, rtol=1e-5, atol=1e-6)
+        for a, d in zip(ia, id_, strict=True):
+            assert set(a) == set(d), set(a) ^ set(d)
+            assert a["TimeLimit.truncated"] == d["TimeLimit.truncated"]
+            if "terminal_observation" in d:
+                np.testing.assert_allclose(
+                    a["terminal_observation"], d["terminal_observation"], atol=1e-5, rtol=0
+                )
+                assert a.get("is_success") == d.get("is_success")
+        n_done += int(dd.sum())
+    assert n_done > 3
+    native.close()
+    dummy.close()
+
+
+def test_policy_trained_on_the_batched_env_scores_the_same_on_pybullet(tmp_path):
+    if not has_native_backend("UCPR-v0"):
+        pytest.skip("UCPR-v0 has no batched backend yet")
+    run = tr.train(
+        "UCPR-v0",
+        "ppo",
+        _config(tmp_path),
+        log_folder=tmp_path / "runs",
+        env_kwargs=FAST_ENV,
+        eval_freq=0,
+        progress_bar=False,
+    )
+    assert yaml.safe_load((run / "config.yml").read_text())["vec_env"] == "native"
+    rows = {}
+    for backend in ("pybullet", "batched"):
+        out = tmp_path / backend
+        argv = ["--env", "UCPR-v0", "--model", str(run), "--episodes", "2", "--out", str(out)]
+        assert ev.main([*argv, "--backend", backend, "--baselines", "none"]) == 0
+        lines = (out / "episodes.csv").read_text().splitlines()
+        rows[backend] = [line.split(",") for line in lines]
+    assert rows["pybullet"][0] == rows["batched"][0]  # same columns
+    for a, b in zip(rows["pybullet"][1:], rows["batched"][1:], strict=True):
+        for x, y in zip(a, b, strict=True):
+            try:
+                assert float(x) == pytest.approx(float(y), rel=1e-5, abs=1e-7), (x, y)
+            except ValueError:
+                assert x == y  # names and flags
