@@ -165,7 +165,12 @@ rng = np.random.default_rng(0)
 space = env.single_action_space
 for _ in range(20):
     env.step(rng.uniform(space.low, space.high, (env.num_envs, *space.shape)).astype(space.dtype))
-print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
+try:
+    with open("/proc/self/status") as fh:
+        now = next(int(line.split()[1]) for line in fh if line.startswith("VmRSS:"))
+except (OSError, StopIteration):
+    now = -1
+print(now, resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)
 """
 
 
@@ -189,10 +194,11 @@ def peak_rss(env_id: str, n: int) -> None:
                 f"(exit {out.returncode}): {last}"
             )
             return
-        kib[k] = int(out.stdout.split()[-1])
+        kib[k] = [int(v) for v in out.stdout.split()[-2:]]
     print(
-        f"\n{env_id}: peak RSS with N = {n}: {kib[n] / 1024:.0f} MiB "
-        f"(N = 1: {kib[1] / 1024:.0f} MiB; 20 steps after reset)"
+        f"\n{env_id}: peak RSS with N = {n}: {kib[n][1] / 1024:.0f} MiB, "
+        f"{kib[n][0] / 1024:.0f} MiB after 20 steps (N = 1: peak {kib[1][1] / 1024:.0f} MiB, "
+        f"{kib[1][0] / 1024:.0f} MiB after 20 steps)"
     )
 
 
