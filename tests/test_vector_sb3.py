@@ -195,6 +195,30 @@ def test_sanity_under_vec_check_nan():
     adapter.close()
 
 
+def test_dict_observations_equal_dummy_vec_env():
+    def make():
+        env = gym.make("UCPR-v0", max_episode_steps=4, **SHORT)
+        space = gym.spaces.Dict({"obs": env.observation_space})
+        return gym.wrappers.TransformObservation(env, lambda o: {"obs": o}, space)
+
+    adapter = SB3VecEnvAdapter(SyncVectorEnv([make, make], autoreset_mode=AutoresetMode.SAME_STEP))
+    dummy = DummyVecEnv([make, make])
+    adapter.seed(1)
+    dummy.seed(1)
+    obs_a, obs_d = adapter.reset(), dummy.reset()
+    np.testing.assert_array_equal(obs_a["obs"], obs_d["obs"])
+    for _ in range(4):  # the 4th step ends both episodes (TimeLimit)
+        act = np.zeros((2, 3), np.float32)
+        (oa, _, da, ia), (od, _, dd, id_) = adapter.step(act), dummy.step(act)
+        np.testing.assert_array_equal(oa["obs"], od["obs"])
+        np.testing.assert_array_equal(da, dd)
+        for a, d in zip(ia, id_, strict=True):
+            assert _same(a, d)  # terminal_observation included, as a dict
+    assert dd.all() and isinstance(ia[0]["terminal_observation"], dict)
+    adapter.close()
+    dummy.close()
+
+
 def test_render_equals_dummy_vec_env():
     kw = [{**SHORT, "render_mode": "rgb_array", "width": 64, "height": 48}] * 2
     adapter, dummy = _adapter(kw), DummyVecEnv(_fns(kw))

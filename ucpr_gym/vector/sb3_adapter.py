@@ -85,16 +85,8 @@ def unbatch_info(infos: dict[str, Any], n: int) -> list[dict[str, Any]]:
     return out
 
 
-def _sub_obs(obs: Any, i: int) -> Any:
-    """Row i of a batched observation (array, dict or tuple of arrays), copied."""
-    if isinstance(obs, dict):
-        return {k: _sub_obs(v, i) for k, v in obs.items()}
-    if isinstance(obs, tuple):
-        return tuple(_sub_obs(v, i) for v in obs)
-    return np.array(obs[i])
-
-
 def _copy_obs(obs: Any) -> Any:
+    """A copy of an observation (array, dict or tuple of arrays; batched or not)."""
     if isinstance(obs, dict):
         return {k: _copy_obs(v) for k, v in obs.items()}
     if isinstance(obs, tuple):
@@ -211,7 +203,7 @@ class SB3VecEnvAdapter(VecEnv):
                 info = finals[i] if finals is not None else {}
                 if "episode" in reset_info:  # from a vector RecordEpisodeStatistics
                     info["episode"] = reset_info.pop("episode")
-                info["terminal_observation"] = _sub_obs(infos["final_obs"], i)
+                info["terminal_observation"] = _copy_obs(infos["final_obs"][i])
                 self.reset_infos[i] = reset_info
                 step_infos[i] = info
         for i, info in enumerate(step_infos):
