@@ -2,6 +2,7 @@
 
     ucpr evaluate --env UCPR-v0 [--model RUN_DIR_OR_ZIP ...] [--baselines all]
         [--episodes 20] [--seed 10000] --out DIR [--env-kwargs key=value ...] [--video]
+        [--backend {pybullet,batched}]
 
 (``python -m agents.evaluate ...`` in a repository checkout.)
 Writes ``DIR/results.csv`` (one row per policy: mean and std of every metric),
@@ -9,7 +10,9 @@ Writes ``DIR/results.csv`` (one row per policy: mean and std of every metric),
 learning curves, tracking error over time, cable tensions and lengths vs the reference, and the
 3-D path vs the reference (first seed). ``--video`` writes an mp4 of the first episode of each
 policy. Seeds ``seed … seed+episodes−1`` (default from 10,000) are disjoint from the training
-seeds of ``ucpr train``.
+seeds of ``ucpr train``. ``--backend batched`` runs the models on the env id's batched backend
+(its ``vector_entry_point``, one robot) instead of the PyBullet env; scripted baselines need
+the PyBullet env.
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ from ucpr_gym.training.common import (
     parse_env_kwargs,
     require_extra,
 )
+from ucpr_gym.training.native_vec import BatchedEnvView, has_native_backend
 
 __all__ = ["SB3Policy", "evaluate_policies", "load_model_policy", "main"]
 
@@ -46,6 +50,7 @@ BASELINE_NAMES = {
     "UCPR-v0": ("zero", "pid", "cascade"),
     "UCPR-Masts-v0": ("fixed_masts", "mast_planner"),
 }
+BATCHED = "batched"
 
 
 class SB3Policy:
@@ -140,17 +145,19 @@ def evaluate_policies(
     seeds: Sequence[int],
     env_kwargs: dict[str, Any],
     video_dir: Path | None = None,
+    backend: str = "pybullet",
 ) -> tuple[list[EvaluationResult], dict[str, list[dict]]]:
     """Every policy on the same seeds; the first seed's step infos per policy for plots.
 
     ``policies`` are factories ``env -> policy``: a scripted baseline may bind to the env it
     runs in (the mast planner reads the scene from it), so each is built on a fresh env.
     With ``video_dir`` the first episode of each policy is also written as an mp4.
+    ``backend="batched"`` runs them on the env id's batched backend (one robot).
     """
     results, traces = [], {}
     kwargs = {**env_kwargs, "render_mode": "rgb_array"} if video_dir is not None else env_kwargs
     for factory in policies:
-        env = make_env_fn(env_id, kwargs)
+        env = BatchedEnvView(env_id, kwargs) if backend == BATCHED else make_env_fn(env_id, kwargs)
         try:
             policy = factory(env)
             episodes = []
@@ -203,6 +210,12 @@ def write_results(out: Path, results: list[EvaluationResult]) -> None:
 
 def run(args: argparse.Namespace) -> int:
     env_id = check_env_id(args.env)
+    if args.backend == BATCHED and args.baselines not in (None, "none"):
+        raise CliError("--backend batched evaluates --model only; scripted baselines need pybullet")
+    if args.backend == BATCHED and not has_native_backend(env_id):
+        raise CliError(
+            f"--backend batched: {env_id} has no batched backend (no vector_entry_point)"
+        )
     require_extra(("matplotlib",), "pip install 'ucpr_gym[plot]' (or the train extra)")
     if args.model:
         require_extra(("stable_baselines3", "torch"))
@@ -230,7 +243,7 @@ def run(args: argparse.Namespace) -> int:
         probe.close()
     wanted = (
         available
-        if args.baselines == "all"
+        if (args.baselines or "all") == "all"
         else []
         if args.baselines == "none"
         else args.baselines.split(",")
@@ -249,7 +262,12 @@ def run(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(args.seed, args.seed + args.episodes))
     results, traces = evaluate_policies(
-        env_id, policies, seeds, env_kwargs, video_dir=args.out if args.video else None
+        env_id,
+        policies,
+        seeds,
+        env_kwargs,
+        video_dir=args.out if args.video else None,
+        backend=args.backend,
     )
     write_results(args.out, results)
     from ucpr_gym.training.plots import plot_evaluation
@@ -274,8 +292,9 @@ def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
     )
     parser.add_argument(
         "--baselines",
-        default="all",
-        help=f"'all', 'none' or a comma-separated list of scripted baselines ({names})",
+        default=None,
+        help=f"'all', 'none' or a comma-separated list of scripted baselines ({names}; "
+        "default: all, none with --backend batched)",
     )
     parser.add_argument(
         "--episodes",
@@ -306,6 +325,13 @@ def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
         action="store_true",
         help="also write an mp4 of each policy's first episode (needs the video extra)",
     )
+    parser.add_argument(
+        "--backend",
+        choices=("pybullet", BATCHED),
+        default="pybullet",
+        help="pybullet: the single PyBullet env; batched: the env id's batched backend (its "
+        "vector_entry_point), one robot",
+    )
     return parser
 
 
@@ -313,6 +339,8 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr evaluate") -> int:
     """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
     parser = build_parser(prog)
     args = parser.parse_args(argv)
+    if args.baselines is None:
+        args.baselines = "none" if args.backend == BATCHED else "all"
     return run_guarded(lambda: run(args), parser.prog)
 
 
