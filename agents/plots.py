@@ -1,4 +1,4 @@
-"""Re-export of :mod:`ucpr_gym.training.plots` for scripts written against ``agents.plots``."""
+"""Re-export of :mod:`ucpr_gym.figures.evaluation` for scripts written against ``agents.plots``."""
 
-from ucpr_gym.training.plots import *  # noqa: F403
-from ucpr_gym.training.plots import __all__  # noqa: F401
+from ucpr_gym.figures.evaluation import *  # noqa: F403
+from ucpr_gym.figures.evaluation import __all__  # noqa: F401

@@ -17,20 +17,20 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ucpr_gym import validation
+from ucpr_gym import checks
+from ucpr_gym.checks import MAX_SAMPLES, check_sample_count
 from ucpr_gym.cli import main
 from ucpr_gym.csv_stream import row_slices, write_csv_chunks
 from ucpr_gym.planning.paths import paper_path
 from ucpr_gym.planning.reference import Reference
 from ucpr_gym.planning.table import PLAN_COLUMNS, PlanTable, write_csv
-from ucpr_gym.validation import MAX_SAMPLES, check_sample_count
 
 
 @pytest.fixture(autouse=True)
 def _plenty_of_memory(monkeypatch):
     """The fixed cap, not this machine's free memory, decides here (tests that need the
     memory term patch it themselves)."""
-    monkeypatch.setattr(validation, "available_memory_bytes", lambda: 1 << 50)
+    monkeypatch.setattr(checks, "available_memory_bytes", lambda: 1 << 50)
 
 
 def _table(n: int, seed: int = 0) -> PlanTable:
@@ -108,11 +108,11 @@ def test_sample_bound_message_and_a_dt_that_fits():
 
 
 def test_sample_bound_follows_available_memory(monkeypatch):
-    monkeypatch.setattr(validation, "available_memory_bytes", lambda: 2_000_000)  # 2 MB
+    monkeypatch.setattr(checks, "available_memory_bytes", lambda: 2_000_000)  # 2 MB
     assert check_sample_count(9.0, 1.0, bytes_per_sample=1000) == 11
     with pytest.raises(ValueError, match="the limit is 1,000 samples"):
         check_sample_count(80.0, 0.01, bytes_per_sample=1000)
-    monkeypatch.setattr(validation, "available_memory_bytes", lambda: None)
+    monkeypatch.setattr(checks, "available_memory_bytes", lambda: None)
     assert check_sample_count(80.0, 1e-5) == 8_000_002
 
 

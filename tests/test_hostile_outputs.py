@@ -17,7 +17,7 @@ from pathlib import Path
 import pytest
 
 from ucpr_gym.cli import main
-from ucpr_gym.cli.common import (
+from ucpr_gym.cli.command import (
     TMP_PREFIX,
     CliError,
     atomic_output,

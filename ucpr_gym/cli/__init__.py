@@ -11,7 +11,7 @@ from collections.abc import Sequence
 from importlib import metadata
 
 from ucpr_gym import __version__
-from ucpr_gym.cli.common import ErrorParser, run_guarded
+from ucpr_gym.cli.command import ErrorParser, run_guarded
 
 __all__ = ["COMMANDS", "TRAINING_COMMANDS", "build_parser", "main", "version_banner"]
 

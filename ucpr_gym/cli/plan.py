@@ -17,7 +17,8 @@ import contextlib
 import json
 from pathlib import Path
 
-from ucpr_gym.cli.common import (
+from ucpr_gym.checks import check_sample_count
+from ucpr_gym.cli.command import (
     CliError,
     add_force_arg,
     add_reference_args,
@@ -31,7 +32,6 @@ from ucpr_gym.planning.feasibility import PlanFeasibility, check_feasibility, ma
 from ucpr_gym.planning.paths import load_path, paper_path
 from ucpr_gym.planning.reference import METHODS, Reference
 from ucpr_gym.planning.table import MAST_COLUMNS, PLAN_COLUMNS, plan_table, write_csv
-from ucpr_gym.validation import check_sample_count
 
 __all__ = ["DEFAULT_MAX_DEVIATION_M", "add_parser", "meta_path", "run"]
 
@@ -265,7 +265,7 @@ def run(args: argparse.Namespace) -> int:
         if meta_tmp is not None:
             meta_tmp.write_text(json.dumps(meta, indent=1) + "\n", encoding="utf-8")
         if args.plot is not None:
-            from ucpr_gym.plots import plot_plan
+            from ucpr_gym.figures.plan import plot_plan
 
             png_tmp = stack.enter_context(atomic_output(args.plot, args.force))
             topp = reference if args.method == "topp" else None

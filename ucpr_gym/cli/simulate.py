@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ucpr_gym.cli.common import (
+from ucpr_gym.checks import check_sample_count
+from ucpr_gym.cli.command import (
     CliError,
     ErrorParser,
     add_force_arg,
@@ -23,7 +24,6 @@ from ucpr_gym.csv_stream import write_csv_chunks
 from ucpr_gym.params import load_robot
 from ucpr_gym.planning.paths import load_path, paper_path
 from ucpr_gym.planning.reference import Reference
-from ucpr_gym.validation import check_sample_count
 
 __all__ = ["SIM_COLUMNS", "add_parser", "check_dt", "main", "run"]
 
@@ -118,7 +118,7 @@ def check_dt(dt_s: float, duration_s: float) -> None:
     """``--dt`` must be a multiple of the physics step and at most the plan's duration.
 
     Checked before the simulator starts or any output is opened; the sample count is bounded
-    like every sample grid (:func:`ucpr_gym.validation.check_sample_count`).
+    like every sample grid (:func:`ucpr_gym.checks.check_sample_count`).
     """
     from ucpr_gym.sim import SimParams
 

@@ -6,12 +6,12 @@ Each raises ``ValueError`` with one line naming the bad value and what is allowe
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from pathlib import Path as FsPath
+from pathlib import Path
 
 import numpy as np
 
 from ucpr_gym.params import RobotParams, default_robot, load_robot
-from ucpr_gym.planning.paths import Path, load_path, paper_path
+from ucpr_gym.planning.paths import PiecewisePath, load_path, paper_path
 
 __all__ = ["check_render_mode", "load_path_arg", "load_robot_arg", "positive_int", "reward_weights"]
 
@@ -33,11 +33,11 @@ def load_robot_arg(robot: str | RobotParams | None) -> RobotParams:
     return load_robot(robot)
 
 
-def load_path_arg(path: str | FsPath) -> Path:
+def load_path_arg(path: str | Path) -> PiecewisePath:
     """The paper's loop (``"paper"``) or a path YAML file."""
     if path == "paper":
         return paper_path()
-    if not isinstance(path, (str, FsPath)):
+    if not isinstance(path, (str, Path)):
         raise ValueError(f"path must be 'paper', 'random' or a YAML file, got {path!r}")
     return load_path(path)
 

@@ -36,6 +36,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ucpr_gym.checks import check_positive
 from ucpr_gym.envs import episode
 from ucpr_gym.envs.arguments import load_robot_arg, reward_weights
 from ucpr_gym.envs.horizon import SpecFollowsHorizon
@@ -44,7 +45,6 @@ from ucpr_gym.params import RobotParams
 from ucpr_gym.settings import RenderParams, SensorParams, SimParams
 from ucpr_gym.sim.sensors import SensorReading, read_sensors
 from ucpr_gym.sim.simulator import UcprSim
-from ucpr_gym.validation import check_positive
 
 __all__ = ["UcprEnvBase"]
 

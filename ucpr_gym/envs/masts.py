@@ -7,6 +7,7 @@ from typing import Any
 import numpy as np
 from gymnasium.utils import EzPickle
 
+from ucpr_gym.checks import check_positive
 from ucpr_gym.control.feedforward import FeedforwardExecutor
 from ucpr_gym.control.mast_limits import MastLimits
 from ucpr_gym.envs.arguments import check_render_mode, load_path_arg, positive_int
@@ -17,7 +18,6 @@ from ucpr_gym.envs.randomization import Randomization
 from ucpr_gym.envs.scenarios import ScenarioGenerator, obstacles_from_config
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.reference import Reference
-from ucpr_gym.validation import check_positive
 
 __all__ = ["DEFAULT_MAST_SPEED", "UcprMastsEnv"]
 

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 from gymnasium.utils import EzPickle
 
+from ucpr_gym.checks import check_positive
 from ucpr_gym.control.feedforward import FeedforwardExecutor
 from ucpr_gym.envs.arguments import check_render_mode, load_path_arg, positive_int
 from ucpr_gym.envs.base import UcprEnvBase
@@ -15,10 +16,9 @@ from ucpr_gym.envs.randomization import Randomization
 from ucpr_gym.envs.tracking_task import REWARD_DEFAULTS, TrackingTask
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.params import RobotParams
-from ucpr_gym.planning.paths import Path
+from ucpr_gym.planning.paths import PiecewisePath
 from ucpr_gym.planning.random_paths import random_path
 from ucpr_gym.planning.reference import METHODS, Reference
-from ucpr_gym.validation import check_positive
 
 __all__ = ["DEFAULT_SPEED", "UcprTrackingEnv"]
 
@@ -241,7 +241,7 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
             path = self._fixed_path or random_path(
                 self.nominal, rng, self.speed, duration_s=RANDOM_LOOP_S
             )
-        elif not isinstance(path, Path):
+        elif not isinstance(path, PiecewisePath):
             path = load_path_arg(path)
         if abs(path.duration_s / self.speed - self.loop_duration_s) > 1e-9:
             raise ValueError(

@@ -12,14 +12,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ucpr_gym.checks import check_positive
 from ucpr_gym.planning.feasibility import MAX_CHECK_SAMPLES
-from ucpr_gym.planning.paths import ArcSegment, LineSegment, Path
+from ucpr_gym.planning.paths import ArcSegment, LineSegment, PiecewisePath
 from ucpr_gym.planning.reference import Reference
-from ucpr_gym.planning.report import arc_distance_m
-from ucpr_gym.validation import check_positive
 
 __all__ = [
     "DeviationError",
+    "arc_distance_m",
+    "path_deviation_m",
     "PathDeviation",
     "check_deviation",
     "distance_to_path_m",
@@ -38,7 +39,7 @@ def line_distance_m(line: LineSegment, points_m: np.ndarray) -> np.ndarray:
     return np.linalg.norm(pts - (s + lam[:, None] * d), axis=1)
 
 
-def distance_to_path_m(path: Path, points_m: np.ndarray) -> np.ndarray:
+def distance_to_path_m(path: PiecewisePath, points_m: np.ndarray) -> np.ndarray:
     """Distance from points (N, 3) to the nearest point of any segment of ``path``, (N,)."""
     pts = np.atleast_2d(np.asarray(points_m, dtype=float))
     dist = [
@@ -107,3 +108,37 @@ def check_deviation(reference: Reference, limit_m: float) -> PathDeviation:
     if dev.max_m > limit_m:
         raise DeviationError(dev, limit_m, reference.method)
     return dev
+
+
+def arc_distance_m(arc: ArcSegment, points_m: np.ndarray) -> np.ndarray:
+    """Euclidean distance from points (N, 3) to the arc (the curve itself, not its circle)."""
+    c, e1, e2, rho, angle = arc.frame()
+    d = np.asarray(points_m, dtype=float) - c
+    phi = np.arctan2(d @ e2, d @ e1) % (2 * np.pi)
+    # Outside the swept range: clamp to the nearer end.
+    outside = phi > angle
+    nearer_end = np.where(phi - angle < 2 * np.pi - phi, angle, 0.0)
+    phi = np.where(outside, nearer_end, phi)
+    nearest = c + rho * (np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2)
+    return np.linalg.norm(points_m - nearest, axis=1)
+
+
+def path_deviation_m(
+    reference: Reference, seg_indices: tuple[int, ...], n: int = 20001
+) -> tuple[float, float]:
+    """Max deviation of the planned path from the given arcs ``seg_indices`` over their time.
+
+    Returns (geometric, time-matched): the largest distance of a planned point to the nearest
+    point of the given arcs, and the largest |p_planned(t) − p_given(t)|.
+    """
+    path = reference.scaled_path
+    times = path.vertex_times_s
+    t0, t1 = times[min(seg_indices)], times[max(seg_indices) + 1]
+    t = np.linspace(t0, t1, n)
+    planned = reference.sample(t)[0]
+    given = path.sample(t)[0]
+    arcs = [path.segments[k] for k in seg_indices]
+    if not all(isinstance(a, ArcSegment) for a in arcs):
+        raise ValueError(f"segments {seg_indices} are not all arcs")
+    geo = np.min([arc_distance_m(a, planned) for a in arcs], axis=0)
+    return float(geo.max()), float(np.linalg.norm(planned - given, axis=1).max())

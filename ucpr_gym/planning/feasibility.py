@@ -22,11 +22,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ucpr_gym.checks import check_positive
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import make_q
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.cable_rates import MastMotion, cable_rates
-from ucpr_gym.validation import check_positive
 
 __all__ = [
     "MastMotion",

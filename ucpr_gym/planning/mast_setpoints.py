@@ -19,11 +19,11 @@ from pathlib import Path
 
 import numpy as np
 
+from ucpr_gym.checks import check_positive
 from ucpr_gym.config_io import ConfigError, load_yaml
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.cable_rates import MastMotion
 from ucpr_gym.planning.profiles import Quintic
-from ucpr_gym.validation import check_positive
 
 __all__ = [
     "MastSchedule",

@@ -19,15 +19,22 @@ axis.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path as FsPath
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ucpr_gym.checks import check_positive, check_times
 from ucpr_gym.config_io import ConfigError, config_path, load_yaml
-from ucpr_gym.validation import check_positive, check_times
 
-__all__ = ["ArcSegment", "LineSegment", "Path", "load_path", "path_from_dict", "paper_path"]
+__all__ = [
+    "ArcSegment",
+    "LineSegment",
+    "PiecewisePath",
+    "load_path",
+    "path_from_dict",
+    "paper_path",
+]
 
 _GEOM_TOL = 1e-6  # relative tolerance on arc geometry
 
@@ -59,7 +66,8 @@ class ArcSegment:
     axis: tuple[float, float, float]
     duration_s: float
 
-    def _frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float]:
+    def frame(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, float, float]:
+        """Centre, in-plane unit vectors e1 (towards the start) and e2, radius and swept angle."""
         c = np.asarray(self.center_m)
         k = np.asarray(self.axis) / np.linalg.norm(self.axis)
         d0 = np.asarray(self.start_m) - c
@@ -75,11 +83,11 @@ class ArcSegment:
     @property
     def angle_rad(self) -> float:
         """Angle swept, in (0, 2π]."""
-        return self._frame()[4]
+        return self.frame()[4]
 
     @property
     def radius_m(self) -> float:
-        return self._frame()[3]
+        return self.frame()[3]
 
     def axis_turn_times_s(self, axis: int) -> np.ndarray:
         """Times strictly inside the arc where its velocity along ``axis`` changes sign.
@@ -87,7 +95,7 @@ class ArcSegment:
         Along the arc ``v_axis ∝ −sin φ e1[axis] + cos φ e2[axis]``, which vanishes at
         ``φ = atan2(e2[axis], e1[axis]) + kπ``; those inside (0, angle) are the axis extrema.
         """
-        _, e1, e2, _, angle = self._frame()
+        _, e1, e2, _, angle = self.frame()
         if np.hypot(e1[axis], e2[axis]) < 1e-12:  # the axis is along the arc's axis: no motion
             return np.empty(0)
         phi0 = float(np.arctan2(e2[axis], e1[axis])) % np.pi
@@ -98,7 +106,7 @@ class ArcSegment:
 
     def evaluate(self, tau_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """p, v, a, j at times ``tau_s`` (N,) since the segment start; each (N, 3)."""
-        c, e1, e2, rho, angle = self._frame()
+        c, e1, e2, rho, angle = self.frame()
         w = angle / self.duration_s
         phi = w * np.asarray(tau_s, dtype=float)[:, None]
         cos, sin = np.cos(phi), np.sin(phi)
@@ -113,7 +121,7 @@ Segment = LineSegment | ArcSegment
 
 
 @dataclass(frozen=True)
-class Path:
+class PiecewisePath:
     """A sequence of segments joined end to end, starting at t = 0."""
 
     name: str
@@ -198,13 +206,13 @@ class Path:
         ]
         return np.sort(np.concatenate([times[~through], *turns]))
 
-    def scaled(self, speed: float) -> Path:
+    def scaled(self, speed: float) -> PiecewisePath:
         """The same path run ``speed`` times faster (every duration divided by speed)."""
         speed = check_positive("speed", speed)
         segs = tuple(
             type(s)(**{**s.__dict__, "duration_s": s.duration_s / speed}) for s in self.segments
         )
-        return Path(self.name, segs)
+        return PiecewisePath(self.name, segs)
 
 
 # --- loading ---------------------------------------------------------------------------------
@@ -277,8 +285,8 @@ def _segment(raw: Any, start: tuple[float, float, float], where: str) -> Segment
     return ArcSegment(start, end, center, tuple(float(v) for v in k), float(dur))
 
 
-def path_from_dict(data: Any, source: str = "<dict>") -> Path:
-    """Build a Path from the YAML structure described in the module docstring."""
+def path_from_dict(data: Any, source: str = "<dict>") -> PiecewisePath:
+    """Build a PiecewisePath from the YAML structure described in the module docstring."""
     if not isinstance(data, dict):
         raise ConfigError(f"{source}: expected a mapping with keys name, start_m, segments")
     allowed = {"name", "start_m", "segments"}
@@ -288,7 +296,7 @@ def path_from_dict(data: Any, source: str = "<dict>") -> Path:
         )
     if {"start_m", "segments"} - set(data):
         raise ConfigError(f"{source}: missing key(s) {sorted({'start_m', 'segments'} - set(data))}")
-    name = data.get("name", FsPath(source).stem)
+    name = data.get("name", Path(source).stem)
     if not isinstance(name, str):
         raise ConfigError(f"{source}: name: expected a string, got {name!r}")
     raw_segments = data["segments"]
@@ -300,14 +308,14 @@ def path_from_dict(data: Any, source: str = "<dict>") -> Path:
         seg = _segment(raw, start, f"{source}: segments[{k}]")
         segments.append(seg)
         start = seg.end_m
-    return Path(name, tuple(segments))
+    return PiecewisePath(name, tuple(segments))
 
 
-def load_path(path: str | FsPath) -> Path:
+def load_path(path: str | Path) -> PiecewisePath:
     """Load a path YAML file."""
     return path_from_dict(load_yaml(path), str(path))
 
 
-def paper_path() -> Path:
+def paper_path() -> PiecewisePath:
     """The paper's six-segment closed loop (configs/paths/paper.yaml)."""
     return load_path(config_path("paths/paper.yaml"))

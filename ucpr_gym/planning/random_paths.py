@@ -13,12 +13,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ucpr_gym.checks import check_positive
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import make_q
 from ucpr_gym.params import RobotParams
-from ucpr_gym.planning.paths import ArcSegment, LineSegment, Path
+from ucpr_gym.planning.paths import ArcSegment, LineSegment, PiecewisePath
 from ucpr_gym.planning.reference import METHODS, Reference
-from ucpr_gym.validation import check_positive
 
 __all__ = ["RandomPathSpec", "random_path"]
 
@@ -90,7 +90,7 @@ def _arc(a: np.ndarray, b: np.ndarray, rng: np.random.Generator, speed: float) -
     return ArcSegment(tuple(a), tuple(b), tuple(center), tuple(axis), float(duration))
 
 
-def _feasible(robot: RobotParams, path: Path, speed: float, margin_n: float) -> bool:
+def _feasible(robot: RobotParams, path: PiecewisePath, speed: float, margin_n: float) -> bool:
     lo, hi = robot.cable.tension_min_n + margin_n, robot.cable.tension_max_n - margin_n
     for method in METHODS:
         ref = Reference(path, method, speed)
@@ -113,7 +113,7 @@ def random_path(
     spec: RandomPathSpec | None = None,
     max_tries: int = 200,
     duration_s: float | None = None,
-) -> Path:
+) -> PiecewisePath:
     """Draw a closed loop that every planner can run at ``speed`` with positive tension.
 
     ``duration_s`` (at speed 1) rescales the loop's timing to a fixed total, e.g. the paper
@@ -142,7 +142,7 @@ def random_path(
         if duration_s is not None:
             k = check_positive("duration_s", duration_s) / sum(s.duration_s for s in segments)
             segments = [type(s)(**{**s.__dict__, "duration_s": s.duration_s * k}) for s in segments]
-        path = Path("random", tuple(segments))
+        path = PiecewisePath("random", tuple(segments))
         if _feasible(robot, path, speed, spec.margin_n):
             return path
     raise ValueError(

@@ -2,7 +2,7 @@
 
 ``method`` is ``"unplanned"`` (the given path itself, velocity jumps at the vertices) or one of
 the rest-to-rest profiles of :mod:`ucpr_gym.planning.profiles` (``"quintic"``, ``"cycloid"``,
-``"double_s"``), applied per axis between that axis's knots (:meth:`Path.knot_times_s`).
+``"double_s"``), applied per axis between that axis's knots (:meth:`PiecewisePath.knot_times_s`).
 ``speed`` time-scales the loop: speed 2 runs it in half the time.
 
 ``method="topp"`` is the time-optimal timing of the path itself
@@ -19,10 +19,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ucpr_gym.checks import check_positive, check_sample_count, check_times
 from ucpr_gym.params import RobotParams, default_robot
-from ucpr_gym.planning.paths import Path
+from ucpr_gym.planning.paths import PiecewisePath
 from ucpr_gym.planning.profiles import PROFILES, make_profile
-from ucpr_gym.validation import check_positive, check_sample_count, check_times
 
 __all__ = ["ALL_METHODS", "METHODS", "TOPP", "AxisSegment", "Reference"]
 
@@ -32,7 +32,7 @@ ALL_METHODS = (*METHODS, TOPP)
 
 
 @functools.lru_cache(maxsize=32)
-def _optimal(path: Path, robot: RobotParams, smooth_s: float | None):
+def _optimal(path: PiecewisePath, robot: RobotParams, smooth_s: float | None):
     from ucpr_gym.planning.topp import time_optimal
 
     plan = time_optimal(path, robot)
@@ -65,12 +65,12 @@ class Reference:
         topp_smooth_s: optional smoothing window of the "topp" timing, s.
     """
 
-    path: Path
+    path: PiecewisePath
     method: str = "quintic"
     speed: float = 1.0
     robot: RobotParams | None = None
     topp_smooth_s: float | None = None
-    _scaled: Path = field(init=False, repr=False, compare=False)
+    _scaled: PiecewisePath = field(init=False, repr=False, compare=False)
     _segments: tuple[tuple[AxisSegment, ...], ...] = field(init=False, repr=False, compare=False)
     _topp: object = field(init=False, repr=False, compare=False, default=None)
 
@@ -114,7 +114,7 @@ class Reference:
         return self._topp.duration_s if self._topp is not None else self._scaled.duration_s
 
     @property
-    def scaled_path(self) -> Path:
+    def scaled_path(self) -> PiecewisePath:
         """The given path at this reference's speed."""
         return self._scaled
 

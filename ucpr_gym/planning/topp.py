@@ -20,8 +20,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ucpr_gym.checks import check_positive, check_times
 from ucpr_gym.params import RobotParams
-from ucpr_gym.planning.paths import Path
+from ucpr_gym.planning.paths import PiecewisePath
 from ucpr_gym.planning.topp_constraints import (
     LIMIT_FRACTION,
     ArcLengthPath,
@@ -30,7 +31,6 @@ from ucpr_gym.planning.topp_constraints import (
     grid_rows,
     row_names,
 )
-from ucpr_gym.validation import check_positive, check_times
 
 __all__ = ["ToppPlan", "time_optimal"]
 
@@ -105,7 +105,7 @@ def _why_infeasible(robot, apath, limits, s_bad) -> ToppInfeasibleError:
 
 
 def time_optimal(
-    path: Path,
+    path: PiecewisePath,
     robot: RobotParams,
     limits: ToppLimits | None = None,
     n_grid: int = 2000,
@@ -214,7 +214,7 @@ class ToppPlan:
         return self.optimal_duration_s / self.speed
 
     @property
-    def scaled_path(self) -> Path:
+    def scaled_path(self) -> PiecewisePath:
         """The given path with each segment's duration as run by this plan (dwells: ~0)."""
         arrive = np.interp(self.apath.starts_s, self.s_m, self.t_nodes_s) / self.speed
         durations = np.full(len(self.path.segments), 1e-12)
@@ -223,7 +223,7 @@ class ToppPlan:
             type(s)(**{**s.__dict__, "duration_s": float(d)})
             for s, d in zip(self.path.segments, durations, strict=True)
         )
-        return Path(self.path.name, segs)
+        return PiecewisePath(self.path.name, segs)
 
     def path_state(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """s, ṡ, s̈ at times ``t_s`` (this plan's clock) and the grid interval of each."""

@@ -16,12 +16,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ucpr_gym.checks import check_positive
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import make_q
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.cable_rates import cable_rates
-from ucpr_gym.planning.paths import ArcSegment, Path
-from ucpr_gym.validation import check_positive
+from ucpr_gym.planning.paths import ArcSegment, PiecewisePath
 
 __all__ = [
     "CONSTRAINT_NAMES",
@@ -53,7 +53,7 @@ class ArcLengthPath:
     segment that starts there is used otherwise).
     """
 
-    def __init__(self, path: Path):
+    def __init__(self, path: PiecewisePath):
         self.path = path
         self.seg_ids = [k for k, s in enumerate(path.segments) if _segment_length(s) > 0]
         if not self.seg_ids:

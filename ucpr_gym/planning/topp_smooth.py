@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ucpr_gym.checks import check_positive
 from ucpr_gym.planning.feasibility import feasibility
 from ucpr_gym.planning.topp import ToppPlan
 from ucpr_gym.planning.topp_constraints import LIMIT_FRACTION
-from ucpr_gym.validation import check_positive
 
 __all__ = ["smooth"]
 

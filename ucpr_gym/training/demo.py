@@ -22,7 +22,7 @@ from pathlib import Path
 
 import yaml
 
-from ucpr_gym.cli.common import (
+from ucpr_gym.cli.command import (
     ErrorParser,
     atomic_output,
     positive_float,
@@ -32,12 +32,12 @@ from ucpr_gym.cli.common import (
 from ucpr_gym.model.kinematics import make_q
 from ucpr_gym.model.workspace import static_tensions
 from ucpr_gym.params import RobotParams, default_robot
-from ucpr_gym.planning.paths import ArcSegment, paper_path
-from ucpr_gym.planning.paths import Path as UcprPath
+from ucpr_gym.planning.deviation import path_deviation_m
+from ucpr_gym.planning.paths import ArcSegment, PiecewisePath, paper_path
+from ucpr_gym.planning.peaks import segment_peaks
 from ucpr_gym.planning.reference import METHODS, Reference
-from ucpr_gym.planning.report import path_deviation_m, segment_peaks
 from ucpr_gym.planning.table import plan_table, write_csv
-from ucpr_gym.training.common import require_extra
+from ucpr_gym.training.factory import require_extra
 
 __all__ = ["main", "planning_report", "run_planning"]
 
@@ -45,7 +45,7 @@ DEMO_ENV = "UCPR-v0"
 DEMO_TIMESTEPS = {"ppo": 150_000, "sac": 60_000, "td3": 60_000, "tqc": 60_000}
 
 
-def planning_report(robot: RobotParams, path: UcprPath, speed: float = 1.0) -> str:
+def planning_report(robot: RobotParams, path: PiecewisePath, speed: float = 1.0) -> str:
     """Markdown tables: per-segment peaks of each planner, arc deviation, static tensions."""
     lines = [f"# Planning report: path '{path.name}', speed {speed:g}", ""]
     lines += [
@@ -96,7 +96,7 @@ def run_planning(out: Path, speed: float = 1.0, dt_s: float = 0.01) -> str:
     """Plan the paper loop with every planner into ``out``; returns the planning report."""
     out.mkdir(parents=True, exist_ok=True)
     robot, path = default_robot(), paper_path()
-    from ucpr_gym.plots import plot_plan
+    from ucpr_gym.figures.plan import plot_plan
 
     unplanned = plan_table(Reference(path, "unplanned", speed), robot, dt_s)
     for method in METHODS:

@@ -28,9 +28,9 @@ import numpy as np
 import yaml
 
 from ucpr_gym.baselines import scripted_baselines
-from ucpr_gym.cli.common import CliError, ErrorParser, run_guarded
+from ucpr_gym.cli.command import CliError, ErrorParser, run_guarded
 from ucpr_gym.evaluation import METRICS, EvaluationResult, results_markdown, run_episode
-from ucpr_gym.training.common import (
+from ucpr_gym.training.factory import (
     ALGOS,
     algo_class,
     check_env_id,
@@ -270,7 +270,7 @@ def run(args: argparse.Namespace) -> int:
         backend=args.backend,
     )
     write_results(args.out, results)
-    from ucpr_gym.training.plots import plot_evaluation
+    from ucpr_gym.figures.evaluation import plot_evaluation
 
     plot_evaluation(args.out, traces, [p for p in args.model])
     print(results_markdown(results, [m for m in METRICS if m != "steps"]))

@@ -39,8 +39,8 @@ import numpy as np
 import yaml
 
 from ucpr_gym.baselines import scripted_baselines
-from ucpr_gym.cli.common import CliError, ErrorParser, positive_int, run_guarded
-from ucpr_gym.training.common import (
+from ucpr_gym.cli.command import CliError, ErrorParser, positive_int, run_guarded
+from ucpr_gym.training.factory import (
     check_env_id,
     default_config_path,
     load_hyperparams,

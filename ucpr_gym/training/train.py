@@ -23,8 +23,8 @@ from typing import Any
 
 import yaml
 
-from ucpr_gym.cli.common import CliError, ErrorParser, positive_int, run_guarded
-from ucpr_gym.training.common import (
+from ucpr_gym.cli.command import CliError, ErrorParser, positive_int, run_guarded
+from ucpr_gym.training.factory import (
     ALGOS,
     VEC_ENVS,
     algo_class,

@@ -20,7 +20,7 @@ from ucpr_gym.envs.randomization import EpisodeDomain, Randomization
 from ucpr_gym.envs.tracking import UcprTrackingEnv
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.model.statics import equilibrium_position
-from ucpr_gym.planning.paths import Path
+from ucpr_gym.planning.paths import PiecewisePath
 from ucpr_gym.planning.random_paths import random_path
 from ucpr_gym.planning.reference import METHODS, Reference
 from ucpr_gym.settings import SensorParams
@@ -90,7 +90,9 @@ class TrackingEpisodes:
             raise ValueError(f"options['planner'] must be one of {METHODS}, got {planner!r}")
         if options.get("path") is not None:
             path = options["path"]
-            options["path"] = path = path if isinstance(path, Path) else load_path_arg(path)
+            options["path"] = path = (
+                path if isinstance(path, PiecewisePath) else load_path_arg(path)
+            )
             if abs(path.duration_s / env.speed - env.loop_duration_s) > 1e-9:
                 raise ValueError(
                     f"path '{path.name}' lasts {path.duration_s} s; this env was built "
@@ -156,7 +158,7 @@ class TrackingEpisodes:
             p = p0[j] if ok[j] else equilibrium_position(d.robot, command[j], guess[j], ang, hgt)
             physics.reset_one(i, d.robot, p, ang, hgt)
 
-    def _plan_slot(self, i: int, planner: str, path: Path) -> int:
+    def _plan_slot(self, i: int, planner: str, path: PiecewisePath) -> int:
         """The bank row of the feedforward plan of ``planner`` on ``path``."""
         shared = path is self.env._fixed_path
         key = (planner, id(path))
@@ -175,7 +177,7 @@ class TrackingEpisodes:
             self.bank[self._own_slot[i]] = plan
         return int(self._own_slot[i])
 
-    def _plan(self, planner: str, path: Path) -> np.ndarray:
+    def _plan(self, planner: str, path: PiecewisePath) -> np.ndarray:
         """Feedforward rows (steps + 1, 30) of the nominal robot, as the single env plans."""
         env = self.env
         reference = Reference(path, planner, env.speed)

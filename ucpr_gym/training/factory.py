@@ -12,7 +12,7 @@ from typing import Any
 import gymnasium as gym
 
 import ucpr_gym
-from ucpr_gym.cli.common import CliError
+from ucpr_gym.cli.command import CliError
 from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
 
 __all__ = [
