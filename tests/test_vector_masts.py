@@ -69,7 +69,9 @@ def test_make_vec_gives_the_native_env_with_the_single_spaces():
         assert vec.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
         assert vec.single_observation_space == single.observation_space
         assert vec.single_action_space == single.action_space
-        assert vec.unwrapped.max_episode_steps == 1000
+        # no TimeLimit unless asked: the env ends its own episodes after its loop
+        assert vec.unwrapped.max_episode_steps is None
+        assert vec.unwrapped.episode_steps == 1000
     finally:
         vec.close()
         single.close()

@@ -90,7 +90,9 @@ def test_make_vec_gives_the_native_env_with_the_single_spaces():
         assert vec.single_action_space == single.action_space
         assert vec.observation_space.shape == (3, *single.observation_space.shape)
         assert vec.action_space.shape == (3, 3)
-        assert vec.unwrapped.max_episode_steps == 500
+        # no TimeLimit unless asked: the env ends its own episodes after its loop
+        assert vec.unwrapped.max_episode_steps is None
+        assert vec.unwrapped.episode_steps == 500
     finally:
         vec.close()
         single.close()

@@ -64,7 +64,7 @@ class UcprMastsVectorEnv(VectorEnv):
         self.single_action_space = env.action_space
         self.observation_space = batch_space(self.single_observation_space, n)
         self.action_space = batch_space(self.single_action_space, n)
-        self.dt, self.n_substeps, self.steps = env.dt, env.n_substeps, env.episode_steps
+        self.dt, self.n_substeps, self.episode_steps = env.dt, env.n_substeps, env.episode_steps
         self.ff = env._ff
         self.physics = BatchedUcpr(n, env.nominal, env.sim_params)
         args = (env.nominal, env._ff, env._acc, env.dt, env.limits, env.sim_params.physics_dt_s)
@@ -281,7 +281,7 @@ class UcprMastsVectorEnv(VectorEnv):
 
     def _observation(self) -> np.ndarray:
         k = self.k
-        ahead = np.minimum(k[:, None] + np.array(self.task.lookahead_steps), self.steps)
+        ahead = np.minimum(k[:, None] + np.array(self.task.lookahead_steps), self.episode_steps)
         return self.task.observation(
             self.meas_p,
             self.ff.p_m[k],
