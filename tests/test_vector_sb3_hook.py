@@ -211,7 +211,10 @@ def test_native_vec_env_class_for_make_vec_env(native_ucpr):
         NativeVecEnv([lambda: gym.make("CartPole-v1")])  # its vector env autoresets next step
 
 
-@pytest.mark.parametrize("env_id", ["UCPR-v0", "UCPR-Masts-v0"])
+@pytest.mark.parametrize(
+    "env_id",
+    ["UCPR-v0", pytest.param("UCPR-Masts-v0", marks=pytest.mark.slow)],  # masts: ~30 s
+)
 def test_adapter_over_the_real_batched_env_equals_dummy_vec_env(env_id):
     """The registered batched backend through the adapter, against DummyVecEnv of PyBullet envs
     (to the backend's equivalence tolerance: obs 1e-5 absolute, rewards 1e-5 relative)."""
@@ -226,8 +229,9 @@ def test_adapter_over_the_real_batched_env_equals_dummy_vec_env(env_id):
     np.testing.assert_allclose(native.reset(), dummy.reset(), atol=1e-5, rtol=0)
     rng = np.random.default_rng(4)
     n_done = 0
+    shape = (3, *native.action_space.shape)
     for _ in range(120):
-        act = rng.uniform(-1, 1, (3, 3)).astype(np.float32)
+        act = rng.uniform(-1, 1, shape).astype(np.float32)
         (oa, ra, da, ia), (od, rd, dd, id_) = native.step(act), dummy.step(act)
         np.testing.assert_array_equal(da, dd)
         np.testing.assert_allclose(oa, od, atol=1e-5, rtol=0)
