@@ -172,15 +172,17 @@ def test_native_bad_input(native_ucpr, tmp_path, capsys):
     assert not (tmp_path / "e").exists()
 
 
-def test_without_a_vector_entry_point_native_is_refused(tmp_path, capsys):
-    plain = [i for i in ("UCPR-Masts-v0", "UCPR-v0") if not has_native_backend(i)]
-    if not plain:
-        pytest.skip("every id has its own batched backend")
-    env_id = plain[0]
-    assert default_vec_env(env_id) == "dummy"
-    argv = ["--env", env_id, "--algo", "ppo", "-f", str(tmp_path), "--vec-env", "native"]
+def test_without_a_vector_entry_point_native_is_refused(tmp_path, capsys, monkeypatch):
+    spec = gym.spec("UCPR-v0")
+    monkeypatch.setitem(gym.registry, "UCPR-v0", dataclasses.replace(spec, vector_entry_point=None))
+    assert default_vec_env("UCPR-v0") == "dummy"
+    argv = ["--env", "UCPR-v0", "--algo", "ppo", "-f", str(tmp_path), "--vec-env", "native"]
     assert "no batched backend" in _exit2(tr.main, argv, capsys)
     assert not (tmp_path / "ppo").exists()
+    out = tmp_path / "e"
+    argv = ["--env", "UCPR-v0", "--model", "x", "--out", str(out), "--backend", "batched"]
+    assert "no batched backend" in _exit2(ev.main, argv, capsys)
+    assert not out.exists()
 
 
 def test_native_vec_env_class_for_make_vec_env(native_ucpr):
