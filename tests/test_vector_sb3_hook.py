@@ -172,15 +172,17 @@ def test_native_bad_input(native_ucpr, tmp_path, capsys):
     assert not (tmp_path / "e").exists()
 
 
-def test_without_a_vector_entry_point_native_is_refused(tmp_path, capsys):
-    plain = [i for i in ("UCPR-Masts-v0", "UCPR-v0") if not has_native_backend(i)]
-    if not plain:
-        pytest.skip("every id has its own batched backend")
-    env_id = plain[0]
-    assert default_vec_env(env_id) == "dummy"
-    argv = ["--env", env_id, "--algo", "ppo", "-f", str(tmp_path), "--vec-env", "native"]
+def test_without_a_vector_entry_point_native_is_refused(tmp_path, capsys, monkeypatch):
+    spec = gym.spec("UCPR-v0")
+    monkeypatch.setitem(gym.registry, "UCPR-v0", dataclasses.replace(spec, vector_entry_point=None))
+    assert default_vec_env("UCPR-v0") == "dummy"
+    argv = ["--env", "UCPR-v0", "--algo", "ppo", "-f", str(tmp_path), "--vec-env", "native"]
     assert "no batched backend" in _exit2(tr.main, argv, capsys)
     assert not (tmp_path / "ppo").exists()
+    out = tmp_path / "e"
+    argv = ["--env", "UCPR-v0", "--model", "x", "--out", str(out), "--backend", "batched"]
+    assert "no batched backend" in _exit2(ev.main, argv, capsys)
+    assert not out.exists()
 
 
 def test_native_vec_env_class_for_make_vec_env(native_ucpr):
@@ -211,7 +213,10 @@ def test_native_vec_env_class_for_make_vec_env(native_ucpr):
         NativeVecEnv([lambda: gym.make("CartPole-v1")])  # its vector env autoresets next step
 
 
-@pytest.mark.parametrize("env_id", ["UCPR-v0", "UCPR-Masts-v0"])
+@pytest.mark.parametrize(
+    "env_id",
+    ["UCPR-v0", pytest.param("UCPR-Masts-v0", marks=pytest.mark.slow)],  # masts: ~30 s
+)
 def test_adapter_over_the_real_batched_env_equals_dummy_vec_env(env_id):
     """The registered batched backend through the adapter, against DummyVecEnv of PyBullet envs
     (to the backend's equivalence tolerance: obs 1e-5 absolute, rewards 1e-5 relative)."""
@@ -226,7 +231,7 @@ def test_adapter_over_the_real_batched_env_equals_dummy_vec_env(env_id):
     np.testing.assert_allclose(native.reset(), dummy.reset(), atol=1e-5, rtol=0)
     rng = np.random.default_rng(4)
     n_done = 0
-    shape = (3, *dummy.action_space.shape)
+    shape = (3, *native.action_space.shape)
     for _ in range(120):
         act = rng.uniform(-1, 1, shape).astype(np.float32)
         (oa, ra, da, ia), (od, rd, dd, id_) = native.step(act), dummy.step(act)
