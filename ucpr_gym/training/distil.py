@@ -1,0 +1,229 @@
+"""Behaviour cloning + DAgger from a scripted baseline into an ordinary PPO run folder.
+
+The command line (``ucpr imitate``) and its full description are in
+:mod:`ucpr_gym.training.imitate`.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from ucpr_gym.baselines import scripted_baselines
+from ucpr_gym.cli.command import CliError
+from ucpr_gym.training.expert_rollouts import collect
+from ucpr_gym.training.factory import (
+    check_env_id,
+    default_config_path,
+    load_hyperparams,
+    make_env_fn,
+    next_run_dir,
+    require_extra,
+)
+from ucpr_gym.training.policy_regression import (
+    discounted,
+    fit_actor,
+    fit_critic,
+    reward_statistics,
+)
+
+__all__ = ["HELD_OUT_SEED", "VALIDATION_SHARE", "imitate"]
+
+HELD_OUT_SEED = 10_000
+VALIDATION_SHARE = 0.1
+
+
+def _expert(env: Any, name: str) -> Any:
+    experts = {b.name: b for b in scripted_baselines(env)}
+    if name not in experts:
+        raise CliError(
+            f"unknown --expert {name!r} for {env.spec.id if env.spec else env}; "
+            f"valid: {', '.join(experts)}"
+        )
+    return experts[name]
+
+
+def imitate(
+    env_id: str,
+    expert_name: str | None = None,
+    config: Path | None = None,
+    episodes: int = 60,
+    dagger_rounds: int = 2,
+    dagger_episodes: int = 30,
+    epochs: int = 30,
+    seed: int = 0,
+    log_folder: Path = Path("runs"),
+    env_kwargs: dict[str, Any] | None = None,
+    lr: float = 1e-3,
+    command: str | None = None,
+    verbose: int = 1,
+) -> Path:
+    """Behaviour cloning + DAgger from a scripted baseline; returns the run folder."""
+    check_env_id(env_id)
+    require_extra(("stable_baselines3", "torch"))
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    for name, value in (
+        ("episodes", episodes),
+        ("dagger_episodes", dagger_episodes),
+        ("epochs", epochs),
+    ):
+        if value <= 0:
+            raise CliError(f"--{name.replace('_', '-')} must be > 0, got {value}")
+    if dagger_rounds < 0:
+        raise CliError(f"--dagger must be >= 0, got {dagger_rounds}")
+    n_total = episodes + dagger_rounds * dagger_episodes
+    if seed < 0 or seed + n_total > HELD_OUT_SEED:
+        raise CliError(
+            f"episode seeds {seed}…{seed + n_total - 1} must lie in 0…"
+            f"{HELD_OUT_SEED - 1} (held-out evaluation seeds start at "
+            f"{HELD_OUT_SEED})"
+        )
+    config = Path(config) if config is not None else default_config_path("ppo", env_id)
+    raw, hyper = load_hyperparams(config, "ppo", env_id)
+    kwargs = {**hyper.pop("env_kwargs", {}), **(env_kwargs or {})}
+    if hyper.pop("residual_on", None) is not None:
+        raise CliError(
+            f"{config}: residual_on configs cannot be imitated (the expert is the whole action)"
+        )
+    normalize = hyper.pop("normalize", False)
+    norm_kwargs = normalize if isinstance(normalize, dict) else {}
+    for key in ("n_timesteps", "n_envs"):
+        hyper.pop(key, None)
+    policy_name = hyper.pop("policy", "MlpPolicy")
+
+    env = make_env_fn(env_id, kwargs)
+    run = None
+    try:
+        expert = _expert(env, expert_name or scripted_baselines(env)[-1].name)
+        venv = DummyVecEnv([lambda: make_env_fn(env_id, kwargs)])
+        run = next_run_dir(Path(log_folder) / "bc", env_id)
+        model = PPO(policy_name, venv, seed=seed, verbose=0, **hyper)
+
+        next_seed = seed
+        data = collect(env, expert, range(next_seed, next_seed + episodes))
+        next_seed += episodes
+        norm = VecNormalize(
+            venv, training=False, **{"norm_obs": True, "norm_reward": True, **norm_kwargs}
+        )
+        norm.norm_reward = bool(normalize) and norm.norm_reward
+        if normalize:
+            norm.obs_rms.mean = data.obs.mean(axis=0).astype(np.float64)
+            norm.obs_rms.var = data.obs.var(axis=0).astype(np.float64)
+            norm.obs_rms.count = float(len(data.obs))
+
+        def normalized(obs: np.ndarray) -> np.ndarray:
+            return norm.normalize_obs(obs).astype(np.float32) if normalize else obs
+
+        def driver(obs: np.ndarray) -> np.ndarray:
+            return model.predict(normalized(obs), deterministic=True)[0]
+
+        rows = []
+        all_obs, all_act, all_ep, all_rew = (
+            data.obs,
+            data.expert_action,
+            data.episode,
+            data.reward,
+        )
+        for round_k in range(dagger_rounds + 1):
+            if round_k > 0:
+                data = collect(
+                    env, expert, range(next_seed, next_seed + dagger_episodes), driver=driver
+                )
+                next_seed += dagger_episodes
+                offset = all_ep.max() + 1
+                all_obs = np.concatenate([all_obs, data.obs])
+                all_act = np.concatenate([all_act, data.expert_action])
+                all_ep = np.concatenate([all_ep, data.episode + offset])
+                all_rew = np.concatenate([all_rew, data.reward])
+            n_ep = int(all_ep.max()) + 1
+            val_eps = (
+                np.arange(n_ep)[:: max(int(round(1 / VALIDATION_SHARE)), 1)]
+                if n_ep >= 2
+                else np.array([], dtype=int)
+            )
+            val = np.isin(all_ep, val_eps)
+            x = normalized(all_obs)
+            train_loss, val_loss = fit_actor(
+                model.policy,
+                x[~val],
+                all_act[~val],
+                epochs,
+                lr=lr,
+                seed=seed + round_k,
+                val_obs=x[val],
+                val_target=all_act[val],
+            )
+            rows.append(
+                {
+                    "round": round_k,
+                    "driver": "expert" if round_k == 0 else "policy",
+                    "episodes": len(data.returns),
+                    "samples": len(all_obs),
+                    "train_mse": train_loss,
+                    "val_mse": val_loss,
+                    "mean_return": float(np.mean(data.returns)),
+                    "success_rate": float(np.mean(data.successes)),
+                }
+            )
+            if verbose:
+                r = rows[-1]
+                print(
+                    f"round {round_k} ({r['driver']} drove {r['episodes']} episodes: return "
+                    f"{r['mean_return']:.1f}, success {r['success_rate']:.2f}); "
+                    f"{r['samples']} samples, train MSE {train_loss:.4g}, "
+                    f"validation MSE {val_loss:.4g}"
+                )
+        # The critic learns the discounted return of the (normalised) rewards of every episode.
+        if norm.norm_reward:
+            reward_statistics(norm, all_rew, all_ep)
+        value_target = discounted(norm.normalize_reward(all_rew), all_ep, model.gamma)
+        value_mse = fit_critic(
+            model.policy, normalized(all_obs), value_target, epochs, lr=lr, seed=seed
+        )
+        if verbose:
+            print(f"critic: value MSE {value_mse:.4g} (return std {float(value_target.std()):.3g})")
+        model.save(str(run / "model.zip"))
+        if normalize:
+            norm.training = True  # so that `ucpr train --resume` keeps updating it
+            norm.save(str(run / "vecnormalize.pkl"))
+        with open(run / "imitation.csv", "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+        resolved = {
+            "env": env_id,
+            "algo": "ppo",
+            "method": "bc+dagger",
+            "expert": expert.name,
+            "config": str(config),
+            "seed": seed,
+            "episodes": episodes,
+            "dagger_rounds": dagger_rounds,
+            "dagger_episodes": dagger_episodes,
+            "epochs": epochs,
+            "lr": lr,
+            "env_kwargs": kwargs,
+            "residual_on": None,
+            "seeds": [seed, seed + n_total - 1],
+            "hyperparams": raw,
+        }
+        (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
+        (run / "command.txt").write_text(
+            (command or "ucpr_gym.training.imitate.imitate(...)") + "\n"
+        )
+        venv.close()
+    except BaseException:
+        if run is not None and not (run / "model.zip").is_file():
+            for f in sorted(run.rglob("*"), reverse=True):
+                f.unlink() if f.is_file() else f.rmdir()
+            run.rmdir()
+        raise
+    finally:
+        env.close()
+    return run

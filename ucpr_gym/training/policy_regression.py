@@ -1,0 +1,158 @@
+"""Regression of an SB3 actor-critic: the actor's Gaussian mean and the critic's values (MSE).
+
+Also the return targets of the critic: discounted returns and VecNormalize's reward statistics.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+__all__ = ["discounted", "fit_actor", "fit_critic", "reward_statistics"]
+
+
+def _regress(
+    policy: Any,
+    params: list,
+    predict: Callable[[Any], Any],
+    obs: np.ndarray,
+    target: np.ndarray,
+    epochs: int,
+    batch_size: int,
+    lr: float,
+    seed: int,
+) -> Any:
+    """Minibatch Adam on ``mean((predict(x) − y)²)`` over ``params``; returns the loss fn."""
+    import torch
+
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    opt = torch.optim.Adam(params, lr=lr)
+    x = torch.as_tensor(obs, dtype=torch.float32)
+    y = torch.as_tensor(target, dtype=torch.float32)
+
+    def mse(xb: Any, yb: Any) -> Any:
+        return ((predict(xb) - yb) ** 2).mean()
+
+    policy.set_training_mode(True)
+    for _ in range(epochs):
+        order = rng.permutation(len(x))
+        for start in range(0, len(x), batch_size):
+            idx = torch.as_tensor(order[start : start + batch_size])
+            loss = mse(x[idx], y[idx])
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+    policy.set_training_mode(False)
+
+    def evaluate(o: np.ndarray, t: np.ndarray) -> float:
+        with torch.no_grad():
+            return float(
+                mse(
+                    torch.as_tensor(o, dtype=torch.float32), torch.as_tensor(t, dtype=torch.float32)
+                )
+            )
+
+    return evaluate
+
+
+def fit_actor(
+    policy: Any,
+    obs: np.ndarray,
+    target: np.ndarray,
+    epochs: int,
+    batch_size: int = 256,
+    lr: float = 1e-3,
+    seed: int = 0,
+    val_obs: np.ndarray | None = None,
+    val_target: np.ndarray | None = None,
+) -> tuple[float, float]:
+    """Fit the Gaussian mean of an SB3 actor-critic ``policy`` to ``target`` (MSE).
+
+    Only the actor (its feature extractor, policy MLP and action layer) is trained; the
+    log-std and the critic keep their values. ``obs`` must already be normalised.
+    Returns the final (train, validation) mean-squared errors (validation NaN if none).
+    """
+    params = [
+        p
+        for name, p in policy.named_parameters()
+        if not name.startswith(
+            ("value_net", "mlp_extractor.value_net", "log_std", "vf_features_extractor")
+        )
+    ]
+    loss = _regress(
+        policy,
+        params,
+        lambda x: policy.get_distribution(x).distribution.mean,
+        obs,
+        target,
+        epochs,
+        batch_size,
+        lr,
+        seed,
+    )
+    val = float("nan") if val_obs is None or len(val_obs) == 0 else loss(val_obs, val_target)
+    return loss(obs, target), val
+
+
+def discounted(reward: np.ndarray, episode: np.ndarray, gamma: float) -> np.ndarray:
+    """Per-sample discounted return ``Σ_j γ^j r_{t+j}`` to the end of its episode."""
+    out = np.empty(len(reward))
+    acc, last = 0.0, None
+    for t in range(len(reward) - 1, -1, -1):
+        if episode[t] != last:
+            acc, last = 0.0, episode[t]
+        acc = reward[t] + gamma * acc
+        out[t] = acc
+    return out
+
+
+def reward_statistics(norm: Any, reward: np.ndarray, episode: np.ndarray) -> None:
+    """Set ``norm.ret_rms`` as VecNormalize would have after seeing these episodes.
+
+    VecNormalize divides rewards by the std of the running discounted return
+    ``R_t = γ R_{t−1} + r_t`` (reset at episode starts); the batch update is exact.
+    """
+    running = np.empty(len(reward))
+    acc, last = 0.0, None
+    for t in range(len(reward)):
+        if episode[t] != last:
+            acc, last = 0.0, episode[t]
+        acc = norm.gamma * acc + reward[t]
+        running[t] = acc
+    norm.ret_rms.update(running)
+
+
+def fit_critic(
+    policy: Any,
+    obs: np.ndarray,
+    target: np.ndarray,
+    epochs: int,
+    batch_size: int = 256,
+    lr: float = 1e-3,
+    seed: int = 0,
+) -> float:
+    """Fit the value head of ``policy`` to ``target`` returns (MSE); the actor is untouched.
+
+    So that PPO fine-tuning starts with advantages that mean something instead of a random
+    critic's. Returns the final mean-squared error.
+    """
+    params = [
+        p
+        for name, p in policy.named_parameters()
+        if name.startswith(("value_net", "mlp_extractor.value_net"))
+    ]
+    loss = _regress(
+        policy,
+        params,
+        lambda x: policy.predict_values(x).flatten(),
+        obs,
+        target,
+        epochs,
+        batch_size,
+        lr,
+        seed,
+    )
+    return loss(obs, target)
