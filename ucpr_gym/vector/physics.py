@@ -27,56 +27,30 @@ dynamics (the efforts are then computed from the last substep on demand).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 
-from ucpr_gym.control import cable_tension_n, prestretched_rest_length_m, setpoint_step, winch_step
+from ucpr_gym.control import cable_tension_n, prestretched_rest_length_m
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import attachment_offsets, make_q
 from ucpr_gym.params import RobotParams
 from ucpr_gym.settings import SimParams
 from ucpr_gym.vector import kernel
+from ucpr_gym.vector.batch_state import (
+    TINY_LINK_MASS_KG,
+    BatchEvents,
+    BatchState,
+    RobotConstants,
+)
+from ucpr_gym.vector.mast_motors import MastMotors
+from ucpr_gym.vector.substeps import Substeps
 
 __all__ = ["BACKENDS", "BatchEvents", "BatchState", "BatchedUcpr", "TINY_LINK_MASS_KG"]
 
 BACKENDS = ("auto", "numpy", "numba")
 
-TINY_LINK_MASS_KG = 1e-9
-"""Mass of the end-effector's X and Y links and of the mast's revolute link in the multibody."""
 
-
-@dataclass(frozen=True)
-class BatchState:
-    """The true state of every robot (leading axis N; mast values are offsets)."""
-
-    p_m: np.ndarray
-    v_m_s: np.ndarray
-    mast_angle_rad: np.ndarray
-    mast_height_m: np.ndarray
-    mast_angle_rate_rad_s: np.ndarray
-    mast_height_rate_m_s: np.ndarray
-    pulley_m: np.ndarray
-    cable_length_m: np.ndarray
-    rest_length_m: np.ndarray
-    winch_rate_m_s: np.ndarray
-    tension_n: np.ndarray
-    mast_torque_n_m: np.ndarray | None
-    mast_force_n: np.ndarray | None
-
-
-@dataclass(frozen=True)
-class BatchEvents:
-    """Per robot and cable, over the substeps of one step (as :class:`StepEvents`)."""
-
-    slack: np.ndarray
-    overload: np.ndarray
-    tension_min_n: np.ndarray
-    tension_max_n: np.ndarray
-    finite: np.ndarray
-
-
-class BatchedUcpr:
+class BatchedUcpr(Substeps, MastMotors, RobotConstants):
     """N simulated UCPRs with per-robot parameters.
 
     Args:
@@ -141,32 +115,6 @@ class BatchedUcpr:
 
     # --- set-up ------------------------------------------------------------------------------
 
-    def _set_robot(self, i: int, robot: RobotParams) -> None:
-        self.robots[i] = robot
-        self._hold_bound = None
-        m_e, m_c, g = robot.end_effector_mass_kg, robot.mast_mass_kg, robot.gravity_m_s2
-        self.radius[i] = robot.base_radius_m
-        self.theta0[i] = robot.mast_angles_rad
-        self.height0[i] = robot.mast_heights_m
-        self.offset[i] = attachment_offsets(robot)
-        tiny = TINY_LINK_MASS_KG
-        self.dt_inv_m[i] = self.dt / np.array([m_e + 2 * tiny, m_e + tiny, m_e])
-        self.gravity_dt[i] = (0.0, 0.0, g * self.dt)
-        inertia = m_c * robot.base_radius_m**2
-        self.m6[i] = [inertia] * 3 + [m_c] * 3
-        self.inv_m6[i] = 1.0 / self.m6[i]
-        self.g6[i] = [0.0] * 3 + [g] * 3
-        m = robot.mast
-        self.imax[i] = np.array([m.torque_max_n_m] * 3 + [m.force_max_n] * 3) * self.dt
-        c, w = robot.cable, robot.winch
-        self.ea[i], self.damp[i], self.t_max[i] = c.stiffness_ea_n, c.damping_n_s_m, c.tension_max_n
-        self.w_rate[i], self.w_accel[i], self.w_lag[i] = w.rate_max_m_s, w.accel_max_m_s2, w.lag_s
-        act = self.params.actuators
-        self.sp_rate[i] = [m.angle_rate_max_rad_s] * 3 + [m.height_rate_max_m_s] * 3
-        self.sp_accel[i] = [act.mast_angle_accel_max_rad_s2] * 3 + [
-            act.mast_height_accel_max_m_s2
-        ] * 3
-
     def reset_one(
         self,
         i: int,
@@ -222,162 +170,6 @@ class BatchedUcpr:
         np.copyto(self.sp_target, targets)
         if not np.array_equal(self.sp_target, self.sp_pos):
             self._static = False
-
-    # --- stepping ----------------------------------------------------------------------------
-
-    def _update_geometry(self) -> None:
-        q, qd = self.q, self.qd
-        ang = self.theta0 + q[:, :3]
-        ax, ay = self.radius * np.cos(ang), self.radius * np.sin(ang)
-        az = self.height0 + q[:, 3:]
-        pulley = self._pulley
-        pulley[:, :, 0], pulley[:, :, 1], pulley[:, :, 2] = ax, ay, az
-        np.subtract(pulley, self.offset, out=self._aoff)
-        w = qd[:, :3]
-        adot = self._adot
-        adot[:, :, 0], adot[:, :, 1], adot[:, :, 2] = -ay * w, ax * w, qd[:, 3:]
-        self._geometry_valid = True
-
-    def step(self, command_m: np.ndarray, n_substeps: int, interpolate: bool = True) -> BatchEvents:
-        """Run ``n_substeps`` physics substeps towards the winch commands (N, 3).
-
-        With ``interpolate`` the commands ramp linearly from the previous ones over the
-        substeps (first-order hold), as ``UcprSim.step(..., interpolate=True)``.
-        """
-        cmd = np.ascontiguousarray(command_m, dtype=float)
-        n = int(n_substeps)
-        prev = self.prev_cmd
-        diff = cmd - prev
-        lo = np.full((self.num_envs, 3), np.inf)
-        hi = np.full((self.num_envs, 3), -np.inf)
-        dt = self.dt
-        if self._hold_bound is None:
-            # Tension above which a motor could reach its force limit while holding a mast.
-            self._hold_bound = min(
-                float(np.min(self.imax[:, :3] / (dt * self.radius))),
-                float(np.min(self.imax[:, 3:] / dt - self.m6[:, 3:] * self.g6[:, 3:])),
-            )
-        hold_bound = self._hold_bound
-        d, k = self._d, self._k
-        if self.backend == "numba" and self._static and self._exact_hold:
-            events = self._step_compiled(cmd, n, interpolate, hold_bound, lo, hi)
-            if events is not None:
-                return events
-        f = np.empty((self.num_envs, 3))
-        for s in range(n):
-            c = prev + ((s + 1) / n) * diff if interpolate else cmd
-            if not self._geometry_valid:
-                self._update_geometry()
-            np.subtract(self._aoff, self.p[:, None, :], out=d)
-            length = np.sqrt(np.einsum("nij,nij->ni", d, d))
-            if self._static:
-                rate = np.einsum("nij,nj->ni", d, self.v)
-                np.negative(rate, out=rate)
-            else:
-                rate = np.einsum("nij,nij->ni", d, self._adot - self.v[:, None, :])
-            rate /= length
-            t = cable_tension_n(length, self.l0, rate, self.ea, self.damp)
-            np.minimum(lo, t, out=lo)
-            np.maximum(hi, t, out=hi)
-            np.divide(t, length, out=k)
-            np.einsum("ni,nij->nj", k, d, out=f)
-            if not self._static or not self._exact_hold or t.max() >= hold_bound:
-                self._mast_dynamics(d, k)
-            else:
-                self._efforts_valid = False
-            f *= self.dt_inv_m
-            f -= self.gravity_dt
-            self.v += f
-            self.p += self.v * dt
-            self.l0, self.wrate = winch_step(
-                self.l0, self.wrate, c, self.w_rate, self.w_accel, self.w_lag, dt
-            )
-            if not self._static:
-                self.sp_pos, self.sp_vel = setpoint_step(
-                    self.sp_pos, self.sp_vel, self.sp_target, self.sp_rate, self.sp_accel, dt
-                )
-                self._static = bool(
-                    not self.qd.any()
-                    and not self.sp_vel.any()
-                    and np.array_equal(self.sp_pos, self.sp_target)
-                    and np.array_equal(self.q, self.sp_pos)
-                )
-        self.prev_cmd = cmd.copy()
-        return BatchEvents(
-            slack=lo <= 0.0,
-            overload=hi > self.t_max,
-            tension_min_n=lo,
-            tension_max_n=hi,
-            finite=np.isfinite(f).all(axis=1),
-        )
-
-    def _step_compiled(self, cmd, n, interpolate, hold_bound, lo, hi) -> BatchEvents | None:
-        """All substeps in the compiled loop; None (state untouched) if a motor might reach
-        its force limit, so that the numpy path runs the step instead."""
-        if not self._geometry_valid:
-            self._update_geometry()
-        saved = (self.p.copy(), self.v.copy(), self.l0.copy(), self.wrate.copy())
-        ok = kernel.run_static_substeps(
-            self._aoff,
-            self.p,
-            self.v,
-            self.l0,
-            self.wrate,
-            self.prev_cmd,
-            cmd,
-            n,
-            interpolate,
-            self.ea,
-            self.damp,
-            self.dt_inv_m,
-            self.gravity_dt,
-            self.w_rate,
-            self.w_accel,
-            self.w_lag,
-            self.dt,
-            hold_bound,
-            lo,
-            hi,
-            self._d,
-            self._k,
-        )
-        if not ok:
-            self.p, self.v, self.l0, self.wrate = saved
-            lo.fill(np.inf)
-            hi.fill(-np.inf)
-            return None
-        self._efforts_valid = False
-        self.prev_cmd = cmd.copy()
-        self.compiled_steps += 1
-        return BatchEvents(
-            slack=lo <= 0.0,
-            overload=hi > self.t_max,
-            tension_min_n=lo,
-            tension_max_n=hi,
-            finite=np.isfinite(self.p).all(axis=1) & np.isfinite(self.v).all(axis=1),
-        )
-
-    def _generalised_forces(self, d: np.ndarray, k: np.ndarray) -> np.ndarray:
-        """Cable efforts on the mast joints (N, 6): ``τ_θ = (A × F)_z``, ``f_H = F_z``."""
-        a = self._pulley
-        tau = -k * (a[:, :, 0] * d[:, :, 1] - a[:, :, 1] * d[:, :, 0])
-        return np.concatenate([tau, -k * d[:, :, 2]], axis=1)
-
-    def _mast_dynamics(self, d: np.ndarray, k: np.ndarray) -> None:
-        """Mast joints: external forces, Bullet's joint-motor impulse, position update."""
-        dt = self.dt
-        qd1 = self.qd + dt * (self._generalised_forces(d, k) * self.inv_m6 - self.g6)
-        target = self.kp * (self.sp_pos - self.q) / dt + qd1 + self.kd * (self.sp_vel - qd1)
-        imp = np.clip((target - qd1) * self.m6, -self.imax, self.imax)
-        self.impulse = imp
-        self._efforts_valid = True
-        qd = np.where(np.abs(imp) < self.imax, target, qd1 + imp * self.inv_m6)
-        if np.array_equal(qd, self.qd) and not qd.any():
-            return
-        self.qd = qd
-        self.q = self.q + dt * qd
-        self._geometry_valid = False
-        self._static = False
 
     # --- reading -----------------------------------------------------------------------------
 
