@@ -31,13 +31,11 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium.vector import AutoresetMode, SyncVectorEnv, VectorEnv, VectorWrapper
+from gymnasium.vector import AutoresetMode, VectorEnv
 
 try:
-    from stable_baselines3.common.env_util import is_wrapped
     from stable_baselines3.common.vec_env.base_vec_env import (
         VecEnv,
-        VecEnvIndices,
         VecEnvObs,
         VecEnvStepReturn,
     )
@@ -47,54 +45,13 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
         "ucpr_gym.vector.sb3_adapter needs stable-baselines3 (pip install 'ucpr_gym[train]')"
     ) from exc
 
+from ucpr_gym.vector.sb3_sub_envs import SubEnvAccess
+from ucpr_gym.vector.sb3_unbatch import _FINAL_KEYS, _copy_obs, unbatch_info
+
 __all__ = ["NativeVecEnv", "SB3VecEnvAdapter", "unbatch_info"]
 
-_FINAL_KEYS = ("final_obs", "_final_obs", "final_info", "_final_info")
 
-
-def _column(value: Any, n: int) -> list[Any]:
-    """The n per-sub-env entries of one batched info value (numpy scalars become Python's)."""
-    if isinstance(value, np.ndarray):
-        if value.dtype != object and value.ndim == 1:
-            return value.tolist()
-        return list(value.copy()) if value.dtype != object else list(value)
-    return list(value)
-
-
-def unbatch_info(infos: dict[str, Any], n: int) -> list[dict[str, Any]]:
-    """Split a Gymnasium vector ``info`` (arrays with ``_key`` masks) into n per-sub-env dicts.
-
-    A key ``k`` is data when its mask ``_k`` exists (entries are taken where the mask is true);
-    a key without a mask is taken for every sub-env unless it is the mask of another key.
-    Nested dicts (e.g. ``reward_terms``, ``episode``) are split recursively.
-    """
-    out: list[dict[str, Any]] = [{} for _ in range(n)]
-    for key, value in infos.items():
-        mask = infos.get(f"_{key}")
-        if mask is None and key.startswith("_") and key[1:] in infos:
-            continue  # the mask of key[1:]
-        if isinstance(value, dict):
-            col = unbatch_info(value, n)
-        else:
-            col = _column(value, n)
-            if len(col) != n:
-                raise ValueError(f"info[{key!r}] has {len(col)} entries, expected num_envs={n}")
-        rows = range(n) if mask is None or mask.all() else np.flatnonzero(mask).tolist()
-        for i in rows:
-            out[i][key] = col[i]
-    return out
-
-
-def _copy_obs(obs: Any) -> Any:
-    """A copy of an observation (array, dict or tuple of arrays; batched or not)."""
-    if isinstance(obs, dict):
-        return {k: _copy_obs(v) for k, v in obs.items()}
-    if isinstance(obs, tuple):
-        return tuple(_copy_obs(v) for v in obs)
-    return np.array(obs)
-
-
-class SB3VecEnvAdapter(VecEnv):
+class SB3VecEnvAdapter(SubEnvAccess, VecEnv):
     """An SB3 ``VecEnv`` stepping a Gymnasium ``VectorEnv`` with same-step autoreset.
 
     Args:
@@ -223,85 +180,6 @@ class SB3VecEnvAdapter(VecEnv):
     def _check_open(self) -> None:
         if self._closed:
             raise RuntimeError("the VecEnv is closed")
-
-    # -- attributes and methods of the sub-envs ----------------------------------------
-    def _indices(self, indices: VecEnvIndices) -> list[int]:
-        idx = list(self._get_indices(indices))
-        bad = [i for i in idx if isinstance(i, bool) or not 0 <= int(i) < self.num_envs]
-        if bad:
-            raise ValueError(f"env index {bad[0]!r} out of range 0..{self.num_envs - 1}")
-        return [int(i) for i in idx]
-
-    def _sub_envs(self) -> list[gym.Env] | None:
-        return list(self._base.envs) if isinstance(self._base, SyncVectorEnv) else None
-
-    def _has_gym_calls(self) -> bool:
-        return all(callable(getattr(self._base, m, None)) for m in ("call", "get_attr"))
-
-    def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        """``attr_name`` of each selected sub-env (see the class docstring)."""
-        idx = self._indices(indices)
-        envs = self._sub_envs()
-        if envs is not None:
-            return [envs[i].get_wrapper_attr(attr_name) for i in idx]
-        if self._has_gym_calls():
-            values = self._base.get_attr(attr_name)
-            return [values[i] for i in idx]
-        return [getattr(self.venv, attr_name)] * len(idx)
-
-    def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
-        """Set ``attr_name`` on each selected sub-env (a batched env: all of them, once)."""
-        idx = self._indices(indices)
-        envs = self._sub_envs()
-        if envs is not None:
-            for i in idx:
-                setattr(envs[i], attr_name, value)
-            return
-        if callable(getattr(self._base, "set_attr", None)):
-            values = list(self._base.get_attr(attr_name)) if len(idx) < self.num_envs else None
-            new = [value if values is None or i in idx else values[i] for i in range(self.num_envs)]
-            self._base.set_attr(attr_name, new)
-            return
-        if len(idx) != self.num_envs:
-            raise ValueError(
-                f"set_attr({attr_name!r}) on a batched env acts on every sub-env; "
-                f"indices={indices!r} selects {len(idx)} of {self.num_envs}"
-            )
-        setattr(self._base, attr_name, value)
-
-    def env_method(
-        self, method_name: str, *method_args, indices: VecEnvIndices = None, **method_kwargs
-    ) -> list[Any]:
-        """Call ``method_name`` on each selected sub-env (see the class docstring)."""
-        idx = self._indices(indices)
-        envs = self._sub_envs()
-        if envs is not None:
-            return [
-                envs[i].get_wrapper_attr(method_name)(*method_args, **method_kwargs) for i in idx
-            ]
-        if len(idx) != self.num_envs:
-            raise ValueError(
-                f"env_method({method_name!r}) on {type(self._base).__name__} calls every "
-                f"sub-env; indices={indices!r} selects {len(idx)} of {self.num_envs}"
-            )
-        if self._has_gym_calls():
-            return list(self._base.call(method_name, *method_args, **method_kwargs))
-        result = getattr(self.venv, method_name)(*method_args, **method_kwargs)
-        return [result] * len(idx)
-
-    def env_is_wrapped(
-        self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None
-    ) -> list[bool]:
-        """Whether each selected sub-env (or the vector env's wrapper chain) has the wrapper."""
-        idx = self._indices(indices)
-        envs = self._sub_envs()
-        if envs is not None:
-            return [is_wrapped(envs[i], wrapper_class) for i in idx]
-        env, found = self.venv, False
-        while isinstance(env, VectorWrapper):
-            found = found or isinstance(env, wrapper_class)
-            env = env.env
-        return [found] * len(idx)
 
     # -- rendering ----------------------------------------------------------------------
     def get_images(self) -> Sequence[np.ndarray | None]:
