@@ -18,28 +18,23 @@ the PyBullet env.
 from __future__ import annotations
 
 import argparse
-import csv
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-import yaml
-
 from ucpr_gym.baselines import scripted_baselines
 from ucpr_gym.cli.command import CliError, ErrorParser, run_guarded
-from ucpr_gym.evaluation import METRICS, EvaluationResult, results_markdown, run_episode
+from ucpr_gym.evaluation import METRICS, results_markdown
 from ucpr_gym.training.factory import (
-    ALGOS,
-    algo_class,
     check_env_id,
-    make_controller,
     make_env_fn,
     parse_env_kwargs,
     require_extra,
 )
-from ucpr_gym.training.native_vec import BatchedEnvView, has_native_backend
+from ucpr_gym.training.model_policy import SB3Policy, _run_files, load_model_policy
+from ucpr_gym.training.native_vec import has_native_backend
+from ucpr_gym.training.policy_evaluation import BATCHED, evaluate_policies, write_results
 
 __all__ = ["SB3Policy", "evaluate_policies", "load_model_policy", "main"]
 
@@ -50,162 +45,6 @@ BASELINE_NAMES = {
     "UCPR-v0": ("zero", "pid", "cascade"),
     "UCPR-Masts-v0": ("fixed_masts", "mast_planner"),
 }
-BATCHED = "batched"
-
-
-class SB3Policy:
-    """A saved SB3 model (with its VecNormalize statistics) behind the baseline interface.
-
-    ``base``: the scripted controller the model was trained as a residual on (its action is
-    added, as in :class:`ucpr_gym.envs.wrappers.ResidualOnController`).
-    """
-
-    def __init__(
-        self,
-        name: str,
-        model: Any,
-        obs_rms: Any = None,
-        clip_obs: float = 10.0,
-        epsilon: float = 1e-8,
-        base: Any = None,
-    ):
-        self.name, self.model, self.base = name, model, base
-        self._rms, self._clip, self._eps = obs_rms, clip_obs, epsilon
-
-    def reset(self) -> None:
-        """MLP policies are stateless; a base controller is reset."""
-        if self.base is not None:
-            self.base.reset()
-
-    def normalize(self, obs: np.ndarray) -> np.ndarray:
-        if self._rms is None:
-            return obs
-        z = (obs - self._rms.mean) / np.sqrt(self._rms.var + self._eps)
-        return np.clip(z, -self._clip, self._clip).astype(np.float32)
-
-    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        action, _ = self.model.predict(self.normalize(obs), deterministic=True)
-        if self.base is not None:
-            action = np.clip(self.base.act(obs, info) + action, -1.0, 1.0)
-        return np.asarray(action, dtype=np.float32)
-
-
-def _run_files(path: Path) -> tuple[Path, Path | None, dict[str, Any]]:
-    path = Path(path)
-    model = path / "model.zip" if path.is_dir() else path
-    if not model.is_file():
-        raise CliError(f"--model: no model at {model}")
-    cfg_file = model.parent / "config.yml"
-    cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.is_file() else {}
-    norm = model.parent / "vecnormalize.pkl"
-    return model, norm if norm.is_file() else None, cfg or {}
-
-
-def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB3Policy, dict]:
-    """Load a run folder or model.zip; checks its spaces against ``env``."""
-    import pickle
-
-    model_file, norm_file, cfg = _run_files(path)
-    algos = [cfg["algo"]] if cfg.get("algo") in ALGOS else list(ALGOS)
-    model = None
-    for algo in algos:
-        try:
-            model = algo_class(algo).load(str(model_file), device="cpu")
-            break
-        except (CliError, ValueError, KeyError, RuntimeError):
-            continue
-    if model is None:
-        raise CliError(f"--model: {model_file} is not a model of {', '.join(algos)}")
-    base = env.unwrapped
-    if model.observation_space != base.observation_space or model.action_space != base.action_space:
-        raise CliError(
-            f"--model {model_file}: trained on spaces {model.observation_space} / "
-            f"{model.action_space}, but the env has {base.observation_space} / "
-            f"{base.action_space}"
-        )
-    rms, clip = None, 10.0
-    if norm_file is not None:
-        with open(norm_file, "rb") as fh:
-            vecnorm = pickle.load(fh)
-        if vecnorm.norm_obs:
-            rms, clip = vecnorm.obs_rms, vecnorm.clip_obs
-    base_name = cfg.get("residual_on")
-    base = make_controller(base_name, env) if base_name else None
-    algo_label = (
-        "bc" if str(cfg.get("method", "")).startswith("bc") else cfg.get("algo", "model")
-    ) + (f"+{base_name}" if base_name else "")
-    stem = "" if Path(model_file).name == "model.zip" else f"/{Path(model_file).stem}"
-    label = name or f"{algo_label}:{Path(model_file).parent.name}{stem}"
-    return SB3Policy(label, model, rms, clip, base=base), cfg
-
-
-def evaluate_policies(
-    env_id: str,
-    policies: list[Callable[[Any], Any]],
-    seeds: Sequence[int],
-    env_kwargs: dict[str, Any],
-    video_dir: Path | None = None,
-    backend: str = "pybullet",
-) -> tuple[list[EvaluationResult], dict[str, list[dict]]]:
-    """Every policy on the same seeds; the first seed's step infos per policy for plots.
-
-    ``policies`` are factories ``env -> policy``: a scripted baseline may bind to the env it
-    runs in (the mast planner reads the scene from it), so each is built on a fresh env.
-    With ``video_dir`` the first episode of each policy is also written as an mp4.
-    ``backend="batched"`` runs them on the env id's batched backend (one robot).
-    """
-    results, traces = [], {}
-    kwargs = {**env_kwargs, "render_mode": "rgb_array"} if video_dir is not None else env_kwargs
-    for factory in policies:
-        env = BatchedEnvView(env_id, kwargs) if backend == BATCHED else make_env_fn(env_id, kwargs)
-        try:
-            policy = factory(env)
-            episodes = []
-            for k, seed in enumerate(seeds):
-                trace = [] if k == 0 else None
-                frames = [] if k == 0 and video_dir is not None else None
-                episodes.append(run_episode(env, policy, seed, trace=trace, frames=frames))
-                if trace is not None:
-                    traces[policy.name] = trace
-                if frames:
-                    _write_video(
-                        video_dir / f"{_safe(policy.name)}.mp4",
-                        frames,
-                        int(round(1 / env.unwrapped.dt)),
-                    )
-        finally:
-            env.close()
-        results.append(EvaluationResult(policy.name, tuple(episodes)))
-    return results, traces
-
-
-def _safe(name: str) -> str:
-    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
-
-
-def _write_video(path: Path, frames: list[np.ndarray], fps: int) -> None:
-    try:
-        import imageio.v2 as imageio
-    except ImportError:
-        raise CliError(
-            "--video needs imageio and imageio-ffmpeg (pip install 'ucpr_gym[video]')"
-        ) from None
-    imageio.mimsave(path, frames, fps=fps, macro_block_size=1)
-
-
-def write_results(out: Path, results: list[EvaluationResult]) -> None:
-    """results.csv (per policy), episodes.csv (per episode), results.md (mean ± std)."""
-    rows = [r.summary() for r in results]
-    with open(out / "results.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    eps = [row for r in results for row in r.as_rows()]
-    with open(out / "episodes.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(eps[0]))
-        writer.writeheader()
-        writer.writerows(eps)
-    (out / "results.md").write_text(results_markdown(results))
 
 
 def run(args: argparse.Namespace) -> int:

@@ -1,0 +1,101 @@
+"""A saved SB3 model (run folder or model.zip, with its VecNormalize statistics) behind the
+scripted baselines' policy interface, for ``ucpr evaluate``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from ucpr_gym.cli.command import CliError
+from ucpr_gym.training.factory import ALGOS, algo_class, make_controller
+
+__all__ = ["SB3Policy", "load_model_policy"]
+
+
+class SB3Policy:
+    """A saved SB3 model (with its VecNormalize statistics) behind the baseline interface.
+
+    ``base``: the scripted controller the model was trained as a residual on (its action is
+    added, as in :class:`ucpr_gym.envs.wrappers.ResidualOnController`).
+    """
+
+    def __init__(
+        self,
+        name: str,
+        model: Any,
+        obs_rms: Any = None,
+        clip_obs: float = 10.0,
+        epsilon: float = 1e-8,
+        base: Any = None,
+    ):
+        self.name, self.model, self.base = name, model, base
+        self._rms, self._clip, self._eps = obs_rms, clip_obs, epsilon
+
+    def reset(self) -> None:
+        """MLP policies are stateless; a base controller is reset."""
+        if self.base is not None:
+            self.base.reset()
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        if self._rms is None:
+            return obs
+        z = (obs - self._rms.mean) / np.sqrt(self._rms.var + self._eps)
+        return np.clip(z, -self._clip, self._clip).astype(np.float32)
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        action, _ = self.model.predict(self.normalize(obs), deterministic=True)
+        if self.base is not None:
+            action = np.clip(self.base.act(obs, info) + action, -1.0, 1.0)
+        return np.asarray(action, dtype=np.float32)
+
+
+def _run_files(path: Path) -> tuple[Path, Path | None, dict[str, Any]]:
+    path = Path(path)
+    model = path / "model.zip" if path.is_dir() else path
+    if not model.is_file():
+        raise CliError(f"--model: no model at {model}")
+    cfg_file = model.parent / "config.yml"
+    cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.is_file() else {}
+    norm = model.parent / "vecnormalize.pkl"
+    return model, norm if norm.is_file() else None, cfg or {}
+
+
+def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB3Policy, dict]:
+    """Load a run folder or model.zip; checks its spaces against ``env``."""
+    import pickle
+
+    model_file, norm_file, cfg = _run_files(path)
+    algos = [cfg["algo"]] if cfg.get("algo") in ALGOS else list(ALGOS)
+    model = None
+    for algo in algos:
+        try:
+            model = algo_class(algo).load(str(model_file), device="cpu")
+            break
+        except (CliError, ValueError, KeyError, RuntimeError):
+            continue
+    if model is None:
+        raise CliError(f"--model: {model_file} is not a model of {', '.join(algos)}")
+    base = env.unwrapped
+    if model.observation_space != base.observation_space or model.action_space != base.action_space:
+        raise CliError(
+            f"--model {model_file}: trained on spaces {model.observation_space} / "
+            f"{model.action_space}, but the env has {base.observation_space} / "
+            f"{base.action_space}"
+        )
+    rms, clip = None, 10.0
+    if norm_file is not None:
+        with open(norm_file, "rb") as fh:
+            vecnorm = pickle.load(fh)
+        if vecnorm.norm_obs:
+            rms, clip = vecnorm.obs_rms, vecnorm.clip_obs
+    base_name = cfg.get("residual_on")
+    base = make_controller(base_name, env) if base_name else None
+    algo_label = (
+        "bc" if str(cfg.get("method", "")).startswith("bc") else cfg.get("algo", "model")
+    ) + (f"+{base_name}" if base_name else "")
+    stem = "" if Path(model_file).name == "model.zip" else f"/{Path(model_file).stem}"
+    label = name or f"{algo_label}:{Path(model_file).parent.name}{stem}"
+    return SB3Policy(label, model, rms, clip, base=base), cfg

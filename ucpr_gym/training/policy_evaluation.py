@@ -1,0 +1,89 @@
+"""Run policies on the same seeds (PyBullet env or batched backend) and write their results
+(``results.csv``, ``episodes.csv``, ``results.md``, optional mp4s), for ``ucpr evaluate``."""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ucpr_gym.cli.command import CliError
+from ucpr_gym.evaluation import EvaluationResult, results_markdown, run_episode
+from ucpr_gym.training.factory import make_env_fn
+from ucpr_gym.training.native_vec import BatchedEnvView
+
+__all__ = ["BATCHED", "evaluate_policies", "write_results"]
+
+BATCHED = "batched"
+
+
+def evaluate_policies(
+    env_id: str,
+    policies: list[Callable[[Any], Any]],
+    seeds: Sequence[int],
+    env_kwargs: dict[str, Any],
+    video_dir: Path | None = None,
+    backend: str = "pybullet",
+) -> tuple[list[EvaluationResult], dict[str, list[dict]]]:
+    """Every policy on the same seeds; the first seed's step infos per policy for plots.
+
+    ``policies`` are factories ``env -> policy``: a scripted baseline may bind to the env it
+    runs in (the mast planner reads the scene from it), so each is built on a fresh env.
+    With ``video_dir`` the first episode of each policy is also written as an mp4.
+    ``backend="batched"`` runs them on the env id's batched backend (one robot).
+    """
+    results, traces = [], {}
+    kwargs = {**env_kwargs, "render_mode": "rgb_array"} if video_dir is not None else env_kwargs
+    for factory in policies:
+        env = BatchedEnvView(env_id, kwargs) if backend == BATCHED else make_env_fn(env_id, kwargs)
+        try:
+            policy = factory(env)
+            episodes = []
+            for k, seed in enumerate(seeds):
+                trace = [] if k == 0 else None
+                frames = [] if k == 0 and video_dir is not None else None
+                episodes.append(run_episode(env, policy, seed, trace=trace, frames=frames))
+                if trace is not None:
+                    traces[policy.name] = trace
+                if frames:
+                    _write_video(
+                        video_dir / f"{_safe(policy.name)}.mp4",
+                        frames,
+                        int(round(1 / env.unwrapped.dt)),
+                    )
+        finally:
+            env.close()
+        results.append(EvaluationResult(policy.name, tuple(episodes)))
+    return results, traces
+
+
+def _safe(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
+
+
+def _write_video(path: Path, frames: list[np.ndarray], fps: int) -> None:
+    try:
+        import imageio.v2 as imageio
+    except ImportError:
+        raise CliError(
+            "--video needs imageio and imageio-ffmpeg (pip install 'ucpr_gym[video]')"
+        ) from None
+    imageio.mimsave(path, frames, fps=fps, macro_block_size=1)
+
+
+def write_results(out: Path, results: list[EvaluationResult]) -> None:
+    """results.csv (per policy), episodes.csv (per episode), results.md (mean ± std)."""
+    rows = [r.summary() for r in results]
+    with open(out / "results.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    eps = [row for r in results for row in r.as_rows()]
+    with open(out / "episodes.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(eps[0]))
+        writer.writeheader()
+        writer.writerows(eps)
+    (out / "results.md").write_text(results_markdown(results))
