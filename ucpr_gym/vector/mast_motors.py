@@ -33,8 +33,6 @@ class MastMotors:
         self._geometry_valid = False
         self._static = False
 
-    # --- reading -----------------------------------------------------------------------------
-
     def efforts(self) -> np.ndarray:
         """The mast motor efforts of the last substep (N, 6): impulse / dt."""
         if not self._efforts_valid:

@@ -173,15 +173,6 @@ class BatchedUcpr(Substeps, MastMotors, RobotConstants):
 
     # --- reading -----------------------------------------------------------------------------
 
-    def efforts(self) -> np.ndarray:
-        """The mast motor efforts of the last substep (N, 6): impulse / dt."""
-        if not self._efforts_valid:
-            # Holding masts at rest: the impulse cancels the external forces exactly.
-            qd1 = self.dt * (self._generalised_forces(self._d, self._k) * self.inv_m6 - self.g6)
-            self.impulse = np.clip(-qd1 * self.m6, -self.imax, self.imax)
-            self._efforts_valid = True
-        return self.impulse / self.dt
-
     def state(self, efforts: bool = True) -> BatchState:
         """The true state now; tensions from the cable law at this state (fresh arrays).
         Without ``efforts`` the mast efforts are left out (None)."""
