@@ -155,7 +155,7 @@ def test_evaluate_model_and_baselines(tmp_path, capsys):
         "ppo:UCPR-v0_1/best_model",
         "ppo:UCPR-v0_1#2",
         "zero",
-        "pid",
+        "integral",
         "cascade",
     ):
         assert f"| {name} | 2 |" in table

@@ -56,7 +56,7 @@ def test_inner_loop_removes_the_winch_lag_error():
 
 def test_cascade_is_a_baseline_and_works_on_any_instance():
     env_a, env_b = gym.make("UCPR-v0"), gym.make("UCPR-v0")
-    assert [b.name for b in scripted_baselines(env_a)] == ["zero", "pid", "cascade"]
+    assert [b.name for b in scripted_baselines(env_a)] == ["zero", "integral", "cascade"]
     ctrl = CascadeController.for_env(env_a)
     for env in (env_b, env_a):  # bound to the nominal model, not to one instance
         obs, info = env.reset(seed=3)
@@ -70,3 +70,13 @@ def test_cascade_is_a_baseline_and_works_on_any_instance():
         CascadeController.for_env(cable)
     for env in (env_a, env_b, cable):
         env.close()
+
+
+def test_the_tuned_feedback_controller_is_an_integrator_named_integral_with_pid_as_alias():
+    from ucpr_gym.baselines import canonical_baseline_name
+    from ucpr_gym.baselines.tracking import FeedbackController
+
+    ctrl = FeedbackController(dt_s=0.02, max_correction_m=0.01, max_rate_m_s=0.01)
+    assert ctrl.name == "integral" and ctrl.kp == 0.0 and ctrl.kd == 0.0 and ctrl.ki > 0
+    assert canonical_baseline_name("pid") == "integral"
+    assert canonical_baseline_name("cascade") == "cascade"

@@ -136,7 +136,7 @@ def test_imitate_writes_a_ppo_run_that_evaluates_and_fine_tunes(tmp_path, tiny_c
     for name in ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt", "imitation.csv"):
         assert (run / name).is_file(), name
     cfg = yaml.safe_load((run / "config.yml").read_text())
-    assert cfg["algo"] == "ppo" and cfg["expert"] == "pid" and cfg["seeds"] == [0, 2]
+    assert cfg["algo"] == "ppo" and cfg["expert"] == "integral" and cfg["seeds"] == [0, 2]
     rows = (run / "imitation.csv").read_text().splitlines()
     assert rows[0].startswith("round,driver") and len(rows) == 3
     env = make_env_fn("UCPR-v0", FAST_ENV)

@@ -13,15 +13,27 @@ from ucpr_gym.baselines.tracking import (
 )
 
 __all__ = [
+    "BASELINE_ALIASES",
     "CascadeController",
     "FeedbackController",
     "FixedMasts",
     "MastPlannerPolicy",
     "ZeroCorrection",
+    "canonical_baseline_name",
     "mast_baselines",
     "scripted_baselines",
     "tracking_baselines",
 ]
+
+
+#: Older names of scripted baselines, still accepted wherever a baseline is named. The tuned
+#: feedback controller has k_p = k_d = 0: a pure integrator, so it is called ``integral``.
+BASELINE_ALIASES = {"pid": "integral"}
+
+
+def canonical_baseline_name(name: str) -> str:
+    """``name`` with an alias (``pid``) replaced by the baseline's name (``integral``)."""
+    return BASELINE_ALIASES.get(name, name)
 
 
 def scripted_baselines(env: Any) -> list[Any]:

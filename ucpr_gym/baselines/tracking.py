@@ -29,7 +29,8 @@ class ZeroCorrection:
 
 
 class FeedbackController:
-    """PID on the measured Cartesian tracking error, on top of the feedforward.
+    """PID on the measured Cartesian tracking error, on top of the feedforward (the
+    ``integral`` baseline with its default gains; ``pid`` is an alias of that name).
 
     ``δp = −(k_p e + k_i ∫e dt + k_d ė)`` with e = ``info["measured_error_m"]`` (the motion
     capture error, noisy and delayed like the observation). The env's action is the rate of
@@ -53,7 +54,7 @@ class FeedbackController:
         kp: float = 0.0,
         ki: float = 3.0,
         kd: float = 0.0,
-        name: str = "pid",
+        name: str = "integral",
     ):
         if not (dt_s > 0 and max_correction_m > 0 and max_rate_m_s > 0):
             raise ValueError(

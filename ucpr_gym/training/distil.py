@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from ucpr_gym.baselines import scripted_baselines
+from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.cli.command import CliError
 from ucpr_gym.training.expert_rollouts import collect
 from ucpr_gym.training.factory import (
@@ -39,6 +39,7 @@ VALIDATION_SHARE = 0.1
 
 def _expert(env: Any, name: str) -> Any:
     experts = {b.name: b for b in scripted_baselines(env)}
+    name = canonical_baseline_name(name)
     if name not in experts:
         raise CliError(
             f"unknown --expert {name!r} for {env.spec.id if env.spec else env}; "

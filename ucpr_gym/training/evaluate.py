@@ -23,7 +23,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
-from ucpr_gym.baselines import scripted_baselines
+from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.cli.command import CliError, ErrorParser, run_guarded
 from ucpr_gym.evaluation import METRICS, results_markdown
 from ucpr_gym.training.factory import (
@@ -42,7 +42,7 @@ DEFAULT_EVAL_SEED = 10_000
 DEFAULT_EPISODES = 20
 #: Names of the scripted baselines of each env (``scripted_baselines(env)``, default kwargs).
 BASELINE_NAMES = {
-    "UCPR-v0": ("zero", "pid", "cascade"),
+    "UCPR-v0": ("zero", "integral", "cascade"),
     "UCPR-Masts-v0": ("fixed_masts", "mast_planner"),
 }
 
@@ -85,7 +85,7 @@ def run(args: argparse.Namespace) -> int:
         if (args.baselines or "all") == "all"
         else []
         if args.baselines == "none"
-        else args.baselines.split(",")
+        else [canonical_baseline_name(w) for w in args.baselines.split(",")]
     )
     missing = [w for w in wanted if w not in available]
     if missing:

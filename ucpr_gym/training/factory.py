@@ -53,7 +53,7 @@ _SCHEMA_KEYS = {
     "residual_on",
 }
 #: ``residual_on`` values: the learned action is added to this scripted controller's.
-RESIDUAL_BASES = ("pid", "cascade")
+RESIDUAL_BASES = ("integral", "cascade")  # "pid" is accepted as an alias of "integral"
 _ACTIVATIONS = {
     "tanh": "Tanh",
     "relu": "ReLU",
@@ -171,7 +171,7 @@ def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any]
     if "env_kwargs" in res and not isinstance(res["env_kwargs"], dict):
         raise ConfigError(f"{where}: env_kwargs must be a mapping")
     base = res.get("residual_on")
-    if base is not None and base not in RESIDUAL_BASES:
+    if base is not None and base not in (*RESIDUAL_BASES, "pid"):
         raise ConfigError(f"{where}: residual_on must be one of {RESIDUAL_BASES}, got {base!r}")
     n = res.get("n_timesteps", 0)
     if isinstance(n, bool) or not isinstance(n, (int, float)) or n <= 0:
@@ -197,9 +197,9 @@ def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
 
 def make_controller(name: str, env: gym.Env) -> Any:
     """The scripted controller ``name`` of ``RESIDUAL_BASES`` for ``env``."""
-    from ucpr_gym.baselines import CascadeController, FeedbackController
+    from ucpr_gym.baselines import CascadeController, FeedbackController, canonical_baseline_name
 
-    if name == "pid":
+    if canonical_baseline_name(name) == "integral":
         return FeedbackController.for_env(env)
     if name == "cascade":
         return CascadeController.for_env(env)
