@@ -1,20 +1,17 @@
 """Sensor readings: tension load cells, motion capture of the end-effector, mast encoders.
 
-Gaussian noise with the standard deviations of :class:`~ucpr_gym.sim.config.SensorParams`,
+Gaussian noise with the standard deviations of :class:`~ucpr_gym.settings.SensorParams`,
 drawn from the caller's ``numpy.random.Generator`` (the only source of randomness).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ucpr_gym.sim.config import SensorParams
-
-if TYPE_CHECKING:
-    from ucpr_gym.sim.robot import SimState
+from ucpr_gym.settings import SensorParams
+from ucpr_gym.sim.state import SimState
 
 __all__ = ["SensorReading", "read_sensors"]
 
