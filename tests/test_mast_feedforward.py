@@ -12,7 +12,7 @@ from ucpr_gym.envs.masts import UcprMastsEnv
 try:  # the feedforward executor moves from ucpr_gym.sim to ucpr_gym.control in the refactor
     from ucpr_gym.control.feedforward import FeedforwardExecutor
 except ImportError:  # pragma: no cover - before the move
-    from ucpr_gym.sim.executor import FeedforwardExecutor
+    from ucpr_gym.control.feedforward import FeedforwardExecutor
 
 
 @pytest.fixture(scope="module")
