@@ -26,6 +26,7 @@ IDS = ucpr_gym.ENV_IDS
 FAST_RESET = {
     "UCPR-v0": {},
     "UCPR-Masts-v0": {"obstacles": [Box((0.3, 0.0, 0.2), (0.03, 0.03, 0.2))]},
+    "UCPR-Masts-v1": {},  # the scenario bank makes every reset fast
 }
 
 

@@ -34,8 +34,8 @@ from ucpr_gym.envs.arguments import check_render_mode, load_robot_arg, reward_we
 from ucpr_gym.envs.randomization import EpisodeDomain, Randomization
 from ucpr_gym.params import RobotParams
 from ucpr_gym.settings import RenderParams, SensorParams, SimParams
-from ucpr_gym.sim.simulator import UcprSim
 from ucpr_gym.sim.sensors import SensorReading, read_sensors
+from ucpr_gym.sim.simulator import UcprSim
 from ucpr_gym.validation import check_positive
 
 __all__ = ["UcprEnvBase"]

@@ -29,7 +29,7 @@ rate of the defaults).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -90,6 +90,9 @@ class ScenarioGenerator:
         planner_kwargs: passed to :class:`MastPlanner`; ``replan_s`` its decision period.
         accept_clearance_m, tension_margin_n: what the planner's rollout must keep.
         max_tries: layouts tried before giving up (RuntimeError).
+        planner_cls: the verifying planner (:class:`MastPlanner` or one with its interface).
+        quantise: applied to a drawn layout before it is verified (e.g. rounding to what a
+            bank stores), or None.
     """
 
     robot: RobotParams
@@ -106,6 +109,8 @@ class ScenarioGenerator:
     start_clearance_m: float = 0.02
     max_tries: int = 100
     stats: GeneratorStats = field(default_factory=GeneratorStats)
+    planner_cls: Callable[..., Any] = MastPlanner
+    quantise: Callable[[Sequence[Obstacle]], Sequence[Obstacle]] | None = None
 
     def __post_init__(self) -> None:
         lo, hi = self.n_obstacles
@@ -119,8 +124,8 @@ class ScenarioGenerator:
         self._k_lead = min(int(round(self.lead_s / self.dt_s)), len(self.p_m) - 1)
         self._aims = self._targets()
 
-    def planner(self, obstacles: Sequence[Obstacle]) -> MastPlanner:
-        return MastPlanner(
+    def planner(self, obstacles: Sequence[Obstacle]) -> Any:
+        return self.planner_cls(
             self.robot, obstacles, self.p_m, self.a_m_s2, self.dt_s, **self.planner_kwargs
         )
 
@@ -149,6 +154,8 @@ class ScenarioGenerator:
                     self.stats.geometric_rejections += 1
             if len(obstacles) < n:
                 continue
+            if self.quantise is not None:
+                obstacles = list(self.quantise(obstacles))
             nominal, planned, tension = self.verify(obstacles)
             if nominal <= 0.0 and planned >= self.accept_clearance_m and tension >= t_min:
                 self.stats.accepted += 1

@@ -1,0 +1,185 @@
+"""Generate the ``UCPR-Masts-v1`` scenario bank (verified layouts, train/test splits).
+
+Usage::
+
+    python scripts/make_scenario_bank.py [--out ucpr_gym/data/scenarios_v1.npz]
+        [--train 2000] [--test 200] [--levels 1 2 3] [--block 50]
+
+Layouts are generated in blocks (``--block`` train and proportionally many test layouts per
+level, round robin over the levels); the bank is rewritten (atomically) after every block, so
+an interrupted run leaves a valid, smaller bank with the same train/test proportions. The per-
+level acceptance statistics (planner rejection rate) and the generation time are stored in the
+bank's metadata and printed. See :mod:`ucpr_gym.scenario_bank` for the format."""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import subprocess
+import time
+from pathlib import Path
+
+import numpy as np
+
+import ucpr_gym
+from ucpr_gym.control.feedforward import FeedforwardExecutor
+from ucpr_gym.envs.arguments import load_path_arg
+from ucpr_gym.envs.scenarios import ScenarioGenerator
+from ucpr_gym.params import default_robot
+from ucpr_gym.planning.mast_route import MastRoutePlanner
+from ucpr_gym.planning.reference import Reference
+from ucpr_gym.scenario_bank import (
+    BANK_VERSION,
+    DEFAULT_BANK_PATH,
+    SPLIT_SEEDS,
+    generate_layout,
+    quantised,
+    save_bank,
+)
+from ucpr_gym.settings import SimParams
+
+#: The reference the bank is made for (UCPR-Masts-v1's defaults).
+REFERENCE = {"path": "paper", "planner": "quintic", "speed": 4.0, "control_hz": 50}
+
+
+def reference_samples(speed: float, control_hz: int, path: str, planner: str):
+    """Reference positions and accelerations (N, 3) every control period, as the env has."""
+    reference = Reference(load_path_arg(path), planner, speed)
+    dt = 1.0 / control_hz
+    n = round(reference.duration_s / dt)
+    times = np.minimum(np.arange(n + 1) * dt, reference.duration_s)
+    plan = FeedforwardExecutor(default_robot(), reference).plan(times)
+    return plan.p_m, reference.sample(times)[2], dt
+
+
+def make_generator() -> ScenarioGenerator:
+    p_m, acc, dt = reference_samples(**REFERENCE)
+    return ScenarioGenerator(
+        default_robot(),
+        p_m,
+        acc,
+        dt,
+        n_obstacles=(1, 1),
+        planner_kwargs={"actuators": SimParams().actuators},
+        planner_cls=MastRoutePlanner,
+        quantise=quantised,
+        max_tries=60,
+    )
+
+
+def _code_version() -> str:
+    try:
+        rev = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=False,
+            cwd=Path(__file__).resolve().parent,
+        ).stdout.strip()
+    except OSError:
+        rev = ""
+    return f"{ucpr_gym.__version__}+{rev}" if rev else ucpr_gym.__version__
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument(
+        "--out", default=str(DEFAULT_BANK_PATH), help="bank file (default: %(default)s)"
+    )
+    ap.add_argument("--train", type=int, default=2000, help="train layouts per level")
+    ap.add_argument("--test", type=int, default=200, help="test layouts per level")
+    ap.add_argument("--levels", type=int, nargs="+", default=[1, 2, 3], help="obstacle counts")
+    ap.add_argument("--block", type=int, default=50, help="train layouts per level and block")
+    args = ap.parse_args(argv)
+    if args.train < 0 or args.test < 0 or args.block < 1:
+        raise SystemExit("--train/--test must be >= 0 and --block >= 1")
+    gen = make_generator()
+    stats = {
+        n: {
+            "accepted": 0,
+            "planner_rejections": 0,
+            "geometric_rejections": 0,
+            "failed_seeds": 0,
+            "seconds": 0.0,
+        }
+        for n in args.levels
+    }
+    rows: list[dict] = []
+    next_seed = {(n, s): SPLIT_SEEDS[s] for n in args.levels for s in SPLIT_SEEDS}
+    fields = {
+        f.name: getattr(gen, f.name)
+        for f in dataclasses.fields(gen)
+        if f.name
+        in (
+            "lead_s",
+            "replan_s",
+            "accept_clearance_m",
+            "tension_margin_n",
+            "ee_margin_m",
+            "start_clearance_m",
+            "max_tries",
+        )
+    }
+    t_start = time.time()
+
+    def run(level: int, split: str, count: int) -> None:
+        for _ in range(count):
+            seed = next_seed[(level, split)]
+            next_seed[(level, split)] += 1
+            before = dataclasses.replace(gen.stats)
+            t0 = time.perf_counter()
+            row = generate_layout(gen, level, seed)
+            st = stats[level]
+            st["seconds"] += time.perf_counter() - t0
+            st["accepted"] += gen.stats.accepted - before.accepted
+            st["planner_rejections"] += gen.stats.planner_rejections - before.planner_rejections
+            st["geometric_rejections"] += (
+                gen.stats.geometric_rejections - before.geometric_rejections
+            )
+            if row is None:
+                st["failed_seeds"] += 1
+                continue
+            row["split"] = list(SPLIT_SEEDS).index(split)
+            rows.append(row)
+
+    def write() -> None:
+        for st in stats.values():
+            n = st["accepted"] + st["planner_rejections"]
+            st["planner_rejection_rate"] = st["planner_rejections"] / n if n else 0.0
+        meta = {
+            "version": BANK_VERSION,
+            "code_version": _code_version(),
+            "generator": {"planner": "MastRoutePlanner", **fields},
+            "reference": REFERENCE,
+            "seed_ranges": {
+                f"{s}_{n}": [SPLIT_SEEDS[s], next_seed[(n, s)]]
+                for n in args.levels
+                for s in SPLIT_SEEDS
+            },
+            "stats": {str(n): st for n, st in stats.items()},
+            "wall_s": time.time() - t_start,
+        }
+        save_bank(args.out, rows, meta)
+        counts = {
+            s: {n: sum(1 for r in rows if r["level"] == n and r["split"] == j) for n in args.levels}
+            for j, s in enumerate(SPLIT_SEEDS)
+        }
+        rates = {n: round(st["planner_rejection_rate"], 3) for n, st in stats.items()}
+        print(
+            f"{time.time() - t_start:7.0f} s  {counts}  planner rejection rate {rates}",
+            flush=True,
+        )
+
+    left = {"train": args.train, "test": args.test}
+    test_block = max(1, round(args.block * args.test / max(args.train, 1)))
+    while left["train"] > 0 or left["test"] > 0:
+        chunk = {"train": min(args.block, left["train"]), "test": min(test_block, left["test"])}
+        for n in args.levels:
+            run(n, "test", chunk["test"])
+            run(n, "train", chunk["train"])
+        left = {s: left[s] - chunk[s] for s in left}
+        write()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,210 @@
+"""``UCPR-Masts-v1``: the mast task with a scenario bank, train/test splits and decisions."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ucpr_gym.envs.masts import DEFAULT_MAST_SPEED, UcprMastsEnv
+from ucpr_gym.envs.scenarios import obstacles_from_config
+from ucpr_gym.scenario_bank import LEVELS, MAX_OBSTACLES, SPLIT_SEEDS, ScenarioBank
+
+__all__ = ["DIFFICULTY", "UcprMastsV1Env"]
+
+#: Named difficulty levels: the obstacle counts a reset draws from.
+DIFFICULTY = {"easy": (1,), "medium": (2,), "hard": (3,), "mixed": LEVELS}
+
+
+class UcprMastsV1Env(UcprMastsEnv):
+    """Reconfigure the masts so that no cable touches an obstacle (``UCPR-Masts-v1``).
+
+    ## Description
+    The task of ``UCPR-Masts-v0`` (its docstring gives the dynamics, the action scaling, the
+    reward terms and the failure rules) with three changes:
+
+    - **Scenario bank.** A reset draws a verified layout from the bank
+      (:mod:`ucpr_gym.scenario_bank`, generated once by ``scripts/make_scenario_bank.py``) in
+      a few milliseconds instead of verifying a fresh one with a planner rollout (0.2–2 s).
+      ``split="train"`` (default) draws from the train layouts, ``split="test"`` from the
+      disjoint test layouts (other generator seeds); evaluate on the test split.
+    - **Harder layouts.** ``difficulty``: ``"easy"`` (1 obstacle), ``"medium"`` (2),
+      ``"hard"`` (3) or ``"mixed"`` (1–3, uniformly over the bank's layouts); the observation
+      always has rows for 3 obstacles, so one policy can see every level.
+    - **Decisions.** One ``step`` is one decision: the action (mast targets) is held for
+      ``control_hz / decision_hz`` control steps (physics at 1 kHz, winch feedforward at
+      ``control_hz``), the reward is the sum over them, and the episode stops within a
+      decision on the first control step that terminates it.
+
+    ## Action Space
+    ``Box(-1, 1, (6,), float32)``: mast angle (3) and height (3) targets, as in v0.
+
+    ## Observation Space
+    That of ``UCPR-Masts-v0`` with ``max_obstacles = 3`` (``71`` entries with the default
+    ``lookahead_s``), taken at the last control step of the decision;
+    ``env.unwrapped.observation_names`` names every entry.
+
+    ## Rewards
+    The sum over the decision's control steps of v0's per-step reward. ``info`` is that of
+    the decision's last control step, plus ``decision_min_clearance_m`` and
+    ``decision_slack_steps`` over the whole decision, ``bank_index`` (reset) and, at the end,
+    ``is_success``.
+
+    ## Starting State
+    As v0; the obstacles come from the bank (``split``, ``difficulty``; the layout index is
+    drawn with the env's RNG) or from ``options["obstacles"]`` (any layout of up to 3
+    obstacles, replayed as given; ``options["bank_index"]`` replays a bank layout).
+
+    ## Episode End
+    Truncated after the loop (``80 s / speed · decision_hz`` decisions: 40 by default);
+    terminated as in v0.
+
+    ## Arguments
+    Those of v0 except ``max_obstacles``, plus ``split`` ("train" or "test"), ``difficulty``
+    (see above), ``decision_hz`` (must divide ``control_hz``; default 2, the scripted
+    planner's rate) and ``bank`` (a bank file; default the packaged one).
+
+    ## Version History
+    - v1: scenario bank with train/test splits, 1–3 obstacles, decision interval.
+    - v0: initial release.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
+    _option_keys = ("obstacles", "randomization", "bank_index")
+
+    def __init__(
+        self,
+        speed: float = DEFAULT_MAST_SPEED,
+        control_hz: int = 50,
+        decision_hz: float = 2.0,
+        split: str = "train",
+        difficulty: str = "easy",
+        bank: str | None = None,
+        lookahead_s: tuple[float, ...] = (0.5, 1.5, 3.0),
+        reward_weights: dict[str, float] | None = None,
+        safe_clearance_m: float = 0.03,
+        tension_safe_n: float = 3.0,
+        terminate_on_collision: bool = True,
+        randomization: Any = True,
+        robot: Any = None,
+        path: str = "paper",
+        planner: str = "quintic",
+        max_error_m: float = 0.05,
+        max_slack_s: float = 0.1,
+        render_mode: str | None = None,
+        width: int = 320,
+        height: int = 240,
+    ):
+        if split not in SPLIT_SEEDS:
+            raise ValueError(f"split must be one of {sorted(SPLIT_SEEDS)}, got {split!r}")
+        if difficulty not in DIFFICULTY:
+            raise ValueError(f"difficulty must be one of {list(DIFFICULTY)}, got {difficulty!r}")
+        try:
+            ratio = float(control_hz) / float(decision_hz)
+        except (TypeError, ValueError):
+            raise ValueError(f"decision_hz must be a number, got {decision_hz!r}") from None
+        if not (np.isfinite(ratio) and ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
+            raise ValueError(
+                f"decision_hz must divide control_hz={control_hz} (a positive divisor), "
+                f"got {decision_hz!r}"
+            )
+        self.bank = ScenarioBank.load(bank)
+        ref = self.bank.meta.get("reference", {})
+        given = {"path": path, "planner": planner, "speed": float(speed), "control_hz": control_hz}
+        if isinstance(path, str) and ref and any(ref.get(k) != v for k, v in given.items()):
+            raise ValueError(
+                f"the scenario bank {self.bank.path} was made for the reference {ref}, got "
+                f"{given}; generate a bank for it with scripts/make_scenario_bank.py"
+            )
+        self._pool = self.bank.indices(DIFFICULTY[difficulty], split)
+        super().__init__(
+            speed=speed,
+            control_hz=control_hz,
+            max_obstacles=MAX_OBSTACLES,
+            lookahead_s=lookahead_s,
+            reward_weights=reward_weights,
+            safe_clearance_m=safe_clearance_m,
+            tension_safe_n=tension_safe_n,
+            terminate_on_collision=terminate_on_collision,
+            randomization=randomization,
+            robot=robot,
+            path=path,
+            planner=planner,
+            max_error_m=max_error_m,
+            max_slack_s=max_slack_s,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+        )
+        # EzPickle: the v1 arguments (the parent stored v0's).
+        self._ezpickle_args = ()
+        self._ezpickle_kwargs = dict(
+            speed=speed,
+            control_hz=control_hz,
+            decision_hz=decision_hz,
+            split=split,
+            difficulty=difficulty,
+            bank=bank,
+            lookahead_s=lookahead_s,
+            reward_weights=reward_weights,
+            safe_clearance_m=safe_clearance_m,
+            tension_safe_n=tension_safe_n,
+            terminate_on_collision=terminate_on_collision,
+            randomization=randomization,
+            robot=robot,
+            path=path,
+            planner=planner,
+            max_error_m=max_error_m,
+            max_slack_s=max_slack_s,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+        )
+        self.split, self.difficulty = split, difficulty
+        self.decision_hz = float(decision_hz)
+        self.steps_per_decision = round(ratio)
+        self.decision_steps = -(-self.episode_steps // self.steps_per_decision)
+
+    def _start_episode(self, options: dict[str, Any], rng: np.random.Generator):
+        if "obstacles" in options and "bank_index" in options:
+            raise ValueError("give options['obstacles'] or options['bank_index'], not both")
+        index = -1
+        if "obstacles" in options:
+            obstacles = obstacles_from_config(options["obstacles"])
+            if len(obstacles) > self.max_obstacles:
+                raise ValueError(
+                    f"options['obstacles'] has {len(obstacles)} obstacles; at most "
+                    f"{self.max_obstacles}"
+                )
+        else:
+            if "bank_index" in options:
+                index = options["bank_index"]
+                if not isinstance(index, (int, np.integer)) or not 0 <= index < len(
+                    self.bank.level
+                ):
+                    raise ValueError(
+                        f"options['bank_index'] must be an int in [0, {len(self.bank.level)}), "
+                        f"got {index!r}"
+                    )
+                index = int(index)
+            else:
+                index = int(self._pool[rng.integers(len(self._pool))])
+            obstacles = self.bank.layout(index)
+        options = {k: v for k, v in options.items() if k != "bank_index"}
+        options["obstacles"] = obstacles
+        state, info = super()._start_episode(options, rng)
+        info["bank_index"] = index
+        return state, info
+
+    def step(self, action: np.ndarray):
+        total, clear, slack = 0.0, np.inf, 0
+        for _ in range(self.steps_per_decision):
+            obs, reward, terminated, truncated, info = super().step(action)
+            total += reward
+            clear = min(clear, info["min_clearance_m"])
+            slack += int(info["n_slack"] > 0)
+            if terminated or truncated:
+                break
+        info["decision_min_clearance_m"] = clear
+        info["decision_slack_steps"] = slack
+        return obs, total, terminated, truncated, info

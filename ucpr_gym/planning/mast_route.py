@@ -1,0 +1,262 @@
+"""A whole-loop mast planner: per-mast dynamic programming over a grid, one lookup per decision.
+
+:class:`~ucpr_gym.planning.mast_planner.MastPlanner` looks 3 s ahead and scores one move; with
+two or three obstacles it often sees a collision only when every move is too late (a height
+move takes 4 s) and then scores every candidate 0. The reference and the scene are known
+before the episode starts, so :class:`MastRoutePlanner` plans the whole loop once:
+
+- per mast i (cable i depends only on mast i), a grid of (Δθ_i, ΔH_i) states spanning the
+  travel (``angle_steps`` × ``height_steps``); a move between decisions (every
+  ``decision_s``) may change the state by as many grid steps as the rate and acceleration
+  limits reach in ``decision_s`` (trapezoidal move from rest, ``reach_fraction`` of it);
+- the cost of a move during decision interval d: a collision (``collision_cost``), the
+  clearance deficit below ``safe_clearance_m`` (min over the interval's reference samples and
+  the grid states between the two ends, i.e. the cable's sweep), the tension deficit of that
+  mast's state with the other masts nominal (statics plus the reference acceleration, 3×3
+  solve), travel and the offset from nominal (the nominal state has the most tension margin);
+- backward dynamic programming gives, for every interval and state, the cost-to-go of every
+  move (``q``).
+
+:meth:`MastRoutePlanner.decide` snaps the measured masts to the grid, takes each mast's
+``top_k`` best moves and returns the combination with the smallest total cost whose tensions
+stay in [T_min + ``tension_margin_n``, T_max] along the move (all three masts together, the
+one coupling the per-mast programmes miss); it is a table lookup and one small 3×3 batch.
+The interface is :class:`MastPlanner`'s (``decide(k, masts_now)``, ``reset()``, ``limits``,
+``p``, ``dt``), so :func:`~ucpr_gym.planning.mast_planner.plan_rollout` runs it unchanged.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+
+import numpy as np
+
+from ucpr_gym.control.mast_limits import MastLimits
+from ucpr_gym.geometry import Obstacle
+from ucpr_gym.model.dynamics import solve_tensions
+from ucpr_gym.model.kinematics import attachment_offsets, make_q
+from ucpr_gym.params import RobotParams
+from ucpr_gym.planning.mast_planner import mast_ramp, segment_clearance
+from ucpr_gym.settings import ActuatorParams
+
+__all__ = ["MastRoutePlanner", "ramp_reach"]
+
+_ITERS = 16  # golden-section iterations (0.618^16 of a cable: < 0.3 mm)
+
+
+def ramp_reach(duration_s: float, rate: np.ndarray, accel: np.ndarray) -> np.ndarray:
+    """Distance a set-point covers from rest in ``duration_s`` (accelerate, then cruise)."""
+    t_acc = rate / accel
+    return np.where(
+        duration_s < t_acc, 0.5 * accel * duration_s**2, rate * duration_s - 0.5 * rate * t_acc
+    )
+
+
+class MastRoutePlanner:
+    """Whole-loop dynamic programme for the mast targets (see the module docstring).
+
+    Args:
+        robot: the nominal model.
+        obstacles: the scene.
+        reference_p_m, reference_a_m_s2: (N, 3) reference sampled every ``dt_s`` from t = 0.
+        dt_s: sample period of the reference.
+        decision_s: time between decisions.
+        angle_steps, height_steps: grid over each mast's travel.
+        sample_s: reference sampling of the clearance and tension checks.
+        safe_clearance_m: clearance below which a deficit is charged.
+        collision_cost, clearance_cost, tension_cost: weights per interval of a collision, of
+            the relative clearance deficit and of the tension deficit (per N).
+        travel_cost, nominal_cost: per unit of normalised move / offset from nominal.
+        tension_margin_n: required tension above T_min.
+        reach_fraction: share of the reachable distance a grid move may use.
+        top_k: moves per mast combined in :meth:`decide`.
+        actuators: the simulator's actuator settings (default ``ActuatorParams()``).
+    """
+
+    def __init__(
+        self,
+        robot: RobotParams,
+        obstacles: Sequence[Obstacle],
+        reference_p_m: np.ndarray,
+        reference_a_m_s2: np.ndarray,
+        dt_s: float,
+        decision_s: float = 0.5,
+        angle_steps: int = 19,
+        height_steps: int = 21,
+        sample_s: float = 0.1,
+        safe_clearance_m: float = 0.04,
+        collision_cost: float = 100.0,
+        clearance_cost: float = 1.0,
+        tension_cost: float = 1.0,
+        travel_cost: float = 0.05,
+        nominal_cost: float = 0.02,
+        tension_margin_n: float = 2.0,
+        reach_fraction: float = 0.9,
+        top_k: int = 3,
+        actuators: ActuatorParams | None = None,
+    ):
+        self.robot, self.obstacles = robot, tuple(obstacles)
+        self.p, self.acc, self.dt = np.asarray(reference_p_m), np.asarray(reference_a_m_s2), dt_s
+        self.limits = lim = MastLimits.from_params(robot, actuators)
+        self.steps = max(1, round(decision_s / dt_s))  # reference samples per decision
+        self.n_dec = max(1, -(-(len(self.p) - 1) // self.steps))
+        self.angles = np.linspace(lim.low[0], lim.high[0], angle_steps)
+        self.heights = np.linspace(lim.low[3], lim.high[3], height_steps)
+        self.t_min = robot.cable.tension_min_n + tension_margin_n
+        self.top_k = top_k
+        self.offsets = attachment_offsets(robot)
+        reach = reach_fraction * ramp_reach(self.steps * dt_s, lim.rate, lim.accel)
+        ja = int(reach[0] // (self.angles[1] - self.angles[0])) if angle_steps > 1 else 0
+        jh = int(reach[3] // (self.heights[1] - self.heights[0])) if height_steps > 1 else 0
+        self.moves = np.array(
+            list(itertools.product(range(-ja, ja + 1), range(-jh, jh + 1)))
+        )  # (M, 2) grid steps
+        stride = max(1, round(sample_s / dt_s))
+        self._w = dict(
+            collision=collision_cost,
+            clearance=clearance_cost,
+            tension=tension_cost,
+            travel=travel_cost,
+            nominal=nominal_cost,
+            safe=safe_clearance_m,
+        )
+        self.q = np.stack([self._programme(i, stride) for i in range(3)])  # (3, D, A, H, M)
+
+    def reset(self) -> None:
+        """Stateless between decisions (the programme is fixed per scene)."""
+
+    # --- the programme -----------------------------------------------------------------------
+
+    def _interval_samples(self, stride: int) -> list[np.ndarray]:
+        last = len(self.p) - 1
+        out = []
+        for d in range(self.n_dec):
+            lo, hi = d * self.steps, min((d + 1) * self.steps, last)
+            out.append(np.unique(np.r_[np.arange(lo, hi, stride), hi]))
+        return out
+
+    def _programme(self, i: int, stride: int) -> np.ndarray:
+        """Cost-to-go of every move (D, A, H, M) for mast i."""
+        robot, w = self.robot, self._w
+        n_a, n_h = len(self.angles), len(self.heights)
+        th = robot.mast_angles_rad[i] + self.angles
+        pul = np.stack(
+            np.broadcast_arrays(
+                (robot.base_radius_m * np.cos(th))[:, None],
+                (robot.base_radius_m * np.sin(th))[:, None],
+                robot.mast_heights_m[i] + self.heights[None, :],
+            ),
+            axis=-1,
+        )  # (A, H, 3)
+        samples = self._interval_samples(stride)
+        ks = np.unique(np.concatenate(samples))
+        pos = {k: j for j, k in enumerate(ks)}
+        b = self.p[ks] + self.offsets[i]  # (K, 3)
+        if self.obstacles:
+            clear = segment_clearance(b[None, None], pul[:, :, None], self.obstacles, _ITERS).min(
+                -1
+            )  # (A, H, K)
+        else:
+            clear = np.full((n_a, n_h, len(ks)), np.inf)
+        masts = np.zeros((n_a, n_h, len(ks), 6))
+        masts[..., i] = self.angles[:, None, None]
+        masts[..., 3 + i] = self.heights[None, :, None]
+        q = make_q(
+            np.broadcast_to(self.p[ks], masts.shape[:-1] + (3,)), masts[..., :3], masts[..., 3:]
+        )
+        qdd = np.zeros_like(q)
+        qdd[..., :3] = self.acc[ks]
+        tension = solve_tensions(robot, q, qdd)
+        deficit = np.maximum(
+            np.maximum(self.t_min - tension, tension - robot.cable.tension_max_n), 0.0
+        ).max(-1)  # (A, H, K)
+        ci = np.stack([clear[..., [pos[k] for k in s]].min(-1) for s in samples], 0)  # (D,A,H)
+        ti = np.stack([deficit[..., [pos[k] for k in s]].max(-1) for s in samples], 0)
+        ci = np.minimum(ci, w["safe"])
+        big = 1e9
+        n_m = len(self.moves)
+        cost = np.full((self.n_dec, n_a, n_h, n_m), big)
+        ia, ih = np.meshgrid(np.arange(n_a), np.arange(n_h), indexing="ij")
+        a_scale, h_scale = max(abs(self.angles).max(), 1e-9), max(abs(self.heights).max(), 1e-9)
+        nominal = np.abs(self.angles)[:, None] / a_scale + np.abs(self.heights)[None, :] / h_scale
+        for m, (da, dh) in enumerate(self.moves):
+            ta, tho = ia + da, ih + dh
+            valid = (ta >= 0) & (ta < n_a) & (tho >= 0) & (tho < n_h)
+            ta_c, th_c = np.clip(ta, 0, n_a - 1), np.clip(tho, 0, n_h - 1)
+            sweep = np.full(ci.shape, np.inf)  # min over the grid states the move sweeps
+            step_a, step_h = (1 if da >= 0 else -1), (1 if dh >= 0 else -1)
+            for sa in range(0, da + step_a, step_a):
+                for sh in range(0, dh + step_h, step_h):
+                    ca = np.clip(ia + sa, 0, n_a - 1)
+                    ch = np.clip(ih + sh, 0, n_h - 1)
+                    sweep = np.minimum(sweep, ci[:, ca, ch])
+            c = (
+                w["collision"] * (sweep <= 0.0)
+                + w["clearance"] * (w["safe"] - sweep) / w["safe"]
+                + w["tension"] * ti[:, ta_c, th_c]
+                + w["travel"]
+                * (abs(da) * (self.angles[1] - self.angles[0]) / a_scale if n_a > 1 else 0.0)
+                + w["travel"]
+                * (abs(dh) * (self.heights[1] - self.heights[0]) / h_scale if n_h > 1 else 0.0)
+                + w["nominal"] * nominal[ta_c, th_c]
+            )
+            cost[..., m] = np.where(valid, c, big)
+        q_all = np.empty_like(cost)
+        v_next = np.zeros((n_a, n_h))
+        for d in range(self.n_dec - 1, -1, -1):
+            ta = np.clip(ia[..., None] + self.moves[:, 0], 0, n_a - 1)
+            tho = np.clip(ih[..., None] + self.moves[:, 1], 0, n_h - 1)
+            q_all[d] = cost[d] + v_next[ta, tho]
+            v_next = q_all[d].min(-1)
+        return q_all
+
+    # --- decisions ---------------------------------------------------------------------------
+
+    def _snap(self, value: float, grid: np.ndarray) -> int:
+        return int(np.argmin(np.abs(grid - value)))
+
+    def decide(self, k: int, masts_now: np.ndarray) -> np.ndarray:
+        """The target configuration (6,) at reference sample ``k`` from ``masts_now`` (6,)."""
+        now = np.asarray(masts_now, dtype=float)
+        d = min(max(int(k), 0) // self.steps, self.n_dec - 1)
+        options, costs = [], []
+        for i in range(3):
+            a0, h0 = self._snap(now[i], self.angles), self._snap(now[3 + i], self.heights)
+            qv = self.q[i, d, a0, h0]
+            best = np.argsort(qv)[: self.top_k]
+            ta = np.clip(a0 + self.moves[best, 0], 0, len(self.angles) - 1)
+            th = np.clip(h0 + self.moves[best, 1], 0, len(self.heights) - 1)
+            options.append(np.stack([self.angles[ta], self.heights[th]], -1))  # (top_k, 2)
+            costs.append(qv[best])
+        ii, jj, kk = (
+            g.ravel() for g in np.meshgrid(*[np.arange(len(c)) for c in costs], indexing="ij")
+        )
+        targets = np.stack(
+            [
+                options[0][ii, 0],
+                options[1][jj, 0],
+                options[2][kk, 0],
+                options[0][ii, 1],
+                options[1][jj, 1],
+                options[2][kk, 1],
+            ],
+            -1,
+        )  # (C, 6)
+        total = costs[0][ii] + costs[1][jj] + costs[2][kk]
+        last = len(self.p) - 1
+        idx = np.minimum(k + np.arange(1, 2 * self.steps + 1, max(1, self.steps // 5)), last)
+        tau = (idx - k) * self.dt
+        lim = self.limits
+        path = mast_ramp(now, targets, tau, lim.rate, lim.accel)  # (C, n, 6)
+        q = make_q(
+            np.broadcast_to(self.p[idx], path.shape[:-1] + (3,)), path[..., :3], path[..., 3:]
+        )
+        qdd = np.zeros_like(q)
+        qdd[..., :3] = self.acc[idx]
+        tension = solve_tensions(self.robot, q, qdd)
+        deficit = np.maximum(
+            np.maximum(self.t_min - tension, tension - self.robot.cable.tension_max_n), 0.0
+        ).max(axis=(-1, -2))
+        c = int(np.argmin(total + self._w["tension"] * 10.0 * deficit + 1e6 * (deficit > 0)))
+        return targets[c].copy()
