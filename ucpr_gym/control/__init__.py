@@ -6,7 +6,7 @@
 - :mod:`~ucpr_gym.control.mast_limits`: the mast limits from the robot and actuator settings.
 
 Each function broadcasts over any leading batch shape; the simulator's unrolled per-substep
-loop copies the laws in plain floats and is tested equal to these.
+loop copies the laws in plain floats and is tested equal to these (docs/design.md §2).
 """
 
 from ucpr_gym.control.cable import (

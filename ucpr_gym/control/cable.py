@@ -4,7 +4,7 @@ A cable of rest length L0, axial stiffness EA and damping c pulls with
 ``T = max(0, EA·(L − L0)/L0 + c·dL/dt)`` while taut (L > L0) and with ``T = 0`` while slack
 (L ≤ L0): a slack rope does not pull even while its damper term would. Under a tension T the
 rope stretches to ``L = L0·(1 + T/EA)``, so the rest length that stretches to L under T is the
-pre-stretch ``L0 = L/(1 + T/EA)``.
+pre-stretch ``L0 = L/(1 + T/EA)`` (docs/physics.md §4 and §5).
 
 Every argument may be a scalar or an array; the results broadcast over any leading batch
 shape (parameters may differ per robot in a batch).

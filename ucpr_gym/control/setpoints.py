@@ -4,7 +4,7 @@ A set-point moves towards its target and brakes in time to stop on it: the veloc
 ``sign(e)·min(rate_max, sqrt(2·accel_max·|e|))`` for the error ``e = target − pos``, the
 velocity changes by at most accel_max·dt per step, and a step that would reach or pass the
 target (or a residual error below 1e-12 at a velocity the brakes can stop in one step) lands
-exactly on it at rest. A set-point at rest on its target does not change.
+exactly on it at rest. A set-point at rest on its target does not change (docs/physics.md §7).
 """
 
 from __future__ import annotations
