@@ -9,7 +9,7 @@ from gymnasium.utils import EzPickle
 
 from ucpr_gym.control.feedforward import FeedforwardExecutor
 from ucpr_gym.control.mast_limits import MastLimits
-from ucpr_gym.envs.arguments import load_path_arg, positive_int
+from ucpr_gym.envs.arguments import check_render_mode, load_path_arg, positive_int
 from ucpr_gym.envs.base import UcprEnvBase
 from ucpr_gym.envs.mast_feedforward import MastFeedforward, obstacle_features
 from ucpr_gym.envs.masts_task import REWARD_DEFAULTS, MastsTask
@@ -146,7 +146,7 @@ class UcprMastsEnv(UcprEnvBase, EzPickle):
             width,
             height,
         )
-        self.render_mode = self._checked_render_mode(render_mode, self.metadata["render_modes"])
+        self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
         self.max_obstacles = positive_int("max_obstacles", max_obstacles)
         self.safe_clearance_m = check_positive("safe_clearance_m", safe_clearance_m)
         self.terminate_on_collision = bool(terminate_on_collision)
@@ -278,7 +278,7 @@ class UcprMastsEnv(UcprEnvBase, EzPickle):
             self._motion,
         )
 
-    def _terminated(self, events, error_m: float):
+    def _failure(self, events, error_m: float):
         return self.task.terminated(events.overload, self._slack_run, error_m, self._n_coll)
 
     def _info(self, state, events) -> dict[str, Any]:
