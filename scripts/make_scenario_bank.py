@@ -19,52 +19,16 @@ import subprocess
 import time
 from pathlib import Path
 
-import numpy as np
-
 import ucpr_gym
-from ucpr_gym.control.feedforward import FeedforwardExecutor
-from ucpr_gym.envs.arguments import load_path_arg
-from ucpr_gym.envs.scenarios import ScenarioGenerator
-from ucpr_gym.params import default_robot
-from ucpr_gym.planning.mast_route import MastRoutePlanner
-from ucpr_gym.planning.reference import Reference
 from ucpr_gym.scenario_bank import (
     BANK_VERSION,
     DEFAULT_BANK_PATH,
+    REFERENCE,
     SPLIT_SEEDS,
     generate_layout,
-    quantised,
+    make_generator,
     save_bank,
 )
-from ucpr_gym.settings import SimParams
-
-#: The reference the bank is made for (UCPR-Masts-v1's defaults).
-REFERENCE = {"path": "paper", "planner": "quintic", "speed": 4.0, "control_hz": 50}
-
-
-def reference_samples(speed: float, control_hz: int, path: str, planner: str):
-    """Reference positions and accelerations (N, 3) every control period, as the env has."""
-    reference = Reference(load_path_arg(path), planner, speed)
-    dt = 1.0 / control_hz
-    n = round(reference.duration_s / dt)
-    times = np.minimum(np.arange(n + 1) * dt, reference.duration_s)
-    plan = FeedforwardExecutor(default_robot(), reference).plan(times)
-    return plan.p_m, reference.sample(times)[2], dt
-
-
-def make_generator() -> ScenarioGenerator:
-    p_m, acc, dt = reference_samples(**REFERENCE)
-    return ScenarioGenerator(
-        default_robot(),
-        p_m,
-        acc,
-        dt,
-        n_obstacles=(1, 1),
-        planner_kwargs={"actuators": SimParams().actuators},
-        planner_cls=MastRoutePlanner,
-        quantise=quantised,
-        max_tries=60,
-    )
 
 
 def _code_version() -> str:

@@ -33,7 +33,13 @@ from typing import Any
 
 import numpy as np
 
+from ucpr_gym.control.feedforward import FeedforwardExecutor
+from ucpr_gym.envs.arguments import load_path_arg
+from ucpr_gym.envs.scenarios import ScenarioGenerator
 from ucpr_gym.geometry import Box, Cylinder, Obstacle, Sphere
+from ucpr_gym.params import default_robot
+from ucpr_gym.planning.reference import Reference
+from ucpr_gym.settings import SimParams
 
 __all__ = [
     "BANK_VERSION",
@@ -42,8 +48,11 @@ __all__ = [
     "REGENERATE",
     "SPLIT_SEEDS",
     "ScenarioBank",
+    "REFERENCE",
     "decode_obstacles",
     "encode_obstacles",
+    "make_generator",
+    "reference_samples",
 ]
 
 #: Format version of the bank file (a change of layout or semantics bumps it).
@@ -223,3 +232,36 @@ def timed(fn: Any, *args: Any) -> tuple[Any, float]:
     t0 = time.perf_counter()
     out = fn(*args)
     return out, time.perf_counter() - t0
+
+
+#: The reference the bank is made for (UCPR-Masts-v1's defaults).
+REFERENCE = {"path": "paper", "planner": "quintic", "speed": 4.0, "control_hz": 50}
+
+
+def reference_samples(speed: float, control_hz: int, path: str, planner: str):
+    """Reference positions and accelerations (N, 3) every control period, as the env has."""
+    reference = Reference(load_path_arg(path), planner, speed)
+    dt = 1.0 / control_hz
+    n = round(reference.duration_s / dt)
+    times = np.minimum(np.arange(n + 1) * dt, reference.duration_s)
+    plan = FeedforwardExecutor(default_robot(), reference).plan(times)
+    return plan.p_m, reference.sample(times)[2], dt
+
+
+def make_generator() -> ScenarioGenerator:
+    """The generator the bank is made with (the reference of ``REFERENCE``)."""
+
+    from ucpr_gym.planning.mast_route import MastRoutePlanner
+
+    p_m, acc, dt = reference_samples(**REFERENCE)
+    return ScenarioGenerator(
+        default_robot(),
+        p_m,
+        acc,
+        dt,
+        n_obstacles=(1, 1),
+        planner_kwargs={"actuators": SimParams().actuators},
+        planner_cls=MastRoutePlanner,
+        quantise=quantised,
+        max_tries=60,
+    )

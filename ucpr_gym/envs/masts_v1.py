@@ -101,8 +101,10 @@ class UcprMastsV1Env(UcprMastsEnv):
             raise ValueError(f"difficulty must be one of {list(DIFFICULTY)}, got {difficulty!r}")
         try:
             ratio = float(control_hz) / float(decision_hz)
-        except (TypeError, ValueError):
-            raise ValueError(f"decision_hz must be a number, got {decision_hz!r}") from None
+        except (TypeError, ValueError, ZeroDivisionError):
+            raise ValueError(
+                f"decision_hz must be a positive number, got {decision_hz!r}"
+            ) from None
         if not (np.isfinite(ratio) and ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
             raise ValueError(
                 f"decision_hz must divide control_hz={control_hz} (a positive divisor), "

@@ -1,0 +1,186 @@
+"""The scenario bank of UCPR-Masts-v1: format, splits, verification, errors and the env's use."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ucpr_gym  # noqa: F401 - registers the ids
+from ucpr_gym.geometry import Box, Cylinder, Sphere
+from ucpr_gym.scenario_bank import (
+    DEFAULT_BANK_PATH,
+    SPLIT_SEEDS,
+    ScenarioBank,
+    decode_obstacles,
+    encode_obstacles,
+    make_generator,
+    quantised,
+    save_bank,
+)
+
+
+@pytest.fixture(scope="module")
+def bank():
+    return ScenarioBank.load()
+
+
+def test_encode_decode_round_trip_is_exact_after_quantisation():
+    obs = [Box((0.1, 0.2, 0.15), (0.03, 0.045, 0.15), 0.3), Cylinder((-0.1, 0.05, 0.2), 0.04, 0.4)]
+    q = quantised(obs)
+    assert decode_obstacles(encode_obstacles(q, 3)) == q
+    assert all(abs(a.center_m[0] - b.center_m[0]) < 1e-7 for a, b in zip(q, obs, strict=True))
+    assert decode_obstacles(encode_obstacles([Sphere((0, 0, 0.1), 0.05)]))[0].radius_m == (
+        pytest.approx(0.05)
+    )
+
+
+def test_packaged_bank_has_disjoint_splits_and_every_level(bank):
+    counts = bank.counts()
+    assert all(counts[s][n] >= 1 for s in SPLIT_SEEDS for n in (1, 2, 3)), counts
+    train = set(zip(bank.level[bank.split == 0], bank.seed[bank.split == 0], strict=True))
+    test = set(zip(bank.level[bank.split == 1], bank.seed[bank.split == 1], strict=True))
+    assert not train & test
+    assert bank.seed[bank.split == 1].min() >= SPLIT_SEEDS["test"]
+    assert bank.seed[bank.split == 0].max() < SPLIT_SEEDS["test"]
+    for j in range(len(bank.level)):
+        assert len(bank.layout(j)) == bank.level[j]
+    assert bank.meta["reference"]["speed"] == 4.0 and "stats" in bank.meta
+
+
+def test_stored_margins_match_a_fresh_verification(bank):
+    """Re-verifying a stored layout with the bank's generator gives the stored margins: the
+    fixed masts hit it, the planner clears it by the acceptance margin."""
+    gen = make_generator()
+    j = int(np.flatnonzero(bank.level == 1)[0])
+    nominal, planned, tension = gen.verify(bank.layout(j))
+    assert np.allclose(bank.margins[j], [nominal, planned, tension], rtol=1e-6, atol=1e-6)
+    assert nominal <= 0.0 and planned >= gen.accept_clearance_m
+    assert tension >= gen.robot.cable.tension_min_n + gen.tension_margin_n
+
+
+def test_missing_and_corrupt_bank_files_name_the_file_and_the_command(tmp_path):
+    missing = tmp_path / "none.npz"
+    with pytest.raises(ValueError, match=r"none\.npz does not exist.*make_scenario_bank"):
+        ScenarioBank.load(missing)
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip file")
+    with pytest.raises(ValueError, match=r"bad\.npz is corrupt.*make_scenario_bank"):
+        ScenarioBank.load(bad)
+    old = tmp_path / "old.npz"
+    save_bank(old, [], {"version": 0})
+    with pytest.raises(ValueError, match="version 0"):
+        ScenarioBank.load(old)
+    with pytest.raises(ValueError, match="does not exist"):
+        gym.make("UCPR-Masts-v1", bank=str(missing))
+
+
+def test_save_bank_round_trip(tmp_path, bank):
+    rows = [
+        {
+            "level": int(bank.level[0]),
+            "split": int(bank.split[0]),
+            "seed": int(bank.seed[0]),
+            "obstacles": bank.obstacles[0],
+            "margins": bank.margins[0],
+            "plan": bank.plan[0],
+        }
+    ]
+    path = tmp_path / "one.npz"
+    save_bank(path, rows, {**bank.meta})
+    again = ScenarioBank.load(path)
+    assert np.array_equal(again.obstacles[0], bank.obstacles[0])
+    assert json.dumps(again.meta, sort_keys=True) == json.dumps(bank.meta, sort_keys=True)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"split": "validation"}, "split must be one of"),
+        ({"difficulty": "extreme"}, "difficulty must be one of"),
+        ({"decision_hz": 3}, "decision_hz must divide"),
+        ({"decision_hz": 0}, "decision_hz must"),
+        ({"speed": 8.0}, "was made for the reference"),
+    ],
+)
+def test_bad_arguments(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        gym.make("UCPR-Masts-v1", **kwargs)
+
+
+def test_splits_and_levels_draw_from_their_own_layouts(bank):
+    env = gym.make("UCPR-Masts-v1", split="test", difficulty="medium").unwrapped
+    for seed in range(4):
+        _, info = env.reset(seed=seed)
+        j = info["bank_index"]
+        assert bank.split[j] == 1 and bank.level[j] == 2 and len(info["obstacles"]) == 2
+    env.close()
+    env = gym.make("UCPR-Masts-v1").unwrapped
+    _, info = env.reset(seed=0)
+    assert bank.split[info["bank_index"]] == 0 and bank.level[info["bank_index"]] == 1
+    env.close()
+
+
+def test_bad_reset_options_change_nothing():
+    env = gym.make("UCPR-Masts-v1").unwrapped
+    env.reset(seed=0)
+    before = env.obstacles
+    for options in (
+        {"obstacles": [{"type": "box", "center_m": [0.1, 0.0, 0.1]}]},
+        {
+            "obstacles": [
+                {
+                    "type": "cylinder",
+                    "center_m": [0.1, 0.0, 0.1],
+                    "radius_m": float("nan"),
+                    "height_m": 0.2,
+                }
+            ]
+        },
+        {"bank_index": 10**6},
+        {"bank_index": 0, "obstacles": []},
+    ):
+        with pytest.raises(ValueError):
+            env.reset(seed=1, options=options)
+        assert env.obstacles == before
+    env.close()
+
+
+def test_reset_replays_a_given_layout_and_a_bank_index(bank):
+    env = gym.make("UCPR-Masts-v1").unwrapped
+    layout = [Box((0.3, 0.0, 0.2), (0.03, 0.03, 0.2))]
+    _, info = env.reset(seed=0, options={"obstacles": layout})
+    assert info["obstacles"] == tuple(layout) and info["bank_index"] == -1
+    _, info = env.reset(seed=0, options={"bank_index": 1})
+    assert info["obstacles"] == bank.layout(1)
+    env.close()
+
+
+def test_a_decision_holds_the_targets_for_its_control_steps():
+    env = gym.make("UCPR-Masts-v1", decision_hz=5).unwrapped
+    env.reset(seed=0)
+    _, _, term, trunc, info = env.step(np.zeros(6, dtype=np.float32))
+    assert env.steps_per_decision == 10 and info["k"] == 10 and not (term or trunc)
+    assert info["decision_min_clearance_m"] <= info["min_clearance_m"]
+    env.close()
+
+
+def test_reset_is_cheaper_than_generating_a_layout():
+    env = gym.make("UCPR-Masts-v1").unwrapped
+    env.reset(seed=0)
+    t0 = time.perf_counter()
+    for s in range(3):
+        env.reset(seed=s)
+    bank_s = (time.perf_counter() - t0) / 3
+    t0 = time.perf_counter()
+    env.generator.sample(np.random.default_rng(0))
+    generate_s = time.perf_counter() - t0
+    assert bank_s < generate_s
+    env.close()
+
+
+def test_default_bank_path_is_package_data():
+    assert DEFAULT_BANK_PATH.name == "scenarios_v1.npz" and DEFAULT_BANK_PATH.parent.name == "data"
