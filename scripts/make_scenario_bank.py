@@ -4,6 +4,10 @@ Usage::
 
     python scripts/make_scenario_bank.py [--out ucpr_gym/data/scenarios_v1.npz]
         [--train 2000] [--test 200] [--levels 1 2 3] [--block 50]
+    python scripts/make_scenario_bank.py --out BANK --merge PART1 PART2 ...
+
+Levels can be generated in parallel processes (``--levels 1 2`` and ``--levels 3`` into two
+files) and merged with ``--merge``.
 
 Layouts are generated in blocks (``--block`` train and proportionally many test layouts per
 level, round robin over the levels); the bank is rewritten (atomically) after every block, so
@@ -27,6 +31,7 @@ from ucpr_gym.scenario_bank import (
     SPLIT_SEEDS,
     generate_layout,
     make_generator,
+    merge_banks,
     save_bank,
 )
 
@@ -54,7 +59,13 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--test", type=int, default=200, help="test layouts per level")
     ap.add_argument("--levels", type=int, nargs="+", default=[1, 2, 3], help="obstacle counts")
     ap.add_argument("--block", type=int, default=50, help="train layouts per level and block")
+    ap.add_argument(
+        "--merge", nargs="+", metavar="BANK", help="merge banks of disjoint levels into --out"
+    )
     args = ap.parse_args(argv)
+    if args.merge:
+        print(merge_banks(args.out, args.merge).counts())
+        return
     if args.train < 0 or args.test < 0 or args.block < 1:
         raise SystemExit("--train/--test must be >= 0 and --block >= 1")
     gen = make_generator()

@@ -103,6 +103,7 @@ def test_save_bank_round_trip(tmp_path, bank):
         ({"difficulty": "extreme"}, "difficulty must be one of"),
         ({"decision_hz": 3}, "decision_hz must divide"),
         ({"decision_hz": 0}, "decision_hz must"),
+        ({"decision_hz": 100}, "decision_hz must divide"),
         ({"speed": 8.0}, "was made for the reference"),
     ],
 )
@@ -164,7 +165,16 @@ def test_a_decision_holds_the_targets_for_its_control_steps():
     env.reset(seed=0)
     _, _, term, trunc, info = env.step(np.zeros(6, dtype=np.float32))
     assert env.steps_per_decision == 10 and info["k"] == 10 and not (term or trunc)
-    assert info["decision_min_clearance_m"] <= info["min_clearance_m"]
+    assert info["control_steps"] == 10 and info["max_tracking_error_m"] >= info["tracking_error_m"]
+    # the same 10 control steps with the v0 step give the same state and the summed reward
+    ref = gym.make("UCPR-Masts-v1", decision_hz=50).unwrapped
+    ref.reset(seed=0)
+    rewards = [ref.step(np.zeros(6, dtype=np.float32))[1] for _ in range(10)]
+    env.reset(seed=0)
+    _, reward, _, _, info = env.step(np.zeros(6, dtype=np.float32))
+    assert reward == pytest.approx(sum(rewards), rel=1e-12)
+    np.testing.assert_array_equal(info["p_m"], ref._sim.state().p_m)
+    ref.close()
     env.close()
 
 

@@ -265,3 +265,30 @@ def make_generator() -> ScenarioGenerator:
         quantise=quantised,
         max_tries=60,
     )
+
+
+def merge_banks(out: str | os.PathLike, paths: Sequence[str | os.PathLike]) -> ScenarioBank:
+    """Write one bank with the layouts of banks of disjoint levels (e.g. generated in
+    parallel); the metadata keeps every part's seed ranges and statistics."""
+    banks = [ScenarioBank.load(p) for p in paths]
+    levels = [set(np.unique(b.level).tolist()) for b in banks]
+    if any(a & b for i, a in enumerate(levels) for b in levels[i + 1 :]):
+        raise ValueError(f"banks {list(map(str, paths))} share levels {levels}; merge disjoint ones")
+    rows = [
+        {
+            "level": int(b.level[j]),
+            "split": int(b.split[j]),
+            "seed": int(b.seed[j]),
+            "obstacles": b.obstacles[j],
+            "margins": b.margins[j],
+            "plan": b.plan[j],
+        }
+        for b in banks
+        for j in range(len(b.level))
+    ]
+    meta = dict(banks[0].meta)
+    for key in ("seed_ranges", "stats"):
+        meta[key] = {k: v for b in banks for k, v in b.meta[key].items()}
+    meta["wall_s"] = max(b.meta["wall_s"] for b in banks)
+    save_bank(out, rows, meta)
+    return ScenarioBank.load(out)

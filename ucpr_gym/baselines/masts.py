@@ -33,22 +33,32 @@ class MastPlannerPolicy:
     the evaluation loop after ``env.reset``), decides new mast targets every ``replan_s``
     from the measured mast state (``info["mast_measured"]``) and holds them in between; the
     env's :meth:`~ucpr_gym.envs.masts.UcprMastsEnv.action_for_targets` turns them into actions.
-    ``decision_times_s`` collects the wall-clock time of every decision.
+    ``decision_times_s`` collects the wall-clock time of every decision and
+    ``setup_times_s`` that of building the planner at every reset. ``planner_cls`` may be
+    :class:`~ucpr_gym.planning.mast_route.MastRoutePlanner` (the same interface).
     """
 
     def __init__(
-        self, env: gym.Env, replan_s: float = 0.5, name: str = "mast_planner", **planner_kwargs: Any
+        self,
+        env: gym.Env,
+        replan_s: float = 0.5,
+        name: str = "mast_planner",
+        planner_cls: Any = MastPlanner,
+        **planner_kwargs: Any,
     ):
         self.env, self.name = env.unwrapped, name
+        self.planner_cls = planner_cls
         self.replan_steps = max(1, round(replan_s / self.env.dt))
         self.planner_kwargs = planner_kwargs
         self.decision_times_s: list[float] = []
+        self.setup_times_s: list[float] = []
         self._planner: MastPlanner | None = None
         self._action = np.zeros(6, dtype=np.float32)
 
     def reset(self) -> None:
         e = self.env
-        self._planner = MastPlanner(
+        t0 = time.perf_counter()
+        self._planner = self.planner_cls(
             e.nominal,
             e.obstacles,
             e.generator.p_m,
@@ -56,6 +66,7 @@ class MastPlannerPolicy:
             e.dt,
             **(e.generator.planner_kwargs | self.planner_kwargs),
         )
+        self.setup_times_s.append(time.perf_counter() - t0)
         self._action = np.zeros(6, dtype=np.float32)
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:

@@ -46,8 +46,12 @@ class UcprMastsV1Env(UcprMastsEnv):
 
     ## Rewards
     The sum over the decision's control steps of v0's per-step reward. ``info`` is that of
-    the decision's last control step, plus ``decision_min_clearance_m`` and
-    ``decision_slack_steps`` over the whole decision, ``bank_index`` (reset) and, at the end,
+    the decision's last control step (positions, tensions, mast state, reward terms) with
+    these entries over the whole decision instead, so that an evaluation loop over decisions
+    measures what one over control steps would: ``min_clearance_m`` (min), ``n_slack`` and
+    ``n_collisions`` (sums over the control steps), ``tracking_error_m`` and
+    ``tension_rate_n_s`` (RMS), ``max_tracking_error_m``, ``mast_motion`` (sum of |Δ|), plus
+    ``decision_slack_steps``, ``control_steps``, ``bank_index`` (reset) and, at the end,
     ``is_success``.
 
     ## Starting State
@@ -199,14 +203,31 @@ class UcprMastsV1Env(UcprMastsEnv):
         return state, info
 
     def step(self, action: np.ndarray):
-        total, clear, slack = 0.0, np.inf, 0
+        total, clear, slack_steps, n_slack, n_coll = 0.0, np.inf, 0, 0, 0
+        sq_err, sq_rate, max_err, motion, n = 0.0, np.zeros(3), 0.0, np.zeros(6), 0
         for _ in range(self.steps_per_decision):
             obs, reward, terminated, truncated, info = super().step(action)
             total += reward
+            n += 1
             clear = min(clear, info["min_clearance_m"])
-            slack += int(info["n_slack"] > 0)
+            slack_steps += int(info["n_slack"] > 0)
+            n_slack += info["n_slack"]
+            n_coll += info["n_collisions"]
+            sq_err += info["tracking_error_m"] ** 2
+            max_err = max(max_err, info["tracking_error_m"])
+            sq_rate += info["tension_rate_n_s"] ** 2
+            motion += np.abs(info["mast_motion"])
             if terminated or truncated:
                 break
-        info["decision_min_clearance_m"] = clear
-        info["decision_slack_steps"] = slack
+        info.update(
+            min_clearance_m=clear,
+            n_slack=n_slack,
+            n_collisions=n_coll,
+            tracking_error_m=float(np.sqrt(sq_err / n)),
+            max_tracking_error_m=max_err,
+            tension_rate_n_s=np.sqrt(sq_rate / n),
+            mast_motion=motion,
+            decision_slack_steps=slack_steps,
+            control_steps=n,
+        )
         return obs, total, terminated, truncated, info

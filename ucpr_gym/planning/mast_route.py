@@ -67,6 +67,8 @@ class MastRoutePlanner:
         safe_clearance_m: clearance below which a deficit is charged.
         collision_cost, clearance_cost, tension_cost: weights per interval of a collision, of
             the relative clearance deficit and of the tension deficit (per N).
+        margin_m, margin_cost: a clearance below ``margin_m`` costs ``margin_cost`` per
+            interval (a near miss is almost a collision).
         travel_cost, nominal_cost: per unit of normalised move / offset from nominal.
         tension_margin_n: required tension above T_min.
         reach_fraction: share of the reachable distance a grid move may use.
@@ -87,6 +89,8 @@ class MastRoutePlanner:
         sample_s: float = 0.1,
         safe_clearance_m: float = 0.04,
         collision_cost: float = 100.0,
+        margin_m: float = 0.02,
+        margin_cost: float = 20.0,
         clearance_cost: float = 1.0,
         tension_cost: float = 1.0,
         travel_cost: float = 0.05,
@@ -120,6 +124,8 @@ class MastRoutePlanner:
             travel=travel_cost,
             nominal=nominal_cost,
             safe=safe_clearance_m,
+            margin=margin_cost,
+            margin_m=margin_m,
         )
         self.q = np.stack([self._programme(i, stride) for i in range(3)])  # (3, D, A, H, M)
 
@@ -173,7 +179,9 @@ class MastRoutePlanner:
         ).max(-1)  # (A, H, K)
         ci = np.stack([clear[..., [pos[k] for k in s]].min(-1) for s in samples], 0)  # (D,A,H)
         ti = np.stack([deficit[..., [pos[k] for k in s]].max(-1) for s in samples], 0)
-        ci = np.minimum(ci, w["safe"])
+        # a move may end late (the set-points brake into their targets): charge the interval
+        # after it too
+        ci = np.minimum(np.minimum(ci, np.concatenate([ci[1:], ci[-1:]])), w["safe"])
         big = 1e9
         n_m = len(self.moves)
         cost = np.full((self.n_dec, n_a, n_h, n_m), big)
@@ -193,6 +201,7 @@ class MastRoutePlanner:
                     sweep = np.minimum(sweep, ci[:, ca, ch])
             c = (
                 w["collision"] * (sweep <= 0.0)
+                + w["margin"] * (sweep < w["margin_m"])
                 + w["clearance"] * (w["safe"] - sweep) / w["safe"]
                 + w["tension"] * ti[:, ta_c, th_c]
                 + w["travel"]
