@@ -273,7 +273,9 @@ def merge_banks(out: str | os.PathLike, paths: Sequence[str | os.PathLike]) -> S
     banks = [ScenarioBank.load(p) for p in paths]
     levels = [set(np.unique(b.level).tolist()) for b in banks]
     if any(a & b for i, a in enumerate(levels) for b in levels[i + 1 :]):
-        raise ValueError(f"banks {list(map(str, paths))} share levels {levels}; merge disjoint ones")
+        raise ValueError(
+            f"banks {list(map(str, paths))} share levels {levels}; merge disjoint ones"
+        )
     rows = [
         {
             "level": int(b.level[j]),

@@ -1,0 +1,116 @@
+"""UCPR-Masts-v1 on the test split: fixed masts vs the mast planners, per level; reset cost.
+
+Usage: ``.venv/bin/python benchmarks/bench_masts_v1.py [N_LAYOUTS] [LEVEL ...]`` (default 100
+test layouts of each level 1 2 3, or as many as the bank has). Prints, per level and policy,
+collision-free %, whole loops %, success %, min clearance, slack steps, ripple, mast travel,
+compute per decision (and the route planner's per-layout setup), then the median reset time
+of v1 against v0 and the control steps/s of both with fixed masts (measured side by side).
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+import gymnasium as gym
+import numpy as np
+
+import ucpr_gym  # noqa: F401 - registers the ids
+from ucpr_gym.baselines import FixedMasts, MastPlannerPolicy
+from ucpr_gym.evaluation import run_episode
+from ucpr_gym.planning.mast_route import MastRoutePlanner
+
+_DIFFICULTY = {1: "easy", 2: "medium", 3: "hard"}
+
+
+def _row(name: str, eps: list, times_ms: list[float], setup_s: list[float]) -> str:
+    col = np.array([e.collisions == 0 for e in eps])
+    loops = np.array([not e.terminated for e in eps])
+    succ = np.array([e.success for e in eps])
+    dec = f"{np.median(times_ms):.2f} ms" if times_ms else "0"
+    setup = f"{np.median(setup_s):.2f} s" if setup_s else "-"
+    return (
+        f"| {name} | {len(eps)} | {100 * col.mean():.0f} | {100 * loops.mean():.0f} | "
+        f"{100 * succ.mean():.0f} | {1e3 * min(e.min_clearance_m for e in eps):.1f} | "
+        f"{np.mean([e.slack_events for e in eps]):.1f} | "
+        f"{np.mean([e.tension_ripple_n_s for e in eps]):.0f} | "
+        f"{np.mean([e.mast_travel for e in eps]):.2f} | {dec} | {setup} |"
+    )
+
+
+def evaluate_level(level: int, n: int) -> None:
+    env = gym.make("UCPR-Masts-v1", split="test", difficulty=_DIFFICULTY[level])
+    pool = env.unwrapped._pool[:n]
+    policies = [
+        FixedMasts(),
+        MastPlannerPolicy(env, name="mast_planner (v0 search)"),
+        MastPlannerPolicy(env, name="mast_route (DP)", planner_cls=MastRoutePlanner),
+    ]
+    print(f"\n{level} obstacle(s), {len(pool)} test layouts")
+    print(
+        "| policy | n | collision-free % | whole loops % | success % | min clearance mm | "
+        "slack steps | ripple N/s | mast travel | per decision | setup |"
+    )
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for pol in policies:
+        eps = [
+            run_episode(env, pol, seed=j, options={"bank_index": int(idx)})
+            for j, idx in enumerate(pool)
+        ]
+        times = [1e3 * t for t in getattr(pol, "decision_times_s", [])]
+        print(_row(pol.name, eps, times, getattr(pol, "setup_times_s", [])), flush=True)
+    env.close()
+
+
+def reset_and_speed() -> None:
+    v0 = gym.make("UCPR-Masts-v0").unwrapped
+    v1 = gym.make("UCPR-Masts-v1").unwrapped
+    for name, env in (("v0", v0), ("v1", v1)):
+        ts = []
+        for s in range(5):
+            t0 = time.perf_counter()
+            env.reset(seed=s)
+            ts.append(time.perf_counter() - t0)
+        print(f"reset {name}: median {1e3 * np.median(ts):.1f} ms over 5 seeds")
+    zero = np.zeros(6, dtype=np.float32)
+    rates = {"v0": [], "v1": []}
+    for _ in range(3):  # alternate the two envs so that they share the machine's load
+        for name, env in (("v0", v0), ("v1", v1)):
+            env.reset(seed=0)
+            n, t0 = 0, time.perf_counter()
+            while n < 200:
+                _, _, term, trunc, info = env.step(zero)
+                n += info.get("control_steps", 1)
+                if term or trunc:
+                    env.reset(seed=0)
+            rates[name].append(n / (time.perf_counter() - t0))
+    med = {k: float(np.median(v)) for k, v in rates.items()}
+    print(
+        f"fixed masts, control steps/s (median of 3): v0 {med['v0']:.0f}, v1 {med['v1']:.0f}, "
+        f"ratio {med['v1'] / med['v0']:.2f}"
+    )
+    v0.close()
+    v1.close()
+
+
+def main(argv: list[str] | None = None) -> None:
+    args = sys.argv[1:] if argv is None else argv
+    n = int(args[0]) if args else 100
+    levels = [int(a) for a in args[1:]] or [1, 2, 3]
+    bank_meta = gym.make("UCPR-Masts-v1").unwrapped.bank.meta
+    for lv, st in bank_meta["stats"].items():
+        print(
+            f"bank level {lv}: accepted {st['accepted']}, planner rejection rate "
+            f"{st['planner_rejection_rate']:.3f}, failed seeds {st['failed_seeds']}, "
+            f"{st['seconds']:.0f} s"
+        )
+    for lv in levels:
+        try:
+            evaluate_level(lv, n)
+        except ValueError as exc:  # a level the bank has no test layouts of
+            print(f"\n{lv} obstacle(s): {exc}")
+    reset_and_speed()
+
+
+if __name__ == "__main__":
+    main()
