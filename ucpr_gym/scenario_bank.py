@@ -196,6 +196,7 @@ def save_bank(path: str | os.PathLike, rows: list[dict[str, Any]], meta: dict[st
     os.close(fd)
     try:
         np.savez_compressed(tmp, **arrays)
+        os.chmod(tmp, 0o644)  # mkstemp makes it private; package data is world-readable
         os.replace(tmp, p)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

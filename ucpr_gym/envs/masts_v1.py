@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
+from dataclasses import fields
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 from ucpr_gym.envs.masts import DEFAULT_MAST_SPEED, UcprMastsEnv
+from ucpr_gym.envs.masts_v1_task import MastsV1Task
 from ucpr_gym.envs.scenarios import obstacles_from_config
 from ucpr_gym.scenario_bank import LEVELS, MAX_OBSTACLES, SPLIT_SEEDS, ScenarioBank
 
@@ -40,8 +43,24 @@ class UcprMastsV1Env(UcprMastsEnv):
     ``Box(-1, 1, (6,), float32)``: mast angle (3) and height (3) targets, as in v0.
 
     ## Observation Space
-    That of ``UCPR-Masts-v0`` with ``max_obstacles = 3`` (``71`` entries with the default
-    ``lookahead_s``), taken at the last control step of the decision;
+    ``Box(-10, 10, (71,), float32)`` with the default ``lookahead_s``, taken at the last
+    control step of the decision: v0's groups (3 obstacle rows) *without* ``prev_action``,
+    plus what a decision needs about the targets the masts hold
+    (:mod:`ucpr_gym.envs.masts_v1_task`):
+
+    | group | entries | meaning | scale |
+    |---|---|---|---|
+    | ``p``, ``err``, ``lookahead_<h>s`` | 3, 3, 3 each | as v0 (default 0.5, 1.5, 3 s) | v0 |
+    | ``mast``, ``mast_rate`` | 6, 6 | measured mast state and rates | v0 |
+    | ``obstacle_<j>`` | 10 each, j = 0, 1, 2 | as v0 (zero rows when missing) | v0 |
+    | ``clearance`` | 3 | per-cable clearance now | / 0.1 m, ≤ 10 |
+    | ``tension`` | 3 | measured tensions | / (m_e g) |
+    | ``target_clearance`` | 3 | min clearance over the next decision ¹ | / 0.1 m, ≤ 10 |
+    | ``target_tension_margin`` | 3 | min static tension − T_min, same ¹ | / (m_e g) |
+    | ``phase`` | 2 | loop phase sin, cos | 1 |
+
+    ¹ per cable, along the reference over the next ``1 / decision_hz`` with the masts at
+    the current targets (3×3 solve with the reference's acceleration for the tension).
     ``env.unwrapped.observation_names`` names every entry.
 
     ## Rewards
@@ -170,6 +189,12 @@ class UcprMastsV1Env(UcprMastsEnv):
         self.decision_hz = float(decision_hz)
         self.steps_per_decision = round(ratio)
         self.decision_steps = -(-self.episode_steps // self.steps_per_decision)
+        self.task = MastsV1Task(**{f.name: getattr(self.task, f.name) for f in fields(self.task)})
+        clip = self.task.obs_clip
+        self.observation_space = gym.spaces.Box(-clip, clip, (self.task.layout.size,), np.float32)
+        n = self.steps_per_decision
+        self._horizon = np.unique(np.round(np.arange(1, 5) * n / 4).astype(int))
+        self._inner = False
 
     def _start_episode(self, options: dict[str, Any], rng: np.random.Generator):
         if "obstacles" in options and "bank_index" in options:
@@ -199,14 +224,28 @@ class UcprMastsV1Env(UcprMastsEnv):
         options = {k: v for k, v in options.items() if k != "bank_index"}
         options["obstacles"] = obstacles
         state, info = super()._start_episode(options, rng)
+        self._target = np.zeros(6)  # the set-points start on their (nominal) targets
         info["bank_index"] = index
         return state, info
+
+    def _observation(self) -> np.ndarray | None:
+        if self._inner:  # inside a decision: nobody reads it
+            return None
+        idx = np.minimum(self._k + self._horizon, self.episode_steps)
+        clear, margin = self.task.decision_features(
+            self.nominal, self.obstacles, self._ff.p_m[idx], self._acc[idx], self._target
+        )
+        return self.task.observation_v1(super()._observation(), clear, margin)
 
     def step(self, action: np.ndarray):
         total, clear, slack_steps, n_slack, n_coll = 0.0, np.inf, 0, 0, 0
         sq_err, sq_rate, max_err, motion, n = 0.0, np.zeros(3), 0.0, np.zeros(6), 0
-        for _ in range(self.steps_per_decision):
-            obs, reward, terminated, truncated, info = super().step(action)
+        for j in range(self.steps_per_decision):
+            self._inner = j < self.steps_per_decision - 1
+            try:
+                obs, reward, terminated, truncated, info = super().step(action)
+            finally:
+                self._inner = False
             total += reward
             n += 1
             clear = min(clear, info["min_clearance_m"])
@@ -219,6 +258,8 @@ class UcprMastsV1Env(UcprMastsEnv):
             motion += np.abs(info["mast_motion"])
             if terminated or truncated:
                 break
+        if obs is None:  # the decision ended early
+            obs = self._observation()
         info.update(
             min_clearance_m=clear,
             n_slack=n_slack,

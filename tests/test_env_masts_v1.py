@@ -1,0 +1,63 @@
+"""UCPR-Masts-v1's observation: no previous action; the decision features against theory."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ucpr_gym  # noqa: F401 - registers the ids
+from ucpr_gym.envs.masts_task import CLEARANCE_SCALE_M
+from ucpr_gym.geometry import Box, Cylinder, segment_distances
+from ucpr_gym.model.kinematics import anchor_points, attachment_offsets, cable_vectors, make_q
+
+LAYOUT = [
+    Box((0.25, 0.1, 0.15), (0.03, 0.04, 0.15), 0.4),
+    Cylinder((-0.2, -0.15, 0.12), 0.035, 0.24),
+]
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = gym.make("UCPR-Masts-v1").unwrapped
+    yield e
+    e.close()
+
+
+def test_layout_has_no_previous_action_and_names_every_entry(env):
+    sl = env.observation_slices
+    assert "prev_action" not in sl and len(env.observation_names) == env.observation_space.shape[0]
+    assert {"target_clearance", "target_tension_margin", "clearance", "obstacle_2"} <= set(sl)
+
+
+def test_decision_features_against_independent_geometry_and_statics(env):
+    obs, _ = env.reset(seed=3, options={"obstacles": LAYOUT})
+    targets = np.array([0.1, -0.2, 0.3, 0.05, -0.1, 0.15])
+    idx = np.minimum(env._k + env._horizon, env.episode_steps)
+    p, a = env._ff.p_m[idx], env._acc[idx]
+    clear, margin = env.task.decision_features(env.nominal, env.obstacles, p, a, targets)
+    # clearance: the grid-refined segment distances of ucpr_gym.geometry
+    q = make_q(
+        p, np.broadcast_to(targets[:3], (len(p), 3)), np.broadcast_to(targets[3:], (len(p), 3))
+    )
+    pul = anchor_points(env.nominal, q)  # (n, 3, 3)
+    b = p[:, None, :] + attachment_offsets(env.nominal)
+    ref = segment_distances(b.reshape(-1, 3), pul.reshape(-1, 3), LAYOUT).reshape(len(p), 3, -1)
+    np.testing.assert_allclose(clear, ref.min(axis=(0, 2)), atol=5e-4)
+    # tension: m_e (a + g e_z) = Σ T_i u_i solved per sample with numpy's solver
+    robot = env.nominal
+    u = cable_vectors(robot, q)
+    u = u / np.linalg.norm(u, axis=-1, keepdims=True)  # (n, 3 cables, 3)
+    rhs = robot.end_effector_mass_kg * (a + np.array([0, 0, robot.gravity_m_s2]))
+    t = np.linalg.solve(np.swapaxes(u, -1, -2), rhs[..., None])[..., 0]
+    np.testing.assert_allclose(margin, t.min(0) - robot.cable.tension_min_n, rtol=1e-9)
+
+
+def test_reset_observation_uses_the_nominal_targets(env):
+    obs, _ = env.reset(seed=3, options={"obstacles": LAYOUT})
+    idx = np.minimum(env._horizon, env.episode_steps)
+    clear, _ = env.task.decision_features(
+        env.nominal, env.obstacles, env._ff.p_m[idx], env._acc[idx], np.zeros(6)
+    )
+    got = obs[env.observation_slices["target_clearance"]]
+    np.testing.assert_allclose(got, np.minimum(clear / CLEARANCE_SCALE_M, 10.0), rtol=1e-6)

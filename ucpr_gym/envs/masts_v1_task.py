@@ -1,0 +1,114 @@
+"""``UCPR-Masts-v1``'s observation over a leading batch axis: what a decision needs.
+
+v0's groups without ``prev_action`` (a closed loop through the previous action invites
+copycat cloning), plus two groups about the targets the masts are heading to, over the
+decision horizon (``horizon_steps`` reference samples ahead, the next decision):
+
+- ``target_clearance`` (3): per cable, the smallest cable-obstacle clearance along the
+  reference over the horizon with the masts at the current targets / 0.1 m (≤ 10);
+- ``target_tension_margin`` (3): per cable, the smallest static tension (3×3 solve with the
+  reference's acceleration) over the horizon at those targets, minus T_min, / (m_e g).
+
+:meth:`MastsV1Task.decision_features` computes both (batched like every task function)::
+
+    task.decision_features(robot, obstacles, p_ahead_m (..., n, 3), a_ahead_m_s2 (..., n, 3),
+                           targets (..., 6))  -> (clearance (..., 3), tension margin (..., 3))
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from functools import cached_property
+
+import numpy as np
+
+from ucpr_gym.envs.layout import CABLES, ObservationLayout
+from ucpr_gym.envs.masts_task import CLEARANCE_SCALE_M, OBS_CLIP, MastsTask, masts_layout
+from ucpr_gym.geometry import Obstacle
+from ucpr_gym.model.dynamics import solve_tensions
+from ucpr_gym.model.kinematics import attachment_offsets, make_q
+from ucpr_gym.params import RobotParams
+from ucpr_gym.planning.mast_planner import pulleys, segment_clearance
+
+__all__ = ["MastsV1Task", "masts_v1_layout"]
+
+_DROPPED = ("prev_action",)
+
+
+def masts_v1_layout(lookahead_s: tuple[float, ...], max_obstacles: int) -> ObservationLayout:
+    """v0's layout without ``prev_action``, plus ``target_clearance`` and
+    ``target_tension_margin`` (before ``phase``)."""
+    v0 = masts_layout(lookahead_s, max_obstacles)
+    groups = [
+        (g, v0.names[sl]) for g, sl in v0.slices.items() if g not in _DROPPED and g != "phase"
+    ]
+    groups += [
+        ObservationLayout.triple("target_clearance", CABLES),
+        ObservationLayout.triple("target_tension_margin", CABLES),
+        ("phase", v0.names[v0.slices["phase"]]),
+    ]
+    return ObservationLayout(groups)
+
+
+@dataclass(frozen=True, eq=False)
+class MastsV1Task(MastsTask):
+    """:class:`MastsTask` with the v1 observation (module docstring)."""
+
+    @cached_property
+    def layout(self) -> ObservationLayout:
+        return masts_v1_layout(self.lookahead_s, self.max_obstacles)
+
+    @cached_property
+    def _v0_layout(self) -> ObservationLayout:
+        return masts_layout(self.lookahead_s, self.max_obstacles)
+
+    @cached_property
+    def _v0(self) -> MastsTask:
+        return MastsTask(**{f.name: getattr(self, f.name) for f in fields(MastsTask)})
+
+    def observation(self, *args: np.ndarray) -> np.ndarray:
+        """v0's observation (its layout, arguments as :meth:`MastsTask.observation`); the
+        input :meth:`observation_v1` rearranges."""
+        return self._v0.observation(*args)
+
+    def observation_v1(
+        self,
+        v0_observation: np.ndarray,
+        target_clearance_m: np.ndarray,
+        target_tension_margin_n: np.ndarray,
+    ) -> np.ndarray:
+        """The v1 observation (..., layout.size) float32 from v0's and the decision features."""
+        v0, lay = self._v0_layout, self.layout
+        obs = np.empty((*np.shape(v0_observation)[:-1], lay.size))
+        for g, sl in lay.slices.items():
+            if g in v0.slices:
+                obs[..., sl] = v0_observation[..., v0.slices[g]]
+        obs[..., lay.slices["target_clearance"]] = np.minimum(
+            target_clearance_m / CLEARANCE_SCALE_M, OBS_CLIP
+        )
+        obs[..., lay.slices["target_tension_margin"]] = target_tension_margin_n / self.weight_n
+        return np.clip(obs, -OBS_CLIP, OBS_CLIP).astype(np.float32)
+
+    @staticmethod
+    def decision_features(
+        robot: RobotParams,
+        obstacles: Sequence[Obstacle],
+        p_ahead_m: np.ndarray,
+        a_ahead_m_s2: np.ndarray,
+        targets: np.ndarray,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Per cable (..., 3): min clearance and min static tension − T_min over the
+        horizon samples (..., n, 3) with the masts at ``targets`` (..., 6)."""
+        t = np.asarray(targets, dtype=float)[..., None, :]
+        t = np.broadcast_to(t, (*np.shape(p_ahead_m)[:-1], 6))
+        b = p_ahead_m[..., None, :] + attachment_offsets(robot)  # (..., n, 3 cables, 3)
+        if obstacles:
+            clear = segment_clearance(b, pulleys(robot, t), obstacles, 16).min(-1).min(-2)
+        else:
+            clear = np.full((*np.shape(p_ahead_m)[:-2], 3), np.inf)
+        q = make_q(p_ahead_m, t[..., :3], t[..., 3:])
+        qdd = np.zeros_like(q)
+        qdd[..., :3] = a_ahead_m_s2
+        tension = solve_tensions(robot, q, qdd).min(-2)
+        return clear, tension - robot.cable.tension_min_n
