@@ -1,7 +1,8 @@
 """UCPR-Masts-v1 on the test split: fixed masts vs the mast planners, per level; reset cost.
 
-Usage: ``.venv/bin/python benchmarks/bench_masts_v1.py [N_LAYOUTS] [LEVEL ...]`` (default 100
-test layouts of each level 1 2 3, or as many as the bank has). Prints, per level and policy,
+Usage: ``.venv/bin/python benchmarks/bench_masts_v1.py [--route-only] [N_LAYOUTS] [LEVEL ...]``
+(default 100 test layouts of each level 1 2 3, or as many as the bank has; ``--route-only``
+evaluates only the whole-loop planner and skips the reset/speed figures). Prints, per level and policy,
 collision-free %, whole loops %, success %, min clearance, slack steps, ripple, mast travel,
 compute per decision (and the route planner's per-layout setup), then the median reset time
 of v1 against v0 and the control steps/s of both with fixed masts (measured side by side).
@@ -38,14 +39,14 @@ def _row(name: str, eps: list, times_ms: list[float], setup_s: list[float]) -> s
     )
 
 
-def evaluate_level(level: int, n: int) -> None:
+def evaluate_level(level: int, n: int, route_only: bool = False) -> None:
     env = gym.make("UCPR-Masts-v1", split="test", difficulty=_DIFFICULTY[level])
     pool = env.unwrapped._pool[:n]
     policies = [
         FixedMasts(),
         MastPlannerPolicy(env, name="mast_planner (v0 search)"),
         MastPlannerPolicy(env, name="mast_route (DP)", planner_cls=MastRoutePlanner),
-    ]
+    ][2 if route_only else 0 :]
     print(f"\n{level} obstacle(s), {len(pool)} test layouts")
     print(
         "| policy | n | collision-free % | whole loops % | success % | min clearance mm | "
@@ -95,6 +96,8 @@ def reset_and_speed() -> None:
 
 def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
+    route_only = "--route-only" in args
+    args = [a for a in args if a != "--route-only"]
     n = int(args[0]) if args else 100
     levels = [int(a) for a in args[1:]] or [1, 2, 3]
     bank_meta = gym.make("UCPR-Masts-v1").unwrapped.bank.meta
@@ -106,10 +109,11 @@ def main(argv: list[str] | None = None) -> None:
         )
     for lv in levels:
         try:
-            evaluate_level(lv, n)
+            evaluate_level(lv, n, route_only)
         except ValueError as exc:  # a level the bank has no test layouts of
             print(f"\n{lv} obstacle(s): {exc}")
-    reset_and_speed()
+    if not route_only:
+        reset_and_speed()
 
 
 if __name__ == "__main__":
