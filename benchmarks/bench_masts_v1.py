@@ -2,10 +2,10 @@
 
 Usage: ``.venv/bin/python benchmarks/bench_masts_v1.py [--route-only] [N_LAYOUTS] [LEVEL ...]``
 (default 100 test layouts of each level 1 2 3, or as many as the bank has; ``--route-only``
-evaluates only the whole-loop planner and skips the reset/speed figures). Prints, per level and policy,
-collision-free %, whole loops %, success %, min clearance, slack steps, ripple, mast travel,
-compute per decision (and the route planner's per-layout setup), then the median reset time
-of v1 against v0 and the control steps/s of both with fixed masts (measured side by side).
+evaluates only the whole-loop planner and skips the reset/speed figures). Prints, per level and
+policy, collision-free %, whole loops %, success %, min clearance, slack steps, ripple, mast
+travel, compute per decision (and the route planner's per-layout setup), then the median reset
+time of v1 against v0 and the control steps/s of both with fixed masts (measured side by side).
 """
 
 from __future__ import annotations
