@@ -13,8 +13,9 @@ __version__ = "0.1.0"
 ENV_IDS = ("UCPR-v0", "UCPR-Masts-v0", "UCPR-Masts-v1")
 
 # No fixed max_episode_steps: the horizon follows speed, control_hz and n_loops (the defaults
-# give 500 steps for UCPR-v0, 1000 for UCPR-Masts-v0 and 40 decisions for UCPR-Masts-v1); each env truncates itself when its
-# loop is done and reports that horizon in env.spec.max_episode_steps (envs/horizon.py).
+# give 500 steps for UCPR-v0, 1000 for UCPR-Masts-v0 and 40 decisions for UCPR-Masts-v1);
+# each env truncates itself when its loop is done and reports that horizon in
+# env.spec.max_episode_steps (envs/horizon.py).
 _ENTRY = {
     "UCPR-v0": "ucpr_gym.envs.tracking:UcprTrackingEnv",
     "UCPR-Masts-v0": "ucpr_gym.envs.masts:UcprMastsEnv",
