@@ -35,7 +35,7 @@ def test_demo_train_evaluate_report(tmp_path, capsys):
     argv += ["--dt", "0.1"]
     assert main(argv) == 0
     report = (tmp_path / "report.md").read_text()
-    assert "| zero | 2 |" in report and "| pid | 2 |" in report and "ppo:" in report
+    assert "| zero | 2 |" in report and "| integral | 2 |" in report and "ppo:" in report
     run = tmp_path / "train" / "ppo" / "UCPR-v0_1"
     assert (run / "model.zip").is_file()
     # the command that ran, and the steps PPO really took (whole rollouts of 512 x 4 envs)

@@ -183,4 +183,4 @@ def test_version_banner(capsys):
 def test_package_is_typed_and_ships_the_marker():
     assert (Path(ucpr_gym.__file__).parent / "py.typed").is_file()
     pyproject = (REPO / "pyproject.toml").read_text()
-    assert '"ucpr_gym" = ["py.typed"]' in pyproject and '"ucpr_gym.training"' in pyproject
+    assert '"ucpr_gym" = ["py.typed"' in pyproject and '"ucpr_gym.training"' in pyproject
