@@ -28,7 +28,19 @@ from ucpr_gym.sim import FeedforwardExecutor
 from ucpr_gym.vector.physics import BatchedUcpr, BatchState
 from ucpr_gym.vector.statics import equilibrium_positions
 
-__all__ = ["TrackingEpisodes"]
+__all__ = ["TrackingEpisodes", "sensor_sigmas"]
+
+
+def sensor_sigmas(sensors: SensorParams) -> tuple[float, float, float, float]:
+    """Noise standard deviations of one episode's sensors, in channel order: tension (N),
+    position (m), mast angle (rad), mast height (m)."""
+    return (
+        sensors.tension_noise_n,
+        sensors.position_noise_m,
+        sensors.mast_angle_noise_rad,
+        sensors.mast_height_noise_m,
+    )
+
 
 #: Columns of a plan row (one control step of the feedforward).
 _COLS = {
@@ -128,13 +140,7 @@ class TrackingEpisodes:
         physics.place_masts(i, d.robot, d.mast_angle_offset_rad, d.mast_height_offset_m)
         self.slot[i] = slot
         self.domains[i] = d
-        s = d.sensors
-        self.sigma[i] = (
-            s.tension_noise_n,
-            s.position_noise_m,
-            s.mast_angle_noise_rad,
-            s.mast_height_noise_m,
-        )
+        self.sigma[i] = sensor_sigmas(d.sensors)
         self.vib_amp[i], self.vib_freq[i] = d.vibration_amplitude_m, d.vibration_freq_hz
         self.vib_phase[i] = d.vibration_phase_rad
         self.planner[i], self.path[i] = planner, path.name

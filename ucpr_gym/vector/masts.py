@@ -28,10 +28,11 @@ from ucpr_gym.geometry import segment_distances
 from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.model.statics import equilibrium_position
 from ucpr_gym.settings import SensorParams
+from ucpr_gym.vector.episodes import sensor_sigmas
 from ucpr_gym.vector.infos import add_batch, add_final_obs
 from ucpr_gym.vector.physics import BatchedUcpr
 from ucpr_gym.vector.statics import equilibrium_positions
-from ucpr_gym.vector.tracking import check_max_episode_steps, check_num_envs
+from ucpr_gym.vector.tracking import check_actions, check_max_episode_steps, check_num_envs
 
 __all__ = ["UcprMastsVectorEnv"]
 
@@ -144,13 +145,7 @@ class UcprMastsVectorEnv(VectorEnv):
             ph.place_masts(i, d.robot, d.mast_angle_offset_rad, d.mast_height_offset_m)
             self._feedforward[i].reset()
             self.features[i] = obstacle_features(obstacles, env.max_obstacles)
-            s = d.sensors
-            self.sigma[i] = (
-                s.tension_noise_n,
-                s.position_noise_m,
-                s.mast_angle_noise_rad,
-                s.mast_height_noise_m,
-            )
+            self.sigma[i] = sensor_sigmas(d.sensors)
             self.vib[:, i] = d.vibration_amplitude_m, d.vibration_freq_hz, d.vibration_phase_rad
         command, guess = self.ff.command_m[0], self.ff.p_m[0]
         robots = [self.domains[i].robot for i in idx]
@@ -211,7 +206,7 @@ class UcprMastsVectorEnv(VectorEnv):
         self._check_open()
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = _checked_actions(actions, self.action_space.shape)
+        a = check_actions(actions, self.action_space.shape)
         task, n = self.task, self.num_envs
         self.k += 1
         k = self.k
@@ -301,20 +296,6 @@ class UcprMastsVectorEnv(VectorEnv):
 
     def close_extras(self, **kwargs: Any) -> None:
         self.env.close()
-
-
-def _checked_actions(actions: object, shape: tuple[int, ...]) -> np.ndarray:
-    a = np.asarray(actions)
-    if a.shape != shape:
-        raise ValueError(f"actions must have shape {shape}, got {a.shape}")
-    if not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
-        raise ValueError(f"actions must be real numbers, got dtype {a.dtype}")
-    a = a.astype(np.float64)
-    finite = np.isfinite(a)
-    if not finite.all():
-        i = int(np.flatnonzero(~finite.all(axis=1))[0])
-        raise ValueError(f"actions of sub-env {i} must be finite, got {a[i].tolist()}")
-    return np.clip(a, -1.0, 1.0)
 
 
 def _objects(values: list) -> np.ndarray:

@@ -22,7 +22,7 @@ from ucpr_gym.vector.episodes import TrackingEpisodes
 from ucpr_gym.vector.infos import add_batch, add_final_obs
 from ucpr_gym.vector.physics import BatchedUcpr
 
-__all__ = ["UcprTrackingVectorEnv", "check_num_envs"]
+__all__ = ["UcprTrackingVectorEnv", "check_actions", "check_num_envs"]
 
 
 def check_num_envs(num_envs: object) -> int:
@@ -41,6 +41,22 @@ def check_max_episode_steps(value: object) -> int | None:
     if not ok or value < 1:
         raise ValueError(f"max_episode_steps must be None, -1 or an int >= 1, got {value!r}")
     return int(value)
+
+
+def check_actions(actions: object, shape: tuple[int, ...]) -> np.ndarray:
+    """Actions of ``shape`` (N, A) as float64 clipped to ±1; raises (stepping nothing) on a
+    bad one."""
+    a = np.asarray(actions)
+    if a.shape != shape:
+        raise ValueError(f"actions must have shape {shape}, got {a.shape}")
+    if not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
+        raise ValueError(f"actions must be real numbers, got dtype {a.dtype}")
+    a = a.astype(np.float64)
+    finite = np.isfinite(a)
+    if not finite.all():
+        i = int(np.flatnonzero(~finite.all(axis=1))[0])
+        raise ValueError(f"actions of sub-env {i} must be finite, got {a[i].tolist()}")
+    return np.clip(a, -1.0, 1.0)
 
 
 class UcprTrackingVectorEnv(VectorEnv):
@@ -187,7 +203,7 @@ class UcprTrackingVectorEnv(VectorEnv):
         self._check_open()
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        a = self._checked_actions(actions)
+        a = check_actions(actions, self.action_space.shape)
         ep = self.episodes
         command = ep.commands(a)
         events = self.physics.step(command, self.n_substeps, interpolate=True)
@@ -223,21 +239,6 @@ class UcprTrackingVectorEnv(VectorEnv):
             obs = self._observation()
             obs_end[ended] = obs[ended]
         return obs_end, reward.astype(np.float64), terminated, truncated, infos
-
-    def _checked_actions(self, actions: object) -> np.ndarray:
-        """Actions (N, 3) as float64 clipped to ±1; raises (stepping nothing) on a bad one."""
-        shape = self.action_space.shape
-        a = np.asarray(actions)
-        if a.shape != shape:
-            raise ValueError(f"actions must have shape {shape}, got {a.shape}")
-        if not (np.issubdtype(a.dtype, np.floating) or np.issubdtype(a.dtype, np.integer)):
-            raise ValueError(f"actions must be real numbers, got dtype {a.dtype}")
-        a = a.astype(np.float64)
-        finite = np.isfinite(a)
-        if not finite.all():
-            i = int(np.flatnonzero(~finite.all(axis=1))[0])
-            raise ValueError(f"actions of sub-env {i} must be finite, got {a[i].tolist()}")
-        return np.clip(a, -1.0, 1.0)
 
     def _observation(self, action: np.ndarray | None = None) -> np.ndarray:
         return self.episodes.observation(self.task, action)
