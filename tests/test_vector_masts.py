@@ -6,30 +6,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
+from vector_equivalence import OBS_ATOL, REW_RTOL, assert_infos_equal, assert_make_vec_is_native
 
 import ucpr_gym  # noqa: F401 - registers the ids
 from ucpr_gym.envs.masts import UcprMastsEnv
 from ucpr_gym.vector.masts import UcprMastsVectorEnv
-
-OBS_ATOL = 1e-5
-REW_RTOL = 1e-5
-
-
-def _assert_infos_equal(vec, ref, where=""):
-    assert set(vec) == set(ref), f"{where}: keys {sorted(set(vec) ^ set(ref))}"
-    for key, r in ref.items():
-        v, path = vec[key], f"{where}/{key}"
-        if isinstance(r, dict):
-            _assert_infos_equal(v, r, path)
-        elif r.dtype == object:
-            for x, y in zip(v, r, strict=True):
-                if isinstance(y, np.ndarray):
-                    np.testing.assert_allclose(x, y, atol=OBS_ATOL, err_msg=path)
-                else:
-                    assert x == y, path
-        else:
-            assert v.dtype == r.dtype and v.shape == r.shape, (path, v.dtype, r.dtype)
-            np.testing.assert_allclose(v, r, rtol=1e-6, atol=1e-7, err_msg=path)
 
 
 def _compare(n, seed, steps, kwargs):
@@ -43,7 +24,7 @@ def _compare(n, seed, steps, kwargs):
         vo, vi = vec.reset(seed=seed)
         ro, ri = ref.reset(seed=seed)
         np.testing.assert_allclose(vo, ro, atol=OBS_ATOL)
-        _assert_infos_equal(vi, ri, "reset")
+        assert_infos_equal(vi, ri, "reset")
         ends = 0
         for t in range(steps):
             a = rng.uniform(-1, 1, (n, 6)).astype(np.float32)
@@ -53,7 +34,7 @@ def _compare(n, seed, steps, kwargs):
             np.testing.assert_array_equal(vtr, rtr, err_msg=f"truncated at step {t}")
             np.testing.assert_allclose(vo, ro, atol=OBS_ATOL, err_msg=f"obs at step {t}")
             np.testing.assert_allclose(vr, rr, rtol=REW_RTOL, atol=1e-9, err_msg=f"reward {t}")
-            _assert_infos_equal(vi, ri, f"step {t}")
+            assert_infos_equal(vi, ri, f"step {t}")
             ends += int(np.sum(rt | rtr))
         return ends
     finally:
@@ -62,19 +43,7 @@ def _compare(n, seed, steps, kwargs):
 
 
 def test_make_vec_gives_the_native_env_with_the_single_spaces():
-    vec = gym.make_vec("UCPR-Masts-v0", num_envs=2)
-    single = gym.make("UCPR-Masts-v0")
-    try:
-        assert isinstance(vec.unwrapped, UcprMastsVectorEnv)
-        assert vec.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
-        assert vec.single_observation_space == single.observation_space
-        assert vec.single_action_space == single.action_space
-        # no TimeLimit unless asked: the env ends its own episodes after its loop
-        assert vec.unwrapped.max_episode_steps is None
-        assert vec.unwrapped.episode_steps == 1000
-    finally:
-        vec.close()
-        single.close()
+    assert_make_vec_is_native("UCPR-Masts-v0", 2, UcprMastsVectorEnv, 1000)
 
 
 def test_moving_masts_equal_the_pybullet_env_through_an_autoreset():

@@ -6,13 +6,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
+from vector_equivalence import OBS_ATOL, REW_RTOL, assert_infos_equal, assert_make_vec_is_native
 
 import ucpr_gym  # noqa: F401 - registers the ids
 from ucpr_gym.envs.tracking import UcprTrackingEnv
 from ucpr_gym.vector.tracking import UcprTrackingVectorEnv
-
-OBS_ATOL = 1e-5
-REW_RTOL = 1e-5
 
 
 def _actions(steps, n, seed, aggressive=()):
@@ -22,28 +20,6 @@ def _actions(steps, n, seed, aggressive=()):
     for i in aggressive:
         a[:, i] = np.clip(rng.uniform(-3, 3, (steps, 3)), -1, 1)  # jerky: slack runs
     return a.astype(np.float32)
-
-
-def _assert_infos_equal(vec, ref, where=""):
-    assert set(vec) == set(ref), f"{where}: keys {sorted(set(vec) ^ set(ref))}"
-    for key, r in ref.items():
-        v = vec[key]
-        path = f"{where}/{key}"
-        if isinstance(r, dict):
-            _assert_infos_equal(v, r, path)
-        elif r.dtype == object:
-            assert v.dtype == object, path
-            for x, y in zip(v, r, strict=True):
-                if isinstance(y, np.ndarray):
-                    np.testing.assert_allclose(x, y, atol=OBS_ATOL, err_msg=path)
-                else:
-                    assert x == y, path
-        else:
-            assert v.dtype == r.dtype and v.shape == r.shape, (path, v.dtype, r.dtype)
-            if r.dtype == bool or np.issubdtype(r.dtype, np.integer):
-                np.testing.assert_array_equal(v, r, err_msg=path)
-            else:
-                np.testing.assert_allclose(v, r, rtol=1e-6, atol=1e-7, err_msg=path)
 
 
 def _compare(n, seed, actions, kwargs=None, check_infos=True):
@@ -60,7 +36,7 @@ def _compare(n, seed, actions, kwargs=None, check_infos=True):
         ro, ri = ref.reset(seed=seed)
         assert np.abs(vo - ro).max() <= OBS_ATOL
         if check_infos:
-            _assert_infos_equal(vi, ri, "reset")
+            assert_infos_equal(vi, ri, "reset")
         max_obs = max_rew = 0.0
         ends = failures = 0
         for t, a in enumerate(actions):
@@ -71,7 +47,7 @@ def _compare(n, seed, actions, kwargs=None, check_infos=True):
             max_obs = max(max_obs, float(np.abs(vo - ro).max()))
             max_rew = max(max_rew, float(np.max(np.abs(vr - rr) / np.maximum(np.abs(rr), 1e-9))))
             if check_infos:
-                _assert_infos_equal(vi, ri, f"step {t}")
+                assert_infos_equal(vi, ri, f"step {t}")
             ends += int(np.sum(rt | rtr))
             failures += int(np.sum(rt))
         return max_obs, max_rew, ends, failures
@@ -81,21 +57,7 @@ def _compare(n, seed, actions, kwargs=None, check_infos=True):
 
 
 def test_make_vec_gives_the_native_env_with_the_single_spaces():
-    vec = gym.make_vec("UCPR-v0", num_envs=3)
-    single = gym.make("UCPR-v0")
-    try:
-        assert isinstance(vec.unwrapped, UcprTrackingVectorEnv)
-        assert vec.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
-        assert vec.single_observation_space == single.observation_space
-        assert vec.single_action_space == single.action_space
-        assert vec.observation_space.shape == (3, *single.observation_space.shape)
-        assert vec.action_space.shape == (3, 3)
-        # no TimeLimit unless asked: the env ends its own episodes after its loop
-        assert vec.unwrapped.max_episode_steps is None
-        assert vec.unwrapped.episode_steps == 500
-    finally:
-        vec.close()
-        single.close()
+    assert_make_vec_is_native("UCPR-v0", 3, UcprTrackingVectorEnv, 500)
 
 
 def test_whole_episodes_equal_the_pybullet_env_including_failures():
