@@ -9,25 +9,14 @@ Python loop per sample.
 from __future__ import annotations
 
 import argparse
-import time
 
-import numpy as np
+from timing import median_s
 
 from ucpr_gym.model.dynamics import inverse_dynamics
 from ucpr_gym.model.kinematics import make_q
 from ucpr_gym.params import default_robot
 from ucpr_gym.planning.paths import paper_path
 from ucpr_gym.planning.reference import METHODS, Reference
-
-
-def _median_s(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
 
 
 def main() -> None:
@@ -43,10 +32,10 @@ def main() -> None:
     for method in METHODS:
         ref = Reference(path, method)
         t = ref.times(1e-3)
-        t_sample = _median_s(lambda ref=ref, t=t: ref.sample(t), args.repeats)
+        t_sample = median_s(lambda ref=ref, t=t: ref.sample(t), args.repeats)
         p, _, a, _ = ref.sample(t)
         q, qdd = make_q(p), make_q(a)
-        t_dyn = _median_s(lambda q=q, qdd=qdd: inverse_dynamics(robot, q, qdd), args.repeats)
+        t_dyn = median_s(lambda q=q, qdd=qdd: inverse_dynamics(robot, q, qdd), args.repeats)
         per = (t_sample + t_dyn) / t.size
         print(
             f"{method:>10} | {t.size:>7} | {1e3 * t_sample:>11.2f} ms | {1e3 * t_dyn:>9.2f} ms "

@@ -15,10 +15,9 @@ import argparse
 import contextlib
 import io
 import tempfile
-import time
 from pathlib import Path
 
-import numpy as np
+from timing import median_s
 
 from ucpr_gym.cli import main as ucpr
 from ucpr_gym.params import default_robot
@@ -27,16 +26,6 @@ from ucpr_gym.planning.paths import paper_path
 from ucpr_gym.planning.reference import Reference
 from ucpr_gym.planning.topp import time_optimal
 from ucpr_gym.planning.topp_smooth import smooth
-
-
-def _median_s(fn, repeats: int) -> float:
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
 
 
 def _bisect_speed(path, method, robot, iters: int = 40) -> float:
@@ -56,12 +45,12 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
     robot, path = default_robot(), paper_path()
-    lib = _median_s(lambda: time_optimal(path, robot), args.repeats)
+    lib = median_s(lambda: time_optimal(path, robot), args.repeats)
     with tempfile.TemporaryDirectory() as tmp:
         out = str(Path(tmp) / "topp.csv")
         argv = ["plan", "--method", "topp", "--out", out]
         with contextlib.redirect_stdout(io.StringIO()):
-            cli = _median_s(lambda: ucpr(argv), args.repeats)
+            cli = median_s(lambda: ucpr(argv), args.repeats)
     print(
         f"\nmedian of {args.repeats} runs: time_optimal() {lib:.3f} s, `ucpr plan --method topp` "
         f"{cli:.3f} s (paper loop, 2000 grid intervals)\n"
