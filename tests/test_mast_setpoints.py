@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import csv
-import sys
 
 import numpy as np
 import pytest
 import yaml
+from cli_checks import usage_error
 
 from ucpr_gym.cli import main
 from ucpr_gym.config_io import ConfigError
@@ -94,35 +94,24 @@ def test_cli_masts_columns_and_tensions(tmp_path, robot):
     assert not np.allclose(data[k, 13:16], solve_tensions(robot, make_q(nominal), np.zeros((1, 9))))
 
 
-def _bad(tmp_path, capsys, argv):
-    out = tmp_path / "out.csv"
-    with pytest.raises(SystemExit) as exc:
-        sys.exit(main([*argv, "--out", str(out)]))
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip()
-    assert err and "\n" not in err and "Traceback" not in err, err
-    assert not [p for p in tmp_path.iterdir() if p.name.startswith(("out", ".out"))]
-    return err
-
-
 def test_cli_masts_bad_input(tmp_path, capsys):
     sfile = tmp_path / "masts.yaml"
     sfile.write_text(yaml.safe_dump(SCHEDULE))
     base = ["plan", "--method", "quintic", "--masts", str(sfile)]
-    err = _bad(tmp_path, capsys, [*base, "--speed", "25"])  # the height drive is too slow
+    err = usage_error(tmp_path, capsys, [*base, "--speed", "25"])  # the height drive is too slow
     assert "infeasible mast height rate: mast 1" in err and "speed factor" in err
-    err = _bad(tmp_path, capsys, ["plan", "--method", "topp", "--masts", str(sfile)])
+    err = usage_error(tmp_path, capsys, ["plan", "--method", "topp", "--masts", str(sfile)])
     assert "--masts" in err and "topp" in err
-    err = _bad(tmp_path, capsys, [*base, "--obstacles", str(sfile)])
+    err = usage_error(tmp_path, capsys, [*base, "--obstacles", str(sfile)])
     assert "either --masts or --obstacles" in err
     bad = yaml.safe_load(yaml.safe_dump(SCHEDULE))
     bad["waypoints"][1]["angle_rad"] = [0.0, 0.9, 0.0]
     sfile.write_text(yaml.safe_dump(bad))
-    assert "outside the mast travel" in _bad(tmp_path, capsys, base)
+    assert "outside the mast travel" in usage_error(tmp_path, capsys, base)
     late = yaml.safe_load(yaml.safe_dump(SCHEDULE))
     late["waypoints"][2]["t_s"] = 90.0
     sfile.write_text(yaml.safe_dump(late))
-    assert "after the end of the path" in _bad(tmp_path, capsys, base)
+    assert "after the end of the path" in usage_error(tmp_path, capsys, base)
 
 
 def test_cli_obstacles_let_the_mast_planner_clear_the_cables(tmp_path, capsys, robot):
@@ -154,8 +143,8 @@ def test_cli_obstacles_let_the_mast_planner_clear_the_cables(tmp_path, capsys, r
             }
         )
     )
-    err = _bad(tmp_path, capsys, ["plan", "--method", "quintic", "--obstacles", str(wall)])
+    err = usage_error(tmp_path, capsys, ["plan", "--method", "quintic", "--obstacles", str(wall)])
     assert "could not keep the cables clear" in err
-    assert "--obstacles" in _bad(
+    assert "--obstacles" in usage_error(
         tmp_path, capsys, ["plan", "--method", "topp", "--obstacles", str(ofile)]
     )

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import sys
 
 import numpy as np
 import pytest
 import yaml
+from cli_checks import usage_error
 
 from ucpr_gym.cli import main
 from ucpr_gym.config_io import config_path
@@ -192,24 +192,13 @@ def test_static_tension_outside_range_has_no_speed(robot):
     assert err.value.speed_factor == 0.0 and err.value.quantity == "cable tension"
 
 
-def _run_bad(tmp_path, capsys, argv):
-    out = tmp_path / "out.csv"
-    with pytest.raises(SystemExit) as exc:
-        sys.exit(main([*argv, "--out", str(out)]))
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip()
-    assert err and "\n" not in err and "Traceback" not in err, err
-    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(("out", ".out"))) == []
-    return err
-
-
 def test_cli_slow_winch_coarse_dt_still_fails(tmp_path, capsys, robot):
     raw = yaml.safe_load(config_path("robot/paper.yaml").read_text())
     raw["winch"]["rate_max_m_s"] = 0.05
     rfile = tmp_path / "slow.yaml"
     rfile.write_text(yaml.safe_dump(raw))
     for dt in ("0.01", "2.5"):  # a 2.5 s output period cannot hide the peak
-        err = _run_bad(
+        err = usage_error(
             tmp_path,
             capsys,
             ["plan", "--method", "quintic", "--speed", "8", "--dt", dt, "--robot", str(rfile)],
@@ -221,7 +210,7 @@ def test_cli_slow_winch_coarse_dt_still_fails(tmp_path, capsys, robot):
 def test_cli_half_circle_deviation_and_meta(tmp_path, capsys):
     pfile = tmp_path / "half.yaml"
     pfile.write_text(yaml.safe_dump(HALF_CIRCLE))
-    err = _run_bad(
+    err = usage_error(
         tmp_path,
         capsys,
         ["plan", "--method", "double_s", "--path", str(pfile), "--max-deviation-m", "0.01"],
@@ -243,5 +232,5 @@ def test_cli_half_circle_deviation_and_meta(tmp_path, capsys):
 
 @pytest.mark.parametrize("value", ["0", "-0.01", "nan"])
 def test_cli_bad_max_deviation(tmp_path, capsys, value):
-    err = _run_bad(tmp_path, capsys, ["plan", "--method", "quintic", "--max-deviation-m", value])
+    err = usage_error(tmp_path, capsys, ["plan", "--method", "quintic", "--max-deviation-m", value])
     assert "--max-deviation-m" in err

@@ -4,13 +4,14 @@ every uniform-speed planner, bad input, smoothing."""
 from __future__ import annotations
 
 import json
-import sys
 
 import numpy as np
 import pytest
 import yaml
 
 pytest.importorskip("toppra")
+
+from cli_checks import usage_error
 
 from ucpr_gym.cli import main  # noqa: E402
 from ucpr_gym.model.dynamics import solve_tensions  # noqa: E402
@@ -155,14 +156,7 @@ def test_bad_limits(kwargs):
 
 
 def _bad(tmp_path, capsys, argv):
-    out = tmp_path / "out.csv"
-    with pytest.raises(SystemExit) as exc:
-        sys.exit(main(["plan", "--method", "topp", *argv, "--out", str(out)]))
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip()
-    assert err and "\n" not in err and "Traceback" not in err, err
-    assert not [p for p in tmp_path.iterdir() if p.name.startswith(("out", ".out"))]
-    return err
+    return usage_error(tmp_path, capsys, ["plan", "--method", "topp", *argv])
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,26 @@
+"""Checks shared by the tests of ``ucpr`` command-line errors."""
+
+from __future__ import annotations
+
+import sys
+
+import pytest
+
+from ucpr_gym.cli import main
+
+
+def usage_error(tmp_path, capsys, argv):
+    """Run ``ucpr *argv --out tmp_path/out.csv`` and check that it is a usage error: exit code
+    2, one line on stderr without a traceback, and no output or temporary file left behind.
+
+    Returns:
+        The error line.
+    """
+    out = tmp_path / "out.csv"
+    with pytest.raises(SystemExit) as exc:
+        sys.exit(main([*argv, "--out", str(out)]))
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err and "\n" not in err and "Traceback" not in err, err
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(("out", ".out"))) == []
+    return err
