@@ -47,6 +47,7 @@ from ucpr_gym.settings import ActuatorParams
 __all__ = [
     "MastPlanner",
     "mast_ramp",
+    "mast_tensions",
     "plan_rollout",
     "pulleys",
     "rollout_margins",
@@ -130,6 +131,17 @@ def pulleys(robot: RobotParams, masts: np.ndarray) -> np.ndarray:
     m = np.asarray(masts, dtype=float)
     q = make_q(np.zeros((*m.shape[:-1], 3)), m[..., :3], m[..., 3:])
     return anchor_points(robot, q)
+
+
+def mast_tensions(
+    robot: RobotParams, p_m: np.ndarray, a_m_s2: np.ndarray, masts: np.ndarray
+) -> np.ndarray:
+    """Cable tensions (..., 3) of mast configurations ``masts`` (..., 6) with the end effector
+    at ``p_m`` accelerating at ``a_m_s2`` (both broadcast to (..., 3); masts at rest)."""
+    q = make_q(np.broadcast_to(p_m, (*masts.shape[:-1], 3)), masts[..., :3], masts[..., 3:])
+    qdd = np.zeros_like(q)
+    qdd[..., :3] = a_m_s2
+    return solve_tensions(robot, q, qdd)
 
 
 class MastPlanner:
@@ -270,10 +282,7 @@ class MastPlanner:
     def _tension_ok(self, p: np.ndarray, acc: np.ndarray, masts: np.ndarray) -> np.ndarray:
         """Per leading index of ``masts`` (..., k, 6): tensions within [T_min + margin, T_max]
         at every window sample."""
-        q = make_q(np.broadcast_to(p, (*masts.shape[:-1], 3)), masts[..., :3], masts[..., 3:])
-        qdd = np.zeros_like(q)
-        qdd[..., :3] = acc
-        tension = solve_tensions(self.robot, q, qdd)
+        tension = mast_tensions(self.robot, p, acc, masts)
         return np.all(
             (tension >= self.t_min) & (tension <= self.robot.cable.tension_max_n), axis=(-1, -2)
         )
@@ -313,7 +322,4 @@ def rollout_margins(
         if obstacles
         else np.full(len(p_m), np.inf)
     )
-    q = make_q(p_m, masts[:, :3], masts[:, 3:])
-    qdd = np.zeros_like(q)
-    qdd[:, :3] = a_m_s2
-    return clear, solve_tensions(robot, q, qdd).min(axis=-1)
+    return clear, mast_tensions(robot, p_m, a_m_s2, masts).min(axis=-1)

@@ -34,10 +34,9 @@ import numpy as np
 
 from ucpr_gym.control.mast_limits import MastLimits
 from ucpr_gym.geometry import Obstacle
-from ucpr_gym.model.dynamics import solve_tensions
-from ucpr_gym.model.kinematics import attachment_offsets, make_q
+from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.params import RobotParams
-from ucpr_gym.planning.mast_planner import mast_ramp, segment_clearance
+from ucpr_gym.planning.mast_planner import mast_ramp, mast_tensions, segment_clearance
 from ucpr_gym.settings import ActuatorParams
 
 __all__ = ["MastRoutePlanner", "ramp_reach"]
@@ -168,15 +167,8 @@ class MastRoutePlanner:
         masts = np.zeros((n_a, n_h, len(ks), 6))
         masts[..., i] = self.angles[:, None, None]
         masts[..., 3 + i] = self.heights[None, :, None]
-        q = make_q(
-            np.broadcast_to(self.p[ks], masts.shape[:-1] + (3,)), masts[..., :3], masts[..., 3:]
-        )
-        qdd = np.zeros_like(q)
-        qdd[..., :3] = self.acc[ks]
-        tension = solve_tensions(robot, q, qdd)
-        deficit = np.maximum(
-            np.maximum(self.t_min - tension, tension - robot.cable.tension_max_n), 0.0
-        ).max(-1)  # (A, H, K)
+        tension = mast_tensions(robot, self.p[ks], self.acc[ks], masts)
+        deficit = self._deficit(tension).max(-1)  # (A, H, K)
         ci = np.stack([clear[..., [pos[k] for k in s]].min(-1) for s in samples], 0)  # (D,A,H)
         ti = np.stack([deficit[..., [pos[k] for k in s]].max(-1) for s in samples], 0)
         # a move may end late (the set-points brake into their targets): charge the interval
@@ -222,6 +214,12 @@ class MastRoutePlanner:
 
     # --- decisions ---------------------------------------------------------------------------
 
+    def _deficit(self, tension: np.ndarray) -> np.ndarray:
+        """How far (N) each tension lies outside [T_min + margin, T_max]; 0 inside."""
+        return np.maximum(
+            np.maximum(self.t_min - tension, tension - self.robot.cable.tension_max_n), 0.0
+        )
+
     def _snap(self, value: float, grid: np.ndarray) -> int:
         return int(np.argmin(np.abs(grid - value)))
 
@@ -258,14 +256,7 @@ class MastRoutePlanner:
         tau = (idx - k) * self.dt
         lim = self.limits
         path = mast_ramp(now, targets, tau, lim.rate, lim.accel)  # (C, n, 6)
-        q = make_q(
-            np.broadcast_to(self.p[idx], path.shape[:-1] + (3,)), path[..., :3], path[..., 3:]
-        )
-        qdd = np.zeros_like(q)
-        qdd[..., :3] = self.acc[idx]
-        tension = solve_tensions(self.robot, q, qdd)
-        deficit = np.maximum(
-            np.maximum(self.t_min - tension, tension - self.robot.cable.tension_max_n), 0.0
-        ).max(axis=(-1, -2))
+        tension = mast_tensions(self.robot, self.p[idx], self.acc[idx], path)
+        deficit = self._deficit(tension).max(axis=(-1, -2))
         c = int(np.argmin(total + self._w["tension"] * 10.0 * deficit + 1e6 * (deficit > 0)))
         return targets[c].copy()
