@@ -63,6 +63,19 @@ def _config(tmp_path):
     return path
 
 
+def _train_tiny(tmp_path, **kwargs):
+    """``agents.train.train`` of the tiny PPO on the fast ``UCPR-v0``; returns the run folder."""
+    return tr.train(
+        "UCPR-v0",
+        "ppo",
+        _config(tmp_path),
+        log_folder=tmp_path / "runs",
+        env_kwargs=FAST_ENV,
+        progress_bar=False,
+        **kwargs,
+    )
+
+
 def test_default_vec_env_follows_the_vector_entry_point(native_ucpr):
     assert has_native_backend("UCPR-v0") and default_vec_env("UCPR-v0") == "native"
     assert default_vec_env("UCPR-v0", residual_on="pid") == "dummy"
@@ -95,16 +108,7 @@ def test_native_vec_env_equals_dummy_vec_env(native_ucpr):
 
 
 def test_train_native_by_default_and_evaluate_on_both_backends(native_ucpr, tmp_path):
-    run = tr.train(
-        "UCPR-v0",
-        "ppo",
-        _config(tmp_path),
-        log_folder=tmp_path / "runs",
-        env_kwargs=FAST_ENV,
-        eval_freq=64,
-        eval_episodes=1,
-        progress_bar=False,
-    )
+    run = _train_tiny(tmp_path, eval_freq=64, eval_episodes=1)
     cfg = yaml.safe_load((run / "config.yml").read_text())
     assert cfg["vec_env"] == "native"
     for name in ("model.zip", "vecnormalize.pkl", "evaluations.npz", "best_model.zip"):
@@ -255,15 +259,7 @@ def test_adapter_over_the_real_batched_env_equals_dummy_vec_env(env_id):
 def test_policy_trained_on_the_batched_env_scores_the_same_on_pybullet(tmp_path):
     if not has_native_backend("UCPR-v0"):
         pytest.skip("UCPR-v0 has no batched backend yet")
-    run = tr.train(
-        "UCPR-v0",
-        "ppo",
-        _config(tmp_path),
-        log_folder=tmp_path / "runs",
-        env_kwargs=FAST_ENV,
-        eval_freq=0,
-        progress_bar=False,
-    )
+    run = _train_tiny(tmp_path, eval_freq=0)
     assert yaml.safe_load((run / "config.yml").read_text())["vec_env"] == "native"
     rows = {}
     for backend in ("pybullet", "batched"):
