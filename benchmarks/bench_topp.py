@@ -21,23 +21,11 @@ from timing import median_s
 
 from ucpr_gym.cli import main as ucpr
 from ucpr_gym.params import default_robot
-from ucpr_gym.planning.feasibility import PlanInfeasibleError, check_feasibility, max_tension_rate
+from ucpr_gym.planning.feasibility import check_feasibility, max_tension_rate, uniform_speed_limit
 from ucpr_gym.planning.paths import paper_path
 from ucpr_gym.planning.reference import Reference
 from ucpr_gym.planning.topp import time_optimal
 from ucpr_gym.planning.topp_smooth import smooth
-
-
-def _bisect_speed(path, method, robot, iters: int = 40) -> float:
-    lo, hi = 1.0, 64.0
-    for _ in range(iters):
-        mid = 0.5 * (lo + hi)
-        try:
-            check_feasibility(Reference(path, method, mid), robot)
-            lo = mid
-        except PlanInfeasibleError:
-            hi = mid
-    return lo
 
 
 def main() -> None:
@@ -58,7 +46,7 @@ def main() -> None:
     print(f"{'timing':>26} | {'duration [s]':>12} | {'max |dT/dt| [N/s]':>17} | limiting")
     rows = [("fixed (paper)", Reference(path, "quintic"), "")]
     for method in ("quintic", "cycloid", "double_s"):
-        speed = _bisect_speed(path, method, robot)
+        speed = uniform_speed_limit(path, method, robot)
         ref = Reference(path, method, speed)
         worst = check_feasibility(ref, robot).worst.quantity
         rows.append((f"{method} uniform minimum", ref, worst))

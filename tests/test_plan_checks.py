@@ -24,6 +24,7 @@ from ucpr_gym.planning.feasibility import (
     PlanInfeasibleError,
     cable_rates,
     check_feasibility,
+    uniform_speed_limit,
 )
 from ucpr_gym.planning.paths import paper_path, path_from_dict
 from ucpr_gym.planning.reference import Reference
@@ -146,18 +147,7 @@ def test_cable_rates_are_derivatives(robot, rng):
 )
 def test_speed_factor_equals_bisected_minimum(robot, method, minimum_s, quantity):
     path = paper_path()
-
-    def feasible(speed):
-        try:
-            check_feasibility(Reference(path, method, speed), robot)
-        except PlanInfeasibleError:
-            return False
-        return True
-
-    lo, hi = 1.0, 64.0
-    for _ in range(40):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if feasible(mid) else (lo, mid)
+    lo = uniform_speed_limit(path, method, robot)
     res = check_feasibility(Reference(path, method, 8.0), robot)
     assert 8.0 * res.speed_factor == pytest.approx(lo, rel=1e-4)  # 1 kHz grid peaks
     assert path.duration_s / lo == pytest.approx(minimum_s, abs=0.006)

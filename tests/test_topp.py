@@ -23,6 +23,7 @@ from ucpr_gym.planning.feasibility import (  # noqa: E402
     check_feasibility,
     feasibility,
     max_tension_rate,
+    uniform_speed_limit,
 )
 from ucpr_gym.planning.paths import paper_path, path_from_dict  # noqa: E402
 from ucpr_gym.planning.reference import Reference  # noqa: E402
@@ -87,14 +88,7 @@ def test_tension_rows_equal_inverse_dynamics(plan, robot, rng):
 def test_faster_than_every_uniform_planner_and_grid_converged(plan, robot):
     path = paper_path()
     for method in ("quintic", "cycloid", "double_s"):
-        lo, hi = 1.0, 64.0
-        for _ in range(25):
-            mid = 0.5 * (lo + hi)
-            try:
-                check_feasibility(Reference(path, method, mid), robot)
-                lo = mid
-            except PlanInfeasibleError:
-                hi = mid
+        lo = uniform_speed_limit(path, method, robot, iters=25)
         assert plan.duration_s < 0.7 * path.duration_s / lo  # >= 30 % shorter
     assert plan.duration_s < path.duration_s / 40
     fine = time_optimal(path, robot, ToppLimits(MARGIN), n_grid=4000)

@@ -26,6 +26,8 @@ from ucpr_gym.model.kinematics import make_q
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.cable_rates import MastMotion, cable_rates
 from ucpr_gym.planning.feasibility_results import PlanFeasibility, PlanInfeasibleError, Violation
+from ucpr_gym.planning.paths import PiecewisePath
+from ucpr_gym.planning.reference import Reference
 
 __all__ = [
     "MastMotion",
@@ -36,6 +38,7 @@ __all__ = [
     "check_feasibility",
     "feasibility",
     "max_tension_rate",
+    "uniform_speed_limit",
 ]
 
 
@@ -201,6 +204,23 @@ def check_feasibility(
     if not result.feasible:
         raise PlanInfeasibleError(result, getattr(reference, "speed", 1.0))
     return result
+
+
+def uniform_speed_limit(
+    path: PiecewisePath, method: str, robot: RobotParams, iters: int = 40
+) -> float:
+    """Largest speed factor in [1, 64] at which ``Reference(path, method, speed)`` passes
+    :func:`check_feasibility`, by ``iters`` bisections (each one full check): the uniform
+    planner's limit found without the speed factors the checks compute."""
+    lo, hi = 1.0, 64.0
+    for _ in range(iters):
+        mid = 0.5 * (lo + hi)
+        try:
+            check_feasibility(Reference(path, method, mid), robot)
+            lo = mid
+        except PlanInfeasibleError:
+            hi = mid
+    return lo
 
 
 def max_tension_rate(
