@@ -4,13 +4,14 @@ every uniform-speed planner, bad input, smoothing."""
 from __future__ import annotations
 
 import json
-import sys
 
 import numpy as np
 import pytest
 import yaml
 
 pytest.importorskip("toppra")
+
+from cli_checks import usage_error
 
 from ucpr_gym.cli import main  # noqa: E402
 from ucpr_gym.model.dynamics import solve_tensions  # noqa: E402
@@ -22,6 +23,7 @@ from ucpr_gym.planning.feasibility import (  # noqa: E402
     check_feasibility,
     feasibility,
     max_tension_rate,
+    uniform_speed_limit,
 )
 from ucpr_gym.planning.paths import paper_path, path_from_dict  # noqa: E402
 from ucpr_gym.planning.reference import Reference  # noqa: E402
@@ -86,14 +88,7 @@ def test_tension_rows_equal_inverse_dynamics(plan, robot, rng):
 def test_faster_than_every_uniform_planner_and_grid_converged(plan, robot):
     path = paper_path()
     for method in ("quintic", "cycloid", "double_s"):
-        lo, hi = 1.0, 64.0
-        for _ in range(25):
-            mid = 0.5 * (lo + hi)
-            try:
-                check_feasibility(Reference(path, method, mid), robot)
-                lo = mid
-            except PlanInfeasibleError:
-                hi = mid
+        lo = uniform_speed_limit(path, method, robot, iters=25)
         assert plan.duration_s < 0.7 * path.duration_s / lo  # >= 30 % shorter
     assert plan.duration_s < path.duration_s / 40
     fine = time_optimal(path, robot, ToppLimits(MARGIN), n_grid=4000)
@@ -155,14 +150,7 @@ def test_bad_limits(kwargs):
 
 
 def _bad(tmp_path, capsys, argv):
-    out = tmp_path / "out.csv"
-    with pytest.raises(SystemExit) as exc:
-        sys.exit(main(["plan", "--method", "topp", *argv, "--out", str(out)]))
-    assert exc.value.code == 2
-    err = capsys.readouterr().err.strip()
-    assert err and "\n" not in err and "Traceback" not in err, err
-    assert not [p for p in tmp_path.iterdir() if p.name.startswith(("out", ".out"))]
-    return err
+    return usage_error(tmp_path, capsys, ["plan", "--method", "topp", *argv])
 
 
 @pytest.mark.parametrize(
