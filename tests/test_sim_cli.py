@@ -135,3 +135,24 @@ def test_bad_arguments_exit_2(tmp_path, capsys, argv):
 def test_unwritable_output(tmp_path, capsys):
     assert main(["--method", "quintic", "--out", str(tmp_path / "no" / "x.csv")]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_a_plan_the_robot_cannot_follow_is_simulated_with_a_one_line_warning(tmp_path, capsys):
+    """The slow-winch case: the plan needs 0.124 m/s of drum, the winch gives 0.05 m/s."""
+    import yaml
+
+    from ucpr_gym.config_io import config_path
+
+    raw = yaml.safe_load(config_path("robot/paper.yaml").read_text())
+    raw["winch"]["rate_max_m_s"] = 0.05
+    rfile = tmp_path / "slow.yaml"
+    rfile.write_text(yaml.safe_dump(raw))
+    out = tmp_path / "sim.csv"
+    argv = ["--method", "quintic", "--speed", "8", "--dt", "0.1", "--robot", str(rfile)]
+    assert main([*argv, "--out", str(out)]) == 0
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("ucpr simulate: warning: ") and "\n" not in err
+    assert "winch speed" in err and "--speed 3.2234" in err
+    assert out.is_file()
+    assert main(["--method", "quintic", "--speed", "8", "--dt", "0.1", "--out", str(out)]) == 0
+    assert capsys.readouterr().err == ""  # the paper robot follows it: no warning

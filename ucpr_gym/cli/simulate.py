@@ -22,6 +22,7 @@ from ucpr_gym.cli.command import (
 )
 from ucpr_gym.csv_stream import write_csv_chunks
 from ucpr_gym.params import load_robot
+from ucpr_gym.planning.feasibility import PlanInfeasibleError, check_feasibility
 from ucpr_gym.planning.paths import load_path, paper_path
 from ucpr_gym.planning.reference import Reference
 
@@ -170,6 +171,14 @@ def run(args: argparse.Namespace) -> int:
     reference = Reference(path, args.method, args.speed)
     unplanned_ref = Reference(path, "unplanned", args.speed)
     check_dt(args.dt, reference.duration_s)
+    if args.method != "unplanned":  # the given path's velocity jumps are the point of it
+        try:  # the same check as ``ucpr plan``: simulate anyway, but say what will go wrong
+            check_feasibility(reference, robot)
+        except PlanInfeasibleError as exc:
+            line = str(exc).splitlines()[0]
+            if "tension" in exc.quantity:  # no feedforward exists: a cable would have to push
+                raise CliError(line) from None
+            print(f"ucpr simulate: warning: {line}", file=sys.stderr)
     if args.video is not None:
         with contextlib.suppress(ImportError):
             import imageio_ffmpeg  # noqa: F401 - checked before the long run
