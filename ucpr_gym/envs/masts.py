@@ -10,7 +10,15 @@ from gymnasium.utils import EzPickle
 from ucpr_gym.checks import check_positive
 from ucpr_gym.control.feedforward import FeedforwardExecutor
 from ucpr_gym.control.mast_limits import MastLimits
-from ucpr_gym.envs.arguments import check_render_mode, load_path_arg, positive_int
+from ucpr_gym.envs.arguments import (
+    MAX_EPISODE_STEPS,
+    bounded_steps,
+    check_reference,
+    check_render_mode,
+    load_path_arg,
+    positive_int,
+    round_digits,
+)
 from ucpr_gym.envs.base import UcprEnvBase
 from ucpr_gym.envs.mast_feedforward import MastFeedforward, obstacle_features
 from ucpr_gym.envs.masts_task import REWARD_DEFAULTS, MastsTask
@@ -98,7 +106,10 @@ class UcprMastsEnv(UcprEnvBase, EzPickle):
     ``speed``, ``control_hz``, ``max_obstacles``, ``lookahead_s``, ``reward_weights``,
     ``safe_clearance_m``, ``tension_safe_n``, ``terminate_on_collision``, ``randomization``,
     ``robot``, ``path`` ("paper" or a YAML path), ``planner`` (reference profile),
-    ``max_error_m``, ``max_slack_s``, ``render_mode``, ``width``, ``height``.
+    ``max_error_m``, ``max_slack_s``, ``render_mode``, ``width``, ``height``. As for
+    ``UCPR-v0``, a reference the nominal robot cannot run (tension and winch check, masts
+    nominal), more than 1,000,000 control steps or non-finite ``reward_weights`` raise
+    ``ValueError``.
 
     ## Version History
     - v0: initial release.
@@ -164,7 +175,13 @@ class UcprMastsEnv(UcprEnvBase, EzPickle):
             max_slack_s=max_slack_s,
         )
         self.reference = Reference(load_path_arg(path), planner, self.speed)
-        self.episode_steps = round(self.reference.duration_s / self.dt)
+        per_speed = self.reference.duration_s * self.speed / self.dt
+        self.episode_steps = bounded_steps(
+            self.reference.duration_s / self.dt,
+            f"speed={self.speed:g}, control_hz={control_hz}",
+            f"speed >= {round_digits(per_speed / MAX_EPISODE_STEPS, up=True):g} fits",
+        )
+        check_reference(self.reference, self.nominal)
         times = np.minimum(np.arange(self.episode_steps + 1) * self.dt, self.reference.duration_s)
         self._ff = FeedforwardExecutor(self.nominal, self.reference).plan(times)
         self._acc = self.reference.sample(times)[2]

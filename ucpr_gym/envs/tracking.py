@@ -10,7 +10,15 @@ from gymnasium.utils import EzPickle
 
 from ucpr_gym.checks import check_positive
 from ucpr_gym.control.feedforward import FeedforwardExecutor
-from ucpr_gym.envs.arguments import check_render_mode, load_path_arg, positive_int
+from ucpr_gym.envs.arguments import (
+    MAX_EPISODE_STEPS,
+    bounded_steps,
+    check_reference,
+    check_render_mode,
+    load_path_arg,
+    positive_int,
+    round_digits,
+)
 from ucpr_gym.envs.base import UcprEnvBase
 from ucpr_gym.envs.randomization import Randomization
 from ucpr_gym.envs.tracking_task import REWARD_DEFAULTS, TrackingTask
@@ -18,7 +26,7 @@ from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.paths import PiecewisePath
 from ucpr_gym.planning.random_paths import random_path
-from ucpr_gym.planning.reference import METHODS, Reference
+from ucpr_gym.planning.reference import METHODS, TOPP, Reference
 
 __all__ = ["DEFAULT_SPEED", "UcprTrackingEnv"]
 
@@ -26,6 +34,10 @@ DEFAULT_SPEED = 8.0
 DEFAULT_CONTROL_HZ = 50
 #: Duration of a random path's loop at speed 1 (that of the paper's loop).
 RANDOM_LOOP_S = 80.0
+#: Draws of a random path whose reference the nominal robot cannot run before reset gives up.
+MAX_PATH_DRAWS = 20
+#: References kept checked (the fixed path's per planner; random paths are not kept).
+_CACHE_SIZE = 16
 
 
 class UcprTrackingEnv(UcprEnvBase, EzPickle):
@@ -94,16 +106,20 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
 
     ## Episode End
     The environment truncates by itself after ``episode_steps`` steps, when the ``n_loops``
-    loops are done (``n_loops · 80 s / speed · control_hz``; 500 for the defaults). The id is
-    registered without a fixed ``max_episode_steps``; ``env.spec.max_episode_steps`` reports
-    ``episode_steps`` for every setting.
+    loops are done (``n_loops · 80 s / speed · control_hz``; 500 for the defaults; with
+    "topp" the time-optimal loop duration replaces 80 s). The id is registered without a
+    fixed ``max_episode_steps``; ``env.spec.max_episode_steps`` reports ``episode_steps`` for
+    every setting.
     Truncated when the ``n_loops`` loops are done (``info["is_success"]``: no slack step and
     RMS tracking error below ``success_rms_m``). Terminated on cable overload (T > T_max in a
     substep), slack lasting ``max_slack_s``, or tracking error above ``max_error_m``.
 
     ## Arguments
-    ``planner`` ("quintic", "cycloid", "double_s", "unplanned" or "random" per episode),
-    ``path`` ("paper", "random" or a path YAML), ``speed`` (time-scale of the 80 s loop),
+    ``planner`` ("quintic", "cycloid", "double_s", "unplanned", "random": one of those four
+    per episode, or "topp": the time-optimal timing of the path for the nominal robot,
+    :class:`~ucpr_gym.planning.reference.Reference`, where ``speed`` is the fraction of the
+    time-optimal speed and the path must be fixed), ``path`` ("paper", "random" or a path
+    YAML), ``speed`` (time-scale of the 80 s loop),
     ``control_hz`` (must divide ``1/physics_dt_s``), ``action_mode``, ``max_correction_m``,
     ``max_correction_rate_m_s``,
     ``lookahead_s``, ``n_loops``, ``reward_weights``, ``tension_safe_n``,
@@ -111,6 +127,14 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
     :class:`~ucpr_gym.envs.randomization.Randomization`), ``sensor_delay_steps``,
     ``robot`` (YAML path or RobotParams), ``success_rms_m``, ``max_error_m``, ``max_slack_s``,
     ``render_mode`` ("rgb_array" or "human"), ``width``, ``height``.
+
+    The reference must be one the nominal robot can run: cable tensions in [T_min, T_max] and
+    winch speed and acceleration within limits
+    (:func:`~ucpr_gym.envs.arguments.check_reference`, the check of ``ucpr plan``), checked at
+    construction for a fixed path (each planner of "random") and at reset for a random path
+    (redrawn up to ``MAX_PATH_DRAWS`` times); else ``ValueError`` naming the speed that fits.
+    An episode has at most ``MAX_EPISODE_STEPS`` (1,000,000) control steps; ``reward_weights``
+    must be finite numbers.
 
     ## Version History
     - v0: initial release.
@@ -166,8 +190,15 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
             height,
         )
         self.render_mode = check_render_mode(render_mode, self.metadata["render_modes"])
-        if planner not in (*METHODS, "random"):
-            raise ValueError(f"planner must be one of {(*METHODS, 'random')}, got {planner!r}")
+        if planner not in (*METHODS, TOPP, "random"):
+            raise ValueError(
+                f"planner must be one of {(*METHODS, TOPP, 'random')}, got {planner!r}"
+            )
+        if planner == TOPP and path == "random":
+            raise ValueError(
+                "planner='topp' needs a fixed path ('paper' or a path YAML), not path='random' "
+                "(its loop duration depends on the path)"
+            )
         if action_mode not in ("cartesian", "cable"):
             raise ValueError(f"action_mode must be 'cartesian' or 'cable', got {action_mode!r}")
         self.planner, self.action_mode = planner, action_mode
@@ -194,10 +225,28 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
         )
         self._path_choice = path
         self._fixed_path = None if path == "random" else load_path_arg(path)
-        self.loop_duration_s = (
-            self._fixed_path.duration_s if self._fixed_path else RANDOM_LOOP_S
-        ) / self.speed
-        self.episode_steps = round(self.n_loops * self.loop_duration_s / self.dt)
+        self._references: dict[tuple[str, PiecewisePath], Reference] = {}
+        if planner == TOPP:
+            self.loop_duration_s = self._new_reference(self._fixed_path, TOPP).duration_s
+        else:
+            self.loop_duration_s = (
+                self._fixed_path.duration_s if self._fixed_path else RANDOM_LOOP_S
+            ) / self.speed
+        if self.n_loops > MAX_EPISODE_STEPS:
+            digits = str(self.n_loops)
+            raise ValueError(
+                f"n_loops must be an int <= {MAX_EPISODE_STEPS:_} (the most control steps an "
+                f"episode may have), got {digits[:20]}{'...' if len(digits) > 20 else ''}"
+            )
+        slowest = self.n_loops * self.loop_duration_s * self.speed / self.dt / MAX_EPISODE_STEPS
+        self.episode_steps = bounded_steps(
+            self.n_loops * self.loop_duration_s / self.dt,
+            f"speed={self.speed:g}, n_loops={self.n_loops}, control_hz={control_hz}",
+            f"speed >= {round_digits(slowest, up=True):g} fits",
+        )
+        if self._fixed_path is not None:  # refuse a reference the robot cannot run, now
+            for method in METHODS if planner == "random" else (planner,):
+                self._reference(self._fixed_path, method)
         self._lookahead_steps = tuple(round(h / self.dt) for h in self.lookahead_s)
         self.task = TrackingTask(
             dt_s=self.dt,
@@ -228,31 +277,75 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
         now = self._correction_m if current_m is None else np.asarray(current_m, dtype=float)
         return self.task.action_for_correction(np.asarray(correction_m, dtype=float), now)
 
-    # --- hooks -------------------------------------------------------------------------------
+    # --- the episode's reference (shared with the batched backend) ---------------------------
 
-    def _start_episode(self, options: dict[str, Any], rng: np.random.Generator):
+    def _new_reference(self, path: PiecewisePath, planner: str) -> Reference:
+        """``planner`` on ``path`` at this env's speed (for the nominal robot's limits)."""
+        return Reference(path, planner, self.speed, robot=self.nominal)
+
+    def _reference(self, path: PiecewisePath, planner: str, keep: bool = True) -> Reference:
+        """The reference of ``planner`` on ``path``, refused (ValueError, nothing changed) if
+        its loop length differs from this env's, if ``n_loops > 1`` and the path is open, or
+        if the nominal robot cannot run it (:func:`~ucpr_gym.envs.arguments.check_reference`).
+        Checked once per distinct (planner, path) while ``keep``."""
+        key = (planner, path)
+        if key in self._references:
+            return self._references[key]
+        reference = self._new_reference(path, planner)
+        loop_s = reference.duration_s if planner == TOPP else path.duration_s / self.speed
+        if abs(loop_s - self.loop_duration_s) > 1e-9:
+            raise ValueError(
+                f"path '{path.name}' with planner {planner!r} lasts {loop_s * self.speed} s at "
+                f"speed 1; this env was built for {self.loop_duration_s * self.speed} s loops"
+            )
+        if self.n_loops > 1 and not path.closed:
+            raise ValueError(f"n_loops={self.n_loops} needs a closed path; '{path.name}' is open")
+        check_reference(reference, self.nominal)
+        if keep:
+            if len(self._references) >= _CACHE_SIZE:
+                self._references.clear()
+            self._references[key] = reference
+        return reference
+
+    def _episode_planner(self, options: dict[str, Any], rng: np.random.Generator) -> str:
+        """The episode's planner: ``options["planner"]`` or the env's (drawn if "random")."""
         planner = options.get("planner", self.planner)
         if planner == "random":
             planner = str(rng.choice(METHODS))
-        if planner not in METHODS:
-            raise ValueError(f"options['planner'] must be one of {METHODS}, got {planner!r}")
-        path = options.get("path")
-        if path is None:
-            path = self._fixed_path or random_path(
-                self.nominal, rng, self.speed, duration_s=RANDOM_LOOP_S
-            )
-        elif not isinstance(path, PiecewisePath):
-            path = load_path_arg(path)
-        if abs(path.duration_s / self.speed - self.loop_duration_s) > 1e-9:
+        if planner not in (*METHODS, TOPP):
             raise ValueError(
-                f"path '{path.name}' lasts {path.duration_s} s; this env was built "
-                f"for {self.loop_duration_s * self.speed} s loops"
+                f"options['planner'] must be one of {(*METHODS, TOPP)}, got {planner!r}"
             )
+        return planner
+
+    def _episode_reference(
+        self, planner: str, path: Any, rng: np.random.Generator
+    ) -> tuple[PiecewisePath, Reference]:
+        """The episode's path and checked reference: ``path`` (an option: a PiecewisePath,
+        "paper" or a YAML file), the fixed path, or a random path, drawn again (up to
+        :data:`MAX_PATH_DRAWS` times) while the nominal robot cannot run its reference."""
+        if path is not None:
+            path = path if isinstance(path, PiecewisePath) else load_path_arg(path)
+            return path, self._reference(path, planner, keep=path is self._fixed_path)
+        if self._fixed_path is not None:
+            return self._fixed_path, self._reference(self._fixed_path, planner)
+        if planner == TOPP:
+            raise ValueError("planner='topp' needs a fixed path, not path='random'")
+        for _ in range(MAX_PATH_DRAWS):
+            path = random_path(self.nominal, rng, self.speed, duration_s=RANDOM_LOOP_S)
+            try:
+                return path, self._reference(path, planner, keep=False)
+            except ValueError as err:
+                refused = err
+        raise ValueError(f"no random path in {MAX_PATH_DRAWS} draws fits: {refused}")
+
+    # --- hooks -------------------------------------------------------------------------------
+
+    def _start_episode(self, options: dict[str, Any], rng: np.random.Generator):
+        planner = self._episode_planner(options, rng)
+        path, self.reference = self._episode_reference(planner, options.get("path"), rng)
         d = self._sample_domain(options, rng)
-        self.reference = Reference(path, planner, self.speed)
         self._executor = FeedforwardExecutor(self.nominal, self.reference)
-        if self.n_loops > 1 and not path.closed:
-            raise ValueError(f"n_loops={self.n_loops} needs a closed path; '{path.name}' is open")
         times = np.arange(self.episode_steps + 1) * self.dt
         loop_t = self.reference.duration_s
         times = times - loop_t * np.maximum(np.ceil(times / loop_t - 1e-9) - 1, 0)  # in [0, T]

@@ -21,7 +21,6 @@ from ucpr_gym.envs.tracking import UcprTrackingEnv
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.model.statics import equilibrium_position
 from ucpr_gym.planning.paths import PiecewisePath
-from ucpr_gym.planning.random_paths import random_path
 from ucpr_gym.planning.reference import METHODS, Reference
 from ucpr_gym.settings import SensorParams
 from ucpr_gym.sim import FeedforwardExecutor
@@ -86,22 +85,15 @@ class TrackingEpisodes:
         if unknown:
             raise ValueError(f"unknown reset option(s) {unknown}; valid: {list(env._option_keys)}")
         planner = options.get("planner", env.planner)
-        if planner != "random" and planner not in METHODS:
-            raise ValueError(f"options['planner'] must be one of {METHODS}, got {planner!r}")
+        if planner != "random":
+            env._episode_planner({"planner": planner}, None)  # raises as the single env
         if options.get("path") is not None:
             path = options["path"]
             options["path"] = path = (
                 path if isinstance(path, PiecewisePath) else load_path_arg(path)
             )
-            if abs(path.duration_s / env.speed - env.loop_duration_s) > 1e-9:
-                raise ValueError(
-                    f"path '{path.name}' lasts {path.duration_s} s; this env was built "
-                    f"for {env.loop_duration_s * env.speed} s loops"
-                )
-            if env.n_loops > 1 and not path.closed:
-                raise ValueError(
-                    f"n_loops={env.n_loops} needs a closed path; '{path.name}' is open"
-                )
+            for method in METHODS if planner == "random" else (planner,):
+                env._episode_reference(method, path, None)  # the single env's checks
         if "randomization" in options:
             options["randomization"] = Randomization.from_config(options["randomization"])
 
@@ -116,15 +108,11 @@ class TrackingEpisodes:
             rng.bit_generator.state = saved[1]
             rng.standard_normal(_N_CHANNELS * 3 * int(self.k[i]))
         self._noise_rng[i] = None
-        planner = options.get("planner", env.planner)
-        if planner == "random":
-            planner = str(rng.choice(METHODS))
-        path = options.get("path")
-        if path is None:
-            path = env._fixed_path or random_path(env.nominal, rng, env.speed, duration_s=80.0)
+        planner = env._episode_planner(options, rng)
+        path, reference = env._episode_reference(planner, options.get("path"), rng)
         rand = options.get("randomization", env.randomization)
         d = rand.sample(env.nominal, SensorParams(), rng)
-        slot = self._plan_slot(i, planner, path)
+        slot = self._plan_slot(i, planner, path, reference)
         physics.place_masts(i, d.robot, d.mast_angle_offset_rad, d.mast_height_offset_m)
         self.slot[i] = slot
         self.domains[i] = d
@@ -158,13 +146,13 @@ class TrackingEpisodes:
             p = p0[j] if ok[j] else equilibrium_position(d.robot, command[j], guess[j], ang, hgt)
             physics.reset_one(i, d.robot, p, ang, hgt)
 
-    def _plan_slot(self, i: int, planner: str, path: PiecewisePath) -> int:
+    def _plan_slot(self, i: int, planner: str, path: PiecewisePath, reference: Reference) -> int:
         """The bank row of the feedforward plan of ``planner`` on ``path``."""
         shared = path is self.env._fixed_path
         key = (planner, id(path))
         if shared and key in self._plan_slots:
             return self._plan_slots[key]
-        plan = self._plan(planner, path)
+        plan = self._plan(reference)
         if shared:
             slot = len(self.bank)
             self.bank = np.concatenate([self.bank, plan[None]])
@@ -177,10 +165,9 @@ class TrackingEpisodes:
             self.bank[self._own_slot[i]] = plan
         return int(self._own_slot[i])
 
-    def _plan(self, planner: str, path: PiecewisePath) -> np.ndarray:
+    def _plan(self, reference: Reference) -> np.ndarray:
         """Feedforward rows (steps + 1, 30) of the nominal robot, as the single env plans."""
         env = self.env
-        reference = Reference(path, planner, env.speed)
         times = np.arange(self.steps + 1) * env.dt
         loop_t = reference.duration_s
         times = times - loop_t * np.maximum(np.ceil(times / loop_t - 1e-9) - 1, 0)
