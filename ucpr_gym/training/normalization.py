@@ -1,0 +1,201 @@
+"""VecNormalize statistics of a run folder, saved and loaded without running code from a file.
+
+SB3 saves ``VecNormalize`` as a pickle (``vecnormalize.pkl``), and unpickling a file can run
+any code. A run folder therefore also holds the statistics as plain arrays,
+``vecnormalize.npz`` (read with ``allow_pickle=False``), and loading prefers it. An older
+folder with only the pickle is read by a restricted unpickler that builds nothing but the
+classes SB3's pickle of a ``VecNormalize`` needs (:data:`ALLOWED_CLASSES`) and refuses the
+file otherwise. (``model.zip`` itself is still loaded by SB3 with pickle: a model from an
+untrusted source is code.)
+"""
+
+from __future__ import annotations
+
+import io
+import pickle
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ucpr_gym.cli.command import CliError
+
+__all__ = [
+    "ALLOWED_CLASSES",
+    "NPZ_NAME",
+    "PKL_NAME",
+    "NormStats",
+    "read_normalization",
+    "save_normalization",
+    "stats_of",
+    "vec_normalize",
+]
+
+PKL_NAME = "vecnormalize.pkl"
+NPZ_NAME = "vecnormalize.npz"
+
+#: (module, name) of every class the restricted unpickler may build: what SB3's pickle of a
+#: VecNormalize of a Box observation space refers to (numpy 1.x and 2.x module names).
+ALLOWED_CLASSES = frozenset(
+    {
+        ("stable_baselines3.common.vec_env.vec_normalize", "VecNormalize"),
+        ("stable_baselines3.common.running_mean_std", "RunningMeanStd"),
+        ("gymnasium.spaces.box", "Box"),
+        ("numpy", "ndarray"),
+        ("numpy", "dtype"),
+        ("numpy._core.multiarray", "_reconstruct"),
+        ("numpy._core.multiarray", "scalar"),
+        ("numpy.core.multiarray", "_reconstruct"),
+        ("numpy.core.multiarray", "scalar"),
+    }
+)
+
+
+@dataclass(frozen=True)
+class NormStats:
+    """What ``VecNormalize`` needs to normalise as it did in training."""
+
+    obs_mean: np.ndarray
+    obs_var: np.ndarray
+    obs_count: float
+    ret_mean: float
+    ret_var: float
+    ret_count: float
+    clip_obs: float
+    clip_reward: float
+    gamma: float
+    epsilon: float
+    norm_obs: bool
+    norm_reward: bool
+
+
+class _RestrictedUnpickler(pickle.Unpickler):
+    def find_class(self, module: str, name: str) -> Any:
+        if (module, name) not in ALLOWED_CLASSES:
+            raise pickle.UnpicklingError(f"refers to {module}.{name}, which is not allowed")
+        return super().find_class(module, name)
+
+
+def stats_of(norm: Any) -> NormStats:
+    """The statistics of a ``VecNormalize`` (Box observations)."""
+    from stable_baselines3.common.running_mean_std import RunningMeanStd
+
+    if not isinstance(norm.obs_rms, RunningMeanStd):
+        raise CliError("VecNormalize statistics: only Box observation spaces are supported")
+    return NormStats(
+        obs_mean=np.asarray(norm.obs_rms.mean, dtype=np.float64),
+        obs_var=np.asarray(norm.obs_rms.var, dtype=np.float64),
+        obs_count=float(norm.obs_rms.count),
+        ret_mean=float(np.asarray(norm.ret_rms.mean).reshape(())),
+        ret_var=float(np.asarray(norm.ret_rms.var).reshape(())),
+        ret_count=float(norm.ret_rms.count),
+        clip_obs=float(norm.clip_obs),
+        clip_reward=float(norm.clip_reward),
+        gamma=float(norm.gamma),
+        epsilon=float(norm.epsilon),
+        norm_obs=bool(norm.norm_obs),
+        norm_reward=bool(norm.norm_reward),
+    )
+
+
+def save_normalization(norm: Any, folder: Path) -> None:
+    """Write ``folder/vecnormalize.pkl`` (SB3's format, for SB3 tools) and
+    ``folder/vecnormalize.npz`` (the same statistics as arrays)."""
+    folder = Path(folder)
+    stats = stats_of(norm)
+    norm.save(str(folder / PKL_NAME))
+    with open(folder / NPZ_NAME, "wb") as fh:
+        np.savez(fh, **{k: np.asarray(v) for k, v in stats.__dict__.items()})
+
+
+def _from_npz(file: Path) -> NormStats:
+    with open(file, "rb") as fh:
+        data = np.load(fh, allow_pickle=False)
+        if not hasattr(data, "files"):
+            raise ValueError("not an .npz archive")
+        with data:
+            missing = sorted(set(NormStats.__dataclass_fields__) - set(data.files))
+            if missing:
+                raise ValueError(f"missing {missing}")
+            values = {k: data[k] for k in NormStats.__dataclass_fields__}
+    arrays = {"obs_mean", "obs_var"}
+    flags = {"norm_obs", "norm_reward"}
+    return NormStats(
+        **{
+            k: (
+                np.asarray(v, dtype=np.float64)
+                if k in arrays
+                else bool(v.reshape(()))
+                if k in flags
+                else float(v.reshape(()))
+            )
+            for k, v in values.items()
+        }
+    )
+
+
+def _from_pickle(file: Path) -> NormStats:
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    norm = _RestrictedUnpickler(io.BytesIO(file.read_bytes())).load()
+    if not isinstance(norm, VecNormalize):
+        raise ValueError(f"holds a {type(norm).__name__}, not a VecNormalize")
+    return stats_of(norm)
+
+
+def read_normalization(folder: Path) -> NormStats | None:
+    """The statistics saved in run folder ``folder`` (None if it has none): from
+    ``vecnormalize.npz`` if present, else from ``vecnormalize.pkl`` by the restricted
+    unpickler. A file that is not such statistics raises :class:`CliError` (one line)."""
+    folder = Path(folder)
+    npz, pkl = folder / NPZ_NAME, folder / PKL_NAME
+    file = npz if npz.is_file() else pkl if pkl.is_file() else None
+    if file is None:
+        return None
+    try:
+        stats = _from_npz(file) if file == npz else _from_pickle(file)
+    except CliError:
+        raise
+    except Exception as err:  # a damaged or crafted file: whatever the parser raised
+        reason = " ".join(str(err).split())[:200] or type(err).__name__
+        raise CliError(f"{file}: not VecNormalize statistics ({reason})") from None
+    good = (
+        stats.obs_mean.ndim >= 1
+        and stats.obs_mean.shape == stats.obs_var.shape
+        and np.all(np.isfinite(stats.obs_mean))
+        and np.all(np.isfinite(stats.obs_var))
+        and np.all(stats.obs_var >= 0)
+    )
+    if not good:
+        raise CliError(f"{file}: not VecNormalize statistics (bad observation mean/variance)")
+    return stats
+
+
+def vec_normalize(venv: Any, stats: NormStats, training: bool = True) -> Any:
+    """``VecNormalize(venv)`` carrying ``stats`` (as ``VecNormalize.load`` would); a venv whose
+    observations have another shape raises :class:`CliError`."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    shape = venv.observation_space.shape
+    if stats.obs_mean.shape != shape:
+        raise CliError(
+            f"VecNormalize statistics are for observations of shape {stats.obs_mean.shape}, "
+            f"but the env's are {shape} (a run of another env?)"
+        )
+    norm = VecNormalize(
+        venv,
+        training=training,
+        norm_obs=stats.norm_obs,
+        norm_reward=stats.norm_reward,
+        clip_obs=stats.clip_obs,
+        clip_reward=stats.clip_reward,
+        gamma=stats.gamma,
+        epsilon=stats.epsilon,
+    )
+    norm.obs_rms.mean, norm.obs_rms.var = stats.obs_mean.copy(), stats.obs_var.copy()
+    norm.obs_rms.count = stats.obs_count
+    norm.ret_rms.mean = np.array(stats.ret_mean, dtype=np.float64)
+    norm.ret_rms.var = np.array(stats.ret_var, dtype=np.float64)
+    norm.ret_rms.count = stats.ret_count
+    return norm
