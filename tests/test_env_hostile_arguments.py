@@ -166,3 +166,12 @@ def test_random_planner_never_draws_the_time_optimal_reference():
     planners = {env.reset(seed=seed)[1]["planner"] for seed in range(20)}
     assert planners <= set(METHODS) and len(planners) > 1
     env.close()
+
+
+def test_reset_option_with_a_reference_the_robot_cannot_run_is_refused():
+    env = gym.make("UCPR-v0", speed=31.0, randomization=False)  # quintic fits up to 31.93
+    with pytest.raises(ValueError, match=r"planner 'cycloid'.*speed=30\.\d+ or less fits"):
+        env.reset(seed=0, options={"planner": "cycloid"})  # cycloid fits up to 30.2
+    _, info = env.reset(seed=0)
+    assert info["planner"] == "quintic"
+    env.close()
