@@ -17,13 +17,15 @@ from ucpr_gym.baselines import scripted_baselines
 from ucpr_gym.cli.command import CliError
 from ucpr_gym.training.expert_rollouts import collect
 from ucpr_gym.training.factory import (
+    StagedRunDir,
     check_env_id,
     default_config_path,
+    error_reason,
     load_hyperparams,
     make_env_fn,
-    next_run_dir,
     require_extra,
 )
+from ucpr_gym.training.normalization import save_normalization
 from ucpr_gym.training.policy_regression import (
     discounted,
     fit_actor,
@@ -98,12 +100,17 @@ def imitate(
     policy_name = hyper.pop("policy", "MlpPolicy")
 
     env = make_env_fn(env_id, kwargs)
-    run = None
+    staged = None
     try:
         expert = _expert(env, expert_name or scripted_baselines(env)[-1].name)
         venv = DummyVecEnv([lambda: make_env_fn(env_id, kwargs)])
-        run = next_run_dir(Path(log_folder) / "bc", env_id)
-        model = PPO(policy_name, venv, seed=seed, verbose=0, **hyper)
+        try:
+            model = PPO(policy_name, venv, seed=seed, verbose=0, **hyper)
+        except Exception as err:  # hyperparameters PPO refuses
+            raise CliError(f"{config}: cannot build ppo ({error_reason(err)})") from None
+        # Built in a hidden folder, published as bc/<env>_<k> once everything is written.
+        staged = StagedRunDir(Path(log_folder) / "bc", env_id)
+        run = staged.path
 
         next_seed = seed
         data = collect(env, expert, range(next_seed, next_seed + episodes))
@@ -191,7 +198,7 @@ def imitate(
         model.save(str(run / "model.zip"))
         if normalize:
             norm.training = True  # so that `ucpr train --resume` keeps updating it
-            norm.save(str(run / "vecnormalize.pkl"))
+            save_normalization(norm, run)
         with open(run / "imitation.csv", "w", newline="") as fh:
             writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
             writer.writeheader()
@@ -218,11 +225,10 @@ def imitate(
             (command or "ucpr_gym.training.imitate.imitate(...)") + "\n"
         )
         venv.close()
+        run = staged.publish()
     except BaseException:
-        if run is not None and not (run / "model.zip").is_file():
-            for f in sorted(run.rglob("*"), reverse=True):
-                f.unlink() if f.is_file() else f.rmdir()
-            run.rmdir()
+        if staged is not None:
+            staged.discard()
         raise
     finally:
         env.close()

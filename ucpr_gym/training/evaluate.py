@@ -60,6 +60,9 @@ def run(args: argparse.Namespace) -> int:
         require_extra(("stable_baselines3", "torch"))
     if args.episodes <= 0:
         raise CliError(f"--episodes must be > 0, got {args.episodes}")
+    for parent in (args.out, *args.out.parents):
+        if parent.exists() and not parent.is_dir():
+            raise CliError(f"--out {args.out}: {parent} is not a directory")
     cli_kwargs = parse_env_kwargs(args.env_kwargs)
     loaded = [_run_files(p) for p in args.model]
     model_kwargs = [cfg.get("env_kwargs", {}) for _, _, cfg in loaded]

@@ -6,6 +6,9 @@ from __future__ import annotations
 import difflib
 import importlib
 import inspect
+import os
+import shutil
+import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -22,13 +25,16 @@ __all__ = [
     "VEC_ENVS",
     "algo_class",
     "check_env_id",
+    "check_env_starts",
     "default_config_path",
+    "error_reason",
     "load_hyperparams",
     "make_controller",
     "make_env_fn",
     "next_run_dir",
     "parse_env_kwargs",
     "require_extra",
+    "StagedRunDir",
     "vec_env_class",
 ]
 
@@ -176,6 +182,18 @@ def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any]
     n = res.get("n_timesteps", 0)
     if isinstance(n, bool) or not isinstance(n, (int, float)) or n <= 0:
         raise ConfigError(f"{where}: n_timesteps must be a number > 0, got {n!r}")
+    k = res.get("n_envs", 1)
+    if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+        raise ConfigError(f"{where}: n_envs must be an integer >= 1, got {k!r}")
+    defaults = {name: p.default for name, p in inspect.signature(cls.__init__).parameters.items()}
+    for key, value in raw.items():  # numbers where the algorithm's default is a number
+        default = defaults.get(key)
+        number = isinstance(default, (int, float)) and not isinstance(default, bool)
+        if number and isinstance(value, (str, bool)) and not callable(res[key]):
+            raise ConfigError(
+                f"{where}.{key} must be a number (or lin_<number> for a schedule), "
+                f"got {value!r:.60}"
+            )
     return raw, res
 
 
@@ -193,6 +211,28 @@ def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
         except yaml.YAMLError:
             raise CliError(f"--env-kwargs {key}: cannot parse value {value!r}") from None
     return out
+
+
+def error_reason(err: BaseException, limit: int = 200) -> str:
+    """One short line saying what ``err`` is (its type when it has no message)."""
+    text = " ".join(str(err).split())
+    return f"{type(err).__name__}: {text}"[:limit] if text else type(err).__name__
+
+
+def check_env_starts(
+    env_id: str, env_kwargs: dict[str, Any], residual_on: str | None, seed: int
+) -> None:
+    """Make and reset one env as training will (so that kwargs failing at ``make`` or at
+    ``reset`` fail before any run folder exists); unknown kwargs raise CliError."""
+    try:
+        env = make_env_fn(env_id, env_kwargs, residual_on)
+    except TypeError as err:  # an argument the env does not take
+        reason = str(err).split(" was raised from")[0]  # gymnasium appends the kwargs
+        raise CliError(f"--env-kwargs / env_kwargs for {env_id}: {reason}") from None
+    try:
+        env.reset(seed=seed)
+    finally:
+        env.close()
 
 
 def make_controller(name: str, env: gym.Env) -> Any:
@@ -224,14 +264,63 @@ def make_env_fn(
     return env
 
 
-def next_run_dir(root: Path, env_id: str) -> Path:
-    """Create and return ``root/<env_id>_<k>`` with the next free k (rl-zoo3 layout)."""
-    root.mkdir(parents=True, exist_ok=True)
+def _next_free(root: Path, env_id: str) -> Path:
     taken = [
         int(p.name.rsplit("_", 1)[1])
         for p in root.glob(f"{env_id}_*")
         if p.name.rsplit("_", 1)[1].isdigit()
     ]
-    run = root / f"{env_id}_{max(taken, default=0) + 1}"
+    return root / f"{env_id}_{max(taken, default=0) + 1}"
+
+
+def next_run_dir(root: Path, env_id: str) -> Path:
+    """Create and return ``root/<env_id>_<k>`` with the next free k (rl-zoo3 layout)."""
+    root.mkdir(parents=True, exist_ok=True)
+    run = _next_free(root, env_id)
     run.mkdir()
     return run
+
+
+class StagedRunDir:
+    """A run folder built under a hidden temporary name in ``root`` and published as
+    ``root/<env_id>_<k>`` (the next free k) only once the run has started, so that a failed
+    start leaves no folder and burns no run number.
+
+    ``path`` is the folder to build in; :meth:`publish` renames it and returns the final
+    name; :meth:`discard` removes it and the folders of ``root`` it created. A ``root`` that
+    exists but is not a directory raises :class:`CliError` (nothing created).
+    """
+
+    def __init__(self, root: Path, env_id: str, option: str = "-f/--log-folder"):
+        root = Path(root)
+        for parent in (root, *root.parents):
+            if parent.exists() and not parent.is_dir():
+                raise CliError(f"{option} {root}: {parent} is not a directory")
+        self._created = [p for p in (root, *root.parents) if not p.exists()]
+        root.mkdir(parents=True, exist_ok=True)
+        self.root, self.env_id = root, env_id
+        self.path = Path(tempfile.mkdtemp(prefix=f".{env_id}_", suffix=".partial", dir=root))
+        self.published: Path | None = None
+
+    def publish(self) -> Path:
+        """Rename the folder to ``root/<env_id>_<k>`` (atomic; the next free k)."""
+        while True:
+            run = _next_free(self.root, self.env_id)
+            try:
+                run.mkdir()  # claim the number (another run may claim one at the same time)
+            except FileExistsError:
+                continue
+            os.replace(self.path, run)  # over the empty claimed folder
+            self.published = self.path = run
+            return run
+
+    def discard(self) -> None:
+        """Remove the unpublished folder and the (then empty) folders it created."""
+        if self.published is not None:
+            return
+        shutil.rmtree(self.path, ignore_errors=True)
+        for folder in self._created:  # deepest first
+            try:
+                folder.rmdir()
+            except OSError:
+                break

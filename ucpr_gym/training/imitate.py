@@ -15,7 +15,7 @@ observation normalisation follow the PPO config (default ``configs/agents/ppo_<t
 so the result is an ordinary PPO run folder: ``ucpr evaluate --model`` scores it and
 ``ucpr train --algo ppo --resume`` fine-tunes it with reinforcement learning.
 
-Writes ``<log-folder>/bc/<env>_<k>/``: ``model.zip``, ``vecnormalize.pkl`` (observation
+Writes ``<log-folder>/bc/<env>_<k>/``: ``model.zip``, ``vecnormalize.pkl``/``.npz`` (observation
 statistics of the expert's episodes), ``config.yml``, ``command.txt`` and ``imitation.csv``
 (per round: samples, train/validation loss, return and success of the episodes collected).
 The critic is then fitted to the discounted returns of all collected episodes (rewards

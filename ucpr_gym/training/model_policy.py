@@ -4,6 +4,7 @@ scripted baselines' policy interface, for ``ucpr evaluate``."""
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -11,6 +12,7 @@ import yaml
 
 from ucpr_gym.cli.command import CliError
 from ucpr_gym.training.factory import ALGOS, algo_class, make_controller
+from ucpr_gym.training.normalization import read_normalization
 
 __all__ = ["SB3Policy", "load_model_policy"]
 
@@ -52,29 +54,33 @@ class SB3Policy:
         return np.asarray(action, dtype=np.float32)
 
 
-def _run_files(path: Path) -> tuple[Path, Path | None, dict[str, Any]]:
+def _run_files(path: Path) -> tuple[Path, Path, dict[str, Any]]:
+    """The model.zip, its folder (normalisation statistics) and its config.yml."""
     path = Path(path)
     model = path / "model.zip" if path.is_dir() else path
     if not model.is_file():
         raise CliError(f"--model: no model at {model}")
     cfg_file = model.parent / "config.yml"
-    cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.is_file() else {}
-    norm = model.parent / "vecnormalize.pkl"
-    return model, norm if norm.is_file() else None, cfg or {}
+    try:
+        cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.is_file() else {}
+    except (yaml.YAMLError, UnicodeDecodeError) as err:
+        raise CliError(f"--model: {cfg_file} is not a run's config.yml ({err})") from None
+    return model, model.parent, cfg if isinstance(cfg, dict) else {}
 
 
 def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB3Policy, dict]:
-    """Load a run folder or model.zip; checks its spaces against ``env``."""
-    import pickle
-
-    model_file, norm_file, cfg = _run_files(path)
+    """Load a run folder or model.zip; checks its spaces against ``env``. The normalisation
+    statistics are read without running code from the folder (``model.zip`` itself is loaded
+    by SB3 with pickle: a model from an untrusted source is code)."""
+    model_file, folder, cfg = _run_files(path)
+    stats = read_normalization(folder)
     algos = [cfg["algo"]] if cfg.get("algo") in ALGOS else list(ALGOS)
     model = None
     for algo in algos:
         try:
             model = algo_class(algo).load(str(model_file), device="cpu")
             break
-        except (CliError, ValueError, KeyError, RuntimeError):
+        except Exception:  # not a model of this algorithm (or not a model at all)
             continue
     if model is None:
         raise CliError(f"--model: {model_file} is not a model of {', '.join(algos)}")
@@ -85,12 +91,15 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
             f"{model.action_space}, but the env has {base.observation_space} / "
             f"{base.action_space}"
         )
-    rms, clip = None, 10.0
-    if norm_file is not None:
-        with open(norm_file, "rb") as fh:
-            vecnorm = pickle.load(fh)
-        if vecnorm.norm_obs:
-            rms, clip = vecnorm.obs_rms, vecnorm.clip_obs
+    rms, clip, eps = None, 10.0, 1e-8
+    if stats is not None and stats.norm_obs:
+        if stats.obs_mean.shape != base.observation_space.shape:
+            raise CliError(
+                f"--model {model_file}: its normalisation statistics are for observations of "
+                f"shape {stats.obs_mean.shape}, the env's are {base.observation_space.shape}"
+            )
+        rms = SimpleNamespace(mean=stats.obs_mean, var=stats.obs_var)
+        clip, eps = stats.clip_obs, stats.epsilon
     base_name = cfg.get("residual_on")
     base = make_controller(base_name, env) if base_name else None
     algo_label = (
@@ -98,4 +107,4 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
     ) + (f"+{base_name}" if base_name else "")
     stem = "" if Path(model_file).name == "model.zip" else f"/{Path(model_file).stem}"
     label = name or f"{algo_label}:{Path(model_file).parent.name}{stem}"
-    return SB3Policy(label, model, rms, clip, base=base), cfg
+    return SB3Policy(label, model, rms, clip, eps, base=base), cfg

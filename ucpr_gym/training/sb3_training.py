@@ -14,29 +14,77 @@ import yaml
 
 from ucpr_gym.cli.command import CliError
 from ucpr_gym.training.factory import (
+    StagedRunDir,
     algo_class,
     check_env_id,
+    check_env_starts,
     default_config_path,
+    error_reason,
     load_hyperparams,
     make_env_fn,
-    next_run_dir,
     require_extra,
     vec_env_class,
 )
 from ucpr_gym.training.native_vec import NATIVE, default_vec_env, make_native_vec_env
+from ucpr_gym.training.normalization import (
+    NormStats,
+    read_normalization,
+    save_normalization,
+    vec_normalize,
+)
 
-__all__ = ["EVAL_SEED_OFFSET", "train"]
+__all__ = ["EVAL_SEED_OFFSET", "MAX_SEED", "train"]
 
 EVAL_SEED_OFFSET = 1000
+#: Largest seed numpy's legacy seeding (SB3's ``set_random_seed``) accepts.
+MAX_SEED = 2**32 - 1
 
 
-def _resolve_resume(path: Path) -> tuple[Path, Path | None]:
+def _resolve_resume(path: Path, algo: str, normalize: bool) -> tuple[Path, NormStats | None]:
+    """The model.zip to resume and (when normalising) its run folder's statistics, read
+    without running code from the folder."""
     path = Path(path)
     model = path / "model.zip" if path.is_dir() else path
     if not model.is_file():
         raise CliError(f"--resume: no model at {model}")
-    vecnorm = model.parent / "vecnormalize.pkl"
-    return model, vecnorm if vecnorm.is_file() else None
+    cfg_file = model.parent / "config.yml"
+    if cfg_file.is_file():
+        try:
+            saved = (yaml.safe_load(cfg_file.read_text()) or {}).get("algo")
+        except (yaml.YAMLError, AttributeError, UnicodeDecodeError):
+            saved = None
+        if saved is not None and saved != algo:
+            raise CliError(f"--resume: {model} is a {saved} model, not {algo} (--algo {saved})")
+    return model, read_normalization(model.parent) if normalize else None
+
+
+def _check_seed(seed: int, n_envs: int) -> None:
+    top = MAX_SEED - EVAL_SEED_OFFSET - n_envs
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= top:
+        raise CliError(f"--seed must be an integer in 0…{top}, got {seed!r}")
+
+
+def _load_model(cls: type, algo: str, env_id: str, model: Path, venv: Any) -> Any:
+    try:
+        return cls.load(str(model), env=venv)
+    except CliError:
+        raise
+    except Exception as err:  # a damaged or foreign zip: whatever SB3 raised
+        if "spaces" in str(err).lower() or isinstance(err, AssertionError) and "shape" in str(err):
+            raise CliError(
+                f"--resume: {model} was trained on other observation/action spaces than "
+                f"{env_id} with these env kwargs (a run of another env?)"
+            ) from None
+        raise CliError(f"--resume: cannot load {model} as {algo} ({error_reason(err)})") from None
+
+
+def _new_model(cls: type, algo: str, config: Path, policy: Any, venv: Any, **kwargs) -> Any:
+    try:
+        return cls(policy, venv, **kwargs)
+    except CliError:
+        raise
+    except Exception as err:  # hyperparameters the algorithm refuses
+        raise CliError(f"{config}: cannot build {algo} ({error_reason(err)})") from None
 
 
 def _make_vec(
@@ -98,53 +146,69 @@ def train(
     raw, hyper = load_hyperparams(config, algo, env_id)
     kwargs = {**hyper.pop("env_kwargs", {}), **(env_kwargs or {})}
     residual_on = hyper.pop("residual_on", None)
-    make_env_fn(env_id, kwargs, residual_on).close()  # bad kwargs fail before any folder exists
     total = int(n_timesteps if n_timesteps is not None else hyper.pop("n_timesteps"))
     hyper.pop("n_timesteps", None)
     n_envs = int(n_envs if n_envs is not None else hyper.pop("n_envs", 1))
     hyper.pop("n_envs", None)
+    _check_seed(seed, n_envs)
+    check_env_starts(env_id, kwargs, residual_on, seed)  # bad kwargs fail before any folder
     normalize = hyper.pop("normalize", False)
     norm_kwargs = normalize if isinstance(normalize, dict) else {}
     policy = hyper.pop("policy", "MlpPolicy")
     noise_type, noise_std = hyper.pop("noise_type", None), hyper.pop("noise_std", 0.1)
-    resume_model, resume_norm = _resolve_resume(resume) if resume is not None else (None, None)
+    resume_model, resume_norm = (
+        _resolve_resume(resume, algo, bool(normalize)) if resume is not None else (None, None)
+    )
     vec_env = default_vec_env(env_id, residual_on) if vec_env is None else vec_env
     if vec_env == NATIVE:
         if residual_on is not None:
             raise CliError("--vec-env native cannot apply residual_on; use dummy or subproc")
         make_native_vec_env(env_id, 1, None, kwargs).close()  # fails before any folder exists
 
-    run = next_run_dir(Path(log_folder) / algo, env_id)
-    venv = _make_vec(env_id, kwargs, n_envs, seed, vec_env, run / "monitor", residual_on)
-    eval_vec = NATIVE if vec_env == NATIVE else "dummy"
-    eval_env = _make_vec(env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, eval_vec, None, residual_on)
-    if normalize:
-        if resume_norm is not None:
-            venv = VecNormalize.load(str(resume_norm), venv)
-        else:
-            venv = VecNormalize(venv, **{"norm_obs": True, "norm_reward": True, **norm_kwargs})
-        eval_env = VecNormalize(
-            eval_env,
-            training=False,
-            norm_reward=False,
-            **{k: v for k, v in norm_kwargs.items() if k not in ("norm_reward",)},
+    # Everything is built in a hidden folder, published as <env>_<k> once it all worked.
+    staged = StagedRunDir(Path(log_folder) / algo, env_id)
+    venv = eval_env = None
+    try:
+        venv = _make_vec(
+            env_id, kwargs, n_envs, seed, vec_env, staged.path / "monitor", residual_on
         )
-    if noise_type is not None:
-        import numpy as np
-        from stable_baselines3.common.noise import NormalActionNoise
+        eval_vec = NATIVE if vec_env == NATIVE else "dummy"
+        eval_env = _make_vec(
+            env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, eval_vec, None, residual_on
+        )
+        if normalize:
+            if resume_norm is not None:
+                venv = vec_normalize(venv, resume_norm)
+            else:
+                venv = VecNormalize(venv, **{"norm_obs": True, "norm_reward": True, **norm_kwargs})
+            eval_env = VecNormalize(
+                eval_env,
+                training=False,
+                norm_reward=False,
+                **{k: v for k, v in norm_kwargs.items() if k not in ("norm_reward",)},
+            )
+        if noise_type is not None:
+            import numpy as np
+            from stable_baselines3.common.noise import NormalActionNoise
 
-        if noise_type != "normal":
-            raise CliError(f"{config}: noise_type {noise_type!r} not supported (use 'normal')")
-        dim = venv.action_space.shape[0]
-        hyper["action_noise"] = NormalActionNoise(np.zeros(dim), noise_std * np.ones(dim))
-    if resume_model is not None:
-        model = cls.load(str(resume_model), env=venv, tensorboard_log=str(run / "tb"))
-        if model.observation_space != venv.observation_space:
-            raise CliError(f"--resume: model {resume_model} was trained on other spaces")
-    else:
-        model = cls(
-            policy, venv, seed=seed, verbose=verbose, tensorboard_log=str(run / "tb"), **hyper
-        )
+            if noise_type != "normal":
+                raise CliError(f"{config}: noise_type {noise_type!r} not supported (use 'normal')")
+            dim = venv.action_space.shape[0]
+            hyper["action_noise"] = NormalActionNoise(np.zeros(dim), noise_std * np.ones(dim))
+        if resume_model is not None:
+            model = _load_model(cls, algo, env_id, resume_model, venv)
+            if model.observation_space != venv.observation_space:
+                raise CliError(f"--resume: model {resume_model} was trained on other spaces")
+        else:
+            model = _new_model(cls, algo, config, policy, venv, seed=seed, verbose=verbose, **hyper)
+        run = staged.publish()
+    except BaseException:
+        for v in (venv, eval_env):
+            if v is not None:
+                v.close()
+        staged.discard()
+        raise
+    model.tensorboard_log = str(run / "tb")
     callbacks = [
         CheckpointCallback(
             save_freq=max(50_000 // n_envs, 1),
@@ -193,7 +257,7 @@ def train(
         )
         model.save(str(run / "model.zip"))
         if normalize:
-            venv.save(str(run / "vecnormalize.pkl"))
+            save_normalization(venv, run)
         resolved["n_timesteps_trained"] = int(model.num_timesteps - start)
         (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
     finally:

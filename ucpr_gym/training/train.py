@@ -5,7 +5,8 @@
         [--eval-freq N] [--eval-episodes N] [--resume RUN_DIR_OR_MODEL]
 
 (``python -m agents.train ...`` in a repository checkout.) Each run writes
-``<log-folder>/<algo>/<env>_<k>/``: ``model.zip``, ``vecnormalize.pkl`` (when normalising),
+``<log-folder>/<algo>/<env>_<k>/``: ``model.zip``, ``vecnormalize.pkl`` and
+``vecnormalize.npz`` (when normalising; loading reads the ``.npz``),
 ``config.yml`` (the resolved settings and ``n_timesteps_trained``, the steps actually taken:
 PPO rounds ``-n`` up to whole rollouts of ``n_steps × n_envs``), ``command.txt``,
 ``evaluations.npz`` and ``best_model.zip`` (EvalCallback), ``checkpoints/``, Monitor CSVs in
