@@ -11,11 +11,15 @@ the single PyBullet envs and a batched backend call the same ones:
 - :func:`failed` ``(overload (...,3), slack_run, max_slack_steps, error_m, max_error_m)
   -> (...) bool`` — overload, a slack run of ``max_slack_steps`` or a lost track.
 - :func:`truncated` ``(k, episode_steps, terminated) -> (...) bool``.
+- :class:`TaskRules`: the weighted reward sum with the ``failure`` term and the truncation
+  rule, shared by every task class (which provides ``weights`` and ``episode_steps``).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from ucpr_gym.envs import rewards
 
 __all__ = [
     "failed",
@@ -64,3 +68,21 @@ def failed(
 def truncated(k: np.ndarray, episode_steps: int, terminated: np.ndarray) -> np.ndarray:
     """The episode's steps are done (``k ≥ episode_steps``) and it did not terminate."""
     return (np.asarray(k) >= episode_steps) & np.logical_not(terminated)
+
+
+class TaskRules:
+    """The reward sum and truncation of a task with ``weights`` and ``episode_steps``."""
+
+    weights: dict[str, float]
+    episode_steps: int
+
+    def reward(
+        self, terms: dict[str, np.ndarray], terminated: np.ndarray
+    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
+        """``(Σ w_k · term_k, terms)`` with the ``failure`` term added to ``terms``."""
+        terms["failure"] = rewards.failure(terminated)
+        return rewards.weighted_sum(terms, self.weights), terms
+
+    def truncated(self, k: np.ndarray, terminated: np.ndarray) -> np.ndarray:
+        """The episode's steps (its loops) are done and it did not terminate (...)."""
+        return truncated(k, self.episode_steps, terminated)

@@ -125,7 +125,7 @@ def masts_layout(lookahead_s: tuple[float, ...], max_obstacles: int) -> Observat
 
 
 @dataclass(frozen=True, eq=False)
-class MastsTask:
+class MastsTask(episode.TaskRules):
     """Settings of one ``UCPR-Masts-v0`` task and its per-step computations (module doc)."""
 
     dt_s: float
@@ -249,17 +249,6 @@ class MastsTask:
             overload, slack_run, self.max_slack_steps, error_m, self.max_error_m
         )
         return failed | (self.terminate_on_collision & (np.asarray(n_collisions) > 0))
-
-    def reward(
-        self, terms: dict[str, np.ndarray], terminated: np.ndarray
-    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """``(Σ w_k · term_k, terms)`` with the ``failure`` term added to ``terms``."""
-        terms["failure"] = rewards.failure(terminated)
-        return rewards.weighted_sum(terms, self.weights), terms
-
-    def truncated(self, k: np.ndarray, terminated: np.ndarray) -> np.ndarray:
-        """The loop is done and the episode did not terminate (...)."""
-        return episode.truncated(k, self.episode_steps, terminated)
 
     @staticmethod
     def is_success(

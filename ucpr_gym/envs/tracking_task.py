@@ -111,7 +111,7 @@ def tracking_layout(lookahead_s: tuple[float, ...], action_mode: str) -> Observa
 
 
 @dataclass(frozen=True, eq=False)
-class TrackingTask:
+class TrackingTask(episode.TaskRules):
     """Settings of one ``UCPR-v0`` task and its per-step computations (module docstring)."""
 
     dt_s: float
@@ -237,17 +237,6 @@ class TrackingTask:
     ) -> np.ndarray:
         """Overload in the step, slack lasting ``max_slack_steps`` or the track lost (...)."""
         return episode.failed(overload, slack_run, self.max_slack_steps, error_m, self.max_error_m)
-
-    def reward(
-        self, terms: dict[str, np.ndarray], terminated: np.ndarray
-    ) -> tuple[np.ndarray, dict[str, np.ndarray]]:
-        """``(Σ w_k · term_k, terms)`` with the ``failure`` term added to ``terms``."""
-        terms["failure"] = rewards.failure(terminated)
-        return rewards.weighted_sum(terms, self.weights), terms
-
-    def truncated(self, k: np.ndarray, terminated: np.ndarray) -> np.ndarray:
-        """The ``n_loops`` loops are done and the episode did not terminate (...)."""
-        return episode.truncated(k, self.episode_steps, terminated)
 
     def is_success(
         self, truncated: np.ndarray, slack_steps: np.ndarray, rms_error_m: np.ndarray
