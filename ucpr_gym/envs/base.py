@@ -30,6 +30,7 @@ Generator reproduces the single env's episodes.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import Any
 
@@ -49,7 +50,7 @@ from ucpr_gym.sim.simulator import UcprSim
 __all__ = ["UcprEnvBase"]
 
 
-class UcprEnvBase(SpecFollowsHorizon, gym.Env):
+class UcprEnvBase(SpecFollowsHorizon, gym.Env, ABC):
     """An env that owns a :class:`~ucpr_gym.sim.simulator.UcprSim` and a task (module
     docstring); its ``spec.max_episode_steps`` is its ``episode_steps``.
 
@@ -222,18 +223,23 @@ class UcprEnvBase(SpecFollowsHorizon, gym.Env):
 
     # --- hooks -------------------------------------------------------------------------------
 
+    @abstractmethod
     def _start_episode(self, options: dict[str, Any], rng: np.random.Generator) -> tuple[Any, dict]:
-        raise NotImplementedError
+        """Draw the scenario and domain, settle the simulator; returns (state, reset info)."""
 
+    @abstractmethod
     def _commands(self, action: np.ndarray, k: int) -> tuple[np.ndarray, ...]:
-        raise NotImplementedError
+        """Winch commands (and mast targets) for step ``k`` from the clipped action."""
 
+    @abstractmethod
     def _sense(self, state: Any, reading: SensorReading, first: bool) -> None:
-        raise NotImplementedError
+        """Take in the new state and sensor reading (``first``: the reset's reading)."""
 
+    @abstractmethod
     def _observation(self) -> np.ndarray:
-        raise NotImplementedError
+        """The observation now (float32, clipped)."""
 
+    @abstractmethod
     def _reward_terms(
         self,
         state: Any,
@@ -243,10 +249,11 @@ class UcprEnvBase(SpecFollowsHorizon, gym.Env):
         rate_n_s: np.ndarray,
         n_slack: int,
     ) -> dict[str, Any]:
-        raise NotImplementedError
+        """Every reward term of the step but ``failure``."""
 
+    @abstractmethod
     def _failure(self, events: Any, error_m: float) -> Any:
-        raise NotImplementedError
+        """Whether the step terminates the episode."""
 
     def _reset_info(self, state: Any) -> dict[str, Any]:
         return {}

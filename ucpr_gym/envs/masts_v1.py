@@ -142,10 +142,9 @@ class UcprMastsV1Env(UcprMastsEnv):
                 f"{given}; generate a bank for it with scripts/make_scenario_bank.py"
             )
         self._pool = self.bank.indices(DIFFICULTY[difficulty], split)
-        super().__init__(
+        shared = dict(
             speed=speed,
             control_hz=control_hz,
-            max_obstacles=MAX_OBSTACLES,
             lookahead_s=lookahead_s,
             reward_weights=reward_weights,
             safe_clearance_m=safe_clearance_m,
@@ -161,29 +160,11 @@ class UcprMastsV1Env(UcprMastsEnv):
             width=width,
             height=height,
         )
+        super().__init__(max_obstacles=MAX_OBSTACLES, **shared)
         # EzPickle: the v1 arguments (the parent stored v0's).
         self._ezpickle_args = ()
         self._ezpickle_kwargs = dict(
-            speed=speed,
-            control_hz=control_hz,
-            decision_hz=decision_hz,
-            split=split,
-            difficulty=difficulty,
-            bank=bank,
-            lookahead_s=lookahead_s,
-            reward_weights=reward_weights,
-            safe_clearance_m=safe_clearance_m,
-            tension_safe_n=tension_safe_n,
-            terminate_on_collision=terminate_on_collision,
-            randomization=randomization,
-            robot=robot,
-            path=path,
-            planner=planner,
-            max_error_m=max_error_m,
-            max_slack_s=max_slack_s,
-            render_mode=render_mode,
-            width=width,
-            height=height,
+            shared, decision_hz=decision_hz, split=split, difficulty=difficulty, bank=bank
         )
         self.split, self.difficulty = split, difficulty
         self.decision_hz = float(decision_hz)
