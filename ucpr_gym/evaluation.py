@@ -28,6 +28,7 @@ import numpy as np
 
 __all__ = [
     "METRICS",
+    "TABLE_COLUMNS",
     "EpisodeMetrics",
     "EvaluationResult",
     "Policy",
@@ -212,6 +213,8 @@ _TABLE = (
     ("episode_return", "return", 1.0),
     ("success", "success", 1.0),
 )
+#: ``(metric, column heading, scale)`` of every results table (also the training reports').
+TABLE_COLUMNS = _TABLE
 
 
 def results_markdown(

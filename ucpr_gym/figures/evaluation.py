@@ -1,8 +1,15 @@
-"""Evaluation figures (matplotlib, Agg): learning curves, tracking error, cable tensions and
-lengths vs the reference (paper Figs. 18-20 style), 3-D path vs reference (Fig. 7/21 style)."""
+"""Evaluation figures (matplotlib, Agg): learning curves with the scripted baselines' returns,
+interval estimates per metric, tracking error, cable tensions and lengths vs the reference
+(paper Figs. 18-20 style) and the 3-D path vs the reference (Fig. 7/21 style).
+
+Every figure's title names the env id, the policies and the episode (evaluation seed) it shows.
+``meta`` is the dict :func:`ucpr_gym.training.reporting.markdown` takes (``env_id``, ``seeds``).
+"""
 
 from __future__ import annotations
 
+import textwrap
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -11,82 +18,204 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+import yaml  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 
-__all__ = ["plot_evaluation", "plot_learning_curves"]
+from ucpr_gym.evaluation import TABLE_COLUMNS  # noqa: E402
+from ucpr_gym.training.reporting import OVER_EPISODES  # noqa: E402
+
+__all__ = [
+    "interval_figure",
+    "learning_curve_figure",
+    "plot_evaluation",
+    "plot_learning_curves",
+    "tracking_figure",
+]
 
 
 def _series(trace: list[dict[str, Any]], key: str) -> np.ndarray:
     return np.array([np.asarray(step[key], dtype=float) for step in trace])
 
 
-def plot_learning_curves(out: Path, run_dirs: list[Path]) -> Path | None:
-    """Mean evaluation return vs timesteps from each run's ``evaluations.npz``."""
-    found = []
-    for run in run_dirs:
-        run = Path(run)
-        f = (run if run.is_dir() else run.parent) / "evaluations.npz"
-        if f.is_file():
-            found.append((run, np.load(f)))
+def _title(text: str, width: int = 95) -> str:
+    return textwrap.fill(text, width)
+
+
+def _run_folder(run: str) -> Path | None:
+    """A run value's folder (``model.zip`` → its folder; ``pretrained:`` names resolved)."""
+    from ucpr_gym.cli.command import CliError
+    from ucpr_gym.training.model_policy import _run_files
+
+    try:
+        return _run_files(run)[1]
+    except CliError:
+        return None
+
+
+def learning_curve_figure(policies: Sequence[Any], meta: dict[str, Any]) -> Figure | None:
+    """Mean evaluation return vs timesteps from each learned run's ``evaluations.npz`` (written
+    when training had ``--eval-freq`` > 0), one line per run labelled ``algo: run folder``; the
+    scripted baselines' mean returns on the evaluation seeds as dashed horizontal lines."""
+    found, seen = [], set()
+    for p in policies:
+        for run in () if p.scripted else p.runs:
+            folder = _run_folder(run)
+            if folder is None or folder.resolve() in seen:
+                continue
+            seen.add(folder.resolve())
+            if (folder / "evaluations.npz").is_file():
+                cfg_file = folder / "config.yml"
+                cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.is_file() else {}
+                algo = (cfg or {}).get("algo", "model")
+                found.append((f"{algo}: {run}", np.load(folder / "evaluations.npz")))
     if not found:
         return None
-    fig, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
-    for run, data in found:
+    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
+    for label, data in found:
         r = data["results"]
-        ax.errorbar(
-            data["timesteps"],
-            r.mean(axis=1),
-            yerr=r.std(axis=1),
-            capsize=2,
-            label=Path(run).name if Path(run).is_dir() else Path(run).parent.name,
-        )
+        ax.errorbar(data["timesteps"], r.mean(axis=1), yerr=r.std(axis=1), capsize=2, label=label)
+    for p in policies:
+        if p.scripted:
+            mean_return = float(np.mean(p.results[0].values("episode_return")))
+            ax.axhline(mean_return, ls="--", lw=1, color="0.4")
+            ax.annotate(
+                p.label,
+                (1.0, mean_return),
+                xycoords=("axes fraction", "data"),
+                ha="right",
+                va="bottom",
+                fontsize=7,
+                color="0.3",
+            )
     ax.set_xlabel("timesteps")
     ax.set_ylabel("evaluation return")
+    ax.set_title(
+        _title(
+            f"Learning curves on {meta['env_id']}: EvalCallback return (mean ± std over its "
+            f"episodes, training seed + 1000…); dashed: scripted baselines' mean return on "
+            f"evaluation seeds {meta['seeds'][0]}–{meta['seeds'][-1]}"
+        ),
+        fontsize=9,
+    )
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    path = Path(out) / "learning_curve.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    ax.legend(fontsize=7)
+    return fig
 
 
-def plot_evaluation(
-    out: Path, traces: dict[str, list[dict[str, Any]]], run_dirs: list[Path]
-) -> list[Path]:
-    """All evaluation figures into ``out``; returns the files written."""
-    out = Path(out)
-    written = []
-    lc = plot_learning_curves(out, run_dirs)
-    if lc is not None:
-        written.append(lc)
-    if not traces:
-        return written
-    first = next(iter(traces.values()))
-    t_ref = _series(first, "t_s")
-    fig, ax = plt.subplots(figsize=(7, 4), constrained_layout=True)
+def plot_learning_curves(out: Path, policies: Sequence[Any], meta: dict[str, Any]) -> Path | None:
+    """``learning_curve.png`` (:func:`learning_curve_figure`), or None without any curve."""
+    fig = learning_curve_figure(policies, meta)
+    return None if fig is None else _save(fig, Path(out) / "learning_curve.png")
+
+
+def interval_figure(policies: Sequence[Any], meta: dict[str, Any]) -> Figure | None:
+    """One panel per metric: each policy's estimate with its 95 % interval (● IQM across
+    training seeds, ■ mean over episodes). Metrics that are not finite for every policy or
+    equal for all are left out; None if none is left."""
+    rows = {p.label: p for p in policies}
+    panels = []
+    for metric, heading, scale in TABLE_COLUMNS:
+        est = np.array([p.estimate(metric) for p in rows.values()]) * scale
+        if np.all(np.isfinite(est)) and np.ptp(est) > 0:
+            panels.append((heading, est))
+    if not panels:
+        return None
+    ncols = min(3, len(panels))
+    nrows = -(-len(panels) // ncols)
+    fig, axes = plt.subplots(
+        nrows,
+        ncols,
+        figsize=(4 * ncols, 0.5 + (0.35 * len(rows) + 1) * nrows),
+        squeeze=False,
+        sharey=True,
+        constrained_layout=True,
+    )
+    y = np.arange(len(rows))[::-1]
+    kinds = [p.interval_kind for p in rows.values()]
+    for ax, (heading, est) in zip(axes.flat, panels, strict=False):
+        for k in range(len(rows)):
+            marker = "s" if kinds[k] == OVER_EPISODES else "o"
+            ax.errorbar(
+                est[k, 0],
+                y[k],
+                xerr=[[est[k, 0] - est[k, 1]], [est[k, 2] - est[k, 0]]],
+                fmt=marker,
+                color=f"C{k % 10}",
+                capsize=3,
+            )
+        ax.set_title(heading, fontsize=9)
+        ax.grid(alpha=0.3, axis="x")
+    for ax in axes.flat[len(panels) :]:
+        ax.axis("off")
+    axes[0, 0].set_yticks(y, list(rows))
+    fig.suptitle(
+        _title(
+            f"Estimates with 95 % CIs on {meta['env_id']}, evaluation seeds "
+            f"{meta['seeds'][0]}–{meta['seeds'][-1]} ({len(meta['seeds'])} episodes per run): "
+            "● IQM across training seeds, ■ mean over episodes"
+        ),
+        fontsize=10,
+    )
+    return fig
+
+
+def tracking_figure(traces: dict[str, list[dict[str, Any]]], meta: dict[str, Any]) -> Figure:
+    """Tracking error over the first evaluation episode, one line per policy."""
+    fig, ax = plt.subplots(figsize=(7, 4.5), constrained_layout=True)
     for name, trace in traces.items():
         ax.plot(_series(trace, "t_s"), 1e3 * _series(trace, "tracking_error_m"), lw=1, label=name)
     ax.set_xlabel("t [s]")
     ax.set_ylabel("tracking error [mm]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    written.append(out / "tracking_error.png")
-    fig.savefig(written[-1], dpi=90)
-    plt.close(fig)
+    ax.set_title(_title(f"Tracking error: {_episode(traces, meta)}"), fontsize=9)
+    return fig
 
+
+def _episode(traces: dict[str, Any], meta: dict[str, Any]) -> str:
+    """``<policies> on <env>, episode seed <s>`` (multi-seed policies: their first run)."""
+    return f"{', '.join(traces)} on {meta['env_id']}, episode seed {meta['seeds'][0]}" + (
+        " (learned policies: their first run folder)" if meta.get("multi_seed") else ""
+    )
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+def plot_evaluation(
+    out: Path,
+    traces: dict[str, list[dict[str, Any]]],
+    policies: Sequence[Any],
+    meta: dict[str, Any],
+) -> list[Path]:
+    """All evaluation figures into ``out``; returns the files written."""
+    out = Path(out)
+    meta = {**meta, "multi_seed": any(len(p.results) > 1 for p in policies)}
+    written = []
+    lc = plot_learning_curves(out, policies, meta)
+    if lc is not None:
+        written.append(lc)
+    iv = interval_figure(policies, meta)
+    if iv is not None:
+        written.append(_save(iv, out / "intervals.png"))
+    if not traces:
+        return written
+    first = next(iter(traces.values()))
+    written.append(_save(tracking_figure(traces, meta), out / "tracking_error.png"))
     if "reference_cable_length_m" in first[0]:
-        written.append(_plot_cables(out, traces, first, t_ref))
+        written.append(_save(cables_figure(traces, meta), out / "cables.png"))
     if "p_ref_m" in first[0]:
-        written.append(_plot_path(out, traces, first))
+        written.append(_save(path_figure(traces, meta), out / "path_3d.png"))
     return written
 
 
-def _plot_cables(
-    out: Path,
-    traces: dict[str, list[dict[str, Any]]],
-    first: list[dict[str, Any]],
-    t_ref: np.ndarray,
-) -> Path:
+def cables_figure(traces: dict[str, list[dict[str, Any]]], meta: dict[str, Any]) -> Figure:
     """Cable lengths and tensions vs the planned ones (paper Figs. 18-20 style)."""
+    first = next(iter(traces.values()))
+    t_ref = _series(first, "t_s")
     fig, axes = plt.subplots(3, 2, figsize=(11, 8), sharex=True, constrained_layout=True)
     ref_len, ref_t = (
         _series(first, "reference_cable_length_m"),
@@ -106,17 +235,14 @@ def _plot_cables(
     axes[0, 1].legend(fontsize=7)
     axes[2, 0].set_xlabel("t [s]")
     axes[2, 1].set_xlabel("t [s]")
-    path = out / "cables.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    fig.suptitle(_title(f"Cable lengths and tensions: {_episode(traces, meta)}", 120), fontsize=10)
+    return fig
 
 
-def _plot_path(
-    out: Path, traces: dict[str, list[dict[str, Any]]], first: list[dict[str, Any]]
-) -> Path:
+def path_figure(traces: dict[str, list[dict[str, Any]]], meta: dict[str, Any]) -> Figure:
     """3-D path of every policy vs the reference (paper Fig. 21 style)."""
-    fig = plt.figure(figsize=(6, 5), constrained_layout=True)
+    first = next(iter(traces.values()))
+    fig = plt.figure(figsize=(6.5, 5.5), constrained_layout=True)
     ax3 = fig.add_subplot(projection="3d")
     ax3.plot(*(1e3 * _series(first, "p_ref_m").T), "b-", lw=1.5, label="reference")
     for name, trace in traces.items():
@@ -125,7 +251,5 @@ def _plot_path(
     ax3.set_ylabel("y [mm]")
     ax3.set_zlabel("z [mm]")
     ax3.legend(fontsize=7)
-    path = out / "path_3d.png"
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+    ax3.set_title(_title(f"End-effector path: {_episode(traces, meta)}", 70), fontsize=9)
+    return fig

@@ -18,6 +18,7 @@ the PyBullet env.
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -25,16 +26,17 @@ from typing import Any
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.cli.command import CliError, ErrorParser, run_guarded
-from ucpr_gym.evaluation import METRICS, results_markdown
 from ucpr_gym.training.factory import (
     check_env_id,
     make_env_fn,
     parse_env_kwargs,
     require_extra,
 )
-from ucpr_gym.training.model_policy import SB3Policy, _run_files, load_model_policy
+from ucpr_gym.training.model_policy import SB3Policy, load_model_policy
+from ucpr_gym.training.model_specs import ModelRuns, parse_model_args, read_model_runs
 from ucpr_gym.training.native_vec import has_native_backend
-from ucpr_gym.training.policy_evaluation import BATCHED, evaluate_policies, write_results
+from ucpr_gym.training.policy_evaluation import BATCHED, evaluate_policies
+from ucpr_gym.training.reporting import PolicyRuns, results_table, write_reports
 
 __all__ = ["SB3Policy", "evaluate_policies", "load_model_policy", "main"]
 
@@ -45,6 +47,22 @@ BASELINE_NAMES = {
     "UCPR-v0": ("zero", "integral", "cascade"),
     "UCPR-Masts-v0": ("fixed_masts", "mast_planner"),
 }
+
+
+def _models(specs: list[ModelRuns], probe: Any) -> list[tuple[str, list[SB3Policy]]]:
+    """(label, one loaded policy per run) per --model; same labels get a ``#k`` suffix."""
+    out, seen = [], {}
+    for mr in specs:
+        loaded = [load_model_policy(run, probe)[0] for run in mr.spec.runs]
+        more = len(loaded) - 1
+        label = mr.spec.label or (loaded[0].name + (f"+{more}" if more else ""))
+        seen[label] = seen.get(label, 0) + 1
+        if seen[label] > 1:
+            label = f"{label}#{seen[label]}"
+        for m in loaded:
+            m.name = label
+        out.append((label, loaded))
+    return out
 
 
 def run(args: argparse.Namespace) -> int:
@@ -64,8 +82,8 @@ def run(args: argparse.Namespace) -> int:
         if parent.exists() and not parent.is_dir():
             raise CliError(f"--out {args.out}: {parent} is not a directory")
     cli_kwargs = parse_env_kwargs(args.env_kwargs)
-    loaded = [_run_files(p) for p in args.model]
-    model_kwargs = [cfg.get("env_kwargs", {}) for _, _, cfg in loaded]
+    specs = read_model_runs(parse_model_args(args.model))
+    model_kwargs = [cfg.get("env_kwargs", {}) for mr in specs for cfg in mr.configs]
     if args.env_kwargs is None and model_kwargs and any(k != model_kwargs[0] for k in model_kwargs):
         raise CliError(
             "the models were trained with different env_kwargs; pass --env-kwargs "
@@ -74,13 +92,9 @@ def run(args: argparse.Namespace) -> int:
     env_kwargs = cli_kwargs if args.env_kwargs is not None else (model_kwargs or [{}])[0]
     probe = make_env_fn(env_id, env_kwargs)
     try:
-        models = [load_model_policy(p, probe)[0] for p in args.model]
-        seen: dict[str, int] = {}
-        for m in models:  # one row per model: same-named run folders get a suffix
-            seen[m.name] = seen.get(m.name, 0) + 1
-            if seen[m.name] > 1:
-                m.name = f"{m.name}#{seen[m.name]}"
+        models = _models(specs, probe)
         available = [b.name for b in scripted_baselines(probe)]
+        split = getattr(probe.unwrapped, "split", None)
     finally:
         probe.close()
     wanted = (
@@ -95,10 +109,12 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(
             f"--baselines: unknown {missing}; available: {', '.join(available)}, all, none"
         )
-    policies: list[Callable[[Any], Any]] = [lambda env, m=m: m for m in models]
+    policies: list[Callable[[Any], Any]] = [lambda env, m=m: m for _, ms in models for m in ms]
+    record = [k == 0 for _, ms in models for k in range(len(ms))]
     policies += [
         lambda env, w=w: next(b for b in scripted_baselines(env) if b.name == w) for w in wanted
     ]
+    record += [True] * len(wanted)
     if not policies:
         raise CliError("nothing to evaluate: give --model and/or --baselines")
     args.out.mkdir(parents=True, exist_ok=True)
@@ -110,12 +126,29 @@ def run(args: argparse.Namespace) -> int:
         env_kwargs,
         video_dir=args.out if args.video else None,
         backend=args.backend,
+        record=record,
     )
-    write_results(args.out, results)
+    grouped, k = [], 0
+    for (label, ms), mr in zip(models, specs, strict=True):
+        runs = mr.spec.runs
+        grouped.append(
+            PolicyRuns(label, False, runs, tuple(results[k : k + len(ms)]), mr.training_seeds)
+        )
+        k += len(ms)
+    grouped += [PolicyRuns(r.policy, True, (r.policy,), (r,)) for r in results[k:]]
+    meta = {
+        "env_id": env_id,
+        "env_kwargs": env_kwargs,
+        "seeds": seeds,
+        "split": split,
+        "backend": args.backend,
+        "command": getattr(args, "command", ""),
+    }
+    write_reports(args.out, grouped, meta)
     from ucpr_gym.figures.evaluation import plot_evaluation
 
-    plot_evaluation(args.out, traces, [p for p in args.model])
-    print(results_markdown(results, [m for m in METRICS if m != "steps"]))
+    plot_evaluation(args.out, traces, grouped, meta)
+    print(results_table(grouped))
     print(f"results: {args.out / 'results.md'}")
     return 0
 
@@ -127,10 +160,13 @@ def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
     parser.add_argument("--env", required=True, help="environment id: UCPR-v0 or UCPR-Masts-v0")
     parser.add_argument(
         "--model",
-        type=Path,
+        nargs="+",
         action="append",
         default=[],
-        help="a run folder or model.zip (repeatable; default: no model, baselines only)",
+        metavar="[LABEL=]RUN",
+        help="one policy: its run folders, one per training seed (or model.zip files, or "
+        "pretrained:<name>), reported as the IQM with a 95 %% CI across them; LABEL= on the "
+        "first names the row (repeatable: one policy each; default: no model, baselines only)",
     )
     parser.add_argument(
         "--baselines",
@@ -179,8 +215,10 @@ def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
 
 def main(argv: Sequence[str] | None = None, prog: str = "ucpr evaluate") -> int:
     """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(prog)
     args = parser.parse_args(argv)
+    args.command = shlex.join([*prog.split(), *argv])
     if args.baselines is None:
         args.baselines = "none" if args.backend == BATCHED else "all"
     return run_guarded(lambda: run(args), parser.prog)

@@ -1,9 +1,9 @@
-"""Run policies on the same seeds (PyBullet env or batched backend) and write their results
-(``results.csv``, ``episodes.csv``, ``results.md``, optional mp4s), for ``ucpr evaluate``."""
+"""Run policies on the same seeds (PyBullet env or batched backend), with the first episode's
+step infos (and optional mp4) per policy, for ``ucpr evaluate``; the files it writes from the
+results are :mod:`ucpr_gym.training.reporting`'s."""
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -11,11 +11,11 @@ from typing import Any
 import numpy as np
 
 from ucpr_gym.cli.command import CliError
-from ucpr_gym.evaluation import EvaluationResult, results_markdown, run_episode
+from ucpr_gym.evaluation import EvaluationResult, run_episode
 from ucpr_gym.training.factory import make_env_fn
 from ucpr_gym.training.native_vec import BatchedEnvView
 
-__all__ = ["BATCHED", "evaluate_policies", "write_results"]
+__all__ = ["BATCHED", "evaluate_policies"]
 
 BATCHED = "batched"
 
@@ -27,6 +27,7 @@ def evaluate_policies(
     env_kwargs: dict[str, Any],
     video_dir: Path | None = None,
     backend: str = "pybullet",
+    record: Sequence[bool] | None = None,
 ) -> tuple[list[EvaluationResult], dict[str, list[dict]]]:
     """Every policy on the same seeds; the first seed's step infos per policy for plots.
 
@@ -34,17 +35,21 @@ def evaluate_policies(
     runs in (the mast planner reads the scene from it), so each is built on a fresh env.
     With ``video_dir`` the first episode of each policy is also written as an mp4.
     ``backend="batched"`` runs them on the env id's batched backend (one robot).
+    ``record[i]`` False: no trace or video of policy ``i`` (e.g. a second training seed of a
+    policy whose first seed's episode is already recorded under the same name).
     """
     results, traces = [], {}
-    kwargs = {**env_kwargs, "render_mode": "rgb_array"} if video_dir is not None else env_kwargs
-    for factory in policies:
+    record = [True] * len(policies) if record is None else list(record)
+    for factory, rec in zip(policies, record, strict=True):
+        video = video_dir is not None and rec
+        kwargs = {**env_kwargs, "render_mode": "rgb_array"} if video else env_kwargs
         env = BatchedEnvView(env_id, kwargs) if backend == BATCHED else make_env_fn(env_id, kwargs)
         try:
             policy = factory(env)
             episodes = []
             for k, seed in enumerate(seeds):
-                trace = [] if k == 0 else None
-                frames = [] if k == 0 and video_dir is not None else None
+                trace = [] if k == 0 and rec else None
+                frames = [] if k == 0 and video else None
                 episodes.append(run_episode(env, policy, seed, trace=trace, frames=frames))
                 if trace is not None:
                     traces[policy.name] = trace
@@ -72,18 +77,3 @@ def _write_video(path: Path, frames: list[np.ndarray], fps: int) -> None:
             "--video needs imageio and imageio-ffmpeg (pip install 'ucpr_gym[video]')"
         ) from None
     imageio.mimsave(path, frames, fps=fps, macro_block_size=1)
-
-
-def write_results(out: Path, results: list[EvaluationResult]) -> None:
-    """results.csv (per policy), episodes.csv (per episode), results.md (mean ± std)."""
-    rows = [r.summary() for r in results]
-    with open(out / "results.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    eps = [row for r in results for row in r.as_rows()]
-    with open(out / "episodes.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=list(eps[0]))
-        writer.writeheader()
-        writer.writerows(eps)
-    (out / "results.md").write_text(results_markdown(results))

@@ -1,6 +1,6 @@
 """Train an SB3 agent on a UCPR environment from an rl-zoo3-style hyperparameter YAML.
 
-    ucpr train --env UCPR-v0 --algo ppo [--config FILE] [-n N] [--seed S]
+    ucpr train --env UCPR-v0 --algo ppo [--config FILE] [-n N] [--seed S | --seeds 0-4]
         [-f runs] [--n-envs K] [--vec-env {native,dummy,subproc}] [--env-kwargs key=value ...]
         [--eval-freq N] [--eval-episodes N] [--resume RUN_DIR_OR_MODEL]
 
@@ -9,26 +9,121 @@
 ``vecnormalize.npz`` (when normalising; loading reads the ``.npz``),
 ``config.yml`` (the resolved settings and ``n_timesteps_trained``, the steps actually taken:
 PPO rounds ``-n`` up to whole rollouts of ``n_steps × n_envs``), ``command.txt``,
-``evaluations.npz`` and ``best_model.zip`` (EvalCallback), ``checkpoints/``, Monitor CSVs in
-``monitor/`` and TensorBoard logs in ``tb/``. Training seeds are ``seed … seed+n_envs−1``; the
-EvalCallback uses ``seed + 1000``; ``ucpr evaluate`` defaults to held-out seeds from 10,000.
+``checkpoints/`` (``model_<steps>_steps.zip`` every 50k steps, empty before), Monitor CSVs in
+``monitor/`` and TensorBoard logs in ``tb/``; with ``--eval-freq N`` > 0 (the default) and at
+least N steps trained, also ``evaluations.npz`` and ``best_model.zip`` (EvalCallback). Training
+seeds are ``seed … seed+n_envs−1``; the EvalCallback uses ``seed + 1000``; ``ucpr evaluate``
+defaults to held-out seeds from 10,000. ``--seeds 0-4`` (or ``0,2,5``) trains one such run per
+seed, one after the other, each with the ``--seed`` command in its ``command.txt``.
 """
 
 from __future__ import annotations
 
+import argparse
+import re
 import shlex
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import yaml
 
-from ucpr_gym.cli.command import ErrorParser, positive_int, run_guarded
-from ucpr_gym.training.factory import ALGOS, VEC_ENVS, parse_env_kwargs
+from ucpr_gym.cli.command import CliError, ErrorParser, positive_int, run_guarded
+from ucpr_gym.training.factory import (
+    ALGOS,
+    VEC_ENVS,
+    algo_class,
+    check_env_id,
+    default_config_path,
+    load_hyperparams,
+    parse_env_kwargs,
+    require_extra,
+)
 from ucpr_gym.training.native_vec import NATIVE
-from ucpr_gym.training.sb3_training import EVAL_SEED_OFFSET, train  # noqa: F401
+from ucpr_gym.training.sb3_training import EVAL_SEED_OFFSET, _check_seed, train  # noqa: F401
 
-__all__ = ["main", "train"]
+__all__ = ["MAX_SEEDS", "main", "parse_seeds", "train", "train_seeds"]
+
+#: Most runs one ``--seeds`` may start (a typo like ``0-1000`` should not train for days).
+MAX_SEEDS = 100
+_ITEM = re.compile(r"^(\d+)(?:-(\d+))?$")
+
+
+def parse_seeds(text: str) -> list[int]:
+    """``0-4`` → [0, 1, 2, 3, 4]; ``0,2,5`` → [0, 2, 5]; ranges and numbers may be mixed
+    (``0-2,10``). Raises ValueError naming the bad part (empty range, repeats, > MAX_SEEDS)."""
+    seeds: list[int] = []
+    for item in str(text).split(","):
+        match = _ITEM.match(item.strip())
+        if match is None:
+            raise ValueError(
+                f"--seeds: expected seeds ≥ 0 as a range LOW-HIGH (0-4) or a list (0,2,5), "
+                f"got {item.strip()!r}"
+            )
+        lo, hi = int(match[1]), int(match[2] if match[2] is not None else match[1])
+        if hi < lo:
+            raise ValueError(f"--seeds: the range {item.strip()} is empty (LOW-HIGH, LOW ≤ HIGH)")
+        if hi - lo + 1 + len(seeds) > MAX_SEEDS:
+            raise ValueError(f"--seeds {text}: more than {MAX_SEEDS} seeds")
+        seeds += range(lo, hi + 1)
+    repeated = sorted({s for s in seeds if seeds.count(s) > 1})
+    if repeated:
+        raise ValueError(f"--seeds {text}: seed {repeated[0]} appears twice")
+    return seeds
+
+
+def _seeds_arg(text: str) -> list[int]:
+    try:
+        return parse_seeds(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err).removeprefix("--seeds: ")) from None
+
+
+def train_seeds(
+    env_id: str,
+    algo: str,
+    seeds: Sequence[int],
+    config: Path | None = None,
+    n_envs: int | None = None,
+    command: str = "",
+    **kwargs: Any,
+) -> list[Path]:
+    """Train one run per seed with :func:`train` (same arguments otherwise); returns the run
+    folders in seed order. Every seed is checked before the first run starts; ``command``
+    (the ``--seeds`` command line) is recorded per run with ``--seed <s>`` in its place."""
+    seeds = [int(s) for s in seeds]
+    if not seeds:
+        raise CliError("--seeds: no seed given")
+    if kwargs.get("resume") is not None:
+        raise CliError("--seeds cannot --resume: resume one run with --seed")
+    check_env_id(env_id)
+    require_extra(("stable_baselines3", "torch"))
+    algo_class(algo)
+    config = default_config_path(algo, env_id) if config is None else Path(config)
+    _, hyper = load_hyperparams(config, algo, env_id)
+    for s in seeds:  # the range check train() makes, for every seed before any run
+        _check_seed(s, int(n_envs if n_envs is not None else hyper.get("n_envs", 1)))
+    runs = []
+    for s in seeds:
+        one = _seed_command(command, s)
+        runs.append(train(env_id, algo, config, seed=s, n_envs=n_envs, command=one, **kwargs))
+    return runs
+
+
+def _seed_command(command: str, seed: int) -> str:
+    """``command`` with its ``--seeds X`` replaced by ``--seed <seed>`` (in place)."""
+    words, out = shlex.split(command), []
+    it = iter(words)
+    for w in it:
+        if w == "--seeds":
+            next(it, None)
+            out += ["--seed", str(seed)]
+        elif w.startswith("--seeds="):
+            out += ["--seed", str(seed)]
+        else:
+            out.append(w)
+    return shlex.join(out)
 
 
 def build_parser(prog: str = "ucpr train") -> ErrorParser:
@@ -51,8 +146,17 @@ def build_parser(prog: str = "ucpr train") -> ErrorParser:
         "whole rollouts of n_steps × n_envs (-n 2000 trains 2048 steps with ppo_ucpr.yaml), "
         "off-policy algorithms to a multiple of n_envs; config.yml records both numbers",
     )
-    parser.add_argument(
+    seeds = parser.add_mutually_exclusive_group()
+    seeds.add_argument(
         "--seed", type=int, default=0, help="training seeds are seed … seed+n_envs−1"
+    )
+    seeds.add_argument(
+        "--seeds",
+        type=_seeds_arg,
+        default=None,
+        metavar="0-4|0,2,5",
+        help="train one run per seed (a range LOW-HIGH, a comma list, or both: 0-2,10), one "
+        "after the other; prints the run folders (default: one run, --seed)",
     )
     parser.add_argument(
         "-f", "--log-folder", type=Path, default=Path("runs"), help="root of the run folders"
@@ -107,24 +211,43 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr train") -> int:
     command = shlex.join([*prog.split(), *argv])
 
     def body() -> int:
-        run = train(
-            args.env,
-            args.algo,
-            args.config,
-            args.n_timesteps,
-            args.seed,
-            args.log_folder,
-            args.n_envs,
-            args.vec_env,
-            parse_env_kwargs(args.env_kwargs),
-            args.eval_freq,
-            args.eval_episodes,
-            args.resume,
-            not args.no_progress,
-            args.verbose,
-            command,
+        common = {
+            "n_timesteps": args.n_timesteps,
+            "log_folder": args.log_folder,
+            "vec_env": args.vec_env,
+            "env_kwargs": parse_env_kwargs(args.env_kwargs),
+            "eval_freq": args.eval_freq,
+            "eval_episodes": args.eval_episodes,
+            "resume": args.resume,
+            "progress_bar": not args.no_progress,
+            "verbose": args.verbose,
+        }
+        if args.seeds is None:
+            run = train(
+                args.env,
+                args.algo,
+                args.config,
+                seed=args.seed,
+                n_envs=args.n_envs,
+                command=command,
+                **common,
+            )
+            _print_done(run)
+            return 0
+        runs = train_seeds(
+            args.env, args.algo, args.seeds, args.config, args.n_envs, command, **common
         )
-        _print_done(run)
+        for run in runs:
+            _print_done(run)
+        print(
+            f"{len(runs)} runs (seeds {', '.join(map(str, args.seeds))}): "
+            + " ".join(map(str, runs))
+        )
+        print(
+            "evaluate them as one policy: "
+            + shlex.join(["ucpr", "evaluate", "--env", args.env, "--model", *map(str, runs)])
+            + " --out DIR"
+        )
         return 0
 
     return run_guarded(body, parser.prog)
