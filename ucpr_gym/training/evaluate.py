@@ -1,18 +1,22 @@
 """Evaluate trained models and every scripted baseline on the same held-out seeds.
 
-    ucpr evaluate --env UCPR-v0 [--model RUN_DIR_OR_ZIP ...] [--baselines all]
+    ucpr evaluate --env UCPR-v0 [--model [LABEL=]RUN [RUN ...] ...] [--baselines all]
         [--episodes 20] [--seed 10000] --out DIR [--env-kwargs key=value ...] [--video]
         [--backend {pybullet,batched}]
 
-(``python -m agents.evaluate ...`` in a repository checkout.)
-Writes ``DIR/results.csv`` (one row per policy: mean and std of every metric),
-``DIR/episodes.csv`` (one row per episode), ``DIR/results.md`` (mean ± std table) and PNG plots:
-learning curves, tracking error over time, cable tensions and lengths vs the reference, and the
-3-D path vs the reference (first seed). ``--video`` writes an mp4 of the first episode of each
-policy. Seeds ``seed … seed+episodes−1`` (default from 10,000) are disjoint from the training
-seeds of ``ucpr train``. ``--backend batched`` runs the models on the env id's batched backend
-(its ``vector_entry_point``, one robot) instead of the PyBullet env; scripted baselines need
-the PyBullet env.
+(``python -m agents.evaluate ...`` in a repository checkout.) Each ``--model`` is one policy
+with one run folder per training seed (``model.zip`` files and ``pretrained:<name>`` work too);
+``LABEL=`` on its first value names the row. Per policy and metric: the IQM across training
+seeds of each seed's mean over the episodes, with a 95 % stratified-bootstrap CI across seeds
+(:mod:`ucpr_gym.training.intervals`); a scripted baseline or a single run folder gets the mean
+with a bootstrap CI over episodes instead, and the tables say which. Writes ``DIR/results.csv``
+(per policy), ``DIR/seeds.csv`` (per run), ``DIR/episodes.csv`` (per episode), ``DIR/results.md``
+(env id, env kwargs, seeds, split, episodes, backend, command, the tables; with an ``oracle``
+baseline the share of headroom closed) and PNG figures (:mod:`ucpr_gym.figures.evaluation`).
+``--video`` writes an mp4 of the first episode of each policy. Seeds ``seed … seed+episodes−1``
+(default from 10,000) are disjoint from the training seeds of ``ucpr train``. ``--backend
+batched`` runs the models on the env id's batched backend (its ``vector_entry_point``, one
+robot) instead of the PyBullet env; scripted baselines need the PyBullet env.
 """
 
 from __future__ import annotations

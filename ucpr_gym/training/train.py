@@ -103,7 +103,10 @@ def train_seeds(
     config = default_config_path(algo, env_id) if config is None else Path(config)
     _, hyper = load_hyperparams(config, algo, env_id)
     for s in seeds:  # the range check train() makes, for every seed before any run
-        _check_seed(s, int(n_envs if n_envs is not None else hyper.get("n_envs", 1)))
+        try:
+            _check_seed(s, int(n_envs if n_envs is not None else hyper.get("n_envs", 1)))
+        except CliError as err:
+            raise CliError(f"--seeds: {str(err).removeprefix('--seed ')}") from None
     runs = []
     for s in seeds:
         one = _seed_command(command, s)
