@@ -12,13 +12,21 @@ from the environment's per-step ``info`` (the contract every UCPR environment ke
 ``min_clearance_m``    (optional) smallest cable–obstacle clearance (m)
 ``n_collisions``       (optional) cables touching an obstacle
 ``mast_motion``        (optional) |Δ mast joint| moved in the step (6,) (rad, m)
+``decision_slack_steps``  (optional) control steps with a slack cable in the step (v1)
+``bank_index``         (optional, reset info) the scenario-bank layout of the episode
 ``is_success``         at the last step: the task's success criterion
 =====================  ==========================================================
+
+Besides the env's metrics the loop times the policy itself (wall clock): ``policy_setup_s``
+is its ``reset()`` (where a planner builds its plan) and ``compute_per_decision_s`` is
+setup / steps + the median time of one ``act`` (the median, so that a busy machine's
+scheduling spikes do not decide it) — per decision on ``UCPR-Masts-v1``, whose step is one.
 """
 
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, fields
 from typing import Any, Protocol
@@ -27,6 +35,7 @@ import gymnasium as gym
 import numpy as np
 
 __all__ = [
+    "MASTS_METRICS",
     "METRICS",
     "EpisodeMetrics",
     "EvaluationResult",
@@ -51,7 +60,12 @@ class Policy(Protocol):
 
 @dataclass(frozen=True)
 class EpisodeMetrics:
-    """Metrics of one episode (SI units)."""
+    """Metrics of one episode (SI units).
+
+    ``collision_free``: no cable touched an obstacle; ``whole_loop``: the loop was completed
+    (not terminated) with no collision; ``slack_steps``: control steps with a slack cable
+    (``slack_events`` counts cable-steps); ``layout``: the scenario-bank index (-1: none).
+    """
 
     seed: int
     steps: int
@@ -69,9 +83,28 @@ class EpisodeMetrics:
     mast_travel: float
     success: bool
     terminated: bool
+    collision_free: bool = True
+    whole_loop: bool = False
+    slack_steps: int = 0
+    policy_setup_s: float = 0.0
+    compute_per_decision_s: float = 0.0
+    layout: int = -1
 
 
-METRICS = tuple(f.name for f in fields(EpisodeMetrics) if f.name != "seed")
+#: Every averaged metric (the seed and the layout index are labels, not metrics).
+METRICS = tuple(f.name for f in fields(EpisodeMetrics) if f.name not in ("seed", "layout"))
+#: The columns of the masts tables (README "Results"), in order.
+MASTS_METRICS = (
+    "collision_free",
+    "whole_loop",
+    "success",
+    "min_clearance_m",
+    "slack_steps",
+    "tension_ripple_n_s",
+    "mast_travel",
+    "compute_per_decision_s",
+    "policy_setup_s",
+)
 
 
 @dataclass
@@ -81,6 +114,7 @@ class _Accumulator:
     tensions: list[np.ndarray]
     rates: list[np.ndarray]
     slack: int = 0
+    slack_steps: int = 0
     clearance: float = math.inf
     collisions: int = 0
     mast_travel: float = 0.0
@@ -91,6 +125,7 @@ class _Accumulator:
         self.tensions.append(np.asarray(info["tensions_n"], dtype=float))
         self.rates.append(np.asarray(info["tension_rate_n_s"], dtype=float))
         self.slack += int(info["n_slack"])
+        self.slack_steps += int(info.get("decision_slack_steps", int(info["n_slack"]) > 0))
         self.clearance = min(self.clearance, float(info.get("min_clearance_m", math.inf)))
         self.collisions += int(info.get("n_collisions", 0))
         self.mast_travel += float(np.sum(np.abs(info.get("mast_motion", 0.0))))
@@ -110,14 +145,21 @@ def run_episode(
     (the env must have ``render_mode="rgb_array"``).
     """
     obs, info = env.reset(seed=seed, options=options)
+    layout = int(info.get("bank_index", -1))
+    t0 = time.perf_counter()
     policy.reset()
+    setup_s = time.perf_counter() - t0
+    act_s: list[float] = []
     acc = _Accumulator([], [], [], [])
     total, steps = 0.0, 0
     terminated = truncated = False
     if frames is not None:
         frames.append(env.render())
     while not (terminated or truncated):
-        obs, reward, terminated, truncated, info = env.step(policy.act(obs, info))
+        t0 = time.perf_counter()
+        action = policy.act(obs, info)
+        act_s.append(time.perf_counter() - t0)
+        obs, reward, terminated, truncated, info = env.step(action)
         total += float(reward)
         steps += 1
         acc.add(info)
@@ -144,6 +186,12 @@ def run_episode(
         mast_travel=acc.mast_travel,
         success=bool(info.get("is_success", False)),
         terminated=bool(terminated),
+        collision_free=acc.collisions == 0,
+        whole_loop=not terminated and acc.collisions == 0,
+        slack_steps=acc.slack_steps,
+        policy_setup_s=setup_s,
+        compute_per_decision_s=setup_s / max(steps, 1) + float(np.median(act_s)),
+        layout=layout,
     )
 
 
@@ -211,6 +259,11 @@ _TABLE = (
     ("mast_travel", "mast travel", 1.0),
     ("episode_return", "return", 1.0),
     ("success", "success", 1.0),
+    ("collision_free", "collision-free", 1.0),
+    ("whole_loop", "whole loops", 1.0),
+    ("slack_steps", "slack steps", 1.0),
+    ("compute_per_decision_s", "compute per decision [ms]", 1e3),
+    ("policy_setup_s", "policy setup [s]", 1.0),
 )
 
 

@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 from ucpr_gym.planning.mast_planner import MastPlanner
+from ucpr_gym.planning.mast_route import MastRoutePlanner
 
 __all__ = ["FixedMasts", "MastPlannerPolicy", "mast_baselines"]
 
@@ -36,6 +37,11 @@ class MastPlannerPolicy:
     ``decision_times_s`` collects the wall-clock time of every decision and
     ``setup_times_s`` that of building the planner at every reset. ``planner_cls`` may be
     :class:`~ucpr_gym.planning.mast_route.MastRoutePlanner` (the same interface).
+
+    It decides at the first step of every ``replan_s`` block of control steps it sees: every
+    ``replan_s`` when it is asked every control step (v0) or every half-second decision (v1 at
+    its default ``decision_hz``); at the first decision inside each block when the env decides
+    faster (v1 at 5 Hz: 0.1 s late at worst); at every decision when it decides slower.
     """
 
     def __init__(
@@ -54,6 +60,7 @@ class MastPlannerPolicy:
         self.setup_times_s: list[float] = []
         self._planner: MastPlanner | None = None
         self._action = np.zeros(6, dtype=np.float32)
+        self._block = -1
 
     def reset(self) -> None:
         e = self.env
@@ -68,12 +75,14 @@ class MastPlannerPolicy:
         )
         self.setup_times_s.append(time.perf_counter() - t0)
         self._action = np.zeros(6, dtype=np.float32)
+        self._block = -1
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         if self._planner is None:
             raise RuntimeError("call reset() after env.reset() before act()")
         k = int(info.get("k", 0))
-        if k % self.replan_steps == 0:
+        if k // self.replan_steps != self._block:
+            self._block = k // self.replan_steps
             t0 = time.perf_counter()
             target = self._planner.decide(k, np.asarray(info["mast_measured"], dtype=float))
             self.decision_times_s.append(time.perf_counter() - t0)
@@ -82,5 +91,14 @@ class MastPlannerPolicy:
 
 
 def mast_baselines(env: gym.Env) -> list[Any]:
-    """Every scripted baseline for a ``UCPR-Masts-v0`` instance (same interface)."""
-    return [FixedMasts(), MastPlannerPolicy(env)]
+    """Every scripted baseline for a ``UCPR-Masts-v0``/``-v1`` instance (same interface).
+
+    On v1 the last (the default expert of ``ucpr imitate``) is ``mast_route``, the whole-loop
+    planner the scenario bank verifies every layout with.
+    """
+    from ucpr_gym.envs.masts_v1 import UcprMastsV1Env
+
+    baselines = [FixedMasts(), MastPlannerPolicy(env)]
+    if isinstance(env.unwrapped, UcprMastsV1Env):
+        baselines.append(MastPlannerPolicy(env, name="mast_route", planner_cls=MastRoutePlanner))
+    return baselines

@@ -85,7 +85,9 @@ class UcprMastsV1Env(UcprMastsEnv):
     ## Arguments
     Those of v0 except ``max_obstacles``, plus ``split`` ("train" or "test"), ``difficulty``
     (see above), ``decision_hz`` (must divide ``control_hz``; default 2, the scripted
-    planner's rate) and ``bank`` (a bank file; default the packaged one).
+    planner's rate), ``bank`` (a bank file; default the packaged one) and
+    ``previous_action`` (default False; True keeps v0's ``prev_action`` group, the last
+    action, in the observation — 77 entries — for the ablation that measured dropping it).
 
     ## Version History
     - v1: scenario bank with train/test splits, 1–3 obstacles, decision interval.
@@ -103,6 +105,7 @@ class UcprMastsV1Env(UcprMastsEnv):
         split: str = "train",
         difficulty: str = "easy",
         bank: str | None = None,
+        previous_action: bool = False,
         lookahead_s: tuple[float, ...] = (0.5, 1.5, 3.0),
         reward_weights: dict[str, float] | None = None,
         safe_clearance_m: float = 0.03,
@@ -120,6 +123,8 @@ class UcprMastsV1Env(UcprMastsEnv):
     ):
         if split not in SPLIT_SEEDS:
             raise ValueError(f"split must be one of {sorted(SPLIT_SEEDS)}, got {split!r}")
+        if not isinstance(previous_action, bool):
+            raise ValueError(f"previous_action must be True or False, got {previous_action!r}")
         if difficulty not in DIFFICULTY:
             raise ValueError(f"difficulty must be one of {list(DIFFICULTY)}, got {difficulty!r}")
         try:
@@ -164,13 +169,21 @@ class UcprMastsV1Env(UcprMastsEnv):
         # EzPickle: the v1 arguments (the parent stored v0's).
         self._ezpickle_args = ()
         self._ezpickle_kwargs = dict(
-            shared, decision_hz=decision_hz, split=split, difficulty=difficulty, bank=bank
+            shared,
+            decision_hz=decision_hz,
+            split=split,
+            difficulty=difficulty,
+            bank=bank,
+            previous_action=previous_action,
         )
         self.split, self.difficulty = split, difficulty
         self.decision_hz = float(decision_hz)
         self.steps_per_decision = round(ratio)
         self.decision_steps = -(-self.episode_steps // self.steps_per_decision)
-        self.task = MastsV1Task(**{f.name: getattr(self.task, f.name) for f in fields(self.task)})
+        self.task = MastsV1Task(
+            **{f.name: getattr(self.task, f.name) for f in fields(self.task)},
+            previous_action=previous_action,
+        )
         clip = self.task.obs_clip
         self.observation_space = gym.spaces.Box(-clip, clip, (self.task.layout.size,), np.float32)
         n = self.steps_per_decision

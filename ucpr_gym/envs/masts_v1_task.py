@@ -36,13 +36,14 @@ __all__ = ["MastsV1Task", "masts_v1_layout"]
 _DROPPED = ("prev_action",)
 
 
-def masts_v1_layout(lookahead_s: tuple[float, ...], max_obstacles: int) -> ObservationLayout:
-    """v0's layout without ``prev_action``, plus ``target_clearance`` and
-    ``target_tension_margin`` (before ``phase``)."""
+def masts_v1_layout(
+    lookahead_s: tuple[float, ...], max_obstacles: int, previous_action: bool = False
+) -> ObservationLayout:
+    """v0's layout without ``prev_action`` (kept, in v0's place, with ``previous_action``),
+    plus ``target_clearance`` and ``target_tension_margin`` (before ``phase``)."""
     v0 = masts_layout(lookahead_s, max_obstacles)
-    groups = [
-        (g, v0.names[sl]) for g, sl in v0.slices.items() if g not in _DROPPED and g != "phase"
-    ]
+    dropped = () if previous_action else _DROPPED
+    groups = [(g, v0.names[sl]) for g, sl in v0.slices.items() if g not in dropped and g != "phase"]
     groups += [
         ObservationLayout.triple("target_clearance", CABLES),
         ObservationLayout.triple("target_tension_margin", CABLES),
@@ -53,11 +54,14 @@ def masts_v1_layout(lookahead_s: tuple[float, ...], max_obstacles: int) -> Obser
 
 @dataclass(frozen=True, eq=False)
 class MastsV1Task(MastsTask):
-    """:class:`MastsTask` with the v1 observation (module docstring)."""
+    """:class:`MastsTask` with the v1 observation (module docstring); ``previous_action``
+    keeps v0's ``prev_action`` group (the ablation that measures what dropping it changes)."""
+
+    previous_action: bool = False
 
     @cached_property
     def layout(self) -> ObservationLayout:
-        return masts_v1_layout(self.lookahead_s, self.max_obstacles)
+        return masts_v1_layout(self.lookahead_s, self.max_obstacles, self.previous_action)
 
     @cached_property
     def _v0_layout(self) -> ObservationLayout:

@@ -2,7 +2,7 @@
 
     ucpr evaluate --env UCPR-v0 [--model RUN_DIR_OR_ZIP ...] [--baselines all]
         [--episodes 20] [--seed 10000] --out DIR [--env-kwargs key=value ...] [--video]
-        [--backend {pybullet,batched}]
+        [--backend {pybullet,batched}] [--split {train,test}]
 
 (``python -m agents.evaluate ...`` in a repository checkout.)
 Writes ``DIR/results.csv`` (one row per policy: mean and std of every metric),
@@ -13,6 +13,15 @@ policy. Seeds ``seed … seed+episodes−1`` (default from 10,000) are disjoint 
 seeds of ``ucpr train``. ``--backend batched`` runs the models on the env id's batched backend
 (its ``vector_entry_point``, one robot) instead of the PyBullet env; scripted baselines need
 the PyBullet env.
+
+On an env with a scenario bank (``UCPR-Masts-v1``) the episodes run on the ``--split`` layouts
+(default ``test``; training draws from ``train``), one layout per episode: episode ``i`` (seed
+``seed + i``) replays layout ``i`` of the split at the env's ``difficulty`` (in bank order;
+the seed draws the robot's randomisation), so every policy meets the same layouts and no
+layout twice; ``--episodes`` is capped at the split's layout count. ``episodes.csv`` records
+each episode's ``layout`` (bank index). Masts envs also get the masts table (collision-free,
+whole loops, success, min clearance, slack steps, ripple, mast travel, compute per decision)
+and its figures (clearance, mast angles and heights over time, cables and obstacles in 3-D).
 """
 
 from __future__ import annotations
@@ -25,7 +34,7 @@ from typing import Any
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.cli.command import CliError, ErrorParser, run_guarded
-from ucpr_gym.evaluation import METRICS, results_markdown
+from ucpr_gym.evaluation import MASTS_METRICS, METRICS, results_markdown
 from ucpr_gym.training.factory import (
     check_env_id,
     make_env_fn,
@@ -44,7 +53,24 @@ DEFAULT_EPISODES = 20
 BASELINE_NAMES = {
     "UCPR-v0": ("zero", "integral", "cascade"),
     "UCPR-Masts-v0": ("fixed_masts", "mast_planner"),
+    "UCPR-Masts-v1": ("fixed_masts", "mast_planner", "mast_route"),
 }
+SPLITS = ("train", "test")
+#: Env ids whose layouts come from a scenario bank with train/test splits.
+BANKED_ENVS = ("UCPR-Masts-v1",)
+DEFAULT_SPLIT = "test"
+
+
+def _bank_episodes(probe: Any, split: str, n: int) -> list[dict[str, Any]] | None:
+    """One ``{"bank_index": j}`` per episode: the split's layouts in bank order (at most n);
+    None for an env without a scenario bank."""
+    from ucpr_gym.envs.masts_v1 import DIFFICULTY
+
+    base = probe.unwrapped
+    if not hasattr(base, "bank"):
+        return None
+    pool = base.bank.indices(DIFFICULTY[base.difficulty], split)
+    return [{"bank_index": int(j)} for j in pool[:n]]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -72,6 +98,15 @@ def run(args: argparse.Namespace) -> int:
             "to evaluate them on one environment"
         )
     env_kwargs = cli_kwargs if args.env_kwargs is not None else (model_kwargs or [{}])[0]
+    if env_id in BANKED_ENVS:
+        split = args.split or DEFAULT_SPLIT
+        if args.split is not None and env_kwargs.get("split", split) != split:
+            raise CliError(
+                f"--split {split} contradicts env kwarg split={env_kwargs['split']}; give one"
+            )
+        env_kwargs = {**env_kwargs, "split": env_kwargs.get("split", split)}
+    elif args.split is not None:
+        raise CliError(f"--split: {env_id} has no scenario bank (only {', '.join(BANKED_ENVS)})")
     probe = make_env_fn(env_id, env_kwargs)
     try:
         models = [load_model_policy(p, probe)[0] for p in args.model]
@@ -81,6 +116,8 @@ def run(args: argparse.Namespace) -> int:
             if seen[m.name] > 1:
                 m.name = f"{m.name}#{seen[m.name]}"
         available = [b.name for b in scripted_baselines(probe)]
+        layouts = _bank_episodes(probe, env_kwargs.get("split", DEFAULT_SPLIT), args.episodes)
+        is_masts = probe.unwrapped.spec is not None and "Masts" in probe.unwrapped.spec.id
     finally:
         probe.close()
     wanted = (
@@ -101,8 +138,18 @@ def run(args: argparse.Namespace) -> int:
     ]
     if not policies:
         raise CliError("nothing to evaluate: give --model and/or --baselines")
+    n_episodes = args.episodes
+    if layouts is not None:
+        if not layouts:
+            raise CliError(f"the scenario bank has no {env_kwargs['split']} layouts at this level")
+        if len(layouts) < n_episodes:
+            print(
+                f"note: the {env_kwargs['split']} split has {len(layouts)} layouts at this "
+                f"difficulty; evaluating {len(layouts)} episodes (one per layout)"
+            )
+        n_episodes = len(layouts)
     args.out.mkdir(parents=True, exist_ok=True)
-    seeds = list(range(args.seed, args.seed + args.episodes))
+    seeds = list(range(args.seed, args.seed + n_episodes))
     results, traces = evaluate_policies(
         env_id,
         policies,
@@ -110,11 +157,19 @@ def run(args: argparse.Namespace) -> int:
         env_kwargs,
         video_dir=args.out if args.video else None,
         backend=args.backend,
+        episode_options=layouts,
     )
     write_results(args.out, results)
     from ucpr_gym.figures.evaluation import plot_evaluation
 
     plot_evaluation(args.out, traces, [p for p in args.model])
+    if is_masts:
+        from ucpr_gym.figures.masts import plot_masts
+
+        plot_masts(args.out, traces, env_id, env_kwargs, seeds[0], layouts)
+        table = results_markdown(results, MASTS_METRICS)
+        (args.out / "masts.md").write_text(table)
+        print(table)
     print(results_markdown(results, [m for m in METRICS if m != "steps"]))
     print(f"results: {args.out / 'results.md'}")
     return 0
@@ -166,6 +221,13 @@ def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
         "--video",
         action="store_true",
         help="also write an mp4 of each policy's first episode (needs the video extra)",
+    )
+    parser.add_argument(
+        "--split",
+        choices=SPLITS,
+        default=None,
+        help="scenario-bank split of the layouts (UCPR-Masts-v1 only; default: test, one "
+        "layout per episode)",
     )
     parser.add_argument(
         "--backend",

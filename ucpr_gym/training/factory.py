@@ -46,7 +46,7 @@ TRAIN_EXTRA_HINT = (
     "pip install torch --index-url https://download.pytorch.org/whl/cpu, "
     "then pip install 'ucpr_gym[train]'"
 )
-TASKS = {"UCPR-v0": "ucpr", "UCPR-Masts-v0": "masts"}
+TASKS = {"UCPR-v0": "ucpr", "UCPR-Masts-v0": "masts", "UCPR-Masts-v1": "masts_v1"}
 _SCHEMA_KEYS = {
     "n_timesteps",
     "policy",

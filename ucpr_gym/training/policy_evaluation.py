@@ -27,8 +27,12 @@ def evaluate_policies(
     env_kwargs: dict[str, Any],
     video_dir: Path | None = None,
     backend: str = "pybullet",
+    episode_options: Sequence[dict[str, Any] | None] | None = None,
 ) -> tuple[list[EvaluationResult], dict[str, list[dict]]]:
     """Every policy on the same seeds; the first seed's step infos per policy for plots.
+
+    ``episode_options`` (one per seed) are the ``reset`` options of each episode, e.g. the
+    scenario-bank layout ``{"bank_index": j}`` that seed's episode replays.
 
     ``policies`` are factories ``env -> policy``: a scripted baseline may bind to the env it
     runs in (the mast planner reads the scene from it), so each is built on a fresh env.
@@ -45,7 +49,10 @@ def evaluate_policies(
             for k, seed in enumerate(seeds):
                 trace = [] if k == 0 else None
                 frames = [] if k == 0 and video_dir is not None else None
-                episodes.append(run_episode(env, policy, seed, trace=trace, frames=frames))
+                opts = episode_options[k] if episode_options is not None else None
+                episodes.append(
+                    run_episode(env, policy, seed, options=opts, trace=trace, frames=frames)
+                )
                 if trace is not None:
                     traces[policy.name] = trace
                 if frames:
