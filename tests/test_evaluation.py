@@ -98,3 +98,40 @@ def test_reward_terms():
     assert rewards.clearance(0.05, 0.02) == 0.0 and rewards.clearance(float("inf"), 0.02) == 0.0
     assert rewards.collision(1) == -1.0
     assert rewards.mast_effort(np.array([0.1, 0.0]), np.array([0.1, 1.0])) == pytest.approx(-0.5)
+
+
+class _Collides(_Scripted):
+    """_Scripted with a collision on step 2 that terminates the episode."""
+
+    def step(self, action):
+        obs, r, _, trunc, info = super().step(action)
+        info["n_collisions"] = int(self.k == 2)
+        return obs, r, self.k == 2, False, info
+
+
+class _Slow(_Const):
+    """A policy whose reset takes 20 ms and whose act takes ~1 ms."""
+
+    def reset(self):
+        import time
+
+        time.sleep(0.02)
+
+    def act(self, obs, info):
+        import time
+
+        time.sleep(0.001)
+        return super().act(obs, info)
+
+
+def test_masts_metrics_collision_free_whole_loop_slack_steps_and_compute():
+    done = run_episode(_Scripted(4), _Const(), seed=0)
+    assert done.collision_free and done.whole_loop and done.slack_steps == 1
+    hit = run_episode(_Collides(4), _Const(), seed=0)
+    assert hit.steps == 2 and hit.terminated and hit.collisions == 1
+    assert not hit.collision_free and not hit.whole_loop
+    slow = run_episode(_Scripted(4), _Slow(), seed=0)
+    assert slow.policy_setup_s >= 0.02
+    # setup spread over the 4 steps + the median act (~1 ms)
+    assert 0.02 / 4 + 0.001 <= slow.compute_per_decision_s < 0.02 / 4 + 0.02
+    assert slow.layout == -1 and "layout" not in METRICS and "whole_loop" in METRICS

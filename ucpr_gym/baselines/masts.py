@@ -42,6 +42,10 @@ class MastPlannerPolicy:
     ``replan_s`` when it is asked every control step (v0) or every half-second decision (v1 at
     its default ``decision_hz``); at the first decision inside each block when the env decides
     faster (v1 at 5 Hz: 0.1 s late at worst); at every decision when it decides slower.
+
+    ``cache_plans`` > 0 keeps the planners of that many scenes (keyed by the obstacles) and
+    reuses one when a reset replays its scene — for imitation, which revisits the few train
+    layouts many times; evaluations leave it 0, so every setup time is a real one.
     """
 
     def __init__(
@@ -50,6 +54,7 @@ class MastPlannerPolicy:
         replan_s: float = 0.5,
         name: str = "mast_planner",
         planner_cls: Any = MastPlanner,
+        cache_plans: int = 0,
         **planner_kwargs: Any,
     ):
         self.env, self.name = env.unwrapped, name
@@ -61,18 +66,29 @@ class MastPlannerPolicy:
         self._planner: MastPlanner | None = None
         self._action = np.zeros(6, dtype=np.float32)
         self._block = -1
+        self.cache_plans = int(cache_plans)
+        self._cache: dict[Any, Any] = {}
 
     def reset(self) -> None:
         e = self.env
         t0 = time.perf_counter()
-        self._planner = self.planner_cls(
-            e.nominal,
-            e.obstacles,
-            e.generator.p_m,
-            e.generator.a_m_s2,
-            e.dt,
-            **(e.generator.planner_kwargs | self.planner_kwargs),
-        )
+        key = tuple(e.obstacles)
+        if key in self._cache:
+            self._planner = self._cache.pop(key)
+            self._planner.reset()
+        else:
+            self._planner = self.planner_cls(
+                e.nominal,
+                e.obstacles,
+                e.generator.p_m,
+                e.generator.a_m_s2,
+                e.dt,
+                **(e.generator.planner_kwargs | self.planner_kwargs),
+            )
+        if self.cache_plans > 0:
+            self._cache[key] = self._planner  # most recent last
+            while len(self._cache) > self.cache_plans:
+                self._cache.pop(next(iter(self._cache)))
         self.setup_times_s.append(time.perf_counter() - t0)
         self._action = np.zeros(6, dtype=np.float32)
         self._block = -1

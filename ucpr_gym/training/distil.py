@@ -37,6 +37,8 @@ __all__ = ["HELD_OUT_SEED", "VALIDATION_SHARE", "imitate"]
 
 HELD_OUT_SEED = 10_000
 VALIDATION_SHARE = 0.1
+#: Scenes whose plans a planner expert keeps (the train layouts are revisited many times).
+EXPERT_PLAN_CACHE = 128
 
 
 def _expert(env: Any, name: str) -> Any:
@@ -47,7 +49,10 @@ def _expert(env: Any, name: str) -> Any:
             f"unknown --expert {name!r} for {env.spec.id if env.spec else env}; "
             f"valid: {', '.join(experts)}"
         )
-    return experts[name]
+    expert = experts[name]
+    if hasattr(expert, "cache_plans"):  # a planner: reuse its plan of a revisited layout
+        expert.cache_plans = EXPERT_PLAN_CACHE
+    return expert
 
 
 def imitate(
@@ -90,6 +95,11 @@ def imitate(
     config = Path(config) if config is not None else default_config_path("ppo", env_id)
     raw, hyper = load_hyperparams(config, "ppo", env_id)
     kwargs = {**hyper.pop("env_kwargs", {}), **(env_kwargs or {})}
+    if kwargs.get("split", "train") != "train":
+        raise CliError(
+            f"env kwarg split={kwargs['split']!r}: imitation learns from the train layouts only "
+            "(the test split is for evaluation)"
+        )
     if hyper.pop("residual_on", None) is not None:
         raise CliError(
             f"{config}: residual_on configs cannot be imitated (the expert is the whole action)"

@@ -98,13 +98,13 @@ def run(args: argparse.Namespace) -> int:
             "to evaluate them on one environment"
         )
     env_kwargs = cli_kwargs if args.env_kwargs is not None else (model_kwargs or [{}])[0]
-    if env_id in BANKED_ENVS:
-        split = args.split or DEFAULT_SPLIT
-        if args.split is not None and env_kwargs.get("split", split) != split:
+    if env_id in BANKED_ENVS:  # the models' recorded split is their training split
+        split = args.split or cli_kwargs.get("split", DEFAULT_SPLIT)
+        if cli_kwargs.get("split", split) != split:
             raise CliError(
-                f"--split {split} contradicts env kwarg split={env_kwargs['split']}; give one"
+                f"--split {split} contradicts --env-kwargs split={cli_kwargs['split']}; give one"
             )
-        env_kwargs = {**env_kwargs, "split": env_kwargs.get("split", split)}
+        env_kwargs = {**env_kwargs, "split": split}
     elif args.split is not None:
         raise CliError(f"--split: {env_id} has no scenario bank (only {', '.join(BANKED_ENVS)})")
     probe = make_env_fn(env_id, env_kwargs)
