@@ -9,6 +9,7 @@ import gymnasium as gym
 import numpy as np
 
 from ucpr_gym.planning.mast_planner import MastPlanner
+from ucpr_gym.planning.mast_route import MastRoutePlanner
 
 __all__ = ["FixedMasts", "MastPlannerPolicy", "mast_baselines"]
 
@@ -36,6 +37,15 @@ class MastPlannerPolicy:
     ``decision_times_s`` collects the wall-clock time of every decision and
     ``setup_times_s`` that of building the planner at every reset. ``planner_cls`` may be
     :class:`~ucpr_gym.planning.mast_route.MastRoutePlanner` (the same interface).
+
+    It decides at the first step of every ``replan_s`` block of control steps it sees: every
+    ``replan_s`` when it is asked every control step (v0) or every half-second decision (v1 at
+    its default ``decision_hz``); at the first decision inside each block when the env decides
+    faster (v1 at 5 Hz: 0.1 s late at worst); at every decision when it decides slower.
+
+    ``cache_plans`` > 0 keeps the planners of that many scenes (keyed by the obstacles) and
+    reuses one when a reset replays its scene — for imitation, which revisits the few train
+    layouts many times; evaluations leave it 0, so every setup time is a real one.
     """
 
     def __init__(
@@ -44,6 +54,7 @@ class MastPlannerPolicy:
         replan_s: float = 0.5,
         name: str = "mast_planner",
         planner_cls: Any = MastPlanner,
+        cache_plans: int = 0,
         **planner_kwargs: Any,
     ):
         self.env, self.name = env.unwrapped, name
@@ -54,26 +65,40 @@ class MastPlannerPolicy:
         self.setup_times_s: list[float] = []
         self._planner: MastPlanner | None = None
         self._action = np.zeros(6, dtype=np.float32)
+        self._block = -1
+        self.cache_plans = int(cache_plans)
+        self._cache: dict[Any, Any] = {}
 
     def reset(self) -> None:
         e = self.env
         t0 = time.perf_counter()
-        self._planner = self.planner_cls(
-            e.nominal,
-            e.obstacles,
-            e.generator.p_m,
-            e.generator.a_m_s2,
-            e.dt,
-            **(e.generator.planner_kwargs | self.planner_kwargs),
-        )
+        key = tuple(e.obstacles)
+        if key in self._cache:
+            self._planner = self._cache.pop(key)
+            self._planner.reset()
+        else:
+            self._planner = self.planner_cls(
+                e.nominal,
+                e.obstacles,
+                e.generator.p_m,
+                e.generator.a_m_s2,
+                e.dt,
+                **(e.generator.planner_kwargs | self.planner_kwargs),
+            )
+        if self.cache_plans > 0:
+            self._cache[key] = self._planner  # most recent last
+            while len(self._cache) > self.cache_plans:
+                self._cache.pop(next(iter(self._cache)))
         self.setup_times_s.append(time.perf_counter() - t0)
         self._action = np.zeros(6, dtype=np.float32)
+        self._block = -1
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         if self._planner is None:
             raise RuntimeError("call reset() after env.reset() before act()")
         k = int(info.get("k", 0))
-        if k % self.replan_steps == 0:
+        if k // self.replan_steps != self._block:
+            self._block = k // self.replan_steps
             t0 = time.perf_counter()
             target = self._planner.decide(k, np.asarray(info["mast_measured"], dtype=float))
             self.decision_times_s.append(time.perf_counter() - t0)
@@ -82,5 +107,14 @@ class MastPlannerPolicy:
 
 
 def mast_baselines(env: gym.Env) -> list[Any]:
-    """Every scripted baseline for a ``UCPR-Masts-v0`` instance (same interface)."""
-    return [FixedMasts(), MastPlannerPolicy(env)]
+    """Every scripted baseline for a ``UCPR-Masts-v0``/``-v1`` instance (same interface).
+
+    On v1 the last (the default expert of ``ucpr imitate``) is ``mast_route``, the whole-loop
+    planner the scenario bank verifies every layout with.
+    """
+    from ucpr_gym.envs.masts_v1 import UcprMastsV1Env
+
+    baselines = [FixedMasts(), MastPlannerPolicy(env)]
+    if isinstance(env.unwrapped, UcprMastsV1Env):
+        baselines.append(MastPlannerPolicy(env, name="mast_route", planner_cls=MastRoutePlanner))
+    return baselines

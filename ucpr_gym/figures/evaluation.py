@@ -110,11 +110,15 @@ def plot_learning_curves(out: Path, policies: Sequence[Any], meta: dict[str, Any
 
 def interval_figure(policies: Sequence[Any], meta: dict[str, Any]) -> Figure | None:
     """One panel per metric: each policy's estimate with its 95 % interval (● IQM across
-    training seeds, ■ mean over episodes). Metrics that are not finite for every policy or
-    equal for all are left out; None if none is left."""
+    training seeds, ■ mean over episodes) of the table's metrics (``meta["metrics"]``, default
+    all); those not finite for every policy or equal for all are left out; None if none is
+    left."""
     rows = {p.label: p for p in policies}
     panels = []
+    wanted = meta.get("metrics")
     for metric, heading, scale in TABLE_COLUMNS:
+        if wanted is not None and metric not in wanted:
+            continue
         est = np.array([p.estimate(metric) for p in rows.values()]) * scale
         if np.all(np.isfinite(est)) and np.ptp(est) > 0:
             panels.append((heading, est))

@@ -2,7 +2,7 @@
 
     ucpr evaluate --env UCPR-v0 [--model [LABEL=]RUN [RUN ...] ...] [--baselines all]
         [--episodes 20] [--seed 10000] --out DIR [--env-kwargs key=value ...] [--video]
-        [--backend {pybullet,batched}]
+        [--backend {pybullet,batched}] [--split {train,test}]
 
 (``python -m agents.evaluate ...`` in a repository checkout.) Each ``--model`` is one policy
 with one run folder per training seed (``model.zip`` files and ``pretrained:<name>`` work too);
@@ -17,6 +17,16 @@ baseline the share of headroom closed) and PNG figures (:mod:`ucpr_gym.figures.e
 (default from 10,000) are disjoint from the training seeds of ``ucpr train``. ``--backend
 batched`` runs the models on the env id's batched backend (its ``vector_entry_point``, one
 robot) instead of the PyBullet env; scripted baselines need the PyBullet env.
+
+On an env with a scenario bank (``UCPR-Masts-v1``) the episodes run on the ``--split`` layouts
+(default ``test``; training draws from ``train``), one layout per episode: episode ``i`` (seed
+``seed + i``) replays layout ``i`` of the split at the env's ``difficulty`` (in bank order;
+the seed draws the robot's randomisation), so every policy meets the same layouts and no
+layout twice; ``--episodes`` is capped at the split's layout count. ``episodes.csv`` records
+each episode's ``layout`` (bank index). Masts envs also get ``masts.md``, the masts table
+with the same intervals (collision-free, whole loops, success, min clearance, slack steps,
+ripple, mast travel, compute per decision), and the masts figures (clearance, mast angles and
+heights over time, cables and obstacles in 3-D).
 """
 
 from __future__ import annotations
@@ -30,6 +40,7 @@ from typing import Any
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.cli.command import CliError, ErrorParser, run_guarded
+from ucpr_gym.evaluation import MASTS_METRICS
 from ucpr_gym.training.factory import (
     check_env_id,
     make_env_fn,
@@ -37,10 +48,15 @@ from ucpr_gym.training.factory import (
     require_extra,
 )
 from ucpr_gym.training.model_policy import SB3Policy, load_model_policy
-from ucpr_gym.training.model_specs import ModelRuns, parse_model_args, read_model_runs
+from ucpr_gym.training.model_specs import (
+    group_results,
+    load_policies,
+    parse_model_args,
+    read_model_runs,
+)
 from ucpr_gym.training.native_vec import has_native_backend
 from ucpr_gym.training.policy_evaluation import BATCHED, evaluate_policies
-from ucpr_gym.training.reporting import PolicyRuns, results_table, write_reports
+from ucpr_gym.training.reporting import TRACKING_METRICS, results_table, write_reports
 
 __all__ = ["SB3Policy", "evaluate_policies", "load_model_policy", "main"]
 
@@ -50,23 +66,24 @@ DEFAULT_EPISODES = 20
 BASELINE_NAMES = {
     "UCPR-v0": ("zero", "integral", "cascade"),
     "UCPR-Masts-v0": ("fixed_masts", "mast_planner"),
+    "UCPR-Masts-v1": ("fixed_masts", "mast_planner", "mast_route"),
 }
+SPLITS = ("train", "test")
+#: Env ids whose layouts come from a scenario bank with train/test splits.
+BANKED_ENVS = ("UCPR-Masts-v1",)
+DEFAULT_SPLIT = "test"
 
 
-def _models(specs: list[ModelRuns], probe: Any) -> list[tuple[str, list[SB3Policy]]]:
-    """(label, one loaded policy per run) per --model; same labels get a ``#k`` suffix."""
-    out, seen = [], {}
-    for mr in specs:
-        loaded = [load_model_policy(run, probe)[0] for run in mr.spec.runs]
-        more = len(loaded) - 1
-        label = mr.spec.label or (loaded[0].name + (f"+{more}" if more else ""))
-        seen[label] = seen.get(label, 0) + 1
-        if seen[label] > 1:
-            label = f"{label}#{seen[label]}"
-        for m in loaded:
-            m.name = label
-        out.append((label, loaded))
-    return out
+def _bank_episodes(probe: Any, split: str, n: int) -> list[dict[str, Any]] | None:
+    """One ``{"bank_index": j}`` per episode: the split's layouts in bank order (at most n);
+    None for an env without a scenario bank."""
+    from ucpr_gym.envs.masts_v1 import DIFFICULTY
+
+    base = probe.unwrapped
+    if not hasattr(base, "bank"):
+        return None
+    pool = base.bank.indices(DIFFICULTY[base.difficulty], split)
+    return [{"bank_index": int(j)} for j in pool[:n]]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -94,11 +111,22 @@ def run(args: argparse.Namespace) -> int:
             "to evaluate them on one environment"
         )
     env_kwargs = cli_kwargs if args.env_kwargs is not None else (model_kwargs or [{}])[0]
+    if env_id in BANKED_ENVS:  # the models' recorded split is their training split
+        split = args.split or cli_kwargs.get("split", DEFAULT_SPLIT)
+        if cli_kwargs.get("split", split) != split:
+            raise CliError(
+                f"--split {split} contradicts --env-kwargs split={cli_kwargs['split']}; give one"
+            )
+        env_kwargs = {**env_kwargs, "split": split}
+    elif args.split is not None:
+        raise CliError(f"--split: {env_id} has no scenario bank (only {', '.join(BANKED_ENVS)})")
     probe = make_env_fn(env_id, env_kwargs)
     try:
-        models = _models(specs, probe)
+        models = load_policies(specs, probe)
         available = [b.name for b in scripted_baselines(probe)]
         split = getattr(probe.unwrapped, "split", None)
+        layouts = _bank_episodes(probe, env_kwargs.get("split", DEFAULT_SPLIT), args.episodes)
+        is_masts = probe.unwrapped.spec is not None and "Masts" in probe.unwrapped.spec.id
     finally:
         probe.close()
     wanted = (
@@ -121,8 +149,18 @@ def run(args: argparse.Namespace) -> int:
     record += [True] * len(wanted)
     if not policies:
         raise CliError("nothing to evaluate: give --model and/or --baselines")
+    n_episodes = args.episodes
+    if layouts is not None:
+        if not layouts:
+            raise CliError(f"the scenario bank has no {env_kwargs['split']} layouts at this level")
+        if len(layouts) < n_episodes:
+            print(
+                f"note: the {env_kwargs['split']} split has {len(layouts)} layouts at this "
+                f"difficulty; evaluating {len(layouts)} episodes (one per layout)"
+            )
+        n_episodes = len(layouts)
     args.out.mkdir(parents=True, exist_ok=True)
-    seeds = list(range(args.seed, args.seed + args.episodes))
+    seeds = list(range(args.seed, args.seed + n_episodes))
     results, traces = evaluate_policies(
         env_id,
         policies,
@@ -130,29 +168,33 @@ def run(args: argparse.Namespace) -> int:
         env_kwargs,
         video_dir=args.out if args.video else None,
         backend=args.backend,
+        episode_options=layouts,
         record=record,
     )
-    grouped, k = [], 0
-    for (label, ms), mr in zip(models, specs, strict=True):
-        runs = mr.spec.runs
-        grouped.append(
-            PolicyRuns(label, False, runs, tuple(results[k : k + len(ms)]), mr.training_seeds)
-        )
-        k += len(ms)
-    grouped += [PolicyRuns(r.policy, True, (r.policy,), (r,)) for r in results[k:]]
+    grouped = group_results(models, specs, results)
     meta = {
         "env_id": env_id,
         "env_kwargs": env_kwargs,
         "seeds": seeds,
         "split": split,
+        "layouts": None if layouts is None else [o["bank_index"] for o in layouts],
         "backend": args.backend,
+        "metrics": None if is_masts else TRACKING_METRICS,
         "command": getattr(args, "command", ""),
     }
     write_reports(args.out, grouped, meta)
     from ucpr_gym.figures.evaluation import plot_evaluation
 
     plot_evaluation(args.out, traces, grouped, meta)
-    print(results_table(grouped))
+    if is_masts:
+        from ucpr_gym.figures.masts import plot_masts
+
+        plot_masts(args.out, traces, env_id, env_kwargs, seeds[0], layouts)
+        table = results_table(grouped, MASTS_METRICS)
+        (args.out / "masts.md").write_text(table)
+        print(table)
+    else:
+        print(results_table(grouped, TRACKING_METRICS))
     print(f"results: {args.out / 'results.md'}")
     return 0
 
@@ -206,6 +248,13 @@ def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
         "--video",
         action="store_true",
         help="also write an mp4 of each policy's first episode (needs the video extra)",
+    )
+    parser.add_argument(
+        "--split",
+        choices=SPLITS,
+        default=None,
+        help="scenario-bank split of the layouts (UCPR-Masts-v1 only; default: test, one "
+        "layout per episode)",
     )
     parser.add_argument(
         "--backend",

@@ -1,5 +1,6 @@
 """``ucpr evaluate --model`` values: each occurrence is one policy with one or more run folders
-(one per training seed), optionally labelled ``LABEL=RUN``; checked before anything runs."""
+(one per training seed), optionally labelled ``LABEL=RUN``; checked before anything runs,
+loaded, and their results grouped back into one :class:`PolicyRuns` per policy."""
 
 from __future__ import annotations
 
@@ -10,9 +11,18 @@ from pathlib import Path
 from typing import Any
 
 from ucpr_gym.cli.command import CliError
-from ucpr_gym.training.model_policy import _run_files
+from ucpr_gym.evaluation import EvaluationResult
+from ucpr_gym.training.model_policy import SB3Policy, _run_files, load_model_policy
+from ucpr_gym.training.reporting import PolicyRuns
 
-__all__ = ["ModelSpec", "ModelRuns", "parse_model_args", "read_model_runs"]
+__all__ = [
+    "ModelRuns",
+    "ModelSpec",
+    "group_results",
+    "load_policies",
+    "parse_model_args",
+    "read_model_runs",
+]
 
 
 @dataclass(frozen=True)
@@ -88,3 +98,35 @@ def read_model_runs(specs: Sequence[ModelSpec]) -> list[ModelRuns]:
                 )
         out.append(ModelRuns(spec, configs))
     return out
+
+
+def load_policies(specs: Sequence[ModelRuns], env: Any) -> list[tuple[str, list[SB3Policy]]]:
+    """``(label, one loaded policy per run)`` per policy, each run named by the label (default:
+    the first run's ``algo:folder``, ``+N`` for N more seeds); repeated labels get ``#k``."""
+    out, seen = [], {}
+    for mr in specs:
+        loaded = [load_model_policy(run, env)[0] for run in mr.spec.runs]
+        more = len(loaded) - 1
+        label = mr.spec.label or (loaded[0].name + (f"+{more}" if more else ""))
+        seen[label] = seen.get(label, 0) + 1
+        if seen[label] > 1:
+            label = f"{label}#{seen[label]}"
+        for m in loaded:
+            m.name = label
+        out.append((label, loaded))
+    return out
+
+
+def group_results(
+    models: Sequence[tuple[str, list[SB3Policy]]],
+    specs: Sequence[ModelRuns],
+    results: Sequence[EvaluationResult],
+) -> list[PolicyRuns]:
+    """The flat ``results`` (every model run in order, then the scripted baselines) as one
+    :class:`PolicyRuns` per policy."""
+    grouped, k = [], 0
+    for (label, runs), mr in zip(models, specs, strict=True):
+        chunk = tuple(results[k : k + len(runs)])
+        grouped.append(PolicyRuns(label, False, mr.spec.runs, chunk, mr.training_seeds))
+        k += len(runs)
+    return grouped + [PolicyRuns(r.policy, True, (r.policy,), (r,)) for r in results[k:]]

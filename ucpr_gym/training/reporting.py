@@ -27,6 +27,7 @@ __all__ = [
     "OVER_EPISODES",
     "ORACLE",
     "PolicyRuns",
+    "TRACKING_METRICS",
     "headroom",
     "markdown",
     "results_table",
@@ -34,6 +35,18 @@ __all__ = [
     "write_reports",
 ]
 
+#: The columns of a tracking env's (``UCPR-v0``) results table, as in README "Results".
+TRACKING_METRICS = (
+    "rms_error_m",
+    "max_error_m",
+    "rms_path_error_m",
+    "min_tension_n",
+    "max_tension_n",
+    "slack_events",
+    "tension_ripple_n_s",
+    "episode_return",
+    "success",
+)
 ACROSS_SEEDS = "across training seeds"
 OVER_EPISODES = "over evaluation episodes"
 #: The privileged baseline that bounds what a controller can reach (the headroom's floor).
@@ -164,6 +177,11 @@ def _metadata(meta: dict[str, Any]) -> list[str]:
         f"- evaluation seeds: {_seeds_text(seeds)} ({len(seeds)} episodes per run folder and "
         "per scripted baseline)",
         f"- split: `{split}`" if split else "- split: none (this env id has no layout split)",
+        *(
+            [f"- layouts (scenario-bank index of episode 1, 2, …): {meta['layouts']}"]
+            if meta.get("layouts")
+            else []
+        ),
         f"- backend: `{meta['backend']}`",
         f"- command: `{meta.get('command') or 'not recorded'}`",
     ]
@@ -177,6 +195,7 @@ def markdown(
     ``meta``: ``env_id``, ``env_kwargs``, ``seeds`` (evaluation), ``split``, ``backend``,
     ``command``.
     """
+    metrics = meta.get("metrics") if metrics is None else metrics
     cols = [c for c in TABLE_COLUMNS if metrics is None or c[0] in metrics]
     pct = f"{100 * CONFIDENCE:.0f} %"
     lines = [f"# Evaluation on {meta['env_id']}", "", *_metadata(meta), ""]
