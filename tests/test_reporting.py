@@ -116,6 +116,12 @@ def test_results_files_and_metadata(tmp_path):
     ):
         assert needle in text, needle
     assert "split: none" in markdown(rows, META)
+    assert "layouts" not in text
+    banked = markdown(rows, {**META, "split": "test", "layouts": [7, 3, 9, 1]})
+    assert "layouts (scenario-bank index of episode 1, 2, …): [7, 3, 9, 1]" in banked
+    # a table of chosen metrics (the UCPR-v0 columns) leaves the others out
+    v0 = markdown(rows, {**META, "metrics": ("rms_error_m", "success")})
+    assert "| RMS err [mm] | success |" in v0 and "ripple" not in v0
 
     def read(name):
         with open(tmp_path / name, newline="") as fh:
