@@ -1,4 +1,11 @@
-"""Scripted baselines for ``UCPR-v0``: zero correction and a PID on the measured error."""
+"""Scripted baselines for ``UCPR-v0``: zero correction, an integrator and the encoder cascade.
+
+Every controller acts on a batch of robots: its state has a leading axis of ``num_envs`` rows,
+:meth:`act_batch` maps a batched ``info`` (arrays (N, ...), as a Gymnasium ``VectorEnv`` gives
+it) to actions (N, 3) and ``reset(mask)`` restarts some rows (autoreset). The single-env
+interface of :mod:`ucpr_gym.evaluation` (``reset()``, ``act(obs, info)``) is the batch of one,
+so one law serves ``gymnasium.make`` and the batched backend.
+"""
 
 from __future__ import annotations
 
@@ -12,17 +19,42 @@ from ucpr_gym.envs.tracking_task import action_for_correction
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.params import RobotParams
 
-__all__ = ["CascadeController", "FeedbackController", "ZeroCorrection", "tracking_baselines"]
+__all__ = [
+    "CascadeController",
+    "FeedbackController",
+    "ZeroCorrection",
+    "single_env_of",
+    "tracking_baselines",
+]
+
+
+def single_env_of(env: Any) -> Any:
+    """The unwrapped single env of ``env``: itself, the template of a batched ``UCPR-v0``
+    vector env (which holds its settings and nominal model) or a ``SyncVectorEnv``'s first."""
+    base = env.unwrapped
+    if hasattr(base, "template"):
+        return base.template
+    if hasattr(base, "envs"):
+        return base.envs[0].unwrapped
+    return base
+
+
+def _batched(info: dict[str, Any], keys: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """One env's ``info`` entries ``keys`` as a batch of one (1, ...)."""
+    return {k: np.asarray(info[k], dtype=float)[None] for k in keys if k in info}
 
 
 class ZeroCorrection:
     """The planner's feedforward alone (action 0): what planning without feedback achieves."""
 
-    def __init__(self, name: str = "zero"):
-        self.name = name
+    def __init__(self, name: str = "zero", num_envs: int = 1):
+        self.name, self.num_envs = name, int(num_envs)
 
-    def reset(self) -> None:
+    def reset(self, mask: np.ndarray | None = None) -> None:
         """Stateless."""
+
+    def act_batch(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
+        return np.zeros((self.num_envs, 3), dtype=np.float32)
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         return np.zeros(3, dtype=np.float32)
@@ -35,16 +67,22 @@ class FeedbackController:
     ``δp = −(k_p e + k_i ∫e dt + k_d ė)`` with e = ``info["measured_error_m"]`` (the motion
     capture error, noisy and delayed like the observation). The env's action is the rate of
     its correction, so the controller sends the action that moves δ_now =
-    ``info["correction_m"]`` to δp, ``clip((δp − δ_now) / (rate_max · dt), ±1)``, from the
-    env's own inverse scaling (``env.unwrapped.action_for_correction``; the same function of
-    :mod:`ucpr_gym.envs.tracking_task` for a controller built without an env). The integral
-    is clamped to the correction range (anti-windup). Works with ``action_mode="cartesian"``.
+    ``info["correction_m"]`` to δp, ``clip((δp − δ_now) / (rate_max · dt), ±1)``
+    (:func:`ucpr_gym.envs.tracking_task.action_for_correction`, the env's own inverse
+    scaling). The integral is clamped to the correction range (anti-windup). With
+    ``warm_start`` the integral starts at ``e₀ / k_i`` from the first measured error (the
+    settled start's sag and calibration offset are corrected at once instead of integrated
+    from zero). Works with ``action_mode="cartesian"``.
 
-    Default gains (k_p = 0, k_i = 3 /s, k_d = 0) were tuned on UCPR-v0's defaults by a grid
-    over k_p ∈ {0, 0.05, 0.1, 0.2, 0.5}, k_i ∈ {2, …, 20} on seeds 100-107 for the best
-    return: with stiff cables any proportional share feeds motion-capture noise straight into
-    the cable tension (ripple and slack), so the tuned controller is a pure integrator.
+    Default gains (k_p = 0, k_i = 3 /s, k_d = 0, no warm start) were tuned on UCPR-v0's
+    defaults by a grid over k_p ∈ {0, 0.05, 0.1, 0.2, 0.5}, k_i ∈ {2, …, 20} on seeds 100-107
+    for the best return: with stiff cables any proportional share feeds motion-capture noise
+    straight into the cable tension (ripple and slack), so the tuned controller is a pure
+    integrator.
     """
+
+    #: The ``info`` entries the controller reads.
+    info_keys: tuple[str, ...] = ("measured_error_m", "correction_m")
 
     def __init__(
         self,
@@ -54,33 +92,43 @@ class FeedbackController:
         kp: float = 0.0,
         ki: float = 3.0,
         kd: float = 0.0,
+        warm_start: bool = False,
         name: str = "integral",
+        num_envs: int = 1,
     ):
         if not (dt_s > 0 and max_correction_m > 0 and max_rate_m_s > 0):
             raise ValueError(
                 f"dt_s, max_correction_m and max_rate_m_s must be > 0, got {dt_s}, "
                 f"{max_correction_m}, {max_rate_m_s}"
             )
-        self.name = name
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)):
+            raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
+        self.name, self.num_envs = name, int(num_envs)
         self.dt_s, self.max_correction_m = float(dt_s), float(max_correction_m)
         self.max_step_m = float(max_rate_m_s) * self.dt_s
         self.kp, self.ki, self.kd = float(kp), float(ki), float(kd)
+        self.warm_start = bool(warm_start)
         self.env: gym.Env | None = None
         self.reset()
 
     @classmethod
-    def for_env(cls, env: gym.Env, **gains: float) -> FeedbackController:
-        """A controller with the control period and action scale of ``env``."""
-        base = env.unwrapped
+    def for_env(cls, env: Any, **gains: Any) -> FeedbackController:
+        """A controller with the control period and action scale of ``env``: a ``UCPR-v0``
+        env (one row) or its batched vector env (``num_envs`` rows)."""
+        base = single_env_of(env)
         if getattr(base, "action_mode", "cartesian") != "cartesian":
             raise ValueError(
                 f"{cls.__name__} needs action_mode='cartesian', got {base.action_mode!r}"
             )
+        n = int(getattr(env.unwrapped, "num_envs", 1))
         ctrl = cls(
             *cls._model_args(base),
             base.dt,
             base.max_correction_m,
             base.max_correction_rate_m_s,
+            num_envs=n,
             **gains,
         )
         ctrl.env = base
@@ -91,35 +139,53 @@ class FeedbackController:
         """Leading constructor arguments taken from the env (none: the pid is model-free)."""
         return ()
 
-    def reset(self) -> None:
-        self._integral = np.zeros(3)
-        self._prev: np.ndarray | None = None
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        """Restart every row, or those where ``mask`` (N,) is True."""
+        n = self.num_envs
+        if mask is None or not hasattr(self, "_integral"):
+            self._integral, self._prev = np.zeros((n, 3)), np.zeros((n, 3))
+            self._fresh = np.ones(n, dtype=bool)
+            return
+        mask = np.asarray(mask, dtype=bool)
+        self._integral[mask] = self._prev[mask] = 0.0
+        self._fresh |= mask
 
-    def _pid_target(self, info: dict[str, Any]) -> np.ndarray:
-        """Update the PID state with this step's measured error; its correction δp (3,)."""
+    def _pid_targets(self, info: dict[str, Any]) -> np.ndarray:
+        """Update the PID state with this step's measured errors (N, 3); the corrections δp."""
         e = np.asarray(info["measured_error_m"], dtype=float)
         limit = self.max_correction_m / self.ki if self.ki > 0 else np.inf
-        self._integral = np.clip(self._integral + e * self.dt_s, -limit, limit)
-        de = np.zeros(3) if self._prev is None else (e - self._prev) / self.dt_s
+        fresh = self._fresh[:, None]
+        start = e / self.ki if (self.warm_start and self.ki > 0) else 0.0
+        integral = np.where(fresh, start, self._integral)
+        self._integral = np.clip(integral + e * self.dt_s, -limit, limit)
+        de = np.where(fresh, 0.0, (e - self._prev) / self.dt_s)
         self._prev = e
+        self._fresh = np.zeros(self.num_envs, dtype=bool)
         return -(self.kp * e + self.ki * self._integral + self.kd * de)
 
-    def _action_towards(self, target_m: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        """The env's action that moves its correction from ``info["correction_m"]`` to
-        ``target_m`` (clipped to ±1 by the rate limit)."""
-        now = np.asarray(info.get("correction_m", np.zeros(3)), dtype=float)
-        if self.env is not None:
-            action = self.env.action_for_correction(target_m, now)
-        else:
-            action = action_for_correction(target_m, now, self.max_step_m)
-        return action.astype(np.float32)
+    def _pid_target(self, info: dict[str, Any]) -> np.ndarray:
+        """:meth:`_pid_targets` for one env (3,)."""
+        return self._pid_targets(_batched(info, self.info_keys))[0]
+
+    def _actions_towards(self, target_m: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        """The env's actions (N, 3) that move its corrections from ``info["correction_m"]``
+        to ``target_m`` (clipped to ±1 by the rate limit)."""
+        now = np.asarray(info.get("correction_m", np.zeros_like(target_m)), dtype=float)
+        return action_for_correction(target_m, now, self.max_step_m).astype(np.float32)
+
+    def act_batch(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
+        """Actions (N, 3) for a batched ``info`` (arrays with a leading N axis)."""
+        return self._actions_towards(self._pid_targets(info), info)
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        return self._action_towards(self._pid_target(info), info)
+        """The action (3,) of a one-row controller for one env's ``info``."""
+        if self.num_envs != 1:
+            raise ValueError(f"act() is for one env; this controller has {self.num_envs} rows")
+        return self.act_batch(obs, _batched(info, self.info_keys))[0]
 
 
 class CascadeController(FeedbackController):
-    """The integral controller plus an inner loop on the winch encoders (pid + winch lag).
+    """The integral controller plus an inner loop on the winch encoders (the ``cascade``).
 
     The feedforward's lag compensation ``τ·dL0/dt`` uses the nominal winch lag; a real lag
     ``τ'`` leaves a rest-length error ``≈ (τ − τ')·dL0/dt`` that follows the reference
@@ -133,12 +199,17 @@ class CascadeController(FeedbackController):
     too-long cable is shortened), clamped to the correction range; the env is sent the rate
     towards ``δ_pid + δ_w``. Uses the nominal model and the plan only, like the feedforward.
 
-    Default gains (k_i = 2 /s, k_w = 20 /s, k_p = k_d = 0) from a grid k_i ∈ {2, 3, 5},
+    Gains (k_i = 2 /s, k_w = 20 /s, k_p = k_d = 0) from a grid k_i ∈ {2, 3, 5},
     k_w ∈ {5, 10, 20, 40} on UCPR-v0's defaults, seeds 100-107, for the best return (the pid's
     rule): RMS error 0.250 mm and ripple 32.7 N/s there, vs the pid's 0.400 mm and 35.8 N/s;
     larger k_i cuts the error further (0.19 mm at k_i = 5) but feeds motion-capture noise into
-    the tension (ripple 48 N/s).
+    the tension (ripple 48 N/s). ``warm_start=True`` (the default): the integral starts from
+    the first measured error, which removes the settled start's offset at once; on the tuning
+    seeds 100-119 (quintic, defaults) RMS error 0.192 vs 0.239 mm without it, ripple 31.6 vs
+    30.8 N/s, return −31.7 vs −33.3. ``warm_start=False`` is the earlier cascade.
     """
+
+    info_keys = (*FeedbackController.info_keys, "p_ref_m", "reference_tension_n", "winch_length_m")
 
     def __init__(
         self,
@@ -148,49 +219,52 @@ class CascadeController(FeedbackController):
         max_rate_m_s: float,
         kw: float = 20.0,
         name: str = "cascade",
-        **gains: float,
+        **gains: Any,
     ):
-        super().__init__(dt_s, max_correction_m, max_rate_m_s, name=name, **({"ki": 2.0} | gains))
         if not kw >= 0:
             raise ValueError(f"kw must be >= 0, got {kw}")
         self.robot, self.kw = robot, float(kw)
-        self._winch = np.zeros(3)
+        defaults = {"ki": 2.0, "warm_start": True}
+        super().__init__(dt_s, max_correction_m, max_rate_m_s, name=name, **(defaults | gains))
 
     @staticmethod
     def _model_args(base: gym.Env) -> tuple:
         """The nominal robot of the env (the only model the controller uses)."""
         return (base.nominal,)
 
-    def reset(self) -> None:
-        super().reset()
-        self._winch = np.zeros(3)
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        had_rows = hasattr(self, "_winch")
+        super().reset(mask)
+        if mask is None or not had_rows:
+            self._winch = np.zeros((self.num_envs, 3))
+        else:
+            self._winch[np.asarray(mask, dtype=bool)] = 0.0
 
     def winch_targets(
         self,
         p_m: np.ndarray,
         tension_n: np.ndarray,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Nominal rest lengths ``|A_i − p| / (1 + T_i/EA)`` (3,) for a commanded position
-        and the unit cable vectors (3, 3) there (masts nominal, as in UCPR-v0)."""
+        """Nominal rest lengths ``|A_i − p| / (1 + T_i/EA)`` (..., 3) for commanded positions
+        (..., 3) and the unit cable vectors (..., 3, 3) there (masts nominal, as in UCPR-v0)."""
         vec = cable_vectors(self.robot, make_q(np.asarray(p_m, dtype=float)))
         length = np.linalg.norm(vec, axis=-1)
         rest = prestretched_rest_length_m(length, tension_n, self.robot.cable.stiffness_ea_n)
-        return rest, vec / length[:, None]
+        return rest, vec / length[..., None]
 
-    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        outer = self._pid_target(info)
-        now = np.asarray(info.get("correction_m", np.zeros(3)), dtype=float)
+    def act_batch(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
+        outer = self._pid_targets(info)
+        now = np.asarray(info.get("correction_m", np.zeros_like(outer)), dtype=float)
         target_m, directions = self.winch_targets(
             np.asarray(info["p_ref_m"], dtype=float) + now - self._winch,
-            info["reference_tension_n"],
+            np.asarray(info["reference_tension_n"], dtype=float),
         )
         err_l = np.asarray(info["winch_length_m"], dtype=float) - target_m
+        step = np.linalg.solve(directions, err_l[..., None])[..., 0]
         self._winch = np.clip(
-            self._winch + self.kw * self.dt_s * np.linalg.solve(directions, err_l),
-            -self.max_correction_m,
-            self.max_correction_m,
+            self._winch + self.kw * self.dt_s * step, -self.max_correction_m, self.max_correction_m
         )
-        return self._action_towards(outer + self._winch, info)
+        return self._actions_towards(outer + self._winch, info)
 
 
 def tracking_baselines(env: gym.Env) -> list[Any]:

@@ -147,6 +147,12 @@ class UcprTrackingVectorEnv(VectorEnv):
         self._started = False
         self.closed = False
 
+    @property
+    def template(self) -> UcprTrackingEnv:
+        """The single env holding this vector env's settings (task, nominal robot, action
+        scaling); its simulator is closed. Scripted controllers are built from it."""
+        return self._template
+
     # --- reset -------------------------------------------------------------------------------
 
     def reset(
