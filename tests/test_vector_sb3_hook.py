@@ -78,7 +78,7 @@ def _train_tiny(tmp_path, **kwargs):
 
 def test_default_vec_env_follows_the_vector_entry_point(native_ucpr):
     assert has_native_backend("UCPR-v0") and default_vec_env("UCPR-v0") == "native"
-    assert default_vec_env("UCPR-v0", residual_on="pid") == "dummy"
+    assert default_vec_env("UCPR-v0", residual_on="pid") == "native"  # batched controllers
     assert not has_native_backend("No-Such-Env-v0")
 
 
@@ -166,9 +166,6 @@ def _exit2(fn, argv, capsys):
 def test_native_bad_input(native_ucpr, tmp_path, capsys):
     base = ["--env", "UCPR-v0", "--algo", "ppo", "-f", str(tmp_path), "--vec-env", "native"]
     assert "speed must be" in _exit2(tr.main, [*base, "--env-kwargs", "speed=-1"], capsys)
-    cfg = tmp_path / "res.yaml"
-    cfg.write_text(yaml.safe_dump({"UCPR-v0": {**PPO_TINY, "residual_on": "pid"}}))
-    assert "cannot apply residual_on" in _exit2(tr.main, [*base, "--config", str(cfg)], capsys)
     assert not (tmp_path / "ppo").exists()
     argv = ["--env", "UCPR-v0", "--model", "x", "--out", str(tmp_path / "e"), "--backend"]
     err = _exit2(ev.main, [*argv, "batched", "--baselines", "pid"], capsys)

@@ -37,8 +37,9 @@ def has_native_backend(env_id: str) -> bool:
 
 
 def default_vec_env(env_id: str, residual_on: str | None = None) -> str:
-    """``native`` where ``env_id`` has a batched backend (and no residual wrapper), else dummy."""
-    return NATIVE if residual_on is None and has_native_backend(env_id) else "dummy"
+    """``native`` where ``env_id`` has a batched backend, else dummy (``residual_on`` is
+    accepted for either: the batched controllers act on the batched backend)."""
+    return NATIVE if has_native_backend(env_id) else "dummy"
 
 
 def make_native_vec_env(
@@ -47,13 +48,18 @@ def make_native_vec_env(
     seed: int | None,
     env_kwargs: dict[str, Any] | None = None,
     monitor_dir: Path | None = None,
+    residual_on: str | None = None,
 ) -> Any:
     """The batched env of ``env_id`` as an SB3 VecEnv, seeded ``seed … seed+n_envs−1``.
 
     ``gymnasium.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point",
     max_episode_steps=-1, **env_kwargs)`` (no extra time limit, as ``make_env_fn``) in
     :class:`~ucpr_gym.vector.sb3_adapter.SB3VecEnvAdapter` under ``VecMonitor`` (writing
-    ``monitor_dir/native.monitor.csv`` when given).
+    ``monitor_dir/native.monitor.csv`` when given). ``residual_on`` (a name of
+    :data:`~ucpr_gym.training.factory.RESIDUAL_BASES`) adds that scripted controller, batched
+    over the N robots, to the agent's actions
+    (:class:`~ucpr_gym.vector.residual.ResidualOnBatchedController`), as
+    :func:`~ucpr_gym.training.factory.make_env_fn` does for one env.
 
     Raises:
         CliError: ``env_id`` has no batched backend.
@@ -75,6 +81,11 @@ def make_native_vec_env(
         max_episode_steps=-1,  # as make_env_fn: the env ends its own episodes
         **(env_kwargs or {}),
     )
+    if residual_on is not None:
+        from ucpr_gym.training.factory import make_controller
+        from ucpr_gym.vector.residual import ResidualOnBatchedController
+
+        venv = ResidualOnBatchedController(venv, lambda v: make_controller(residual_on, v))
     adapter = SB3VecEnvAdapter(venv)
     if seed is not None:
         adapter.seed(seed)

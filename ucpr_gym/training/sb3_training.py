@@ -99,7 +99,7 @@ def _make_vec(
     from stable_baselines3.common.env_util import make_vec_env
 
     if vec_env == NATIVE:
-        return make_native_vec_env(env_id, n_envs, seed, env_kwargs, monitor_dir)
+        return make_native_vec_env(env_id, n_envs, seed, env_kwargs, monitor_dir, residual_on)
     return make_vec_env(
         lambda: make_env_fn(env_id, env_kwargs, residual_on),
         n_envs=n_envs,
@@ -131,8 +131,9 @@ def train(
     ``config.yml`` records ``n_timesteps`` (asked) and ``n_timesteps_trained`` (taken: PPO
     collects whole rollouts of ``n_steps × n_envs``, off-policy algorithms steps of ``n_envs``).
 
-    ``vec_env=None`` picks ``native`` (the batched backend) where the env id has one and no
-    ``residual_on`` is set, else ``dummy``; the evaluation env is then batched too (one env).
+    ``vec_env=None`` picks ``native`` (the batched backend) where the env id has one, else
+    ``dummy``; the evaluation env is then batched too (one env). ``residual_on`` works with
+    every vec env (on ``native`` the scripted controller acts on the whole batch).
     """
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
@@ -160,10 +161,8 @@ def train(
         _resolve_resume(resume, algo, bool(normalize)) if resume is not None else (None, None)
     )
     vec_env = default_vec_env(env_id, residual_on) if vec_env is None else vec_env
-    if vec_env == NATIVE:
-        if residual_on is not None:
-            raise CliError("--vec-env native cannot apply residual_on; use dummy or subproc")
-        make_native_vec_env(env_id, 1, None, kwargs).close()  # fails before any folder exists
+    if vec_env == NATIVE:  # fails before any folder exists
+        make_native_vec_env(env_id, 1, None, kwargs, residual_on=residual_on).close()
 
     # Everything is built in a hidden folder, published as <env>_<k> once it all worked.
     staged = StagedRunDir(Path(log_folder) / algo, env_id)
