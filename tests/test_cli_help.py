@@ -68,7 +68,7 @@ def test_defaults_are_the_real_ones(capsys):
         main(["evaluate", "--help"])
     blocks = _blocks(capsys.readouterr().out)
     assert "(default: 20)" in blocks["--episodes"] and "(default: 10000)" in blocks["--seed"]
-    for name in ("zero", "integral", "cascade", "fixed_masts", "mast_planner"):
+    for name in ("oracle", "zero", "integral", "cascade", "fixed_masts", "mast_planner"):
         assert name in blocks["--baselines"]
     with pytest.raises(SystemExit):
         main(["train", "--help"])

@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 from ucpr_gym.baselines.masts import FixedMasts, MastPlannerPolicy, mast_baselines
+from ucpr_gym.baselines.oracle import OracleFeedforward
 from ucpr_gym.baselines.tracking import (
     CascadeController,
     FeedbackController,
@@ -18,6 +19,7 @@ __all__ = [
     "FeedbackController",
     "FixedMasts",
     "MastPlannerPolicy",
+    "OracleFeedforward",
     "ZeroCorrection",
     "canonical_baseline_name",
     "mast_baselines",
@@ -37,7 +39,9 @@ def canonical_baseline_name(name: str) -> str:
 
 
 def scripted_baselines(env: Any) -> list[Any]:
-    """Every scripted baseline that fits ``env`` (a UCPR environment, wrapped or not)."""
+    """Every scripted baseline that fits ``env`` (a UCPR environment, wrapped or not); some
+    (``oracle``, ``mast_planner``) read the episode from ``env``, so run each on the env it
+    was built for."""
     from ucpr_gym.envs.masts import UcprMastsEnv
     from ucpr_gym.envs.tracking import UcprTrackingEnv
 

@@ -14,6 +14,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ucpr_gym.baselines.oracle import OracleFeedforward
 from ucpr_gym.control.cable import prestretched_rest_length_m
 from ucpr_gym.envs.tracking_task import action_for_correction
 from ucpr_gym.model.kinematics import cable_vectors, make_q
@@ -268,8 +269,10 @@ class CascadeController(FeedbackController):
 
 
 def tracking_baselines(env: gym.Env) -> list[Any]:
-    """Every scripted baseline for a ``UCPR-v0`` instance (same interface)."""
-    out: list[Any] = [ZeroCorrection()]
+    """Every scripted baseline for a ``UCPR-v0`` instance (same interface): the privileged
+    ``oracle`` (bound to ``env``: evaluate it on the env it was built for), ``zero`` and, for
+    ``action_mode="cartesian"``, ``integral`` and ``cascade`` (the strongest, last)."""
+    out: list[Any] = [OracleFeedforward.for_env(env), ZeroCorrection()]
     if getattr(env.unwrapped, "action_mode", "cartesian") == "cartesian":
         out.append(FeedbackController.for_env(env))
         out.append(CascadeController.for_env(env))

@@ -9,7 +9,7 @@ import numpy as np
 from gymnasium.utils import EzPickle
 
 from ucpr_gym.checks import check_positive
-from ucpr_gym.control.feedforward import FeedforwardExecutor
+from ucpr_gym.control.feedforward import FeedforwardExecutor, FeedforwardPlan
 from ucpr_gym.envs.arguments import (
     MAX_EPISODE_STEPS,
     bounded_steps,
@@ -277,6 +277,37 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
         now = self._correction_m if current_m is None else np.asarray(current_m, dtype=float)
         return self.task.action_for_correction(np.asarray(correction_m, dtype=float), now)
 
+    def feedforward_plan(
+        self,
+        robot: RobotParams | None = None,
+        mast_angle_rad: np.ndarray | None = None,
+        mast_height_m: np.ndarray | None = None,
+    ) -> FeedforwardPlan:
+        """The feedforward of this episode's reference at every control step (``episode_steps
+        + 1`` rows; loops after the first repeat the reference): by default for the nominal
+        robot with the masts at their nominal state, what the env commands. Given the
+        episode's actual ``domain`` (``robot``, mast offsets) it is the privileged feedforward
+        of the ``oracle`` baseline, which no deployable controller can know."""
+        times = np.arange(self.episode_steps + 1) * self.dt
+        loop_t = self.reference.duration_s
+        times = times - loop_t * np.maximum(np.ceil(times / loop_t - 1e-9) - 1, 0)  # in [0, T]
+        executor = FeedforwardExecutor(
+            self.nominal if robot is None else robot, self.reference, mast_angle_rad, mast_height_m
+        )
+        return executor.plan(times)
+
+    def winch_command(self, k: np.ndarray | int, correction_m: np.ndarray) -> np.ndarray:
+        """The winch commands (..., 3) of control steps ``k`` (..., before the winch vibration)
+        for corrections δ (..., 3): the task's :meth:`~TrackingTask.winch_command` on this
+        episode's nominal feedforward."""
+        return self.task.winch_command(
+            self._ff.command_m[k],
+            self._cable_vec[k],
+            self._ff.cable_length_m[k],
+            self._stretch[k],
+            correction_m,
+        )
+
     # --- the episode's reference (shared with the batched backend) ---------------------------
 
     def _new_reference(self, path: PiecewisePath, planner: str) -> Reference:
@@ -345,12 +376,8 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
         planner = self._episode_planner(options, rng)
         path, self.reference = self._episode_reference(planner, options.get("path"), rng)
         d = self._sample_domain(options, rng)
-        self._executor = FeedforwardExecutor(self.nominal, self.reference)
-        times = np.arange(self.episode_steps + 1) * self.dt
-        loop_t = self.reference.duration_s
-        times = times - loop_t * np.maximum(np.ceil(times / loop_t - 1e-9) - 1, 0)  # in [0, T]
-        self._ff = self._executor.plan(times)
-        self._given = self.reference.scaled_path.sample(times)[0]
+        self._ff = self.feedforward_plan()
+        self._given = self.reference.scaled_path.sample(self._ff.t_s)[0]
         self._cable_vec = cable_vectors(self.nominal, make_q(self._ff.p_m))  # (N, cable, xyz)
         self._stretch = self._ff.rest_length_m / self._ff.cable_length_m
         steps = np.arange(self.episode_steps + 1)[:, None] + np.array(self._lookahead_steps, int)
@@ -372,15 +399,7 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
     def _commands(self, action: np.ndarray, k: int) -> tuple[np.ndarray]:
         """Winch commands for step k from the action (via the task's scaling)."""
         self._correction_m = self.task.next_correction(self._correction_m, action)
-        return (
-            self.task.winch_command(
-                self._ff.command_m[k],
-                self._cable_vec[k],
-                self._ff.cable_length_m[k],
-                self._stretch[k],
-                self._correction_m,
-            ),
-        )
+        return (self.winch_command(k, self._correction_m),)
 
     def _sense(self, state, reading, first: bool) -> None:
         self._rest_length = state.rest_length_m

@@ -42,7 +42,7 @@ DEFAULT_EVAL_SEED = 10_000
 DEFAULT_EPISODES = 20
 #: Names of the scripted baselines of each env (``scripted_baselines(env)``, default kwargs).
 BASELINE_NAMES = {
-    "UCPR-v0": ("zero", "integral", "cascade"),
+    "UCPR-v0": ("oracle", "zero", "integral", "cascade"),
     "UCPR-Masts-v0": ("fixed_masts", "mast_planner"),
 }
 

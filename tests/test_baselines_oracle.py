@@ -1,0 +1,80 @@
+"""The privileged ``oracle`` baseline of UCPR-v0: the feedforward with the true parameters."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ucpr_gym  # noqa: F401
+from ucpr_gym.baselines import OracleFeedforward, ZeroCorrection, scripted_baselines
+from ucpr_gym.baselines.oracle import oracle_corrections
+from ucpr_gym.evaluation import evaluate
+
+FAST = {"speed": 16.0, "control_hz": 10}  # 50-step episodes (for the plans, not episodes)
+
+
+def _bound(policy_of, **kwargs):
+    """An env of the default task (500 steps) and ``policy_of(env)`` bound to it."""
+    env = gym.make("UCPR-v0", max_episode_steps=-1, **kwargs)
+    return env, policy_of(env)
+
+
+@pytest.mark.parametrize("action_mode", ["cartesian", "cable"])
+def test_corrections_make_the_command_the_true_feedforward(action_mode):
+    """δ*: the env's winch command for δ*_k plus the episode's vibration is the feedforward
+    planned for the drawn robot and mast offsets; that plan differs from the nominal one."""
+    env = gym.make("UCPR-v0", action_mode=action_mode, **FAST)
+    env.reset(seed=7)
+    base = env.unwrapped
+    delta = oracle_corrections(base)
+    k = np.arange(base.episode_steps + 1)
+    d = base.domain
+    true = base.feedforward_plan(d.robot, d.mast_angle_offset_rad, d.mast_height_offset_m)
+    vibration = np.stack([d.vibration_m(t) for t in k * base.dt])
+    np.testing.assert_allclose(
+        base.winch_command(k, delta) + vibration, true.command_m, rtol=0, atol=1e-12
+    )
+    assert np.abs(true.command_m - base.feedforward_plan().command_m).max() > 1e-4
+    assert np.abs(delta).max() <= base.max_correction_m
+    env.close()
+
+
+def test_without_randomisation_the_oracle_is_the_zero_baseline():
+    env, oracle = _bound(OracleFeedforward.for_env, randomization=False)
+    env.reset(seed=3)
+    assert np.abs(oracle_corrections(env.unwrapped)).max() < 1e-12
+    a = evaluate(lambda: env, oracle, [3, 4])
+    env, zero = _bound(lambda e: ZeroCorrection(), randomization=False)
+    b = evaluate(lambda: env, zero, [3, 4])
+    for ea, eb in zip(a.episodes, b.episodes, strict=True):
+        assert ea.steps == eb.steps == 500
+        assert abs(ea.rms_error_m - eb.rms_error_m) < 1e-9
+        assert abs(ea.episode_return - eb.episode_return) < 1e-6
+
+
+def test_with_randomisation_the_oracle_beats_zero_on_every_seed():
+    seeds = [10, 11, 12, 13]
+    env, oracle = _bound(OracleFeedforward.for_env)
+    a = evaluate(lambda: env, oracle, seeds)
+    env, zero = _bound(lambda e: ZeroCorrection())
+    b = evaluate(lambda: env, zero, seeds)
+    for ea, eb in zip(a.episodes, b.episodes, strict=True):
+        assert ea.steps == eb.steps == 500 and ea.slack_events == 0
+        assert ea.rms_error_m < 0.5 * eb.rms_error_m
+
+
+def test_the_oracle_is_a_baseline_bound_to_its_env():
+    env = gym.make("UCPR-v0", **FAST)
+    oracle = scripted_baselines(env)[0]
+    assert oracle.name == "oracle" and oracle.env is env.unwrapped
+    with pytest.raises(RuntimeError, match="call reset"):
+        oracle.act(None, {})
+    obs, info = env.reset(seed=1)
+    oracle.reset()
+    a = oracle.act(obs, info)
+    assert a.shape == (3,) and a.dtype == np.float32 and np.all(np.abs(a) <= 1)
+    cable = gym.make("UCPR-v0", action_mode="cable", **FAST)
+    assert [b.name for b in scripted_baselines(cable)] == ["oracle", "zero"]
+    for e in (env, cable):
+        e.close()

@@ -1,0 +1,85 @@
+"""The ``oracle`` baseline of ``UCPR-v0``: the feedforward with the episode's true parameters.
+
+It is privileged: at reset it reads the episode's drawn robot (payload, cable stiffness and
+damping, winch lag), mast calibration offsets and winch vibration from the env
+(``env.unwrapped.domain``) — what no deployable controller knows — and plans the
+feedforward for them (:meth:`~ucpr_gym.envs.tracking.UcprTrackingEnv.feedforward_plan`). It
+has no feedback, so sensor noise and delay do not reach it; what is left is what the
+quasi-static feedforward model itself misses (cable damping and dynamics) and the start,
+settled on the nominal command. Its row shows the headroom a learned policy has over the
+best scripted baseline.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ucpr_gym.envs.tracking_task import action_for_correction
+
+__all__ = ["OracleFeedforward", "oracle_corrections"]
+
+#: Newton iterations for the corrections (the winch command is smooth and nearly linear in δ).
+NEWTON_STEPS = 8
+#: Finite-difference step of the Jacobian (m).
+FD_STEP_M = 1e-7
+
+
+def oracle_corrections(env: Any) -> np.ndarray:
+    """The corrections δ*_k (steps + 1, 3) for which ``env``'s winch command of step k plus
+    its winch vibration equals the true feedforward's command (``env`` reset, unwrapped).
+
+    Solved for every step at once by Newton's method on ``env.winch_command`` (the env's own
+    scaling, so it holds for both action modes), clipped to the correction range.
+    """
+    d = env.domain
+    true = env.feedforward_plan(d.robot, d.mast_angle_offset_rad, d.mast_height_offset_m)
+    k = np.arange(env.episode_steps + 1)
+    vibration = np.stack([d.vibration_m(t) for t in k * env.dt])
+    target = true.command_m - vibration
+    delta = np.zeros((len(k), 3))
+    for _ in range(NEWTON_STEPS):
+        residual = env.winch_command(k, delta) - target
+        jac = np.stack(
+            [
+                (env.winch_command(k, delta + FD_STEP_M * e) - env.winch_command(k, delta))
+                / FD_STEP_M
+                for e in np.eye(3)
+            ],
+            axis=-1,
+        )  # (steps + 1, cable, axis)
+        delta = delta - np.linalg.solve(jac, residual[..., None])[..., 0]
+    return np.clip(delta, -env.max_correction_m, env.max_correction_m)
+
+
+class OracleFeedforward:
+    """Sends the rate towards δ*_k of :func:`oracle_corrections` each step (pure feedforward,
+    privileged: it needs the env it acts on, see the module docstring).
+
+    With the randomisation off the true feedforward is the nominal one, δ* = 0, and the
+    oracle is the ``zero`` baseline.
+    """
+
+    def __init__(self, env: Any, name: str = "oracle"):
+        self.name, self.env = name, env.unwrapped
+        self._delta: np.ndarray | None = None
+        self._k = 0
+
+    @classmethod
+    def for_env(cls, env: Any) -> OracleFeedforward:
+        return cls(env)
+
+    def reset(self) -> None:
+        """Plan this episode's corrections (call after ``env.reset``, as the evaluation loop
+        does)."""
+        self._delta = oracle_corrections(self.env)
+        self._k = 0
+
+    def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
+        if self._delta is None:
+            raise RuntimeError("call reset() after env.reset() before act()")
+        self._k = min(self._k + 1, len(self._delta) - 1)  # the step this action is for
+        now = np.asarray(info.get("correction_m", np.zeros(3)), dtype=float)
+        step_m = self.env.max_correction_rate_m_s * self.env.dt
+        return action_for_correction(self._delta[self._k], now, step_m).astype(np.float32)
