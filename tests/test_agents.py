@@ -154,6 +154,7 @@ def test_evaluate_model_and_baselines(tmp_path, capsys):
         "ppo:UCPR-v0_1",
         "ppo:UCPR-v0_1/best_model",
         "ppo:UCPR-v0_1#2",
+        "oracle",
         "zero",
         "integral",
         "cascade",
@@ -162,7 +163,7 @@ def test_evaluate_model_and_baselines(tmp_path, capsys):
     for png in ("learning_curve", "tracking_error", "cables", "path_3d"):
         assert (out / f"{png}.png").read_bytes()[:4] == b"\x89PNG"
     rows = (out / "results.csv").read_text().splitlines()
-    assert len(rows) == 7 and rows[0].startswith("policy,episodes,")
+    assert len(rows) == 8 and rows[0].startswith("policy,episodes,")
     assert "results:" in capsys.readouterr().out
 
 
