@@ -78,3 +78,22 @@ def test_the_oracle_is_a_baseline_bound_to_its_env():
     assert [b.name for b in scripted_baselines(cable)] == ["oracle", "zero"]
     for e in (env, cable):
         e.close()
+
+
+def test_a_reference_the_true_robot_cannot_run_is_planned_without_limits():
+    """A payload the nominal check does not know needs more than T_max: the oracle still
+    plans (its corrections are those of the limit-free plan)."""
+    import dataclasses
+
+    from ucpr_gym.envs.randomization import Randomization
+    from ucpr_gym.model.dynamics import InfeasibleTensionError
+
+    heavy = dataclasses.replace(Randomization.none(), payload_scale=(12.0, 12.0))
+    env = gym.make("UCPR-v0", randomization=heavy, **FAST)
+    env.reset(seed=0)
+    base = env.unwrapped
+    with pytest.raises(InfeasibleTensionError):
+        base.feedforward_plan(base.domain.robot)
+    delta = oracle_corrections(base)
+    assert np.all(np.isfinite(delta)) and np.abs(delta).max() > 0
+    env.close()

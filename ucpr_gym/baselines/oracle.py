@@ -12,11 +12,13 @@ best scripted baseline.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 
 from ucpr_gym.envs.tracking_task import action_for_correction
+from ucpr_gym.model.dynamics import InfeasibleTensionError
 
 __all__ = ["OracleFeedforward", "oracle_corrections"]
 
@@ -31,10 +33,19 @@ def oracle_corrections(env: Any) -> np.ndarray:
     its winch vibration equals the true feedforward's command (``env`` reset, unwrapped).
 
     Solved for every step at once by Newton's method on ``env.winch_command`` (the env's own
-    scaling, so it holds for both action modes), clipped to the correction range.
+    scaling, so it holds for both action modes), clipped to the correction range. Where the
+    true robot cannot run the reference (a tension above its T_max or below its T_min, which
+    the nominal check at reset does not see) its feedforward is planned with any positive
+    tension allowed.
     """
     d = env.domain
-    true = env.feedforward_plan(d.robot, d.mast_angle_offset_rad, d.mast_height_offset_m)
+    try:
+        true = env.feedforward_plan(d.robot, d.mast_angle_offset_rad, d.mast_height_offset_m)
+    except InfeasibleTensionError:  # above the true robot's T_max: plan what it would need
+        unlimited = d.robot.replace(
+            cable=dataclasses.replace(d.robot.cable, tension_min_n=0.0, tension_max_n=1e12)
+        )
+        true = env.feedforward_plan(unlimited, d.mast_angle_offset_rad, d.mast_height_offset_m)
     k = np.arange(env.episode_steps + 1)
     vibration = np.stack([d.vibration_m(t) for t in k * env.dt])
     target = true.command_m - vibration
