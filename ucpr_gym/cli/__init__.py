@@ -1,5 +1,5 @@
 """The ``ucpr`` command: ``ucpr plan`` and ``ucpr simulate`` (subcommands in COMMANDS) and the
-training commands ``ucpr train|evaluate|imitate|demo`` (TRAINING_COMMANDS, which need the
+training commands ``ucpr train|evaluate|imitate|demo|tune`` (TRAINING_COMMANDS, which need the
 ``train`` extra)."""
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ TRAINING_COMMANDS = {
     "evaluate": "evaluate",
     "imitate": "imitate",
     "demo": "demo",
+    "tune": "tune",
 }
 
 

@@ -7,6 +7,7 @@ The command line (``ucpr train``) and the run folder's layout are in
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -125,6 +126,7 @@ def train(
     progress_bar: bool = True,
     verbose: int = 0,
     command: str = "",
+    callbacks: Sequence[Any] = (),
 ) -> Path:
     """Train and save one run; returns its folder. Bad input raises CliError/ValueError.
 
@@ -133,6 +135,9 @@ def train(
 
     ``vec_env=None`` picks ``native`` (the batched backend) where the env id has one and no
     ``residual_on`` is set, else ``dummy``; the evaluation env is then batched too (one env).
+
+    ``callbacks`` (SB3 callbacks) run after the checkpoint and evaluation callbacks; one that
+    returns False stops training early (the model is still saved), as ``ucpr tune``'s pruning.
     """
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
@@ -209,7 +214,7 @@ def train(
         staged.discard()
         raise
     model.tensorboard_log = str(run / "tb")
-    callbacks = [
+    all_callbacks = [
         CheckpointCallback(
             save_freq=max(50_000 // n_envs, 1),
             save_path=str(run / "checkpoints"),
@@ -218,7 +223,7 @@ def train(
         )
     ]
     if eval_freq > 0:
-        callbacks.append(
+        all_callbacks.append(
             EvalCallback(
                 eval_env,
                 best_model_save_path=str(run),
@@ -250,7 +255,7 @@ def train(
     try:
         model.learn(
             total_timesteps=total,
-            callback=callbacks,
+            callback=[*all_callbacks, *callbacks],
             progress_bar=progress_bar,
             reset_num_timesteps=resume_model is None,
             tb_log_name=algo,

@@ -1,0 +1,351 @@
+"""The search space of ``ucpr tune``: a YAML file (``configs/tune/<algo>_<task>.yaml``) read and
+checked strictly, sampled into an ``agents.train`` config per trial.
+
+A space file has these keys (only ``params`` is required)::
+
+    base: ../agents/ppo_ucpr.yaml   # the agents.train config the sampled values override
+    objective: rms_error_m          # what the study optimises (see OBJECTIVES)
+    validation: {seed: 5000, episodes: 5, evaluations: 4}
+    params:                         # dotted paths into the base config's section
+      learning_rate: {distribution: float, low: 1.0e-5, high: 1.0e-3, log: true}
+      n_steps: {distribution: categorical, choices: [128, 256, 512]}
+      policy_kwargs.net_arch: {distribution: categorical, choices: [[64, 64], [128, 128]]}
+      env_kwargs.reward_weights.tension_smoothness: {distribution: float, low: 0.0, high: 0.2}
+
+``base`` is relative to the space file. A parameter is an algorithm argument (or ``n_envs``,
+``normalize.<arg>``), ``policy_kwargs.<arg>`` of the policy class, ``env_kwargs.<arg>`` of the
+env or ``env_kwargs.reward_weights.<term>``; anything else, an unknown distribution or bad bounds
+raise :class:`~ucpr_gym.config_io.ConfigError` (one line).
+"""
+
+from __future__ import annotations
+
+import copy
+import importlib
+import inspect
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import yaml
+
+from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
+from ucpr_gym.training.factory import TASKS, algo_class
+
+__all__ = [
+    "OBJECTIVES",
+    "TEST_SEED",
+    "Param",
+    "SearchSpace",
+    "default_space_path",
+    "load_space",
+    "set_path",
+]
+
+#: Objective name -> Optuna direction (the metric is the validation mean over episodes).
+OBJECTIVES = {
+    "rms_error_m": "minimize",
+    "tension_ripple_n_s": "minimize",
+    "episode_return": "maximize",
+    "success": "maximize",
+}
+#: First held-out evaluation seed of ``ucpr evaluate``: validation seeds must stay below it.
+TEST_SEED = 10_000
+_TOP_KEYS = {"base", "objective", "validation", "params"}
+_VALIDATION_DEFAULTS = {"seed": 5000, "episodes": 5, "evaluations": 4}
+_SPEC_KEYS = {
+    "float": {"distribution", "low", "high", "log", "step"},
+    "int": {"distribution", "low", "high", "log", "step"},
+    "categorical": {"distribution", "choices"},
+}
+#: Keys of the config section that the tuner owns or that the batched backend cannot use.
+_FIXED = {"n_timesteps", "policy", "residual_on", "env_kwargs", "policy_kwargs", "normalize"}
+
+
+def default_space_path(algo: str, env_id: str) -> Path:
+    """``configs/tune/<algo>_<task>.yaml`` (the shipped space of that pair)."""
+    return CONFIG_DIR / "tune" / f"{algo}_{TASKS.get(env_id, env_id)}.yaml"
+
+
+@dataclass(frozen=True)
+class Param:
+    """One sampled parameter: its dotted path and Optuna distribution arguments."""
+
+    name: str
+    distribution: str
+    low: float | None = None
+    high: float | None = None
+    log: bool = False
+    step: float | None = None
+    choices: tuple[Any, ...] = ()
+
+    def labels(self) -> list[Any]:
+        """Categorical choices as Optuna stores them (lists become their YAML text)."""
+        return [_label(c) for c in self.choices]
+
+    def suggest(self, trial: Any) -> Any:
+        """Sample this parameter in ``trial``; returns the config value."""
+        if self.distribution == "float":
+            return trial.suggest_float(self.name, self.low, self.high, log=self.log, step=self.step)
+        if self.distribution == "int":
+            step = 1 if self.step is None else int(self.step)
+            return trial.suggest_int(
+                self.name, int(self.low), int(self.high), log=self.log, step=step
+            )
+        label = trial.suggest_categorical(self.name, self.labels())
+        return self.value_of(label)
+
+    def value_of(self, stored: Any) -> Any:
+        """The config value of a stored Optuna value (categorical labels back to lists)."""
+        if self.distribution != "categorical":
+            return stored
+        return self.choices[self.labels().index(stored)]
+
+    def as_dict(self) -> dict[str, Any]:
+        out = {"distribution": self.distribution}
+        if self.distribution == "categorical":
+            out["choices"] = self.labels()
+        else:
+            out.update(low=self.low, high=self.high, log=self.log, step=self.step)
+        return out
+
+
+@dataclass(frozen=True)
+class SearchSpace:
+    """A checked space file: the base config, objective, validation seeds and parameters."""
+
+    path: Path
+    env_id: str
+    algo: str
+    base_path: Path
+    base: dict[str, Any]
+    objective: str
+    validation_seed: int
+    validation_episodes: int
+    evaluations: int
+    params: tuple[Param, ...] = field(default=())
+
+    @property
+    def direction(self) -> str:
+        return OBJECTIVES[self.objective]
+
+    @property
+    def validation_seeds(self) -> list[int]:
+        return list(range(self.validation_seed, self.validation_seed + self.validation_episodes))
+
+    def config_section(self, values: dict[str, Any]) -> dict[str, Any]:
+        """The base section with the sampled ``values`` (dotted paths) written in."""
+        section = copy.deepcopy(self.base)
+        for name, value in values.items():
+            set_path(section, name, value)
+        return section
+
+    def signature(self) -> dict[str, Any]:
+        """What makes two studies the same (stored in the study, compared on joining)."""
+        return json.loads(
+            json.dumps(
+                {
+                    "env": self.env_id,
+                    "algo": self.algo,
+                    "objective": self.objective,
+                    "direction": self.direction,
+                    "base": self.base,
+                    "validation": {
+                        "seed": self.validation_seed,
+                        "episodes": self.validation_episodes,
+                        "evaluations": self.evaluations,
+                    },
+                    "params": {p.name: p.as_dict() for p in self.params},
+                },
+                default=str,
+            )
+        )
+
+
+def set_path(section: dict[str, Any], dotted: str, value: Any) -> None:
+    """``section[a][b][c] = value`` for ``dotted = "a.b.c"`` (missing mappings created)."""
+    *parents, leaf = dotted.split(".")
+    node = section
+    for key in parents:
+        child = node.get(key)
+        if child is None:
+            child = node[key] = {}
+        elif not isinstance(child, dict):
+            raise ConfigError(f"{dotted}: {key} is {child!r} in the base config, not a mapping")
+        node = child
+    node[leaf] = value
+
+
+def _label(choice: Any) -> Any:
+    if choice is None or isinstance(choice, (bool, int, float, str)):
+        return choice
+    return yaml.safe_dump(choice, default_flow_style=True).strip()
+
+
+def _number(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise ConfigError(f"{where} must be a finite number, got {value!r:.60}")
+    return float(value)
+
+
+def _param(name: str, spec: Any, where: str) -> Param:
+    if not isinstance(spec, dict) or "distribution" not in spec:
+        raise ConfigError(f"{where}: expected a mapping with 'distribution', got {spec!r:.60}")
+    kind = spec["distribution"]
+    if kind not in _SPEC_KEYS:
+        raise ConfigError(f"{where}: unknown distribution {kind!r}; valid: {', '.join(_SPEC_KEYS)}")
+    extra = sorted(set(spec) - _SPEC_KEYS[kind])
+    if extra:
+        raise ConfigError(f"{where}: unknown key(s) {extra} for a {kind} distribution")
+    if kind == "categorical":
+        choices = spec.get("choices")
+        if not isinstance(choices, list) or not choices:
+            raise ConfigError(f"{where}: choices must be a non-empty list, got {choices!r:.60}")
+        labels = [_label(c) for c in choices]
+        if len(set(map(repr, labels))) != len(labels):
+            raise ConfigError(f"{where}: choices repeat a value: {choices!r:.60}")
+        return Param(name, kind, choices=tuple(choices))
+    for key in ("low", "high"):
+        if key not in spec:
+            raise ConfigError(f"{where}: a {kind} distribution needs '{key}'")
+    low, high = _number(spec["low"], f"{where}.low"), _number(spec["high"], f"{where}.high")
+    log = spec.get("log", False)
+    if not isinstance(log, bool):
+        raise ConfigError(f"{where}.log must be true or false, got {log!r:.60}")
+    step = spec.get("step")
+    step = None if step is None else _number(step, f"{where}.step")
+    if not low < high:
+        raise ConfigError(f"{where}: bad bounds: low {low:g} must be < high {high:g}")
+    if log and low <= 0:
+        raise ConfigError(f"{where}: bad bounds: a log distribution needs low > 0, got {low:g}")
+    if log and step is not None:
+        raise ConfigError(f"{where}: log and step cannot be combined")
+    if step is not None and not 0 < step <= high - low:
+        raise ConfigError(f"{where}: step must be in (0, high - low], got {step:g}")
+    if kind == "int":
+        for key, value in (("low", low), ("high", high), ("step", step)):
+            if value is not None and value != int(value):
+                raise ConfigError(f"{where}.{key} must be an integer, got {value:g}")
+    return Param(name, kind, low, high, log, step)
+
+
+def _accepted(fn: Any) -> set[str]:
+    return set(inspect.signature(fn).parameters) - {"self", "args", "kwargs"}
+
+
+def _env_class(env_id: str) -> type:
+    module, _, name = str(gym.spec(env_id).entry_point).partition(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def _reward_terms(env_id: str) -> set[str]:
+    """The env's reward term names (the default ``reward_weights`` its module passes on)."""
+    module = importlib.import_module(_env_class(env_id).__module__)
+    return set(getattr(module, "REWARD_DEFAULTS", {}))
+
+
+def _check_name(name: str, cls: type, env_id: str, where: str) -> None:
+    """Raise unless ``name`` is a parameter the algorithm, policy or env takes."""
+    parts = name.split(".")
+    algo_args = _accepted(cls.__init__) - {"policy", "env"}
+    head = parts[0]
+    if len(parts) == 1:
+        if head in _FIXED or head not in algo_args | {"n_envs"}:
+            raise ConfigError(
+                f"{where}: unknown parameter {name!r} (not an argument of {cls.__name__}"
+                " nor n_envs; n_timesteps is -n)"
+            )
+        return
+    if head == "policy_kwargs" and len(parts) == 2:
+        policy = cls.policy_aliases["MlpPolicy"]
+        if parts[1] in _accepted(policy.__init__) - {"observation_space", "action_space"}:
+            return
+    elif head == "normalize" and len(parts) == 2:
+        from stable_baselines3.common.vec_env import VecNormalize
+
+        if parts[1] in _accepted(VecNormalize.__init__) - {"venv", "training"}:
+            return
+    elif head == "env_kwargs" and parts[1:2] == ["reward_weights"] and len(parts) == 3:
+        terms = _reward_terms(env_id)
+        if parts[2] in terms:
+            return
+        raise ConfigError(
+            f"{where}: unknown reward weight {parts[2]!r} of {env_id}; valid: {sorted(terms)}"
+        )
+    elif head == "env_kwargs" and len(parts) == 2:
+        if parts[1] in _accepted(_env_class(env_id).__init__) - {"render_mode"}:
+            return
+    raise ConfigError(f"{where}: unknown parameter {name!r} for {cls.__name__} on {env_id}")
+
+
+def _validation(raw: Any, path: Path) -> dict[str, int]:
+    if raw is None:
+        raw = {}
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: validation must be a mapping, got {raw!r:.60}")
+    extra = sorted(set(raw) - set(_VALIDATION_DEFAULTS))
+    if extra:
+        raise ConfigError(f"{path}: validation: unknown key(s) {extra}")
+    out = {**_VALIDATION_DEFAULTS, **raw}
+    for key, value in out.items():
+        if isinstance(value, bool) or not isinstance(value, int) or value < (key != "seed"):
+            raise ConfigError(f"{path}: validation.{key} must be an integer >= 1, got {value!r}")
+    if out["seed"] + out["episodes"] > TEST_SEED:
+        raise ConfigError(
+            f"{path}: validation seeds {out['seed']}…{out['seed'] + out['episodes'] - 1} reach "
+            f"the held-out evaluation seeds ({TEST_SEED}+)"
+        )
+    return out
+
+
+def load_space(path: Path, env_id: str, algo: str) -> SearchSpace:
+    """Read and check a space file for ``algo`` on ``env_id`` (nothing is written)."""
+    from ucpr_gym.training.factory import load_hyperparams
+
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(f"--space {path} does not exist")
+    data = load_yaml(path)
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping with 'params', got {data!r:.60}")
+    extra = sorted(set(data) - _TOP_KEYS)
+    if extra:
+        raise ConfigError(f"{path}: unknown key(s) {extra}; valid: {sorted(_TOP_KEYS)}")
+    base_path = path.parent / data["base"] if "base" in data else None
+    if base_path is None:
+        base_path = CONFIG_DIR / "agents" / f"{algo}_{TASKS.get(env_id, env_id)}.yaml"
+    raw, _ = load_hyperparams(base_path, algo, env_id)
+    if raw.get("residual_on") is not None:
+        raise ConfigError(f"{base_path}: residual_on cannot run on the batched backend")
+    objective = data.get("objective", "rms_error_m")
+    if objective not in OBJECTIVES:
+        raise ConfigError(
+            f"{path}: unknown objective {objective!r}; valid: {', '.join(OBJECTIVES)}"
+        )
+    val = _validation(data.get("validation"), path)
+    params_raw = data.get("params")
+    if params_raw is None:
+        params_raw = {}
+    if not isinstance(params_raw, dict):
+        raise ConfigError(f"{path}: params must be a mapping of name -> distribution")
+    cls = algo_class(algo)
+    params = []
+    for name, spec in params_raw.items():
+        where = f"{path}: params.{name}"
+        _check_name(str(name), cls, env_id, where)
+        params.append(_param(str(name), spec, where))
+    return SearchSpace(
+        path,
+        env_id,
+        algo,
+        base_path,
+        raw,
+        objective,
+        val["seed"],
+        val["episodes"],
+        val["evaluations"],
+        tuple(params),
+    )
