@@ -235,6 +235,7 @@ def _run_worker(study, storage, space, args, seeds, n_trials, run_dir) -> None:
             def objective(trial: Any, gate: contextlib.ExitStack = gate) -> float:
                 gate.close()  # the trial exists: other workers may ask now
                 current["trial"], current["t0"] = trial, time.monotonic()
+                trial.set_user_attr("worker", tune_trial.worker_id())
                 try:
                     return tune_trial.run_trial(
                         trial, space, args.n_timesteps, run_dir / "trials", seeds

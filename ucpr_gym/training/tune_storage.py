@@ -26,6 +26,7 @@ __all__ = [
     "SIGNATURE_ATTR",
     "ask_lock",
     "check_study_name",
+    "driver_url",
     "existing_study",
     "is_postgres",
     "open_storage",
@@ -53,13 +54,22 @@ def is_postgres(url: str | None) -> bool:
     return url is not None and url.split(":", 1)[0].split("+", 1)[0] in _POSTGRES
 
 
+def driver_url(url: str) -> str:
+    """``url`` with the psycopg2 driver where it names none (SQLAlchemy 2.1 would pick
+    psycopg 3, which the ``tune`` extra does not install); ``postgres://`` is accepted too."""
+    scheme, sep, rest = url.partition("://")
+    if sep and scheme in _POSTGRES:
+        return f"postgresql+psycopg2://{rest}"
+    return url
+
+
 def probe_postgres(url: str) -> None:
     """Connect once (5 s timeout); a malformed or unreachable URL raises CliError."""
     import sqlalchemy
     from sqlalchemy.engine import make_url
 
     try:
-        parsed = make_url(url)
+        parsed = make_url(driver_url(url))
     except Exception as err:  # sqlalchemy.exc.ArgumentError and friends
         raise CliError(f"--storage {url!r} is not a database URL ({error_reason(err)})") from None
     if parsed.get_backend_name() not in _POSTGRES or not parsed.database:
@@ -85,9 +95,16 @@ def open_storage(url: str | None, run_dir: Path) -> Any:
     from optuna.storages.journal import JournalFileBackend, JournalStorage
 
     if is_postgres(url):
-        return optuna.storages.RDBStorage(
-            url, engine_kwargs={"connect_args": {"connect_timeout": 5}}
-        )
+        import sqlalchemy
+
+        engine = sqlalchemy.create_engine(driver_url(url), connect_args={"connect_timeout": 5})
+        try:  # workers starting at once on a fresh database would all create Optuna's tables
+            with _advisory_lock(engine, "ucpr_tune:schema"):
+                return optuna.storages.RDBStorage(
+                    driver_url(url), engine_kwargs={"connect_args": {"connect_timeout": 5}}
+                )
+        finally:
+            engine.dispose()
     return JournalStorage(JournalFileBackend(str(run_dir / JOURNAL_NAME)))
 
 
@@ -119,8 +136,9 @@ def check_compatible(study: Any, signature: dict[str, Any], where: str) -> None:
     want = optuna.study.StudyDirection[signature["direction"].upper()]
     if len(study.directions) != 1 or study.directions[0] != want:
         raise CliError(
-            f"study {study.study_name!r} in {where} optimises {study.directions}, not "
-            f"{signature['direction']} {signature['objective']}; use another --study-name"
+            f"study {study.study_name!r} in {where} exists with another direction "
+            f"({', '.join(d.name.lower() for d in study.directions)}, not "
+            f"{signature['direction']} {signature['objective']}); use another --study-name"
         )
     stored = study.user_attrs.get(SIGNATURE_ATTR)
     if stored is None:
@@ -161,8 +179,24 @@ def describe(url: str | None, run_dir: Path) -> str:
     if is_postgres(url):
         from sqlalchemy.engine import make_url
 
-        return make_url(url).render_as_string(hide_password=True)
+        return make_url(driver_url(url)).render_as_string(hide_password=True)
     return str(run_dir / JOURNAL_NAME)
+
+
+@contextlib.contextmanager
+def _advisory_lock(engine: Any, name: str) -> Iterator[None]:
+    """A PostgreSQL session-level advisory lock on ``name`` (held on its own connection)."""
+    import sqlalchemy
+
+    key = zlib.crc32(name.encode()) - 2**31
+    with engine.connect() as conn:
+        conn.execute(sqlalchemy.text("SELECT pg_advisory_lock(:k)"), {"k": key})
+        conn.commit()
+        try:
+            yield
+        finally:
+            conn.execute(sqlalchemy.text("SELECT pg_advisory_unlock(:k)"), {"k": key})
+            conn.commit()
 
 
 @contextlib.contextmanager
@@ -172,16 +206,8 @@ def ask_lock(storage: Any, study_name: str, run_dir: Path) -> Iterator[None]:
     database, an ``flock`` next to the journal file otherwise."""
     engine = getattr(storage, "engine", None)
     if engine is not None and engine.dialect.name == "postgresql":
-        import sqlalchemy
-
-        key = zlib.crc32(f"ucpr_tune:{study_name}".encode()) - 2**31
-        with engine.connect() as conn:
-            conn.execute(sqlalchemy.text("SELECT pg_advisory_lock(:k)"), {"k": key})
-            try:
-                yield
-            finally:
-                conn.execute(sqlalchemy.text("SELECT pg_advisory_unlock(:k)"), {"k": key})
-                conn.commit()
+        with _advisory_lock(engine, f"ucpr_tune:{study_name}"):
+            yield
         return
     with open(run_dir / f"{JOURNAL_NAME}.ask.lock", "a") as fh:
         fcntl.flock(fh, fcntl.LOCK_EX)

@@ -129,7 +129,6 @@ def run_trial(
         TrialPruned: the pruner stopped it (its metrics so far are stored).
         Exception: whatever training raised, or ValueError for a diverged (non-finite) result.
     """
-    trial.set_user_attr("worker", worker_id())
     if seeds is not None:
         values: dict[str, Any] = {}
         seed = int(trial.suggest_categorical("seed", seeds))
