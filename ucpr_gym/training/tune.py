@@ -192,9 +192,15 @@ def _sampler_pruner(args: argparse.Namespace, seeds: list[int] | None) -> tuple[
 
 
 def _fail_dead_local_trials(study: Any, storage: Any) -> None:
-    """RUNNING trials of workers on this host whose process is gone (killed) become FAIL."""
+    """RUNNING trials of workers on this host whose process is gone (killed) become FAIL.
+
+    Only for the embedded journal file (one machine): hosts sharing a database may share a
+    host name (containers), where another machine's live worker would look dead.
+    """
     from optuna.trial import TrialState
 
+    if getattr(storage, "engine", None) is not None:
+        return
     host = socket.gethostname()
     for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
         who, _, pid = str(t.user_attrs.get("worker", "")).rpartition(":")

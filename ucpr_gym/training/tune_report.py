@@ -109,6 +109,7 @@ def _importances(study: Any, complete: list[Any], out: Path, lines: list[str]) -
     note = " (too few trials to tell them apart: all equal)" if equal else ""
     lines.append(f"parameter importances (PED-ANOVA, {len(complete)} trials): {ranked}{note}")
     _figure(out / "importances.png", lambda: ovm.plot_param_importances(study, params=varied))
+    lines.append(f"parameter importances: {out / 'importances.png'}")
 
 
 def write_report(study: Any, space: SearchSpace, out: Path, n_timesteps: int, seeds: Any) -> str:
