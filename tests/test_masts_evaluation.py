@@ -14,7 +14,7 @@ from agents import evaluate as ev
 from agents import imitate as im
 from ucpr_gym.baselines import MastPlannerPolicy, scripted_baselines
 from ucpr_gym.figures.masts import episode_scene
-from ucpr_gym.training.evaluate import _bank_episodes
+from ucpr_gym.training.masts_evaluation import bank_episodes
 
 ID = "UCPR-Masts-v1"
 
@@ -26,17 +26,18 @@ def _exit2(main, argv, capsys):
     return err
 
 
-def test_bank_episodes_are_the_split_layouts_in_order_and_capped():
+def test_bank_episodes_are_the_split_layouts_in_order_and_capped(capsys):
     env = gym.make(ID, split="test", difficulty="medium")
     pool = env.unwrapped.bank.indices((2,), "test")
     train = set(env.unwrapped.bank.indices((2,), "train"))
-    eps = _bank_episodes(env, "test", 10**6)
+    eps = bank_episodes(env, 10**6)
+    assert f"evaluating {len(pool)} episodes (one per layout)" in capsys.readouterr().out
     assert [e["bank_index"] for e in eps] == [int(j) for j in pool]  # capped at the split
     assert not train & {e["bank_index"] for e in eps}
-    assert [e["bank_index"] for e in _bank_episodes(env, "test", 2)] == [int(j) for j in pool[:2]]
+    assert [e["bank_index"] for e in bank_episodes(env, 2)] == [int(j) for j in pool[:2]]
     env.close()
     v0 = gym.make("UCPR-Masts-v0")
-    assert _bank_episodes(v0, "test", 3) is None
+    assert bank_episodes(v0, 3) is None
     v0.close()
 
 

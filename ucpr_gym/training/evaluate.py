@@ -14,14 +14,11 @@ seeds of ``ucpr train``. ``--backend batched`` runs the models on the env id's b
 (its ``vector_entry_point``, one robot) instead of the PyBullet env; scripted baselines need
 the PyBullet env.
 
-On an env with a scenario bank (``UCPR-Masts-v1``) the episodes run on the ``--split`` layouts
-(default ``test``; training draws from ``train``), one layout per episode: episode ``i`` (seed
-``seed + i``) replays layout ``i`` of the split at the env's ``difficulty`` (in bank order;
-the seed draws the robot's randomisation), so every policy meets the same layouts and no
-layout twice; ``--episodes`` is capped at the split's layout count. ``episodes.csv`` records
-each episode's ``layout`` (bank index). Masts envs also get the masts table (collision-free,
-whole loops, success, min clearance, slack steps, ripple, mast travel, compute per decision)
-and its figures (clearance, mast angles and heights over time, cables and obstacles in 3-D).
+On ``UCPR-Masts-v1`` the episodes run on the ``--split`` layouts (default ``test``), one
+layout per episode (:mod:`ucpr_gym.training.masts_evaluation`); ``episodes.csv`` records each
+episode's ``layout`` (bank index). Masts envs also get ``masts.md`` (collision-free, whole
+loops, success, min clearance, slack steps, ripple, mast travel, compute per decision) and the
+masts figures (clearance, mast angles and heights over time, cables and obstacles in 3-D).
 """
 
 from __future__ import annotations
@@ -34,12 +31,19 @@ from typing import Any
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.cli.command import CliError, ErrorParser, run_guarded
-from ucpr_gym.evaluation import MASTS_METRICS, METRICS, results_markdown
+from ucpr_gym.evaluation import METRICS, results_markdown
 from ucpr_gym.training.factory import (
     check_env_id,
     make_env_fn,
     parse_env_kwargs,
     require_extra,
+)
+from ucpr_gym.training.masts_evaluation import (
+    SPLITS,
+    bank_episodes,
+    evaluation_split,
+    is_masts,
+    write_masts,
 )
 from ucpr_gym.training.model_policy import SB3Policy, _run_files, load_model_policy
 from ucpr_gym.training.native_vec import has_native_backend
@@ -55,22 +59,6 @@ BASELINE_NAMES = {
     "UCPR-Masts-v0": ("fixed_masts", "mast_planner"),
     "UCPR-Masts-v1": ("fixed_masts", "mast_planner", "mast_route"),
 }
-SPLITS = ("train", "test")
-#: Env ids whose layouts come from a scenario bank with train/test splits.
-BANKED_ENVS = ("UCPR-Masts-v1",)
-DEFAULT_SPLIT = "test"
-
-
-def _bank_episodes(probe: Any, split: str, n: int) -> list[dict[str, Any]] | None:
-    """One ``{"bank_index": j}`` per episode: the split's layouts in bank order (at most n);
-    None for an env without a scenario bank."""
-    from ucpr_gym.envs.masts_v1 import DIFFICULTY
-
-    base = probe.unwrapped
-    if not hasattr(base, "bank"):
-        return None
-    pool = base.bank.indices(DIFFICULTY[base.difficulty], split)
-    return [{"bank_index": int(j)} for j in pool[:n]]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -98,15 +86,7 @@ def run(args: argparse.Namespace) -> int:
             "to evaluate them on one environment"
         )
     env_kwargs = cli_kwargs if args.env_kwargs is not None else (model_kwargs or [{}])[0]
-    if env_id in BANKED_ENVS:  # the models' recorded split is their training split
-        split = args.split or cli_kwargs.get("split", DEFAULT_SPLIT)
-        if cli_kwargs.get("split", split) != split:
-            raise CliError(
-                f"--split {split} contradicts --env-kwargs split={cli_kwargs['split']}; give one"
-            )
-        env_kwargs = {**env_kwargs, "split": split}
-    elif args.split is not None:
-        raise CliError(f"--split: {env_id} has no scenario bank (only {', '.join(BANKED_ENVS)})")
+    env_kwargs = evaluation_split(env_id, args.split, cli_kwargs, env_kwargs)
     probe = make_env_fn(env_id, env_kwargs)
     try:
         models = [load_model_policy(p, probe)[0] for p in args.model]
@@ -116,8 +96,8 @@ def run(args: argparse.Namespace) -> int:
             if seen[m.name] > 1:
                 m.name = f"{m.name}#{seen[m.name]}"
         available = [b.name for b in scripted_baselines(probe)]
-        layouts = _bank_episodes(probe, env_kwargs.get("split", DEFAULT_SPLIT), args.episodes)
-        is_masts = probe.unwrapped.spec is not None and "Masts" in probe.unwrapped.spec.id
+        layouts = bank_episodes(probe, args.episodes)  # None: no scenario bank
+        masts = is_masts(probe)
     finally:
         probe.close()
     wanted = (
@@ -138,18 +118,8 @@ def run(args: argparse.Namespace) -> int:
     ]
     if not policies:
         raise CliError("nothing to evaluate: give --model and/or --baselines")
-    n_episodes = args.episodes
-    if layouts is not None:
-        if not layouts:
-            raise CliError(f"the scenario bank has no {env_kwargs['split']} layouts at this level")
-        if len(layouts) < n_episodes:
-            print(
-                f"note: the {env_kwargs['split']} split has {len(layouts)} layouts at this "
-                f"difficulty; evaluating {len(layouts)} episodes (one per layout)"
-            )
-        n_episodes = len(layouts)
     args.out.mkdir(parents=True, exist_ok=True)
-    seeds = list(range(args.seed, args.seed + n_episodes))
+    seeds = list(range(args.seed, args.seed + (len(layouts) if layouts else args.episodes)))
     results, traces = evaluate_policies(
         env_id,
         policies,
@@ -163,13 +133,8 @@ def run(args: argparse.Namespace) -> int:
     from ucpr_gym.figures.evaluation import plot_evaluation
 
     plot_evaluation(args.out, traces, [p for p in args.model])
-    if is_masts:
-        from ucpr_gym.figures.masts import plot_masts
-
-        plot_masts(args.out, traces, env_id, env_kwargs, seeds[0], layouts)
-        table = results_markdown(results, MASTS_METRICS)
-        (args.out / "masts.md").write_text(table)
-        print(table)
+    if masts:
+        print(write_masts(args.out, results, traces, env_id, env_kwargs, seeds[0], layouts))
     print(results_markdown(results, [m for m in METRICS if m != "steps"]))
     print(f"results: {args.out / 'results.md'}")
     return 0
