@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any, Protocol
 
 import gymnasium as gym
@@ -38,6 +38,7 @@ __all__ = [
     "MASTS_METRICS",
     "METRICS",
     "TABLE_COLUMNS",
+    "TIMINGS",
     "EpisodeMetrics",
     "EvaluationResult",
     "Policy",
@@ -87,13 +88,17 @@ class EpisodeMetrics:
     collision_free: bool = True
     whole_loop: bool = False
     slack_steps: int = 0
-    policy_setup_s: float = 0.0
-    compute_per_decision_s: float = 0.0
+    # wall clock, not reproducible: left out of == and of the metric files (TIMINGS)
+    policy_setup_s: float = field(default=0.0, compare=False)
+    compute_per_decision_s: float = field(default=0.0, compare=False)
     layout: int = -1
 
 
 #: Every averaged metric (the seed and the layout index are labels, not metrics).
 METRICS = tuple(f.name for f in fields(EpisodeMetrics) if f.name not in ("seed", "layout"))
+#: The metrics that are wall-clock times of the policy, not functions of the episode seed: they
+#: are compared by no ``==`` and written to ``compute.csv``, not to the reproducible metric files.
+TIMINGS = ("policy_setup_s", "compute_per_decision_s")
 #: The columns of the masts tables (README "Results"), in order.
 MASTS_METRICS = (
     "collision_free",
