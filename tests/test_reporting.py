@@ -35,7 +35,7 @@ META = {
 }
 
 
-def _result(name, rms_mm, ret=-30.0):
+def _result(name, rms_mm, ret=-30.0, compute_s=1e-4):
     """Episodes with these RMS errors (mm), one per evaluation seed."""
     eps = tuple(
         EpisodeMetrics(
@@ -43,7 +43,7 @@ def _result(name, rms_mm, ret=-30.0):
             max_error_m=2e-3 * e, rms_path_error_m=0.015, max_path_error_m=0.03,
             min_tension_n=8.0, max_tension_n=22.0, slack_events=0, tension_ripple_n_s=20.0 + k,
             min_clearance_m=float("inf"), collisions=0, mast_travel=0.0, success=True,
-            terminated=False,
+            terminated=False, compute_per_decision_s=compute_s,
         )
         for k, (s, e) in enumerate(zip(SEEDS, rms_mm, strict=True))
     )  # fmt: skip
@@ -239,3 +239,26 @@ def test_one_policy_of_mixed_env_ids_or_algos_is_refused(tmp_path):
         read_model_runs(parse_model_args([[a, c]]))
     ok = read_model_runs(parse_model_args([[a], [b]]))  # two policies may differ
     assert [m.training_seeds for m in ok] == [(0,), (1,)]
+
+
+def test_wall_clock_timings_stay_out_of_the_reproducible_files(tmp_path):
+    files = {}
+    for compute_s in (1e-4, 3e-4):  # the same episodes timed twice
+        rows = [
+            PolicyRuns(
+                "planner", True, ("planner",), (_result("planner", [0.2] * 4, compute_s=compute_s),)
+            )
+        ]
+        out = tmp_path / str(compute_s)
+        out.mkdir()
+        write_reports(out, rows, META)
+        files[compute_s] = {
+            f: (out / f).read_text() for f in ("results.csv", "seeds.csv", "episodes.csv")
+        }
+        with open(out / "compute.csv", newline="") as fh:
+            compute = list(csv.DictReader(fh))
+        assert [float(r["compute_per_decision_s"]) for r in compute] == [compute_s] * 4
+        assert [r["seed"] for r in compute] == [str(s) for s in SEEDS]
+    assert files[1e-4] == files[3e-4]
+    assert "compute_per_decision_s" not in files[1e-4]["episodes.csv"]
+    assert _result("a", [1.0] * 4, compute_s=1.0) == _result("a", [1.0] * 4, compute_s=2.0)

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ucpr_gym.evaluation import METRICS, TABLE_COLUMNS, EvaluationResult
+from ucpr_gym.evaluation import METRICS, TABLE_COLUMNS, TIMINGS, EvaluationResult
 from ucpr_gym.training.intervals import CONFIDENCE, REPS, iqm_ci, mean_ci
 
 __all__ = [
@@ -241,17 +241,29 @@ def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
 
 def write_reports(out: Path, policies: Sequence[PolicyRuns], meta: dict[str, Any]) -> None:
     """``results.csv`` (per policy), ``seeds.csv`` (per run), ``episodes.csv`` (per episode),
-    ``results.md`` (:func:`markdown`) into ``out``."""
+    ``results.md`` (:func:`markdown`) into ``out``; the wall-clock :data:`TIMINGS` go to
+    ``compute.csv`` (per episode) instead, so that the other files repeat exactly."""
     out = Path(out)
-    _write_csv(out / "results.csv", summary_rows(policies))
-    seeds, episodes = [], []
+    metrics = [m for m in METRICS if m not in TIMINGS]
+    rows = summary_rows(policies)
+    _write_csv(out / "results.csv", [_drop(r, TIMINGS) for r in rows])
+    seeds, episodes, compute = [], [], []
     for p in policies:
         for run, res, seed in zip(p.runs, p.results, _seeds(p), strict=True):
             head = {"policy": p.label, "run": run, "training_seed": seed}
             seeds.append(
-                {**head, "episodes": len(res.episodes)} | {m: res.mean(m) for m in METRICS}
+                {**head, "episodes": len(res.episodes)} | {m: res.mean(m) for m in metrics}
             )
-            episodes += [{**head, **asdict(e)} for e in res.episodes]
+            for e in res.episodes:
+                row = {**head, **asdict(e)}
+                episodes.append({k: v for k, v in row.items() if k not in TIMINGS})
+                compute.append({**head, "seed": e.seed} | {k: row[k] for k in TIMINGS})
     _write_csv(out / "seeds.csv", seeds)
     _write_csv(out / "episodes.csv", episodes)
+    _write_csv(out / "compute.csv", compute)
     (out / "results.md").write_text(markdown(policies, meta))
+
+
+def _drop(row: dict[str, Any], metrics: Sequence[str]) -> dict[str, Any]:
+    gone = {f"{m}{s}" for m in metrics for s in ("", "_lo", "_hi")}
+    return {k: v for k, v in row.items() if k not in gone}
