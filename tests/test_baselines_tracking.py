@@ -80,3 +80,56 @@ def test_the_tuned_feedback_controller_is_an_integrator_named_integral_with_pid_
     assert ctrl.name == "integral" and ctrl.kp == 0.0 and ctrl.kd == 0.0 and ctrl.ki > 0
     assert canonical_baseline_name("pid") == "integral"
     assert canonical_baseline_name("cascade") == "cascade"
+
+
+def _first_warm_start(planner: str, rand: Randomization) -> tuple[np.ndarray, np.ndarray]:
+    """The first measured error e₀ and the warm start k_i·I₀ the cascade takes from it."""
+    env = gym.make("UCPR-v0", planner=planner, randomization=rand)
+    obs, info = env.reset(seed=0)
+    ctrl = CascadeController.for_env(env)
+    ctrl.act(obs, info)
+    e0 = np.asarray(info["measured_error_m"])
+    cold = CascadeController.for_env(env, warm_start=False)
+    cold.act(obs, info)
+    np.testing.assert_allclose(cold._integral[0], e0 * ctrl.dt_s, rtol=0, atol=1e-15)
+    env.close()
+    return e0, (ctrl._integral[0] - e0 * ctrl.dt_s) * ctrl.ki
+
+
+@pytest.mark.parametrize("planner", ["quintic", "unplanned"])
+def test_warm_start_takes_the_persistent_part_of_the_first_error(planner):
+    """The (near-)nominal robot with ideal sensors starts off the reference by the lag term
+    of its start command (mm for the unplanned reference's velocity jump, µm for the quintic's
+    jerk), which the encoders see and the motion removes: the warm start leaves ≥ 95 % of it
+    out (a persistent offset, unseen by the encoders, is taken whole: the pid's rule)."""
+    # 5 % more payload (a sag of µm, kept in the warm start): the nominal robot's start is
+    # an equilibrium fsolve finds only to 7e-6 N, at the edge of the env's tolerance
+    payload = dataclasses.replace(Randomization.none(), payload_scale=(1.05, 1.05))
+    e0, warm = _first_warm_start(planner, payload)
+    if planner == "unplanned":  # mm off, nearly all of it the lag term
+        assert np.abs(e0).max() > 1e-4
+        assert np.abs(warm).max() < 0.05 * np.abs(e0).max()
+    else:  # µm: the sag (z) is kept, the jerk's lag term (x) left out
+        assert abs(e0[0]) > 1e-7 and abs(warm[0]) < 0.05 * abs(e0[0])
+        assert abs(e0[2]) > 1e-6 and abs(warm[2] - e0[2]) < 0.01 * abs(e0[2])
+
+
+def test_warm_start_takes_an_offset_the_encoders_do_not_see():
+    """Encoders on their targets (a calibration or payload offset): the warm start is e₀."""
+    env = gym.make("UCPR-v0")
+    ctrl = CascadeController.for_env(env)
+    env.close()
+    p_ref, tension = np.array([0.01, -0.02, 0.3]), np.array([9.0, 10.0, 11.0])
+    rest, _ = ctrl.winch_targets(p_ref, tension)
+    e0 = np.array([1e-3, -5e-4, 2e-4])
+    info = {
+        "measured_error_m": e0,
+        "correction_m": np.zeros(3),
+        "p_ref_m": p_ref,
+        "reference_tension_n": tension,
+        "winch_length_m": rest,
+    }
+    ctrl.act(None, info)
+    np.testing.assert_allclose(
+        (ctrl._integral[0] - e0 * ctrl.dt_s) * ctrl.ki, e0, rtol=0, atol=1e-15
+    )

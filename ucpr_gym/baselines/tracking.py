@@ -151,12 +151,17 @@ class FeedbackController:
         self._integral[mask] = self._prev[mask] = 0.0
         self._fresh |= mask
 
-    def _pid_targets(self, info: dict[str, Any]) -> np.ndarray:
-        """Update the PID state with this step's measured errors (N, 3); the corrections δp."""
+    def _pid_targets(
+        self, info: dict[str, Any], transient_m: np.ndarray | float = 0.0
+    ) -> np.ndarray:
+        """Update the PID state with this step's measured errors (N, 3); the corrections δp.
+
+        ``transient_m``: the part of a first error that the motion will remove by itself
+        (left out of the warm start)."""
         e = np.asarray(info["measured_error_m"], dtype=float)
         limit = self.max_correction_m / self.ki if self.ki > 0 else np.inf
         fresh = self._fresh[:, None]
-        start = e / self.ki if (self.warm_start and self.ki > 0) else 0.0
+        start = (e - transient_m) / self.ki if (self.warm_start and self.ki > 0) else 0.0
         integral = np.where(fresh, start, self._integral)
         self._integral = np.clip(integral + e * self.dt_s, -limit, limit)
         de = np.where(fresh, 0.0, (e - self._prev) / self.dt_s)
@@ -205,9 +210,16 @@ class CascadeController(FeedbackController):
     rule): RMS error 0.250 mm and ripple 32.7 N/s there, vs the pid's 0.400 mm and 35.8 N/s;
     larger k_i cuts the error further (0.19 mm at k_i = 5) but feeds motion-capture noise into
     the tension (ripple 48 N/s). ``warm_start=True`` (the default): the integral starts from
-    the first measured error, which removes the settled start's offset at once; on the tuning
+    the first measured error, which removes the settled start's offset at once (less the
+    offset −U⁻¹·e_L that a reference starting with a velocity, "unplanned", gets from the lag
+    term of its start command and loses once it moves; e_L = 0 for a reference starting at
+    rest); on the tuning
     seeds 100-119 (quintic, defaults) RMS error 0.192 vs 0.239 mm without it, ripple 31.6 vs
-    30.8 N/s, return −31.7 vs −33.3. ``warm_start=False`` is the earlier cascade.
+    30.8 N/s, return −31.7 vs −33.3. With it, a grid k_i ∈ {2, 3, 5} × k_w ∈ {10, 20, 40} on
+    those seeds kept the gains: return −31.67, within 0.05 of the best (k_w = 10: −31.62 at
+    0.225 mm); larger gains reach 0.18 mm with 35-45 N/s ripple and a lower return. Held-out
+    check (seeds 10000-10019, never tuned on): 0.177 vs 0.224 mm. ``warm_start=False`` is the
+    earlier cascade.
     """
 
     info_keys = (*FeedbackController.info_keys, "p_ref_m", "reference_tension_n", "winch_length_m")
@@ -254,14 +266,16 @@ class CascadeController(FeedbackController):
         return rest, vec / length[..., None]
 
     def act_batch(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
-        outer = self._pid_targets(info)
-        now = np.asarray(info.get("correction_m", np.zeros_like(outer)), dtype=float)
+        p_ref = np.asarray(info["p_ref_m"], dtype=float)
+        now = np.asarray(info.get("correction_m", np.zeros_like(p_ref)), dtype=float)
         target_m, directions = self.winch_targets(
-            np.asarray(info["p_ref_m"], dtype=float) + now - self._winch,
-            np.asarray(info["reference_tension_n"], dtype=float),
+            p_ref + now - self._winch, np.asarray(info["reference_tension_n"], dtype=float)
         )
         err_l = np.asarray(info["winch_length_m"], dtype=float) - target_m
         step = np.linalg.solve(directions, err_l[..., None])[..., 0]
+        # A reference that starts moving starts from rest on the command L0 + τ·dL0/dt, not
+        # L0: the encoders see that excess, the robot hangs off by −U⁻¹·e_L until it moves.
+        outer = self._pid_targets(info, transient_m=-step)
         self._winch = np.clip(
             self._winch + self.kw * self.dt_s * step, -self.max_correction_m, self.max_correction_m
         )
