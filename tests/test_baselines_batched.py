@@ -188,3 +188,18 @@ def test_residual_on_cascade_trains_natively_and_evaluates_on_pybullet(tmp_path)
     probe.close()
     # a small-std residual stays near the cascade it was trained on
     assert learned.episodes[0].rms_error_m < 3 * cascade.episodes[0].rms_error_m
+
+
+def test_residual_partial_reset_restarts_only_those_rows():
+    wrapped = ResidualOnBatchedController(_vec(2), CascadeController.for_env)
+    wrapped.reset(seed=[4, 6])
+    for _ in range(5):
+        wrapped.step(np.zeros((2, 3), np.float32))
+    ctrl = wrapped.controller
+    kept = ctrl._integral[1].copy()
+    obs, infos = wrapped.reset(options={"reset_mask": np.array([True, False])})
+    assert ctrl._fresh.tolist() == [True, False]
+    np.testing.assert_array_equal(ctrl._integral[1], kept)
+    np.testing.assert_array_equal(wrapped._info["correction_m"][0], 0.0)  # the new episode's
+    assert np.abs(wrapped._info["correction_m"][1]).max() > 0  # the running one's
+    wrapped.close()
