@@ -218,8 +218,8 @@ class CascadeController(FeedbackController):
     30.8 N/s, return −31.7 vs −33.3. With it, a grid k_i ∈ {2, 3, 5} × k_w ∈ {10, 20, 40} on
     those seeds kept the gains: return −31.67, within 0.05 of the best (k_w = 10: −31.62 at
     0.225 mm); larger gains reach 0.18 mm with 35-45 N/s ripple and a lower return. Held-out
-    check (seeds 10000-10019, never tuned on): 0.177 vs 0.224 mm. ``warm_start=False`` is the
-    earlier cascade.
+    check (seeds 10000-10019, never tuned on): 0.177 vs 0.224 mm; unplanned (tuning seeds
+    0.264 vs 0.327, held-out 0.249 vs 0.295). ``warm_start=False`` is the earlier cascade.
     """
 
     info_keys = (*FeedbackController.info_keys, "p_ref_m", "reference_tension_n", "winch_length_m")
