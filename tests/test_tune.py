@@ -4,6 +4,8 @@ and bad input (one line, exit 2, nothing written)."""
 
 from __future__ import annotations
 
+import dataclasses
+import math
 import os
 import subprocess
 import sys
@@ -224,6 +226,21 @@ def test_a_failing_trial_is_failed_with_its_error_and_the_study_goes_on(tmp_path
     out = capsys.readouterr().out
     assert code == 0
     assert out.count(" fail: ") == 2 and "no completed trial" in out, out
+
+
+def test_a_diverged_trial_is_failed_and_the_study_goes_on(tmp_path, capsys, monkeypatch):
+    real = tune_trial.evaluate_policies
+
+    def nan_errors(*args, **kwargs):  # what a policy with NaN weights measures
+        results, traces = real(*args, **kwargs)
+        bad = [dataclasses.replace(e, rms_error_m=math.nan) for e in results[0].episodes]
+        return [dataclasses.replace(results[0], episodes=tuple(bad))], traces
+
+    monkeypatch.setattr(tune_trial, "evaluate_policies", nan_errors)
+    space = _space(tmp_path / "space")
+    assert _tune(_args(space, tmp_path / "runs", "--n-trials", "2", "--pruner", "none")) == 0
+    out = capsys.readouterr().out
+    assert out.count("fail: ValueError: diverged: validation rms_error_m is nan") == 2, out
 
 
 BAD_SPACES = {
