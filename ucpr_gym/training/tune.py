@@ -18,12 +18,8 @@ run) writes ``report/best_config.yaml``, ``report/trials.csv`` and figures.
 from __future__ import annotations
 
 import argparse
-import contextlib
-import os
-import socket
 import sys
 import tempfile
-import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -37,7 +33,6 @@ from ucpr_gym.training.factory import (
     TASKS,
     check_env_id,
     check_env_starts,
-    error_reason,
     load_hyperparams,
     require_extra,
 )
@@ -173,117 +168,6 @@ def _max_n_envs(space: Any) -> int:
     return n
 
 
-def _sampler_pruner(args: argparse.Namespace, seeds: list[int] | None) -> tuple[Any, Any]:
-    import optuna
-
-    if seeds is not None:
-        sampler: Any = optuna.samplers.GridSampler({"seed": seeds})
-    elif args.sampler == "random":
-        sampler = optuna.samplers.RandomSampler()
-    else:
-        sampler = optuna.samplers.TPESampler(n_startup_trials=args.n_startup_trials)
-    if args.pruner == "median":
-        pruner: Any = optuna.pruners.MedianPruner(n_startup_trials=args.n_startup_trials)
-    elif args.pruner == "halving":
-        pruner = optuna.pruners.SuccessiveHalvingPruner()
-    else:
-        pruner = optuna.pruners.NopPruner()
-    return sampler, pruner
-
-
-def _fail_dead_local_trials(study: Any, storage: Any) -> None:
-    """RUNNING trials of workers on this host whose process is gone (killed) become FAIL.
-
-    Only for the embedded journal file (one machine): hosts sharing a database may share a
-    host name (containers), where another machine's live worker would look dead.
-    """
-    from optuna.trial import TrialState
-
-    if getattr(storage, "engine", None) is not None:
-        return
-    host = socket.gethostname()
-    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-        who, _, pid = str(t.user_attrs.get("worker", "")).rpartition(":")
-        if who != host or not pid.isdigit() or _alive(int(pid)):
-            continue
-        storage.set_trial_user_attr(t._trial_id, "error", f"worker {who}:{pid} died")
-        storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
-def _run_worker(study, storage, space, args, seeds, n_trials, run_dir) -> None:
-    """Run trials until the study has ``n_trials`` (counted by every worker under one lock)."""
-    import optuna
-    from optuna.trial import TrialState
-
-    from ucpr_gym.training import tune_trial
-    from ucpr_gym.training.tune_storage import ask_lock
-
-    start = time.monotonic()
-    current: dict[str, Any] = {}
-    while args.timeout is None or time.monotonic() - start < args.timeout:
-        gate = contextlib.ExitStack()
-        gate.enter_context(ask_lock(storage, study.study_name, run_dir))
-        try:
-            _fail_dead_local_trials(study, storage)
-            if len(study.get_trials(deepcopy=False)) >= n_trials:
-                return
-
-            def objective(trial: Any, gate: contextlib.ExitStack = gate) -> float:
-                gate.close()  # the trial exists: other workers may ask now
-                current["trial"], current["t0"] = trial, time.monotonic()
-                trial.set_user_attr("worker", tune_trial.worker_id())
-                try:
-                    return tune_trial.run_trial(
-                        trial, space, args.n_timesteps, run_dir / "trials", seeds
-                    )
-                except tune_trial.TrialPruned as err:
-                    raise optuna.TrialPruned(str(err)) from None
-                except optuna.TrialPruned:
-                    raise
-                except BaseException as err:
-                    interrupted = not isinstance(err, Exception)
-                    trial.set_user_attr(
-                        "error", "interrupted" if interrupted else error_reason(err)
-                    )
-                    raise
-
-            study.optimize(objective, n_trials=1, catch=(Exception,))
-        except BaseException:
-            trial = current.get("trial")
-            if trial is not None:  # SIGTERM: Optuna leaves the trial RUNNING
-                frozen = study.get_trials(deepcopy=False)[trial.number]
-                if frozen.state == TrialState.RUNNING:
-                    study.tell(trial.number, state=TrialState.FAIL)
-            raise
-        finally:
-            gate.close()
-        _print_trial(study, current, space)
-
-
-def _print_trial(study: Any, current: dict[str, Any], space: Any) -> None:
-    trial = current.get("trial")
-    if trial is None:
-        return
-    t = study.get_trials(deepcopy=False)[trial.number]
-    took = time.monotonic() - current["t0"]
-    what = t.state.name.lower()
-    if t.value is not None:
-        what += f", validation {space.objective} {t.value:.4g}"
-    if "error" in t.user_attrs:
-        what += f": {t.user_attrs['error']}"
-    print(f"trial {t.number} {what} ({took:.0f} s)", flush=True)
-
-
 def run(args: argparse.Namespace) -> int:
     """The body of ``ucpr tune`` (everything is checked before anything is written)."""
     env_id = check_env_id(args.env)
@@ -359,13 +243,15 @@ def run(args: argparse.Namespace) -> int:
 
     import optuna
 
+    from ucpr_gym.training.tune_worker import run_worker, sampler_pruner
+
     optuna.logging.set_verbosity(optuna.logging.ERROR)  # this command prints its own lines
     run_dir.mkdir(parents=True, exist_ok=True)
     storage = open_storage(args.storage, run_dir)
-    sampler, pruner = _sampler_pruner(args, seeds)
+    sampler, pruner = sampler_pruner(args.sampler, args.pruner, args.n_startup_trials, seeds)
     study = open_study(storage, where, name, signature, sampler, pruner)
     print(f"study {name!r} in {where}: {n_trials} trials of {args.n_timesteps} steps", flush=True)
-    _run_worker(study, storage, space, args, seeds, n_trials, run_dir)
+    run_worker(study, storage, space, args.n_timesteps, seeds, n_trials, run_dir, args.timeout)
     return _report(study, space, run_dir, args, seeds)
 
 
