@@ -18,7 +18,7 @@ PARSERS = {
     "demo": (demo.build_parser("ucpr demo"), ["demo", "--help"]),
 }
 _SUB = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
-for _name in ("plan", "simulate"):
+for _name in ("plan", "simulate", "pretrained"):
     PARSERS[_name] = (_SUB.choices[_name], [_name, "--help"])
 
 

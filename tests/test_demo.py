@@ -13,6 +13,8 @@ import yaml
 from agents.demo import main, planning_report, run_planning
 from ucpr_gym.params import default_robot
 from ucpr_gym.planning.paths import paper_path
+from ucpr_gym.training.demo import DEMO_CONFIGS, demo_timesteps, mean_rms_mm, verdict
+from ucpr_gym.training.pretrained import list_pretrained
 
 
 def test_planning_part_writes_every_planner(tmp_path, capsys):
@@ -30,21 +32,67 @@ def test_planning_report_speed_scales_peaks():
     assert "| quintic | x | 10–30 | -200.0 | 18.750 (20.00)" in fast
 
 
-def test_demo_train_evaluate_report(tmp_path, capsys):
-    argv = ["--out", str(tmp_path), "-n", "256", "--episodes", "2", "--eval-freq", "0"]
-    argv += ["--dt", "0.1"]
-    assert main(argv) == 0
-    report = (tmp_path / "report.md").read_text()
+def test_demo_train_evaluate_report(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    argv = ["--out", "demo", "-n", "256", "--episodes", "2", "--eval-freq", "0", "--dt", "0.1"]
+    assert main(argv, prog="python -m agents.demo") == 0
+    out = tmp_path / "demo"
+    report = (out / "report.md").read_text()
     assert "| zero | 2 |" in report and "| integral | 2 |" in report and "ppo:" in report
-    run = tmp_path / "train" / "ppo" / "UCPR-v0_1"
+    if "UCPR-v0" in list_pretrained():  # the shipped agent's row next to the learned one
+        assert "| pretrained:UCPR-v0 | 2 |" in report
+    run = out / "train" / "ppo" / "UCPR-v0_1"
     assert (run / "model.zip").is_file()
-    # the command that ran, and the steps PPO really took (whole rollouts of 512 x 4 envs)
-    assert (run / "command.txt").read_text() == shlex.join(["ucpr", "demo", *argv]) + "\n"
+    # the job's command, and the train command that reproduces its training run
+    demo_cmd = shlex.join(["python", "-m", "agents.demo", *argv])
+    assert (out / "command.txt").read_text() == demo_cmd + "\n"
+    comment, train_cmd = (run / "command.txt").read_text().splitlines()
+    assert comment == f"# run by: {demo_cmd}"
+    train_argv = shlex.split(train_cmd)
+    assert train_argv[:3] == ["python", "-m", "agents.train"]
+    assert train_argv[train_argv.index("--config") + 1] == str(DEMO_CONFIGS["ppo"])
+    assert train_argv[train_argv.index("--vec-env") + 1] == "native"
+    assert train_argv[train_argv.index("-f") + 1] == "demo/train"
     cfg = yaml.safe_load((run / "config.yml").read_text())
-    assert (cfg["n_timesteps"], cfg["n_timesteps_trained"]) == (256, 2048)
-    assert "for 2048 steps" in report
-    assert (tmp_path / "eval" / "cables.png").is_file()
-    assert "report:" in capsys.readouterr().out
+    # the batched backend and the demo config; PPO took whole rollouts of 512 x 16 envs
+    assert cfg["vec_env"] == "native" and cfg["config"] == str(DEMO_CONFIGS["ppo"])
+    n_steps = cfg["hyperparams"]["n_steps"] * cfg["n_envs"]
+    assert (cfg["n_timesteps"], cfg["n_timesteps_trained"]) == (256, n_steps)
+    assert f"for {n_steps} steps on the native backend" in report
+    assert "the `integral` baseline: RMS error" in report
+    assert (out / "eval" / "cables.png").is_file()
+    printed = capsys.readouterr().out
+    assert "report: demo/report.md" in printed and "baseline: RMS error" in printed
+    # the train command reproduces the training run's settings
+    from ucpr_gym.training.train import main as train_main
+
+    assert train_main(train_argv[3:] + ["--no-progress"], prog="python -m agents.train") == 0
+    again = yaml.safe_load((out / "train" / "ppo" / "UCPR-v0_2" / "config.yml").read_text())
+    for key in ("env", "algo", "config", "seed", "n_timesteps", "n_envs", "vec_env", "hyperparams"):
+        assert again[key] == cfg[key], key
+
+
+def test_demo_verdict_and_rms(tmp_path):
+    csv = tmp_path / "episodes.csv"
+    rows = ["policy,rms_error_m", "ppo:UCPR-v0_1,0.0003", "ppo:UCPR-v0_1,0.0005"]
+    rows += ["integral,0.0005", "integral,0.0003", "integral,0.0004", "cascade,0.0002"]
+    csv.write_text("\n".join(rows) + "\n")
+    rms = mean_rms_mm(csv)
+    assert list(rms) == ["ppo:UCPR-v0_1", "integral", "cascade"]
+    assert rms["ppo:UCPR-v0_1"] == pytest.approx(0.4) and rms["cascade"] == pytest.approx(0.2)
+    assert verdict({"a": 0.3, "integral": 0.4}, "a") == (
+        "The learned agent `a` beats the `integral` baseline: RMS error 0.300 mm vs 0.400 mm "
+        "(25 % lower)."
+    )
+    assert "`a` does not beat the `cascade` baseline" in verdict(
+        {"a": 0.3, "cascade": 0.2}, "a", "cascade"
+    )
+
+
+def test_demo_budget_is_the_demo_config():
+    raw = yaml.safe_load(DEMO_CONFIGS["ppo"].read_text())
+    assert demo_timesteps("ppo") == raw["UCPR-v0"]["n_timesteps"]
+    assert demo_timesteps("sac") == 60_000
 
 
 def test_demo_bad_flag(capsys):

@@ -108,3 +108,13 @@ def test_wheel_installs_and_trains_from_anywhere(tmp_path):
     for name in ("ppo:UCPR-v0_1", "| zero | 2 |", "| pid | 2 |", "| cascade | 2 |"):
         assert name in table
     assert "results: eval/results.md" in out
+    # the pretrained agents ship inside the wheel and evaluate from there
+    listing = _run([ucpr, "pretrained"], work, env)
+    assert "pretrained:UCPR-v0 " in listing
+    out = _run(
+        [ucpr, "evaluate", "--env", "UCPR-v0", "--model", "pretrained:UCPR-v0", "--episodes"]
+        + ["1", "--baselines", "none", "--out", "eval_pretrained"],
+        work,
+        env,
+    )
+    assert "| pretrained:UCPR-v0 | 1 |" in (work / "eval_pretrained" / "results.md").read_text()

@@ -1,6 +1,6 @@
-"""The ``ucpr`` command: ``ucpr plan`` and ``ucpr simulate`` (subcommands in COMMANDS) and the
-training commands ``ucpr train|evaluate|imitate|demo`` (TRAINING_COMMANDS, which need the
-``train`` extra)."""
+"""The ``ucpr`` command: ``ucpr plan``, ``simulate`` and ``pretrained`` (subcommands in
+COMMANDS) and the training commands ``ucpr train|evaluate|imitate|demo`` (TRAINING_COMMANDS,
+which need the ``train`` extra)."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from ucpr_gym.cli.command import ErrorParser, run_guarded
 __all__ = ["COMMANDS", "TRAINING_COMMANDS", "build_parser", "main", "version_banner"]
 
 # subcommand name -> module in ucpr_gym.cli exposing add_parser(subparsers) and run(args)
-COMMANDS = {"plan": "plan", "simulate": "simulate"}
+COMMANDS = {"plan": "plan", "simulate": "simulate", "pretrained": "pretrained"}
 # subcommand name -> module in ucpr_gym.training exposing main(argv, prog) with its own parser
 TRAINING_COMMANDS = {
     "train": "train",

@@ -3,17 +3,23 @@
 It plans the paper loop with every planner, trains an agent on UCPR-v0 from a shipped config,
 evaluates it against the scripted baselines on held-out seeds and writes one report.
 
-    ucpr demo --out runs/demo [--algo ppo] [-n 150000] [--episodes 20]
+    ucpr demo --out runs/demo [--algo ppo] [-n N] [--episodes 20] [--vec-env native]
 
-(``python -m agents.demo`` in a repository checkout; ``make demo DEMO_STEPS=N`` there.)
+(``python -m agents.demo`` in a repository checkout; ``make demo DEMO_STEPS=N`` there.) PPO
+trains on the batched backend with ``configs/agents/ppo_ucpr_demo.yaml`` (its ``n_timesteps``
+is the default budget); the evaluation puts the trained agent next to the shipped
+``pretrained:UCPR-v0`` agent and every scripted baseline on the PyBullet env.
 
-``runs/demo/`` then holds ``planning/`` (CSVs, plots and the planning report of every planner),
-``train/`` (the SB3 run folder), ``eval/`` (results tables and plots) and ``report.md``.
+``runs/demo/`` then holds ``command.txt`` (the command that ran), ``planning/`` (CSVs, plots
+and the planning report of every planner), ``train/`` (the SB3 run folder; its
+``command.txt`` is the ``train`` command that reproduces it), ``eval/`` (results tables and
+plots) and ``report.md``.
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import shlex
 import sys
 import time
@@ -29,6 +35,7 @@ from ucpr_gym.cli.command import (
     positive_int,
     run_guarded,
 )
+from ucpr_gym.config_io import CONFIG_DIR
 from ucpr_gym.model.kinematics import make_q
 from ucpr_gym.model.workspace import static_tensions
 from ucpr_gym.params import RobotParams, default_robot
@@ -37,12 +44,32 @@ from ucpr_gym.planning.paths import ArcSegment, PiecewisePath, paper_path
 from ucpr_gym.planning.peaks import segment_peaks
 from ucpr_gym.planning.reference import METHODS, Reference
 from ucpr_gym.planning.table import plan_table, write_csv
-from ucpr_gym.training.factory import require_extra
+from ucpr_gym.training.factory import default_config_path, require_extra
+from ucpr_gym.training.native_vec import NATIVE
+from ucpr_gym.training.pretrained import PREFIX, list_pretrained
 
 __all__ = ["main", "planning_report", "run_planning"]
 
 DEMO_ENV = "UCPR-v0"
-DEMO_TIMESTEPS = {"ppo": 150_000, "sac": 60_000, "td3": 60_000, "tqc": 60_000}
+#: The demo's own config per algorithm (its n_timesteps is the demo's budget); the others use
+#: the shipped configs/agents/<algo>_ucpr.yaml for DEMO_TIMESTEPS steps.
+DEMO_CONFIGS = {"ppo": CONFIG_DIR / "agents" / "ppo_ucpr_demo.yaml"}
+DEMO_TIMESTEPS = {"sac": 60_000, "td3": 60_000, "tqc": 60_000}
+DEMO_ALGOS = ("ppo", "sac", "td3", "tqc")
+DEMO_EVAL_EPISODES = 3  # episodes of each EvalCallback evaluation while training
+
+
+def demo_config(algo: str) -> Path:
+    """The hyperparameter file the demo trains ``algo`` with."""
+    return DEMO_CONFIGS.get(algo) or default_config_path(algo, DEMO_ENV)
+
+
+def demo_timesteps(algo: str) -> int:
+    """The demo's default training budget of ``algo`` (its demo config's ``n_timesteps``)."""
+    if algo in DEMO_TIMESTEPS:
+        return DEMO_TIMESTEPS[algo]
+    raw = yaml.safe_load(demo_config(algo).read_text(encoding="utf-8"))
+    return int(raw[DEMO_ENV]["n_timesteps"])
 
 
 def planning_report(robot: RobotParams, path: PiecewisePath, speed: float = 1.0) -> str:
@@ -115,6 +142,48 @@ def run_planning(out: Path, speed: float = 1.0, dt_s: float = 0.01) -> str:
     return report
 
 
+def sibling(prog: str, command: str) -> list[str]:
+    """The prefix of another command next to the demo's: ``ucpr demo`` → ``ucpr train``,
+    ``python -m agents.demo`` → ``python -m agents.train``."""
+    *head, last = prog.split()
+    return [*head, last.replace("demo", command)]
+
+
+def train_command(args: argparse.Namespace, config: Path, train_dir: Path) -> str:
+    """The ``train`` command that reproduces the demo's training run."""
+    argv = ["--env", DEMO_ENV, "--algo", args.algo, "--config", _shown(config)]
+    argv += ["-n", str(args.n_timesteps), "--seed", str(args.seed), "-f", str(train_dir)]
+    argv += ["--vec-env", args.vec_env, "--eval-freq", str(args.eval_freq)]
+    argv += ["--eval-episodes", str(DEMO_EVAL_EPISODES)]
+    return shlex.join([*sibling(args.prog, "train"), *argv])
+
+
+def _shown(path: Path) -> str:
+    """``path`` relative to the working directory when it lies inside it, else absolute."""
+    path = Path(path).resolve()
+    return str(path.relative_to(Path.cwd())) if path.is_relative_to(Path.cwd()) else str(path)
+
+
+def mean_rms_mm(episodes_csv: Path) -> dict[str, float]:
+    """Mean RMS tracking error in mm of every policy in an ``episodes.csv``."""
+    sums: dict[str, list[float]] = {}
+    with open(episodes_csv, newline="") as fh:
+        for row in csv.DictReader(fh):
+            sums.setdefault(row["policy"], []).append(1e3 * float(row["rms_error_m"]))
+    return {name: sum(v) / len(v) for name, v in sums.items()}
+
+
+def verdict(rms_mm: dict[str, float], learned: str, baseline: str = "integral") -> str:
+    """One sentence: the learned agent's mean RMS error against the ``baseline``'s."""
+    mine, ref = rms_mm[learned], rms_mm[baseline]
+    change = 100 * (ref - mine) / ref
+    word, how = ("beats", "lower") if mine < ref else ("does not beat", "higher")
+    return (
+        f"The learned agent `{learned}` {word} the `{baseline}` baseline: RMS error "
+        f"{mine:.3f} mm vs {ref:.3f} mm ({abs(change):.0f} % {how})."
+    )
+
+
 def run(args: argparse.Namespace) -> int:
     from ucpr_gym.training import evaluate as ev
     from ucpr_gym.training.train import train
@@ -122,61 +191,75 @@ def run(args: argparse.Namespace) -> int:
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
+    (out / "command.txt").write_text(args.command + "\n")
     print("== 1/3 planning the paper loop with every planner")
     run_planning(out / "planning", args.speed, args.dt)
-    print(f"== 2/3 training {args.algo} on {DEMO_ENV} for {args.n_timesteps} steps")
+    t_plan = time.perf_counter() - t0
+    config = demo_config(args.algo)
+    print(
+        f"== 2/3 training {args.algo} on {DEMO_ENV} ({args.vec_env} backend, {_shown(config)}) "
+        f"for {args.n_timesteps} steps"
+    )
     run_dir = train(
         DEMO_ENV,
         args.algo,
+        config=config,
         n_timesteps=args.n_timesteps,
         seed=args.seed,
         log_folder=out / "train",
-        vec_env="subproc",
+        vec_env=args.vec_env,
         eval_freq=args.eval_freq,
-        eval_episodes=3,
+        eval_episodes=DEMO_EVAL_EPISODES,
         progress_bar=args.progress,
-        command=args.command,
+        command=f"# run by: {args.command}\n{train_command(args, config, out / 'train')}",
     )
     trained = yaml.safe_load((run_dir / "config.yml").read_text())["n_timesteps_trained"]
-    t_train = time.perf_counter() - t0
+    t_train = time.perf_counter() - t0 - t_plan
+    pretrained = f"{PREFIX}{DEMO_ENV}" if DEMO_ENV in list_pretrained() else None
+    shown = f", the pretrained agent {pretrained}" if pretrained else ""
     print(
-        f"== 3/3 evaluating {run_dir.name} and the scripted baselines on "
+        f"== 3/3 evaluating {run_dir.name}{shown} and the scripted baselines on "
         f"{args.episodes} held-out seeds"
     )
     eval_dir = out / "eval"
-    code = ev.main(
-        [
-            "--env",
-            DEMO_ENV,
-            "--model",
-            str(run_dir),
-            "--episodes",
-            str(args.episodes),
-            "--out",
-            str(eval_dir),
-        ]
-    )
+    eval_argv = ["--env", DEMO_ENV, "--model", str(run_dir)]
+    eval_argv += ["--model", pretrained] if pretrained else []
+    eval_argv += ["--baselines", "all", "--episodes", str(args.episodes), "--out", str(eval_dir)]
+    eval_argv += ["--env-kwargs"]  # every policy on the env's defaults, as the baselines
+    eval_prog = sibling(args.prog, "evaluate")
+    code = ev.main(eval_argv, prog=" ".join(eval_prog))
     if code:
         return code
     table = (eval_dir / "results.md").read_text()
-    report = [
+    rms = mean_rms_mm(eval_dir / "episodes.csv")
+    learned = next(iter(rms))  # the first policy evaluated is the demo's run
+    lines = [
         "# ucpr_gym demo report",
         "",
-        f"Trained `{args.algo}` on `{DEMO_ENV}` for {trained} steps (seed {args.seed}; "
-        f"run folder `{run_dir}`), then evaluated it with every scripted baseline on seeds "
+        f"Trained `{args.algo}` on `{DEMO_ENV}` for {trained} steps on the {args.vec_env} "
+        f"backend (config `{_shown(config)}`, seed {args.seed}; run folder `{run_dir}`), then "
+        f"evaluated it{shown} and every scripted baseline on the PyBullet env, seeds "
         f"{ev.DEFAULT_EVAL_SEED}–{ev.DEFAULT_EVAL_SEED + args.episodes - 1}. "
-        f"Wall time {time.perf_counter() - t0:.0f} s (training {t_train:.0f} s).",
+        f"Wall time {time.perf_counter() - t0:.0f} s: planning {t_plan:.0f} s, training "
+        f"{t_train:.0f} s, evaluation {time.perf_counter() - t0 - t_plan - t_train:.0f} s.",
+        "",
+        *(verdict(rms, learned, b) for b in ("integral", "cascade") if b in rms),
         "",
         "## Results (mean ± std over episodes)",
         "",
         table,
         "",
         "Plots: `eval/learning_curve.png`, `eval/tracking_error.png`, `eval/cables.png`, "
-        "`eval/path_3d.png`. Planning tables: `planning/report.md`.",
+        "`eval/path_3d.png`. Planning tables: `planning/report.md`. Commands: `command.txt` (this "
+        f"job), `{_shown(run_dir / 'command.txt')}` (the training run alone), "
+        f"`{shlex.join([*eval_prog, *eval_argv])}` (the evaluation).",
         "",
     ]
     with atomic_output(out / "report.md") as tmp:
-        tmp.write_text("\n".join(report), encoding="utf-8")
+        tmp.write_text("\n".join(lines), encoding="utf-8")
+    for base in ("integral", "cascade"):
+        if base in rms:
+            print(verdict(rms, learned, base))
     print(f"report: {out / 'report.md'}")
     return 0
 
@@ -188,10 +271,8 @@ def build_parser(prog: str = "ucpr demo") -> ErrorParser:
     parser.add_argument(
         "--out", type=Path, default=Path("runs/demo"), help="output folder of the whole job"
     )
-    parser.add_argument(
-        "--algo", choices=sorted(DEMO_TIMESTEPS), default="ppo", help="SB3 algorithm to train"
-    )
-    budgets = ", ".join(f"{a} {n}" for a, n in DEMO_TIMESTEPS.items())
+    parser.add_argument("--algo", choices=DEMO_ALGOS, default="ppo", help="SB3 algorithm to train")
+    budgets = ", ".join(f"{a} {demo_timesteps(a)}" for a in DEMO_ALGOS)
     parser.add_argument(
         "-n",
         "--n-timesteps",
@@ -218,6 +299,12 @@ def build_parser(prog: str = "ucpr demo") -> ErrorParser:
     parser.add_argument(
         "--dt", type=positive_float, default=0.01, help="sample period of the planning tables in s"
     )
+    parser.add_argument(
+        "--vec-env",
+        choices=(NATIVE, "dummy", "subproc"),
+        default=NATIVE,
+        help="training envs: native = the batched backend; dummy/subproc: PyBullet envs",
+    )
     parser.add_argument("--progress", action="store_true", help="show SB3's progress bar")
     return parser
 
@@ -227,9 +314,9 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr demo") -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(prog)
     args = parser.parse_args(argv)
-    args.command = shlex.join([*prog.split(), *argv])
+    args.prog, args.command = prog, shlex.join([*prog.split(), *argv])
     if args.n_timesteps is None:
-        args.n_timesteps = DEMO_TIMESTEPS[args.algo]
+        args.n_timesteps = demo_timesteps(args.algo)
 
     def body() -> int:
         require_extra(("stable_baselines3", "torch", "matplotlib"))

@@ -35,6 +35,7 @@ from ucpr_gym.training.factory import (
 from ucpr_gym.training.model_policy import SB3Policy, _run_files, load_model_policy
 from ucpr_gym.training.native_vec import has_native_backend
 from ucpr_gym.training.policy_evaluation import BATCHED, evaluate_policies, write_results
+from ucpr_gym.training.pretrained import PREFIX, resolve_model_path
 
 __all__ = ["SB3Policy", "evaluate_policies", "load_model_policy", "main"]
 
@@ -114,7 +115,7 @@ def run(args: argparse.Namespace) -> int:
     write_results(args.out, results)
     from ucpr_gym.figures.evaluation import plot_evaluation
 
-    plot_evaluation(args.out, traces, [p for p in args.model])
+    plot_evaluation(args.out, traces, [resolve_model_path(p) for p in args.model])
     print(results_markdown(results, [m for m in METRICS if m != "steps"]))
     print(f"results: {args.out / 'results.md'}")
     return 0
@@ -130,7 +131,8 @@ def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
         type=Path,
         action="append",
         default=[],
-        help="a run folder or model.zip (repeatable; default: no model, baselines only)",
+        help=f"a run folder, model.zip or {PREFIX}<name> (a shipped agent: `ucpr pretrained` "
+        "lists them) (repeatable; default: no model, baselines only)",
     )
     parser.add_argument(
         "--baselines",

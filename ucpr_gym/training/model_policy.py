@@ -1,5 +1,5 @@
-"""A saved SB3 model (run folder or model.zip, with its VecNormalize statistics) behind the
-scripted baselines' policy interface, for ``ucpr evaluate``."""
+"""A saved SB3 model (run folder, model.zip or ``pretrained:<name>``, with its VecNormalize
+statistics) behind the scripted baselines' policy interface, for ``ucpr evaluate``."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ import yaml
 from ucpr_gym.cli.command import CliError
 from ucpr_gym.training.factory import ALGOS, algo_class, make_controller
 from ucpr_gym.training.normalization import read_normalization
+from ucpr_gym.training.pretrained import is_pretrained, resolve_model_path
 
 __all__ = ["SB3Policy", "load_model_policy"]
 
@@ -55,8 +56,11 @@ class SB3Policy:
 
 
 def _run_files(path: Path) -> tuple[Path, Path, dict[str, Any]]:
-    """The model.zip, its folder (normalisation statistics) and its config.yml."""
-    path = Path(path)
+    """The model.zip, its folder (normalisation statistics) and its config.yml.
+
+    ``path``: a run folder, a model.zip or ``pretrained:<name>`` (a shipped agent's folder).
+    """
+    path = resolve_model_path(path)
     model = path / "model.zip" if path.is_dir() else path
     if not model.is_file():
         raise CliError(f"--model: no model at {model}")
@@ -69,9 +73,10 @@ def _run_files(path: Path) -> tuple[Path, Path, dict[str, Any]]:
 
 
 def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB3Policy, dict]:
-    """Load a run folder or model.zip; checks its spaces against ``env``. The normalisation
-    statistics are read without running code from the folder (``model.zip`` itself is loaded
-    by SB3 with pickle: a model from an untrusted source is code)."""
+    """Load a run folder, model.zip or ``pretrained:<name>``; checks its spaces against ``env``.
+
+    The normalisation statistics are read without running code from the folder (``model.zip``
+    itself is loaded by SB3 with pickle: a model from an untrusted source is code)."""
     model_file, folder, cfg = _run_files(path)
     stats = read_normalization(folder)
     algos = [cfg["algo"]] if cfg.get("algo") in ALGOS else list(ALGOS)
@@ -106,5 +111,7 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
         "bc" if str(cfg.get("method", "")).startswith("bc") else cfg.get("algo", "model")
     ) + (f"+{base_name}" if base_name else "")
     stem = "" if Path(model_file).name == "model.zip" else f"/{Path(model_file).stem}"
-    label = name or f"{algo_label}:{Path(model_file).parent.name}{stem}"
+    label = name or (
+        str(path) if is_pretrained(path) else f"{algo_label}:{Path(model_file).parent.name}{stem}"
+    )
     return SB3Policy(label, model, rms, clip, eps, base=base), cfg

@@ -32,6 +32,7 @@ from ucpr_gym.training.normalization import (
     save_normalization,
     vec_normalize,
 )
+from ucpr_gym.training.pretrained import resolve_model_path
 
 __all__ = ["EVAL_SEED_OFFSET", "MAX_SEED", "train"]
 
@@ -41,9 +42,9 @@ MAX_SEED = 2**32 - 1
 
 
 def _resolve_resume(path: Path, algo: str, normalize: bool) -> tuple[Path, NormStats | None]:
-    """The model.zip to resume and (when normalising) its run folder's statistics, read
-    without running code from the folder."""
-    path = Path(path)
+    """The model.zip to resume (a run folder, model.zip or ``pretrained:<name>``) and (when
+    normalising) its run folder's statistics, read without running code from the folder."""
+    path = resolve_model_path(path)
     model = path / "model.zip" if path.is_dir() else path
     if not model.is_file():
         raise CliError(f"--resume: no model at {model}")

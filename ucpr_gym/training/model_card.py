@@ -1,0 +1,72 @@
+"""The metrics section of a pretrained agent's ``MODEL_CARD.md``, from an evaluation's
+``episodes.csv``: per metric the mean over the evaluation episodes and its 95 % percentile
+bootstrap confidence interval (resampling episodes), in the format
+:func:`ucpr_gym.training.pretrained.card_metrics` reads back.
+
+    python -m ucpr_gym.training.model_card runs/eval/episodes.csv pretrained:UCPR-v0
+"""
+
+from __future__ import annotations
+
+import csv
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["CARD_METRICS", "bootstrap_ci", "episode_values", "metrics_table"]
+
+#: (episodes.csv column, card label, scale) of the metrics a UCPR-v0 card reports.
+CARD_METRICS = (
+    ("rms_error_m", "RMS err [mm]", 1e3),
+    ("max_error_m", "max err [mm]", 1e3),
+    ("tension_ripple_n_s", "ripple RMS dT/dt [N/s]", 1.0),
+    ("min_tension_n", "min T [N]", 1.0),
+    ("slack_events", "slack steps", 1.0),
+    ("episode_return", "return", 1.0),
+    ("success", "success rate", 1.0),
+)
+
+
+def episode_values(episodes_csv: Path, policy: str, column: str) -> np.ndarray:
+    """The ``column`` of every episode of ``policy`` in an ``episodes.csv``.
+
+    Raises:
+        ValueError: the policy has no episode in the file.
+    """
+    with open(episodes_csv, newline="") as fh:
+        rows = [r for r in csv.DictReader(fh) if r["policy"] == policy]
+    if not rows:
+        raise ValueError(f"{episodes_csv}: no episodes of policy {policy!r}")
+    return np.array(
+        [float(r[column] == "True" if r[column] in ("True", "False") else r[column]) for r in rows]
+    )
+
+
+def bootstrap_ci(
+    values: np.ndarray, confidence: float = 0.95, n_resamples: int = 10_000, seed: int = 0
+) -> tuple[float, float]:
+    """Percentile bootstrap interval of the mean of ``values`` (episodes resampled)."""
+    values = np.asarray(values, dtype=float)
+    rng = np.random.default_rng(seed)
+    means = values[rng.integers(0, len(values), (n_resamples, len(values)))].mean(axis=1)
+    tail = 100 * (1 - confidence) / 2
+    low, high = np.percentile(means, [tail, 100 - tail])
+    return float(low), float(high)
+
+
+def metrics_table(episodes_csv: Path, policy: str, metrics: Sequence = CARD_METRICS) -> str:
+    """The ``## Metrics`` table of ``policy``'s episodes: | metric | value | 95 % CI |."""
+    lines = ["| metric | value | 95 % CI |", "|---|---|---|"]
+    for column, label, scale in metrics:
+        x = scale * episode_values(episodes_csv, policy, column)
+        low, high = bootstrap_ci(x)
+        lines.append(f"| {label} | {x.mean():.4g} | [{low:.4g}, {high:.4g}] |")
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit("usage: python -m ucpr_gym.training.model_card EPISODES_CSV POLICY")
+    print(metrics_table(Path(sys.argv[1]), sys.argv[2]), end="")
