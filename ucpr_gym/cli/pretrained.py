@@ -1,4 +1,4 @@
-"""``ucpr pretrained [--card NAME]``: list the shipped pretrained agents, or print one's model card."""
+"""``ucpr pretrained [--card NAME]``: list the shipped pretrained agents or print a model card."""
 
 from __future__ import annotations
 

@@ -287,7 +287,7 @@ def build_parser(prog: str = "ucpr demo") -> ErrorParser:
     parser.add_argument(
         "--eval-freq",
         type=int,
-        default=10_000,
+        default=50_000,
         help="evaluate every N steps while training (0: off)",
     )
     parser.add_argument(
