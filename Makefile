@@ -11,8 +11,9 @@ TORCH_SPEC ?= torch==2.13.0
 # so `ruff format` never drifts between machines.
 RUFF_SPEC ?= ruff==0.17.7
 DEMO_DIR ?= runs/demo
-# `make demo DEMO_STEPS=20000` trains for fewer (or more) steps than the algorithm's default;
-# DEMO_EPISODES sets the evaluation episodes per policy (default 20).
+# `make demo DEMO_STEPS=20000` trains for fewer (or more) steps than the demo config's 1M
+# (configs/agents/ppo_ucpr_demo.yaml, batched backend); DEMO_EPISODES sets the evaluation
+# episodes per policy (default 20).
 DEMO_STEPS ?=
 DEMO_EPISODES ?=
 DEMO_ARGS = $(if $(DEMO_STEPS),-n $(DEMO_STEPS)) $(if $(DEMO_EPISODES),--episodes $(DEMO_EPISODES))

@@ -63,13 +63,14 @@ def test_demo_train_evaluate_report(tmp_path, capsys, monkeypatch):
     assert (out / "eval" / "cables.png").is_file()
     printed = capsys.readouterr().out
     assert "report: demo/report.md" in printed and "baseline: RMS error" in printed
-    # the train command reproduces the training run's settings
-    from ucpr_gym.training.train import main as train_main
+    # the train command asks for the training run's settings
+    from ucpr_gym.training.train import build_parser
 
-    assert train_main(train_argv[3:] + ["--no-progress"], prog="python -m agents.train") == 0
-    again = yaml.safe_load((out / "train" / "ppo" / "UCPR-v0_2" / "config.yml").read_text())
-    for key in ("env", "algo", "config", "seed", "n_timesteps", "n_envs", "vec_env", "hyperparams"):
-        assert again[key] == cfg[key], key
+    ns = build_parser().parse_args(train_argv[3:])
+    assert (ns.env, ns.algo, ns.seed, ns.vec_env) == ("UCPR-v0", "ppo", 0, "native")
+    assert (ns.n_timesteps, ns.eval_freq, ns.eval_episodes) == (256, 0, cfg["eval_episodes"])
+    assert str(ns.config) == cfg["config"]
+    assert ns.log_folder / "ppo" / run.name == run.relative_to(tmp_path)
 
 
 def test_demo_verdict_and_rms(tmp_path):

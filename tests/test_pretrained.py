@@ -205,3 +205,18 @@ def test_resume_pretrained(tmp_path, capsys):
     assert main([*argv[:5], "pretrained:nope", *argv[6:]]) == 2
     assert "available:" in capsys.readouterr().err
     assert not (tmp_path / "ppo" / "UCPR-v0_2").exists()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [n for n in SHIPPED if n.startswith("UCPR-v0")])
+def test_card_row_reproduces(name, tmp_path, capsys):
+    """The card's held-out metrics come back from the command the card gives."""
+    pytest.importorskip("stable_baselines3")
+    from ucpr_gym.training.evaluate import main
+
+    argv = ["--env", "UCPR-v0", "--model", f"pretrained:{name}", "--baselines", "none"]
+    assert main([*argv, "--episodes", "20", "--out", str(tmp_path)]) == 0
+    card = pt.card_metrics(pt.model_card(name))
+    got = pt.card_metrics("## Metrics\n\n" + metrics_table(tmp_path / "episodes.csv", argv[3]))
+    for metric in ("RMS err [mm]", "max err [mm]", "return", "success rate"):
+        assert got[metric][0] == pytest.approx(card[metric][0], rel=0.01, abs=1e-3), metric
