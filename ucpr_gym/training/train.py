@@ -92,7 +92,8 @@ def build_parser(prog: str = "ucpr train") -> ErrorParser:
         "--resume",
         type=Path,
         default=None,
-        help="continue training a saved run folder or model.zip (default: a new model)",
+        help="continue training a saved run folder, model.zip or pretrained:<name> (a shipped "
+        "agent) (default: a new model)",
     )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
     parser.add_argument("-v", "--verbose", type=int, default=0, help="SB3 verbosity (0, 1, 2)")
