@@ -176,7 +176,8 @@ def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
         metavar="[LABEL=]RUN",
         help="one policy: its run folders, one per training seed (or model.zip files, or "
         "pretrained:<name>), reported as the IQM with a 95 %% CI across them; LABEL= on the "
-        "first names the row (repeatable: one policy each; default: no model, baselines only)",
+        "first names the row (repeatable: one policy each; default: no model, baselines only; "
+        "`ucpr pretrained` lists the shipped agents)",
     )
     parser.add_argument(
         "--baselines",
