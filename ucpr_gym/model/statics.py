@@ -61,11 +61,36 @@ def equilibrium_position(
     except ValueError:
         pass  # keep the caller's guess
     p, _, _, msg = fsolve(residual, guess, xtol=1e-13, full_output=True)
+    tol_n = 1e-7 * max(1.0, float(weight[2]))
+    if np.abs(residual(p)).max() > tol_n:
+        p = _newton_polish(residual, p)
     res = np.abs(residual(p)).max()
     tensions = elastic_tensions(robot, make_q(p, mast_angle_rad, mast_height_m), l0)
-    if res > 1e-7 * max(1.0, float(weight[2])) or np.any(tensions <= 0):
+    if res > tol_n or np.any(tensions <= 0):
         raise ValueError(
             f"no taut static equilibrium for rest lengths {l0.tolist()} m near "
             f"{np.asarray(p_guess_m).tolist()} (residual {res:.3g} N: {msg})"
         )
     return p
+
+
+def _newton_polish(residual, p: np.ndarray, steps: int = 4, h_m: float = 1e-7) -> np.ndarray:
+    """A few Newton steps with a central-difference Jacobian after ``fsolve``: with stiff
+    cables (k = EA/L ~ 1e5 N/m) fsolve's forward-difference Jacobian can stop it ("converged")
+    with a residual of ~1e-5 N, i.e. 1e-10 m from the equilibrium; Newton removes that."""
+    best, best_res = p, np.abs(residual(p)).max()
+    for _ in range(steps):
+        jac = np.empty((3, 3))
+        for j in range(3):
+            dp = np.zeros(3)
+            dp[j] = h_m
+            jac[:, j] = (residual(best + dp) - residual(best - dp)) / (2 * h_m)
+        try:
+            cand = best - np.linalg.solve(jac, residual(best))
+        except np.linalg.LinAlgError:
+            break
+        cand_res = np.abs(residual(cand)).max()
+        if not cand_res < best_res:
+            break
+        best, best_res = cand, cand_res
+    return best
