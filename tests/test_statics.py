@@ -5,8 +5,8 @@ import numpy as np
 
 import ucpr_gym  # noqa: F401
 from ucpr_gym.envs.randomization import Randomization
-from ucpr_gym.model.statics import elastic_tensions, equilibrium_position
 from ucpr_gym.model.kinematics import cable_vectors, make_q
+from ucpr_gym.model.statics import elastic_tensions, equilibrium_position
 from ucpr_gym.params import default_robot
 
 
