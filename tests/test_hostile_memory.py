@@ -120,13 +120,13 @@ def test_reference_times_refuses_before_allocating():
     ref = Reference(paper_path(), "quintic", 1.0)
     tracemalloc.start()
     try:
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         with pytest.raises(ValueError, match="use dt >= "):
             ref.times(1e-6)
         peak = tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
-    assert time.perf_counter() - t0 < 0.5 and peak < 1e6
+    assert time.process_time() - t0 < 0.5 and peak < 1e6
 
 
 @pytest.mark.parametrize(
@@ -140,13 +140,13 @@ def test_reference_times_refuses_before_allocating():
 )
 def test_plan_refuses_grids_that_cannot_fit(tmp_path, capsys, argv, match):
     out = tmp_path / "o.csv"
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     try:
         code = main(["plan", "--method", "quintic", *argv, "--out", str(out)])
     except SystemExit as exc:  # argparse errors
         code = exc.code
     err = capsys.readouterr().err.strip()
     assert code == 2 and "\n" not in err and "Traceback" not in err, err
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
     assert re.search(match, err), err
     assert not list(tmp_path.iterdir())

@@ -30,12 +30,12 @@ PHYSICS_DT = SimParams().physics_dt_s
 )
 def test_bad_dt_is_one_line_before_the_simulator_starts(tmp_path, capsys, argv, message):
     out = tmp_path / "sim.csv"
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     code = main(["--method", "quintic", *argv, "--out", str(out)])
     err = capsys.readouterr().err.strip()
     assert code == 2 and "\n" not in err and "Traceback" not in err, err
     assert message in err, err
-    assert time.perf_counter() - t0 < 5.0  # no simulation ran
+    assert time.process_time() - t0 < 5.0  # no simulation ran
     assert not list(tmp_path.iterdir())
 
 

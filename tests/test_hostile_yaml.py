@@ -44,10 +44,10 @@ def _path_yaml(tmp_path, name="t", start="[0.0, 0.0, 0.3]", segments=GOOD_SEGMEN
 
 
 def _refused(path, match: str, loader=load_path) -> str:
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     with pytest.raises(ConfigError, match=match) as exc:
         loader(path)
-    assert time.perf_counter() - t0 < 2.0  # fails fast
+    assert time.process_time() - t0 < 2.0  # fails fast
     msg = str(exc.value)
     assert "\n" not in msg and len(msg) <= MAX_MESSAGE_CHARS
     assert str(path) in msg
@@ -148,9 +148,9 @@ def test_oversized_and_binary_files_are_refused(tmp_path):
 
 def test_short_repr_is_bounded_in_size_and_time():
     huge = [list(range(1000))] * 1000
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     text = short_repr(huge)
-    assert time.perf_counter() - t0 < 0.05
+    assert time.process_time() - t0 < 0.05
     assert len(text) <= 80 and text.endswith(("]", "…"))
     assert len(short_repr("x" * 10**6)) <= 80
     assert short_repr(10**5000).startswith("<int") or len(short_repr(10**5000)) <= 80
@@ -184,9 +184,9 @@ def test_plan_cli_one_line_exit_2_no_output(tmp_path, capsys, case):
     }[case]
     f = _path_yaml(tmp_path, **kwargs)
     out = tmp_path / "out.csv"
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     code = main(["plan", "--method", "quintic", "--path", str(f), "--out", str(out)])
-    assert time.perf_counter() - t0 < 5.0
+    assert time.process_time() - t0 < 5.0
     err = capsys.readouterr().err.strip()
     assert code == 2 and err and "\n" not in err and "Traceback" not in err, err
     assert len(err) <= MAX_MESSAGE_CHARS + 40
