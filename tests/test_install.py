@@ -105,7 +105,7 @@ def test_wheel_installs_and_trains_from_anywhere(tmp_path):
         env,
     )
     table = (work / "eval" / "results.md").read_text()
-    for name in ("ppo:UCPR-v0_1", "| zero | 2 |", "| pid | 2 |", "| cascade | 2 |"):
+    for name in ("ppo:UCPR-v0_1", "| zero | 2 |", "| integral | 2 |", "| cascade | 2 |"):
         assert name in table
     assert "results: eval/results.md" in out
     # the pretrained agents ship inside the wheel and evaluate from there
