@@ -1,23 +1,38 @@
 """Evaluate trained models and every scripted baseline on the same held-out seeds.
 
-    ucpr evaluate --env UCPR-v0 [--model RUN_DIR_OR_ZIP ...] [--baselines all]
+    ucpr evaluate --env UCPR-v0 [--model [LABEL=]RUN [RUN ...] ...] [--baselines all]
         [--episodes 20] [--seed 10000] --out DIR [--env-kwargs key=value ...] [--video]
-        [--backend {pybullet,batched}]
+        [--backend {pybullet,batched}] [--split {train,test}]
 
-(``python -m agents.evaluate ...`` in a repository checkout.)
-Writes ``DIR/results.csv`` (one row per policy: mean and std of every metric),
-``DIR/episodes.csv`` (one row per episode), ``DIR/results.md`` (mean ± std table) and PNG plots:
-learning curves, tracking error over time, cable tensions and lengths vs the reference, and the
-3-D path vs the reference (first seed). ``--video`` writes an mp4 of the first episode of each
-policy. Seeds ``seed … seed+episodes−1`` (default from 10,000) are disjoint from the training
-seeds of ``ucpr train``. ``--backend batched`` runs the models on the env id's batched backend
-(its ``vector_entry_point``, one robot) instead of the PyBullet env; scripted baselines need
-the PyBullet env.
+(``python -m agents.evaluate ...`` in a repository checkout.) Each ``--model`` is one policy
+with one run folder per training seed (``model.zip`` files and ``pretrained:<name>`` work too);
+``LABEL=`` on its first value names the row. Per policy and metric: the IQM across training
+seeds of each seed's mean over the episodes, with a 95 % stratified-bootstrap CI across seeds
+(:mod:`ucpr_gym.training.intervals`); a scripted baseline or a single run folder gets the mean
+with a bootstrap CI over episodes instead, and the tables say which. Writes ``DIR/results.csv``
+(per policy), ``DIR/seeds.csv`` (per run), ``DIR/episodes.csv`` (per episode), ``DIR/results.md``
+(env id, env kwargs, seeds, split, episodes, backend, command, the tables; with an ``oracle``
+baseline the share of headroom closed) and PNG figures (:mod:`ucpr_gym.figures.evaluation`).
+``--video`` writes an mp4 of the first episode of each policy. Seeds ``seed … seed+episodes−1``
+(default from 10,000) are disjoint from the training seeds of ``ucpr train``. ``--backend
+batched`` runs the models on the env id's batched backend (its ``vector_entry_point``, one
+robot) instead of the PyBullet env; scripted baselines need the PyBullet env.
+
+On an env with a scenario bank (``UCPR-Masts-v1``) the episodes run on the ``--split`` layouts
+(default ``test``; training draws from ``train``), one layout per episode: episode ``i`` (seed
+``seed + i``) replays layout ``i`` of the split at the env's ``difficulty`` (in bank order;
+the seed draws the robot's randomisation), so every policy meets the same layouts and no
+layout twice; ``--episodes`` is capped at the split's layout count. ``episodes.csv`` records
+each episode's ``layout`` (bank index). Masts envs also get ``masts.md``, the masts table
+with the same intervals (collision-free, whole loops, success, min clearance, slack steps,
+ripple, mast travel, compute per decision), and the masts figures (clearance, mast angles and
+heights over time, cables and obstacles in 3-D).
 """
 
 from __future__ import annotations
 
 import argparse
+import shlex
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -25,16 +40,23 @@ from typing import Any
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.cli.command import CliError, ErrorParser, run_guarded
-from ucpr_gym.evaluation import METRICS, results_markdown
+from ucpr_gym.evaluation import MASTS_METRICS
 from ucpr_gym.training.factory import (
     check_env_id,
     make_env_fn,
     parse_env_kwargs,
     require_extra,
 )
-from ucpr_gym.training.model_policy import SB3Policy, _run_files, load_model_policy
+from ucpr_gym.training.model_policy import SB3Policy, load_model_policy
+from ucpr_gym.training.model_specs import (
+    group_results,
+    load_policies,
+    parse_model_args,
+    read_model_runs,
+)
 from ucpr_gym.training.native_vec import has_native_backend
-from ucpr_gym.training.policy_evaluation import BATCHED, evaluate_policies, write_results
+from ucpr_gym.training.policy_evaluation import BATCHED, evaluate_policies
+from ucpr_gym.training.reporting import TRACKING_METRICS, results_table, write_reports
 
 __all__ = ["SB3Policy", "evaluate_policies", "load_model_policy", "main"]
 
@@ -44,7 +66,24 @@ DEFAULT_EPISODES = 20
 BASELINE_NAMES = {
     "UCPR-v0": ("oracle", "zero", "integral", "cascade"),
     "UCPR-Masts-v0": ("fixed_masts", "mast_planner"),
+    "UCPR-Masts-v1": ("fixed_masts", "mast_planner", "mast_route"),
 }
+SPLITS = ("train", "test")
+#: Env ids whose layouts come from a scenario bank with train/test splits.
+BANKED_ENVS = ("UCPR-Masts-v1",)
+DEFAULT_SPLIT = "test"
+
+
+def _bank_episodes(probe: Any, split: str, n: int) -> list[dict[str, Any]] | None:
+    """One ``{"bank_index": j}`` per episode: the split's layouts in bank order (at most n);
+    None for an env without a scenario bank."""
+    from ucpr_gym.envs.masts_v1 import DIFFICULTY
+
+    base = probe.unwrapped
+    if not hasattr(base, "bank"):
+        return None
+    pool = base.bank.indices(DIFFICULTY[base.difficulty], split)
+    return [{"bank_index": int(j)} for j in pool[:n]]
 
 
 def run(args: argparse.Namespace) -> int:
@@ -64,23 +103,30 @@ def run(args: argparse.Namespace) -> int:
         if parent.exists() and not parent.is_dir():
             raise CliError(f"--out {args.out}: {parent} is not a directory")
     cli_kwargs = parse_env_kwargs(args.env_kwargs)
-    loaded = [_run_files(p) for p in args.model]
-    model_kwargs = [cfg.get("env_kwargs", {}) for _, _, cfg in loaded]
+    specs = read_model_runs(parse_model_args(args.model))
+    model_kwargs = [cfg.get("env_kwargs", {}) for mr in specs for cfg in mr.configs]
     if args.env_kwargs is None and model_kwargs and any(k != model_kwargs[0] for k in model_kwargs):
         raise CliError(
             "the models were trained with different env_kwargs; pass --env-kwargs "
             "to evaluate them on one environment"
         )
     env_kwargs = cli_kwargs if args.env_kwargs is not None else (model_kwargs or [{}])[0]
+    if env_id in BANKED_ENVS:  # the models' recorded split is their training split
+        split = args.split or cli_kwargs.get("split", DEFAULT_SPLIT)
+        if cli_kwargs.get("split", split) != split:
+            raise CliError(
+                f"--split {split} contradicts --env-kwargs split={cli_kwargs['split']}; give one"
+            )
+        env_kwargs = {**env_kwargs, "split": split}
+    elif args.split is not None:
+        raise CliError(f"--split: {env_id} has no scenario bank (only {', '.join(BANKED_ENVS)})")
     probe = make_env_fn(env_id, env_kwargs)
     try:
-        models = [load_model_policy(p, probe)[0] for p in args.model]
-        seen: dict[str, int] = {}
-        for m in models:  # one row per model: same-named run folders get a suffix
-            seen[m.name] = seen.get(m.name, 0) + 1
-            if seen[m.name] > 1:
-                m.name = f"{m.name}#{seen[m.name]}"
+        models = load_policies(specs, probe)
         available = [b.name for b in scripted_baselines(probe)]
+        split = getattr(probe.unwrapped, "split", None)
+        layouts = _bank_episodes(probe, env_kwargs.get("split", DEFAULT_SPLIT), args.episodes)
+        is_masts = probe.unwrapped.spec is not None and "Masts" in probe.unwrapped.spec.id
     finally:
         probe.close()
     wanted = (
@@ -95,14 +141,26 @@ def run(args: argparse.Namespace) -> int:
         raise CliError(
             f"--baselines: unknown {missing}; available: {', '.join(available)}, all, none"
         )
-    policies: list[Callable[[Any], Any]] = [lambda env, m=m: m for m in models]
+    policies: list[Callable[[Any], Any]] = [lambda env, m=m: m for _, ms in models for m in ms]
+    record = [k == 0 for _, ms in models for k in range(len(ms))]
     policies += [
         lambda env, w=w: next(b for b in scripted_baselines(env) if b.name == w) for w in wanted
     ]
+    record += [True] * len(wanted)
     if not policies:
         raise CliError("nothing to evaluate: give --model and/or --baselines")
+    n_episodes = args.episodes
+    if layouts is not None:
+        if not layouts:
+            raise CliError(f"the scenario bank has no {env_kwargs['split']} layouts at this level")
+        if len(layouts) < n_episodes:
+            print(
+                f"note: the {env_kwargs['split']} split has {len(layouts)} layouts at this "
+                f"difficulty; evaluating {len(layouts)} episodes (one per layout)"
+            )
+        n_episodes = len(layouts)
     args.out.mkdir(parents=True, exist_ok=True)
-    seeds = list(range(args.seed, args.seed + args.episodes))
+    seeds = list(range(args.seed, args.seed + n_episodes))
     results, traces = evaluate_policies(
         env_id,
         policies,
@@ -110,12 +168,33 @@ def run(args: argparse.Namespace) -> int:
         env_kwargs,
         video_dir=args.out if args.video else None,
         backend=args.backend,
+        episode_options=layouts,
+        record=record,
     )
-    write_results(args.out, results)
+    grouped = group_results(models, specs, results)
+    meta = {
+        "env_id": env_id,
+        "env_kwargs": env_kwargs,
+        "seeds": seeds,
+        "split": split,
+        "layouts": None if layouts is None else [o["bank_index"] for o in layouts],
+        "backend": args.backend,
+        "metrics": None if is_masts else TRACKING_METRICS,
+        "command": getattr(args, "command", ""),
+    }
+    write_reports(args.out, grouped, meta)
     from ucpr_gym.figures.evaluation import plot_evaluation
 
-    plot_evaluation(args.out, traces, [p for p in args.model])
-    print(results_markdown(results, [m for m in METRICS if m != "steps"]))
+    plot_evaluation(args.out, traces, grouped, meta)
+    if is_masts:
+        from ucpr_gym.figures.masts import plot_masts
+
+        plot_masts(args.out, traces, env_id, env_kwargs, seeds[0], layouts)
+        table = results_table(grouped, MASTS_METRICS)
+        (args.out / "masts.md").write_text(table)
+        print(table)
+    else:
+        print(results_table(grouped, TRACKING_METRICS))
     print(f"results: {args.out / 'results.md'}")
     return 0
 
@@ -127,10 +206,13 @@ def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
     parser.add_argument("--env", required=True, help="environment id: UCPR-v0 or UCPR-Masts-v0")
     parser.add_argument(
         "--model",
-        type=Path,
+        nargs="+",
         action="append",
         default=[],
-        help="a run folder or model.zip (repeatable; default: no model, baselines only)",
+        metavar="[LABEL=]RUN",
+        help="one policy: its run folders, one per training seed (or model.zip files, or "
+        "pretrained:<name>), reported as the IQM with a 95 %% CI across them; LABEL= on the "
+        "first names the row (repeatable: one policy each; default: no model, baselines only)",
     )
     parser.add_argument(
         "--baselines",
@@ -168,6 +250,13 @@ def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
         help="also write an mp4 of each policy's first episode (needs the video extra)",
     )
     parser.add_argument(
+        "--split",
+        choices=SPLITS,
+        default=None,
+        help="scenario-bank split of the layouts (UCPR-Masts-v1 only; default: test, one "
+        "layout per episode)",
+    )
+    parser.add_argument(
         "--backend",
         choices=("pybullet", BATCHED),
         default="pybullet",
@@ -179,8 +268,10 @@ def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
 
 def main(argv: Sequence[str] | None = None, prog: str = "ucpr evaluate") -> int:
     """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser(prog)
     args = parser.parse_args(argv)
+    args.command = shlex.join([*prog.split(), *argv])
     if args.baselines is None:
         args.baselines = "none" if args.backend == BATCHED else "all"
     return run_guarded(lambda: run(args), parser.prog)
