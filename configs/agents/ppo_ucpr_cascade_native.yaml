@@ -7,8 +7,9 @@
 # 399,872-step checkpoint of a run asked for 800k and stopped at the 30-min budget (27 min,
 # five at once on 2 shared cores; constant learning rate, so n_timesteps 400000 gives the
 # same run up to its last rollout). Held-out seeds 10000-10019: IQM 0.178 [0.178, 0.179] mm
-# vs the cascade's 0.177 [0.161, 0.194], ripple 25.0 vs 24.6 N/s. The residual stays at the cascade: validation seeds 100-119, 0.192-0.194 mm vs the
-# cascade's 0.192 at every checkpoint from 100k to 400k. Target (30 % below) not reached.
+# vs the cascade's 0.177 [0.161, 0.194], ripple 25.0 vs 24.6 N/s. The residual stays at the
+# cascade: validation seeds 100-119, 0.192-0.194 mm vs the cascade's 0.192 at every checkpoint
+# from 100k to 400k. Target (30 % below the best scripted) not reached.
 UCPR-v0:
   n_timesteps: 400000
   residual_on: cascade
