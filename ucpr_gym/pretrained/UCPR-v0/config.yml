@@ -1,29 +1,30 @@
 env: UCPR-v0
 algo: ppo
-config: configs/agents/ppo_ucpr_demo.yaml
-seed: 0
-n_timesteps: 1000000
-n_envs: 16
+config: configs/agents/ppo_ucpr_cascade_native.yaml
+seed: 8000
+n_timesteps: 800000
+n_envs: 64
 vec_env: native
 env_kwargs: {}
-residual_on: null
-eval_freq: 0
+residual_on: cascade
+eval_freq: 100000
 eval_episodes: 5
 resumed_from: null
 hyperparams:
-  n_timesteps: 1000000
+  n_timesteps: 800000
+  residual_on: cascade
   policy: MlpPolicy
-  n_envs: 16
+  n_envs: 64
   normalize:
     norm_obs: true
     norm_reward: true
     gamma: 0.98
-  n_steps: 512
-  batch_size: 256
+  n_steps: 64
+  batch_size: 512
   n_epochs: 10
   gamma: 0.98
   gae_lambda: 0.95
-  learning_rate: lin_3e-4
+  learning_rate: 0.0003
   clip_range: 0.2
   ent_coef: 0.0
   max_grad_norm: 0.5
@@ -32,6 +33,7 @@ hyperparams:
     - 64
     - 64
     activation_fn: tanh
-    log_std_init: -2.0
+    log_std_init: -3.0
     ortho_init: true
-n_timesteps_trained: 1007616
+n_timesteps_trained: 399872
+checkpoint: checkpoints/model_399872_steps.zip of UCPR-v0_5
