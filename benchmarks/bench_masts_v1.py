@@ -1,11 +1,16 @@
 """UCPR-Masts-v1 on the test split: fixed masts vs the mast planners, per level; reset cost.
 
-Usage: ``.venv/bin/python benchmarks/bench_masts_v1.py [--route-only] [N_LAYOUTS] [LEVEL ...]``
-(default 100 test layouts of each level 1 2 3, or as many as the bank has; ``--route-only``
-evaluates only the whole-loop planner and skips the reset/speed figures). Prints, per level and
-policy, collision-free %, whole loops %, success %, min clearance, slack steps, ripple, mast
-travel, compute per decision (and the route planner's per-layout setup), then the median reset
-time of v1 against v0 and the control steps/s of both with fixed masts (measured side by side).
+Usage: ``.venv/bin/python benchmarks/bench_masts_v1.py [--route-only] [--speed-only]
+[--bank FILE] [--verbose] [N_LAYOUTS] [LEVEL ...]`` (default 100 test layouts of each level
+1 2 3, or as many as the bank has; episode j runs with seed j). ``--route-only`` evaluates
+only the whole-loop planner and skips the reset/speed figures, ``--speed-only`` prints only
+those, ``--bank`` reads a bank file other than the packaged one, ``--verbose`` prints a line
+per episode. Every failed episode of the route planner is listed (bank index, collisions,
+slack steps, end step, the bank's planned margins): the classification behind the bank's
+acceptance margins. Prints, per level and policy, collision-free %, whole loops %, success %,
+min clearance, slack steps, ripple, mast travel, compute per decision (and the route planner's
+per-layout setup), then the median reset time of v1 against v0 and the control steps/s of
+both with fixed masts (measured side by side).
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ import ucpr_gym  # noqa: F401 - registers the ids
 from ucpr_gym.baselines import FixedMasts, MastPlannerPolicy
 from ucpr_gym.evaluation import run_episode
 from ucpr_gym.planning.mast_route import MastRoutePlanner
+from ucpr_gym.scenario_bank import ScenarioBank
 
 _DIFFICULTY = {1: "easy", 2: "medium", 3: "hard"}
 
@@ -39,8 +45,10 @@ def _row(name: str, eps: list, times_ms: list[float], setup_s: list[float]) -> s
     )
 
 
-def evaluate_level(level: int, n: int, route_only: bool = False) -> None:
-    env = gym.make("UCPR-Masts-v1", split="test", difficulty=_DIFFICULTY[level])
+def evaluate_level(
+    level: int, n: int, route_only: bool = False, bank: str | None = None, verbose: bool = False
+) -> None:
+    env = gym.make("UCPR-Masts-v1", split="test", difficulty=_DIFFICULTY[level], bank=bank)
     pool = env.unwrapped._pool[:n]
     policies = [
         FixedMasts(),
@@ -54,53 +62,85 @@ def evaluate_level(level: int, n: int, route_only: bool = False) -> None:
     )
     print("|---|---|---|---|---|---|---|---|---|---|---|")
     for pol in policies:
-        eps = [
-            run_episode(env, pol, seed=j, options={"bank_index": int(idx)})
-            for j, idx in enumerate(pool)
-        ]
+        eps = []
+        for j, idx in enumerate(pool):
+            eps.append(run_episode(env, pol, seed=j, options={"bank_index": int(idx)}))
+            if verbose:
+                e = eps[-1]
+                print(
+                    f"  {pol.name} seed {j} bank index {idx}: success {e.success}, collisions "
+                    f"{e.collisions}, slack steps {e.slack_events}, steps {e.steps}",
+                    flush=True,
+                )
         times = [1e3 * t for t in getattr(pol, "decision_times_s", [])]
         print(_row(pol.name, eps, times, getattr(pol, "setup_times_s", [])), flush=True)
+        if getattr(pol, "planner_cls", None) is MastRoutePlanner:
+            margins = env.unwrapped.bank.margins
+            for idx, e in zip(pool, eps, strict=True):
+                if not e.success:
+                    print(
+                        f"  failed: bank index {idx}, collisions {e.collisions}, slack steps "
+                        f"{e.slack_events}, terminated {e.terminated}, steps {e.steps}, planned "
+                        f"clearance {1e3 * margins[idx, 1]:.1f} mm, planned min tension "
+                        f"{margins[idx, 2]:.2f} N",
+                        flush=True,
+                    )
     env.close()
 
 
 def reset_and_speed() -> None:
     v0 = gym.make("UCPR-Masts-v0").unwrapped
     v1 = gym.make("UCPR-Masts-v1").unwrapped
+    # wall time and this process's CPU time (on a shared machine the CPU time is the cost)
     for name, env in (("v0", v0), ("v1", v1)):
-        ts = []
+        wall, cpu = [], []
         for s in range(5):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             env.reset(seed=s)
-            ts.append(time.perf_counter() - t0)
-        print(f"reset {name}: median {1e3 * np.median(ts):.1f} ms over 5 seeds")
+            wall.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
+        print(
+            f"reset {name}: median {1e3 * np.median(wall):.1f} ms wall, "
+            f"{1e3 * np.median(cpu):.1f} ms CPU over 5 seeds"
+        )
     zero = np.zeros(6, dtype=np.float32)
-    rates = {"v0": [], "v1": []}
+    rates = {k: {"wall": [], "cpu": []} for k in ("v0", "v1")}
     for _ in range(3):  # alternate the two envs so that they share the machine's load
         for name, env in (("v0", v0), ("v1", v1)):
             env.reset(seed=0)
-            n, t0 = 0, time.perf_counter()
+            n, t0, c0 = 0, time.perf_counter(), time.process_time()
             while n < 200:
                 _, _, term, trunc, info = env.step(zero)
                 n += info.get("control_steps", 1)
                 if term or trunc:
                     env.reset(seed=0)
-            rates[name].append(n / (time.perf_counter() - t0))
-    med = {k: float(np.median(v)) for k, v in rates.items()}
-    print(
-        f"fixed masts, control steps/s (median of 3): v0 {med['v0']:.0f}, v1 {med['v1']:.0f}, "
-        f"ratio {med['v1'] / med['v0']:.2f}"
-    )
+            rates[name]["wall"].append(n / (time.perf_counter() - t0))
+            rates[name]["cpu"].append(n / (time.process_time() - c0))
+    for clock in ("wall", "cpu"):
+        med = {k: float(np.median(v[clock])) for k, v in rates.items()}
+        print(
+            f"fixed masts, control steps per {clock} second (median of 3): v0 {med['v0']:.0f}"
+            f", v1 {med['v1']:.0f}, ratio {med['v1'] / med['v0']:.2f}"
+        )
     v0.close()
     v1.close()
 
 
 def main(argv: list[str] | None = None) -> None:
     args = sys.argv[1:] if argv is None else argv
-    route_only = "--route-only" in args
-    args = [a for a in args if a != "--route-only"]
+    route_only, speed_only = "--route-only" in args, "--speed-only" in args
+    verbose = "--verbose" in args
+    bank = None
+    if "--bank" in args:
+        i = args.index("--bank")
+        bank, args = args[i + 1], args[:i] + args[i + 2 :]
+    args = [a for a in args if a not in ("--route-only", "--speed-only", "--verbose")]
     n = int(args[0]) if args else 100
     levels = [int(a) for a in args[1:]] or [1, 2, 3]
-    bank_meta = gym.make("UCPR-Masts-v1").unwrapped.bank.meta
+    if speed_only:
+        reset_and_speed()
+        return
+    bank_meta = ScenarioBank.load(bank).meta
     for lv, st in bank_meta["stats"].items():
         print(
             f"bank level {lv}: accepted {st['accepted']}, planner rejection rate "
@@ -109,7 +149,7 @@ def main(argv: list[str] | None = None) -> None:
         )
     for lv in levels:
         try:
-            evaluate_level(lv, n, route_only)
+            evaluate_level(lv, n, route_only, bank, verbose)
         except ValueError as exc:  # a level the bank has no test layouts of
             print(f"\n{lv} obstacle(s): {exc}")
     if not route_only:

@@ -5,15 +5,19 @@ Usage::
     python scripts/make_scenario_bank.py [--out ucpr_gym/data/scenarios_v1.npz]
         [--train 2000] [--test 200] [--levels 1 2 3] [--block 50]
     python scripts/make_scenario_bank.py --out BANK --merge PART1 PART2 ...
+    python scripts/make_scenario_bank.py --out PART --levels 3 --resume   # continue PART
 
 Levels can be generated in parallel processes (``--levels 1 2`` and ``--levels 3`` into two
 files) and merged with ``--merge``.
 
 Layouts are generated in blocks (``--block`` train and proportionally many test layouts per
 level, round robin over the levels); the bank is rewritten (atomically) after every block, so
-an interrupted run leaves a valid, smaller bank with the same train/test proportions. The per-
-level acceptance statistics (planner rejection rate) and the generation time are stored in the
-bank's metadata and printed. See :mod:`ucpr_gym.scenario_bank` for the format."""
+an interrupted run leaves a valid, smaller bank with the same train/test proportions
+(``--test-first``: the whole test split first, then the train blocks). ``--resume`` continues
+the bank at ``--out`` where it stopped (its seed ranges and statistics; layouts depend only on
+their seed, so a resumed bank equals an uninterrupted one). The per-level acceptance
+statistics (planner rejection rate) and the generation time are stored in the bank's metadata
+and printed. See :mod:`ucpr_gym.scenario_bank` for the format."""
 
 from __future__ import annotations
 
@@ -29,6 +33,7 @@ from ucpr_gym.scenario_bank import (
     DEFAULT_BANK_PATH,
     REFERENCE,
     SPLIT_SEEDS,
+    ScenarioBank,
     generate_layout,
     make_generator,
     merge_banks,
@@ -62,6 +67,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument(
         "--merge", nargs="+", metavar="BANK", help="merge banks of disjoint levels into --out"
     )
+    ap.add_argument("--test-first", action="store_true", help="generate the whole test split first")
+    ap.add_argument("--resume", action="store_true", help="continue the bank at --out")
     args = ap.parse_args(argv)
     if args.merge:
         print(merge_banks(args.out, args.merge).counts())
@@ -81,6 +88,9 @@ def main(argv: list[str] | None = None) -> None:
     }
     rows: list[dict] = []
     next_seed = {(n, s): SPLIT_SEEDS[s] for n in args.levels for s in SPLIT_SEEDS}
+    wall_before = 0.0
+    if args.resume:
+        rows, wall_before = _resume(args.out, args.levels, stats, next_seed)
     fields = {
         f.name: getattr(gen, f.name)
         for f in dataclasses.fields(gen)
@@ -90,6 +100,7 @@ def main(argv: list[str] | None = None) -> None:
             "replan_s",
             "accept_clearance_m",
             "tension_margin_n",
+            "clearance_cap_m",
             "ee_margin_m",
             "start_clearance_m",
             "max_tries",
@@ -124,7 +135,14 @@ def main(argv: list[str] | None = None) -> None:
         meta = {
             "version": BANK_VERSION,
             "code_version": _code_version(),
-            "generator": {"planner": "MastRoutePlanner", **fields},
+            "generator": {
+                "planner": "MastRoutePlanner",
+                **fields,
+                "planner_kwargs": {
+                    k: (dataclasses.asdict(v) if dataclasses.is_dataclass(v) else v)
+                    for k, v in gen.planner_kwargs.items()
+                },
+            },
             "reference": REFERENCE,
             "seed_ranges": {
                 f"{s}_{n}": [SPLIT_SEEDS[s], next_seed[(n, s)]]
@@ -132,7 +150,7 @@ def main(argv: list[str] | None = None) -> None:
                 for s in SPLIT_SEEDS
             },
             "stats": {str(n): st for n, st in stats.items()},
-            "wall_s": time.time() - t_start,
+            "wall_s": wall_before + time.time() - t_start,
         }
         save_bank(args.out, rows, meta)
         counts = {
@@ -145,15 +163,55 @@ def main(argv: list[str] | None = None) -> None:
             flush=True,
         )
 
-    left = {"train": args.train, "test": args.test}
-    test_block = max(1, round(args.block * args.test / max(args.train, 1)))
-    while left["train"] > 0 or left["test"] > 0:
-        chunk = {"train": min(args.block, left["train"]), "test": min(test_block, left["test"])}
+    done = {
+        s: {n: sum(1 for r in rows if r["level"] == n and r["split"] == j) for n in args.levels}
+        for j, s in enumerate(SPLIT_SEEDS)
+    }
+    if args.test_first:
         for n in args.levels:
-            run(n, "test", chunk["test"])
-            run(n, "train", chunk["train"])
-        left = {s: left[s] - chunk[s] for s in left}
+            while done["test"][n] < args.test:
+                chunk = min(args.block, args.test - done["test"][n])
+                run(n, "test", chunk)
+                done["test"][n] += chunk
+                write()
+    left = {
+        (n, s): max(0, (args.train, args.test)[j] - done[s][n])
+        for n in args.levels
+        for j, s in enumerate(SPLIT_SEEDS)
+    }
+    test_block = max(1, round(args.block * args.test / max(args.train, 1)))
+    while any(left.values()):
+        for n in args.levels:
+            for s, size in (("test", test_block), ("train", args.block)):
+                chunk = min(size, left[(n, s)])
+                run(n, s, chunk)
+                left[(n, s)] -= chunk
         write()
+
+
+def _resume(out: str, levels: list[int], stats: dict, next_seed: dict) -> tuple[list, float]:
+    """The rows of the bank at ``out`` and its wall time; ``stats`` and ``next_seed`` are
+    updated from its metadata (its levels must be ``levels``)."""
+    bank = ScenarioBank.load(out)
+    have = sorted(int(n) for n in bank.meta["stats"])
+    if have != sorted(levels):
+        raise SystemExit(f"--resume: {out} has levels {have}, not --levels {sorted(levels)}")
+    for n in levels:
+        stats[n].update(bank.meta["stats"][str(n)])
+        for s in SPLIT_SEEDS:
+            next_seed[(n, s)] = bank.meta["seed_ranges"][f"{s}_{n}"][1]
+    rows = [
+        {
+            "level": int(bank.level[j]),
+            "split": int(bank.split[j]),
+            "seed": int(bank.seed[j]),
+            "obstacles": bank.obstacles[j],
+            "margins": bank.margins[j],
+            "plan": bank.plan[j],
+        }
+        for j in range(len(bank.level))
+    ]
+    return rows, float(bank.meta.get("wall_s", 0.0))
 
 
 if __name__ == "__main__":

@@ -69,3 +69,38 @@ def test_it_clears_an_obstacle_the_fixed_masts_hit(reference):
     clear, tension = rollout_margins(robot, [pillar], p, acc, masts)
     assert clear.min() > 0.01
     assert tension.min() > robot.cable.tension_min_n
+
+
+def test_the_tension_grid_cache_changes_nothing(reference):
+    """A programme built with the per-reference tension grids cached equals a fresh one."""
+    import ucpr_gym.planning.mast_route as route
+
+    p, acc, dt = reference
+    pillar = Box((0.25, 0.05, 0.14), (0.03, 0.04, 0.14), 0.3)
+    route._DEFICITS.clear()
+    fresh = MastRoutePlanner(default_robot(), [pillar], p, acc, dt).q
+    assert len(route._DEFICITS) == 3
+    cached = MastRoutePlanner(default_robot(), [pillar], p, acc, dt).q
+    np.testing.assert_array_equal(fresh, cached)
+    other = MastRoutePlanner(default_robot(), [pillar], p, acc, dt, tension_margin_n=3.0)
+    assert len(route._DEFICITS) == 6 and not np.array_equal(other.q, fresh)
+
+
+@pytest.mark.parametrize("floor", [-1.0, 7.0])
+def test_a_tension_floor_outside_zero_to_the_margin_is_refused(reference, floor):
+    p, acc, dt = reference
+    with pytest.raises(ValueError, match="tension_floor_n must be in"):
+        MastRoutePlanner(default_robot(), [], p, acc, dt, tension_floor_n=floor)
+
+
+def test_a_higher_tension_floor_keeps_more_tension(reference):
+    """Where the plan without a floor leaves a cable close to T_min, a floor keeps more."""
+    p, acc, dt = reference
+    robot = default_robot()
+    # a layout whose plan without a floor drops a tension to about 2 N
+    layout = [Box((-0.15855, -0.20238, 0.20324), (0.03004, 0.04248, 0.20324), -0.28526)]
+    low = MastRoutePlanner(robot, layout, p, acc, dt, tension_floor_n=0.0)
+    high = MastRoutePlanner(robot, layout, p, acc, dt, tension_floor_n=6.0)
+    t_low = rollout_margins(robot, layout, p, acc, plan_rollout(low, low.steps))[1].min()
+    t_high = rollout_margins(robot, layout, p, acc, plan_rollout(high, high.steps))[1].min()
+    assert t_high >= t_low

@@ -78,6 +78,27 @@ def test_missing_and_corrupt_bank_files_name_the_file_and_the_command(tmp_path):
         gym.make("UCPR-Masts-v1", bank=str(missing))
 
 
+def test_a_bank_without_an_array_or_with_non_finite_obstacles_is_corrupt(tmp_path, bank):
+    arrays = {k: v for k, v in np.load(DEFAULT_BANK_PATH).items()}
+    partial = tmp_path / "partial.npz"
+    np.savez_compressed(partial, **{k: v for k, v in arrays.items() if k != "plan"})
+    with pytest.raises(ValueError, match=r"partial\.npz is corrupt.*plan.*make_scenario_bank"):
+        ScenarioBank.load(partial)
+    arrays["obstacles"] = arrays["obstacles"].copy()
+    arrays["obstacles"][0, 0, 1] = np.nan
+    nan = tmp_path / "nan.npz"
+    np.savez_compressed(nan, **arrays)
+    with pytest.raises(ValueError, match=r"nan\.npz is corrupt.*make_scenario_bank"):
+        ScenarioBank.load(nan)
+
+
+def test_max_obstacles_draws_the_levels_up_to_it(bank):
+    env = gym.make("UCPR-Masts-v1", max_obstacles=2).unwrapped
+    assert set(bank.level[env._pool]) == {1, 2}
+    assert np.all(bank.split[env._pool] == 0)
+    env.close()
+
+
 def test_save_bank_round_trip(tmp_path, bank):
     rows = [
         {
@@ -105,6 +126,10 @@ def test_save_bank_round_trip(tmp_path, bank):
         ({"decision_hz": 0}, "decision_hz must"),
         ({"decision_hz": 100}, "decision_hz must divide"),
         ({"speed": 8.0}, "was made for the reference"),
+        ({"max_obstacles": 4}, r"max_obstacles must be one of the bank's levels \[1, 2, 3\]"),
+        ({"max_obstacles": 0}, "max_obstacles must be one of"),
+        ({"max_obstacles": True}, "max_obstacles must be one of"),
+        ({"max_obstacles": 2, "difficulty": "hard"}, "not both"),
     ],
 )
 def test_bad_arguments(kwargs, match):
@@ -194,3 +219,35 @@ def test_reset_is_cheaper_than_generating_a_layout():
 
 def test_default_bank_path_is_package_data():
     assert DEFAULT_BANK_PATH.name == "scenarios_v1.npz" and DEFAULT_BANK_PATH.parent.name == "data"
+
+
+def _script():
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "scripts" / "make_scenario_bank.py"
+    spec = importlib.util.spec_from_file_location("make_scenario_bank", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.slow
+def test_a_resumed_bank_equals_an_uninterrupted_one(tmp_path):
+    """Layouts depend only on their seeds: stopping after the test split and resuming gives
+    the layouts, seeds and acceptance counts of one run."""
+    script = _script()
+    whole, part = tmp_path / "whole.npz", tmp_path / "part.npz"
+    common = ["--levels", "1", "--test", "1", "--block", "1"]
+    script.main(["--out", str(whole), "--train", "2", *common])
+    script.main(["--out", str(part), "--train", "0", "--test-first", *common])
+    assert ScenarioBank.load(part).counts()["train"][1] == 0
+    script.main(["--out", str(part), "--train", "2", "--resume", *common])
+    a, b = ScenarioBank.load(whole), ScenarioBank.load(part)
+    order_a, order_b = np.lexsort((a.seed, a.split)), np.lexsort((b.seed, b.split))
+    np.testing.assert_array_equal(a.seed[order_a], b.seed[order_b])
+    np.testing.assert_array_equal(a.obstacles[order_a], b.obstacles[order_b])
+    np.testing.assert_array_equal(a.margins[order_a], b.margins[order_b])
+    assert a.meta["seed_ranges"] == b.meta["seed_ranges"]
+    for key in ("accepted", "planner_rejections", "geometric_rejections", "failed_seeds"):
+        assert a.meta["stats"]["1"][key] == b.meta["stats"]["1"][key]

@@ -114,3 +114,23 @@ def test_obstacle_config_validation():
         obstacles_from_config([{"type": "cone"}])
     with pytest.raises(ValueError, match="obstacle 0"):
         obstacles_from_config([{"type": "box", "center_m": (0, 0, 0)}])
+
+
+@pytest.mark.parametrize("cap", [0.02, 0.04, 0.1])
+def test_capped_clearance_is_the_capped_distance(cap):
+    """segment_clearance with cap_m (the bounding-cylinder cull) equals min(distance, cap)
+    for boxes, cylinders and spheres, segments near and far."""
+    from ucpr_gym.geometry import Sphere
+
+    rng = np.random.default_rng(3)
+    obstacles = [
+        Box((0.1, 0.05, 0.15), (0.05, 0.07, 0.15), 0.4),
+        Cylinder((-0.1, 0.0, 0.12), 0.04, 0.24),
+        Sphere((0.0, 0.2, 0.3), 0.05),
+    ]
+    a = np.column_stack([rng.uniform(-0.4, 0.4, (3000, 2)), rng.uniform(0.0, 0.3, 3000)])
+    b = np.column_stack([rng.uniform(-0.6, 0.6, (3000, 2)), rng.uniform(0.2, 0.8, 3000)])
+    full = segment_clearance(a, b, obstacles, 16)
+    capped = segment_clearance(a, b, obstacles, 16, cap_m=cap)
+    np.testing.assert_array_equal(capped, np.minimum(full, cap))
+    assert np.any(full < cap) and np.any(full > cap)

@@ -249,23 +249,33 @@ def reference_samples(speed: float, control_hz: int, path: str, planner: str):
     return plan.p_m, reference.sample(times)[2], dt
 
 
-def make_generator() -> ScenarioGenerator:
-    """The generator the bank is made with (the reference of ``REFERENCE``)."""
+#: What a bank layout's verifying rollout must keep (nominal model): every tension
+#: T_min + this (the randomised robot in the PyBullet env went slack on plans that kept
+#: 3.5 N or less and kept every one that kept 3.6 N or more: README, UCPR-Masts-v1), and this
+#: cable clearance.
+ACCEPT_TENSION_MARGIN_N = 3.5
+ACCEPT_CLEARANCE_M = 0.015
+
+
+def make_generator(**overrides: Any) -> ScenarioGenerator:
+    """The generator the bank is made with (the reference of ``REFERENCE``); ``overrides``
+    replace its fields."""
 
     from ucpr_gym.planning.mast_route import MastRoutePlanner
 
     p_m, acc, dt = reference_samples(**REFERENCE)
-    return ScenarioGenerator(
-        default_robot(),
-        p_m,
-        acc,
-        dt,
+    robot, actuators = default_robot(), SimParams().actuators
+    kwargs = dict(
         n_obstacles=(1, 1),
-        planner_kwargs={"actuators": SimParams().actuators},
+        planner_kwargs={"actuators": actuators},
         planner_cls=MastRoutePlanner,
         quantise=quantised,
         max_tries=60,
+        accept_clearance_m=ACCEPT_CLEARANCE_M,
+        tension_margin_n=ACCEPT_TENSION_MARGIN_N,
+        clearance_cap_m=0.1,
     )
+    return ScenarioGenerator(robot, p_m, acc, dt, **(kwargs | overrides))
 
 
 def merge_banks(out: str | os.PathLike, paths: Sequence[str | os.PathLike]) -> ScenarioBank:

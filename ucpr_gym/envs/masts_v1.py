@@ -83,9 +83,11 @@ class UcprMastsV1Env(UcprMastsEnv):
     terminated as in v0.
 
     ## Arguments
-    Those of v0 except ``max_obstacles``, plus ``split`` ("train" or "test"), ``difficulty``
-    (see above), ``decision_hz`` (must divide ``control_hz``; default 2, the scripted
-    planner's rate) and ``bank`` (a bank file; default the packaged one).
+    Those of v0, plus ``split`` ("train" or "test"), ``difficulty`` (see above),
+    ``decision_hz`` (must divide ``control_hz``; default 2, the scripted planner's rate) and
+    ``bank`` (a bank file; default the packaged one). ``max_obstacles`` (v0's name; default
+    None) draws from the levels 1 … ``max_obstacles`` instead of ``difficulty``; it must be a
+    level of the bank (1, 2 or 3) and cannot be combined with a ``difficulty``.
 
     ## Version History
     - v1: scenario bank with train/test splits, 1–3 obstacles, decision interval.
@@ -103,6 +105,7 @@ class UcprMastsV1Env(UcprMastsEnv):
         split: str = "train",
         difficulty: str = "easy",
         bank: str | None = None,
+        max_obstacles: int | None = None,
         lookahead_s: tuple[float, ...] = (0.5, 1.5, 3.0),
         reward_weights: dict[str, float] | None = None,
         safe_clearance_m: float = 0.03,
@@ -122,6 +125,19 @@ class UcprMastsV1Env(UcprMastsEnv):
             raise ValueError(f"split must be one of {sorted(SPLIT_SEEDS)}, got {split!r}")
         if difficulty not in DIFFICULTY:
             raise ValueError(f"difficulty must be one of {list(DIFFICULTY)}, got {difficulty!r}")
+        levels = DIFFICULTY[difficulty]
+        if max_obstacles is not None:
+            if isinstance(max_obstacles, bool) or max_obstacles not in LEVELS:
+                raise ValueError(
+                    f"max_obstacles must be one of the bank's levels {list(LEVELS)} (or None: "
+                    f"use difficulty), got {max_obstacles!r}"
+                )
+            if difficulty != "easy":
+                raise ValueError(
+                    f"give difficulty or max_obstacles, not both (got difficulty={difficulty!r}"
+                    f", max_obstacles={max_obstacles!r})"
+                )
+            levels = tuple(n for n in LEVELS if n <= max_obstacles)
         try:
             ratio = float(control_hz) / float(decision_hz)
         except (TypeError, ValueError, ZeroDivisionError):
@@ -141,7 +157,7 @@ class UcprMastsV1Env(UcprMastsEnv):
                 f"the scenario bank {self.bank.path} was made for the reference {ref}, got "
                 f"{given}; generate a bank for it with scripts/make_scenario_bank.py"
             )
-        self._pool = self.bank.indices(DIFFICULTY[difficulty], split)
+        self._pool = self.bank.indices(levels, split)
         shared = dict(
             speed=speed,
             control_hz=control_hz,
@@ -164,7 +180,12 @@ class UcprMastsV1Env(UcprMastsEnv):
         # EzPickle: the v1 arguments (the parent stored v0's).
         self._ezpickle_args = ()
         self._ezpickle_kwargs = dict(
-            shared, decision_hz=decision_hz, split=split, difficulty=difficulty, bank=bank
+            shared,
+            decision_hz=decision_hz,
+            split=split,
+            difficulty=difficulty,
+            bank=bank,
+            max_obstacles=max_obstacles,
         )
         self.split, self.difficulty = split, difficulty
         self.decision_hz = float(decision_hz)

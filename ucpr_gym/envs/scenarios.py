@@ -93,6 +93,8 @@ class ScenarioGenerator:
         planner_cls: the verifying planner (:class:`MastPlanner` or one with its interface).
         quantise: applied to a drawn layout before it is verified (e.g. rounding to what a
             bank stores), or None.
+        clearance_cap_m: if given, :meth:`verify` reports clearances capped there (the
+            acceptance needs only clearances below it; far segments are then skipped).
     """
 
     robot: RobotParams
@@ -111,6 +113,7 @@ class ScenarioGenerator:
     stats: GeneratorStats = field(default_factory=GeneratorStats)
     planner_cls: Callable[..., Any] = MastPlanner
     quantise: Callable[[Sequence[Obstacle]], Sequence[Obstacle]] | None = None
+    clearance_cap_m: float | None = None
 
     def __post_init__(self) -> None:
         lo, hi = self.n_obstacles
@@ -132,10 +135,13 @@ class ScenarioGenerator:
     def verify(self, obstacles: Sequence[Obstacle]) -> tuple[float, float, float]:
         """(nominal min clearance, planned min clearance, planned min tension) of a layout."""
         zero = np.zeros((len(self.p_m), 6))
-        nominal, _ = rollout_margins(self.robot, obstacles, self.p_m, self.a_m_s2, zero)
+        cap = self.clearance_cap_m
+        nominal, _ = rollout_margins(self.robot, obstacles, self.p_m, self.a_m_s2, zero, cap)
+        if nominal.min() > 0.0:  # the fixed masts clear it: rejected whatever the planner does
+            return float(nominal.min()), float(nominal.min()), np.inf
         steps = max(1, int(round(self.replan_s / self.dt_s)))
         masts = plan_rollout(self.planner(obstacles), steps)
-        clear, tension = rollout_margins(self.robot, obstacles, self.p_m, self.a_m_s2, masts)
+        clear, tension = rollout_margins(self.robot, obstacles, self.p_m, self.a_m_s2, masts, cap)
         return float(nominal.min()), float(clear.min()), float(tension.min())
 
     def sample(self, rng: np.random.Generator) -> Scenario:

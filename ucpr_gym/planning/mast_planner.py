@@ -60,23 +60,70 @@ _INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
 
 
 def segment_clearance(
-    a_m: np.ndarray, b_m: np.ndarray, obstacles: Sequence[Obstacle], iterations: int = _GOLDEN_ITERS
+    a_m: np.ndarray,
+    b_m: np.ndarray,
+    obstacles: Sequence[Obstacle],
+    iterations: int = _GOLDEN_ITERS,
+    cap_m: float | None = None,
 ) -> np.ndarray:
     """Distances of segments a→b (..., 3) to each obstacle, shape (..., n_obstacles); 0 if
     they meet (golden-section search on the convex distance along the segment; fewer
     ``iterations`` trade accuracy for speed: the bracket is 0.618^iterations of the segment,
-    and the distance is never underestimated)."""
+    and the distance is never underestimated).
+
+    With ``cap_m`` the result is ``min(distance, cap_m)``: a segment whose distance to an
+    obstacle's bounding sphere is already ≥ ``cap_m`` gets ``cap_m`` without the search (a
+    planner that only scores clearances below a cap skips most segments this way)."""
     a = np.asarray(a_m, dtype=float)
     b = np.asarray(b_m, dtype=float)
     shape = np.broadcast_shapes(a.shape, b.shape)[:-1]
     a = np.broadcast_to(a, (*shape, 3)).reshape(-1, 3)
     d = np.broadcast_to(b, (*shape, 3)).reshape(-1, 3) - a
     out = np.zeros((a.shape[0], len(obstacles)))
+    if cap_m is not None:
+        for k, o in enumerate(obstacles):
+            near = _sphere_gap(a, d, o) < cap_m
+            out[:, k] = cap_m
+            if np.any(near):
+                arrays = obstacle_arrays([o])
+                found = _golden(*arrays, a[near], d[near], iterations)[:, 0]
+                out[near, k] = np.minimum(found, cap_m)
+        return out.reshape(*shape, len(obstacles))
     for kind in (Sphere, Box, Cylinder):
         idx = [k for k, o in enumerate(obstacles) if type(o) is kind]
         if idx:
             out[:, idx] = _golden(*obstacle_arrays([obstacles[k] for k in idx]), a, d, iterations)
     return out.reshape(*shape, len(obstacles))
+
+
+def _bounds(o: Obstacle) -> tuple[np.ndarray, float, float]:
+    """Centre, horizontal radius and vertical half-extent of a vertical cylinder holding
+    ``o`` (a sphere: its centre and radius, inf half-extent marks it)."""
+    c = np.asarray(o.center_m, dtype=float)
+    if isinstance(o, Box):
+        return c, float(math.hypot(o.half_extents_m[0], o.half_extents_m[1])), o.half_extents_m[2]
+    if isinstance(o, Cylinder):
+        return c, float(o.radius_m), o.height_m / 2
+    return c, float(o.radius_m), math.inf
+
+
+def _sphere_gap(a: np.ndarray, d: np.ndarray, o: Obstacle) -> np.ndarray:
+    """Lower bound (S,) of the distance of segments a + t d to ``o``: for a sphere the
+    distance to it; else the larger of the horizontal gap (the segment's projection to
+    the bounding disc) and the vertical gap (its z range to the obstacle's); a projection
+    never lengthens a distance."""
+    c, r, hz = _bounds(o)
+    dims = slice(0, 3) if math.isinf(hz) else slice(0, 2)
+    rel, dv = c[dims] - a[:, dims], d[:, dims]
+    dd = np.einsum("ij,ij->i", dv, dv)
+    t = np.clip(np.einsum("ij,ij->i", rel, dv) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
+    gap = rel - t[:, None] * dv
+    out = np.sqrt(np.einsum("ij,ij->i", gap, gap)) - r
+    if math.isinf(hz):
+        return out
+    z0, z1 = a[:, 2], a[:, 2] + d[:, 2]
+    lo, hi = np.minimum(z0, z1), np.maximum(z0, z1)
+    return np.maximum(out, np.maximum(lo - (c[2] + hz), (c[2] - hz) - hi))
 
 
 def _golden(
@@ -300,9 +347,10 @@ def plan_rollout(planner: MastPlanner, replan_steps: int, substeps: int = 2) -> 
     for k in range(1, n):
         if (k - 1) % replan_steps == 0:
             target = planner.decide(k - 1, pos)
-        for _ in range(substeps):
+        if not (np.array_equal(pos, target) and not vel.any()):  # at rest on target: stays
             lim = planner.limits
-            pos, vel = setpoint_step(pos, vel, target, lim.rate, lim.accel, h)
+            for _ in range(substeps):
+                pos, vel = setpoint_step(pos, vel, target, lim.rate, lim.accel, h)
         out[k] = pos
     return out
 
@@ -313,12 +361,14 @@ def rollout_margins(
     p_m: np.ndarray,
     a_m_s2: np.ndarray,
     masts: np.ndarray,
+    cap_m: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Per sample: min cable clearance (N,) and min raw tension (N,) for configurations (N, 6)."""
+    """Per sample: min cable clearance (N,) and min raw tension (N,) for configurations (N, 6)
+    (clearances capped at ``cap_m`` if given, as :func:`segment_clearance`)."""
     a = pulleys(robot, masts)  # (N, 3, 3)
     b = p_m[:, None, :] + attachment_offsets(robot)
     clear = (
-        segment_clearance(b, a, obstacles).min(axis=(-1, -2))
+        segment_clearance(b, a, obstacles, cap_m=cap_m).min(axis=(-1, -2))
         if obstacles
         else np.full(len(p_m), np.inf)
     )

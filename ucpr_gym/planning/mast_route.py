@@ -14,8 +14,16 @@ before the episode starts, so :class:`MastRoutePlanner` plans the whole loop onc
   the grid states between the two ends, i.e. the cable's sweep), the tension deficit of that
   mast's state with the other masts nominal (statics plus the reference acceleration, 3×3
   solve), travel and the offset from nominal (the nominal state has the most tension margin);
+- a state whose tension (that mast moved, the others nominal) lies below T_min +
+  ``tension_floor_n`` costs a collision (a slack cable is as bad as a touched obstacle);
 - backward dynamic programming gives, for every interval and state, the cost-to-go of every
   move (``q``).
+
+Cost of building the programme: the clearances are computed capped at ``safe_clearance_m``
+(the costs read nothing above it; :func:`segment_clearance` then skips every segment whose
+bounding-cylinder gap is larger), and the grid's tensions, which do not depend on the
+obstacles, are cached per robot, reference and grid, so a scenario generator that builds
+hundreds of planners for one reference solves them once.
 
 :meth:`MastRoutePlanner.decide` snaps the measured masts to the grid, takes each mast's
 ``top_k`` best moves and returns the combination with the smallest total cost whose tensions
@@ -27,6 +35,7 @@ The interface is :class:`MastPlanner`'s (``decide(k, masts_now)``, ``reset()``, 
 
 from __future__ import annotations
 
+import hashlib
 import itertools
 from collections.abc import Sequence
 
@@ -42,6 +51,8 @@ from ucpr_gym.settings import ActuatorParams
 __all__ = ["MastRoutePlanner", "ramp_reach"]
 
 _ITERS = 16  # golden-section iterations (0.618^16 of a cable: < 0.3 mm)
+_CACHE_SIZE = 12  # tension grids kept (3 masts x a few references)
+_DEFICITS: dict[tuple, np.ndarray] = {}
 
 
 def ramp_reach(duration_s: float, rate: np.ndarray, accel: np.ndarray) -> np.ndarray:
@@ -69,7 +80,11 @@ class MastRoutePlanner:
         margin_m, margin_cost: a clearance below ``margin_m`` costs ``margin_cost`` per
             interval (a near miss is almost a collision).
         travel_cost, nominal_cost: per unit of normalised move / offset from nominal.
-        tension_margin_n: required tension above T_min.
+        tension_margin_n: tension above T_min below which a deficit is charged.
+        tension_floor_n: tension above T_min below which a state costs a collision (in the
+            programme, the other masts nominal) and a decision is refused unless nothing
+            else is left (all three masts): the randomised robot (payload ±20 %, cable
+            dynamics) goes slack on plans that keep less (measured in the PyBullet env).
         reach_fraction: share of the reachable distance a grid move may use.
         top_k: moves per mast combined in :meth:`decide`.
         actuators: the simulator's actuator settings (default ``ActuatorParams()``).
@@ -95,6 +110,7 @@ class MastRoutePlanner:
         travel_cost: float = 0.05,
         nominal_cost: float = 0.02,
         tension_margin_n: float = 6.0,
+        tension_floor_n: float = 0.0,
         reach_fraction: float = 0.9,
         top_k: int = 3,
         actuators: ActuatorParams | None = None,
@@ -106,7 +122,13 @@ class MastRoutePlanner:
         self.n_dec = max(1, -(-(len(self.p) - 1) // self.steps))
         self.angles = np.linspace(lim.low[0], lim.high[0], angle_steps)
         self.heights = np.linspace(lim.low[3], lim.high[3], height_steps)
+        if not 0.0 <= tension_floor_n <= tension_margin_n:
+            raise ValueError(
+                f"tension_floor_n must be in [0, tension_margin_n={tension_margin_n}], got "
+                f"{tension_floor_n!r}"
+            )
         self.t_min = robot.cable.tension_min_n + tension_margin_n
+        self.floor_gap_n = tension_margin_n - tension_floor_n  # deficit at the floor
         self.top_k = top_k
         self.offsets = attachment_offsets(robot)
         reach = reach_fraction * ramp_reach(self.steps * dt_s, lim.rate, lim.accel)
@@ -159,16 +181,12 @@ class MastRoutePlanner:
         pos = {k: j for j, k in enumerate(ks)}
         b = self.p[ks] + self.offsets[i]  # (K, 3)
         if self.obstacles:
-            clear = segment_clearance(b[None, None], pul[:, :, None], self.obstacles, _ITERS).min(
-                -1
-            )  # (A, H, K)
+            clear = segment_clearance(
+                b[None, None], pul[:, :, None], self.obstacles, _ITERS, cap_m=w["safe"]
+            ).min(-1)  # (A, H, K), capped at the safe clearance (all the costs read)
         else:
             clear = np.full((n_a, n_h, len(ks)), np.inf)
-        masts = np.zeros((n_a, n_h, len(ks), 6))
-        masts[..., i] = self.angles[:, None, None]
-        masts[..., 3 + i] = self.heights[None, :, None]
-        tension = mast_tensions(robot, self.p[ks], self.acc[ks], masts)
-        deficit = self._deficit(tension).max(-1)  # (A, H, K)
+        deficit = self._grid_deficit(i, ks)  # (A, H, K)
         ci = np.stack([clear[..., [pos[k] for k in s]].min(-1) for s in samples], 0)  # (D,A,H)
         ti = np.stack([deficit[..., [pos[k] for k in s]].max(-1) for s in samples], 0)
         # a move may end late (the set-points brake into their targets): charge the interval
@@ -196,6 +214,7 @@ class MastRoutePlanner:
                 + w["margin"] * (sweep < w["margin_m"])
                 + w["clearance"] * (w["safe"] - sweep) / w["safe"]
                 + w["tension"] * ti[:, ta_c, th_c]
+                + w["collision"] * (ti[:, ta_c, th_c] > self.floor_gap_n)
                 + w["travel"]
                 * (abs(da) * (self.angles[1] - self.angles[0]) / a_scale if n_a > 1 else 0.0)
                 + w["travel"]
@@ -211,6 +230,32 @@ class MastRoutePlanner:
             q_all[d] = cost[d] + v_next[ta, tho]
             v_next = q_all[d].min(-1)
         return q_all
+
+    def _grid_deficit(self, i: int, ks: np.ndarray) -> np.ndarray:
+        """Tension deficit (A, H, K) of mast i's grid states (the other masts nominal) at the
+        reference samples ``ks``: independent of the obstacles, so computed once per robot,
+        reference and grid and reused by every planner of the same reference (a scenario
+        generator builds hundreds)."""
+        key = (
+            repr(self.robot),
+            hashlib.sha1(self.p[ks].tobytes() + self.acc[ks].tobytes()).hexdigest(),
+            self.angles.tobytes(),
+            self.heights.tobytes(),
+            self.t_min,
+            i,
+        )
+        hit = _DEFICITS.get(key)
+        if hit is None:
+            masts = np.zeros((len(self.angles), len(self.heights), len(ks), 6))
+            masts[..., i] = self.angles[:, None, None]
+            masts[..., 3 + i] = self.heights[None, :, None]
+            tension = mast_tensions(self.robot, self.p[ks], self.acc[ks], masts)
+            hit = self._deficit(tension).max(-1)
+            hit.setflags(write=False)
+            if len(_DEFICITS) >= _CACHE_SIZE:
+                _DEFICITS.pop(next(iter(_DEFICITS)))
+            _DEFICITS[key] = hit
+        return hit
 
     # --- decisions ---------------------------------------------------------------------------
 
@@ -258,5 +303,6 @@ class MastRoutePlanner:
         path = mast_ramp(now, targets, tau, lim.rate, lim.accel)  # (C, n, 6)
         tension = mast_tensions(self.robot, self.p[idx], self.acc[idx], path)
         deficit = self._deficit(tension).max(axis=(-1, -2))
-        c = int(np.argmin(total + self._w["tension"] * 10.0 * deficit + 1e6 * (deficit > 0)))
+        refused = 1e6 * (deficit > 0) + 1e7 * (deficit > self.floor_gap_n)
+        c = int(np.argmin(total + self._w["tension"] * 10.0 * deficit + refused))
         return targets[c].copy()
