@@ -1,7 +1,7 @@
 """Which moves the bank's layouts need: angle-only and height-only plans against the full one.
 
-Usage: ``.venv/bin/python benchmarks/bench_bank_moves.py [N_LAYOUTS] [--bank FILE]`` (default
-30 test layouts per level). For each layout the whole-loop planner
+Usage: ``.venv/bin/python benchmarks/bench_bank_moves.py [--bank FILE] [N_LAYOUTS] [LEVEL ...]``
+(default 30 test layouts of each level 1 2 3). For each layout the whole-loop planner
 (:class:`~ucpr_gym.planning.mast_route.MastRoutePlanner`) is rebuilt with the mast heights
 held nominal (angle moves only) and with the angles held nominal (height moves only), and each
 plan is verified as the bank's generator verifies (clearance and tension margins of the
@@ -37,6 +37,7 @@ def main(argv: list[str] | None = None) -> None:
         i = args.index("--bank")
         bank_path, args = args[i + 1], args[:i] + args[i + 2 :]
     n = int(args[0]) if args else 30
+    levels = [int(a) for a in args[1:]] or list(LEVELS)
     bank, gen = ScenarioBank.load(bank_path), make_generator()
     robot, act = gen.robot, gen.planner_kwargs["actuators"]
     mast = robot.mast
@@ -44,7 +45,7 @@ def main(argv: list[str] | None = None) -> None:
     height_only = dataclasses.replace(
         robot, mast=dataclasses.replace(mast, angle_travel_rad=(0, 0))
     )
-    for level in LEVELS:
+    for level in levels:
         idx = np.flatnonzero((bank.level == level) & (bank.split == 1))[:n]
         if idx.size == 0:
             continue
