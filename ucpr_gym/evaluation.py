@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass, field, fields
 from typing import Any, Protocol
 
 import gymnasium as gym
@@ -86,13 +86,16 @@ class EpisodeMetrics:
     collision_free: bool = True
     whole_loop: bool = False
     slack_steps: int = 0
-    policy_setup_s: float = 0.0
-    compute_per_decision_s: float = 0.0
+    policy_setup_s: float = field(default=0.0, compare=False)
+    compute_per_decision_s: float = field(default=0.0, compare=False)
     layout: int = -1
 
 
-#: Every averaged metric (the seed and the layout index are labels, not metrics).
-METRICS = tuple(f.name for f in fields(EpisodeMetrics) if f.name not in ("seed", "layout"))
+#: Wall-clock metrics: shown in the masts table, left out of the CSV files, the default table
+#: and episode equality, so that the same seeds give the same files on any machine.
+TIMING = ("policy_setup_s", "compute_per_decision_s")
+#: Every averaged metric in the files (the seed and the layout index are labels, not metrics).
+METRICS = tuple(f.name for f in fields(EpisodeMetrics) if f.name not in ("seed", "layout", *TIMING))
 #: The columns of the masts tables (README "Results"), in order.
 MASTS_METRICS = (
     "collision_free",
@@ -203,7 +206,7 @@ class EvaluationResult:
     episodes: tuple[EpisodeMetrics, ...]
 
     def values(self, metric: str) -> np.ndarray:
-        if metric not in METRICS:
+        if metric not in METRICS and metric not in TIMING:
             raise ValueError(f"unknown metric {metric!r}; valid: {', '.join(METRICS)}")
         return np.array([float(getattr(e, metric)) for e in self.episodes])
 
@@ -225,7 +228,10 @@ class EvaluationResult:
         return out
 
     def as_rows(self) -> list[dict[str, Any]]:
-        return [{"policy": self.policy, **asdict(e)} for e in self.episodes]
+        return [
+            {"policy": self.policy, **{k: v for k, v in asdict(e).items() if k not in TIMING}}
+            for e in self.episodes
+        ]
 
 
 def evaluate(
@@ -271,7 +277,7 @@ def results_markdown(
     results: Sequence[EvaluationResult], metrics: Sequence[str] | None = None
 ) -> str:
     """A Markdown table, one row per policy, ``mean ± std`` per metric."""
-    cols = [c for c in _TABLE if metrics is None or c[0] in metrics]
+    cols = [c for c in _TABLE if (c[0] not in TIMING if metrics is None else c[0] in metrics)]
     head = "| policy | episodes | " + " | ".join(c[1] for c in cols) + " |"
     lines = [head, "|" + "---|" * (len(cols) + 2)]
     for res in results:
