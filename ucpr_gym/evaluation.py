@@ -209,7 +209,7 @@ class EvaluationResult:
     episodes: tuple[EpisodeMetrics, ...]
 
     def values(self, metric: str) -> np.ndarray:
-        if metric not in METRICS:
+        if metric not in METRICS and metric not in TIMINGS:
             raise ValueError(f"unknown metric {metric!r}; valid: {', '.join(METRICS)}")
         return np.array([float(getattr(e, metric)) for e in self.episodes])
 
@@ -231,7 +231,10 @@ class EvaluationResult:
         return out
 
     def as_rows(self) -> list[dict[str, Any]]:
-        return [{"policy": self.policy, **asdict(e)} for e in self.episodes]
+        return [
+            {"policy": self.policy, **{k: v for k, v in asdict(e).items() if k not in TIMINGS}}
+            for e in self.episodes
+        ]
 
 
 def evaluate(
@@ -279,7 +282,7 @@ def results_markdown(
     results: Sequence[EvaluationResult], metrics: Sequence[str] | None = None
 ) -> str:
     """A Markdown table, one row per policy, ``mean ± std`` per metric."""
-    cols = [c for c in _TABLE if metrics is None or c[0] in metrics]
+    cols = [c for c in _TABLE if (c[0] not in TIMINGS if metrics is None else c[0] in metrics)]
     head = "| policy | episodes | " + " | ".join(c[1] for c in cols) + " |"
     lines = [head, "|" + "---|" * (len(cols) + 2)]
     for res in results:
