@@ -8,7 +8,13 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-__all__ = ["ResidualOnController"]
+__all__ = ["ResidualOnController", "residual_action"]
+
+
+def residual_action(base: np.ndarray, residual: np.ndarray, scale: float) -> np.ndarray:
+    """The env action of a residual policy: ``clip(base + scale · residual, ±1)`` (float32),
+    ``base`` the scripted controller's action (any leading batch axes)."""
+    return np.clip(base + scale * residual, -1.0, 1.0).astype(np.float32)
 
 
 class ResidualOnController(gym.Wrapper):
@@ -46,7 +52,7 @@ class ResidualOnController(gym.Wrapper):
                 f"action must be finite with shape {self.action_space.shape}, got {a!r}"
             )
         base = np.asarray(self.controller.act(self._obs, self._info), dtype=np.float32)
-        total = np.clip(base + self.scale * a, -1.0, 1.0).astype(np.float32)
+        total = residual_action(base, a, self.scale)
         obs, reward, terminated, truncated, info = self.env.step(total)
         info["controller_action"] = base
         self._obs, self._info = obs, info

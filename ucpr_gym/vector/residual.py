@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv, VectorWrapper
 
+from ucpr_gym.envs.wrappers import residual_action
 from ucpr_gym.vector.infos import add_batch
 
 __all__ = ["ResidualOnBatchedController"]
@@ -74,7 +75,7 @@ class ResidualOnBatchedController(VectorWrapper):
                 f"actions must be finite with shape {self.action_space.shape}, got {a!r}"
             )
         base = np.asarray(self.controller.act_batch(self._obs, self._info), dtype=np.float32)
-        total = np.clip(base + self.scale * a, -1.0, 1.0).astype(np.float32)
+        total = residual_action(base, a, self.scale)
         obs, rewards, terminated, truncated, infos = self.env.step(total)
         ended = np.asarray(terminated, dtype=bool) | np.asarray(truncated, dtype=bool)
         if ended.any():
