@@ -24,3 +24,16 @@ def usage_error(tmp_path, capsys, argv):
     assert err and "\n" not in err and "Traceback" not in err, err
     assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(("out", ".out"))) == []
     return err
+
+
+def exit2(fn, argv, capsys) -> str:
+    """Run ``fn(argv)`` (a command's ``main``) and check that it exits 2 with one line on
+    stderr and no traceback; returns that line."""
+    try:
+        code = fn(argv)
+    except SystemExit as exc:  # argparse errors
+        code = exc.code
+    err = capsys.readouterr().err.strip()
+    assert code == 2, err
+    assert err and "\n" not in err and "Traceback" not in err, err
+    return err

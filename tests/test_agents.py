@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
+from cli_checks import exit2 as _exit2
 
 from agents import evaluate as ev
 from agents import train as tr
@@ -165,17 +166,6 @@ def test_evaluate_model_and_baselines(tmp_path, capsys):
     rows = (out / "results.csv").read_text().splitlines()
     assert len(rows) == 8 and rows[0].startswith("policy,episodes,")
     assert "results:" in capsys.readouterr().out
-
-
-def _exit2(fn, argv, capsys):
-    try:
-        code = fn(argv)
-    except SystemExit as exc:  # argparse errors
-        code = exc.code
-    assert code == 2
-    err = capsys.readouterr().err.strip()
-    assert err and "\n" not in err and "Traceback" not in err, err
-    return err
 
 
 @pytest.mark.parametrize(

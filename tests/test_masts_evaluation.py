@@ -8,6 +8,7 @@ import csv
 import gymnasium as gym
 import numpy as np
 import pytest
+from cli_checks import exit2 as _exit2
 
 import ucpr_gym  # noqa: F401 - registers the ids
 from agents import evaluate as ev
@@ -17,13 +18,6 @@ from ucpr_gym.figures.masts import episode_scene
 from ucpr_gym.training.masts_evaluation import bank_episodes
 
 ID = "UCPR-Masts-v1"
-
-
-def _exit2(main, argv, capsys):
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "Traceback" not in err, err
-    return err
 
 
 def test_bank_episodes_are_the_split_layouts_in_order_and_capped(capsys):

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from cli_checks import exit2 as _exit2
 
 from agents import evaluate as ev
 from agents import train as tr
@@ -37,17 +38,6 @@ def _train_argv(tmp_path, *extra, **cfg):
         "--env", "UCPR-v0", "--algo", "ppo", "--config", _config(tmp_path, **cfg), "-f",
         str(tmp_path / "runs"), "--no-progress", "--env-kwargs", "speed=16", *extra,
     ]  # fmt: skip
-
-
-def _exit2(fn, argv, capsys):
-    try:
-        code = fn(argv)
-    except SystemExit as exc:  # argparse errors
-        code = exc.code
-    assert code == 2
-    err = capsys.readouterr().err.strip()
-    assert err and "\n" not in err and "Traceback" not in err, err
-    return err
 
 
 @pytest.mark.parametrize(

@@ -13,6 +13,8 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
+from cli_checks import exit2 as _exit2
+
 from agents import evaluate as ev  # noqa: E402
 from agents import train as tr  # noqa: E402
 
@@ -59,17 +61,6 @@ def _argv(tmp_path: Path, *extra: str, algo: str = "ppo", config: Path | None = 
         *FAST,
         *extra,
     ]
-
-
-def _exit2(fn, argv, capsys) -> str:
-    try:
-        code = fn(argv)
-    except SystemExit as exc:  # argparse errors
-        code = exc.code
-    err = capsys.readouterr().err.strip()
-    assert code == 2, err
-    assert err and "\n" not in err and "Traceback" not in err, err
-    return err
 
 
 def _saved_model(tmp_path: Path, env: gym.Env, name: str, algo: str = "PPO") -> Path:

@@ -17,6 +17,8 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 pytest.importorskip("stable_baselines3")
 
+from cli_checks import exit2 as _exit2  # noqa: E402
+
 from ucpr_gym.training import evaluate as ev  # noqa: E402
 from ucpr_gym.training import train as tr  # noqa: E402
 from ucpr_gym.training.native_vec import (  # noqa: E402
@@ -152,15 +154,6 @@ def test_batched_view_matches_the_single_env(native_ucpr):
             done = te or tre
     view.close()
     env.close()
-
-
-def _exit2(fn, argv, capsys):
-    try:
-        code = fn(argv)
-    except SystemExit as exc:
-        code = exc.code
-    assert code == 2
-    return capsys.readouterr().err.strip()
 
 
 def test_native_bad_input(native_ucpr, tmp_path, capsys):

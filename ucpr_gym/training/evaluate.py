@@ -167,7 +167,9 @@ def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
     """The command-line options of ``ucpr evaluate``."""
     names = "; ".join(f"{env}: {', '.join(b)}" for env, b in BASELINE_NAMES.items())
     parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
-    parser.add_argument("--env", required=True, help="environment id: UCPR-v0 or UCPR-Masts-v0")
+    parser.add_argument(
+        "--env", required=True, help="environment id: UCPR-v0, UCPR-Masts-v0 or UCPR-Masts-v1"
+    )
     parser.add_argument(
         "--model",
         nargs="+",

@@ -132,7 +132,9 @@ def _seed_command(command: str, seed: int) -> str:
 def build_parser(prog: str = "ucpr train") -> ErrorParser:
     """The command-line options of :func:`train` (shared by ``ucpr train``)."""
     parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
-    parser.add_argument("--env", required=True, help="environment id: UCPR-v0 or UCPR-Masts-v0")
+    parser.add_argument(
+        "--env", required=True, help="environment id: UCPR-v0, UCPR-Masts-v0 or UCPR-Masts-v1"
+    )
     parser.add_argument("--algo", required=True, help=f"SB3 algorithm: {', '.join(ALGOS)}")
     parser.add_argument(
         "--config",
