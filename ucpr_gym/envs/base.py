@@ -32,7 +32,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -47,7 +47,21 @@ from ucpr_gym.settings import RenderParams, SensorParams, SimParams
 from ucpr_gym.sim.sensors import SensorReading, read_sensors
 from ucpr_gym.sim.simulator import UcprSim
 
-__all__ = ["UcprEnvBase"]
+__all__ = ["ControlStep", "UcprEnvBase"]
+
+
+class ControlStep(NamedTuple):
+    """What one control step produced (:meth:`UcprEnvBase._control_step`)."""
+
+    state: Any
+    events: Any
+    error_m: float
+    rate_n_s: np.ndarray
+    n_slack: int
+    terms: dict[str, Any]
+    reward: Any
+    terminated: bool
+    truncated: bool
 
 
 class UcprEnvBase(SpecFollowsHorizon, gym.Env, ABC):
@@ -136,6 +150,22 @@ class UcprEnvBase(SpecFollowsHorizon, gym.Env, ABC):
 
     def step(self, action: np.ndarray):
         a = self._checked_action(action)
+        step = self._control_step(a)
+        info = self._step_info(step)
+        return (
+            self._observation(),
+            float(step.reward),
+            step.terminated,
+            step.truncated,
+            info,
+        )
+
+    def _control_step(self, a: np.ndarray, score: bool = True) -> ControlStep:
+        """Advance one control step with the checked action ``a``: commands, physics,
+        sensing, reward and episode end (everything of :meth:`step` but its info and
+        observation, so that a task running several control steps per ``step`` builds
+        those only when it needs them). ``score=False`` leaves the reward terms and the
+        reward None, for a task that scores its control steps afterwards."""
         k = self._k + 1
         winch_m, *masts = self._commands(a, k)
         cmd = winch_m + self.domain.vibration_m(k * self.dt)
@@ -146,31 +176,37 @@ class UcprEnvBase(SpecFollowsHorizon, gym.Env, ABC):
         err = float(episode.tracking_error(state.p_m, self._ff.p_m[k]))
         rate = episode.tension_rate(state.tension_n, self._prev_tension, self.dt)
         n_slack = int(episode.slack_count(events.slack))
-        terms = self._reward_terms(state, events, a, err, rate, n_slack)
+        terms = self._reward_terms(state, events, a, err, rate, n_slack) if score else None
         self._slack_run = int(episode.next_slack_run(self._slack_run, n_slack))
         self._sq_err += err**2
         self._slack_steps += int(n_slack > 0)
         terminated = bool(self._failure(events, err))
-        reward, terms = self.task.reward(terms, terminated)
+        reward, terms = self.task.reward(terms, terminated) if score else (None, None)
         truncated = bool(self.task.truncated(k, terminated))
         self._prev_action, self._prev_tension = a, state.tension_n.copy()
+        if terminated or truncated:
+            self._needs_reset = True
+        return ControlStep(state, events, err, rate, n_slack, terms, reward, terminated, truncated)
+
+    def _step_info(self, step: ControlStep) -> dict[str, Any]:
+        """The ``info`` of the control step just run (``step``: what it returned)."""
+        state, k = step.state, self._k
         info = {
-            "tracking_error_m": err,
+            "tracking_error_m": step.error_m,
             "path_error_m": float(episode.tracking_error(state.p_m, self._given[k])),
             "tensions_n": state.tension_n.copy(),
-            "tension_rate_n_s": rate,
-            "n_slack": n_slack,
-            "overload": bool(events.overload.any()),
-            "reward_terms": {name: float(v) for name, v in terms.items()},
+            "tension_rate_n_s": step.rate_n_s,
+            "n_slack": step.n_slack,
+            "overload": bool(step.events.overload.any()),
+            "reward_terms": {name: float(v) for name, v in step.terms.items()},
             "t_s": k * self.dt,
             "p_m": state.p_m.copy(),
             "p_ref_m": self._ff.p_m[k].copy(),
-            **self._info(state, events),
+            **self._info(state, step.events),
         }
-        if terminated or truncated:
-            self._needs_reset = True
-            info.update(self._episode_summary(truncated))
-        return self._observation(), float(reward), terminated, truncated, info
+        if step.terminated or step.truncated:
+            info.update(self._episode_summary(step.truncated))
+        return info
 
     def _sample_domain(self, options: dict[str, Any], rng: np.random.Generator) -> EpisodeDomain:
         """This episode's domain from ``options["randomization"]`` or the env's ranges."""

@@ -11,7 +11,7 @@ from ucpr_gym.control.feedforward import FeedforwardPlan
 from ucpr_gym.control.mast_limits import MastLimits
 from ucpr_gym.geometry import Box, Cylinder, Obstacle
 from ucpr_gym.model.dynamics import solve_tensions
-from ucpr_gym.model.kinematics import cable_lengths, make_q
+from ucpr_gym.model.kinematics import attachment_offsets, cable_lengths, make_q
 from ucpr_gym.params import RobotParams
 from ucpr_gym.sim.actuators import SetpointBank
 
@@ -30,6 +30,13 @@ class MastFeedforward:
     generator fed with the same targets; the winch lag is compensated with the central
     difference of that change. Three poses per step (one vectorised 3x3 solve): with the masts
     at nominal the command is the UCPR-v0 feedforward.
+
+    :meth:`rest_lengths` is the hot path (once per control step): the composition
+    ``make_q`` → ``solve_tensions`` → ``cable_lengths`` → ``prestretched_rest_length_m`` of
+    :mod:`ucpr_gym.model` in one pass, with what depends only on the reference (the
+    attachment points, the right-hand side ``m_e (a + g e_z)``) tabulated at construction;
+    the same floating-point operations in the same order, tested equal to the composition
+    bit for bit.
     """
 
     def __init__(
@@ -45,12 +52,33 @@ class MastFeedforward:
         self.n_sub = max(1, round(dt_s / physics_dt_s))
         self._bank = SetpointBank(limits.rate.tolist(), limits.accel.tolist(), physics_dt_s)
         self._ea, self._lag = robot.cable.stiffness_ea_n, robot.winch.lag_s
+        # What rest_lengths needs of the reference alone, per sample (as the model computes it).
+        self._b_m = plan.p_m[:, None, :] + attachment_offsets(robot)  # (N, cable, xyz)
+        me = robot.end_effector_mass_kg
+        self._rhs = me * acc_m_s2 + np.array([0.0, 0.0, me * robot.gravity_m_s2])
+        self._angle0 = np.asarray(robot.mast_angles_rad)
+        self._height0 = np.asarray(robot.mast_heights_m)
+        self._radius = robot.base_radius_m
         self.reset()
 
     def reset(self) -> None:
         self._bank.reset([0.0] * 6)
 
-    def _rest(self, idx: np.ndarray, masts: np.ndarray) -> np.ndarray:
+    def rest_lengths(self, idx: np.ndarray, masts: np.ndarray) -> np.ndarray:
+        """Pre-stretched rest lengths (n, 3) of the nominal model at the reference samples
+        ``idx`` (n,) with the masts at ``masts`` (n, 6): ``L/(1 + max(T, 0)/EA)``."""
+        ang = self._angle0 + masts[:, :3]
+        r = self._radius
+        pulley = np.stack([r * np.cos(ang), r * np.sin(ang), self._height0 + masts[:, 3:]], -1)
+        lv = pulley - self._b_m[idx]
+        length = np.linalg.norm(lv, axis=-1)
+        u = lv / length[..., None]
+        tension = np.linalg.solve(np.swapaxes(u, -1, -2), self._rhs[idx][..., None])[..., 0]
+        return prestretched_rest_length_m(length, np.maximum(tension, 0.0), self._ea)
+
+    def rest_lengths_reference(self, idx: np.ndarray, masts: np.ndarray) -> np.ndarray:
+        """:meth:`rest_lengths` composed from the model's functions (what the test of the
+        hot path compares it with)."""
         q = make_q(self.plan.p_m[idx], masts[:, :3], masts[:, 3:])
         qdd = np.zeros_like(q)
         qdd[:, :3] = self.acc[idx]
@@ -68,7 +96,7 @@ class MastFeedforward:
         n = len(self.plan.p_m) - 1
         idx = np.minimum(np.array([k - 1, k, k + 1]), n)
         masts = measured + np.outer([0.0, 1.0, 2.0], move)
-        delta = self._rest(idx, masts) - self.plan.rest_length_m[idx]
+        delta = self.rest_lengths(idx, masts) - self.plan.rest_length_m[idx]
         return self.plan.command_m[k] + delta[1] + self._lag * (delta[2] - delta[0]) / (2 * self.dt)
 
 

@@ -264,16 +264,21 @@ class UcprMastsEnv(UcprEnvBase, EzPickle):
             np.concatenate([reading.mast_angle_rad, reading.mast_height_m]), self._mast_offset
         )
         true_masts = np.concatenate([state.mast_angle_rad, state.mast_height_m])
-        self._clear = self._sim.clearance(state)
-        self._min_clear = float(self._clear.min_distance_m.min())
+        self._update_clearance(state, first)
         if first:
             self._masts, self._prev_masts = masts, masts.copy()
             self._true_masts = true_masts
             return
         self._prev_masts, self._masts = self._masts, masts
         self._motion, self._true_masts = true_masts - self._true_masts, true_masts
-        self._n_coll = int(np.count_nonzero(self._clear.colliding))
         self._collided = self._collided or self._n_coll > 0
+
+    def _update_clearance(self, state, first: bool) -> None:
+        """The cable-obstacle clearance of ``state``: ``_clear`` (per cable and obstacle),
+        ``_min_clear`` (the smallest) and ``_n_coll`` (cables touching an obstacle)."""
+        self._clear = self._sim.clearance(state)
+        self._min_clear = float(self._clear.min_distance_m.min())
+        self._n_coll = int(np.count_nonzero(self._clear.colliding))
 
     def _observation(self) -> np.ndarray:
         r, k = self._reading, self._k

@@ -8,9 +8,11 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ucpr_gym.envs.decision_clearance import DecisionClearance
 from ucpr_gym.envs.masts import DEFAULT_MAST_SPEED, UcprMastsEnv
 from ucpr_gym.envs.masts_v1_task import MastsV1Task
 from ucpr_gym.envs.scenarios import obstacles_from_config
+from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.scenario_bank import LEVELS, MAX_OBSTACLES, SPLIT_SEEDS, ScenarioBank
 
 __all__ = ["DIFFICULTY", "UcprMastsV1Env"]
@@ -205,7 +207,10 @@ class UcprMastsV1Env(UcprMastsEnv):
         self.observation_space = gym.spaces.Box(-clip, clip, (self.task.layout.size,), np.float32)
         n = self.steps_per_decision
         self._horizon = np.unique(np.round(np.arange(1, 5) * n / 4).astype(int))
-        self._inner = False
+        self._inner = False  # inside a decision, before its last control step
+        self._low = -np.inf  # the bound of this control step's clearance
+        self._lazy = DecisionClearance(self.safe_clearance_m)
+        self._sim_masts: tuple = (None, None)
 
     def _start_episode(self, options: dict[str, Any], rng: np.random.Generator):
         if "obstacles" in options and "bank_index" in options:
@@ -235,44 +240,94 @@ class UcprMastsV1Env(UcprMastsEnv):
         options = {k: v for k, v in options.items() if k != "bank_index"}
         options["obstacles"] = obstacles
         state, info = super()._start_episode(options, rng)
+        self._lazy.reset()
         self._target = np.zeros(6)  # the set-points start on their (nominal) targets
         info["bank_index"] = index
         return state, info
 
-    def _observation(self) -> np.ndarray | None:
-        if self._inner:  # inside a decision: nobody reads it
-            return None
+    def _observation(self) -> np.ndarray:
         idx = np.minimum(self._k + self._horizon, self.episode_steps)
         clear, margin = self.task.decision_features(
             self.nominal, self.obstacles, self._ff.p_m[idx], self._acc[idx], self._target
         )
         return self.task.observation_v1(super()._observation(), clear, margin)
 
+    # --- one decision: control steps with the targets held ----------------------------------
+
+    def _commands(self, action: np.ndarray, k: int) -> tuple[np.ndarray, ...]:
+        """Winch commands for step k towards the decision's targets; the simulator gets the
+        mast set-points on the decision's first step only (sending the same ones again
+        changes nothing)."""
+        cmd = self._feedforward.command(k, self._target, self._masts)
+        masts, self._sim_masts = self._sim_masts, (None, None)
+        return cmd, *masts
+
+    def _update_clearance(self, state, first: bool) -> None:
+        """The clearance now on a decision's last control step (and at reset); before it,
+        deferred where :class:`~ucpr_gym.envs.decision_clearance.DecisionClearance`'s bound
+        shows that no cable touches an obstacle (the episode goes on), computed otherwise."""
+        self._low = (
+            -np.inf if first or not self._inner else self._lazy.bound(state.p_m, state.pulley_m)
+        )
+        if self._low > 0.0:
+            self._min_clear, self._n_coll = None, 0
+            return
+        super()._update_clearance(state, first)
+        self._lazy.computed(state.p_m, state.pulley_m, self._clear.min_distance_m)
+
     def step(self, action: np.ndarray):
-        total, clear, slack_steps, n_slack, n_coll = 0.0, np.inf, 0, 0, 0
-        sq_err, sq_rate, max_err, motion, n = 0.0, np.zeros(3), 0.0, np.zeros(6), 0
+        a = self._checked_action(action)
+        self._target = self.task.targets(a)
+        sim_target = self.task.sim_targets(self._target, self._mast_offset)
+        self._sim_masts = (sim_target[:3], sim_target[3:])
+        slack_steps, n_slack, n_coll, sq_err, sq_rate, max_err = 0, 0, 0, 0.0, np.zeros(3), 0.0
+        motion = np.zeros(6)
+        steps, known, bounds, segments, colls, motions = [], [], [], [], [], []
+        offsets = attachment_offsets(self._sim.robot)
+        last = self.steps_per_decision - 1
         for j in range(self.steps_per_decision):
-            self._inner = j < self.steps_per_decision - 1
+            self._inner = j < last
             try:
-                obs, reward, terminated, truncated, info = super().step(action)
+                step = self._control_step(a, score=False)
             finally:
                 self._inner = False
-            total += reward
-            n += 1
-            clear = min(clear, info["min_clearance_m"])
-            slack_steps += int(info["n_slack"] > 0)
-            n_slack += info["n_slack"]
-            n_coll += info["n_collisions"]
-            sq_err += info["tracking_error_m"] ** 2
-            max_err = max(max_err, info["tracking_error_m"])
-            sq_rate += info["tension_rate_n_s"] ** 2
-            motion += np.abs(info["mast_motion"])
-            if terminated or truncated:
+            done = step.terminated or step.truncated
+            if done and self._min_clear is None:  # the episode's last step: its clearance is read
+                super()._update_clearance(step.state, False)
+            steps.append(step)
+            known.append(self._min_clear)
+            bounds.append(self._low)
+            segments.append((step.state.p_m + offsets, step.state.pulley_m))
+            colls.append(self._n_coll)
+            motions.append(self._motion)
+            slack_steps += int(step.n_slack > 0)
+            n_slack += step.n_slack
+            n_coll += self._n_coll
+            sq_err += step.error_m**2
+            max_err = max(max_err, step.error_m)
+            sq_rate += step.rate_n_s**2
+            motion += np.abs(self._motion)
+            if done:
                 break
-        if obs is None:  # the decision ended early
-            obs = self._observation()
+        clearance, min_clear = self._lazy.resolve(known, bounds, segments, self.obstacles)
+        # The decision's reward terms at once (the task's functions are batched).
+        terms = self.task.reward_terms(
+            np.array(clearance),
+            np.array(colls),
+            np.array([s.error_m for s in steps]),
+            np.array([s.events.tension_min_n for s in steps]),
+            np.array(motions),
+        )
+        rewards, terms = self.task.reward(terms, np.array([s.terminated for s in steps]))
+        total = 0.0
+        for r in rewards.tolist():
+            total += r
+        n = len(steps)
+        info = self._step_info(
+            step._replace(terms={k: v[-1] for k, v in terms.items()}, reward=rewards[-1])
+        )
         info.update(
-            min_clearance_m=clear,
+            min_clearance_m=min_clear,
             n_slack=n_slack,
             n_collisions=n_coll,
             tracking_error_m=float(np.sqrt(sq_err / n)),
@@ -282,4 +337,4 @@ class UcprMastsV1Env(UcprMastsEnv):
             decision_slack_steps=slack_steps,
             control_steps=n,
         )
-        return obs, total, terminated, truncated, info
+        return self._observation(), total, step.terminated, step.truncated, info

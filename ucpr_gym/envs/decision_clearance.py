@@ -1,0 +1,107 @@
+"""Cable-obstacle clearance inside a decision: computed when it is read, batched otherwise.
+
+Within a ``UCPR-Masts-v1`` decision, a control step before the last needs its clearance at
+once only to know whether a cable touches an obstacle (that ends the episode); the reward
+(read at the end of the decision) needs it only where it is below the safe distance, and
+``info`` only the decision's minimum. The distance from a segment to a convex obstacle is
+1-Lipschitz in the segment's end points: if no end point of cable i moved by more than δ_i
+since a step whose clearance d_i was computed, its clearance now is at least ``d_i − δ_i``,
+less the grid refinement's error of :func:`~ucpr_gym.geometry.segment_distances` (below
+1e-7 m for metre-long cables; :data:`ALLOWANCE_M` leaves ten times that).
+
+:class:`DecisionClearance` keeps the last computed clearance and gives that bound. A step
+whose bound is > 0 cannot collide: its clearance is *deferred*. At the end of the decision
+:meth:`DecisionClearance.resolve` computes, in one batched call, the deferred steps whose
+bound is below the safe distance (their reward term needs the value), then those whose bound
+is below the decision's minimum so far (``info``). The others keep their bound, which is
+≥ the safe distance, where the clearance reward term is 0 whatever the distance. The results
+are those of computing every step (the batched distances equal the per-step ones bit for bit).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ucpr_gym.geometry import Obstacle, segment_distances
+
+__all__ = ["ALLOWANCE_M", "DecisionClearance"]
+
+#: What the bound subtracts beyond the end points' motion (the grid refinement's error).
+ALLOWANCE_M = 1e-6
+
+
+class DecisionClearance:
+    """The last computed clearance of an episode and the deferred steps of a decision.
+
+    Args:
+        safe_m: the distance from which the clearance reward term is 0 (> 0).
+    """
+
+    def __init__(self, safe_m: float):
+        self.safe_m = float(safe_m)
+        self._ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+
+    def reset(self) -> None:
+        """Forget the reference (a new episode)."""
+        self._ref = None
+
+    def computed(self, p_m: np.ndarray, pulley_m: np.ndarray, min_distance_m: np.ndarray) -> None:
+        """Record the computed per-cable clearance (3,) at end-effector ``p_m``, pulleys
+        (3, 3): the reference of the next bounds."""
+        self._ref = (p_m, pulley_m, min_distance_m)
+
+    def bound(self, p_m: np.ndarray, pulley_m: np.ndarray) -> float:
+        """A lower bound of the smallest clearance at end-effector ``p_m``, pulleys (3, 3)
+        (−inf before any computed clearance)."""
+        if self._ref is None:
+            return -np.inf
+        p0, a0, d0 = self._ref
+        dp = p_m - p0
+        da = pulley_m - a0
+        moved = np.maximum(np.sqrt(dp @ dp), np.sqrt((da * da).sum(axis=1)))
+        return float((d0 - moved).min()) - ALLOWANCE_M
+
+    def resolve(
+        self,
+        known_m: list[float | None],
+        bounds_m: list[float],
+        segments: list[tuple[np.ndarray, np.ndarray]],
+        obstacles: Sequence[Obstacle],
+    ) -> tuple[list[float], float]:
+        """The clearances the decision's reward reads and its minimum.
+
+        Args:
+            known_m: per control step, its computed smallest clearance or None (deferred).
+            bounds_m: per step, its bound (read where deferred).
+            segments: per step, the cable end points (B (3, 3), A (3, 3)).
+            obstacles: the scene.
+
+        Returns:
+            Per step the clearance to score it with (computed, or a bound ≥ the safe
+            distance), and the decision's smallest clearance (that of every step computed).
+        """
+        out = list(known_m)
+        todo = [i for i, d in enumerate(out) if d is None and bounds_m[i] < self.safe_m]
+        self._compute(out, todo, segments, obstacles)
+        low = min([d for d in out if d is not None], default=np.inf)
+        todo = [i for i, d in enumerate(out) if d is None and bounds_m[i] < low]
+        self._compute(out, todo, segments, obstacles)
+        low = min([d for d in out if d is not None], default=np.inf)
+        return [bounds_m[i] if d is None else d for i, d in enumerate(out)], low
+
+    @staticmethod
+    def _compute(
+        out: list[float | None],
+        todo: list[int],
+        segments: list[tuple[np.ndarray, np.ndarray]],
+        obstacles: Sequence[Obstacle],
+    ) -> None:
+        if not todo:
+            return
+        b = np.stack([segments[i][0] for i in todo])
+        a = np.stack([segments[i][1] for i in todo])
+        dist = segment_distances(b.reshape(-1, 3), a.reshape(-1, 3), obstacles)
+        for i, d in zip(todo, dist.reshape(len(todo), -1).min(axis=1), strict=True):
+            out[i] = float(d)
