@@ -15,6 +15,7 @@ both with fixed masts (measured side by side).
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 
@@ -88,40 +89,51 @@ def evaluate_level(
     env.close()
 
 
-def reset_and_speed() -> None:
+def reset_and_speed(rounds: int = 5, steps: int = 1000) -> None:
+    """Median reset time of v1 and v0, and control steps per second with fixed masts of
+    both, measured side by side: ``rounds`` alternating rounds of ``steps`` control steps
+    each (episodes from seeds 0, 1, ...), CPU time of this process and wall time (quote the
+    load average printed with them on a shared machine)."""
     v0 = gym.make("UCPR-Masts-v0").unwrapped
     v1 = gym.make("UCPR-Masts-v1").unwrapped
+    print(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     # wall time and this process's CPU time (on a shared machine the CPU time is the cost)
-    for name, env in (("v0", v0), ("v1", v1)):
+    for name, env, n_seeds in (("v0", v0, 5), ("v1", v1, 50)):
         wall, cpu = [], []
-        for s in range(5):
+        for s in range(n_seeds):
             t0, c0 = time.perf_counter(), time.process_time()
             env.reset(seed=s)
             wall.append(time.perf_counter() - t0)
             cpu.append(time.process_time() - c0)
         print(
             f"reset {name}: median {1e3 * np.median(wall):.1f} ms wall, "
-            f"{1e3 * np.median(cpu):.1f} ms CPU over 5 seeds"
+            f"{1e3 * np.median(cpu):.1f} ms CPU over {n_seeds} seeds"
         )
     zero = np.zeros(6, dtype=np.float32)
     rates = {k: {"wall": [], "cpu": []} for k in ("v0", "v1")}
-    for _ in range(3):  # alternate the two envs so that they share the machine's load
+    seeds = {"v0": 0, "v1": 0}
+    for _ in range(rounds):  # alternate the two envs so that they share the machine's load
         for name, env in (("v0", v0), ("v1", v1)):
-            env.reset(seed=0)
-            n, t0, c0 = 0, time.perf_counter(), time.process_time()
-            while n < 200:
+            env.reset(seed=seeds[name])
+            n, wall, cpu = 0, 0.0, 0.0
+            while n < steps:
+                t0, c0 = time.perf_counter(), time.process_time()
                 _, _, term, trunc, info = env.step(zero)
+                wall += time.perf_counter() - t0
+                cpu += time.process_time() - c0
                 n += info.get("control_steps", 1)
-                if term or trunc:
-                    env.reset(seed=0)
-            rates[name]["wall"].append(n / (time.perf_counter() - t0))
-            rates[name]["cpu"].append(n / (time.process_time() - c0))
+                if term or trunc:  # resets are timed above, not here
+                    seeds[name] += 1
+                    env.reset(seed=seeds[name])
+            rates[name]["wall"].append(n / wall)
+            rates[name]["cpu"].append(n / cpu)
     for clock in ("wall", "cpu"):
         med = {k: float(np.median(v[clock])) for k, v in rates.items()}
         print(
-            f"fixed masts, control steps per {clock} second (median of 3): v0 {med['v0']:.0f}"
-            f", v1 {med['v1']:.0f}, ratio {med['v1'] / med['v0']:.2f}"
+            f"fixed masts, control steps per {clock} second (median of {rounds} rounds of "
+            f"{steps}): v0 {med['v0']:.0f}, v1 {med['v1']:.0f}, ratio {med['v1'] / med['v0']:.2f}"
         )
+    print(f"load average after: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     v0.close()
     v1.close()
 

@@ -52,56 +52,61 @@ class DecisionClearance:
         (3, 3): the reference of the next bounds."""
         self._ref = (p_m, pulley_m, min_distance_m)
 
-    def bound(self, p_m: np.ndarray, pulley_m: np.ndarray) -> float:
-        """A lower bound of the smallest clearance at end-effector ``p_m``, pulleys (3, 3)
-        (−inf before any computed clearance)."""
+    def bound(self, p_m: np.ndarray, pulley_m: np.ndarray) -> np.ndarray:
+        """Per cable (3,), a lower bound of its clearance at end-effector ``p_m``, pulleys
+        (3, 3) (−inf before any computed clearance)."""
         if self._ref is None:
-            return -np.inf
+            return np.full(3, -np.inf)
         p0, a0, d0 = self._ref
         dp = p_m - p0
         da = pulley_m - a0
         moved = np.maximum(np.sqrt(dp @ dp), np.sqrt((da * da).sum(axis=1)))
-        return float((d0 - moved).min()) - ALLOWANCE_M
+        return d0 - moved - ALLOWANCE_M
 
     def resolve(
         self,
-        known_m: list[float | None],
-        bounds_m: list[float],
+        known_m: list[np.ndarray | None],
+        bounds_m: list[np.ndarray],
         segments: list[tuple[np.ndarray, np.ndarray]],
         obstacles: Sequence[Obstacle],
     ) -> tuple[list[float], float]:
         """The clearances the decision's reward reads and its minimum.
 
         Args:
-            known_m: per control step, its computed smallest clearance or None (deferred).
-            bounds_m: per step, its bound (read where deferred).
+            known_m: per control step, its computed per-cable clearance (3,) or None
+                (deferred).
+            bounds_m: per step, the per-cable bounds (3,) (read where deferred).
             segments: per step, the cable end points (B (3, 3), A (3, 3)).
             obstacles: the scene.
 
         Returns:
-            Per step the clearance to score it with (computed, or a bound ≥ the safe
-            distance), and the decision's smallest clearance (that of every step computed).
+            Per step the clearance to score it with (its smallest, computed where it is
+            below the safe distance, else a value ≥ the safe distance), and the decision's
+            smallest clearance (that of every step computed).
         """
-        out = list(known_m)
-        todo = [i for i, d in enumerate(out) if d is None and bounds_m[i] < self.safe_m]
-        self._compute(out, todo, segments, obstacles)
-        low = min([d for d in out if d is not None], default=np.inf)
-        todo = [i for i, d in enumerate(out) if d is None and bounds_m[i] < low]
-        self._compute(out, todo, segments, obstacles)
-        low = min([d for d in out if d is not None], default=np.inf)
-        return [bounds_m[i] if d is None else d for i, d in enumerate(out)], low
+        n = len(known_m)
+        value = np.array([b if d is None else d for d, b in zip(known_m, bounds_m, strict=True)])
+        exact = np.array([[d is not None] * 3 for d in known_m]).reshape(n, 3)
+        # the cables whose clearance the reward may read, then those below the minimum
+        self._compute(value, exact, ~exact & (value < self.safe_m), segments, obstacles)
+        low = value[exact].min(initial=np.inf)
+        self._compute(value, exact, ~exact & (value < low), segments, obstacles)
+        low = value[exact].min(initial=np.inf)
+        return value.min(axis=1).tolist(), float(low)
 
     @staticmethod
     def _compute(
-        out: list[float | None],
-        todo: list[int],
+        value: np.ndarray,
+        exact: np.ndarray,
+        todo: np.ndarray,
         segments: list[tuple[np.ndarray, np.ndarray]],
         obstacles: Sequence[Obstacle],
     ) -> None:
-        if not todo:
+        """Compute the (step, cable) clearances where ``todo`` (n, 3), in one call."""
+        steps, cables = np.nonzero(todo)
+        if len(steps) == 0:
             return
-        b = np.stack([segments[i][0] for i in todo])
-        a = np.stack([segments[i][1] for i in todo])
-        dist = segment_distances(b.reshape(-1, 3), a.reshape(-1, 3), obstacles)
-        for i, d in zip(todo, dist.reshape(len(todo), -1).min(axis=1), strict=True):
-            out[i] = float(d)
+        b = np.array([segments[i][0][c] for i, c in zip(steps, cables, strict=True)])
+        a = np.array([segments[i][1][c] for i, c in zip(steps, cables, strict=True)])
+        value[steps, cables] = segment_distances(b, a, obstacles).min(axis=1)
+        exact[steps, cables] = True

@@ -17,6 +17,8 @@ from ucpr_gym.scenario_bank import LEVELS, MAX_OBSTACLES, SPLIT_SEEDS, ScenarioB
 
 __all__ = ["DIFFICULTY", "UcprMastsV1Env"]
 
+_UNBOUNDED = np.full(3, -np.inf)
+
 #: Named difficulty levels: the obstacle counts a reset draws from.
 DIFFICULTY = {"easy": (1,), "medium": (2,), "hard": (3,), "mixed": LEVELS}
 
@@ -208,7 +210,7 @@ class UcprMastsV1Env(UcprMastsEnv):
         n = self.steps_per_decision
         self._horizon = np.unique(np.round(np.arange(1, 5) * n / 4).astype(int))
         self._inner = False  # inside a decision, before its last control step
-        self._low = -np.inf  # the bound of this control step's clearance
+        self._low = _UNBOUNDED  # the per-cable bounds of this control step's clearance
         self._lazy = DecisionClearance(self.safe_clearance_m)
         self._sim_masts: tuple = (None, None)
 
@@ -266,10 +268,9 @@ class UcprMastsV1Env(UcprMastsEnv):
         """The clearance now on a decision's last control step (and at reset); before it,
         deferred where :class:`~ucpr_gym.envs.decision_clearance.DecisionClearance`'s bound
         shows that no cable touches an obstacle (the episode goes on), computed otherwise."""
-        self._low = (
-            -np.inf if first or not self._inner else self._lazy.bound(state.p_m, state.pulley_m)
-        )
-        if self._low > 0.0:
+        inner = self._inner and not first
+        self._low = self._lazy.bound(state.p_m, state.pulley_m) if inner else _UNBOUNDED
+        if self._low.min() > 0.0:
             self._min_clear, self._n_coll = None, 0
             return
         super()._update_clearance(state, first)
@@ -295,7 +296,7 @@ class UcprMastsV1Env(UcprMastsEnv):
             if done and self._min_clear is None:  # the episode's last step: its clearance is read
                 super()._update_clearance(step.state, False)
             steps.append(step)
-            known.append(self._min_clear)
+            known.append(None if self._min_clear is None else self._clear.min_distance_m)
             bounds.append(self._low)
             segments.append((step.state.p_m + offsets, step.state.pulley_m))
             colls.append(self._n_coll)

@@ -37,6 +37,11 @@ class WinchBank:
         self.l0_m = [float(v) for v in l0_m]
         self.v_m_s = [0.0, 0.0, 0.0]
 
+    def constants(self) -> tuple[float, float, float, float]:
+        """``(1/τ, rate_max, accel_max·dt, dt)``: what :meth:`advance` computes with (for
+        the substep loop's unrolled copy of it)."""
+        return self._gain, self._vmax, self._accel_dt, self._dt
+
     def advance(self, c0: float, c1: float, c2: float) -> list[float]:
         """One step towards the commands; returns the new rest lengths (the same list)."""
         l0, v = self.l0_m, self.v_m_s

@@ -27,7 +27,9 @@ def run_substeps(
     """Run one substep of ``body`` and ``cables`` per winch command triple in ``cmds``.
 
     The cable law here is an unrolled copy of :func:`ucpr_gym.control.cable.cable_tension_n`
-    (tested equal), as are the winch and set-point updates of ``cables``.
+    and the winch update one of :meth:`~ucpr_gym.sim.actuators.WinchBank.advance` on local
+    floats (both tested equal, the winch bit for bit); the set-points advance with
+    ``cables.mast``.
 
     Returns:
         Per cable minimum and maximum tension over the substeps, and whether the last
@@ -43,8 +45,10 @@ def run_substeps(
         (th1, h1, ox1, oy1, oz1, _, _),
         (th2, h2, ox2, oy2, oz2, _, _),
     ) = cables.anchors
-    l0 = cables.winch.l0_m
-    advance, mast = cables.winch.advance, cables.mast
+    winch, mast = cables.winch, cables.mast
+    r0, r1, r2 = winch.l0_m
+    v0, v1, v2 = winch.v_m_s
+    gain, vmax, adt, wdt = winch.constants()
     send = body.send_mast_targets
     cos, sin, sqrt = math.cos, math.sin, math.sqrt
     inf = math.inf
@@ -68,7 +72,7 @@ def run_substeps(
         ax, ay = R * cos(a), R * sin(a)
         dx, dy, dz = ax - x - ox0, ay - y - oy0, h0 + e0 - z - oz0
         L = sqrt(dx * dx + dy * dy + dz * dz)
-        r = l0[0]
+        r = r0
         t = (
             ea * (L - r) / r
             + damp * (dx * (-ay * w0 - vx) + dy * (ax * w0 - vy) + dz * (u0 - vz)) / L
@@ -89,7 +93,7 @@ def run_substeps(
         ax, ay = R * cos(a), R * sin(a)
         dx, dy, dz = ax - x - ox1, ay - y - oy1, h1 + e1 - z - oz1
         L = sqrt(dx * dx + dy * dy + dz * dz)
-        r = l0[1]
+        r = r1
         t = (
             ea * (L - r) / r
             + damp * (dx * (-ay * w1 - vx) + dy * (ax * w1 - vy) + dz * (u1 - vz)) / L
@@ -111,7 +115,7 @@ def run_substeps(
         ax, ay = R * cos(a), R * sin(a)
         dx, dy, dz = ax - x - ox2, ay - y - oy2, h2 + e2 - z - oz2
         L = sqrt(dx * dx + dy * dy + dz * dz)
-        r = l0[2]
+        r = r2
         t = (
             ea * (L - r) / r
             + damp * (dx * (-ay * w2 - vx) + dy * (ax * w2 - vy) + dz * (u2 - vz)) / L
@@ -136,7 +140,24 @@ def run_substeps(
             physicsClientId=cid,
         )
         step_sim(physicsClientId=cid)
-        advance(c0, c1, c2)
+        # winch update (WinchBank.advance), cable 0, 1, 2
+        vd = (c0 - r0) * gain
+        vd = vmax if vd > vmax else -vmax if vd < -vmax else vd
+        dv = vd - v0
+        v0 += adt if dv > adt else -adt if dv < -adt else dv
+        r0 += v0 * wdt
+        vd = (c1 - r1) * gain
+        vd = vmax if vd > vmax else -vmax if vd < -vmax else vd
+        dv = vd - v1
+        v1 += adt if dv > adt else -adt if dv < -adt else dv
+        r1 += v1 * wdt
+        vd = (c2 - r2) * gain
+        vd = vmax if vd > vmax else -vmax if vd < -vmax else vd
+        dv = vd - v2
+        v2 += adt if dv > adt else -adt if dv < -adt else dv
+        r2 += v2 * wdt
         if mast.moving and mast.advance():
             send(cables)
+    winch.l0_m[:] = (r0, r1, r2)
+    winch.v_m_s[:] = (v0, v1, v2)
     return [lo0, lo1, lo2], [hi0, hi1, hi2], math.isfinite(fx)
