@@ -93,3 +93,50 @@ def test_shadow_setpoints_keep_their_speed_until_reset(setup):
     assert np.abs(second - plan.command_m[2]).max() > np.abs(from_rest - plan.command_m[2]).max()
     ff.reset()
     np.testing.assert_array_equal(ff.command(1, target, now), first)
+
+
+def _command_composed(ff: MastFeedforward, k: int, target, measured) -> np.ndarray:
+    """The command as the model's functions compose it (make_q → solve_tensions →
+    cable_lengths → pre-stretch at the three poses, the shadow always advanced)."""
+    bank = ff._bank
+    before = np.array(bank.pos)
+    bank.set_target(np.asarray(target).tolist())
+    for _ in range(ff.n_sub):
+        bank.advance()
+    move = np.array(bank.pos) - before
+    idx = np.minimum(np.array([k - 1, k, k + 1]), len(ff.plan.p_m) - 1)
+    masts = measured + np.outer([0.0, 1.0, 2.0], move)
+    delta = ff.rest_lengths_reference(idx, masts) - ff.plan.rest_length_m[idx]
+    return ff.plan.command_m[k] + delta[1] + ff._lag * (delta[2] - delta[0]) / (2 * ff.dt)
+
+
+def test_one_pass_rest_lengths_equal_the_model_composition_bit_for_bit(setup):
+    env, plan, acc = setup
+    ff = _feedforward(env, plan, acc)
+    rng = np.random.default_rng(11)
+    lim = env.limits
+    for _ in range(500):
+        idx = rng.integers(0, env.episode_steps + 1, 3)
+        masts = rng.uniform(lim.low, lim.high, (3, 6))
+        np.testing.assert_array_equal(
+            ff.rest_lengths(idx, masts), ff.rest_lengths_reference(idx, masts)
+        )
+
+
+def test_command_equals_the_composed_command_bit_for_bit_with_moving_and_resting_shadow(setup):
+    """Targets that jump, are held (the shadow arrives and rests: the fast branch) and jump
+    again, with noisy readings; every command equals the composed one exactly."""
+    env, plan, acc = setup
+    fast, slow = _feedforward(env, plan, acc), _feedforward(env, plan, acc)
+    rng = np.random.default_rng(12)
+    lim = env.limits
+    target, resting = np.zeros(6), 0
+    for k in range(1, env.episode_steps + 1):
+        if k % 150 == 1:
+            target = rng.uniform(lim.low, lim.high) * 0.05
+        measured = target * 0.5 + 1e-4 * rng.standard_normal(6)
+        resting += int(not fast._bank.moving)
+        np.testing.assert_array_equal(
+            fast.command(k, target, measured), _command_composed(slow, k, target, measured)
+        )
+    assert resting > 100  # the resting branch ran

@@ -147,3 +147,32 @@ def test_setpoint_bank_equals_setpoint_step_on_edge_states(sign):
     np.testing.assert_array_equal(bank.vel, v)
     # the cases do reach the branches: arrived exactly on the tiny error, not on 5e-10
     assert p[2] == tgt[2] and v[2] == 0.0 and p[3] != tgt[3] and p[0] == tgt[0]
+
+
+def test_substep_loop_winch_update_equals_winch_bank_bit_for_bit():
+    """The loop's inlined winch update gives the rest lengths and drum speeds of
+    WinchBank.advance fed the same per-substep commands (ramped, held, rate-limited)."""
+    rng = np.random.default_rng(9)
+    with UcprSim() as sim:
+        sim.reset((0.0, 0.0, 0.3))
+        w, dt = sim.robot.winch, sim.params.physics_dt_s
+        bank = WinchBank(w.rate_max_m_s, w.accel_max_m_s2, w.lag_s, dt)
+        st = sim.state()
+        bank.reset(st.rest_length_m.tolist())
+        prev = st.rest_length_m.tolist()
+        for k in range(60):
+            cmd = st.rest_length_m + rng.choice([1e-5, 1e-3, 0.02]) * rng.standard_normal(3)
+            cmd = cmd.tolist()
+            interpolate = bool(k % 2)
+            n = int(rng.integers(1, 25))
+            rows = (
+                [[prev[i] + (j + 1) / n * (cmd[i] - prev[i]) for i in range(3)] for j in range(n)]
+                if interpolate
+                else [cmd] * n
+            )
+            sim.step(cmd, n_substeps=n, interpolate=interpolate)
+            for row in rows:
+                bank.advance(*row)
+            st, prev = sim.state(), cmd
+            assert st.rest_length_m.tolist() == bank.l0_m
+            assert st.winch_rate_m_s.tolist() == bank.v_m_s

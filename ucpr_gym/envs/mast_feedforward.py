@@ -18,6 +18,7 @@ from ucpr_gym.sim.actuators import SetpointBank
 __all__ = ["OBSTACLE_FEATURES", "MastFeedforward", "obstacle_features"]
 
 OBSTACLE_FEATURES = 10
+_NO_MOVE = np.zeros((3, 6))
 
 
 class MastFeedforward:
@@ -59,6 +60,11 @@ class MastFeedforward:
         self._angle0 = np.asarray(robot.mast_angles_rad)
         self._height0 = np.asarray(robot.mast_heights_m)
         self._radius = robot.base_radius_m
+        # ... and per step k, at the samples k − 1, k, k + 1 that command(k) reads
+        n = len(plan.p_m) - 1
+        idx = np.minimum(np.maximum(np.arange(n + 1)[:, None] + np.array([-1, 0, 1]), 0), n)
+        self._b3, self._rhs3 = self._b_m[idx], self._rhs[idx][..., None]
+        self._rest3 = plan.rest_length_m[idx]
         self.reset()
 
     def reset(self) -> None:
@@ -67,13 +73,16 @@ class MastFeedforward:
     def rest_lengths(self, idx: np.ndarray, masts: np.ndarray) -> np.ndarray:
         """Pre-stretched rest lengths (n, 3) of the nominal model at the reference samples
         ``idx`` (n,) with the masts at ``masts`` (n, 6): ``L/(1 + max(T, 0)/EA)``."""
+        return self._rest(self._b_m[idx], self._rhs[idx][..., None], masts)
+
+    def _rest(self, b_m: np.ndarray, rhs: np.ndarray, masts: np.ndarray) -> np.ndarray:
         ang = self._angle0 + masts[:, :3]
         r = self._radius
         pulley = np.stack([r * np.cos(ang), r * np.sin(ang), self._height0 + masts[:, 3:]], -1)
-        lv = pulley - self._b_m[idx]
+        lv = pulley - b_m
         length = np.linalg.norm(lv, axis=-1)
         u = lv / length[..., None]
-        tension = np.linalg.solve(np.swapaxes(u, -1, -2), self._rhs[idx][..., None])[..., 0]
+        tension = np.linalg.solve(np.swapaxes(u, -1, -2), rhs)[..., 0]
         return prestretched_rest_length_m(length, np.maximum(tension, 0.0), self._ea)
 
     def rest_lengths_reference(self, idx: np.ndarray, masts: np.ndarray) -> np.ndarray:
@@ -88,15 +97,16 @@ class MastFeedforward:
     def command(self, k: int, target: np.ndarray, measured: np.ndarray) -> np.ndarray:
         """Winch commands (3,) for step k (state now: step k − 1, masts ``measured``)."""
         bank = self._bank
-        before = np.array(bank.pos)
         bank.set_target(target.tolist())
-        for _ in range(self.n_sub):
-            bank.advance()
-        move = np.array(bank.pos) - before
-        n = len(self.plan.p_m) - 1
-        idx = np.minimum(np.array([k - 1, k, k + 1]), n)
-        masts = measured + np.outer([0.0, 1.0, 2.0], move)
-        delta = self.rest_lengths(idx, masts) - self.plan.rest_length_m[idx]
+        if bank.moving:
+            before = np.array(bank.pos)
+            for _ in range(self.n_sub):
+                bank.advance()
+            move = np.array(bank.pos) - before
+            masts = measured + np.outer([0.0, 1.0, 2.0], move)
+        else:  # the shadow rests on its targets: the three poses at the reading
+            masts = measured + _NO_MOVE
+        delta = self._rest(self._b3[k], self._rhs3[k], masts) - self._rest3[k]
         return self.plan.command_m[k] + delta[1] + self._lag * (delta[2] - delta[0]) / (2 * self.dt)
 
 

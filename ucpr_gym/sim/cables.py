@@ -108,12 +108,15 @@ class Cables:
         self.command_m = list(rest_length_m)
         self.mast.reset(mast)
 
-    def hold_commands(self, cmd: list[float], n: int, interpolate: bool) -> list[list[float]]:
+    def hold_commands(self, cmd: list[float], n: int, interpolate: bool) -> list:
         """Per-substep winch commands for ``n`` substeps towards ``cmd`` (held, or ramped
         linearly from the last command); ``cmd`` becomes the last command."""
-        if interpolate:
-            p = self.command_m
-            cmds = [[p[i] + (k + 1) / n * (cmd[i] - p[i]) for i in range(3)] for k in range(n)]
+        if interpolate:  # p + (k + 1)/n · (cmd − p), k = 0 … n − 1
+            p0, p1, p2 = self.command_m
+            d0, d1, d2 = cmd[0] - p0, cmd[1] - p1, cmd[2] - p2
+            cmds = [
+                (p0 + f * d0, p1 + f * d1, p2 + f * d2) for f in [(k + 1) / n for k in range(n)]
+            ]
         else:
             cmds = [cmd] * n
         self.command_m = cmd
