@@ -20,6 +20,7 @@ are those of computing every step (the batched distances equal the per-step ones
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import numpy as np
@@ -41,7 +42,7 @@ class DecisionClearance:
 
     def __init__(self, safe_m: float):
         self.safe_m = float(safe_m)
-        self._ref: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+        self._ref: tuple[list, list, list] | None = None
 
     def reset(self) -> None:
         """Forget the reference (a new episode)."""
@@ -50,7 +51,7 @@ class DecisionClearance:
     def computed(self, p_m: np.ndarray, pulley_m: np.ndarray, min_distance_m: np.ndarray) -> None:
         """Record the computed per-cable clearance (3,) at end-effector ``p_m``, pulleys
         (3, 3): the reference of the next bounds."""
-        self._ref = (p_m, pulley_m, min_distance_m)
+        self._ref = (p_m.tolist(), pulley_m.tolist(), min_distance_m.tolist())
 
     def bound(self, p_m: np.ndarray, pulley_m: np.ndarray) -> np.ndarray:
         """Per cable (3,), a lower bound of its clearance at end-effector ``p_m``, pulleys
@@ -58,10 +59,14 @@ class DecisionClearance:
         if self._ref is None:
             return np.full(3, -np.inf)
         p0, a0, d0 = self._ref
-        dp = p_m - p0
-        da = pulley_m - a0
-        moved = np.maximum(np.sqrt(dp @ dp), np.sqrt((da * da).sum(axis=1)))
-        return d0 - moved - ALLOWANCE_M
+        (x, y, z), (x0, y0, z0) = p_m.tolist(), p0
+        dp = math.sqrt((x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2)
+        return np.array(
+            [
+                d - max(dp, math.sqrt((a - u) ** 2 + (b - v) ** 2 + (c - w) ** 2)) - ALLOWANCE_M
+                for d, (a, b, c), (u, v, w) in zip(d0, pulley_m.tolist(), a0, strict=True)
+            ]
+        )
 
     def resolve(
         self,

@@ -281,8 +281,7 @@ class UcprMastsV1Env(UcprMastsEnv):
         self._target = self.task.targets(a)
         sim_target = self.task.sim_targets(self._target, self._mast_offset)
         self._sim_masts = (sim_target[:3], sim_target[3:])
-        slack_steps, n_slack, n_coll, sq_err, sq_rate, max_err = 0, 0, 0, 0.0, np.zeros(3), 0.0
-        motion = np.zeros(6)
+        slack_steps, n_slack, n_coll, sq_err, max_err = 0, 0, 0, 0.0, 0.0
         steps, known, bounds, segments, colls, motions = [], [], [], [], [], []
         offsets = attachment_offsets(self._sim.robot)
         last = self.steps_per_decision - 1
@@ -306,8 +305,6 @@ class UcprMastsV1Env(UcprMastsEnv):
             n_coll += self._n_coll
             sq_err += step.error_m**2
             max_err = max(max_err, step.error_m)
-            sq_rate += step.rate_n_s**2
-            motion += np.abs(self._motion)
             if done:
                 break
         clearance, min_clear = self._lazy.resolve(known, bounds, segments, self.obstacles)
@@ -324,6 +321,10 @@ class UcprMastsV1Env(UcprMastsEnv):
         for r in rewards.tolist():
             total += r
         n = len(steps)
+        # sums over the control steps in their order (a reduction over the first axis adds
+        # row after row, as the running sums of the per-step loop did)
+        sq_rate = np.square(np.array([s.rate_n_s for s in steps])).sum(axis=0)
+        motion = np.abs(np.array(motions)).sum(axis=0)
         info = self._step_info(
             step._replace(terms={k: v[-1] for k, v in terms.items()}, reward=rewards[-1])
         )
