@@ -15,6 +15,11 @@ hooks (in the spirit of gym-pybullet-drones' ``BaseAviary._compute*`` and Gymnas
   ``_failure(events, error_m) -> bool`` (whether the step terminates the episode);
 - ``_info(state, events) -> dict`` (task-specific entries) and ``_episode_summary(truncated)``.
 
+:meth:`UcprEnvBase.step` is :meth:`~UcprEnvBase._control_step` (commands, physics, sensing,
+reward, episode end; a :class:`ControlStep`) then :meth:`~UcprEnvBase._step_info` and the
+observation; a task that runs several control steps per ``step`` (``UCPR-Masts-v1``) calls
+the first per control step and builds info and observation once.
+
 The computations behind the hooks are the task modules' pure, batched functions
 (:mod:`ucpr_gym.envs.tracking_task`, :mod:`ucpr_gym.envs.masts_task`,
 :mod:`ucpr_gym.envs.episode`), which a batched backend calls too. The reward is

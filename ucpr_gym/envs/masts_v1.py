@@ -41,7 +41,11 @@ class UcprMastsV1Env(UcprMastsEnv):
     - **Decisions.** One ``step`` is one decision: the action (mast targets) is held for
       ``control_hz / decision_hz`` control steps (physics at 1 kHz, winch feedforward at
       ``control_hz``), the reward is the sum over them, and the episode stops within a
-      decision on the first control step that terminates it.
+      decision on the first control step that terminates it. A decision computes what the
+      per-control-step loop would, bit for bit, with less work: the targets are checked and
+      sent once, the cable-obstacle clearance of the control steps before the last is
+      deferred where a bound shows that no cable can touch
+      (:mod:`ucpr_gym.envs.decision_clearance`) and the reward terms are scored batched.
 
     ## Action Space
     ``Box(-1, 1, (6,), float32)``: mast angle (3) and height (3) targets, as in v0.
