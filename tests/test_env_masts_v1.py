@@ -61,3 +61,18 @@ def test_reset_observation_uses_the_nominal_targets(env):
     )
     got = obs[env.observation_slices["target_clearance"]]
     np.testing.assert_allclose(got, np.minimum(clear / CLEARANCE_SCALE_M, 10.0), rtol=1e-6)
+
+
+def test_bank_resets_never_build_the_generators_aim_table():
+    """A v1 env draws its layouts from the bank: the generator's aim table (the costly part
+    of building it) is made only when a fresh layout is drawn, and then as before."""
+    e = gym.make("UCPR-Masts-v1").unwrapped
+    try:
+        e.reset(seed=0)
+        e.step(np.zeros(6, dtype=np.float32))
+        assert "_aims" not in vars(e.generator)
+        assert len(e.generator.sample(np.random.default_rng(5)).obstacles) == 1
+        for lazy, eager in zip(vars(e.generator)["_aims"], e.generator._targets(), strict=True):
+            np.testing.assert_array_equal(lazy, eager)
+    finally:
+        e.close()

@@ -31,6 +31,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -125,7 +126,6 @@ class ScenarioGenerator:
         self._offsets = attachment_offsets(self.robot)
         self._pulleys = pulleys(self.robot, np.zeros(6))
         self._k_lead = min(int(round(self.lead_s / self.dt_s)), len(self.p_m) - 1)
-        self._aims = self._targets()
 
     def planner(self, obstacles: Sequence[Obstacle]) -> Any:
         return self.planner_cls(
@@ -168,6 +168,12 @@ class ScenarioGenerator:
                 return Scenario(tuple(obstacles), nominal, planned, tension, attempt)
             self.stats.planner_rejections += 1
         raise RuntimeError(f"no solvable obstacle layout in {self.max_tries} tries")
+
+    @cached_property
+    def _aims(self) -> tuple[np.ndarray, np.ndarray]:
+        """The aim table :meth:`_draw` reads, built on the first draw (an env that draws its
+        layouts from a scenario bank never needs it)."""
+        return self._targets()
 
     def _targets(self) -> tuple[np.ndarray, np.ndarray]:
         """Aim points: nominal cable points at fractions s of every cable and sample from
