@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ucpr_gym.control.feedforward import FeedforwardExecutor
-from ucpr_gym.envs.mast_feedforward import MastFeedforward
+from ucpr_gym.envs.mast_feedforward import MastFeedforward, solve3
 from ucpr_gym.envs.masts import UcprMastsEnv
 
 
@@ -140,3 +140,15 @@ def test_command_equals_the_composed_command_bit_for_bit_with_moving_and_resting
             fast.command(k, target, measured), _command_composed(slow, k, target, measured)
         )
     assert resting > 100  # the resting branch ran
+
+
+def test_solve3_equals_numpy_solve_bit_for_bit_and_raises_on_a_singular_system():
+    rng = np.random.default_rng(4)
+    a, b = rng.normal(size=(200, 3, 3)), rng.normal(size=(200, 3, 1))
+    x = solve3(a, b)
+    np.testing.assert_array_equal(x, np.linalg.solve(a, b))
+    np.testing.assert_allclose(a @ x, b, atol=1e-9)
+    singular = a[:3].copy()
+    singular[1] = [[1.0, 2.0, 3.0], [1.0, 2.0, 3.0], [0.0, 0.0, 1.0]]  # two equal rows
+    with pytest.warns(RuntimeWarning), pytest.raises(np.linalg.LinAlgError):
+        solve3(singular, b[:3])

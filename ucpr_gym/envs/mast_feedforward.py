@@ -15,10 +15,17 @@ from ucpr_gym.model.kinematics import attachment_offsets, cable_lengths, make_q
 from ucpr_gym.params import RobotParams
 from ucpr_gym.sim.actuators import SetpointBank
 
-__all__ = ["OBSTACLE_FEATURES", "MastFeedforward", "obstacle_features"]
+__all__ = ["OBSTACLE_FEATURES", "MastFeedforward", "obstacle_features", "solve3"]
 
 OBSTACLE_FEATURES = 10
 _NO_MOVE = np.zeros((3, 6))
+
+try:  # numpy's gufunc behind np.linalg.solve (numpy >= 1.8)
+    from numpy.linalg import _umath_linalg
+
+    _SOLVE = _umath_linalg.solve
+except (ImportError, AttributeError):  # pragma: no cover - then np.linalg.solve itself
+    _SOLVE = None
 
 
 class MastFeedforward:
@@ -76,13 +83,17 @@ class MastFeedforward:
         return self._rest(self._b_m[idx], self._rhs[idx][..., None], masts)
 
     def _rest(self, b_m: np.ndarray, rhs: np.ndarray, masts: np.ndarray) -> np.ndarray:
+        # np.stack, np.linalg.norm and np.linalg.solve spelled with the operations they run
+        # (their Python wrappers cost more than the arithmetic on 3 poses)
         ang = self._angle0 + masts[:, :3]
         r = self._radius
-        pulley = np.stack([r * np.cos(ang), r * np.sin(ang), self._height0 + masts[:, 3:]], -1)
+        pulley = np.empty((len(masts), 3, 3))
+        pulley[..., 0], pulley[..., 1] = r * np.cos(ang), r * np.sin(ang)
+        pulley[..., 2] = self._height0 + masts[:, 3:]
         lv = pulley - b_m
-        length = np.linalg.norm(lv, axis=-1)
+        length = np.sqrt(np.add.reduce(lv * lv, axis=-1))
         u = lv / length[..., None]
-        tension = np.linalg.solve(np.swapaxes(u, -1, -2), rhs)[..., 0]
+        tension = solve3(u.transpose(0, 2, 1), rhs)[..., 0]
         return prestretched_rest_length_m(length, np.maximum(tension, 0.0), self._ea)
 
     def rest_lengths_reference(self, idx: np.ndarray, masts: np.ndarray) -> np.ndarray:
@@ -108,6 +119,17 @@ class MastFeedforward:
             masts = measured + _NO_MOVE
         delta = self._rest(self._b3[k], self._rhs3[k], masts) - self._rest3[k]
         return self.plan.command_m[k] + delta[1] + self._lag * (delta[2] - delta[0]) / (2 * self.dt)
+
+
+def solve3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``np.linalg.solve(a, b)`` for stacked float matrices a (n, 3, 3) and right-hand sides
+    b (n, 3, 1), bit for bit: numpy's LAPACK gufunc without its Python checks; a singular
+    system raises ``LinAlgError`` as numpy's does."""
+    if _SOLVE is not None:
+        x = _SOLVE(a, b, signature="dd->d")
+        if np.isfinite(x).all():
+            return x
+    return np.linalg.solve(a, b)  # raises on a singular matrix
 
 
 def obstacle_features(obstacles: Sequence[Obstacle], max_n: int) -> np.ndarray:
