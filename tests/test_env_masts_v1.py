@@ -76,3 +76,50 @@ def test_bank_resets_never_build_the_generators_aim_table():
             np.testing.assert_array_equal(lazy, eager)
     finally:
         e.close()
+
+
+def _run_to_the_end(env, seed: int, index: int) -> tuple[int, dict]:
+    env.reset(seed=seed, options={"bank_index": index})
+    zero, done, n = np.zeros(6, dtype=np.float32), False, 0
+    while not done:
+        _, _, term, trunc, info = env.step(zero)
+        done, n = term or trunc, n + info["control_steps"]
+    return n, info
+
+
+def test_an_episode_ending_within_a_decision_draws_only_the_readings_it_made():
+    """A decision draws its sensor noise at once; when the episode ends before the
+    decision's last control step, the Generator is left where the readings one by one
+    leave it (a reset without a seed then continues the same stream)."""
+    fast = gym.make("UCPR-Masts-v1", decision_hz=50).unwrapped
+    slow = gym.make("UCPR-Masts-v1").unwrapped
+    try:
+        index = int(slow._pool[1])
+        n_fast, info_fast = _run_to_the_end(fast, 2, index)
+        n_slow, info_slow = _run_to_the_end(slow, 2, index)
+        assert n_fast == n_slow and n_slow % slow.steps_per_decision != 0  # ended within one
+        assert info_slow["n_collisions"] > 0 and info_fast["n_collisions"] > 0
+        assert fast.np_random.bit_generator.state == slow.np_random.bit_generator.state
+        np.testing.assert_array_equal(fast.reset()[1]["obstacles"], slow.reset()[1]["obstacles"])
+    finally:
+        fast.close()
+        slow.close()
+
+
+@pytest.mark.parametrize("collide_ends", [True, False])
+def test_plain_python_termination_equals_the_task_law(env, collide_ends):
+    from ucpr_gym.sim.state import StepEvents
+
+    e = gym.make("UCPR-Masts-v1", terminate_on_collision=collide_ends).unwrapped
+    try:
+        rng = np.random.default_rng(1)
+        for _ in range(300):
+            over = rng.random(3) < 0.1
+            ev = StepEvents(over, over, np.zeros(3), np.zeros(3))
+            e._slack_run = int(rng.integers(0, e.max_slack_steps + 2))
+            e._n_coll = int(rng.integers(0, 3) * (rng.random() < 0.3))
+            err = float(rng.uniform(0.0, 2 * e.max_error_m))
+            law = e.task.terminated(over, e._slack_run, err, e._n_coll)
+            assert e._failure(ev, err) is bool(law)
+    finally:
+        e.close()

@@ -300,3 +300,20 @@ def test_only_the_sim_package_imports_pybullet():
         )
     ]
     assert offenders == []
+
+
+def test_sensor_noise_of_n_readings_draws_what_n_readings_draw_one_by_one():
+    from ucpr_gym.sim.sensors import read_sensors, sensor_noise
+
+    with UcprSim() as sim:
+        st = sim.state()
+        one = np.random.default_rng(3)
+        readings = [read_sensors(st, sim.sensors, one) for _ in range(7)]
+        batch = np.random.default_rng(3)
+        noise = sensor_noise(sim.sensors, batch, 7)
+        assert one.bit_generator.state == batch.bit_generator.state
+        for r, z in zip(readings, noise, strict=True):
+            b = read_sensors(st, sim.sensors, None, z)
+            for name in ("tension_n", "p_m", "mast_angle_rad", "mast_height_m"):
+                np.testing.assert_array_equal(getattr(r, name), getattr(b, name))
+        assert np.all(noise.std(axis=0) > 0)

@@ -173,11 +173,11 @@ class UcprEnvBase(SpecFollowsHorizon, gym.Env, ABC):
         reward None, for a task that scores its control steps afterwards."""
         k = self._k + 1
         winch_m, *masts = self._commands(a, k)
-        cmd = winch_m + self.domain.vibration_m(k * self.dt)
+        cmd = winch_m + self._vibration_m(k)
         events = self._sim.step(cmd, *masts, n_substeps=self.n_substeps, interpolate=True)
         self._k = k
         state = self._sim.state()
-        self._sense(state, read_sensors(state, self.domain.sensors, self.np_random), first=False)
+        self._sense(state, self._read_sensors(state), first=False)
         err = float(episode.tracking_error(state.p_m, self._ff.p_m[k]))
         rate = episode.tension_rate(state.tension_n, self._prev_tension, self.dt)
         n_slack = int(episode.slack_count(events.slack))
@@ -192,6 +192,14 @@ class UcprEnvBase(SpecFollowsHorizon, gym.Env, ABC):
         if terminated or truncated:
             self._needs_reset = True
         return ControlStep(state, events, err, rate, n_slack, terms, reward, terminated, truncated)
+
+    def _vibration_m(self, k: int) -> np.ndarray:
+        """The domain's winch vibration (3,) at step ``k``."""
+        return self.domain.vibration_m(k * self.dt)
+
+    def _read_sensors(self, state: Any) -> SensorReading:
+        """One sensor reading of ``state`` (noise from ``self.np_random``)."""
+        return read_sensors(state, self.domain.sensors, self.np_random)
 
     def _step_info(self, step: ControlStep) -> dict[str, Any]:
         """The ``info`` of the control step just run (``step``: what it returned)."""

@@ -14,6 +14,7 @@ from ucpr_gym.envs.masts_v1_task import MastsV1Task
 from ucpr_gym.envs.scenarios import obstacles_from_config
 from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.scenario_bank import LEVELS, MAX_OBSTACLES, SPLIT_SEEDS, ScenarioBank
+from ucpr_gym.sim.sensors import SensorReading, read_sensors, sensor_noise
 
 __all__ = ["DIFFICULTY", "UcprMastsV1Env"]
 
@@ -217,6 +218,7 @@ class UcprMastsV1Env(UcprMastsEnv):
         self._low = _UNBOUNDED  # the per-cable bounds of this control step's clearance
         self._lazy = DecisionClearance(self.safe_clearance_m)
         self._sim_masts: tuple = (None, None)
+        self._tables: tuple | None = None  # a decision's vibration and noise (step)
 
     def _start_episode(self, options: dict[str, Any], rng: np.random.Generator):
         if "obstacles" in options and "bank_index" in options:
@@ -280,11 +282,57 @@ class UcprMastsV1Env(UcprMastsEnv):
         super()._update_clearance(state, first)
         self._lazy.computed(state.p_m, state.pulley_m, self._clear.min_distance_m)
 
+    def _vibration_m(self, k: int) -> np.ndarray:
+        if self._tables is None:
+            return super()._vibration_m(k)
+        return self._tables[1][k - self._tables[0]]
+
+    def _read_sensors(self, state) -> SensorReading:
+        if self._tables is None:
+            return super()._read_sensors(state)
+        return read_sensors(
+            state, self.domain.sensors, None, self._tables[2][self._k - self._tables[0]]
+        )
+
+    def _failure(self, events, error_m: float) -> bool:
+        """:meth:`MastsTask.terminated <ucpr_gym.envs.masts_task.MastsTask.terminated>` of
+        one control step in plain Python (tested equal to it)."""
+        return (
+            bool(events.overload.any())
+            or self._slack_run >= self.max_slack_steps
+            or error_m > self.max_error_m
+            or (self.terminate_on_collision and self._n_coll > 0)
+        )
+
+    def _decision_tables(self, n: int) -> tuple[int, np.ndarray, np.ndarray]:
+        """What the next ``n`` control steps read from the domain: the first step's index,
+        the winch vibration (n, 3) and the sensor noise (n, 4, 3), drawn at once (the same
+        draws, in the same order, as ``n`` readings one by one)."""
+        k1 = self._k + 1
+        vib = self.domain.vibration_m((k1 + np.arange(n))[:, None] * self.dt)
+        return k1, vib, sensor_noise(self.domain.sensors, self.np_random, n)
+
     def step(self, action: np.ndarray):
         a = self._checked_action(action)
         self._target = self.task.targets(a)
         sim_target = self.task.sim_targets(self._target, self._mast_offset)
         self._sim_masts = (sim_target[:3], sim_target[3:])
+        rng = self.np_random
+        drawn = rng.bit_generator.state
+        k0 = self._k
+        self._tables = self._decision_tables(self.steps_per_decision)
+        try:
+            return self._decision(a)
+        finally:
+            self._tables = None
+            used = self._k - k0
+            if used < self.steps_per_decision:  # the episode ended: draw only what was read
+                rng.bit_generator.state = drawn
+                if used:
+                    sensor_noise(self.domain.sensors, rng, used)
+
+    def _decision(self, a: np.ndarray):
+        """The control steps of one decision with the checked action ``a`` (:meth:`step`)."""
         slack_steps, n_slack, n_coll, sq_err, max_err = 0, 0, 0, 0.0, 0.0
         steps, known, bounds, segments, colls, motions = [], [], [], [], [], []
         offsets = attachment_offsets(self._sim.robot)
