@@ -317,3 +317,14 @@ def test_sensor_noise_of_n_readings_draws_what_n_readings_draw_one_by_one():
             for name in ("tension_n", "p_m", "mast_angle_rad", "mast_height_m"):
                 np.testing.assert_array_equal(getattr(r, name), getattr(b, name))
         assert np.all(noise.std(axis=0) > 0)
+
+
+def test_control_state_equals_the_fields_of_the_full_state():
+    with UcprSim() as sim:
+        sim.reset(p_m=(0.02, -0.01, 0.28), mast_angle_rad=(0.1, -0.05, 0.0))
+        sim.step(sim.state().rest_length_m * 0.999, (0.2, 0.0, -0.1), (0.05, 0.0, 0.0), 37)
+        full, part = sim.state(), sim.control_state()
+        assert part.time_s == full.time_s > 0
+        for name in ("p_m", "pulley_m", "tension_n", "mast_angle_rad", "mast_height_m"):
+            np.testing.assert_array_equal(getattr(part, name), getattr(full, name))
+        assert np.any(full.mast_angle_rad != 0.0) and np.all(full.tension_n > 0)

@@ -176,7 +176,7 @@ class UcprEnvBase(SpecFollowsHorizon, gym.Env, ABC):
         cmd = winch_m + self._vibration_m(k)
         events = self._sim.step(cmd, *masts, n_substeps=self.n_substeps, interpolate=True)
         self._k = k
-        state = self._sim.state()
+        state = self._read_state()
         self._sense(state, self._read_sensors(state), first=False)
         err = float(episode.tracking_error(state.p_m, self._ff.p_m[k]))
         rate = episode.tension_rate(state.tension_n, self._prev_tension, self.dt)
@@ -192,6 +192,10 @@ class UcprEnvBase(SpecFollowsHorizon, gym.Env, ABC):
         if terminated or truncated:
             self._needs_reset = True
         return ControlStep(state, events, err, rate, n_slack, terms, reward, terminated, truncated)
+
+    def _read_state(self) -> Any:
+        """The simulator's state after a control step (what the hooks and info read)."""
+        return self._sim.state()
 
     def _vibration_m(self, k: int) -> np.ndarray:
         """The domain's winch vibration (3,) at step ``k``."""

@@ -282,6 +282,11 @@ class UcprMastsV1Env(UcprMastsEnv):
         super()._update_clearance(state, first)
         self._lazy.computed(state.p_m, state.pulley_m, self._clear.min_distance_m)
 
+    def _read_state(self):
+        """The simulator's :meth:`~ucpr_gym.sim.simulator.UcprSim.control_state` (the task
+        reads nothing else of a control step's state)."""
+        return self._sim.control_state()
+
     def _vibration_m(self, k: int) -> np.ndarray:
         if self._tables is None:
             return super()._vibration_m(k)

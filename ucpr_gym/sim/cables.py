@@ -21,7 +21,7 @@ from ucpr_gym.params import RobotParams
 from ucpr_gym.settings import SimParams
 from ucpr_gym.sim.actuators import SetpointBank, WinchBank
 from ucpr_gym.sim.joints import MAST_ANGLE_JOINTS, MAST_HEIGHT_JOINTS
-from ucpr_gym.sim.state import SimState, check_mast_offsets
+from ucpr_gym.sim.state import ControlState, SimState, check_mast_offsets
 
 __all__ = ["CableAnchor", "Cables"]
 
@@ -161,6 +161,19 @@ class Cables:
             tension_n=tension,
             mast_torque_n_m=np.array([js[j][3] for j in MAST_ANGLE_JOINTS]),
             mast_force_n=np.array([js[j][3] for j in MAST_HEIGHT_JOINTS]),
+        )
+
+    def read_control_state(self, joints: tuple, time_s: float) -> ControlState:
+        """The fields of :meth:`read_state` a control loop reads, computed the same way."""
+        js = joints
+        pulley, _, tension = self.measure(js)
+        return ControlState(
+            time_s,
+            np.array([js[0][0], js[1][0], js[2][0]]),
+            np.array(pulley),
+            tension,
+            np.array([js[j][0] for j in MAST_ANGLE_JOINTS]),
+            np.array([js[j][0] for j in MAST_HEIGHT_JOINTS]),
         )
 
     def measure(self, joints: tuple) -> tuple[list, list[float], np.ndarray]:

@@ -33,6 +33,7 @@ from ucpr_gym.sim.obstacles import ObstacleBodies
 from ucpr_gym.sim.sensors import SensorReading, read_sensors
 from ucpr_gym.sim.state import (
     Clearance,
+    ControlState,
     SimSnapshot,
     SimState,
     StepEvents,
@@ -248,6 +249,12 @@ class UcprSim:
         Every call returns fresh arrays."""
         self.client  # noqa: B018 - raises if closed
         return self._cables.read_state(self._robot_body.read_joints(), self.time_s)
+
+    def control_state(self) -> ControlState:
+        """What :meth:`state` gives of the end-effector position, pulleys, tensions and mast
+        offsets (and the time), without the rest (a cheaper read for a control loop)."""
+        self.client  # noqa: B018 - raises if closed
+        return self._cables.read_control_state(self._robot_body.read_joints(), self.time_s)
 
     def pulley_positions_bullet(self) -> np.ndarray:
         """Pulley positions as PyBullet's link frames give them (3, 3) (for validation)."""

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -12,6 +13,7 @@ from ucpr_gym.params import MastParams
 
 __all__ = [
     "Clearance",
+    "ControlState",
     "SimSnapshot",
     "SimState",
     "StepEvents",
@@ -46,6 +48,18 @@ class SimState:
     def q(self) -> np.ndarray:
         """Generalised coordinates [x, y, z, Δθ1..3, ΔH1..3]."""
         return make_q(self.p_m, self.mast_angle_rad, self.mast_height_m)
+
+
+class ControlState(NamedTuple):
+    """The part of :class:`SimState` a control loop reads every step (the same values):
+    :meth:`UcprSim.control_state <ucpr_gym.sim.simulator.UcprSim.control_state>`."""
+
+    time_s: float
+    p_m: np.ndarray
+    pulley_m: np.ndarray
+    tension_n: np.ndarray
+    mast_angle_rad: np.ndarray
+    mast_height_m: np.ndarray
 
 
 @dataclass(frozen=True)
