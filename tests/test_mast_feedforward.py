@@ -152,3 +152,22 @@ def test_solve3_equals_numpy_solve_bit_for_bit_and_raises_on_a_singular_system()
     singular[1] = [[1.0, 2.0, 3.0], [1.0, 2.0, 3.0], [0.0, 0.0, 1.0]]  # two equal rows
     with pytest.warns(RuntimeWarning), pytest.raises(np.linalg.LinAlgError):
         solve3(singular, b[:3])
+
+
+def test_command_without_a_target_keeps_the_last_one(setup):
+    """``target=None`` (a decision holding its targets) gives the commands of giving the
+    same target every step, through moves and rests."""
+    env, plan, acc = setup
+    held, given = _feedforward(env, plan, acc), _feedforward(env, plan, acc)
+    rng = np.random.default_rng(13)
+    target = np.zeros(6)
+    for k in range(1, 400):
+        new = k % 75 == 1
+        if new:
+            target = rng.uniform(env.limits.low, env.limits.high) * 0.05
+        measured = target * 0.5 + 1e-4 * rng.standard_normal(6)
+        np.testing.assert_array_equal(
+            held.command(k, target if new else None, measured),
+            given.command(k, target, measured),
+        )
+    assert held._bank.target == given._bank.target != [0.0] * 6

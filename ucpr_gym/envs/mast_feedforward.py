@@ -105,10 +105,12 @@ class MastFeedforward:
         tension = np.maximum(solve_tensions(self.robot, q, qdd), 0.0)
         return prestretched_rest_length_m(cable_lengths(self.robot, q), tension, self._ea)
 
-    def command(self, k: int, target: np.ndarray, measured: np.ndarray) -> np.ndarray:
-        """Winch commands (3,) for step k (state now: step k − 1, masts ``measured``)."""
+    def command(self, k: int, target: np.ndarray | None, measured: np.ndarray) -> np.ndarray:
+        """Winch commands (3,) for step k (state now: step k − 1, masts ``measured``) towards
+        the mast ``target`` (None: the last one given)."""
         bank = self._bank
-        bank.set_target(target.tolist())
+        if target is not None:
+            bank.set_target(target.tolist())
         if bank.moving:
             before = np.array(bank.pos)
             for _ in range(self.n_sub):

@@ -265,9 +265,9 @@ class UcprMastsV1Env(UcprMastsEnv):
     def _commands(self, action: np.ndarray, k: int) -> tuple[np.ndarray, ...]:
         """Winch commands for step k towards the decision's targets; the simulator gets the
         mast set-points on the decision's first step only (sending the same ones again
-        changes nothing)."""
-        cmd = self._feedforward.command(k, self._target, self._masts)
+        changes nothing), the feedforward's shadow set-points too."""
         masts, self._sim_masts = self._sim_masts, (None, None)
+        cmd = self._feedforward.command(k, None if masts[0] is None else self._target, self._masts)
         return cmd, *masts
 
     def _update_clearance(self, state, first: bool) -> None:
