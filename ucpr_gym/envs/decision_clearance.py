@@ -56,22 +56,24 @@ class DecisionClearance:
     def bound(self, p_m: np.ndarray, pulley_m: np.ndarray) -> np.ndarray:
         """Per cable (3,), a lower bound of its clearance at end-effector ``p_m``, pulleys
         (3, 3) (−inf before any computed clearance)."""
+        return np.array(self.bound_floats(p_m, pulley_m))
+
+    def bound_floats(self, p_m: np.ndarray, pulley_m: np.ndarray) -> list[float]:
+        """:meth:`bound` as a list of 3 floats (what the env's hot loop reads)."""
         if self._ref is None:
-            return np.full(3, -np.inf)
+            return [-math.inf] * 3
         p0, a0, d0 = self._ref
         (x, y, z), (x0, y0, z0) = p_m.tolist(), p0
         dp = math.sqrt((x - x0) ** 2 + (y - y0) ** 2 + (z - z0) ** 2)
-        return np.array(
-            [
-                d - max(dp, math.sqrt((a - u) ** 2 + (b - v) ** 2 + (c - w) ** 2)) - ALLOWANCE_M
-                for d, (a, b, c), (u, v, w) in zip(d0, pulley_m.tolist(), a0, strict=True)
-            ]
-        )
+        return [
+            d - max(dp, math.sqrt((a - u) ** 2 + (b - v) ** 2 + (c - w) ** 2)) - ALLOWANCE_M
+            for d, (a, b, c), (u, v, w) in zip(d0, pulley_m.tolist(), a0, strict=True)
+        ]
 
     def resolve(
         self,
         known_m: list[np.ndarray | None],
-        bounds_m: list[np.ndarray],
+        bounds_m: list[Sequence[float]],
         segments: list[tuple[np.ndarray, np.ndarray]],
         obstacles: Sequence[Obstacle],
     ) -> tuple[list[float], float]:

@@ -18,7 +18,7 @@ from ucpr_gym.sim.sensors import SensorReading, read_sensors, sensor_noise
 
 __all__ = ["DIFFICULTY", "UcprMastsV1Env"]
 
-_UNBOUNDED = np.full(3, -np.inf)
+_UNBOUNDED = [-np.inf] * 3
 
 #: Named difficulty levels: the obstacle counts a reset draws from.
 DIFFICULTY = {"easy": (1,), "medium": (2,), "hard": (3,), "mixed": LEVELS}
@@ -275,8 +275,8 @@ class UcprMastsV1Env(UcprMastsEnv):
         deferred where :class:`~ucpr_gym.envs.decision_clearance.DecisionClearance`'s bound
         shows that no cable touches an obstacle (the episode goes on), computed otherwise."""
         inner = self._inner and not first
-        self._low = self._lazy.bound(state.p_m, state.pulley_m) if inner else _UNBOUNDED
-        if self._low.min() > 0.0:
+        self._low = self._lazy.bound_floats(state.p_m, state.pulley_m) if inner else _UNBOUNDED
+        if min(self._low) > 0.0:
             self._min_clear, self._n_coll = None, 0
             return
         super()._update_clearance(state, first)
