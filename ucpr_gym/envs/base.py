@@ -13,7 +13,10 @@ hooks (in the spirit of gym-pybullet-drones' ``BaseAviary._compute*`` and Gymnas
 - ``_observation() -> obs``;
 - ``_reward_terms(state, events, action, error_m, rate_n_s, n_slack) -> terms`` and
   ``_failure(events, error_m) -> bool`` (whether the step terminates the episode);
-- ``_info(state, events) -> dict`` (task-specific entries) and ``_episode_summary(truncated)``.
+- ``_info(state, events) -> dict`` (task-specific entries) and ``_episode_summary(truncated)``;
+- ``_read_state()``, ``_vibration_m(k)``, ``_read_sensors(state)``: what a control step reads
+  of the simulator and the domain (a task that runs several control steps per ``step`` may
+  read less, or draw the same values for all of them at once).
 
 :meth:`UcprEnvBase.step` is :meth:`~UcprEnvBase._control_step` (commands, physics, sensing,
 reward, episode end; a :class:`ControlStep`) then :meth:`~UcprEnvBase._step_info` and the
@@ -29,7 +32,8 @@ Randomness comes from ``self.np_random`` alone, drawn in this order: at reset th
 scenario (UCPR-v0: the planner if ``"random"``, then a random path; UCPR-Masts-v0: the
 obstacle layout), then the episode's domain (:meth:`Randomization.sample
 <ucpr_gym.envs.randomization.Randomization.sample>`), then one sensor reading; at every
-step one sensor reading. A batched backend that draws the same way from a per-env
+control step one sensor reading (``UCPR-Masts-v1`` draws a decision's readings at once: the
+same draws in the same order). A batched backend that draws the same way from a per-env
 Generator reproduces the single env's episodes.
 """
 

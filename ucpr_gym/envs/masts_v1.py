@@ -46,7 +46,10 @@ class UcprMastsV1Env(UcprMastsEnv):
       per-control-step loop would, bit for bit, with less work: the targets are checked and
       sent once, the cable-obstacle clearance of the control steps before the last is
       deferred where a bound shows that no cable can touch
-      (:mod:`ucpr_gym.envs.decision_clearance`) and the reward terms are scored batched.
+      (:mod:`ucpr_gym.envs.decision_clearance`), the reward terms are scored batched, the
+      winch vibration and sensor noise of its control steps are drawn at once (the same
+      draws; when the episode ends within the decision the Generator is left where the
+      readings made leave it) and a control step reads only the state fields it uses.
 
     ## Action Space
     ``Box(-1, 1, (6,), float32)``: mast angle (3) and height (3) targets, as in v0.
