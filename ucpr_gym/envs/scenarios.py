@@ -125,6 +125,7 @@ class ScenarioGenerator:
         self._offsets = attachment_offsets(self.robot)
         self._pulleys = pulleys(self.robot, np.zeros(6))
         self._k_lead = min(int(round(self.lead_s / self.dt_s)), len(self.p_m) - 1)
+        self._start_b = self.p_m[: self._k_lead + 1, None, :] + self._offsets  # masts nominal
         self._aims = self._targets()
 
     def planner(self, obstacles: Sequence[Obstacle]) -> Any:
@@ -208,23 +209,26 @@ class ScenarioGenerator:
         return Cylinder((cx, cy, top / 2), w, top)
 
     def _fits(self, o: Obstacle, others: Sequence[Obstacle]) -> bool:
+        """Whether ``o`` passes the geometric checks (module docstring), cheapest first (the
+        result does not depend on the order)."""
         reach = _bounding_radius(o)
         center = np.asarray(o.center_m)
         if np.hypot(*center[:2]) + reach > self.robot.base_radius_m - 0.06:
             return False
         if 2 * center[2] > min(self.robot.mast_heights_m) - 0.04:
             return False
-        body = self.robot.platform_radius_m + self.robot.platform_offset_m + self.ee_margin_m
-        if point_distance(o, self.p_m).min() < body:
-            return False
-        start = self.p_m[: self._k_lead + 1, None, :] + self._offsets  # masts start nominal
-        if segment_clearance(start, self._pulleys, [o]).min() < self.start_clearance_m:
-            return False
-        return all(
+        if not all(
             np.hypot(*(center[:2] - np.asarray(p.center_m)[:2]))
             >= reach + _bounding_radius(p) + 0.02
             for p in others
-        )
+        ):
+            return False
+        body = self.robot.platform_radius_m + self.robot.platform_offset_m + self.ee_margin_m
+        if point_distance(o, self.p_m).min() < body:
+            return False
+        # capped at the threshold: only segments that may come nearer are searched
+        start = segment_clearance(self._start_b, self._pulleys, [o], cap_m=self.start_clearance_m)
+        return bool(start.min() >= self.start_clearance_m)
 
 
 def _bounding_radius(o: Obstacle) -> float:
