@@ -42,6 +42,7 @@ from ucpr_gym.geometry import (
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import anchor_points, attachment_offsets, make_q
 from ucpr_gym.params import RobotParams
+from ucpr_gym.planning import clearance_kernel
 from ucpr_gym.settings import ActuatorParams
 
 __all__ = [
@@ -51,12 +52,19 @@ __all__ = [
     "plan_rollout",
     "pulleys",
     "rollout_margins",
+    "capped_search",
     "segment_clearance",
+    "segment_gap_bound",
 ]
 
 _GOLDEN_ITERS = 32
 _PLANNER_ITERS = 16  # 0.618^16 = 5e-4 of a 0.6 m cable: < 0.3 mm of distance
 _INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
+_KERNEL_KIND = {
+    Sphere: clearance_kernel.SPHERE,
+    Box: clearance_kernel.BOX,
+    Cylinder: clearance_kernel.CYLINDER,
+}
 
 
 def segment_clearance(
@@ -82,12 +90,7 @@ def segment_clearance(
     out = np.zeros((a.shape[0], len(obstacles)))
     if cap_m is not None:
         for k, o in enumerate(obstacles):
-            near = _sphere_gap(a, d, o) < cap_m
-            out[:, k] = cap_m
-            if np.any(near):
-                arrays = obstacle_arrays([o])
-                found = _golden(*arrays, a[near], d[near], iterations)[:, 0]
-                out[near, k] = np.minimum(found, cap_m)
+            out[:, k] = _capped_column(a, d, o, iterations, cap_m)
         return out.reshape(*shape, len(obstacles))
     for kind in (Sphere, Box, Cylinder):
         idx = [k for k, o in enumerate(obstacles) if type(o) is kind]
@@ -107,7 +110,34 @@ def _bounds(o: Obstacle) -> tuple[np.ndarray, float, float]:
     return c, float(o.radius_m), math.inf
 
 
-def _sphere_gap(a: np.ndarray, d: np.ndarray, o: Obstacle) -> np.ndarray:
+def _capped_column(
+    a: np.ndarray, d: np.ndarray, o: Obstacle, iterations: int, cap_m: float
+) -> np.ndarray:
+    """``min(distance, cap_m)`` (S,) of segments a + t d to ``o``: the bound, then the search
+    of the near segments; compiled (the same operations, the same results) if numba is
+    installed."""
+    if clearance_kernel.AVAILABLE:
+        kind, centers, extra = obstacle_arrays([o])
+        _, radius, half_z = _bounds(o)
+        return clearance_kernel.capped_clearance(
+            _KERNEL_KIND[kind], centers[0], extra[0], radius, half_z, a, d, iterations, cap_m
+        )
+    out = np.full(len(a), float(cap_m))
+    near = segment_gap_bound(a, d, o) < cap_m
+    if np.any(near):
+        out[near] = capped_search(a[near], d[near], o, iterations, cap_m)
+    return out
+
+
+def capped_search(
+    a: np.ndarray, d: np.ndarray, o: Obstacle, iterations: int, cap_m: float
+) -> np.ndarray:
+    """``min(distance, cap_m)`` (S,) of segments a + t d (S, 3) to ``o`` by the golden-section
+    search (each segment's result does not depend on the others in the batch)."""
+    return np.minimum(_golden(*obstacle_arrays([o]), a, d, iterations)[:, 0], cap_m)
+
+
+def segment_gap_bound(a: np.ndarray, d: np.ndarray, o: Obstacle) -> np.ndarray:
     """Lower bound (S,) of the distance of segments a + t d to ``o``: for a sphere the
     distance to it; else the larger of the horizontal gap (the segment's projection to
     the bounding disc) and the vertical gap (its z range to the obstacle's); a projection

@@ -1,0 +1,79 @@
+"""The cheaper bank generation yields the same layouts: the compiled capped clearance equals
+numpy's bit for bit, and regenerated seeds equal the packaged bank's rows array for array."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ucpr_gym.geometry import Box, Cylinder, Sphere
+from ucpr_gym.planning import clearance_kernel, mast_planner
+from ucpr_gym.planning.mast_planner import segment_clearance
+from ucpr_gym.scenario_bank import SPLIT_SEEDS, ScenarioBank, generate_layout, make_generator
+
+OBSTACLES = [
+    Box((0.1, 0.05, 0.15), (0.05, 0.07, 0.15), 0.4),
+    Cylinder((-0.1, 0.0, 0.12), 0.04, 0.24),
+    Sphere((0.0, 0.2, 0.3), 0.05),
+]
+
+
+def _segments(n: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    a = np.column_stack([rng.uniform(-0.4, 0.4, (n, 2)), rng.uniform(0.0, 0.3, n)])
+    b = np.column_stack([rng.uniform(-0.6, 0.6, (n, 2)), rng.uniform(0.2, 0.8, n)])
+    return a, b
+
+
+@pytest.mark.skipif(not clearance_kernel.AVAILABLE, reason="needs numba")
+@pytest.mark.parametrize("iterations", [16, 32])
+@pytest.mark.parametrize("cap", [0.015, 0.04, 0.1])
+def test_compiled_capped_clearance_equals_numpy_bit_for_bit(monkeypatch, iterations, cap):
+    a, b = _segments(20_000, iterations)
+    fast = segment_clearance(a, b, OBSTACLES, iterations, cap_m=cap)
+    monkeypatch.setattr(clearance_kernel, "AVAILABLE", False)
+    slow = segment_clearance(a, b, OBSTACLES, iterations, cap_m=cap)
+    assert fast.tobytes() == slow.tobytes()
+    assert np.any(slow < cap) and np.any(slow == cap) and np.any(slow == 0.0)
+
+
+def test_numpy_capped_clearance_is_the_capped_search(monkeypatch):
+    """Without numba: the bound only skips segments the search would put at the cap."""
+    monkeypatch.setattr(clearance_kernel, "AVAILABLE", False)
+    a, b = _segments(5_000, 7)
+    for k, o in enumerate(OBSTACLES):
+        capped = segment_clearance(a, b, [o], 16, cap_m=0.05)[:, 0]
+        searched = mast_planner.capped_search(a, b - a, o, 16, 0.05)
+        np.testing.assert_array_equal(capped, searched, err_msg=f"obstacle {k}")
+
+
+def _bank_rows(bank: ScenarioBank, level: int, split: str, count: int) -> list[int]:
+    s = list(SPLIT_SEEDS).index(split)
+    return list(np.flatnonzero((bank.level == level) & (bank.split == s))[:count])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("level", [1, 2, 3])
+def test_regenerated_seeds_equal_the_packaged_bank(level):
+    """The first train and test seeds of every level, regenerated with today's code, give the
+    packaged rows exactly (obstacles, margins, plan), and seeds missing from the bank (every
+    try rejected) give no layout."""
+    bank = ScenarioBank.load()
+    gen = make_generator()
+    for split in SPLIT_SEEDS:
+        rows = _bank_rows(bank, level, split, 2)
+        first = SPLIT_SEEDS[split]
+        seeds = range(first, int(bank.seed[rows[-1]]) + 1)
+        stored = {int(bank.seed[j]): j for j in rows}
+        for seed in seeds:
+            row = generate_layout(gen, level, seed)
+            if seed not in stored:
+                assert row is None, (level, seed)
+                continue
+            j = stored[seed]
+            assert np.asarray(row["obstacles"]).tobytes() == bank.obstacles[j].tobytes()
+            margins = np.asarray(row["margins"], dtype=np.float32)
+            assert margins.tobytes() == bank.margins[j].tobytes()
+            plan = np.zeros_like(bank.plan[j])
+            plan[: len(row["plan"])] = row["plan"]
+            assert plan.tobytes() == bank.plan[j].tobytes()
