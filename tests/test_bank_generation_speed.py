@@ -8,7 +8,7 @@ import pytest
 
 from ucpr_gym.geometry import Box, Cylinder, Sphere
 from ucpr_gym.planning import clearance_kernel, mast_planner
-from ucpr_gym.planning.mast_planner import segment_clearance
+from ucpr_gym.planning.mast_planner import rollout_margins, segment_clearance
 from ucpr_gym.scenario_bank import SPLIT_SEEDS, ScenarioBank, generate_layout, make_generator
 
 OBSTACLES = [
@@ -77,3 +77,49 @@ def test_regenerated_seeds_equal_the_packaged_bank(level):
             plan = np.zeros_like(bank.plan[j])
             plan[: len(row["plan"])] = row["plan"]
             assert plan.tobytes() == bank.plan[j].tobytes()
+
+
+def test_stopping_a_verifying_rollout_early_changes_no_decision():
+    """The layouts a level-3 generation verifies: stopping the rollout at the first failing
+    stretch accepts and rejects the same layouts, and an accepted one keeps its margins and
+    rollout; the stretches' margins are those of the whole rollout, sample for sample."""
+    gen = make_generator()
+    seen = []
+    verify = gen._verify
+
+    def recording(obstacles, stop_early):
+        seen.append(tuple(obstacles))
+        return verify(obstacles, stop_early)
+
+    gen._verify = recording
+    for seed in range(3):
+        generate_layout(gen, 3, seed)
+    assert gen.stats.planner_rejections >= 2 and gen.stats.accepted == 3
+    t_min = gen.robot.cable.tension_min_n + gen.tension_margin_n
+
+    def accepted(v):
+        return v[0] <= 0.0 and v[1] >= gen.accept_clearance_m and v[2] >= t_min
+
+    stopped = 0
+    for obstacles in seen:
+        full, early = verify(obstacles, False), verify(obstacles, True)
+        assert accepted(full) == accepted(early)
+        stopped += early[3] is None and full[3] is not None
+        if accepted(full):
+            assert full[:3] == early[:3] and full[3].tobytes() == early[3].tobytes()
+        if full[3] is not None:
+            whole = rollout_margins(
+                gen.robot, obstacles, gen.p_m, gen.a_m_s2, full[3], gen.clearance_cap_m
+            )
+            for lo in range(0, len(gen.p_m) - 100, 100):
+                part = rollout_margins(
+                    gen.robot,
+                    obstacles,
+                    gen.p_m[lo : lo + 100],
+                    gen.a_m_s2[lo : lo + 100],
+                    full[3][lo : lo + 100],
+                    gen.clearance_cap_m,
+                )
+                for w, p in zip(whole, part, strict=True):
+                    assert w[lo : lo + 100].tobytes() == p.tobytes()
+    assert stopped >= 2

@@ -214,7 +214,9 @@ def generate_layout(generator: Any, level: int, seed: int) -> dict[str, Any] | N
     except RuntimeError:
         return None
     steps = max(1, int(round(generator.replan_s / generator.dt_s)))
-    masts = plan_rollout(generator.planner(sc.obstacles), steps)
+    masts = (
+        sc.masts if sc.masts is not None else plan_rollout(generator.planner(sc.obstacles), steps)
+    )
     return {
         "level": level,
         "seed": seed,

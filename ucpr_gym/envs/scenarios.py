@@ -62,6 +62,8 @@ class Scenario:
     planned_min_clearance_m: float
     planned_min_tension_n: float
     attempts: int
+    #: the planner's rollout (N, 6) at every reference sample (the verified plan)
+    masts: np.ndarray | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass
@@ -135,15 +137,38 @@ class ScenarioGenerator:
 
     def verify(self, obstacles: Sequence[Obstacle]) -> tuple[float, float, float]:
         """(nominal min clearance, planned min clearance, planned min tension) of a layout."""
+        return self._verify(obstacles, stop_early=False)[:3]
+
+    def _verify(
+        self, obstacles: Sequence[Obstacle], stop_early: bool
+    ) -> tuple[float, float, float, np.ndarray | None]:
+        """:meth:`verify` and the planner's rollout (None if the fixed masts clear the layout).
+        With ``stop_early`` the rollout stops at the first stretch of samples whose clearance
+        or tension fails the acceptance (the rollout is None and the planned margins are
+        those up to there: the layout is rejected either way, and an accepted layout's
+        rollout and margins are those of the whole rollout)."""
         zero = np.zeros((len(self.p_m), 6))
         cap = self.clearance_cap_m
         nominal, _ = rollout_margins(self.robot, obstacles, self.p_m, self.a_m_s2, zero, cap)
         if nominal.min() > 0.0:  # the fixed masts clear it: rejected whatever the planner does
-            return float(nominal.min()), float(nominal.min()), np.inf
+            return float(nominal.min()), float(nominal.min()), np.inf, None
+        t_min = self.robot.cable.tension_min_n + self.tension_margin_n
+        failed: list[tuple[float, float]] = []
+
+        def check(lo: int, hi: int, masts: np.ndarray) -> bool:
+            p, a = self.p_m[lo:hi], self.a_m_s2[lo:hi]
+            clear, tension = rollout_margins(self.robot, obstacles, p, a, masts, cap)
+            if clear.min() >= self.accept_clearance_m and tension.min() >= t_min:
+                return True
+            failed.append((float(clear.min()), float(tension.min())))
+            return False
+
         steps = max(1, int(round(self.replan_s / self.dt_s)))
-        masts = plan_rollout(self.planner(obstacles), steps)
+        masts = plan_rollout(self.planner(obstacles), steps, check=check if stop_early else None)
+        if masts is None:
+            return float(nominal.min()), *failed[0], None
         clear, tension = rollout_margins(self.robot, obstacles, self.p_m, self.a_m_s2, masts, cap)
-        return float(nominal.min()), float(clear.min()), float(tension.min())
+        return float(nominal.min()), float(clear.min()), float(tension.min()), masts
 
     def sample(self, rng: np.random.Generator) -> Scenario:
         """One layout that the fixed masts hit and the planner solves."""
@@ -163,10 +188,10 @@ class ScenarioGenerator:
                 continue
             if self.quantise is not None:
                 obstacles = list(self.quantise(obstacles))
-            nominal, planned, tension = self.verify(obstacles)
+            nominal, planned, tension, masts = self._verify(obstacles, stop_early=True)
             if nominal <= 0.0 and planned >= self.accept_clearance_m and tension >= t_min:
                 self.stats.accepted += 1
-                return Scenario(tuple(obstacles), nominal, planned, tension, attempt)
+                return Scenario(tuple(obstacles), nominal, planned, tension, attempt, masts)
             self.stats.planner_rejections += 1
         raise RuntimeError(f"no solvable obstacle layout in {self.max_tries} tries")
 

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -365,10 +365,20 @@ class MastPlanner:
         )
 
 
-def plan_rollout(planner: MastPlanner, replan_steps: int, substeps: int = 2) -> np.ndarray:
+def plan_rollout(
+    planner: MastPlanner,
+    replan_steps: int,
+    substeps: int = 2,
+    check: Callable[[int, int, np.ndarray], bool] | None = None,
+    check_steps: int = 100,
+) -> np.ndarray | None:
     """Mast configurations (N, 6) at every reference sample when ``planner`` runs from the
     nominal state, deciding every ``replan_steps`` samples (set-points integrated at
-    ``dt/substeps``): the model-side verification the scenario generator uses."""
+    ``dt/substeps``): the model-side verification the scenario generator uses.
+
+    ``check(lo, hi, masts[lo:hi])``, if given, is called after every ``check_steps`` samples;
+    when it returns False the rollout stops and returns None (what has been rolled out is the
+    same as without a check)."""
     n = len(planner.p)
     pos, vel, target = np.zeros(6), np.zeros(6), np.zeros(6)
     planner.reset()
@@ -382,6 +392,9 @@ def plan_rollout(planner: MastPlanner, replan_steps: int, substeps: int = 2) -> 
             for _ in range(substeps):
                 pos, vel = setpoint_step(pos, vel, target, lim.rate, lim.accel, h)
         out[k] = pos
+        if check is not None and (k + 1) % check_steps == 0:
+            if not check(k + 1 - check_steps, k + 1, out[k + 1 - check_steps : k + 1]):
+                return None
     return out
 
 

@@ -53,6 +53,7 @@ __all__ = ["MastRoutePlanner", "ramp_reach"]
 _ITERS = 16  # golden-section iterations (0.618^16 of a cable: < 0.3 mm)
 _CACHE_SIZE = 12  # tension grids kept (3 masts x a few references)
 _DEFICITS: dict[tuple, np.ndarray] = {}
+_CLEAR_PROGRAMMES: dict[tuple, np.ndarray] = {}  # programmes of masts no obstacle comes near
 
 
 def ramp_reach(duration_s: float, rate: np.ndarray, accel: np.ndarray) -> np.ndarray:
@@ -192,6 +193,32 @@ class MastRoutePlanner:
         # a move may end late (the set-points brake into their targets): charge the interval
         # after it too
         ci = np.minimum(np.minimum(ci, np.concatenate([ci[1:], ci[-1:]])), w["safe"])
+        if not np.all(ci == w["safe"]):
+            return self._costs_to_go(ci, ti)
+        # no obstacle near this cable: the obstacle-free programme, the same for every scene
+        key = (
+            hashlib.sha1(ti.tobytes()).hexdigest(),
+            ci.shape,
+            repr(sorted(w.items())),
+            self.moves.tobytes(),
+            self.floor_gap_n,
+            self.angles.tobytes(),
+            self.heights.tobytes(),
+        )
+        hit = _CLEAR_PROGRAMMES.get(key)
+        if hit is None:
+            hit = self._costs_to_go(ci, ti)
+            hit.setflags(write=False)
+            if len(_CLEAR_PROGRAMMES) >= _CACHE_SIZE:
+                _CLEAR_PROGRAMMES.pop(next(iter(_CLEAR_PROGRAMMES)))
+            _CLEAR_PROGRAMMES[key] = hit
+        return hit
+
+    def _costs_to_go(self, ci: np.ndarray, ti: np.ndarray) -> np.ndarray:
+        """The programme (D, A, H, M) of one mast from its interval clearances and tension
+        deficits (D, A, H)."""
+        w = self._w
+        n_a, n_h = len(self.angles), len(self.heights)
         big = 1e9
         n_m = len(self.moves)
         cost = np.full((self.n_dec, n_a, n_h, n_m), big)
