@@ -6,9 +6,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ucpr_gym.control.setpoints import setpoint_step
 from ucpr_gym.geometry import Box, Cylinder, Sphere
-from ucpr_gym.planning import clearance_kernel, mast_planner
-from ucpr_gym.planning.mast_planner import rollout_margins, segment_clearance
+from ucpr_gym.planning import clearance_kernel, mast_planner, mast_route, route_kernel
+from ucpr_gym.planning.mast_planner import plan_rollout, rollout_margins, segment_clearance
 from ucpr_gym.scenario_bank import SPLIT_SEEDS, ScenarioBank, generate_layout, make_generator
 
 OBSTACLES = [
@@ -123,3 +124,50 @@ def test_stopping_a_verifying_rollout_early_changes_no_decision():
                 for w, p in zip(whole, part, strict=True):
                     assert w[lo : lo + 100].tobytes() == p.tobytes()
     assert stopped >= 2
+
+
+def _level3_layout():
+    bank = ScenarioBank.load()
+    return bank.layout(int(np.flatnonzero(bank.level == 3)[0]))
+
+
+@pytest.mark.skipif(not route_kernel.AVAILABLE, reason="needs numba")
+def test_compiled_programme_and_rollout_equal_numpy_bit_for_bit(monkeypatch):
+    """The route planner's programme and its verifying rollout, compiled and in numpy (and
+    with the obstacle-free programme cache cleared), are the same bytes."""
+    gen = make_generator()
+    layout = _level3_layout()
+    fast = gen.planner(layout)
+    fast_masts = plan_rollout(fast, fast.steps)
+    monkeypatch.setattr(route_kernel, "AVAILABLE", False)
+    monkeypatch.setattr(clearance_kernel, "AVAILABLE", False)
+    mast_route._CLEAR_PROGRAMMES.clear()
+    slow = gen.planner(layout)
+    assert fast.q.tobytes() == slow.q.tobytes()
+    assert plan_rollout(slow, slow.steps).tobytes() == fast_masts.tobytes()
+
+
+@pytest.mark.skipif(not route_kernel.AVAILABLE, reason="needs numba")
+def test_compiled_setpoint_run_is_the_setpoint_law():
+    rng = np.random.default_rng(5)
+    lim = make_generator().planner(()).limits
+    for _ in range(50):
+        pos, vel = rng.uniform(lim.low, lim.high), rng.uniform(-lim.rate, lim.rate)
+        target = rng.choice([rng.uniform(lim.low, lim.high), pos])  # moving or on target
+        out, p, v = route_kernel.setpoint_run(pos, vel, target, lim.rate, lim.accel, 0.1, 2, 60)
+        for k in range(60):
+            for _ in range(2):
+                pos, vel = setpoint_step(pos, vel, target, lim.rate, lim.accel, 0.1)
+            assert out[k].tobytes() == pos.tobytes()
+        assert p.tobytes() == pos.tobytes() and v.tobytes() == vel.tobytes()
+        assert np.array_equal(pos, target)  # 12 s cover the travel
+
+
+def test_obstacle_free_programmes_are_shared_and_equal_fresh_ones():
+    gen = make_generator()
+    layout = _level3_layout()
+    mast_route._CLEAR_PROGRAMMES.clear()
+    first = gen.planner(layout).q
+    assert len(mast_route._CLEAR_PROGRAMMES) >= 1  # a mast no obstacle comes near
+    again = gen.planner(layout).q
+    assert again.tobytes() == first.tobytes()

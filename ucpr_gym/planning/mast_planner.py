@@ -42,7 +42,7 @@ from ucpr_gym.geometry import (
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import anchor_points, attachment_offsets, make_q
 from ucpr_gym.params import RobotParams
-from ucpr_gym.planning import clearance_kernel
+from ucpr_gym.planning import clearance_kernel, route_kernel
 from ucpr_gym.settings import ActuatorParams
 
 __all__ = [
@@ -384,17 +384,27 @@ def plan_rollout(
     planner.reset()
     out = np.zeros((n, 6))
     h = planner.dt / substeps
-    for k in range(1, n):
+    lim = planner.limits
+    k = 1
+    while k < n:
         if (k - 1) % replan_steps == 0:
             target = planner.decide(k - 1, pos)
-        if not (np.array_equal(pos, target) and not vel.any()):  # at rest on target: stays
-            lim = planner.limits
-            for _ in range(substeps):
-                pos, vel = setpoint_step(pos, vel, target, lim.rate, lim.accel, h)
-        out[k] = pos
-        if check is not None and (k + 1) % check_steps == 0:
-            if not check(k + 1 - check_steps, k + 1, out[k + 1 - check_steps : k + 1]):
-                return None
+        end = min(n, k + replan_steps - (k - 1) % replan_steps)  # samples of this target
+        if route_kernel.AVAILABLE:  # the set-point law compiled (the same results)
+            out[k:end], pos, vel = route_kernel.setpoint_run(
+                pos, vel, target, lim.rate, lim.accel, h, substeps, end - k
+            )
+        else:
+            for j in range(k, end):
+                if not (np.array_equal(pos, target) and not vel.any()):  # at rest: stays
+                    for _ in range(substeps):
+                        pos, vel = setpoint_step(pos, vel, target, lim.rate, lim.accel, h)
+                out[j] = pos
+        for j in range(k, end):
+            if check is not None and (j + 1) % check_steps == 0:
+                if not check(j + 1 - check_steps, j + 1, out[j + 1 - check_steps : j + 1]):
+                    return None
+        k = end
     return out
 
 

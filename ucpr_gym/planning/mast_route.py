@@ -45,6 +45,7 @@ from ucpr_gym.control.mast_limits import MastLimits
 from ucpr_gym.geometry import Obstacle
 from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.params import RobotParams
+from ucpr_gym.planning import route_kernel
 from ucpr_gym.planning.mast_planner import mast_ramp, mast_tensions, segment_clearance
 from ucpr_gym.settings import ActuatorParams
 
@@ -225,6 +226,38 @@ class MastRoutePlanner:
         ia, ih = np.meshgrid(np.arange(n_a), np.arange(n_h), indexing="ij")
         a_scale, h_scale = max(abs(self.angles).max(), 1e-9), max(abs(self.heights).max(), 1e-9)
         nominal = np.abs(self.angles)[:, None] / a_scale + np.abs(self.heights)[None, :] / h_scale
+        if route_kernel.AVAILABLE:  # the same operations compiled (the same results)
+            travel = np.array(
+                [
+                    [
+                        w["travel"]
+                        * (
+                            abs(da) * (self.angles[1] - self.angles[0]) / a_scale
+                            if n_a > 1
+                            else 0.0
+                        ),
+                        w["travel"]
+                        * (
+                            abs(dh) * (self.heights[1] - self.heights[0]) / h_scale
+                            if n_h > 1
+                            else 0.0
+                        ),
+                    ]
+                    for da, dh in self.moves
+                ]
+            ).reshape(-1, 2)
+            weights = (
+                w["collision"],
+                w["margin"],
+                w["margin_m"],
+                w["clearance"],
+                w["safe"],
+                w["tension"],
+                w["nominal"],
+            )
+            return route_kernel.route_costs_to_go(
+                ci, ti, self.moves, travel, nominal, weights, self.floor_gap_n, big
+            )
         for m, (da, dh) in enumerate(self.moves):
             ta, tho = ia + da, ih + dh
             valid = (ta >= 0) & (ta < n_a) & (tho >= 0) & (tho < n_h)
