@@ -6,7 +6,8 @@ generator does (``generate_layout(make_generator(), level, seed)``), once with t
 kernels (``ucpr_gym.planning.clearance_kernel``, ``route_kernel``; numba) and, unless
 ``--no-numpy``, once with their numpy code (side by side in this process, after a warm-up);
 both must yield the same layouts (checked). Prints, per level and path, the CPU seconds per
-accepted layout (rejections included), the planner and geometric rejections and the ratio.
+accepted layout (rejections included), the planner and geometric rejections, the median CPU
+of building the route planner of an accepted layout, and the ratio.
 CPU time (``time.process_time``) is this process's, so a loaded machine changes it little.
 """
 
@@ -18,11 +19,12 @@ import time
 import numpy as np
 
 from ucpr_gym.planning import clearance_kernel, route_kernel
-from ucpr_gym.scenario_bank import LEVELS, generate_layout, make_generator
+from ucpr_gym.scenario_bank import LEVELS, decode_obstacles, generate_layout, make_generator
 
 
-def run(level: int, seeds: range, compiled: bool) -> tuple[float, list, object]:
-    """CPU seconds, the rows and the generator's counts of ``seeds`` at ``level``."""
+def run(level: int, seeds: range, compiled: bool) -> tuple[float, list, object, float]:
+    """CPU seconds, the rows and the generator's counts of ``seeds`` at ``level``, and the
+    median CPU seconds of building the planner of an accepted layout."""
     available = clearance_kernel.AVAILABLE, route_kernel.AVAILABLE
     clearance_kernel.AVAILABLE = route_kernel.AVAILABLE = compiled and all(available)
     try:
@@ -31,7 +33,14 @@ def run(level: int, seeds: range, compiled: bool) -> tuple[float, list, object]:
         gen.stats = type(gen.stats)()
         t0 = time.process_time()
         rows = [generate_layout(gen, level, s) for s in seeds]
-        return time.process_time() - t0, rows, gen.stats
+        cpu = time.process_time() - t0
+        builds = []
+        for r in rows:
+            if r is not None:
+                c0 = time.process_time()
+                gen.planner(decode_obstacles(r["obstacles"][:level]))
+                builds.append(time.process_time() - c0)
+        return cpu, rows, gen.stats, float(np.median(builds)) if builds else float("nan")
     finally:
         clearance_kernel.AVAILABLE, route_kernel.AVAILABLE = available
 
@@ -56,19 +65,20 @@ def main(argv: list[str] | None = None) -> None:
     levels = [int(a) for a in args[1:]] or list(LEVELS)
     print(f"compiled kernels available: {clearance_kernel.AVAILABLE and route_kernel.AVAILABLE}")
     print(
-        "| level | path | seeds | accepted | CPU s per accepted | planner rej. | geometric rej. |"
+        "| level | path | seeds | accepted | CPU s per accepted | planner rej. | geometric rej. "
+        "| planner build CPU s |"
     )
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|---|---|")
     for level in levels:
         seeds = range(n)
         results = {}
         for name, compiled in (("compiled", True), ("numpy", False))[: 2 if numpy_too else 1]:
-            cpu, rows, st = run(level, seeds, compiled)
+            cpu, rows, st, build = run(level, seeds, compiled)
             results[name] = cpu, rows
             ok = sum(r is not None for r in rows)
             print(
                 f"| {level} | {name} | {n} | {ok} | {cpu / max(ok, 1):.2f} | "
-                f"{st.planner_rejections} | {st.geometric_rejections} |",
+                f"{st.planner_rejections} | {st.geometric_rejections} | {build:.3f} |",
                 flush=True,
             )
         if numpy_too:
