@@ -22,9 +22,10 @@ unless it
 A full layout is then accepted only if the scripted planner solves it (a *planner* rejection
 otherwise): :func:`~ucpr_gym.planning.mast_planner.plan_rollout` runs the planner from the
 nominal masts over the whole reference on the nominal model, and every cable must keep
-``accept_clearance_m`` from every obstacle and every tension T_min + ``tension_margin_n``.
-:attr:`ScenarioGenerator.stats` counts both kinds of rejection (docs/design.md §4 gives the
-rate of the defaults).
+``accept_clearance_m`` from every obstacle and every tension T_min + ``tension_margin_n``
+(the rollout stops at the first stretch of 100 samples that fails: the decision is the same).
+The geometric checks run cheapest first. :attr:`ScenarioGenerator.stats` counts both kinds of
+rejection (docs/design.md §4 gives the rate of the defaults).
 """
 
 from __future__ import annotations

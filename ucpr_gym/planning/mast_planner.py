@@ -10,7 +10,9 @@ vectorised over any batch of segments (``_GOLDEN_ITERS`` iterations: the bracket
 0.618^32 ≈ 2e-7 of the segment, 0.1 µm on a 0.6 m cable). It costs one point-distance
 evaluation per iteration for the whole batch, so the planner can score thousands of cable
 poses per decision (about 15x faster than :func:`ucpr_gym.geometry.segment_distances` on a
-batch of 2,000 segments; slower than it for a single pose, which is what the env uses).
+batch of 2,000 segments; slower than it for a single pose, which is what the env uses). With
+``cap_m`` and numba installed it runs compiled per segment
+(:mod:`~ucpr_gym.planning.clearance_kernel`, the same results).
 
 :class:`MastPlanner` decides a target configuration every ``replan_s``: cable i depends only on
 mast i, so per mast it scores a grid of (Δθ_i, ΔH_i) targets by the minimum clearance of cable i

@@ -23,7 +23,11 @@ Cost of building the programme: the clearances are computed capped at ``safe_cle
 (the costs read nothing above it; :func:`segment_clearance` then skips every segment whose
 bounding-cylinder gap is larger), and the grid's tensions, which do not depend on the
 obstacles, are cached per robot, reference and grid, so a scenario generator that builds
-hundreds of planners for one reference solves them once.
+hundreds of planners for one reference solves them once; so is the programme of a mast whose
+cable no obstacle comes near (its clearances all at the cap: the obstacle-free programme).
+With numba installed the capped clearances (:mod:`~ucpr_gym.planning.clearance_kernel`) and
+the move costs and backward pass (:mod:`~ucpr_gym.planning.route_kernel`) run compiled, with
+the same floating-point operations, so the tables are the same bytes.
 
 :meth:`MastRoutePlanner.decide` snaps the measured masts to the grid, takes each mast's
 ``top_k`` best moves and returns the combination with the smallest total cost whose tensions
