@@ -40,7 +40,8 @@ def test_encode_decode_round_trip_is_exact_after_quantisation():
 
 def test_packaged_bank_has_disjoint_splits_and_every_level(bank):
     counts = bank.counts()
-    assert all(counts[s][n] >= 1 for s in SPLIT_SEEDS for n in (1, 2, 3)), counts
+    for n in (1, 2, 3):  # at least 2,000 train and 200 test layouts per obstacle count
+        assert counts["train"][n] >= 2000 and counts["test"][n] >= 200, counts
     train = set(zip(bank.level[bank.split == 0], bank.seed[bank.split == 0], strict=True))
     test = set(zip(bank.level[bank.split == 1], bank.seed[bank.split == 1], strict=True))
     assert not train & test
