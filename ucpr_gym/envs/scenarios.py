@@ -22,9 +22,10 @@ unless it
 A full layout is then accepted only if the scripted planner solves it (a *planner* rejection
 otherwise): :func:`~ucpr_gym.planning.mast_planner.plan_rollout` runs the planner from the
 nominal masts over the whole reference on the nominal model, and every cable must keep
-``accept_clearance_m`` from every obstacle and every tension T_min + ``tension_margin_n``.
-:attr:`ScenarioGenerator.stats` counts both kinds of rejection (docs/design.md §4 gives the
-rate of the defaults).
+``accept_clearance_m`` from every obstacle and every tension T_min + ``tension_margin_n``
+(the rollout stops at the first stretch of 100 samples that fails: the decision is the same).
+The geometric checks run cheapest first. :attr:`ScenarioGenerator.stats` counts both kinds of
+rejection (docs/design.md §4 gives the rate of the defaults).
 """
 
 from __future__ import annotations
@@ -63,6 +64,8 @@ class Scenario:
     planned_min_clearance_m: float
     planned_min_tension_n: float
     attempts: int
+    #: the planner's rollout (N, 6) at every reference sample (the verified plan)
+    masts: np.ndarray | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass
@@ -126,6 +129,7 @@ class ScenarioGenerator:
         self._offsets = attachment_offsets(self.robot)
         self._pulleys = pulleys(self.robot, np.zeros(6))
         self._k_lead = min(int(round(self.lead_s / self.dt_s)), len(self.p_m) - 1)
+        self._start_b = self.p_m[: self._k_lead + 1, None, :] + self._offsets  # masts nominal
 
     def planner(self, obstacles: Sequence[Obstacle]) -> Any:
         return self.planner_cls(
@@ -134,15 +138,38 @@ class ScenarioGenerator:
 
     def verify(self, obstacles: Sequence[Obstacle]) -> tuple[float, float, float]:
         """(nominal min clearance, planned min clearance, planned min tension) of a layout."""
+        return self._verify(obstacles, stop_early=False)[:3]
+
+    def _verify(
+        self, obstacles: Sequence[Obstacle], stop_early: bool
+    ) -> tuple[float, float, float, np.ndarray | None]:
+        """:meth:`verify` and the planner's rollout (None if the fixed masts clear the layout).
+        With ``stop_early`` the rollout stops at the first stretch of samples whose clearance
+        or tension fails the acceptance (the rollout is None and the planned margins are
+        those up to there: the layout is rejected either way, and an accepted layout's
+        rollout and margins are those of the whole rollout)."""
         zero = np.zeros((len(self.p_m), 6))
         cap = self.clearance_cap_m
         nominal, _ = rollout_margins(self.robot, obstacles, self.p_m, self.a_m_s2, zero, cap)
         if nominal.min() > 0.0:  # the fixed masts clear it: rejected whatever the planner does
-            return float(nominal.min()), float(nominal.min()), np.inf
+            return float(nominal.min()), float(nominal.min()), np.inf, None
+        t_min = self.robot.cable.tension_min_n + self.tension_margin_n
+        failed: list[tuple[float, float]] = []
+
+        def check(lo: int, hi: int, masts: np.ndarray) -> bool:
+            p, a = self.p_m[lo:hi], self.a_m_s2[lo:hi]
+            clear, tension = rollout_margins(self.robot, obstacles, p, a, masts, cap)
+            if clear.min() >= self.accept_clearance_m and tension.min() >= t_min:
+                return True
+            failed.append((float(clear.min()), float(tension.min())))
+            return False
+
         steps = max(1, int(round(self.replan_s / self.dt_s)))
-        masts = plan_rollout(self.planner(obstacles), steps)
+        masts = plan_rollout(self.planner(obstacles), steps, check=check if stop_early else None)
+        if masts is None:
+            return float(nominal.min()), *failed[0], None
         clear, tension = rollout_margins(self.robot, obstacles, self.p_m, self.a_m_s2, masts, cap)
-        return float(nominal.min()), float(clear.min()), float(tension.min())
+        return float(nominal.min()), float(clear.min()), float(tension.min()), masts
 
     def sample(self, rng: np.random.Generator) -> Scenario:
         """One layout that the fixed masts hit and the planner solves."""
@@ -162,10 +189,10 @@ class ScenarioGenerator:
                 continue
             if self.quantise is not None:
                 obstacles = list(self.quantise(obstacles))
-            nominal, planned, tension = self.verify(obstacles)
+            nominal, planned, tension, masts = self._verify(obstacles, stop_early=True)
             if nominal <= 0.0 and planned >= self.accept_clearance_m and tension >= t_min:
                 self.stats.accepted += 1
-                return Scenario(tuple(obstacles), nominal, planned, tension, attempt)
+                return Scenario(tuple(obstacles), nominal, planned, tension, attempt, masts)
             self.stats.planner_rejections += 1
         raise RuntimeError(f"no solvable obstacle layout in {self.max_tries} tries")
 
@@ -214,23 +241,26 @@ class ScenarioGenerator:
         return Cylinder((cx, cy, top / 2), w, top)
 
     def _fits(self, o: Obstacle, others: Sequence[Obstacle]) -> bool:
+        """Whether ``o`` passes the geometric checks (module docstring), cheapest first (the
+        result does not depend on the order)."""
         reach = _bounding_radius(o)
         center = np.asarray(o.center_m)
         if np.hypot(*center[:2]) + reach > self.robot.base_radius_m - 0.06:
             return False
         if 2 * center[2] > min(self.robot.mast_heights_m) - 0.04:
             return False
-        body = self.robot.platform_radius_m + self.robot.platform_offset_m + self.ee_margin_m
-        if point_distance(o, self.p_m).min() < body:
-            return False
-        start = self.p_m[: self._k_lead + 1, None, :] + self._offsets  # masts start nominal
-        if segment_clearance(start, self._pulleys, [o]).min() < self.start_clearance_m:
-            return False
-        return all(
+        if not all(
             np.hypot(*(center[:2] - np.asarray(p.center_m)[:2]))
             >= reach + _bounding_radius(p) + 0.02
             for p in others
-        )
+        ):
+            return False
+        body = self.robot.platform_radius_m + self.robot.platform_offset_m + self.ee_margin_m
+        if point_distance(o, self.p_m).min() < body:
+            return False
+        # capped at the threshold: only segments that may come nearer are searched
+        start = segment_clearance(self._start_b, self._pulleys, [o], cap_m=self.start_clearance_m)
+        return bool(start.min() >= self.start_clearance_m)
 
 
 def _bounding_radius(o: Obstacle) -> float:

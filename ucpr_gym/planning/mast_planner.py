@@ -10,7 +10,9 @@ vectorised over any batch of segments (``_GOLDEN_ITERS`` iterations: the bracket
 0.618^32 ≈ 2e-7 of the segment, 0.1 µm on a 0.6 m cable). It costs one point-distance
 evaluation per iteration for the whole batch, so the planner can score thousands of cable
 poses per decision (about 15x faster than :func:`ucpr_gym.geometry.segment_distances` on a
-batch of 2,000 segments; slower than it for a single pose, which is what the env uses).
+batch of 2,000 segments; slower than it for a single pose, which is what the env uses). With
+``cap_m`` and numba installed it runs compiled per segment
+(:mod:`~ucpr_gym.planning.clearance_kernel`, the same results).
 
 :class:`MastPlanner` decides a target configuration every ``replan_s``: cable i depends only on
 mast i, so per mast it scores a grid of (Δθ_i, ΔH_i) targets by the minimum clearance of cable i
@@ -25,7 +27,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -42,6 +44,7 @@ from ucpr_gym.geometry import (
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import anchor_points, attachment_offsets, make_q
 from ucpr_gym.params import RobotParams
+from ucpr_gym.planning import clearance_kernel, route_kernel
 from ucpr_gym.settings import ActuatorParams
 
 __all__ = [
@@ -51,12 +54,19 @@ __all__ = [
     "plan_rollout",
     "pulleys",
     "rollout_margins",
+    "capped_search",
     "segment_clearance",
+    "segment_gap_bound",
 ]
 
 _GOLDEN_ITERS = 32
 _PLANNER_ITERS = 16  # 0.618^16 = 5e-4 of a 0.6 m cable: < 0.3 mm of distance
 _INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
+_KERNEL_KIND = {
+    Sphere: clearance_kernel.SPHERE,
+    Box: clearance_kernel.BOX,
+    Cylinder: clearance_kernel.CYLINDER,
+}
 
 
 def segment_clearance(
@@ -82,12 +92,7 @@ def segment_clearance(
     out = np.zeros((a.shape[0], len(obstacles)))
     if cap_m is not None:
         for k, o in enumerate(obstacles):
-            near = _sphere_gap(a, d, o) < cap_m
-            out[:, k] = cap_m
-            if np.any(near):
-                arrays = obstacle_arrays([o])
-                found = _golden(*arrays, a[near], d[near], iterations)[:, 0]
-                out[near, k] = np.minimum(found, cap_m)
+            out[:, k] = _capped_column(a, d, o, iterations, cap_m)
         return out.reshape(*shape, len(obstacles))
     for kind in (Sphere, Box, Cylinder):
         idx = [k for k, o in enumerate(obstacles) if type(o) is kind]
@@ -107,7 +112,34 @@ def _bounds(o: Obstacle) -> tuple[np.ndarray, float, float]:
     return c, float(o.radius_m), math.inf
 
 
-def _sphere_gap(a: np.ndarray, d: np.ndarray, o: Obstacle) -> np.ndarray:
+def _capped_column(
+    a: np.ndarray, d: np.ndarray, o: Obstacle, iterations: int, cap_m: float
+) -> np.ndarray:
+    """``min(distance, cap_m)`` (S,) of segments a + t d to ``o``: the bound, then the search
+    of the near segments; compiled (the same operations, the same results) if numba is
+    installed."""
+    if clearance_kernel.AVAILABLE:
+        kind, centers, extra = obstacle_arrays([o])
+        _, radius, half_z = _bounds(o)
+        return clearance_kernel.capped_clearance(
+            _KERNEL_KIND[kind], centers[0], extra[0], radius, half_z, a, d, iterations, cap_m
+        )
+    out = np.full(len(a), float(cap_m))
+    near = segment_gap_bound(a, d, o) < cap_m
+    if np.any(near):
+        out[near] = capped_search(a[near], d[near], o, iterations, cap_m)
+    return out
+
+
+def capped_search(
+    a: np.ndarray, d: np.ndarray, o: Obstacle, iterations: int, cap_m: float
+) -> np.ndarray:
+    """``min(distance, cap_m)`` (S,) of segments a + t d (S, 3) to ``o`` by the golden-section
+    search (each segment's result does not depend on the others in the batch)."""
+    return np.minimum(_golden(*obstacle_arrays([o]), a, d, iterations)[:, 0], cap_m)
+
+
+def segment_gap_bound(a: np.ndarray, d: np.ndarray, o: Obstacle) -> np.ndarray:
     """Lower bound (S,) of the distance of segments a + t d to ``o``: for a sphere the
     distance to it; else the larger of the horizontal gap (the segment's projection to
     the bounding disc) and the vertical gap (its z range to the obstacle's); a projection
@@ -335,23 +367,46 @@ class MastPlanner:
         )
 
 
-def plan_rollout(planner: MastPlanner, replan_steps: int, substeps: int = 2) -> np.ndarray:
+def plan_rollout(
+    planner: MastPlanner,
+    replan_steps: int,
+    substeps: int = 2,
+    check: Callable[[int, int, np.ndarray], bool] | None = None,
+    check_steps: int = 100,
+) -> np.ndarray | None:
     """Mast configurations (N, 6) at every reference sample when ``planner`` runs from the
     nominal state, deciding every ``replan_steps`` samples (set-points integrated at
-    ``dt/substeps``): the model-side verification the scenario generator uses."""
+    ``dt/substeps``): the model-side verification the scenario generator uses.
+
+    ``check(lo, hi, masts[lo:hi])``, if given, is called after every ``check_steps`` samples;
+    when it returns False the rollout stops and returns None (what has been rolled out is the
+    same as without a check)."""
     n = len(planner.p)
     pos, vel, target = np.zeros(6), np.zeros(6), np.zeros(6)
     planner.reset()
     out = np.zeros((n, 6))
     h = planner.dt / substeps
-    for k in range(1, n):
+    lim = planner.limits
+    k = 1
+    while k < n:
         if (k - 1) % replan_steps == 0:
             target = planner.decide(k - 1, pos)
-        if not (np.array_equal(pos, target) and not vel.any()):  # at rest on target: stays
-            lim = planner.limits
-            for _ in range(substeps):
-                pos, vel = setpoint_step(pos, vel, target, lim.rate, lim.accel, h)
-        out[k] = pos
+        end = min(n, k + replan_steps - (k - 1) % replan_steps)  # samples of this target
+        if route_kernel.AVAILABLE:  # the set-point law compiled (the same results)
+            out[k:end], pos, vel = route_kernel.setpoint_run(
+                pos, vel, target, lim.rate, lim.accel, h, substeps, end - k
+            )
+        else:
+            for j in range(k, end):
+                if not (np.array_equal(pos, target) and not vel.any()):  # at rest: stays
+                    for _ in range(substeps):
+                        pos, vel = setpoint_step(pos, vel, target, lim.rate, lim.accel, h)
+                out[j] = pos
+        for j in range(k, end):
+            if check is not None and (j + 1) % check_steps == 0:
+                if not check(j + 1 - check_steps, j + 1, out[j + 1 - check_steps : j + 1]):
+                    return None
+        k = end
     return out
 
 

@@ -23,7 +23,11 @@ Cost of building the programme: the clearances are computed capped at ``safe_cle
 (the costs read nothing above it; :func:`segment_clearance` then skips every segment whose
 bounding-cylinder gap is larger), and the grid's tensions, which do not depend on the
 obstacles, are cached per robot, reference and grid, so a scenario generator that builds
-hundreds of planners for one reference solves them once.
+hundreds of planners for one reference solves them once; so is the programme of a mast whose
+cable no obstacle comes near (its clearances all at the cap: the obstacle-free programme).
+With numba installed the capped clearances (:mod:`~ucpr_gym.planning.clearance_kernel`) and
+the move costs and backward pass (:mod:`~ucpr_gym.planning.route_kernel`) run compiled, with
+the same floating-point operations, so the tables are the same bytes.
 
 :meth:`MastRoutePlanner.decide` snaps the measured masts to the grid, takes each mast's
 ``top_k`` best moves and returns the combination with the smallest total cost whose tensions
@@ -45,6 +49,7 @@ from ucpr_gym.control.mast_limits import MastLimits
 from ucpr_gym.geometry import Obstacle
 from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.params import RobotParams
+from ucpr_gym.planning import route_kernel
 from ucpr_gym.planning.mast_planner import mast_ramp, mast_tensions, segment_clearance
 from ucpr_gym.settings import ActuatorParams
 
@@ -53,6 +58,7 @@ __all__ = ["MastRoutePlanner", "ramp_reach"]
 _ITERS = 16  # golden-section iterations (0.618^16 of a cable: < 0.3 mm)
 _CACHE_SIZE = 12  # tension grids kept (3 masts x a few references)
 _DEFICITS: dict[tuple, np.ndarray] = {}
+_CLEAR_PROGRAMMES: dict[tuple, np.ndarray] = {}  # programmes of masts no obstacle comes near
 
 
 def ramp_reach(duration_s: float, rate: np.ndarray, accel: np.ndarray) -> np.ndarray:
@@ -192,12 +198,70 @@ class MastRoutePlanner:
         # a move may end late (the set-points brake into their targets): charge the interval
         # after it too
         ci = np.minimum(np.minimum(ci, np.concatenate([ci[1:], ci[-1:]])), w["safe"])
+        if not np.all(ci == w["safe"]):
+            return self._costs_to_go(ci, ti)
+        # no obstacle near this cable: the obstacle-free programme, the same for every scene
+        key = (
+            hashlib.sha1(ti.tobytes()).hexdigest(),
+            ci.shape,
+            repr(sorted(w.items())),
+            self.moves.tobytes(),
+            self.floor_gap_n,
+            self.angles.tobytes(),
+            self.heights.tobytes(),
+        )
+        hit = _CLEAR_PROGRAMMES.get(key)
+        if hit is None:
+            hit = self._costs_to_go(ci, ti)
+            hit.setflags(write=False)
+            if len(_CLEAR_PROGRAMMES) >= _CACHE_SIZE:
+                _CLEAR_PROGRAMMES.pop(next(iter(_CLEAR_PROGRAMMES)))
+            _CLEAR_PROGRAMMES[key] = hit
+        return hit
+
+    def _costs_to_go(self, ci: np.ndarray, ti: np.ndarray) -> np.ndarray:
+        """The programme (D, A, H, M) of one mast from its interval clearances and tension
+        deficits (D, A, H)."""
+        w = self._w
+        n_a, n_h = len(self.angles), len(self.heights)
         big = 1e9
         n_m = len(self.moves)
         cost = np.full((self.n_dec, n_a, n_h, n_m), big)
         ia, ih = np.meshgrid(np.arange(n_a), np.arange(n_h), indexing="ij")
         a_scale, h_scale = max(abs(self.angles).max(), 1e-9), max(abs(self.heights).max(), 1e-9)
         nominal = np.abs(self.angles)[:, None] / a_scale + np.abs(self.heights)[None, :] / h_scale
+        if route_kernel.AVAILABLE:  # the same operations compiled (the same results)
+            travel = np.array(
+                [
+                    [
+                        w["travel"]
+                        * (
+                            abs(da) * (self.angles[1] - self.angles[0]) / a_scale
+                            if n_a > 1
+                            else 0.0
+                        ),
+                        w["travel"]
+                        * (
+                            abs(dh) * (self.heights[1] - self.heights[0]) / h_scale
+                            if n_h > 1
+                            else 0.0
+                        ),
+                    ]
+                    for da, dh in self.moves
+                ]
+            ).reshape(-1, 2)
+            weights = (
+                w["collision"],
+                w["margin"],
+                w["margin_m"],
+                w["clearance"],
+                w["safe"],
+                w["tension"],
+                w["nominal"],
+            )
+            return route_kernel.route_costs_to_go(
+                ci, ti, self.moves, travel, nominal, weights, self.floor_gap_n, big
+            )
         for m, (da, dh) in enumerate(self.moves):
             ta, tho = ia + da, ih + dh
             valid = (ta >= 0) & (ta < n_a) & (tho >= 0) & (tho < n_h)
