@@ -17,6 +17,7 @@ import gymnasium as gym
 import ucpr_gym
 from ucpr_gym.cli.command import CliError
 from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
+from ucpr_gym.training.frame_stack import check_frame_stack
 
 __all__ = [
     "ALGOS",
@@ -57,6 +58,7 @@ _SCHEMA_KEYS = {
     "noise_type",
     "noise_std",
     "residual_on",
+    "frame_stack",
 }
 #: ``residual_on`` values: the learned action is added to this scripted controller's.
 RESIDUAL_BASES = ("integral", "cascade")  # "pid" is accepted as an alias of "integral"
@@ -179,6 +181,7 @@ def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any]
     base = res.get("residual_on")
     if base is not None and base not in (*RESIDUAL_BASES, "pid"):
         raise ConfigError(f"{where}: residual_on must be one of {RESIDUAL_BASES}, got {base!r}")
+    check_frame_stack(res.get("frame_stack"), where)
     n = res.get("n_timesteps", 0)
     if isinstance(n, bool) or not isinstance(n, (int, float)) or n <= 0:
         raise ConfigError(f"{where}: n_timesteps must be a number > 0, got {n!r}")

@@ -11,7 +11,9 @@ import numpy as np
 import yaml
 
 from ucpr_gym.cli.command import CliError
+from ucpr_gym.config_io import ConfigError
 from ucpr_gym.training.factory import ALGOS, algo_class, make_controller
+from ucpr_gym.training.frame_stack import ObservationHistory, frame_stack_of
 from ucpr_gym.training.normalization import read_normalization
 from ucpr_gym.training.pretrained import is_pretrained, resolve_model_path
 
@@ -22,7 +24,10 @@ class SB3Policy:
     """A saved SB3 model (with its VecNormalize statistics) behind the baseline interface.
 
     ``base``: the scripted controller the model was trained as a residual on (its action is
-    added, as in :class:`ucpr_gym.envs.wrappers.ResidualOnController`).
+    added, as in :class:`ucpr_gym.envs.wrappers.ResidualOnController`). ``history``: the
+    observation history of a model trained with ``frame_stack``
+    (:class:`~ucpr_gym.training.frame_stack.ObservationHistory`); the base controller sees
+    the env's own observation.
     """
 
     def __init__(
@@ -33,14 +38,17 @@ class SB3Policy:
         clip_obs: float = 10.0,
         epsilon: float = 1e-8,
         base: Any = None,
+        history: ObservationHistory | None = None,
     ):
-        self.name, self.model, self.base = name, model, base
+        self.name, self.model, self.base, self.history = name, model, base, history
         self._rms, self._clip, self._eps = obs_rms, clip_obs, epsilon
 
     def reset(self) -> None:
-        """MLP policies are stateless; a base controller is reset."""
+        """A base controller and an observation history restart (MLPs are stateless)."""
         if self.base is not None:
             self.base.reset()
+        if self.history is not None:
+            self.history.reset()
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
         if self._rms is None:
@@ -49,7 +57,8 @@ class SB3Policy:
         return np.clip(z, -self._clip, self._clip).astype(np.float32)
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        action, _ = self.model.predict(self.normalize(obs), deterministic=True)
+        seen = obs if self.history is None else self.history(obs)
+        action, _ = self.model.predict(self.normalize(seen), deterministic=True)
         if self.base is not None:
             action = np.clip(self.base.act(obs, info) + action, -1.0, 1.0)
         return np.asarray(action, dtype=np.float32)
@@ -90,18 +99,25 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
     if model is None:
         raise CliError(f"--model: {model_file} is not a model of {', '.join(algos)}")
     base = env.unwrapped
-    if model.observation_space != base.observation_space or model.action_space != base.action_space:
+    try:
+        n_stack = frame_stack_of(cfg, f"--model {folder / 'config.yml'}")
+    except ConfigError as err:
+        raise CliError(str(err)) from None
+    history = ObservationHistory(base.observation_space, n_stack) if n_stack > 1 else None
+    obs_space = base.observation_space if history is None else history.observation_space
+    if model.observation_space != obs_space or model.action_space != base.action_space:
+        stacked = f" ({n_stack} frames stacked)" if history is not None else ""
         raise CliError(
             f"--model {model_file}: trained on spaces {model.observation_space} / "
-            f"{model.action_space}, but the env has {base.observation_space} / "
+            f"{model.action_space}, but the env has {obs_space}{stacked} / "
             f"{base.action_space}"
         )
     rms, clip, eps = None, 10.0, 1e-8
     if stats is not None and stats.norm_obs:
-        if stats.obs_mean.shape != base.observation_space.shape:
+        if stats.obs_mean.shape != obs_space.shape:
             raise CliError(
                 f"--model {model_file}: its normalisation statistics are for observations of "
-                f"shape {stats.obs_mean.shape}, the env's are {base.observation_space.shape}"
+                f"shape {stats.obs_mean.shape}, the env's are {obs_space.shape}"
             )
         rms = SimpleNamespace(mean=stats.obs_mean, var=stats.obs_var)
         clip, eps = stats.clip_obs, stats.epsilon
@@ -114,4 +130,4 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
     label = name or (
         str(path) if is_pretrained(path) else f"{algo_label}:{Path(model_file).parent.name}{stem}"
     )
-    return SB3Policy(label, model, rms, clip, eps, base=base), cfg
+    return SB3Policy(label, model, rms, clip, eps, base=base, history=history), cfg

@@ -26,6 +26,7 @@ from ucpr_gym.training.factory import (
     require_extra,
     vec_env_class,
 )
+from ucpr_gym.training.frame_stack import stack_vec_env
 from ucpr_gym.training.native_vec import NATIVE, default_vec_env, make_native_vec_env
 from ucpr_gym.training.normalization import (
     NormStats,
@@ -153,6 +154,7 @@ def train(
     raw, hyper = load_hyperparams(config, algo, env_id)
     kwargs = {**hyper.pop("env_kwargs", {}), **(env_kwargs or {})}
     residual_on = hyper.pop("residual_on", None)
+    frame_stack = int(hyper.pop("frame_stack", None) or 1)
     total = int(n_timesteps if n_timesteps is not None else hyper.pop("n_timesteps"))
     hyper.pop("n_timesteps", None)
     n_envs = int(n_envs if n_envs is not None else hyper.pop("n_envs", 1))
@@ -181,6 +183,7 @@ def train(
         eval_env = _make_vec(
             env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, eval_vec, None, residual_on
         )
+        venv, eval_env = stack_vec_env(venv, frame_stack), stack_vec_env(eval_env, frame_stack)
         if normalize:
             if resume_norm is not None:
                 venv = vec_normalize(venv, resume_norm)
@@ -244,6 +247,7 @@ def train(
         "vec_env": vec_env,
         "env_kwargs": kwargs,
         "residual_on": residual_on,
+        "frame_stack": frame_stack,
         "eval_freq": eval_freq,
         "eval_episodes": eval_episodes,
         "resumed_from": None if resume_model is None else str(resume_model),
