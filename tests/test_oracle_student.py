@@ -1,0 +1,86 @@
+"""The oracle's student (``ucpr_gym.training.oracle_student``): its rollouts against the
+evaluation loop's, a tiny distillation into a run folder that agents.evaluate loads, bad input."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import ucpr_gym  # noqa: F401  (registers the ids)
+from agents import evaluate as ev
+from ucpr_gym.baselines.oracle import OracleFeedforward
+from ucpr_gym.baselines.tracking import CascadeController
+from ucpr_gym.cli.command import CliError
+from ucpr_gym.evaluation import run_episode
+from ucpr_gym.training.oracle_student import DEFAULT_CONFIG, collect_student_data, main
+from ucpr_gym.training.oracle_student import train_student as train
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = gym.make("UCPR-v0")
+    yield e
+    e.close()
+
+
+def test_rollouts_without_student_are_the_cascade_and_a_zero_student_changes_nothing(env):
+    """Without a student the cascade drives (its episode as the evaluation loop runs it); a
+    student that always answers 0 is the same. Labels are oracle − cascade, within ±1."""
+    x, y, ep, rms = collect_student_data(env, [123], 4)
+    cascade = run_episode(env, CascadeController.for_env(env), 123)
+    assert rms[0] == pytest.approx(cascade.rms_error_m, rel=1e-12)
+    n = env.unwrapped.episode_steps
+    assert x.shape == (n, 4 * env.observation_space.shape[0]) and y.shape == (n, 3)
+    assert np.all(np.abs(y) <= 1) and np.all(ep == 0)
+    assert np.abs(y).max() > 0.05  # the oracle differs from the cascade
+    x0, y0, _, rms0 = collect_student_data(env, [123], 4, student=lambda s: np.zeros(3))
+    np.testing.assert_array_equal(x0, x)
+    np.testing.assert_array_equal(y0, y)
+    assert rms0 == rms
+    oracle = run_episode(env, OracleFeedforward.for_env(env), 123)
+    assert oracle.rms_error_m < cascade.rms_error_m  # the headroom the labels point at
+    _, y1, _, rms1 = collect_student_data(env, [123], 4, student=lambda s: np.full(3, 0.5))
+    assert rms1 != rms and not np.allclose(y1, y)  # a student that acts changes the states
+
+
+def test_tiny_distillation_writes_a_run_that_evaluates_as_cascade_plus_student(tmp_path, env):
+    run = train(DEFAULT_CONFIG, 7, 2, 1, 1, 1, tmp_path / "runs", verbose=0)
+    assert run == tmp_path / "runs" / "student" / "UCPR-v0_1"
+    for name in ("model.zip", "vecnormalize.npz", "config.yml", "command.txt", "imitation.csv"):
+        assert (run / name).is_file(), name
+    cfg = yaml.safe_load((run / "config.yml").read_text())
+    assert (cfg["residual_on"], cfg["frame_stack"], cfg["seeds"]) == ("cascade", 16, [7, 9])
+    rows = (run / "imitation.csv").read_text().splitlines()
+    assert len(rows) == 3 and rows[0].startswith("round,driver,samples")
+    policy, _ = ev.load_model_policy(run, env)
+    assert policy.history.n_stack == 16 and policy.base.name == "cascade"
+    metrics = run_episode(env, policy, 5000)
+    assert metrics.steps == env.unwrapped.episode_steps and metrics.slack_events == 0
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--seed", "4950"], "must lie below 5000"),
+        (["--seed", "-1"], "--seed must be an integer in 0…5000"),
+        (["--dagger", "-1"], "--dagger must be an integer >= 0"),
+        (["--lr", "nan"], "--lr must be a finite number > 0"),
+    ],
+)
+def test_bad_arguments_exit_2_with_one_line_and_no_folder(tmp_path, capsys, args, message):
+    assert main([*args, "-f", str(tmp_path / "runs")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "runs").exists()
+
+
+def test_a_config_that_is_not_a_residual_on_the_cascade_is_refused(tmp_path):
+    raw = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    raw["UCPR-v0"]["residual_on"] = "pid"
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(raw))
+    with pytest.raises(CliError, match="residual_on: cascade"):
+        train(bad, 0, 1, 0, 1, 1, tmp_path / "runs", verbose=0)
+    assert not (tmp_path / "runs").exists()

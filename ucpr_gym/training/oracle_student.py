@@ -1,0 +1,302 @@
+"""A residual on the cascade distilled from the privileged oracle (teacher-student DAgger).
+
+    python -m ucpr_gym.training.oracle_student [--config configs/agents/ppo_ucpr_student.yaml]
+        [--seed 0] [--episodes 60] [--dagger 3] [--dagger-episodes 30] [--epochs 30]
+        [-f runs]
+
+The ``oracle`` of ``UCPR-v0`` knows the episode's true parameters; a deployable policy does
+not, but it sees the observation history, from which they can be inferred (measured by
+``scripts/ucpr_residual_probe.py``). The *student* is an SB3 PPO policy that sees the last
+``frame_stack`` observations and acts as a residual on the ``cascade``
+(``residual_on: cascade``); its label at every visited state is the oracle's action minus
+the cascade's (clipped to the action range), so cascade + student is the oracle wherever the
+student is exact. Round 0 lets the cascade drive alone (the student's starting point), each
+DAgger round lets cascade + student drive and labels the states it visits (Ross et al., 2011);
+the student is refitted on everything collected (MSE of the Gaussian mean, the action
+``predict(deterministic=True)`` returns). Not the oracle: driving with it, the cascade's
+integrators wind up on errors they never act on (its target drifts away from the oracle's,
+labels saturate and depend on that hidden state: measured validation MSE 0.99 vs 0.012 on the
+fit). The result is an ordinary PPO run folder with
+``frame_stack`` and ``residual_on`` in ``config.yml``: ``agents.evaluate --model`` scores it,
+``agents.train --resume`` could fine-tune it.
+
+Episode seeds are ``seed … seed + episodes + dagger · dagger_episodes − 1``, below the
+validation seeds (5000) and the held-out ones (10000+). Writes ``<log-folder>/student/
+UCPR-v0_<k>/`` with ``model.zip``, ``vecnormalize.npz``/``.pkl``, ``config.yml``,
+``command.txt`` and ``imitation.csv`` (per round: samples, train/validation MSE, RMS
+tracking error of the episodes collected).
+"""
+
+from __future__ import annotations
+
+import csv
+import shlex
+import sys
+import time
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from ucpr_gym.cli.command import CliError, ErrorParser, positive_int, run_guarded
+from ucpr_gym.config_io import CONFIG_DIR
+from ucpr_gym.training.factory import (
+    StagedRunDir,
+    error_reason,
+    load_hyperparams,
+    make_env_fn,
+    require_extra,
+)
+from ucpr_gym.training.frame_stack import ObservationHistory, stack_vec_env
+from ucpr_gym.training.normalization import save_normalization
+from ucpr_gym.training.policy_regression import fit_actor
+
+__all__ = ["ENV_ID", "VALIDATION_SEED", "collect_student_data", "main", "train_student"]
+
+ENV_ID = "UCPR-v0"
+#: Episode seeds stay below the validation seeds (5000-5019) and the held-out ones (10000+).
+VALIDATION_SEED = 5000
+DEFAULT_CONFIG = CONFIG_DIR / "agents" / "ppo_ucpr_student.yaml"
+#: Every k-th episode is kept out of the fit (the validation MSE of ``imitation.csv``).
+VALIDATION_EVERY = 10
+
+
+def collect_student_data(
+    env: Any,
+    seeds: Sequence[int],
+    n_stack: int,
+    student: Callable[[np.ndarray], np.ndarray] | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[float]]:
+    """One episode per seed; every state labelled with ``clip(oracle − cascade, ±1)``.
+
+    ``student`` (stacked observation → residual action) drives with the cascade
+    (``clip(cascade + student, ±1)``, as ``agents.evaluate`` runs the model); without it the
+    cascade drives alone. Returns (stacked observations, labels, episode index, RMS tracking error
+    of each episode in m).
+    """
+    from ucpr_gym.baselines.oracle import OracleFeedforward
+    from ucpr_gym.baselines.tracking import CascadeController
+
+    history = ObservationHistory(env.observation_space, n_stack)
+    xs, ys, eps, rms = [], [], [], []
+    for i, seed in enumerate(seeds):
+        obs, info = env.reset(seed=int(seed))
+        oracle, cascade = OracleFeedforward.for_env(env), CascadeController.for_env(env)
+        oracle.reset()
+        cascade.reset()
+        history.reset()
+        done, errors = False, []
+        while not done:
+            seen = history(obs)
+            base = cascade.act(obs, info)
+            teacher = oracle.act(obs, info)
+            label = np.clip(teacher - base, -1.0, 1.0)
+            xs.append(seen)
+            ys.append(label)
+            eps.append(i)
+            action = base if student is None else np.clip(base + student(seen), -1.0, 1.0)
+            obs, _, terminated, truncated, info = env.step(np.asarray(action, np.float32))
+            errors.append(float(info["tracking_error_m"]))
+            done = terminated or truncated
+        rms.append(float(np.sqrt(np.mean(np.square(errors)))))
+    return (
+        np.asarray(xs, np.float32),
+        np.asarray(ys, np.float32),
+        np.asarray(eps, np.int64),
+        rms,
+    )
+
+
+def train_student(
+    config: Path = DEFAULT_CONFIG,
+    seed: int = 0,
+    episodes: int = 60,
+    dagger_rounds: int = 3,
+    dagger_episodes: int = 30,
+    epochs: int = 30,
+    log_folder: Path = Path("runs"),
+    lr: float = 1e-3,
+    command: str | None = None,
+    verbose: int = 1,
+) -> Path:
+    """Distil the oracle into a residual on the cascade (module docstring); the run folder."""
+    require_extra(("stable_baselines3", "torch"))
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+
+    torch.set_num_threads(1)
+    for name, value in (("episodes", episodes), ("dagger-episodes", dagger_episodes)):
+        if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+            raise CliError(f"--{name} must be an integer > 0, got {value!r}")
+    if isinstance(epochs, bool) or not isinstance(epochs, int) or epochs <= 0:
+        raise CliError(f"--epochs must be an integer > 0, got {epochs!r}")
+    if isinstance(dagger_rounds, bool) or not isinstance(dagger_rounds, int) or dagger_rounds < 0:
+        raise CliError(f"--dagger must be an integer >= 0, got {dagger_rounds!r}")
+    if not (lr > 0 and np.isfinite(lr)):
+        raise CliError(f"--lr must be a finite number > 0, got {lr}")
+    n_total = episodes + dagger_rounds * dagger_episodes
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= VALIDATION_SEED:
+        raise CliError(f"--seed must be an integer in 0…{VALIDATION_SEED}, got {seed!r}")
+    if seed + n_total > VALIDATION_SEED:
+        raise CliError(
+            f"episode seeds {seed}…{seed + n_total - 1} must lie below {VALIDATION_SEED} "
+            "(validation seeds 5000-5019, held-out 10000+)"
+        )
+    config = Path(config)
+    raw, hyper = load_hyperparams(config, "ppo", ENV_ID)
+    if hyper.pop("residual_on", None) != "cascade":
+        raise CliError(f"{config}: the student is a residual on the cascade (residual_on: cascade)")
+    if hyper.pop("env_kwargs", None):
+        raise CliError(f"{config}: the student is distilled on UCPR-v0's defaults (no env_kwargs)")
+    n_stack = int(hyper.pop("frame_stack", None) or 1)
+    normalize = hyper.pop("normalize", False)
+    norm_kwargs = normalize if isinstance(normalize, dict) else {}
+    for key in ("n_timesteps", "n_envs"):
+        hyper.pop(key, None)
+    policy_name = hyper.pop("policy", "MlpPolicy")
+
+    env = make_env_fn(ENV_ID, {})
+    venv = stack_vec_env(DummyVecEnv([lambda: make_env_fn(ENV_ID, {})]), n_stack)
+    staged = None
+    try:
+        try:
+            model = PPO(policy_name, venv, seed=seed, verbose=0, **hyper)
+        except Exception as err:  # hyperparameters PPO refuses
+            raise CliError(f"{config}: cannot build ppo ({error_reason(err)})") from None
+        staged = StagedRunDir(Path(log_folder) / "student", ENV_ID)
+        run = staged.path
+        t0 = time.perf_counter()
+        next_seed = seed
+        x, y, ep, rms = collect_student_data(env, range(next_seed, next_seed + episodes), n_stack)
+        next_seed += episodes
+        norm = VecNormalize(venv, training=False, **{"norm_obs": True, **norm_kwargs})
+        norm.norm_reward = False
+        if normalize:
+            norm.obs_rms.mean = x.mean(axis=0).astype(np.float64)
+            norm.obs_rms.var = x.var(axis=0).astype(np.float64)
+            norm.obs_rms.count = float(len(x))
+
+        def normalized(obs: np.ndarray) -> np.ndarray:
+            return norm.normalize_obs(obs).astype(np.float32) if normalize else obs
+
+        def student(seen: np.ndarray) -> np.ndarray:
+            return model.predict(normalized(seen), deterministic=True)[0]
+
+        rows = []
+        for round_k in range(dagger_rounds + 1):
+            if round_k > 0:
+                nx, ny, nep, rms = collect_student_data(
+                    env, range(next_seed, next_seed + dagger_episodes), n_stack, student
+                )
+                next_seed += dagger_episodes
+                x, y = np.concatenate([x, nx]), np.concatenate([y, ny])
+                ep = np.concatenate([ep, nep + ep.max() + 1])
+            val = ep % VALIDATION_EVERY == VALIDATION_EVERY - 1
+            z = normalized(x)
+            train_mse, val_mse = fit_actor(
+                model.policy, z[~val], y[~val], epochs, lr=lr, seed=seed + round_k,
+                val_obs=z[val], val_target=y[val],
+            )  # fmt: skip
+            rows.append(
+                {
+                    "round": round_k,
+                    "driver": "cascade" if round_k == 0 else "cascade+student",
+                    "samples": len(x),
+                    "train_mse": train_mse,
+                    "val_mse": val_mse,
+                    "rms_error_mm": float(np.mean(rms)) * 1e3,
+                    "wall_s": time.perf_counter() - t0,
+                }
+            )
+            if verbose:
+                r = rows[-1]
+                print(
+                    f"round {round_k} ({r['driver']} drove: RMS error {r['rms_error_mm']:.4f} "
+                    f"mm); {r['samples']} samples, train MSE {train_mse:.4g}, validation MSE "
+                    f"{val_mse:.4g}, {r['wall_s']:.0f} s"
+                )
+        model.save(str(run / "model.zip"))
+        if normalize:
+            save_normalization(norm, run)
+        with open(run / "imitation.csv", "w", newline="") as fh:
+            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            writer.writeheader()
+            writer.writerows(rows)
+        resolved = {
+            "env": ENV_ID,
+            "algo": "ppo",
+            "method": "oracle-student dagger",
+            "expert": "oracle",
+            "config": str(config),
+            "seed": seed,
+            "episodes": episodes,
+            "dagger_rounds": dagger_rounds,
+            "dagger_episodes": dagger_episodes,
+            "epochs": epochs,
+            "lr": lr,
+            "env_kwargs": {},
+            "residual_on": "cascade",
+            "frame_stack": n_stack,
+            "seeds": [seed, seed + n_total - 1],
+            "wall_s": round(time.perf_counter() - t0, 1),
+            "hyperparams": raw,
+        }
+        (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
+        text = command or "python -m ucpr_gym.training.oracle_student"
+        (run / "command.txt").write_text(text + "\n")
+        run = staged.publish()
+    except BaseException:
+        if staged is not None:
+            staged.discard()
+        raise
+    finally:
+        env.close()
+        venv.close()
+    return run
+
+
+def build_parser(prog: str = "python -m ucpr_gym.training.oracle_student") -> ErrorParser:
+    parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
+    parser.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="PPO config YAML")
+    parser.add_argument("--seed", type=int, default=0, help="first episode seed (and torch's)")
+    parser.add_argument("--episodes", type=positive_int, default=60, help="cascade-driven episodes")
+    parser.add_argument("--dagger", type=int, default=3, help="DAgger rounds (0: oracle only)")
+    parser.add_argument(
+        "--dagger-episodes", type=positive_int, default=30, help="episodes per DAgger round"
+    )
+    parser.add_argument("--epochs", type=positive_int, default=30, help="passes per round")
+    parser.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
+    parser.add_argument("-f", "--log-folder", type=Path, default=Path("runs"))
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    command = shlex.join(["python", "-m", "ucpr_gym.training.oracle_student", *argv])
+
+    def body() -> int:
+        run = train_student(
+            args.config,
+            args.seed,
+            args.episodes,
+            args.dagger,
+            args.dagger_episodes,
+            args.epochs,
+            args.log_folder,
+            args.lr,
+            command,
+        )
+        print(f"run saved to {run}")
+        return 0
+
+    return run_guarded(body, parser.prog)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
