@@ -84,3 +84,41 @@ def test_a_config_that_is_not_a_residual_on_the_cascade_is_refused(tmp_path):
     with pytest.raises(CliError, match="residual_on: cascade"):
         train(bad, 0, 1, 0, 1, 1, tmp_path / "runs", verbose=0)
     assert not (tmp_path / "runs").exists()
+
+
+def test_linear_fit_is_the_ridge_regression_and_exact_without_penalty():
+    """A linear actor (net_arch []) gets the closed-form least-squares weights: a noiseless
+    linear target is reproduced exactly with no penalty; a penalty shrinks the weights."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from ucpr_gym.training.oracle_student import fit_linear_actor
+
+    space = gym.spaces.Box(-10, 10, (5,), np.float32)
+    venv = DummyVecEnv([lambda: _BoxEnv(space)])
+    model = PPO("MlpPolicy", venv, n_steps=8, batch_size=8, policy_kwargs={"net_arch": []})
+    rng = np.random.default_rng(1)
+    x = rng.normal(size=(400, 5)).astype(np.float32)
+    w, b = rng.normal(size=(5, 3)) * 0.1, np.array([0.05, -0.1, 0.2])
+    y = (x @ w + b).astype(np.float32)
+    val = np.arange(400) % 10 == 9
+    train_mse, val_mse = fit_linear_actor(model.policy, x, y, val, ridge=0.0)
+    assert train_mse < 1e-10 and val_mse < 1e-10
+    np.testing.assert_allclose(model.policy.action_net.weight.detach().numpy(), w.T, atol=1e-5)
+    fit_linear_actor(model.policy, x, y, val, ridge=1.0)
+    shrunk = np.abs(model.policy.action_net.weight.detach().numpy()).sum()
+    assert shrunk < 0.7 * np.abs(w).sum()
+    venv.close()
+
+
+class _BoxEnv(gym.Env):
+    """A stand-in env with a Box observation (the linear fit needs only the spaces)."""
+
+    def __init__(self, space):
+        self.observation_space, self.action_space = space, gym.spaces.Box(-1, 1, (3,))
+
+    def reset(self, *, seed=None, options=None):
+        return self.observation_space.sample(), {}
+
+    def step(self, action):
+        return self.observation_space.sample(), 0.0, True, False, {}

@@ -1,7 +1,8 @@
-# Student of the privileged oracle for UCPR-v0: a residual on the cascade that sees the last
-# 16 observations, fitted by DAgger to the oracle's action minus the cascade's
-# (python -m ucpr_gym.training.oracle_student). Only the network, the observation
-# normalisation, frame_stack and residual_on matter for it (no RL steps are taken).
+# Student of the privileged oracle for UCPR-v0: a linear residual on the cascade that sees the
+# last 16 observations, fitted by DAgger to the oracle's action minus the cascade's (ridge
+# regression in closed form; python -m ucpr_gym.training.oracle_student). Only the network
+# (net_arch: [] is a linear actor), the observation normalisation, frame_stack and residual_on
+# matter for it: no reinforcement-learning steps are taken.
 UCPR-v0:
   n_timesteps: 400000
   residual_on: cascade
@@ -9,7 +10,5 @@ UCPR-v0:
   policy: MlpPolicy
   normalize: {norm_obs: true, norm_reward: true, gamma: 0.98}
   policy_kwargs:
-    net_arch: [128, 128]
-    activation_fn: tanh
+    net_arch: []
     log_std_init: -3.0
-    ortho_init: true

@@ -2,7 +2,7 @@
 
     python -m ucpr_gym.training.oracle_student [--config configs/agents/ppo_ucpr_student.yaml]
         [--seed 0] [--episodes 60] [--dagger 3] [--dagger-episodes 30] [--epochs 30]
-        [-f runs]
+        [--lr 1e-3] [--ridge 1e-3] [-f runs]
 
 The ``oracle`` of ``UCPR-v0`` knows the episode's true parameters; a deployable policy does
 not, but it sees the observation history, from which they can be inferred (measured by
@@ -59,6 +59,8 @@ ENV_ID = "UCPR-v0"
 #: Episode seeds stay below the validation seeds (5000-5019) and the held-out ones (10000+).
 VALIDATION_SEED = 5000
 DEFAULT_CONFIG = CONFIG_DIR / "agents" / "ppo_ucpr_student.yaml"
+#: Ridge penalty (per sample) of a linear student's closed-form fit.
+RIDGE = 1e-3
 #: Every k-th episode is kept out of the fit (the validation MSE of ``imitation.csv``).
 VALIDATION_EVERY = 10
 
@@ -109,6 +111,38 @@ def collect_student_data(
     )
 
 
+def fit_linear_actor(
+    policy: Any, obs: np.ndarray, target: np.ndarray, val: np.ndarray, ridge: float
+) -> tuple[float, float]:
+    """The ridge regression of ``target`` on ``obs`` (normalised) written into the action
+    layer of a linear SB3 actor (``net_arch: []``); (train, validation) MSE of the mean.
+
+    Fitted on the rows not in ``val``, with the penalty ``ridge · rows · |W|²`` (no penalty on
+    the bias), in closed form: the exact minimiser, where Adam would stop near it.
+    """
+    import torch
+
+    x, y = obs[~val].astype(np.float64), target[~val].astype(np.float64)
+    a = np.c_[x, np.ones(len(x))]
+    penalty = ridge * len(a) * np.eye(a.shape[1])
+    penalty[-1, -1] = 0.0
+    w = np.linalg.solve(a.T @ a + penalty, a.T @ y)
+    layer = policy.action_net
+    with torch.no_grad():
+        layer.weight.copy_(torch.as_tensor(w[:-1].T, dtype=layer.weight.dtype))
+        layer.bias.copy_(torch.as_tensor(w[-1], dtype=layer.bias.dtype))
+
+    def mse(rows: np.ndarray) -> float:
+        if not rows.any():
+            return float("nan")
+        with torch.no_grad():
+            z = torch.as_tensor(obs[rows], dtype=torch.float32)
+            mean = policy.get_distribution(z).distribution.mean.numpy()
+        return float(np.mean((mean - target[rows]) ** 2))
+
+    return mse(~val), mse(val)
+
+
 def train_student(
     config: Path = DEFAULT_CONFIG,
     seed: int = 0,
@@ -120,6 +154,7 @@ def train_student(
     lr: float = 1e-3,
     command: str | None = None,
     verbose: int = 1,
+    ridge: float = RIDGE,
 ) -> Path:
     """Distil the oracle into a residual on the cascade (module docstring); the run folder."""
     require_extra(("stable_baselines3", "torch"))
@@ -137,6 +172,8 @@ def train_student(
         raise CliError(f"--dagger must be an integer >= 0, got {dagger_rounds!r}")
     if not (lr > 0 and np.isfinite(lr)):
         raise CliError(f"--lr must be a finite number > 0, got {lr}")
+    if not (ridge >= 0 and np.isfinite(ridge)):
+        raise CliError(f"--ridge must be a finite number >= 0, got {ridge}")
     n_total = episodes + dagger_rounds * dagger_episodes
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= VALIDATION_SEED:
         raise CliError(f"--seed must be an integer in 0…{VALIDATION_SEED}, got {seed!r}")
@@ -157,6 +194,7 @@ def train_student(
     for key in ("n_timesteps", "n_envs"):
         hyper.pop(key, None)
     policy_name = hyper.pop("policy", "MlpPolicy")
+    linear = list((hyper.get("policy_kwargs") or {}).get("net_arch", [None])) == []
 
     env = make_env_fn(ENV_ID, {})
     venv = stack_vec_env(DummyVecEnv([lambda: make_env_fn(ENV_ID, {})]), n_stack)
@@ -196,10 +234,13 @@ def train_student(
                 ep = np.concatenate([ep, nep + ep.max() + 1])
             val = ep % VALIDATION_EVERY == VALIDATION_EVERY - 1
             z = normalized(x)
-            train_mse, val_mse = fit_actor(
-                model.policy, z[~val], y[~val], epochs, lr=lr, seed=seed + round_k,
-                val_obs=z[val], val_target=y[val],
-            )  # fmt: skip
+            if linear:
+                train_mse, val_mse = fit_linear_actor(model.policy, z, y, val, ridge)
+            else:
+                train_mse, val_mse = fit_actor(
+                    model.policy, z[~val], y[~val], epochs, lr=lr, seed=seed + round_k,
+                    val_obs=z[val], val_target=y[val],
+                )  # fmt: skip
             rows.append(
                 {
                     "round": round_k,
@@ -237,6 +278,7 @@ def train_student(
             "dagger_episodes": dagger_episodes,
             "epochs": epochs,
             "lr": lr,
+            "ridge": ridge if linear else None,
             "env_kwargs": {},
             "residual_on": "cascade",
             "frame_stack": n_stack,
@@ -269,6 +311,13 @@ def build_parser(prog: str = "python -m ucpr_gym.training.oracle_student") -> Er
     )
     parser.add_argument("--epochs", type=positive_int, default=30, help="passes per round")
     parser.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
+    parser.add_argument(
+        "--ridge",
+        type=float,
+        default=RIDGE,
+        help="ridge penalty per sample of a linear student (net_arch: [], fitted in closed "
+        "form; other networks are fitted by Adam)",
+    )
     parser.add_argument("-f", "--log-folder", type=Path, default=Path("runs"))
     return parser
 
@@ -291,6 +340,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             args.log_folder,
             args.lr,
             command,
+            ridge=args.ridge,
         )
         print(f"run saved to {run}")
         return 0
