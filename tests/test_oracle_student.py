@@ -122,3 +122,14 @@ class _BoxEnv(gym.Env):
 
     def step(self, action):
         return self.observation_space.sample(), 0.0, True, False, {}
+
+
+def test_seeds_whose_episodes_overlap_or_reach_validation_are_refused_before_any_run(
+    tmp_path, capsys
+):
+    runs = tmp_path / "runs"
+    assert main(["--seeds", "0,100", "-f", str(runs)]) == 2  # 150 episodes each
+    assert "runs 0 and 100 would share episode seeds (150 each)" in capsys.readouterr().err
+    assert main(["--seeds", "0,4900", "-f", str(runs)]) == 2
+    assert "4900…5049 must lie below 5000" in capsys.readouterr().err
+    assert not runs.exists()

@@ -1,8 +1,8 @@
 """A residual on the cascade distilled from the privileged oracle (teacher-student DAgger).
 
     python -m ucpr_gym.training.oracle_student [--config configs/agents/ppo_ucpr_student.yaml]
-        [--seed 0] [--episodes 60] [--dagger 3] [--dagger-episodes 30] [--epochs 30]
-        [--lr 1e-3] [--ridge 1e-3] [-f runs]
+        [--seed 0 | --seeds 0,1000,2000,3000,4000] [--episodes 60] [--dagger 3]
+        [--dagger-episodes 30] [--epochs 30] [--lr 1e-3] [--ridge 1e-3] [-f runs]
 
 The ``oracle`` of ``UCPR-v0`` knows the episode's true parameters; a deployable policy does
 not, but it sees the observation history, from which they can be inferred (measured by
@@ -111,6 +111,23 @@ def collect_student_data(
     )
 
 
+def _check_seeds(seed: Any, n_total: int) -> None:
+    """Episode seeds ``seed … seed + n_total − 1`` must lie in 0…VALIDATION_SEED − 1."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= VALIDATION_SEED:
+        raise CliError(f"--seed must be an integer in 0…{VALIDATION_SEED}, got {seed!r}")
+    if seed + n_total > VALIDATION_SEED:
+        raise CliError(
+            f"episode seeds {seed}…{seed + n_total - 1} must lie below {VALIDATION_SEED} "
+            "(validation seeds 5000-5019, held-out 10000+)"
+        )
+
+
+def _seeds_arg(text: str) -> list[int]:
+    from ucpr_gym.training.train import _seeds_arg as parse
+
+    return parse(text)
+
+
 def fit_linear_actor(
     policy: Any, obs: np.ndarray, target: np.ndarray, val: np.ndarray, ridge: float
 ) -> tuple[float, float]:
@@ -175,13 +192,7 @@ def train_student(
     if not (ridge >= 0 and np.isfinite(ridge)):
         raise CliError(f"--ridge must be a finite number >= 0, got {ridge}")
     n_total = episodes + dagger_rounds * dagger_episodes
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= VALIDATION_SEED:
-        raise CliError(f"--seed must be an integer in 0…{VALIDATION_SEED}, got {seed!r}")
-    if seed + n_total > VALIDATION_SEED:
-        raise CliError(
-            f"episode seeds {seed}…{seed + n_total - 1} must lie below {VALIDATION_SEED} "
-            "(validation seeds 5000-5019, held-out 10000+)"
-        )
+    _check_seeds(seed, n_total)
     config = Path(config)
     raw, hyper = load_hyperparams(config, "ppo", ENV_ID)
     if hyper.pop("residual_on", None) != "cascade":
@@ -304,6 +315,14 @@ def build_parser(prog: str = "python -m ucpr_gym.training.oracle_student") -> Er
     parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="PPO config YAML")
     parser.add_argument("--seed", type=int, default=0, help="first episode seed (and torch's)")
+    parser.add_argument(
+        "--seeds",
+        type=_seeds_arg,
+        default=None,
+        metavar="0,1000|0-4",
+        help="one run per seed (their episode seeds must not overlap), one after the other; "
+        "prints the run folders (default: one run, --seed)",
+    )
     parser.add_argument("--episodes", type=positive_int, default=60, help="cascade-driven episodes")
     parser.add_argument("--dagger", type=int, default=3, help="DAgger rounds (0: oracle only)")
     parser.add_argument(
@@ -330,9 +349,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     command = shlex.join(["python", "-m", "ucpr_gym.training.oracle_student", *argv])
 
     def body() -> int:
-        run = train_student(
+        seeds = [args.seed] if args.seeds is None else args.seeds
+        n_total = args.episodes + args.dagger * args.dagger_episodes
+        for a, b in zip(sorted(seeds), sorted(seeds)[1:], strict=False):
+            if b < a + n_total:
+                raise CliError(
+                    f"--seeds: runs {a} and {b} would share episode seeds ({n_total} each)"
+                )
+        for seed in seeds:  # every seed's range is checked before the first run starts
+            _check_seeds(seed, n_total)
+        for seed in seeds:
+            print(f"run saved to {_one(seed)}", flush=True)
+        return 0
+
+    def _one(seed: int) -> Path:
+        return train_student(
             args.config,
-            args.seed,
+            seed,
             args.episodes,
             args.dagger,
             args.dagger_episodes,
@@ -342,8 +375,6 @@ def main(argv: Sequence[str] | None = None) -> int:
             command,
             ridge=args.ridge,
         )
-        print(f"run saved to {run}")
-        return 0
 
     return run_guarded(body, parser.prog)
 
