@@ -1,6 +1,6 @@
 """A residual on the cascade distilled from the privileged oracle (teacher-student DAgger).
 
-    python -m ucpr_gym.training.oracle_student [--config configs/agents/ppo_ucpr_student.yaml]
+    python -m agents.oracle_student [--config configs/agents/ppo_ucpr_student.yaml]
         [--seed 0 | --seeds 0,1000,2000,3000,4000] [--episodes 60] [--dagger 3]
         [--dagger-episodes 30] [--epochs 30] [--lr 1e-3] [--ridge 1e-3] [-f runs]
 
@@ -298,7 +298,7 @@ def train_student(
             "hyperparams": raw,
         }
         (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
-        text = command or "python -m ucpr_gym.training.oracle_student"
+        text = command or "ucpr_gym.training.oracle_student.train_student(...)"
         (run / "command.txt").write_text(text + "\n")
         run = staged.publish()
     except BaseException:
@@ -341,12 +341,14 @@ def build_parser(prog: str = "python -m ucpr_gym.training.oracle_student") -> Er
     return parser
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def main(
+    argv: Sequence[str] | None = None, prog: str = "python -m ucpr_gym.training.oracle_student"
+) -> int:
     """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
+    parser = build_parser(prog)
     args = parser.parse_args(argv)
-    command = shlex.join(["python", "-m", "ucpr_gym.training.oracle_student", *argv])
+    command = shlex.join([*prog.split(), *argv])
 
     def body() -> int:
         seeds = [args.seed] if args.seeds is None else args.seeds
