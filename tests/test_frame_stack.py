@@ -119,7 +119,7 @@ def test_trained_with_history_evaluates_with_the_same_stacked_observation(tmp_pa
 
 def test_a_run_without_frame_stack_is_one_frame_and_old_configs_still_load():
     assert frame_stack_of({}) == 1
-    assert frame_stack_of({"hyperparams": {"frame_stack": 5}}) == 5
+    assert frame_stack_of({"hyperparams": {"frame_stack": 5}}) == 1  # asked, not recorded
     assert frame_stack_of({"frame_stack": 2, "hyperparams": {"frame_stack": 5}}) == 2
 
 

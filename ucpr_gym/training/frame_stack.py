@@ -40,11 +40,10 @@ def check_frame_stack(value: Any, where: str) -> int:
 
 
 def frame_stack_of(cfg: dict[str, Any], where: str = "config.yml") -> int:
-    """The frame count a run's ``config.yml`` records (1 when it has none, as older runs)."""
-    value = cfg.get("frame_stack")
-    if value is None and isinstance(cfg.get("hyperparams"), dict):
-        value = cfg["hyperparams"].get("frame_stack")
-    return check_frame_stack(value, where)
+    """The frame count a run's ``config.yml`` records at its top level, where the trainer
+    writes what it used (1 when it has none, as older runs and imitation runs; the config's
+    ``hyperparams`` are what was asked, not what was used)."""
+    return check_frame_stack(cfg.get("frame_stack"), where)
 
 
 def stack_vec_env(venv: Any, n_stack: int) -> Any:
