@@ -11,6 +11,7 @@ from agents import imitate as im
 from agents import train as tr
 from agents.common import make_env_fn
 from ucpr_gym.baselines import FeedbackController, ZeroCorrection
+from ucpr_gym.cli.command import CliError
 from ucpr_gym.evaluation import run_episode
 
 FAST_ENV = {"speed": 16.0}  # 250-step episodes
@@ -180,3 +181,89 @@ def test_imitate_bad_input(tmp_path, capsys, argv, match):
     err = capsys.readouterr().err.strip()
     assert match in err and "\n" not in err and "Traceback" not in err, err
     assert not (tmp_path / "bc").exists() or not any((tmp_path / "bc").iterdir())
+
+
+def test_rollouts_save_load_round_trip_and_first(tmp_path):
+    env = make_env_fn("UCPR-v0", FAST_ENV)
+    data = im.collect(env, ZeroCorrection(), [3, 4])
+    env.close()
+    im.save_rollouts(tmp_path / "r.npz", data, {"env": "UCPR-v0", "seeds": [3, 4]})
+    back, meta = im.load_rollouts(tmp_path / "r.npz")
+    assert meta == {"env": "UCPR-v0", "seeds": [3, 4]}
+    for name in ("obs", "expert_action", "episode", "reward"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(data, name))
+    assert back.returns == pytest.approx(data.returns) and back.successes == data.successes
+    one = back.first(1)
+    assert len(one.returns) == 1 and len(one.obs) == int((data.episode == 0).sum())
+    np.testing.assert_array_equal(one.obs, data.obs[data.episode == 0])
+    (tmp_path / "bad.npz").write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match="bad.npz is not an expert-rollouts file"):
+        im.load_rollouts(tmp_path / "bad.npz")
+
+
+def test_layout_options_replay_the_range_of_the_split_only():
+    from ucpr_gym.training.distil import layout_options
+
+    env = make_env_fn("UCPR-Masts-v1", {})
+    pool = env.unwrapped.bank.indices((1,), "train")
+    opts = layout_options(env, (200, 204), range(3, 9))
+    # seed e -> layout 200 + e mod 5, in the split's bank order
+    assert [o["bank_index"] for o in opts] == [int(pool[200 + e % 5]) for e in range(3, 9)]
+    _, info = env.reset(seed=3, options=opts[0])
+    assert info["bank_index"] == int(pool[203])
+    assert layout_options(env, None, range(3)) is None
+    with pytest.raises(CliError, match=f"within 0-{len(pool) - 1}"):
+        layout_options(env, (0, len(pool)), range(1))
+    env.close()
+    v0 = make_env_fn("UCPR-v0", FAST_ENV)
+    with pytest.raises(CliError, match="no scenario bank"):
+        layout_options(v0, (0, 1), range(1))
+    v0.close()
+
+
+def test_imitate_reuses_saved_expert_data_for_another_seed(tmp_path, tiny_config):
+    common = dict(
+        dagger_rounds=0, epochs=2, log_folder=tmp_path / "runs", env_kwargs=FAST_ENV, verbose=0
+    )
+    first = im.imitate("UCPR-v0", "pid", tiny_config, episodes=3, seed=0, **common)
+    shared = first / "expert_rollouts.npz"
+    data, meta = im.load_rollouts(shared)
+    assert meta["seeds"] == [0, 1, 2] and meta["expert"] == "integral"
+    second = im.imitate(
+        "UCPR-v0", "pid", tiny_config, episodes=2, seed=1, expert_data=shared, **common
+    )
+    assert not (second / "expert_rollouts.npz").exists()  # nothing new collected
+    cfg = yaml.safe_load((second / "config.yml").read_text())
+    assert cfg["expert_data"] == str(shared) and cfg["expert_seeds"] == [0, 1]
+    # The normalisation statistics are those of the file's first two episodes.
+    from ucpr_gym.training.normalization import read_normalization
+
+    stats = read_normalization(second)
+    np.testing.assert_allclose(stats.obs_mean, data.first(2).obs.mean(axis=0), rtol=1e-6)
+    # Expert data of other env kwargs, or too few episodes, are refused; nothing is written.
+    before = sorted((tmp_path / "runs" / "bc").iterdir())
+    with pytest.raises(CliError, match="recorded env_kwargs"):
+        im.imitate(
+            "UCPR-v0",
+            "pid",
+            tiny_config,
+            episodes=2,
+            expert_data=shared,
+            **{**common, "env_kwargs": {"speed": 8.0}},
+        )
+    with pytest.raises(CliError, match="has 3 episodes, --episodes asks 4"):
+        im.imitate("UCPR-v0", "pid", tiny_config, episodes=4, expert_data=shared, **common)
+    assert sorted((tmp_path / "runs" / "bc").iterdir()) == before
+
+
+@pytest.mark.parametrize(
+    ("argv", "match"),
+    [
+        (["--env", "UCPR-v0", "--layouts", "5-2"], "expected FIRST-LAST"),
+        (["--env", "UCPR-v0", "--layouts", "0-3"], "no scenario bank"),
+        (["--env", "UCPR-Masts-v1", "--layouts", "0-2000"], "the train split has 2000 layouts"),
+        (["--env", "UCPR-v0", "--expert-data", "/nonexistent.npz"], "--expert-data"),
+    ],
+)
+def test_imitate_bad_layouts_and_expert_data(tmp_path, capsys, argv, match):
+    test_imitate_bad_input(tmp_path, capsys, argv, match)

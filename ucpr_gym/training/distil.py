@@ -7,6 +7,7 @@ The command line (``ucpr imitate``) and its full description are in
 from __future__ import annotations
 
 import csv
+import json
 from pathlib import Path
 from typing import Any
 
@@ -15,7 +16,7 @@ import yaml
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.cli.command import CliError
-from ucpr_gym.training.expert_rollouts import collect
+from ucpr_gym.training.expert_rollouts import Rollouts, collect, load_rollouts, save_rollouts
 from ucpr_gym.training.factory import (
     StagedRunDir,
     check_env_id,
@@ -55,6 +56,50 @@ def _expert(env: Any, name: str) -> Any:
     return expert
 
 
+def layout_options(
+    env: Any, layouts: tuple[int, int] | None, seeds: range
+) -> list[dict[str, Any]] | None:
+    """Reset options for the episodes of ``seeds``: with ``layouts`` = (first, last), the
+    episode of seed ``e`` replays layout ``first + e mod (last − first + 1)`` of the env's
+    split at its difficulty (bank order, the order ``ucpr evaluate --split train`` uses), so
+    that layouts outside that range (e.g. validation layouts) never reach training."""
+    if layouts is None:
+        return None
+    from ucpr_gym.envs.masts_v1 import DIFFICULTY
+
+    base = env.unwrapped
+    if not hasattr(base, "bank"):
+        raise CliError("--layouts: this env has no scenario bank (UCPR-Masts-v1 has)")
+    pool = base.bank.indices(DIFFICULTY[base.difficulty], base.split)
+    first, last = layouts
+    if not 0 <= first <= last < len(pool):
+        raise CliError(
+            f"--layouts {first}-{last}: the {base.split} split has {len(pool)} layouts at "
+            f"difficulty {base.difficulty!r}; give FIRST-LAST within 0-{len(pool) - 1}"
+        )
+    n = last - first + 1
+    return [{"bank_index": int(pool[first + e % n])} for e in seeds]
+
+
+def _expert_data(path: Path, episodes: int, expected: dict[str, Any]) -> tuple[Rollouts, list[int]]:
+    """The first ``episodes`` of a saved expert-rollouts file, checked against ``expected``
+    (env, kwargs, expert, layouts); returns them and their seeds."""
+    try:
+        data, meta = load_rollouts(path)
+    except ValueError as err:
+        raise CliError(f"--expert-data: {err}") from None
+    for key, want in json.loads(json.dumps(expected)).items():  # as the file stores them
+        if meta.get(key) != want:
+            raise CliError(
+                f"--expert-data {path}: recorded {key}={meta.get(key)!r}, this run has {want!r}"
+            )
+    if len(data.returns) < episodes:
+        raise CliError(
+            f"--expert-data {path} has {len(data.returns)} episodes, --episodes asks {episodes}"
+        )
+    return data.first(episodes), [int(s) for s in meta["seeds"][:episodes]]
+
+
 def imitate(
     env_id: str,
     expert_name: str | None = None,
@@ -69,8 +114,15 @@ def imitate(
     lr: float = 1e-3,
     command: str | None = None,
     verbose: int = 1,
+    layouts: tuple[int, int] | None = None,
+    expert_data: Path | None = None,
 ) -> Path:
-    """Behaviour cloning + DAgger from a scripted baseline; returns the run folder."""
+    """Behaviour cloning + DAgger from a scripted baseline; returns the run folder.
+
+    ``layouts``: (first, last) train layouts the episodes replay (:func:`layout_options`);
+    ``expert_data``: an ``expert_rollouts.npz`` of an earlier run with the same env, kwargs,
+    expert and layouts, whose first ``episodes`` replace the expert's episodes (shared
+    between training seeds); a run that collects them writes that file."""
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
     from stable_baselines3 import PPO
@@ -114,6 +166,15 @@ def imitate(
     staged = None
     try:
         expert = _expert(env, expert_name or scripted_baselines(env)[-1].name)
+        layout_options(env, layouts, range(0))  # bad --layouts: refused before any work
+        recorded = {
+            "env": env_id,
+            "env_kwargs": kwargs,
+            "expert": expert.name,
+            "layouts": list(layouts) if layouts is not None else None,
+        }
+        if expert_data is not None:
+            data, expert_seeds = _expert_data(Path(expert_data), episodes, recorded)
         venv = DummyVecEnv([lambda: make_env_fn(env_id, kwargs)])
         try:
             model = PPO(policy_name, venv, seed=seed, verbose=0, **hyper)
@@ -124,7 +185,12 @@ def imitate(
         run = staged.path
 
         next_seed = seed
-        data = collect(env, expert, range(next_seed, next_seed + episodes))
+        if expert_data is None:
+            expert_seeds = list(range(next_seed, next_seed + episodes))
+            data = collect(
+                env, expert, expert_seeds, options=layout_options(env, layouts, expert_seeds)
+            )
+            save_rollouts(run / "expert_rollouts.npz", data, {**recorded, "seeds": expert_seeds})
         next_seed += episodes
         norm = VecNormalize(
             venv, training=False, **{"norm_obs": True, "norm_reward": True, **norm_kwargs}
@@ -150,8 +216,13 @@ def imitate(
         )
         for round_k in range(dagger_rounds + 1):
             if round_k > 0:
+                seeds_k = range(next_seed, next_seed + dagger_episodes)
                 data = collect(
-                    env, expert, range(next_seed, next_seed + dagger_episodes), driver=driver
+                    env,
+                    expert,
+                    seeds_k,
+                    driver=driver,
+                    options=layout_options(env, layouts, seeds_k),
                 )
                 next_seed += dagger_episodes
                 offset = all_ep.max() + 1
@@ -229,6 +300,9 @@ def imitate(
             "env_kwargs": kwargs,
             "residual_on": None,
             "seeds": [seed, seed + n_total - 1],
+            "layouts": list(layouts) if layouts is not None else None,
+            "expert_data": str(expert_data) if expert_data is not None else None,
+            "expert_seeds": [min(expert_seeds), max(expert_seeds)],
             "hyperparams": raw,
         }
         (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))

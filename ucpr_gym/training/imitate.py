@@ -2,7 +2,7 @@
 
     ucpr imitate --env UCPR-Masts-v0 [--expert mast_planner] [--config FILE]
         [--episodes 60] [--dagger 2] [--dagger-episodes 30] [--epochs 30] [--seed 0]
-        [-f runs] [--env-kwargs key=value ...]
+        [-f runs] [--env-kwargs key=value ...] [--layouts FIRST-LAST] [--expert-data FILE]
 
 (``python -m agents.imitate ...`` in a repository checkout.)
 The expert (a scripted baseline of the env, by name) drives ``--episodes`` episodes; the
@@ -22,11 +22,18 @@ The critic is then fitted to the discounted returns of all collected episodes (r
 normalised as VecNormalize would), so that PPO fine-tuning does not start from a random
 critic.
 Episode seeds are ``seed, seed+1, …`` and must stay below the held-out evaluation seeds
-(10,000).
+(10,000). On a scenario-bank env (``UCPR-Masts-v1``) ``--layouts FIRST-LAST`` makes the
+episode of seed ``e`` replay train layout ``FIRST + e mod (LAST − FIRST + 1)`` (bank order at
+the env's difficulty), so layouts outside the range — validation layouts, which ``ucpr
+evaluate --split train`` reads from layout 0 on — never reach training. A run that collects
+expert episodes writes them to ``expert_rollouts.npz``; ``--expert-data FILE`` reuses the
+first ``--episodes`` of such a file (same env, kwargs, expert and layouts) instead of
+collecting them, so several training seeds share one set of expert data.
 """
 
 from __future__ import annotations
 
+import argparse
 import shlex
 import sys
 from collections.abc import Sequence
@@ -36,7 +43,7 @@ import numpy as np
 
 from ucpr_gym.cli.command import CliError, ErrorParser, positive_int, run_guarded
 from ucpr_gym.training.distil import HELD_OUT_SEED, VALIDATION_SHARE, imitate  # noqa: F401
-from ucpr_gym.training.expert_rollouts import Rollouts, collect
+from ucpr_gym.training.expert_rollouts import Rollouts, collect, load_rollouts, save_rollouts
 from ucpr_gym.training.factory import parse_env_kwargs
 from ucpr_gym.training.policy_regression import (
     discounted,
@@ -52,8 +59,11 @@ __all__ = [
     "fit_actor",
     "fit_critic",
     "imitate",
+    "layout_range",
+    "load_rollouts",
     "main",
     "reward_statistics",
+    "save_rollouts",
 ]
 
 
@@ -98,7 +108,36 @@ def build_parser(prog: str = "ucpr imitate") -> ErrorParser:
         help="environment arguments, values parsed as YAML; they override the config's "
         "env_kwargs (default: none)",
     )
+    parser.add_argument(
+        "--layouts",
+        type=layout_range,
+        default=None,
+        metavar="FIRST-LAST",
+        help="train layouts the episodes replay, e.g. 200-1999 (default: drawn from the split)",
+    )
+    parser.add_argument(
+        "--expert-data",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="expert_rollouts.npz of an earlier run to reuse instead of collecting expert "
+        "episodes (default: collect)",
+    )
     return parser
+
+
+def layout_range(text: str) -> tuple[int, int]:
+    """``"FIRST-LAST"`` (inclusive, FIRST ≤ LAST, both ≥ 0) as a tuple."""
+    first, sep, last = text.partition("-")
+    try:
+        pair = (int(first), int(last)) if sep else None
+    except ValueError:
+        pair = None
+    if pair is None or pair[0] < 0 or pair[1] < pair[0]:
+        raise argparse.ArgumentTypeError(
+            f"expected FIRST-LAST with 0 <= FIRST <= LAST, got {text!r}"
+        )
+    return pair
 
 
 def main(argv: Sequence[str] | None = None, prog: str = "ucpr imitate") -> int:
@@ -124,6 +163,8 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr imitate") -> int:
             parse_env_kwargs(args.env_kwargs),
             args.lr,
             command,
+            layouts=args.layouts,
+            expert_data=args.expert_data,
         )
         print(f"run saved to {run}")
         return 0
