@@ -10,7 +10,7 @@ from agents import evaluate as ev
 from agents import imitate as im
 from agents import train as tr
 from agents.common import make_env_fn
-from ucpr_gym.baselines import FeedbackController, ZeroCorrection
+from ucpr_gym.baselines import FeedbackController, ZeroCorrection, scripted_baselines
 from ucpr_gym.cli.command import CliError
 from ucpr_gym.evaluation import run_episode
 
@@ -267,3 +267,55 @@ def test_imitate_reuses_saved_expert_data_for_another_seed(tmp_path, tiny_config
 )
 def test_imitate_bad_layouts_and_expert_data(tmp_path, capsys, argv, match):
     test_imitate_bad_input(tmp_path, capsys, argv, match)
+
+
+def test_expert_data_relayout_equals_a_collection_without_the_previous_action(tmp_path):
+    from ucpr_gym.training import expert_data
+
+    seeds, opts = [7], [{"bank_index": 3}]
+    meta = {"env": "UCPR-Masts-v1", "expert": "mast_route", "layouts": None, "seeds": seeds}
+    files = {}
+    for prev in (True, False):
+        env = make_env_fn("UCPR-Masts-v1", {"previous_action": prev})
+        expert = [b for b in scripted_baselines(env) if b.name == "mast_route"][0]
+        data = im.collect(env, expert, seeds, options=opts)
+        env.close()
+        files[prev] = tmp_path / f"prev_{prev}.npz"
+        im.save_rollouts(files[prev], data, {**meta, "env_kwargs": {"previous_action": prev}})
+    out = tmp_path / "joined.npz"
+    argv = [str(out), str(files[True]), "--env-kwargs", "previous_action=false"]
+    assert expert_data.main(argv) == 0
+    got, got_meta = im.load_rollouts(out)
+    want, _ = im.load_rollouts(files[False])
+    assert got.obs.shape == want.obs.shape == (40, 71)
+    np.testing.assert_array_equal(got.obs, want.obs)  # the same episode, the same entries
+    np.testing.assert_array_equal(got.expert_action, want.expert_action)
+    assert got_meta["env_kwargs"] == {"previous_action": False} and got_meta["seeds"] == seeds
+
+
+def test_expert_data_joins_disjoint_seeds_only(tmp_path, capsys):
+    from ucpr_gym.training import expert_data
+
+    env = make_env_fn("UCPR-v0", FAST_ENV)
+    meta = {"env": "UCPR-v0", "expert": "zero", "layouts": None, "env_kwargs": FAST_ENV}
+    paths = []
+    for seeds in ([1, 2], [3]):
+        paths.append(tmp_path / f"r{seeds[0]}.npz")
+        im.save_rollouts(
+            paths[-1], im.collect(env, ZeroCorrection(), seeds), {**meta, "seeds": seeds}
+        )
+    env.close()
+    out = tmp_path / "all.npz"
+    assert expert_data.main([str(out), *map(str, paths)]) == 0
+    data, joined = im.load_rollouts(out)
+    assert joined["seeds"] == [1, 2, 3] and sorted(set(data.episode)) == [0, 1, 2]
+    first, _ = im.load_rollouts(paths[0])
+    np.testing.assert_array_equal(data.first(2).obs, first.obs)
+    for argv, match in (
+        ([str(tmp_path / "again.npz"), str(paths[0]), str(paths[0])], "share episode seeds"),
+        ([str(out), str(paths[0])], "exists"),
+    ):
+        assert expert_data.main(argv) == 2
+        err = capsys.readouterr().err
+        assert match in err and "Traceback" not in err
+    assert not (tmp_path / "again.npz").exists()
