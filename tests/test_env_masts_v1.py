@@ -53,6 +53,35 @@ def test_decision_features_against_independent_geometry_and_statics(env):
     np.testing.assert_allclose(margin, t.min(0) - robot.cable.tension_min_n, rtol=1e-9)
 
 
+def test_capped_decision_clearance_gives_the_observation_of_the_uncapped_one(env):
+    """The observation computes the clearance capped at OBS_CLEARANCE_CAP_M: below the cap
+    the very same values, above it a value the observation clips to the same OBS_CLIP."""
+    from ucpr_gym.envs.masts_task import OBS_CLIP
+    from ucpr_gym.envs.masts_v1_task import OBS_CLEARANCE_CAP_M
+
+    env.reset(seed=3, options={"obstacles": LAYOUT})
+    idx = np.minimum(env._k + env._horizon, env.episode_steps)
+    p, a = env._ff.p_m[idx], env._acc[idx]
+    rng = np.random.default_rng(0)
+    far = [Cylinder((0.0, 0.0, -5.0), 0.03, 0.1)]  # every cable ≥ 1 m away: capped
+    for obstacles in (list(LAYOUT), far, [*LAYOUT, *far]):
+        for targets in (np.zeros(6), rng.uniform(-0.3, 0.3, 6)):
+            full, m_full = env.task.decision_features(env.nominal, obstacles, p, a, targets)
+            cap, m_cap = env.task.decision_features(
+                env.nominal, obstacles, p, a, targets, OBS_CLEARANCE_CAP_M
+            )
+            np.testing.assert_array_equal(cap, np.minimum(full, OBS_CLEARANCE_CAP_M))
+            if obstacles is far:  # the capped case is exercised
+                assert np.all(full > OBS_CLEARANCE_CAP_M)
+            else:  # and the near one
+                assert np.all(full < OBS_CLEARANCE_CAP_M)
+            np.testing.assert_array_equal(m_cap, m_full)
+            np.testing.assert_array_equal(
+                np.minimum(cap / CLEARANCE_SCALE_M, OBS_CLIP),
+                np.minimum(full / CLEARANCE_SCALE_M, OBS_CLIP),
+            )
+
+
 def test_reset_observation_uses_the_nominal_targets(env):
     obs, _ = env.reset(seed=3, options={"obstacles": LAYOUT})
     idx = np.minimum(env._horizon, env.episode_steps)

@@ -10,7 +10,7 @@ import numpy as np
 
 from ucpr_gym.envs.decision_clearance import DecisionClearance
 from ucpr_gym.envs.masts import DEFAULT_MAST_SPEED, UcprMastsEnv
-from ucpr_gym.envs.masts_v1_task import MastsV1Task
+from ucpr_gym.envs.masts_v1_task import OBS_CLEARANCE_CAP_M, MastsV1Task
 from ucpr_gym.envs.scenarios import obstacles_from_config
 from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.scenario_bank import LEVELS, MAX_OBSTACLES, SPLIT_SEEDS, ScenarioBank
@@ -259,7 +259,12 @@ class UcprMastsV1Env(UcprMastsEnv):
     def _observation(self) -> np.ndarray:
         idx = np.minimum(self._k + self._horizon, self.episode_steps)
         clear, margin = self.task.decision_features(
-            self.nominal, self.obstacles, self._ff.p_m[idx], self._acc[idx], self._target
+            self.nominal,
+            self.obstacles,
+            self._ff.p_m[idx],
+            self._acc[idx],
+            self._target,
+            OBS_CLEARANCE_CAP_M,
         )
         return self.task.observation_v1(super()._observation(), clear, margin)
 

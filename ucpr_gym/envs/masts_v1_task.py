@@ -31,6 +31,12 @@ from ucpr_gym.model.kinematics import attachment_offsets, make_q
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.mast_planner import pulleys, segment_clearance
 
+#: The observation reads ``min(clearance / CLEARANCE_SCALE_M, OBS_CLIP)``: a clearance capped
+#: at this (a hair above OBS_CLIP × CLEARANCE_SCALE_M, so that the capped value divided by the
+#: scale is still ≥ OBS_CLIP) gives the same observation, and the capped search skips the
+#: segments whose bound is already past it (compiled where numba is installed).
+OBS_CLEARANCE_CAP_M = OBS_CLIP * CLEARANCE_SCALE_M * (1.0 + 1e-9)
+
 __all__ = ["MastsV1Task", "masts_v1_layout"]
 
 _DROPPED = ("prev_action",)
@@ -101,14 +107,18 @@ class MastsV1Task(MastsTask):
         p_ahead_m: np.ndarray,
         a_ahead_m_s2: np.ndarray,
         targets: np.ndarray,
+        cap_m: float | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Per cable (..., 3): min clearance and min static tension − T_min over the
-        horizon samples (..., n, 3) with the masts at ``targets`` (..., 6)."""
+        horizon samples (..., n, 3) with the masts at ``targets`` (..., 6); with ``cap_m``
+        the clearance is ``min(clearance, cap_m)`` (the observation passes
+        :data:`OBS_CLEARANCE_CAP_M`)."""
         t = np.asarray(targets, dtype=float)[..., None, :]
         t = np.broadcast_to(t, (*np.shape(p_ahead_m)[:-1], 6))
         b = p_ahead_m[..., None, :] + attachment_offsets(robot)  # (..., n, 3 cables, 3)
         if obstacles:
-            clear = segment_clearance(b, pulleys(robot, t), obstacles, 16).min(-1).min(-2)
+            clear = segment_clearance(b, pulleys(robot, t), obstacles, 16, cap_m=cap_m)
+            clear = clear.min(-1).min(-2)
         else:
             clear = np.full((*np.shape(p_ahead_m)[:-2], 3), np.inf)
         q = make_q(p_ahead_m, t[..., :3], t[..., 3:])
