@@ -6,13 +6,11 @@ The command line (``ucpr imitate``) and its full description are in
 
 from __future__ import annotations
 
-import csv
 import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.cli.command import CliError
@@ -26,12 +24,12 @@ from ucpr_gym.training.factory import (
     make_env_fn,
     require_extra,
 )
-from ucpr_gym.training.normalization import save_normalization
 from ucpr_gym.training.policy_regression import (
     discounted,
     fit_actor,
     fit_critic,
     reward_statistics,
+    write_fitted_run,
 )
 
 __all__ = ["HELD_OUT_SEED", "VALIDATION_SHARE", "imitate"]
@@ -277,14 +275,8 @@ def imitate(
         )
         if verbose:
             print(f"critic: value MSE {value_mse:.4g} (return std {float(value_target.std()):.3g})")
-        model.save(str(run / "model.zip"))
         if normalize:
             norm.training = True  # so that `ucpr train --resume` keeps updating it
-            save_normalization(norm, run)
-        with open(run / "imitation.csv", "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
         resolved = {
             "env": env_id,
             "algo": "ppo",
@@ -305,9 +297,13 @@ def imitate(
             "expert_seeds": [min(expert_seeds), max(expert_seeds)],
             "hyperparams": raw,
         }
-        (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
-        (run / "command.txt").write_text(
-            (command or "ucpr_gym.training.imitate.imitate(...)") + "\n"
+        write_fitted_run(
+            run,
+            model,
+            norm if normalize else None,
+            rows,
+            resolved,
+            command or "ucpr_gym.training.imitate.imitate(...)",
         )
         venv.close()
         run = staged.publish()

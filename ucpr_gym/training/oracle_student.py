@@ -29,7 +29,6 @@ tracking error of the episodes collected).
 
 from __future__ import annotations
 
-import csv
 import shlex
 import sys
 import time
@@ -38,7 +37,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from ucpr_gym.cli.command import CliError, ErrorParser, positive_int, run_guarded
 from ucpr_gym.config_io import CONFIG_DIR
@@ -50,8 +48,7 @@ from ucpr_gym.training.factory import (
     require_extra,
 )
 from ucpr_gym.training.frame_stack import ObservationHistory, stack_vec_env
-from ucpr_gym.training.normalization import save_normalization
-from ucpr_gym.training.policy_regression import fit_actor
+from ucpr_gym.training.policy_regression import fit_actor, write_fitted_run
 
 __all__ = ["ENV_ID", "VALIDATION_SEED", "collect_student_data", "main", "train_student"]
 
@@ -270,13 +267,6 @@ def train_student(
                     f"mm); {r['samples']} samples, train MSE {train_mse:.4g}, validation MSE "
                     f"{val_mse:.4g}, {r['wall_s']:.0f} s"
                 )
-        model.save(str(run / "model.zip"))
-        if normalize:
-            save_normalization(norm, run)
-        with open(run / "imitation.csv", "w", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            writer.writeheader()
-            writer.writerows(rows)
         resolved = {
             "env": ENV_ID,
             "algo": "ppo",
@@ -297,9 +287,8 @@ def train_student(
             "wall_s": round(time.perf_counter() - t0, 1),
             "hyperparams": raw,
         }
-        (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
         text = command or "ucpr_gym.training.oracle_student.train_student(...)"
-        (run / "command.txt").write_text(text + "\n")
+        write_fitted_run(run, model, norm if normalize else None, rows, resolved, text)
         run = staged.publish()
     except BaseException:
         if staged is not None:

@@ -1,16 +1,20 @@
 """Regression of an SB3 actor-critic: the actor's Gaussian mean and the critic's values (MSE).
 
-Also the return targets of the critic: discounted returns and VecNormalize's reward statistics.
+Also the return targets of the critic: discounted returns and VecNormalize's reward statistics,
+and the run folder a fitted policy is written to.
 """
 
 from __future__ import annotations
 
+import csv
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
 
-__all__ = ["discounted", "fit_actor", "fit_critic", "reward_statistics"]
+__all__ = ["discounted", "fit_actor", "fit_critic", "reward_statistics", "write_fitted_run"]
 
 
 def _regress(
@@ -156,3 +160,27 @@ def fit_critic(
         seed,
     )
     return loss(obs, target)
+
+
+def write_fitted_run(
+    run: Path,
+    model: Any,
+    norm: Any | None,
+    rows: list[dict[str, Any]],
+    resolved: dict[str, Any],
+    command: str,
+) -> None:
+    """Write a fitted policy's run folder (what ``agents.evaluate --model`` reads):
+    ``model.zip``, ``vecnormalize.*`` (if ``norm``), ``imitation.csv`` (one row per round),
+    ``config.yml`` (``resolved``) and ``command.txt``."""
+    from ucpr_gym.training.normalization import save_normalization
+
+    model.save(str(run / "model.zip"))
+    if norm is not None:
+        save_normalization(norm, run)
+    with open(run / "imitation.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        writer.writeheader()
+        writer.writerows(rows)
+    (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
+    (run / "command.txt").write_text(command + "\n")
