@@ -1,4 +1,5 @@
-"""Checks shared by the tests of ``ucpr`` command-line errors."""
+"""Checks shared by the tests of ``ucpr`` command-line errors, and the tiny PPO config the
+training-command tests train with."""
 
 from __future__ import annotations
 
@@ -7,6 +8,17 @@ import sys
 import pytest
 
 from ucpr_gym.cli import main
+
+#: A PPO config small enough for a test to train in seconds (2 envs, one 128-step update).
+TINY_PPO = {
+    "n_timesteps": 128,
+    "n_envs": 2,
+    "normalize": True,
+    "n_steps": 64,
+    "batch_size": 64,
+    "n_epochs": 1,
+    "policy_kwargs": {"net_arch": [8]},
+}
 
 
 def usage_error(tmp_path, capsys, argv):

@@ -8,7 +8,7 @@ import re
 import pytest
 
 from ucpr_gym.cli import TRAINING_COMMANDS, build_parser, main
-from ucpr_gym.training import demo, evaluate, imitate, train, tune
+from ucpr_gym.training import demo, evaluate, imitate, oracle_student, train, tune
 
 #: command -> (parser, argv of ``ucpr`` that prints its help)
 PARSERS = {
@@ -17,6 +17,10 @@ PARSERS = {
     "imitate": (imitate.build_parser("ucpr imitate"), ["imitate", "--help"]),
     "demo": (demo.build_parser("ucpr demo"), ["demo", "--help"]),
     "tune": (tune.build_parser("ucpr tune"), ["tune", "--help"]),
+    "oracle-student": (
+        oracle_student.build_parser("ucpr oracle-student"),
+        ["oracle-student", "--help"],
+    ),
 }
 _SUB = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
 for _name in ("plan", "simulate", "pretrained"):

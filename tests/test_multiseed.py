@@ -10,21 +10,14 @@ from pathlib import Path
 
 import pytest
 import yaml
+from cli_checks import TINY_PPO
 from cli_checks import exit2 as _exit2
 
 from agents import evaluate as ev
 from agents import train as tr
 
 REPO = Path(__file__).resolve().parents[1]
-TINY = {
-    "n_timesteps": 128,
-    "n_envs": 2,
-    "normalize": True,
-    "n_steps": 64,
-    "batch_size": 64,
-    "n_epochs": 1,
-    "policy_kwargs": {"net_arch": [8]},
-}
+TINY = TINY_PPO
 
 
 def _config(tmp_path, **extra):

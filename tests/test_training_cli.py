@@ -14,21 +14,14 @@ from pathlib import Path
 
 import pytest
 import yaml
+from cli_checks import TINY_PPO
 
 import ucpr_gym
 from ucpr_gym.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
 TINY = {
-    "ppo": {
-        "n_timesteps": 128,
-        "n_envs": 2,
-        "normalize": True,
-        "n_steps": 64,
-        "batch_size": 64,
-        "n_epochs": 1,
-        "policy_kwargs": {"net_arch": [8]},
-    },
+    "ppo": TINY_PPO,
     "sac": {
         "n_timesteps": 128,
         "n_envs": 2,

@@ -1,5 +1,5 @@
 """The ``ucpr`` command: ``ucpr plan``, ``simulate`` and ``pretrained`` (subcommands in
-COMMANDS) and the training commands ``ucpr train|evaluate|imitate|demo|tune``
+COMMANDS) and the training commands ``ucpr train|evaluate|imitate|demo|tune|oracle-student``
 (TRAINING_COMMANDS, which need the ``train`` extra)."""
 
 from __future__ import annotations
@@ -24,6 +24,7 @@ TRAINING_COMMANDS = {
     "imitate": "imitate",
     "demo": "demo",
     "tune": "tune",
+    "oracle-student": "oracle_student",
 }
 
 

@@ -1,8 +1,10 @@
 """A residual on the cascade distilled from the privileged oracle (teacher-student DAgger).
 
-    python -m agents.oracle_student [--config configs/agents/ppo_ucpr_student.yaml]
+    ucpr oracle-student [--config configs/agents/ppo_ucpr_student.yaml]
         [--seed 0 | --seeds 0,1000,2000,3000,4000] [--episodes 60] [--dagger 3]
         [--dagger-episodes 30] [--epochs 30] [--lr 1e-3] [--ridge 1e-3] [-f runs]
+
+(``python -m agents.oracle_student`` in a repository checkout.)
 
 The ``oracle`` of ``UCPR-v0`` knows the episode's true parameters; a deployable policy does
 not, but it sees the observation history, from which they can be inferred (measured by
@@ -302,8 +304,15 @@ def train_student(
 
 def build_parser(prog: str = "python -m ucpr_gym.training.oracle_student") -> ErrorParser:
     parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
-    parser.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="PPO config YAML")
-    parser.add_argument("--seed", type=int, default=0, help="first episode seed (and torch's)")
+    parser.add_argument(
+        "--config", type=Path, default=DEFAULT_CONFIG, help="PPO config YAML (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--seed",
+        type=int,
+        default=0,
+        help="first episode seed (and torch's) (default: %(default)s)",
+    )
     parser.add_argument(
         "--seeds",
         type=_seeds_arg,
@@ -312,21 +321,44 @@ def build_parser(prog: str = "python -m ucpr_gym.training.oracle_student") -> Er
         help="one run per seed (their episode seeds must not overlap), one after the other; "
         "prints the run folders (default: one run, --seed)",
     )
-    parser.add_argument("--episodes", type=positive_int, default=60, help="cascade-driven episodes")
-    parser.add_argument("--dagger", type=int, default=3, help="DAgger rounds (0: oracle only)")
     parser.add_argument(
-        "--dagger-episodes", type=positive_int, default=30, help="episodes per DAgger round"
+        "--episodes",
+        type=positive_int,
+        default=60,
+        help="cascade-driven episodes (default: %(default)s)",
     )
-    parser.add_argument("--epochs", type=positive_int, default=30, help="passes per round")
-    parser.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
+    parser.add_argument(
+        "--dagger",
+        type=int,
+        default=3,
+        help="DAgger rounds (0: oracle only) (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--dagger-episodes",
+        type=positive_int,
+        default=30,
+        help="episodes per DAgger round (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--epochs", type=positive_int, default=30, help="passes per round (default: %(default)s)"
+    )
+    parser.add_argument(
+        "--lr", type=float, default=1e-3, help="Adam learning rate (default: %(default)s)"
+    )
     parser.add_argument(
         "--ridge",
         type=float,
         default=RIDGE,
         help="ridge penalty per sample of a linear student (net_arch: [], fitted in closed "
-        "form; other networks are fitted by Adam)",
+        "form; other networks are fitted by Adam; default: %(default)s)",
     )
-    parser.add_argument("-f", "--log-folder", type=Path, default=Path("runs"))
+    parser.add_argument(
+        "-f",
+        "--log-folder",
+        type=Path,
+        default=Path("runs"),
+        help="runs go to LOG_FOLDER/student/UCPR-v0_<k> (default: %(default)s)",
+    )
     return parser
 
 
