@@ -103,6 +103,35 @@ def test_previous_action_kwarg_keeps_the_last_action_in_the_observation():
     plain.close()
 
 
+def test_omit_observation_leaves_groups_out_and_nothing_else_changes():
+    omit = ["lookahead_3s", "target_clearance", "target_tension_margin"]
+    plain = gym.make(ID).unwrapped
+    env = gym.make(ID, omit_observation=omit).unwrapped
+    names = plain.observation_names
+    assert env.observation_space.shape[0] == len(names) - 9
+    assert not set(env.observation_slices) & set(omit)
+    keep = [names.index(n) for n in env.observation_names]
+    obs, _ = env.reset(seed=3)
+    other, _ = plain.reset(seed=3)
+    np.testing.assert_array_equal(obs, other[keep])
+    action = np.array([0.3, -0.2, 0.1, 0.0, 0.5, -0.4], np.float32)
+    for _ in range(3):
+        obs, r, *_, info = env.step(action)
+        other, r_plain, *_, info_plain = plain.step(action)
+        np.testing.assert_array_equal(obs, other[keep])
+        assert r == r_plain and info["min_clearance_m"] == info_plain["min_clearance_m"]
+    env.close()
+    plain.close()
+    for bad, message in (
+        (["clearence"], "'clearence' is not a group of the observation"),
+        ("clearance", "must be a list of observation group names"),
+        (5, "must be a list of observation group names"),
+        (list(plain.observation_slices), "leaves no observation entry"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            gym.make(ID, omit_observation=bad)
+
+
 class _Recorder:
     """A planner that records when it is asked and how often it is built."""
 

@@ -99,7 +99,10 @@ class UcprMastsV1Env(UcprMastsEnv):
     ``decision_hz`` (must divide ``control_hz``; default 2, the scripted planner's rate),
     ``bank`` (a bank file; default the packaged one) and ``previous_action`` (default False;
     True keeps v0's ``prev_action`` group, the last action, in the observation — 77 entries —
-    for the ablation that measured dropping it). ``max_obstacles`` (v0's name; default None)
+    for the ablation that measured dropping it), ``omit_observation`` (default none: a list
+    of group names, e.g. ``["target_clearance", "target_tension_margin"]``, left out of the
+    observation — the ablations that measured what each group gives a policy; the dynamics,
+    rewards and ``info`` are unchanged). ``max_obstacles`` (v0's name; default None)
     draws from the levels 1 … ``max_obstacles`` instead of ``difficulty``; it must be a level
     of the bank (1, 2 or 3) and cannot be combined with a ``difficulty``.
 
@@ -120,6 +123,7 @@ class UcprMastsV1Env(UcprMastsEnv):
         difficulty: str = "easy",
         bank: str | None = None,
         previous_action: bool = False,
+        omit_observation: Any = (),
         max_obstacles: int | None = None,
         lookahead_s: tuple[float, ...] = (0.5, 1.5, 3.0),
         reward_weights: dict[str, float] | None = None,
@@ -140,6 +144,14 @@ class UcprMastsV1Env(UcprMastsEnv):
             raise ValueError(f"split must be one of {sorted(SPLIT_SEEDS)}, got {split!r}")
         if not isinstance(previous_action, bool):
             raise ValueError(f"previous_action must be True or False, got {previous_action!r}")
+        if not isinstance(omit_observation, list | tuple) or not all(
+            isinstance(g, str) for g in omit_observation
+        ):
+            raise ValueError(
+                f"omit_observation must be a list of observation group names, "
+                f"got {omit_observation!r}"
+            )
+        omit_observation = tuple(omit_observation)
         if difficulty not in DIFFICULTY:
             raise ValueError(f"difficulty must be one of {list(DIFFICULTY)}, got {difficulty!r}")
         levels = DIFFICULTY[difficulty]
@@ -203,6 +215,7 @@ class UcprMastsV1Env(UcprMastsEnv):
             difficulty=difficulty,
             bank=bank,
             previous_action=previous_action,
+            omit_observation=omit_observation,
             max_obstacles=max_obstacles,
         )
         self.split, self.difficulty = split, difficulty
@@ -212,6 +225,7 @@ class UcprMastsV1Env(UcprMastsEnv):
         self.task = MastsV1Task(
             **{f.name: getattr(self.task, f.name) for f in fields(self.task)},
             previous_action=previous_action,
+            omit=omit_observation,
         )
         clip = self.task.obs_clip
         self.observation_space = gym.spaces.Box(-clip, clip, (self.task.layout.size,), np.float32)

@@ -43,10 +43,14 @@ _DROPPED = ("prev_action",)
 
 
 def masts_v1_layout(
-    lookahead_s: tuple[float, ...], max_obstacles: int, previous_action: bool = False
+    lookahead_s: tuple[float, ...],
+    max_obstacles: int,
+    previous_action: bool = False,
+    omit: tuple[str, ...] = (),
 ) -> ObservationLayout:
     """v0's layout without ``prev_action`` (kept, in v0's place, with ``previous_action``),
-    plus ``target_clearance`` and ``target_tension_margin`` (before ``phase``)."""
+    plus ``target_clearance`` and ``target_tension_margin`` (before ``phase``), without the
+    groups named in ``omit`` (the ablations; ``ValueError`` naming an unknown group)."""
     v0 = masts_layout(lookahead_s, max_obstacles)
     dropped = () if previous_action else _DROPPED
     groups = [(g, v0.names[sl]) for g, sl in v0.slices.items() if g not in dropped and g != "phase"]
@@ -55,19 +59,32 @@ def masts_v1_layout(
         ObservationLayout.triple("target_tension_margin", CABLES),
         ("phase", v0.names[v0.slices["phase"]]),
     ]
-    return ObservationLayout(groups)
+    known = [g for g, _ in groups]
+    unknown = [g for g in omit if g not in known]
+    if unknown or len(set(omit)) == len(known):
+        raise ValueError(
+            f"omit_observation: {unknown[0]!r} is not a group of the observation "
+            f"({', '.join(known)})"
+            if unknown
+            else "omit_observation: leaves no observation entry"
+        )
+    return ObservationLayout([(g, names) for g, names in groups if g not in omit])
 
 
 @dataclass(frozen=True, eq=False)
 class MastsV1Task(MastsTask):
     """:class:`MastsTask` with the v1 observation (module docstring); ``previous_action``
-    keeps v0's ``prev_action`` group (the ablation that measures what dropping it changes)."""
+    keeps v0's ``prev_action`` group (the ablation that measures what dropping it changes);
+    ``omit`` leaves groups out (the ablations of the others)."""
 
     previous_action: bool = False
+    omit: tuple[str, ...] = ()
 
     @cached_property
     def layout(self) -> ObservationLayout:
-        return masts_v1_layout(self.lookahead_s, self.max_obstacles, self.previous_action)
+        return masts_v1_layout(
+            self.lookahead_s, self.max_obstacles, self.previous_action, self.omit
+        )
 
     @cached_property
     def _v0_layout(self) -> ObservationLayout:
@@ -94,10 +111,12 @@ class MastsV1Task(MastsTask):
         for g, sl in lay.slices.items():
             if g in v0.slices:
                 obs[..., sl] = v0_observation[..., v0.slices[g]]
-        obs[..., lay.slices["target_clearance"]] = np.minimum(
-            target_clearance_m / CLEARANCE_SCALE_M, OBS_CLIP
-        )
-        obs[..., lay.slices["target_tension_margin"]] = target_tension_margin_n / self.weight_n
+        if "target_clearance" in lay.slices:
+            obs[..., lay.slices["target_clearance"]] = np.minimum(
+                target_clearance_m / CLEARANCE_SCALE_M, OBS_CLIP
+            )
+        if "target_tension_margin" in lay.slices:
+            obs[..., lay.slices["target_tension_margin"]] = target_tension_margin_n / self.weight_n
         return np.clip(obs, -OBS_CLIP, OBS_CLIP).astype(np.float32)
 
     @staticmethod
