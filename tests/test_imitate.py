@@ -169,6 +169,7 @@ def test_imitate_writes_a_ppo_run_that_evaluates_and_fine_tunes(tmp_path, tiny_c
         (["--env", "UCPR-v0", "--dagger", "-1"], "--dagger must be >= 0"),
         (["--env", "UCPR-v0", "--seed", "9990"], "held-out evaluation seeds"),
         (["--env", "UCPR-v0", "--lr", "nan"], "--lr must be"),
+        (["--env", "UCPR-v0", "--obs-std-floor", "-0.1"], "--obs-std-floor must be"),
         (["--env", "UCPR-v0", "--config", "/nonexistent.yaml"], "does not exist"),
     ],
 )
@@ -240,6 +241,10 @@ def test_imitate_reuses_saved_expert_data_for_another_seed(tmp_path, tiny_config
 
     stats = read_normalization(second)
     np.testing.assert_allclose(stats.obs_mean, data.first(2).obs.mean(axis=0), rtol=1e-6)
+    # ... and their variances, floored at OBS_STD_FLOOR² (both cases occur in these data).
+    var, floor = data.first(2).obs.var(axis=0), im.OBS_STD_FLOOR**2
+    assert (var < floor).any() and (var > floor).any()
+    np.testing.assert_allclose(stats.obs_var, np.maximum(var, floor), rtol=1e-5)
     # Expert data of other env kwargs, or too few episodes, are refused; nothing is written.
     before = sorted((tmp_path / "runs" / "bc").iterdir())
     with pytest.raises(CliError, match="recorded env_kwargs"):

@@ -38,6 +38,8 @@ HELD_OUT_SEED = 10_000
 VALIDATION_SHARE = 0.1
 #: Scenes whose plans a planner expert keeps (the train layouts are revisited many times).
 EXPERT_PLAN_CACHE = 128
+#: Smallest observation std the normalisation divides by (observation units, see imitate).
+OBS_STD_FLOOR = 0.1
 
 
 def _expert(env: Any, name: str) -> Any:
@@ -114,13 +116,16 @@ def imitate(
     verbose: int = 1,
     layouts: tuple[int, int] | None = None,
     expert_data: Path | None = None,
+    obs_std_floor: float = OBS_STD_FLOOR,
 ) -> Path:
     """Behaviour cloning + DAgger from a scripted baseline; returns the run folder.
 
     ``layouts``: (first, last) train layouts the episodes replay (:func:`layout_options`);
     ``expert_data``: an ``expert_rollouts.npz`` of an earlier run with the same env, kwargs,
     expert and layouts, whose first ``episodes`` replace the expert's episodes (shared
-    between training seeds); a run that collects them writes that file."""
+    between training seeds); a run that collects them writes that file; ``obs_std_floor``:
+    the smallest observation std the normalisation divides by (module docstring of
+    :mod:`ucpr_gym.training.imitate`)."""
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
     from stable_baselines3 import PPO
@@ -196,7 +201,7 @@ def imitate(
         norm.norm_reward = bool(normalize) and norm.norm_reward
         if normalize:
             norm.obs_rms.mean = data.obs.mean(axis=0).astype(np.float64)
-            norm.obs_rms.var = data.obs.var(axis=0).astype(np.float64)
+            norm.obs_rms.var = np.maximum(data.obs.var(axis=0), obs_std_floor**2).astype(np.float64)
             norm.obs_rms.count = float(len(data.obs))
 
         def normalized(obs: np.ndarray) -> np.ndarray:
@@ -294,6 +299,7 @@ def imitate(
             "seeds": [seed, seed + n_total - 1],
             "layouts": list(layouts) if layouts is not None else None,
             "expert_data": str(expert_data) if expert_data is not None else None,
+            "obs_std_floor": obs_std_floor,
             "expert_seeds": [min(expert_seeds), max(expert_seeds)],
             "hyperparams": raw,
         }
