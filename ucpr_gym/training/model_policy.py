@@ -15,6 +15,7 @@ from ucpr_gym.config_io import ConfigError
 from ucpr_gym.training.factory import ALGOS, algo_class, make_controller
 from ucpr_gym.training.frame_stack import ObservationHistory, frame_stack_of
 from ucpr_gym.training.normalization import read_normalization
+from ucpr_gym.training.numpy_actor import numpy_actor
 from ucpr_gym.training.pretrained import is_pretrained, resolve_model_path
 
 __all__ = ["SB3Policy", "load_model_policy"]
@@ -27,7 +28,9 @@ class SB3Policy:
     added, as in :class:`ucpr_gym.envs.wrappers.ResidualOnController`). ``history``: the
     observation history of a model trained with ``frame_stack``
     (:class:`~ucpr_gym.training.frame_stack.ObservationHistory`); the base controller sees
-    the env's own observation.
+    the env's own observation. An MLP actor-critic's deterministic action is computed in
+    numpy (:mod:`~ucpr_gym.training.numpy_actor`: the same function, a tenth of the time of
+    SB3's ``predict`` inside an evaluation loop); any other model runs through ``predict``.
     """
 
     def __init__(
@@ -42,6 +45,8 @@ class SB3Policy:
     ):
         self.name, self.model, self.base, self.history = name, model, base, history
         self._rms, self._clip, self._eps = obs_rms, clip_obs, epsilon
+        policy = getattr(model, "policy", None)
+        self.actor = None if policy is None else numpy_actor(policy, model.action_space)
 
     def reset(self) -> None:
         """A base controller and an observation history restart (MLPs are stateless)."""
@@ -58,7 +63,11 @@ class SB3Policy:
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         seen = obs if self.history is None else self.history(obs)
-        action, _ = self.model.predict(self.normalize(seen), deterministic=True)
+        z = self.normalize(seen)
+        if self.actor is not None:
+            action = self.actor(z)
+        else:
+            action, _ = self.model.predict(z, deterministic=True)
         if self.base is not None:
             action = np.clip(self.base.act(obs, info) + action, -1.0, 1.0)
         return np.asarray(action, dtype=np.float32)
