@@ -120,6 +120,25 @@ def test_metrics_table_reads_back(tmp_path):
         metrics_table(csv, "c", spec)
 
 
+def test_metrics_table_reports_the_metrics_of_the_episodes_env(tmp_path):
+    from ucpr_gym.training.model_card import CARD_METRICS, MASTS_CARD_METRICS
+
+    masts = tmp_path / "masts.csv"
+    columns = ["policy", *(c for c, _, _ in MASTS_CARD_METRICS)]
+    masts.write_text(",".join(columns) + "\n" + ",".join(["a"] + ["1"] * (len(columns) - 1)) + "\n")
+    got = pt.card_metrics("## Metrics\n\n" + metrics_table(masts, "a"))
+    assert set(got) == {label for _, label, _ in MASTS_CARD_METRICS}
+    assert got["min clearance [mm]"][0] == pytest.approx(1000.0)
+    tracking = tmp_path / "tracking.csv"
+    columns = ["policy", *(c for c, _, _ in CARD_METRICS)]
+    tracking.write_text(
+        ",".join(columns) + "\n" + ",".join(["a"] + ["0"] * (len(columns) - 1)) + "\n"
+    )
+    assert set(pt.card_metrics("## Metrics\n\n" + metrics_table(tracking, "a"))) == {
+        label for _, label, _ in CARD_METRICS
+    }
+
+
 def test_pyproject_ships_every_pretrained_file():
     data = tomllib.loads((REPO / "pyproject.toml").read_text())["tool"]["setuptools"]
     patterns = data["package-data"]["ucpr_gym"]
@@ -150,7 +169,8 @@ def test_shipped_agent_folder(name):
     card = pt.model_card(name)
     assert card.startswith(f"# {name}: ")
     metrics = pt.card_metrics(card)
-    assert {"RMS err [mm]", "success rate"} <= set(metrics)
+    headline = "whole loops" if cfg["env"].startswith("UCPR-Masts") else "RMS err [mm]"
+    assert {headline, "success rate"} <= set(metrics)
     for section in ("## Training", "## How to reproduce"):
         assert section in card
 
@@ -208,15 +228,27 @@ def test_resume_pretrained(tmp_path, capsys):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [n for n in SHIPPED if n.startswith("UCPR-v0")])
+@pytest.mark.parametrize("name", SHIPPED)
 def test_card_row_reproduces(name, tmp_path, capsys):
     """The card's held-out metrics come back from the command the card gives."""
     pytest.importorskip("stable_baselines3")
+    import yaml
+
     from ucpr_gym.training.evaluate import main
 
-    argv = ["--env", "UCPR-v0", "--model", f"pretrained:{name}", "--baselines", "none"]
-    assert main([*argv, "--episodes", "20", "--out", str(tmp_path)]) == 0
+    env = yaml.safe_load((pt.pretrained_dir(name) / "config.yml").read_text())["env"]
+    masts = env.startswith("UCPR-Masts")
+    argv = ["--env", env, "--model", f"pretrained:{name}", "--baselines", "none"]
+    episodes = "200" if masts else "20"  # the test split's 200 layouts; 20 held-out seeds
+    assert main([*argv, "--episodes", episodes, "--out", str(tmp_path)]) == 0
     card = pt.card_metrics(pt.model_card(name))
     got = pt.card_metrics("## Metrics\n\n" + metrics_table(tmp_path / "episodes.csv", argv[3]))
+    if masts:  # rates over 200 episodes: within one episode either way
+        for metric in ("collision-free", "whole loops", "success rate"):
+            assert got[metric][0] == pytest.approx(card[metric][0], abs=0.006), metric
+        assert got["min clearance [mm]"][0] == pytest.approx(
+            card["min clearance [mm]"][0], rel=0.02
+        )
+        return
     for metric in ("RMS err [mm]", "max err [mm]", "return", "success rate"):
         assert got[metric][0] == pytest.approx(card[metric][0], rel=0.01, abs=1e-3), metric

@@ -4,6 +4,9 @@ bootstrap confidence interval (resampling episodes), in the format
 :func:`ucpr_gym.training.pretrained.card_metrics` reads back.
 
     python -m ucpr_gym.training.model_card runs/eval/episodes.csv pretrained:UCPR-v0
+
+The metrics are those of the env the episodes come from: :data:`CARD_METRICS` for the tracking
+env, :data:`MASTS_CARD_METRICS` for the mast envs (whose ``episodes.csv`` has ``whole_loop``).
 """
 
 from __future__ import annotations
@@ -17,7 +20,13 @@ import numpy as np
 
 from ucpr_gym.training.intervals import mean_ci
 
-__all__ = ["CARD_METRICS", "bootstrap_ci", "episode_values", "metrics_table"]
+__all__ = [
+    "CARD_METRICS",
+    "MASTS_CARD_METRICS",
+    "bootstrap_ci",
+    "episode_values",
+    "metrics_table",
+]
 
 #: (episodes.csv column, card label, scale) of the metrics a UCPR-v0 card reports.
 CARD_METRICS = (
@@ -28,6 +37,17 @@ CARD_METRICS = (
     ("slack_events", "slack steps", 1.0),
     ("episode_return", "return", 1.0),
     ("success", "success rate", 1.0),
+)
+#: The same for a ``UCPR-Masts-v0``/``-v1`` card (the columns of the README masts table).
+MASTS_CARD_METRICS = (
+    ("collision_free", "collision-free", 1.0),
+    ("whole_loop", "whole loops", 1.0),
+    ("success", "success rate", 1.0),
+    ("min_clearance_m", "min clearance [mm]", 1e3),
+    ("slack_steps", "slack steps", 1.0),
+    ("tension_ripple_n_s", "ripple RMS dT/dt [N/s]", 1.0),
+    ("mast_travel", "mast travel", 1.0),
+    ("episode_return", "return", 1.0),
 )
 
 
@@ -53,8 +73,13 @@ def bootstrap_ci(values: np.ndarray) -> tuple[float, float]:
     return low, high
 
 
-def metrics_table(episodes_csv: Path, policy: str, metrics: Sequence = CARD_METRICS) -> str:
-    """The ``## Metrics`` table of ``policy``'s episodes: | metric | value | 95 % CI |."""
+def metrics_table(episodes_csv: Path, policy: str, metrics: Sequence | None = None) -> str:
+    """The ``## Metrics`` table of ``policy``'s episodes: | metric | value | 95 % CI |
+    (``metrics`` default: those of the episodes' env, see the module docstring)."""
+    if metrics is None:
+        with open(episodes_csv, newline="") as fh:
+            header = next(csv.reader(fh), [])
+        metrics = MASTS_CARD_METRICS if "whole_loop" in header else CARD_METRICS
     lines = ["| metric | value | 95 % CI |", "|---|---|---|"]
     for column, label, scale in metrics:
         x = scale * episode_values(episodes_csv, policy, column)
