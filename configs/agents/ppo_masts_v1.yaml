@@ -1,10 +1,12 @@
-# PPO mast agent for UCPR-Masts-v1 (rl-zoo3 schema), also the network of its behaviour clone
-# (README "Results": 400 expert episodes on train layouts 200-1999, layouts 0-199 kept for
-# validation; the expert data are collected once and shared by the training seeds):
-#   python -m agents.imitate --env UCPR-Masts-v1 --episodes 400 --dagger 0 --epochs 100 \
-#       --layouts 200-1999 --seed 0          # writes runs/bc/UCPR-Masts-v1_1/expert_rollouts.npz
-#   python -m agents.imitate --env UCPR-Masts-v1 --episodes 400 --dagger 0 --epochs 100 \
-#       --layouts 200-1999 --seed 1 --expert-data runs/bc/UCPR-Masts-v1_1/expert_rollouts.npz
+# PPO mast agent for UCPR-Masts-v1 (rl-zoo3 schema), also the network of its clone of the
+# mast_route planner (README "Results", pretrained:UCPR-Masts-v1): 400 expert episodes on train
+# layouts 200-1999 (layouts 0-199 kept for validation), then 4 DAgger rounds of 100 episodes
+# the clone drives and the planner labels; the expert data are collected once and shared by
+# the training seeds:
+#   python -m agents.imitate --env UCPR-Masts-v1 --episodes 400 --dagger 4 --dagger-episodes 100 \
+#       --epochs 100 --layouts 200-1999 --seed 0    # writes runs/bc/UCPR-Masts-v1_1/expert_rollouts.npz
+#   python -m agents.imitate --env UCPR-Masts-v1 --episodes 400 --dagger 4 --dagger-episodes 100 \
+#       --epochs 100 --layouts 200-1999 --seed 1 --expert-data runs/bc/UCPR-Masts-v1_1/expert_rollouts.npz
 #   python -m agents.train --env UCPR-Masts-v1 --algo ppo --resume runs/bc/UCPR-Masts-v1_1
 # One step is one decision (2 Hz, 40 per loop), so rollouts are short in steps but each costs
 # 25 control steps; a small initial std and learning rate keep fine-tuning near the clone.
