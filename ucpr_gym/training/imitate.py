@@ -36,8 +36,9 @@ episodes, with every entry's std floored at ``--obs-std-floor`` (observation uni
 envs already scale every entry to order 1). Without the floor an entry the expert hardly
 varies is blown up: on ``UCPR-Masts-v1`` the expert moved the first mast's angle in 2 of 400
 episodes, so that entry's std was 2e-3 (1e-4, the sensor noise, without those 2) and the
-clone's own small mast errors reached it as inputs of ±10 σ. With the floor (0.1) the same
-400-episode clone completed 40 % of 40 validation loops instead of 0 of 10.
+clone's own small errors of that mast reached it as inputs of many σ (clipped at ±10). On
+those 400 episodes the seed-0 clone completed 40 % of 40 validation loops with the floor
+(0.1), none without it (README "Results").
 """
 
 from __future__ import annotations
