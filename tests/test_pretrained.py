@@ -121,22 +121,18 @@ def test_metrics_table_reads_back(tmp_path):
 
 
 def test_metrics_table_reports_the_metrics_of_the_episodes_env(tmp_path):
+    """Every env's episodes.csv has the same columns; mast episodes have a finite clearance."""
     from ucpr_gym.training.model_card import CARD_METRICS, MASTS_CARD_METRICS
 
-    masts = tmp_path / "masts.csv"
-    columns = ["policy", *(c for c, _, _ in MASTS_CARD_METRICS)]
-    masts.write_text(",".join(columns) + "\n" + ",".join(["a"] + ["1"] * (len(columns) - 1)) + "\n")
-    got = pt.card_metrics("## Metrics\n\n" + metrics_table(masts, "a"))
-    assert set(got) == {label for _, label, _ in MASTS_CARD_METRICS}
-    assert got["min clearance [mm]"][0] == pytest.approx(1000.0)
-    tracking = tmp_path / "tracking.csv"
-    columns = ["policy", *(c for c, _, _ in CARD_METRICS)]
-    tracking.write_text(
-        ",".join(columns) + "\n" + ",".join(["a"] + ["0"] * (len(columns) - 1)) + "\n"
-    )
-    assert set(pt.card_metrics("## Metrics\n\n" + metrics_table(tracking, "a"))) == {
-        label for _, label, _ in CARD_METRICS
-    }
+    columns = sorted({c for c, _, _ in CARD_METRICS + MASTS_CARD_METRICS})
+    for clearance, expected in (("0.02", MASTS_CARD_METRICS), ("inf", CARD_METRICS)):
+        path = tmp_path / f"episodes_{clearance}.csv"
+        values = [clearance if c == "min_clearance_m" else "1" for c in columns]
+        path.write_text(",".join(["policy", *columns]) + "\n" + ",".join(["a", *values]) + "\n")
+        got = pt.card_metrics("## Metrics\n\n" + metrics_table(path, "a"))
+        assert set(got) == {label for _, label, _ in expected}
+        if expected is MASTS_CARD_METRICS:
+            assert got["min clearance [mm]"][0] == pytest.approx(20.0)
 
 
 def test_pyproject_ships_every_pretrained_file():

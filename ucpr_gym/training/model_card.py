@@ -5,8 +5,9 @@ bootstrap confidence interval (resampling episodes), in the format
 
     python -m ucpr_gym.training.model_card runs/eval/episodes.csv pretrained:UCPR-v0
 
-The metrics are those of the env the episodes come from: :data:`CARD_METRICS` for the tracking
-env, :data:`MASTS_CARD_METRICS` for the mast envs (whose ``episodes.csv`` has ``whole_loop``).
+The metrics are those of the env the episodes come from: :data:`MASTS_CARD_METRICS` for the
+mast envs (every episode has an obstacle, so a finite ``min_clearance_m``), else
+:data:`CARD_METRICS` (the tracking env's clearance is ``inf``).
 """
 
 from __future__ import annotations
@@ -77,9 +78,8 @@ def metrics_table(episodes_csv: Path, policy: str, metrics: Sequence | None = No
     """The ``## Metrics`` table of ``policy``'s episodes: | metric | value | 95 % CI |
     (``metrics`` default: those of the episodes' env, see the module docstring)."""
     if metrics is None:
-        with open(episodes_csv, newline="") as fh:
-            header = next(csv.reader(fh), [])
-        metrics = MASTS_CARD_METRICS if "whole_loop" in header else CARD_METRICS
+        clearance = episode_values(episodes_csv, policy, "min_clearance_m")
+        metrics = MASTS_CARD_METRICS if np.isfinite(clearance).all() else CARD_METRICS
     lines = ["| metric | value | 95 % CI |", "|---|---|---|"]
     for column, label, scale in metrics:
         x = scale * episode_values(episodes_csv, policy, column)
