@@ -277,6 +277,12 @@ def test_file_size_limit_is_one_line_and_leaves_nothing(tmp_path):
 # --- signals and stale temporaries ------------------------------------------------------------
 
 
+def _default_sigint() -> None:
+    # A shell starts background jobs with SIGINT ignored, and Python then installs no
+    # KeyboardInterrupt handler; the child gets the disposition a terminal's Ctrl-C meets.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start_slow_plan(tmp_path: Path, out: Path) -> subprocess.Popen:
     # ~0.4 M samples: long enough to catch it while it writes
     return subprocess.Popen(
@@ -286,6 +292,7 @@ def _start_slow_plan(tmp_path: Path, out: Path) -> subprocess.Popen:
         stderr=subprocess.PIPE,
         text=True,
         env=_env(),
+        preexec_fn=_default_sigint,
     )
 
 
