@@ -103,12 +103,18 @@ def test_previous_action_kwarg_keeps_the_last_action_in_the_observation():
     plain.close()
 
 
-def test_omit_observation_leaves_groups_out_and_nothing_else_changes():
-    omit = ["lookahead_3s", "target_clearance", "target_tension_margin"]
+@pytest.mark.parametrize(
+    "omit",
+    [
+        ["lookahead_3s", "target_clearance", "target_tension_margin"],  # no decision feature
+        ["target_clearance"],  # the margin alone: computed without the clearance search
+    ],
+)
+def test_omit_observation_leaves_groups_out_and_nothing_else_changes(omit):
     plain = gym.make(ID).unwrapped
     env = gym.make(ID, omit_observation=omit).unwrapped
     names = plain.observation_names
-    assert env.observation_space.shape[0] == len(names) - 9
+    assert env.observation_space.shape[0] == len(names) - 3 * len(omit)
     assert not set(env.observation_slices) & set(omit)
     keep = [names.index(n) for n in env.observation_names]
     obs, _ = env.reset(seed=3)
@@ -122,6 +128,10 @@ def test_omit_observation_leaves_groups_out_and_nothing_else_changes():
         assert r == r_plain and info["min_clearance_m"] == info_plain["min_clearance_m"]
     env.close()
     plain.close()
+
+
+def test_omit_observation_bad_values():
+    plain = gym.make(ID).unwrapped
     for bad, message in (
         (["clearence"], "'clearence' is not a group of the observation"),
         ("clearance", "must be a list of observation group names"),

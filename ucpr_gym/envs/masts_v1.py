@@ -271,15 +271,19 @@ class UcprMastsV1Env(UcprMastsEnv):
         return state, info
 
     def _observation(self) -> np.ndarray:
-        idx = np.minimum(self._k + self._horizon, self.episode_steps)
-        clear, margin = self.task.decision_features(
-            self.nominal,
-            self.obstacles,
-            self._ff.p_m[idx],
-            self._acc[idx],
-            self._target,
-            OBS_CLEARANCE_CAP_M,
-        )
+        clear = margin = None
+        slices = self.task.layout.slices
+        if "target_clearance" in slices or "target_tension_margin" in slices:
+            idx = np.minimum(self._k + self._horizon, self.episode_steps)
+            clear, margin = self.task.decision_features(
+                self.nominal,
+                # no clearance search where the observation omits it (then +inf, unread)
+                self.obstacles if "target_clearance" in slices else (),
+                self._ff.p_m[idx],
+                self._acc[idx],
+                self._target,
+                OBS_CLEARANCE_CAP_M,
+            )
         return self.task.observation_v1(super()._observation(), clear, margin)
 
     # --- one decision: control steps with the targets held ----------------------------------

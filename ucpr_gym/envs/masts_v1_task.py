@@ -102,10 +102,11 @@ class MastsV1Task(MastsTask):
     def observation_v1(
         self,
         v0_observation: np.ndarray,
-        target_clearance_m: np.ndarray,
-        target_tension_margin_n: np.ndarray,
+        target_clearance_m: np.ndarray | None,
+        target_tension_margin_n: np.ndarray | None,
     ) -> np.ndarray:
-        """The v1 observation (..., layout.size) float32 from v0's and the decision features."""
+        """The v1 observation (..., layout.size) float32 from v0's and the decision features
+        (either may be None when the layout omits its group)."""
         v0, lay = self._v0_layout, self.layout
         obs = np.empty((*np.shape(v0_observation)[:-1], lay.size))
         for g, sl in lay.slices.items():

@@ -24,6 +24,7 @@ from ucpr_gym.training.factory import (
     make_env_fn,
     require_extra,
 )
+from ucpr_gym.training.normalization import fit_obs_statistics
 from ucpr_gym.training.policy_regression import (
     discounted,
     fit_actor,
@@ -200,9 +201,7 @@ def imitate(
         )
         norm.norm_reward = bool(normalize) and norm.norm_reward
         if normalize:
-            norm.obs_rms.mean = data.obs.mean(axis=0).astype(np.float64)
-            norm.obs_rms.var = np.maximum(data.obs.var(axis=0), obs_std_floor**2).astype(np.float64)
-            norm.obs_rms.count = float(len(data.obs))
+            fit_obs_statistics(norm, data.obs, obs_std_floor)
 
         def normalized(obs: np.ndarray) -> np.ndarray:
             return norm.normalize_obs(obs).astype(np.float32) if normalize else obs

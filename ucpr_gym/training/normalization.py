@@ -26,6 +26,7 @@ __all__ = [
     "NPZ_NAME",
     "PKL_NAME",
     "NormStats",
+    "fit_obs_statistics",
     "read_normalization",
     "save_normalization",
     "stats_of",
@@ -75,6 +76,16 @@ class _RestrictedUnpickler(pickle.Unpickler):
         if (module, name) not in ALLOWED_CLASSES:
             raise pickle.UnpicklingError(f"refers to {module}.{name}, which is not allowed")
         return super().find_class(module, name)
+
+
+def fit_obs_statistics(norm: Any, obs: np.ndarray, std_floor: float = 0.0) -> None:
+    """Set ``norm.obs_rms`` to the mean and variance of the samples ``obs`` (n, d), as a
+    VecNormalize that had seen exactly them would hold, each entry's std floored at
+    ``std_floor`` (``ucpr imitate --obs-std-floor``: an entry the data hardly vary must not
+    turn small deviations into inputs of many σ)."""
+    norm.obs_rms.mean = obs.mean(axis=0).astype(np.float64)
+    norm.obs_rms.var = np.maximum(obs.var(axis=0), std_floor**2).astype(np.float64)
+    norm.obs_rms.count = float(len(obs))
 
 
 def stats_of(norm: Any) -> NormStats:

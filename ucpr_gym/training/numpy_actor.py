@@ -6,9 +6,9 @@
 space. :class:`NumpyActor` holds those layers' weights (float32, as torch holds them) and
 computes the same function with three small matrix-vector products, which is what a robot
 controller would run. It matters for the compute a policy costs per decision: inside an
-evaluation loop (PyBullet stepping between two calls) one SB3 ``predict`` of the 256 × 256
-``UCPR-Masts-v1`` clone took 0.6–0.7 ms and a direct ``policy._predict`` under ``no_grad``
-0.53 ms, against 0.066 ms in numpy (its setup included: normalisation and clipping). The
+evaluation loop (PyBullet stepping between two calls) the 256 × 256 ``UCPR-Masts-v1`` clone
+costs 0.85 ms per decision through SB3's ``predict`` and 0.084 ms in numpy, normalisation and
+clipping included (``benchmarks/bench_policy_compute.py``, 20 test layouts, quiet machine). The
 results agree with SB3's to float32 rounding (the products are summed in another order: ~1e-7,
 tested), not bit for bit. :func:`numpy_actor` returns ``None`` for any other policy (a CNN,
 a squashed or non-Gaussian head, SAC/TD3 actors), which then run through SB3.

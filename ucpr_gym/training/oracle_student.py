@@ -50,6 +50,7 @@ from ucpr_gym.training.factory import (
     require_extra,
 )
 from ucpr_gym.training.frame_stack import ObservationHistory, stack_vec_env
+from ucpr_gym.training.normalization import fit_obs_statistics
 from ucpr_gym.training.policy_regression import fit_actor, write_fitted_run
 
 __all__ = ["ENV_ID", "VALIDATION_SEED", "collect_student_data", "main", "train_student"]
@@ -223,9 +224,8 @@ def train_student(
         norm = VecNormalize(venv, training=False, **{"norm_obs": True, **norm_kwargs})
         norm.norm_reward = False
         if normalize:
-            norm.obs_rms.mean = x.mean(axis=0).astype(np.float64)
-            norm.obs_rms.var = x.var(axis=0).astype(np.float64)
-            norm.obs_rms.count = float(len(x))
+            # No std floor: the shipped student was fitted without one (not measured with it).
+            fit_obs_statistics(norm, x)
 
         def normalized(obs: np.ndarray) -> np.ndarray:
             return norm.normalize_obs(obs).astype(np.float32) if normalize else obs
