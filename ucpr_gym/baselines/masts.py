@@ -93,6 +93,15 @@ class MastPlannerPolicy:
         self._action = np.zeros(6, dtype=np.float32)
         self._block = -1
 
+    def action_grid_points(self) -> tuple[int, ...] | None:
+        """Points per action dimension of the even grid over [−1, 1] the planner's actions lie
+        on (``MastRoutePlanner``'s target grid), or ``None`` when they lie on none."""
+        points = getattr(self.planner_cls, "action_grid_points", None)
+        if points is None:
+            return None
+        kw = self.planner_kwargs
+        return points(**{k: kw[k] for k in ("angle_steps", "height_steps") if k in kw})
+
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         if self._planner is None:
             raise RuntimeError("call reset() after env.reset() before act()")

@@ -53,7 +53,10 @@ from ucpr_gym.planning import route_kernel
 from ucpr_gym.planning.mast_planner import mast_ramp, mast_tensions, segment_clearance
 from ucpr_gym.settings import ActuatorParams
 
-__all__ = ["MastRoutePlanner", "ramp_reach"]
+__all__ = ["ANGLE_STEPS", "HEIGHT_STEPS", "MastRoutePlanner", "ramp_reach"]
+
+#: Default grid over each mast's travel: angle and height points.
+ANGLE_STEPS, HEIGHT_STEPS = 19, 21
 
 _ITERS = 16  # golden-section iterations (0.618^16 of a cable: < 0.3 mm)
 _CACHE_SIZE = 12  # tension grids kept (3 masts x a few references)
@@ -104,8 +107,8 @@ class MastRoutePlanner:
         reference_a_m_s2: np.ndarray,
         dt_s: float,
         decision_s: float = 0.5,
-        angle_steps: int = 19,
-        height_steps: int = 21,
+        angle_steps: int = ANGLE_STEPS,
+        height_steps: int = HEIGHT_STEPS,
         sample_s: float = 0.1,
         safe_clearance_m: float = 0.04,
         collision_cost: float = 100.0,
@@ -155,6 +158,16 @@ class MastRoutePlanner:
             margin_m=margin_m,
         )
         self.q = np.stack([self._programme(i, stride) for i in range(3)])  # (3, D, A, H, M)
+
+    @staticmethod
+    def action_grid_points(
+        angle_steps: int = ANGLE_STEPS, height_steps: int = HEIGHT_STEPS
+    ) -> tuple[int, ...]:
+        """Points per action dimension (θ1..3, H1..3) of the grid every target lies on: the
+        grid spans the travel evenly and the env's actions scale the travel linearly to
+        [−1, 1] (:func:`~ucpr_gym.envs.masts_task.targets_from_action`), so a target is
+        action ``−1 + 2 j/(n − 1)`` (:mod:`ucpr_gym.training.action_grid`)."""
+        return (angle_steps,) * 3 + (height_steps,) * 3
 
     def reset(self) -> None:
         """Stateless between decisions (the programme is fixed per scene)."""

@@ -14,6 +14,7 @@ import numpy as np
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.cli.command import CliError
+from ucpr_gym.training.action_grid import expert_action_grid
 from ucpr_gym.training.expert_rollouts import Rollouts, collect, load_rollouts, save_rollouts
 from ucpr_gym.training.factory import (
     StagedRunDir,
@@ -33,7 +34,7 @@ from ucpr_gym.training.policy_regression import (
     write_fitted_run,
 )
 
-__all__ = ["HELD_OUT_SEED", "VALIDATION_SHARE", "imitate"]
+__all__ = ["ACTION_GRIDS", "HELD_OUT_SEED", "VALIDATION_SHARE", "imitate"]
 
 HELD_OUT_SEED = 10_000
 VALIDATION_SHARE = 0.1
@@ -41,6 +42,8 @@ VALIDATION_SHARE = 0.1
 EXPERT_PLAN_CACHE = 128
 #: Smallest observation std the normalisation divides by (observation units, see imitate).
 OBS_STD_FLOOR = 0.1
+#: ``--action-grid`` choices: a continuous action, or snapped to the expert's grid.
+ACTION_GRIDS = ("none", "expert")
 
 
 def _expert(env: Any, name: str) -> Any:
@@ -118,6 +121,7 @@ def imitate(
     layouts: tuple[int, int] | None = None,
     expert_data: Path | None = None,
     obs_std_floor: float = OBS_STD_FLOOR,
+    action_grid: str = "none",
 ) -> Path:
     """Behaviour cloning + DAgger from a scripted baseline; returns the run folder.
 
@@ -126,7 +130,10 @@ def imitate(
     expert and layouts, whose first ``episodes`` replace the expert's episodes (shared
     between training seeds); a run that collects them writes that file; ``obs_std_floor``:
     the smallest observation std the normalisation divides by (module docstring of
-    :mod:`ucpr_gym.training.imitate`)."""
+    :mod:`ucpr_gym.training.imitate`); ``action_grid``: ``"expert"`` snaps the policy's
+    action to the grid the expert's actions lie on (:mod:`ucpr_gym.training.action_grid`),
+    in the DAgger rounds and, recorded in ``config.yml``, wherever the run is evaluated;
+    ``"none"`` (default) leaves it continuous."""
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
     from stable_baselines3 import PPO
@@ -141,6 +148,10 @@ def imitate(
             raise CliError(f"--{name.replace('_', '-')} must be > 0, got {value}")
     if dagger_rounds < 0:
         raise CliError(f"--dagger must be >= 0, got {dagger_rounds}")
+    if action_grid not in ACTION_GRIDS:
+        raise CliError(
+            f"--action-grid must be one of {', '.join(ACTION_GRIDS)}, got {action_grid!r}"
+        )
     n_total = episodes + dagger_rounds * dagger_episodes
     if seed < 0 or seed + n_total > HELD_OUT_SEED:
         raise CliError(
@@ -170,6 +181,12 @@ def imitate(
     staged = None
     try:
         expert = _expert(env, expert_name or scripted_baselines(env)[-1].name)
+        grid = expert_action_grid(expert) if action_grid == "expert" else None
+        if action_grid == "expert" and grid is None:
+            raise CliError(
+                f"--action-grid expert: the actions of expert {expert.name!r} lie on no grid "
+                "(only mast_route's do)"
+            )
         layout_options(env, layouts, range(0))  # bad --layouts: refused before any work
         recorded = {
             "env": env_id,
@@ -207,7 +224,8 @@ def imitate(
             return norm.normalize_obs(obs).astype(np.float32) if normalize else obs
 
         def driver(obs: np.ndarray) -> np.ndarray:
-            return model.predict(normalized(obs), deterministic=True)[0]
+            action = model.predict(normalized(obs), deterministic=True)[0]
+            return action if grid is None else grid.snap(action)
 
         rows = []
         all_obs, all_act, all_ep, all_rew = (
@@ -299,6 +317,7 @@ def imitate(
             "layouts": list(layouts) if layouts is not None else None,
             "expert_data": str(expert_data) if expert_data is not None else None,
             "obs_std_floor": obs_std_floor,
+            "action_grid": grid.to_config() if grid is not None else None,
             "expert_seeds": [min(expert_seeds), max(expert_seeds)],
             "hyperparams": raw,
         }

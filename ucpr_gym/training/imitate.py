@@ -3,7 +3,7 @@
     ucpr imitate --env UCPR-Masts-v0 [--expert mast_planner] [--config FILE]
         [--episodes 60] [--dagger 2] [--dagger-episodes 30] [--epochs 30] [--seed 0]
         [-f runs] [--env-kwargs key=value ...] [--layouts FIRST-LAST] [--expert-data FILE]
-        [--obs-std-floor 0.1]
+        [--obs-std-floor 0.1] [--action-grid {none,expert}]
 
 (``python -m agents.imitate ...`` in a repository checkout.)
 The expert (a scripted baseline of the env, by name) drives ``--episodes`` episodes; the
@@ -39,6 +39,14 @@ episodes, so that entry's std was 2e-3 (1e-4, the sensor noise, without those 2)
 clone's own small errors of that mast reached it as inputs of many σ (clipped at ±10). On
 those 400 episodes the seed-0 clone completed 40 % of 40 validation loops with the floor
 (0.1), none without it (README "Results").
+
+``--action-grid expert`` snaps the policy's action to the grid the expert's actions lie on
+(``mast_route``: 19 angles × 21 heights over each mast's travel), in the DAgger rounds and
+wherever the run folder is evaluated (``config.yml`` records it: ``action_grid``). A
+continuous clone of that piecewise-constant planner moves the masts a little at every
+decision; the tension ripple this causes slackened cables in most failed episodes
+(:mod:`ucpr_gym.training.action_grid`, README "Results"). ``ucpr train --resume`` fine-tunes
+the continuous policy and leaves the grid out.
 """
 
 from __future__ import annotations
@@ -53,6 +61,7 @@ import numpy as np
 
 from ucpr_gym.cli.command import CliError, ErrorParser, positive_int, run_guarded
 from ucpr_gym.training.distil import (  # noqa: F401
+    ACTION_GRIDS,
     HELD_OUT_SEED,
     OBS_STD_FLOOR,
     VALIDATION_SHARE,
@@ -145,6 +154,13 @@ def build_parser(prog: str = "ucpr imitate") -> ErrorParser:
         default=OBS_STD_FLOOR,
         help="smallest observation std the normalisation divides by",
     )
+    parser.add_argument(
+        "--action-grid",
+        choices=ACTION_GRIDS,
+        default="none",
+        help="'expert': snap the policy's action to the grid the expert's actions lie on "
+        "(mast_route's target grid); 'none': a continuous action",
+    )
     return parser
 
 
@@ -192,6 +208,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr imitate") -> int:
             layouts=args.layouts,
             expert_data=args.expert_data,
             obs_std_floor=args.obs_std_floor,
+            action_grid=args.action_grid,
         )
         print(f"run saved to {run}")
         return 0

@@ -12,6 +12,7 @@ import yaml
 
 from ucpr_gym.cli.command import CliError
 from ucpr_gym.config_io import ConfigError
+from ucpr_gym.training.action_grid import ActionGrid, action_grid_of
 from ucpr_gym.training.factory import ALGOS, algo_class, make_controller
 from ucpr_gym.training.frame_stack import ObservationHistory, frame_stack_of
 from ucpr_gym.training.normalization import read_normalization
@@ -31,6 +32,8 @@ class SB3Policy:
     the env's own observation. An MLP actor-critic's deterministic action is computed in
     numpy (:mod:`~ucpr_gym.training.numpy_actor`: the same function, a tenth of the time of
     SB3's ``predict`` inside an evaluation loop); any other model runs through ``predict``.
+    ``action_grid``: the grid the action is snapped to (:mod:`~ucpr_gym.training.action_grid`;
+    a clone trained with ``ucpr imitate --action-grid expert``).
     """
 
     def __init__(
@@ -42,8 +45,10 @@ class SB3Policy:
         epsilon: float = 1e-8,
         base: Any = None,
         history: ObservationHistory | None = None,
+        action_grid: ActionGrid | None = None,
     ):
         self.name, self.model, self.base, self.history = name, model, base, history
+        self.action_grid = action_grid
         self._rms, self._clip, self._eps = obs_rms, clip_obs, epsilon
         policy = getattr(model, "policy", None)
         self.actor = None if policy is None else numpy_actor(policy, model.action_space)
@@ -70,6 +75,8 @@ class SB3Policy:
             action, _ = self.model.predict(z, deterministic=True)
         if self.base is not None:
             action = np.clip(self.base.act(obs, info) + action, -1.0, 1.0)
+        if self.action_grid is not None:
+            return self.action_grid.snap(action)
         return np.asarray(action, dtype=np.float32)
 
 
@@ -110,6 +117,7 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
     base = env.unwrapped
     try:
         n_stack = frame_stack_of(cfg, f"--model {folder / 'config.yml'}")
+        grid = action_grid_of(cfg, base.action_space.shape[0], f"--model {folder / 'config.yml'}")
     except ConfigError as err:
         raise CliError(str(err)) from None
     history = ObservationHistory(base.observation_space, n_stack) if n_stack > 1 else None
@@ -139,4 +147,5 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
     label = name or (
         str(path) if is_pretrained(path) else f"{algo_label}:{Path(model_file).parent.name}{stem}"
     )
-    return SB3Policy(label, model, rms, clip, eps, base=base, history=history), cfg
+    policy = SB3Policy(label, model, rms, clip, eps, base=base, history=history, action_grid=grid)
+    return policy, cfg
