@@ -47,17 +47,20 @@ class ActionGrid:
                 f"action_grid: a list of integers in 2…{MAX_GRID_POINTS}, one per action "
                 f"dimension, got {list(self.points)!r}"
             )
+        # Kept precomputed: snap runs once per decision inside the timed policy call.
+        intervals = np.asarray(self.points, dtype=float) - 1.0
+        object.__setattr__(self, "_per_unit", intervals / 2.0)
+        object.__setattr__(self, "_step", 2.0 / intervals)
 
     @property
     def step(self) -> np.ndarray:
         """Grid spacing per dimension (action units)."""
-        return 2.0 / (np.asarray(self.points, dtype=float) - 1.0)
+        return self._step.copy()
 
     def snap(self, action: np.ndarray) -> np.ndarray:
         """The nearest grid point of ``action`` (..., n) per dimension (clipped to [−1, 1])."""
-        a = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
-        step = self.step
-        return (np.round((a + 1.0) / step) * step - 1.0).astype(np.float32)
+        j = np.rint((np.clip(action, -1.0, 1.0) + 1.0) * self._per_unit)  # grid index
+        return (j * self._step - 1.0).astype(np.float32)
 
     def to_config(self) -> list[int]:
         """The value ``config.yml`` records."""
