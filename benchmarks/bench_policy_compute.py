@@ -8,7 +8,8 @@ SB3's ``model.predict``, and with the scripted ``mast_route`` planner — and pr
 over episodes of each one's compute per decision (``EpisodeMetrics.compute_per_decision_s``:
 median ``act`` time plus the ``reset`` setup spread over the decisions, wall clock). The
 numpy and ``predict`` runs must take the same actions to float32 rounding: the script checks
-that both episodes end alike.
+that both episodes end alike. A model with an action grid (``config.yml`` ``action_grid``) is
+snapped to it in both (:mod:`ucpr_gym.training.action_grid`), so its figures include the snap.
 """
 
 from __future__ import annotations
@@ -37,7 +38,9 @@ class _Predict:
 
     def act(self, obs, info):
         z = self.inner.normalize(obs)
-        return np.asarray(self.inner.model.predict(z, deterministic=True)[0], dtype=np.float32)
+        action = np.asarray(self.inner.model.predict(z, deterministic=True)[0], dtype=np.float32)
+        grid = self.inner.action_grid
+        return action if grid is None else grid.snap(action)
 
 
 def main() -> None:

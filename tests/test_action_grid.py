@@ -21,14 +21,21 @@ def test_snap_is_the_nearest_grid_point_in_every_dimension():
     grid = ActionGrid((3, 5))  # points -1, 0, 1 and -1, -0.5, 0, 0.5, 1
     a = np.array([[0.49, 0.26], [-0.51, -0.74], [1.7, -3.0], [0.0, 0.5]])
     want = np.array([[0.0, 0.5], [-1.0, -0.5], [1.0, -1.0], [0.0, 0.5]])
-    np.testing.assert_allclose(grid.snap(a), want, atol=1e-7)
+    np.testing.assert_allclose([grid.snap(row) for row in a], want, atol=1e-7)
     rng = np.random.default_rng(0)
-    x = rng.uniform(-1, 1, size=(1000, 2))
+    x = rng.uniform(-1.2, 1.2, size=(1000, 2)).astype(np.float32)
     points = [np.linspace(-1, 1, n) for n in grid.points]
     brute = np.stack([p[np.argmin(np.abs(x[:, [i]] - p), axis=1)] for i, p in enumerate(points)], 1)
-    np.testing.assert_allclose(grid.snap(x), brute, atol=1e-6)
-    np.testing.assert_array_equal(grid.snap(grid.snap(x)), grid.snap(x))  # idempotent
-    assert grid.snap(x).dtype == np.float32
+    snapped = np.array([grid.snap(row) for row in x])
+    np.testing.assert_allclose(snapped, brute, atol=1e-6)
+    np.testing.assert_array_equal([grid.snap(row) for row in snapped], snapped)  # idempotent
+    assert grid.snap(x[0]).dtype == np.float32
+    # A grid point is the float32 of the float64 point, as the env scales the expert's targets.
+    route = ActionGrid(ROUTE_GRID)
+    exact = np.array([-1 + 2 * 7 / 18] * 3 + [-1 + 2 * 13 / 20] * 3, dtype=np.float32)
+    np.testing.assert_array_equal(route.snap(exact + np.float32(0.01)), exact)
+    with pytest.raises(ValueError, match="an action of 6 numbers, got shape \\(2, 6\\)"):
+        route.snap(np.zeros((2, 6)))
 
 
 @pytest.mark.parametrize("points", [(), (1, 5), (True, 3), (2.5, 3), (3, 20_000)])
@@ -112,3 +119,17 @@ def test_imitate_refuses_a_grid_the_expert_does_not_have(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert code == 2 and "expert 'cascade' lie on no grid" in err and "\n" not in err, err
     assert not (tmp_path / "bc").exists() or not any((tmp_path / "bc").iterdir())
+
+
+def test_the_shipped_masts_clone_snaps_to_the_route_grid():
+    from ucpr_gym.training.pretrained import list_pretrained
+
+    if "UCPR-Masts-v1" not in list_pretrained():
+        pytest.skip("pretrained:UCPR-Masts-v1 not shipped")
+    env = make_env_fn("UCPR-Masts-v1", {})
+    policy, _ = load_model_policy("pretrained:UCPR-Masts-v1", env)
+    assert policy.action_grid == ActionGrid(ROUTE_GRID)
+    obs, info = env.reset(seed=10_000)
+    action = policy.act(obs, info)
+    np.testing.assert_array_equal(policy.action_grid.snap(action), action)
+    env.close()

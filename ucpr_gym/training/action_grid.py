@@ -47,20 +47,33 @@ class ActionGrid:
                 f"action_grid: a list of integers in 2…{MAX_GRID_POINTS}, one per action "
                 f"dimension, got {list(self.points)!r}"
             )
-        # Kept precomputed: snap runs once per decision inside the timed policy call.
-        intervals = np.asarray(self.points, dtype=float) - 1.0
-        object.__setattr__(self, "_per_unit", intervals / 2.0)
-        object.__setattr__(self, "_step", 2.0 / intervals)
+        # Kept as Python floats: snap runs once per decision inside the timed policy call,
+        # where a loop over a few floats costs less than numpy's clip alone.
+        object.__setattr__(self, "_per_unit", tuple((n - 1) / 2.0 for n in self.points))
+        object.__setattr__(self, "_step", tuple(2.0 / (n - 1) for n in self.points))
 
     @property
     def step(self) -> np.ndarray:
         """Grid spacing per dimension (action units)."""
-        return self._step.copy()
+        return np.asarray(self._step)
 
     def snap(self, action: np.ndarray) -> np.ndarray:
-        """The nearest grid point of ``action`` (..., n) per dimension (clipped to [−1, 1])."""
-        j = np.rint((np.clip(action, -1.0, 1.0) + 1.0) * self._per_unit)  # grid index
-        return (j * self._step - 1.0).astype(np.float32)
+        """The nearest grid point of ``action`` (n,) per dimension, clipped to [−1, 1]
+        (float32; a point is computed in float64 first, as the env's own
+        ``action_for_targets`` computes the expert's)."""
+        a = np.asarray(action)
+        if a.shape != (len(self.points),):
+            raise ValueError(
+                f"action_grid: an action of {len(self.points)} numbers, got shape {a.shape}"
+            )
+        values = a.tolist()
+        return np.array(
+            [
+                round((min(max(v, -1.0), 1.0) + 1.0) * k) * h - 1.0
+                for v, k, h in zip(values, self._per_unit, self._step, strict=True)
+            ],
+            dtype=np.float32,
+        )
 
     def to_config(self) -> list[int]:
         """The value ``config.yml`` records."""
