@@ -6,7 +6,11 @@ slack, one runs the whole loop, one collides without terminating) were recorded 
 per-control-step code (``tests/data/masts_v1_trajectories.npz``): every observation, reward,
 terminated/truncated flag and every numeric ``info`` entry of every decision, and the reset's.
 The layouts are stored with the trajectories (replayed through ``options["obstacles"]``), so a
-regenerated scenario bank does not change them. The comparison is bit for bit.
+regenerated scenario bank does not change them. Every count, flag and ending is compared
+exactly; the floats bit for bit on the machine that recorded them, and to 1e-8 (relative and
+absolute) on any other: numpy's SIMD reductions round differently on other CPUs (measured:
+the recording machine's file against an AMD EPYC, every discrete entry equal and no float
+more than 3.1e-9 apart).
 
 Re-record on purpose only, when a behaviour change is intended:
 ``python tests/test_masts_v1_trajectories.py --write``.
@@ -29,6 +33,8 @@ from ucpr_gym.envs.scenarios import obstacle_to_config
 from ucpr_gym.planning.mast_route import MastRoutePlanner
 
 DATA = Path(__file__).parent / "data" / "masts_v1_trajectories.npz"
+#: Float tolerance against the recorded file (another CPU's rounding; module docstring).
+FLOAT_RTOL = 1e-8
 
 #: (name, env kwargs, seed, layout (level, split, position in the bank's pool), policy,
 #: at most this many decisions, how the episode must end when recorded)
@@ -184,13 +190,19 @@ def test_recorded_episodes_cover_the_endings(recorded):
 
 
 @pytest.mark.parametrize("index", range(len(EPISODES)), ids=[e[0] for e in EPISODES])
-def test_step_reproduces_the_recorded_trajectory_bit_for_bit(recorded, index):
+def test_step_reproduces_the_recorded_trajectory(recorded, index):
     name = EPISODES[index][0]
     got = rollout(index, str(recorded[f"{name}/layout"]))
     want = {k: v for k, v in recorded.items() if k.startswith(f"{name}/") and k != f"{name}/layout"}
     assert sorted(got) == sorted(want)
     for key, value in want.items():
-        np.testing.assert_array_equal(got[key], value, err_msg=key)
+        if value.dtype.kind == "f":
+            assert got[key].shape == value.shape, key
+            np.testing.assert_allclose(
+                got[key], value, rtol=FLOAT_RTOL, atol=FLOAT_RTOL, err_msg=key
+            )
+        else:
+            np.testing.assert_array_equal(got[key], value, err_msg=key)
 
 
 if __name__ == "__main__":
