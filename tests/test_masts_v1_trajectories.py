@@ -8,9 +8,10 @@ terminated/truncated flag and every numeric ``info`` entry of every decision, an
 The layouts are stored with the trajectories (replayed through ``options["obstacles"]``), so a
 regenerated scenario bank does not change them. Every count, flag and ending is compared
 exactly; the floats bit for bit on the machine that recorded them, and to 1e-8 (relative and
-absolute) on any other: numpy's SIMD reductions round differently on other CPUs (measured:
-the recording machine's file against an AMD EPYC, every discrete entry equal and no float
-more than 3.1e-9 apart).
+absolute) on any other, whose CPU or library builds may round reductions differently
+(measured: the file against a machine with an AMD EPYC, numpy 2.4.6, every discrete entry
+equal and no float more than 3.1e-9 apart; the cause — SIMD dispatch or a library version —
+was not isolated).
 
 Re-record on purpose only, when a behaviour change is intended:
 ``python tests/test_masts_v1_trajectories.py --write``.
@@ -33,7 +34,7 @@ from ucpr_gym.envs.scenarios import obstacle_to_config
 from ucpr_gym.planning.mast_route import MastRoutePlanner
 
 DATA = Path(__file__).parent / "data" / "masts_v1_trajectories.npz"
-#: Float tolerance against the recorded file (another CPU's rounding; module docstring).
+#: Float tolerance against the recorded file (another machine's rounding; module docstring).
 FLOAT_RTOL = 1e-8
 
 #: (name, env kwargs, seed, layout (level, split, position in the bank's pool), policy,
