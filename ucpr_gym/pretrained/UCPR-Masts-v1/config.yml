@@ -3,7 +3,7 @@ algo: ppo
 method: bc+dagger
 expert: mast_route
 config: configs/agents/ppo_masts_v1.yaml
-seed: 4
+seed: 0
 episodes: 400
 dagger_rounds: 4
 dagger_episodes: 100
@@ -12,17 +12,24 @@ lr: 0.001
 env_kwargs: {}
 residual_on: null
 seeds:
-- 4
-- 803
+- 0
+- 799
 layouts:
 - 200
 - 1999
-expert_data: runs/bc/UCPR-Masts-v1_1/expert_rollouts.npz
+expert_data: runs/expert/bc/UCPR-Masts-v1_1/expert_rollouts.npz
 obs_std_floor: 0.1
+action_grid:
+- 19
+- 19
+- 19
+- 21
+- 21
+- 21
 expert_seeds:
 - 0
 - 399
-wall_s: 460
+wall_s: 973
 hyperparams:
   n_timesteps: 100000
   policy: MlpPolicy
