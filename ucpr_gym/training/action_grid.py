@@ -52,11 +52,6 @@ class ActionGrid:
         object.__setattr__(self, "_per_unit", tuple((n - 1) / 2.0 for n in self.points))
         object.__setattr__(self, "_step", tuple(2.0 / (n - 1) for n in self.points))
 
-    @property
-    def step(self) -> np.ndarray:
-        """Grid spacing per dimension (action units)."""
-        return np.asarray(self._step)
-
     def snap(self, action: np.ndarray) -> np.ndarray:
         """The nearest grid point of ``action`` (n,) per dimension, clipped to [−1, 1]
         (float32; a point is computed in float64 first, as the env's own
