@@ -34,6 +34,14 @@ def test_snap_is_the_nearest_grid_point_in_every_dimension():
     route = ActionGrid(ROUTE_GRID)
     exact = np.array([-1 + 2 * 7 / 18] * 3 + [-1 + 2 * 13 / 20] * 3, dtype=np.float32)
     np.testing.assert_array_equal(route.snap(exact + np.float32(0.01)), exact)
+    # Non-finite entries pass through, so the env still names them (not clipped to the edge).
+    bad = route.snap(np.array([np.nan, 0.03, np.inf, -np.inf, 0.0, 0.5], dtype=np.float32))
+    assert np.isnan(bad[0]) and bad[2] == np.inf and bad[3] == -np.inf and bad[1] == 0.0
+    env = make_env_fn("UCPR-Masts-v1", {})
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="action must be finite"):
+        env.step(bad)
+    env.close()
     with pytest.raises(ValueError, match="an action of 6 numbers, got shape \\(2, 6\\)"):
         route.snap(np.zeros((2, 6)))
 

@@ -19,6 +19,7 @@ snaps at evaluation, so the run folder and ``pretrained:`` agents replay the sam
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -55,7 +56,8 @@ class ActionGrid:
     def snap(self, action: np.ndarray) -> np.ndarray:
         """The nearest grid point of ``action`` (n,) per dimension, clipped to [−1, 1]
         (float32; a point is computed in float64 first, as the env's own
-        ``action_for_targets`` computes the expert's)."""
+        ``action_for_targets`` computes the expert's). A NaN or infinite entry is passed
+        through unchanged, so that the env refuses it by name as it would unsnapped."""
         a = np.asarray(action)
         if a.shape != (len(self.points),):
             raise ValueError(
@@ -64,7 +66,7 @@ class ActionGrid:
         values = a.tolist()
         return np.array(
             [
-                round((min(max(v, -1.0), 1.0) + 1.0) * k) * h - 1.0
+                round((min(max(v, -1.0), 1.0) + 1.0) * k) * h - 1.0 if math.isfinite(v) else v
                 for v, k, h in zip(values, self._per_unit, self._step, strict=True)
             ],
             dtype=np.float32,
