@@ -30,7 +30,11 @@ def test_fixed_masts_collide_and_planner_avoids():
     assert np.all(planned.values("collisions") == 0)
     assert np.all(planned.values("min_clearance_m") > 0.01)
     assert planned.mean("rms_error_m") < 0.005
-    assert policy.decision_times_s and np.median(policy.decision_times_s) < 0.1
+    # One timed decision per replanning block of each episode (the speed itself is a
+    # benchmark, benchmarks/bench_masts.py, not a timed test).
+    blocks = sum(-(-e.steps // policy.replan_steps) for e in planned.episodes)
+    assert len(policy.decision_times_s) == blocks > 2
+    assert all(np.isfinite(t) and t > 0 for t in policy.decision_times_s)
 
 
 @pytest.mark.slow
