@@ -324,3 +324,17 @@ def test_expert_data_joins_disjoint_seeds_only(tmp_path, capsys):
         err = capsys.readouterr().err
         assert match in err and "Traceback" not in err
     assert not (tmp_path / "again.npz").exists()
+
+
+@pytest.mark.parametrize(("key", "value"), [("frame_stack", 4), ("residual_on", "cascade")])
+def test_imitate_refuses_configs_it_cannot_honour(tmp_path, capsys, key, value):
+    """A clone is fitted on single observations of the whole action: a history or a residual
+    config is refused by name before any rollout, not trained as something else."""
+    cfg = {"UCPR-v0": {**TINY_PPO["UCPR-v0"], key: value}}
+    path = tmp_path / "ppo.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    code = im.main(["--env", "UCPR-v0", "--config", str(path), "-f", str(tmp_path / "runs")])
+    assert code == 2
+    err = capsys.readouterr().err.strip()
+    assert f"{key} configs cannot be imitated" in err and "\n" not in err, err
+    assert not (tmp_path / "runs").exists()  # no run folder begun

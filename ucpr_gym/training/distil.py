@@ -171,6 +171,12 @@ def imitate(
         raise CliError(
             f"{config}: residual_on configs cannot be imitated (the expert is the whole action)"
         )
+    if int(hyper.pop("frame_stack", None) or 1) != 1:
+        raise CliError(
+            f"{config}: frame_stack configs cannot be imitated (the clone is fitted on single "
+            "observations); distil a history policy with `ucpr oracle-student` or train it "
+            "with `ucpr train`"
+        )
     normalize = hyper.pop("normalize", False)
     norm_kwargs = normalize if isinstance(normalize, dict) else {}
     for key in ("n_timesteps", "n_envs"):
