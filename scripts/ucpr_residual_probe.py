@@ -15,7 +15,11 @@ what a residual would have to add. Prints
 - ridge regressions of y on the last H observations stacked (fitted on the training seeds
   ``--fit-seeds``, scored on the validation seeds ``--seeds``): the RMS of y left unexplained
   for each H. A history
-  that explains much more than one frame is what frame stacking would give a policy.
+  that explains much more than one frame is what frame stacking would give a policy;
+- with ``--with-offsets``, the same fits with the episode's *true* mast offsets (privileged,
+  six numbers) and their products with the loop phase and the look-ahead entries appended to
+  every row: how much of the gap a policy that identified the calibration exactly could
+  explain linearly.
 
 Training and validation seeds only (never the held-out 10000+).
 """
@@ -60,6 +64,21 @@ def record(env: gym.Env, seed: int) -> tuple[np.ndarray, np.ndarray]:
     return np.asarray(rows, float), np.asarray(gaps, float)
 
 
+def offset_features(env: gym.Env, obs: np.ndarray) -> np.ndarray:
+    """(steps, 6 + 6·8): the episode's true mast angle and height offsets (scaled to O(1):
+    mrad, mm) and their products with the phase (sin, cos and their doubles) and the four
+    look-ahead entries of x and y of each observation row (named by the env)."""
+    base = env.unwrapped
+    d = base.domain
+    theta = np.r_[d.mast_angle_offset_rad * 1e3, d.mast_height_offset_m * 1e3]
+    names = list(base.observation_names)
+    s, c = obs[:, names.index("phase_sin")], obs[:, names.index("phase_cos")]
+    look = [obs[:, names.index(f"lookahead_{h}s_{a}")] for h in ("0.1", "0.3") for a in "xy"]
+    geometry = np.stack([s, c, 2 * s * c, c * c - s * s, *look], axis=1)
+    products = (theta[None, :, None] * geometry[:, None, :]).reshape(len(obs), -1)
+    return np.c_[np.repeat(theta[None], len(obs), axis=0), products]
+
+
 def stack(obs: np.ndarray, history: int) -> np.ndarray:
     """Rows of the last ``history`` observations (the first repeated before the start)."""
     pad = np.concatenate([np.repeat(obs[:1], history - 1, axis=0), obs])
@@ -82,13 +101,22 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--fit-seeds", default="0-59", help="training seeds the ridge is fitted on")
     parser.add_argument("--seeds", default="5000-5019", help="validation seeds it is scored on")
     parser.add_argument("--history", default="1,4,16,48", help="stacked frames to compare")
+    parser.add_argument(
+        "--with-offsets",
+        action="store_true",
+        help="also fit with the true mast offsets and their products with the path (privileged)",
+    )
     args = parser.parse_args(argv)
     fit_seeds, seeds = _seeds(args.fit_seeds), _seeds(args.seeds)
     if set(fit_seeds) & set(seeds):
         raise SystemExit("--fit-seeds and --seeds must be disjoint")
     fit = len(fit_seeds)
     env = gym.make("UCPR-v0")
-    data = [record(env, s) for s in fit_seeds + seeds]
+    data, extra = [], []
+    for s in fit_seeds + seeds:
+        obs, gaps = record(env, s)
+        data.append((obs, gaps))
+        extra.append(offset_features(env, obs) if args.with_offsets else None)
     env.close()
     step_m = env.unwrapped.max_correction_rate_m_s * env.unwrapped.dt
     y_all = np.concatenate([g for _, g in data[fit:]])
@@ -102,10 +130,16 @@ def main(argv: list[str] | None = None) -> None:
     rms0 = float(np.sqrt(np.mean(np.sum(y_te**2, axis=1))))
     print(f"held-out gap RMS (no model) {rms0 * 1e3:.4f} mm")
     for h in (int(v) for v in args.history.split(",")):
-        rms = ridge_rms([stack(o, h) for o, _ in data], ys, fit)
-        print(
-            f"history {h:3d}: unexplained {rms * 1e3:.4f} mm ({1 - (rms / rms0) ** 2:.1%} of var)"
-        )
+        variants = [("", [stack(o, h) for o, _ in data])]
+        if args.with_offsets:
+            rows = [np.c_[stack(o, h), x] for (o, _), x in zip(data, extra, strict=True)]
+            variants.append((" + true offsets", rows))
+        for label, xs in variants:
+            rms = ridge_rms(xs, ys, fit)
+            print(
+                f"history {h:3d}{label}: unexplained {rms * 1e3:.4f} mm "
+                f"({1 - (rms / rms0) ** 2:.1%} of var)"
+            )
 
 
 if __name__ == "__main__":

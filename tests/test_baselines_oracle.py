@@ -8,7 +8,7 @@ import pytest
 
 import ucpr_gym  # noqa: F401
 from ucpr_gym.baselines import OracleFeedforward, ZeroCorrection, scripted_baselines
-from ucpr_gym.baselines.oracle import oracle_corrections
+from ucpr_gym.baselines.oracle import KNOWLEDGE, forget, oracle_corrections
 from ucpr_gym.evaluation import evaluate
 
 FAST = {"speed": 16.0, "control_hz": 10}  # 50-step episodes (for the plans, not episodes)
@@ -96,4 +96,46 @@ def test_a_reference_the_true_robot_cannot_run_is_planned_without_limits():
         base.feedforward_plan(base.domain.robot)
     delta = oracle_corrections(base)
     assert np.all(np.isfinite(delta)) and np.abs(delta).max() > 0
+    env.close()
+
+
+def test_forget_resets_exactly_the_named_groups_to_nominal():
+    env = gym.make("UCPR-v0", **FAST)
+    env.reset(seed=5)
+    base = env.unwrapped
+    d = base.domain
+    assert np.abs(d.mast_height_offset_m).max() > 0 and np.abs(d.vibration_amplitude_m).max() > 0
+    f = forget(d, base.nominal, ["mast_height", "vibration"])
+    assert np.all(f.mast_height_offset_m == 0) and np.all(f.vibration_amplitude_m == 0)
+    assert f.robot == d.robot and f.sensors == d.sensors
+    np.testing.assert_array_equal(f.mast_angle_offset_rad, d.mast_angle_offset_rad)
+    assert forget(d, base.nominal, ["robot"]).robot == base.nominal != d.robot
+    assert forget(d, base.nominal, ()) == d
+    # Knowing nothing, the oracle plans the nominal feedforward: no correction at all.
+    blind = forget(d, base.nominal, KNOWLEDGE)
+    assert np.abs(oracle_corrections(base, blind)).max() < 1e-12
+    assert np.abs(oracle_corrections(base)).max() > 1e-4
+    env.close()
+
+
+@pytest.mark.parametrize("groups", [["robt"], ["robot", "sensors"], "payload"])
+def test_forget_refuses_unknown_groups_by_name(groups):
+    env = gym.make("UCPR-v0", **FAST)
+    env.reset(seed=1)
+    bad = groups if isinstance(groups, str) else [g for g in groups if g not in KNOWLEDGE][0]
+    with pytest.raises(ValueError, match=f"unknown knowledge group.*{bad}"):
+        OracleFeedforward(env, forget=groups)
+    with pytest.raises(ValueError, match=bad):
+        forget(env.unwrapped.domain, env.unwrapped.nominal, groups)
+    env.close()
+
+
+def test_an_oracle_that_forgets_the_mast_heights_plans_other_corrections():
+    env = gym.make("UCPR-v0", **FAST)
+    obs, info = env.reset(seed=2)
+    full, partial = OracleFeedforward(env), OracleFeedforward(env, forget=["mast_height"])
+    full.reset()
+    partial.reset()
+    assert partial.forget == ("mast_height",)
+    assert np.abs(full._delta - partial._delta).max() > 1e-4
     env.close()

@@ -53,3 +53,62 @@ def test_error_budget_cases_randomise_one_factor_each():
 def test_error_budget_refuses_held_out_or_empty_seeds(text):
     with pytest.raises(SystemExit):
         _script("ucpr_error_budget")._seeds(text)
+
+
+@pytest.mark.parametrize("text", ["10000-10019", "9990-10009", "5-2"])
+def test_oracle_knowledge_refuses_held_out_or_empty_seeds(text):
+    with pytest.raises(SystemExit):
+        _script("ucpr_oracle_knowledge")._seeds(text)
+
+
+def test_calibrated_cascade_is_the_cascade_without_mast_offsets_and_differs_with_them():
+    """With no randomisation the calibration feedforward is zero and the controller is the
+    cascade, action for action; with the default randomisation it shifts the cascade."""
+    import gymnasium as gym
+    import numpy as np
+
+    from ucpr_gym.baselines.tracking import CascadeController
+
+    knowledge = _script("ucpr_oracle_knowledge")
+    fast = {"speed": 16.0, "control_hz": 10}
+    for randomization, equal in ((False, True), (True, False)):
+        actions = []
+        for make in (CascadeController.for_env, knowledge.CalibratedCascade.for_env):
+            env = gym.make("UCPR-v0", randomization=randomization, **fast)
+            ctrl = make(env)
+            obs, info = env.reset(seed=4)
+            ctrl.reset()
+            run, done = [], False
+            while not done:
+                a = ctrl.act(obs, info)
+                run.append(a)
+                obs, _, terminated, truncated, info = env.step(a)
+                done = terminated or truncated
+            actions.append(np.array(run))
+            env.close()
+        assert np.array_equal(actions[0], actions[1]) == equal, randomization
+    with pytest.raises(RuntimeError, match="reset"):
+        knowledge.CalibratedCascade.for_env(gym.make("UCPR-v0", **fast)).act_batch(None, {})
+
+
+def test_probe_offset_features_are_the_true_offsets_and_their_products_with_the_path():
+    import gymnasium as gym
+    import numpy as np
+
+    probe = _script("ucpr_residual_probe")
+    env = gym.make("UCPR-v0", speed=16.0, control_hz=10)
+    obs, _ = env.reset(seed=3)
+    rows = np.stack([obs, obs * 0.5])
+    x = probe.offset_features(env, rows)
+    d = env.unwrapped.domain
+    theta = np.r_[d.mast_angle_offset_rad, d.mast_height_offset_m] * 1e3
+    assert x.shape == (2, 6 + 6 * 8)
+    np.testing.assert_allclose(x[:, :6], np.repeat(theta[None], 2, axis=0))
+    names = list(env.unwrapped.observation_names)
+    s = rows[:, names.index("phase_sin")]
+    np.testing.assert_allclose(x[:, 6 + 8 * 5], theta[5] * s)  # height 3 × phase sin
+    env.close()
+    off = gym.make("UCPR-v0", randomization=False, speed=16.0, control_hz=10)
+    obs, _ = off.reset(seed=3)
+    assert not probe.offset_features(off, obs[None]).any()
+    off.close()

@@ -13,14 +13,16 @@ best scripted baseline.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
+from ucpr_gym.envs.randomization import EpisodeDomain
 from ucpr_gym.envs.tracking_task import action_for_correction
 from ucpr_gym.model.dynamics import InfeasibleTensionError
 
-__all__ = ["OracleFeedforward", "oracle_corrections"]
+__all__ = ["KNOWLEDGE", "OracleFeedforward", "forget", "oracle_corrections"]
 
 #: Newton iterations for the corrections (the winch command is smooth and nearly linear in δ).
 NEWTON_STEPS = 8
@@ -28,9 +30,45 @@ NEWTON_STEPS = 8
 FD_STEP_M = 1e-7
 
 
-def oracle_corrections(env: Any) -> np.ndarray:
+#: What the oracle can be made to forget (:func:`forget`): the groups of the episode's draw.
+KNOWLEDGE = ("robot", "mast_angle", "mast_height", "vibration")
+
+
+def _knowledge_groups(groups: Sequence[str]) -> tuple[str, ...]:
+    """``groups`` as a tuple, refused (ValueError naming them) if any is not in KNOWLEDGE."""
+    if isinstance(groups, str):
+        groups = (groups,)
+    unknown = sorted(set(groups) - set(KNOWLEDGE))
+    if unknown:
+        raise ValueError(f"unknown knowledge group(s) {unknown}; known: {', '.join(KNOWLEDGE)}")
+    return tuple(groups)
+
+
+def forget(domain: EpisodeDomain, nominal: Any, groups: Sequence[str]) -> EpisodeDomain:
+    """``domain`` with the ``groups`` of :data:`KNOWLEDGE` at their nominal values: the
+    ``nominal`` robot (payload, cable stiffness and damping, winch lag), zero mast angle or
+    height offsets, no winch vibration. The sensors are kept (the oracle does not read them).
+    """
+    groups = _knowledge_groups(groups)
+    zero = np.zeros(3)
+    changes: dict[str, Any] = {}
+    if "robot" in groups:
+        changes["robot"] = nominal
+    if "mast_angle" in groups:
+        changes["mast_angle_offset_rad"] = zero
+    if "mast_height" in groups:
+        changes["mast_height_offset_m"] = zero
+    if "vibration" in groups:
+        changes["vibration_amplitude_m"] = zero
+    return dataclasses.replace(domain, **changes)
+
+
+def oracle_corrections(env: Any, domain: EpisodeDomain | None = None) -> np.ndarray:
     """The corrections δ*_k (steps + 1, 3) for which ``env``'s winch command of step k plus
     its winch vibration equals the true feedforward's command (``env`` reset, unwrapped).
+
+    ``domain`` (default the episode's, ``env.domain``) is what the feedforward is planned
+    for: a :func:`forget` of it gives an oracle that knows only part of the episode's draw.
 
     Solved for every step at once by Newton's method on ``env.winch_command`` (the env's own
     scaling, so it holds for both action modes), clipped to the correction range. Where the
@@ -38,7 +76,7 @@ def oracle_corrections(env: Any) -> np.ndarray:
     the nominal check at reset does not see) its feedforward is planned with any positive
     tension allowed.
     """
-    d = env.domain
+    d = env.domain if domain is None else domain
     try:
         true = env.feedforward_plan(d.robot, d.mast_angle_offset_rad, d.mast_height_offset_m)
     except InfeasibleTensionError:  # above the true robot's T_max: plan what it would need
@@ -72,8 +110,10 @@ class OracleFeedforward:
     oracle is the ``zero`` baseline.
     """
 
-    def __init__(self, env: Any, name: str = "oracle"):
+    def __init__(self, env: Any, name: str = "oracle", forget: Sequence[str] = ()):
         self.name, self.env = name, env.unwrapped
+        #: Groups of :data:`KNOWLEDGE` planned at their nominal values (default none).
+        self.forget = _knowledge_groups(forget)
         self._delta: np.ndarray | None = None
         self._k = 0
 
@@ -84,7 +124,8 @@ class OracleFeedforward:
     def reset(self) -> None:
         """Plan this episode's corrections (call after ``env.reset``, as the evaluation loop
         does)."""
-        self._delta = oracle_corrections(self.env)
+        domain = forget(self.env.domain, self.env.nominal, self.forget) if self.forget else None
+        self._delta = oracle_corrections(self.env, domain)
         self._k = 0
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
