@@ -34,7 +34,7 @@ from __future__ import annotations
 import shlex
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -49,11 +49,19 @@ from ucpr_gym.training.factory import (
     make_env_fn,
     require_extra,
 )
-from ucpr_gym.training.frame_stack import ObservationHistory, stack_vec_env
+from ucpr_gym.training.frame_stack import stack_vec_env
 from ucpr_gym.training.normalization import fit_obs_statistics
-from ucpr_gym.training.policy_regression import fit_actor, write_fitted_run
+from ucpr_gym.training.oracle_labels import collect_student_data
+from ucpr_gym.training.policy_regression import fit_actor, fit_linear_actor, write_fitted_run
 
-__all__ = ["ENV_ID", "VALIDATION_SEED", "collect_student_data", "main", "train_student"]
+__all__ = [
+    "ENV_ID",
+    "VALIDATION_SEED",
+    "collect_student_data",
+    "fit_linear_actor",
+    "main",
+    "train_student",
+]
 
 ENV_ID = "UCPR-v0"
 #: Episode seeds stay below the validation seeds (5000-5019) and the held-out ones (10000+).
@@ -63,52 +71,6 @@ DEFAULT_CONFIG = CONFIG_DIR / "agents" / "ppo_ucpr_student.yaml"
 RIDGE = 1e-3
 #: Every k-th episode is kept out of the fit (the validation MSE of ``imitation.csv``).
 VALIDATION_EVERY = 10
-
-
-def collect_student_data(
-    env: Any,
-    seeds: Sequence[int],
-    n_stack: int,
-    student: Callable[[np.ndarray], np.ndarray] | None = None,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[float]]:
-    """One episode per seed; every state labelled with ``clip(oracle − cascade, ±1)``.
-
-    ``student`` (stacked observation → residual action) drives with the cascade
-    (``clip(cascade + student, ±1)``, as ``agents.evaluate`` runs the model); without it the
-    cascade drives alone. Returns (stacked observations, labels, episode index, RMS tracking error
-    of each episode in m).
-    """
-    from ucpr_gym.baselines.oracle import OracleFeedforward
-    from ucpr_gym.baselines.tracking import CascadeController
-
-    history = ObservationHistory(env.observation_space, n_stack)
-    xs, ys, eps, rms = [], [], [], []
-    for i, seed in enumerate(seeds):
-        obs, info = env.reset(seed=int(seed))
-        oracle, cascade = OracleFeedforward.for_env(env), CascadeController.for_env(env)
-        oracle.reset()
-        cascade.reset()
-        history.reset()
-        done, errors = False, []
-        while not done:
-            seen = history(obs)
-            base = cascade.act(obs, info)
-            teacher = oracle.act(obs, info)
-            label = np.clip(teacher - base, -1.0, 1.0)
-            xs.append(seen)
-            ys.append(label)
-            eps.append(i)
-            action = base if student is None else np.clip(base + student(seen), -1.0, 1.0)
-            obs, _, terminated, truncated, info = env.step(np.asarray(action, np.float32))
-            errors.append(float(info["tracking_error_m"]))
-            done = terminated or truncated
-        rms.append(float(np.sqrt(np.mean(np.square(errors)))))
-    return (
-        np.asarray(xs, np.float32),
-        np.asarray(ys, np.float32),
-        np.asarray(eps, np.int64),
-        rms,
-    )
 
 
 def _check_seeds(seed: Any, n_total: int) -> None:
@@ -126,38 +88,6 @@ def _seeds_arg(text: str) -> list[int]:
     from ucpr_gym.training.train import _seeds_arg as parse
 
     return parse(text)
-
-
-def fit_linear_actor(
-    policy: Any, obs: np.ndarray, target: np.ndarray, val: np.ndarray, ridge: float
-) -> tuple[float, float]:
-    """The ridge regression of ``target`` on ``obs`` (normalised) written into the action
-    layer of a linear SB3 actor (``net_arch: []``); (train, validation) MSE of the mean.
-
-    Fitted on the rows not in ``val``, with the penalty ``ridge · rows · |W|²`` (no penalty on
-    the bias), in closed form: the exact minimiser, where Adam would stop near it.
-    """
-    import torch
-
-    x, y = obs[~val].astype(np.float64), target[~val].astype(np.float64)
-    a = np.c_[x, np.ones(len(x))]
-    penalty = ridge * len(a) * np.eye(a.shape[1])
-    penalty[-1, -1] = 0.0
-    w = np.linalg.solve(a.T @ a + penalty, a.T @ y)
-    layer = policy.action_net
-    with torch.no_grad():
-        layer.weight.copy_(torch.as_tensor(w[:-1].T, dtype=layer.weight.dtype))
-        layer.bias.copy_(torch.as_tensor(w[-1], dtype=layer.bias.dtype))
-
-    def mse(rows: np.ndarray) -> float:
-        if not rows.any():
-            return float("nan")
-        with torch.no_grad():
-            z = torch.as_tensor(obs[rows], dtype=torch.float32)
-            mean = policy.get_distribution(z).distribution.mean.numpy()
-        return float(np.mean((mean - target[rows]) ** 2))
-
-    return mse(~val), mse(val)
 
 
 def train_student(

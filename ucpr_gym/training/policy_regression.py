@@ -14,7 +14,14 @@ from typing import Any
 import numpy as np
 import yaml
 
-__all__ = ["discounted", "fit_actor", "fit_critic", "reward_statistics", "write_fitted_run"]
+__all__ = [
+    "discounted",
+    "fit_actor",
+    "fit_critic",
+    "fit_linear_actor",
+    "reward_statistics",
+    "write_fitted_run",
+]
 
 
 def _regress(
@@ -99,6 +106,38 @@ def fit_actor(
     )
     val = float("nan") if val_obs is None or len(val_obs) == 0 else loss(val_obs, val_target)
     return loss(obs, target), val
+
+
+def fit_linear_actor(
+    policy: Any, obs: np.ndarray, target: np.ndarray, val: np.ndarray, ridge: float
+) -> tuple[float, float]:
+    """The ridge regression of ``target`` on ``obs`` (normalised) written into the action
+    layer of a linear SB3 actor (``net_arch: []``); (train, validation) MSE of the mean.
+
+    Fitted on the rows not in ``val``, with the penalty ``ridge · rows · |W|²`` (no penalty on
+    the bias), in closed form: the exact minimiser, where Adam would stop near it.
+    """
+    import torch
+
+    x, y = obs[~val].astype(np.float64), target[~val].astype(np.float64)
+    a = np.c_[x, np.ones(len(x))]
+    penalty = ridge * len(a) * np.eye(a.shape[1])
+    penalty[-1, -1] = 0.0
+    w = np.linalg.solve(a.T @ a + penalty, a.T @ y)
+    layer = policy.action_net
+    with torch.no_grad():
+        layer.weight.copy_(torch.as_tensor(w[:-1].T, dtype=layer.weight.dtype))
+        layer.bias.copy_(torch.as_tensor(w[-1], dtype=layer.bias.dtype))
+
+    def mse(rows: np.ndarray) -> float:
+        if not rows.any():
+            return float("nan")
+        with torch.no_grad():
+            z = torch.as_tensor(obs[rows], dtype=torch.float32)
+            mean = policy.get_distribution(z).distribution.mean.numpy()
+        return float(np.mean((mean - target[rows]) ** 2))
+
+    return mse(~val), mse(val)
 
 
 def discounted(reward: np.ndarray, episode: np.ndarray, gamma: float) -> np.ndarray:
