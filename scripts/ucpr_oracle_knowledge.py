@@ -5,15 +5,18 @@ calibration gives a feedback controller.
 
 The ``oracle`` is pure feedforward planned for the episode's true draw
 (:mod:`ucpr_gym.baselines.oracle`). Each row below makes it forget one group of that draw
-(:data:`~ucpr_gym.baselines.oracle.KNOWLEDGE`: the robot's payload, cable stiffness and
-damping and winch lag; the mast angle offsets; the mast height offsets; the winch vibration),
-planning it at its nominal value instead, and reports the RMS tracking error and the tension
-ripple on PyBullet. Two feedback rows follow: the ``cascade`` (knows nothing) and the
-cascade with the *calibration feedforward* — the change along the path of the oracle's
-correction planned for the nominal robot with the true mast offsets, δ_cal,k − δ_cal,0,
-added to the cascade's target (its warm start already takes the first error). That row is
-privileged too: it is what a policy that identified the six mast offsets exactly, and kept
-the cascade's feedback for the rest, would score.
+(:data:`~ucpr_gym.baselines.oracle.KNOWLEDGE`: the robot's payload, its cable stiffness and
+damping, its winch lag, or all three; the mast angle offsets; the mast height offsets; the
+winch vibration), planning it at its nominal value instead, and reports the RMS tracking error
+and the tension ripple on PyBullet. Feedback rows follow: the ``cascade`` (knows nothing) and
+the cascade with a *calibration feedforward* (:class:`CalibratedCascade`) — the oracle's
+correction planned for the nominal robot with the true mast offsets, δ_cal,k, added to the
+cascade's target: either its change along the path, δ_cal,k − δ_cal,0, with the cascade's warm
+start taking the first error, or δ_cal,k itself from the first step with a smaller integrator
+on the noisy motion capture (:data:`FEEDBACK_ROWS`), the same with the angle offsets known only
+after a delay, and with the heights only. These rows are privileged too: what a policy that
+identified the mast offsets exactly (at once or after the delay), and kept feedback for the
+rest, would score.
 
 Mean and 95 % bootstrap interval over the episodes; validation seeds only (never the
 held-out 10000+).
@@ -22,6 +25,7 @@ held-out 10000+).
 from __future__ import annotations
 
 import argparse
+from functools import partial
 from typing import Any
 
 import gymnasium as gym
@@ -38,9 +42,48 @@ ORACLE_ROWS = (
     ("oracle (knows everything)", ()),
     ("oracle without the winch vibration", ("vibration",)),
     ("oracle without the mast angle offsets", ("mast_angle",)),
+    ("oracle without the payload", ("payload",)),
+    ("oracle without the cable stiffness and damping", ("cable",)),
+    ("oracle without the winch lag", ("winch_lag",)),
     ("oracle without the robot (payload, cable, lag)", ("robot",)),
     ("oracle with only the mast calibration", ("robot", "vibration")),
     ("oracle without the mast height offsets", ("mast_height",)),
+)
+
+#: The calibrated cascades' arguments (privileged rows; the gains were picked on the seeds
+#: of the default ``--seeds`` among k_i ∈ {0.1, 0.3, 1, 2}: an upper bound, not a policy).
+FEEDBACK_ROWS = (
+    {"name": "cascade + exact calibration feedforward (warm start)"},
+    {
+        "name": "cascade + exact calibration from the first step, k_i = 0.3",
+        "absolute": True,
+        "warm_start": False,
+        "ki": 0.3,
+    },
+    *(
+        {
+            "name": f"the same with the angles known from step {k} on ({k / 50:g} s at 50 Hz)",
+            "absolute": True,
+            "warm_start": False,
+            "ki": 0.3,
+            "angles_from_step": k,
+        }
+        for k in (25, 50, 100, 250)
+    ),
+    {
+        "name": "the same with the mast heights only (angles unknown), k_i = 0.3",
+        "absolute": True,
+        "warm_start": False,
+        "ki": 0.3,
+        "unknown": ("robot", "vibration", "mast_angle"),
+    },
+    {
+        "name": "the same with the mast heights only, k_i = 1",
+        "absolute": True,
+        "warm_start": False,
+        "ki": 1.0,
+        "unknown": ("robot", "vibration", "mast_angle"),
+    },
 )
 
 
@@ -53,12 +96,28 @@ def _seeds(text: str) -> list[int]:
 
 
 class CalibratedCascade(CascadeController):
-    """The cascade plus the calibration feedforward δ_cal,k − δ_cal,0 (module docstring);
-    privileged: it reads the episode's mast offsets from the env it is bound to."""
+    """The cascade plus a calibration feedforward (module docstring); privileged: it reads the
+    episode's mast offsets from the env it is bound to.
 
-    def __init__(self, *args: Any, **kwargs: Any):
+    ``absolute=False``: δ_cal,k − δ_cal,0 on top of the cascade with its warm start (which
+    takes the first, noisy error); ``absolute=True``: δ_cal,k itself from the first step, so
+    the start's offset comes from the calibration (pass ``warm_start=False``). ``unknown``:
+    the groups of the draw the feedforward is planned without (default the robot and the
+    vibration: the calibration only; add ``"mast_angle"`` for the heights only).
+    """
+
+    def __init__(
+        self,
+        *args: Any,
+        absolute: bool = False,
+        unknown: tuple[str, ...] = ("robot", "vibration"),
+        angles_from_step: int = 0,
+        **kwargs: Any,
+    ):
         kwargs.setdefault("name", "cascade + calibration feedforward")
         super().__init__(*args, **kwargs)
+        self.absolute, self.unknown = bool(absolute), tuple(unknown)
+        self.angles_from_step = int(angles_from_step)
         self._ff: np.ndarray | None = None
         self._k = 0
 
@@ -66,8 +125,13 @@ class CalibratedCascade(CascadeController):
         super().reset(mask)
         if self.env is not None and mask is None:
             env = self.env
-            delta = oracle_corrections(env, forget(env.domain, env.nominal, ("robot", "vibration")))
-            self._ff, self._k = delta - delta[0], 0
+            delta = oracle_corrections(env, forget(env.domain, env.nominal, self.unknown))
+            if self.angles_from_step > 0:  # the heights only until the angles are "identified"
+                groups = (*self.unknown, "mast_angle")
+                heights = oracle_corrections(env, forget(env.domain, env.nominal, groups))
+                early = np.arange(len(delta))[:, None] < self.angles_from_step
+                delta = np.where(early, heights, delta)
+            self._ff, self._k = (delta if self.absolute else delta - delta[0]), 0
 
     def act_batch(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
         if self._ff is None:
@@ -100,7 +164,9 @@ def main(argv: list[str] | None = None) -> None:
     policies = [
         lambda env, label=label, groups=groups: OracleFeedforward(env, label, forget=groups)
         for label, groups in ORACLE_ROWS
-    ] + [CascadeController.for_env, CalibratedCascade.for_env]
+    ]
+    policies.append(CascadeController.for_env)
+    policies += [partial(CalibratedCascade.for_env, **kw) for kw in FEEDBACK_ROWS]
     for policy_of in policies:
         env = gym.make("UCPR-v0")  # the privileged policies are bound to theirs
         policy = policy_of(env)

@@ -110,6 +110,17 @@ def test_forget_resets_exactly_the_named_groups_to_nominal():
     assert f.robot == d.robot and f.sensors == d.sensors
     np.testing.assert_array_equal(f.mast_angle_offset_rad, d.mast_angle_offset_rad)
     assert forget(d, base.nominal, ["robot"]).robot == base.nominal != d.robot
+    n, r = base.nominal, d.robot
+    assert n.end_effector_mass_kg != r.end_effector_mass_kg and n.cable != r.cable
+    assert n.winch.lag_s != r.winch.lag_s
+    payload = forget(d, n, ["payload"]).robot
+    assert payload.end_effector_mass_kg == n.end_effector_mass_kg
+    assert payload.cable == r.cable and payload.winch == r.winch
+    cable = forget(d, n, ["cable"]).robot
+    assert cable.cable == n.cable and cable.end_effector_mass_kg == r.end_effector_mass_kg
+    lag = forget(d, n, ["winch_lag"]).robot
+    assert lag.winch.lag_s == n.winch.lag_s and lag.cable == r.cable
+    assert forget(d, n, ["payload", "cable", "winch_lag"]).robot == n
     assert forget(d, base.nominal, ()) == d
     # Knowing nothing, the oracle plans the nominal feedforward: no correction at all.
     blind = forget(d, base.nominal, KNOWLEDGE)
@@ -118,7 +129,7 @@ def test_forget_resets_exactly_the_named_groups_to_nominal():
     env.close()
 
 
-@pytest.mark.parametrize("groups", [["robt"], ["robot", "sensors"], "payload"])
+@pytest.mark.parametrize("groups", [["robt"], ["robot", "sensors"], "mass"])
 def test_forget_refuses_unknown_groups_by_name(groups):
     env = gym.make("UCPR-v0", **FAST)
     env.reset(seed=1)

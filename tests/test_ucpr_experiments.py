@@ -71,9 +71,25 @@ def test_calibrated_cascade_is_the_cascade_without_mast_offsets_and_differs_with
 
     knowledge = _script("ucpr_oracle_knowledge")
     fast = {"speed": 16.0, "control_hz": 10}
-    for randomization, equal in ((False, True), (True, False)):
+    low = {"ki": 0.3, "warm_start": False}
+    cases = [
+        (False, {}, {}, True),
+        (True, {}, {}, False),
+        (False, low, {"absolute": True, **low}, True),
+        (True, low, {"absolute": True, **low}, False),
+        (
+            True,
+            low,
+            {"absolute": True, "unknown": ("robot", "vibration", "mast_angle"), **low},
+            False,
+        ),
+    ]
+    for randomization, gains, calibrated, equal in cases:
         actions = []
-        for make in (CascadeController.for_env, knowledge.CalibratedCascade.for_env):
+        for make in (
+            lambda e, gains=gains: CascadeController.for_env(e, **gains),
+            lambda e, calibrated=calibrated: knowledge.CalibratedCascade.for_env(e, **calibrated),
+        ):
             env = gym.make("UCPR-v0", randomization=randomization, **fast)
             ctrl = make(env)
             obs, info = env.reset(seed=4)
@@ -86,7 +102,7 @@ def test_calibrated_cascade_is_the_cascade_without_mast_offsets_and_differs_with
                 done = terminated or truncated
             actions.append(np.array(run))
             env.close()
-        assert np.array_equal(actions[0], actions[1]) == equal, randomization
+        assert np.array_equal(actions[0], actions[1]) == equal, (randomization, calibrated)
     with pytest.raises(RuntimeError, match="reset"):
         knowledge.CalibratedCascade.for_env(gym.make("UCPR-v0", **fast)).act_batch(None, {})
 
@@ -112,3 +128,78 @@ def test_probe_offset_features_are_the_true_offsets_and_their_products_with_the_
     obs, _ = off.reset(seed=3)
     assert not probe.offset_features(off, obs[None]).any()
     off.close()
+
+
+@pytest.mark.parametrize("text", ["10000-10019", "9999-10000", "3-1"])
+def test_calibration_probe_refuses_held_out_or_empty_seeds(text):
+    with pytest.raises(SystemExit):
+        _script("ucpr_calibration_probe")._seeds(text)
+
+
+def test_calibration_probe_features_are_running_means_of_the_history():
+    """Step 0's running mean is the first row's products; a constant history keeps it; the
+    first observation is repeated; the ridge recovers a linear θ exactly."""
+    import numpy as np
+
+    probe = _script("ucpr_calibration_probe")
+    names = [*probe.SIGNALS, "phase_sin", "phase_cos", "other"]
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(7, len(names)))
+    x = probe.episode_features(obs, names)
+    n_obs, n_products = len(names), len(probe.SIGNALS) * 5
+    assert x.shape == (7, 2 * n_obs + n_products)
+    np.testing.assert_array_equal(x[:, :n_obs], np.repeat(obs[:1], 7, axis=0))
+    np.testing.assert_array_equal(x[:, n_obs : 2 * n_obs], obs)
+    running = x[:, 2 * n_obs :]
+    s, c = obs[:, -3], obs[:, -2]
+    np.testing.assert_allclose(
+        running[0, 0:5],
+        obs[0, 0] * np.array([1, s[0], c[0], 2 * s[0] * c[0], c[0] ** 2 - s[0] ** 2]),
+    )
+    np.testing.assert_allclose(running[3, 0], obs[:4, 0].mean())
+    const = probe.episode_features(np.repeat(obs[:1], 5, axis=0), names)[:, 2 * n_obs :]
+    np.testing.assert_allclose(const, np.repeat(const[:1], 5, axis=0))
+    m, b = rng.normal(size=(4, 6)), rng.normal(size=6)
+    vs = [rng.normal(size=4) for _ in range(30)]
+    xs = [np.repeat(v[None], 10, axis=0) for v in vs]
+    model = probe.fit(xs, [v @ m + b for v in vs])
+    probe_v = rng.normal(size=(3, 4))
+    np.testing.assert_allclose(probe.predict(model, probe_v), probe_v @ m + b, atol=0.05)
+
+
+def test_calibrated_cascade_adds_the_angles_from_the_given_step():
+    import gymnasium as gym
+    import numpy as np
+
+    knowledge = _script("ucpr_oracle_knowledge")
+    heights = ("robot", "vibration", "mast_angle")
+    plans = {}
+    for key, kw in {
+        "full": {},
+        "heights": {"unknown": heights},
+        "late": {"angles_from_step": 7},
+    }.items():
+        env = gym.make("UCPR-v0", speed=16.0, control_hz=10)
+        ctrl = knowledge.CalibratedCascade.for_env(env, absolute=True, **kw)
+        env.reset(seed=6)
+        ctrl.reset()
+        plans[key] = ctrl._ff
+        env.close()
+    assert np.abs(plans["full"] - plans["heights"]).max() > 1e-5
+    np.testing.assert_array_equal(plans["late"][:7], plans["heights"][:7])
+    np.testing.assert_array_equal(plans["late"][7:], plans["full"][7:])
+
+
+def test_calibration_probe_batched_recording_equals_pybullet():
+    import gymnasium as gym
+    import numpy as np
+
+    probe = _script("ucpr_calibration_probe")
+    obs_b, theta_b, dropped = probe.record_batched([21, 22], num_envs=2)
+    assert dropped == 0 and len(obs_b) == 2
+    env = gym.make("UCPR-v0")
+    for i, seed in enumerate((21, 22)):
+        obs, theta = probe.record(env, seed)
+        np.testing.assert_allclose(obs_b[i], obs, rtol=0, atol=1e-9)
+        np.testing.assert_array_equal(theta_b[i], theta)
+    env.close()

@@ -30,8 +30,17 @@ NEWTON_STEPS = 8
 FD_STEP_M = 1e-7
 
 
-#: What the oracle can be made to forget (:func:`forget`): the groups of the episode's draw.
-KNOWLEDGE = ("robot", "mast_angle", "mast_height", "vibration")
+#: What the oracle can be made to forget (:func:`forget`): the groups of the episode's draw
+#: (``robot`` is ``payload``, ``cable`` and ``winch_lag`` together).
+KNOWLEDGE = (
+    "robot",
+    "payload",
+    "cable",
+    "winch_lag",
+    "mast_angle",
+    "mast_height",
+    "vibration",
+)
 
 
 def _knowledge_groups(groups: Sequence[str]) -> tuple[str, ...]:
@@ -46,14 +55,23 @@ def _knowledge_groups(groups: Sequence[str]) -> tuple[str, ...]:
 
 def forget(domain: EpisodeDomain, nominal: Any, groups: Sequence[str]) -> EpisodeDomain:
     """``domain`` with the ``groups`` of :data:`KNOWLEDGE` at their nominal values: the
-    ``nominal`` robot (payload, cable stiffness and damping, winch lag), zero mast angle or
-    height offsets, no winch vibration. The sensors are kept (the oracle does not read them).
+    ``nominal`` robot's payload (end-effector mass), cable (stiffness, damping) or winch lag,
+    zero mast angle or height offsets, no winch vibration. The sensors are kept (the oracle
+    does not read them). ``robot`` forgets the three robot groups; with all three forgotten
+    the robot is the nominal one, as the randomisation draws only those.
     """
     groups = _knowledge_groups(groups)
     zero = np.zeros(3)
     changes: dict[str, Any] = {}
-    if "robot" in groups:
-        changes["robot"] = nominal
+    robot = domain.robot
+    if "robot" in groups or "payload" in groups:
+        robot = robot.replace(end_effector_mass_kg=nominal.end_effector_mass_kg)
+    if "robot" in groups or "cable" in groups:
+        robot = robot.replace(cable=nominal.cable)
+    if "robot" in groups or "winch_lag" in groups:
+        robot = robot.replace(winch=dataclasses.replace(robot.winch, lag_s=nominal.winch.lag_s))
+    if robot != domain.robot:
+        changes["robot"] = robot
     if "mast_angle" in groups:
         changes["mast_angle_offset_rad"] = zero
     if "mast_height" in groups:
