@@ -25,16 +25,13 @@ import ucpr_gym  # noqa: F401  (registers the ids)
 from ucpr_gym.baselines.tracking import CascadeController
 from ucpr_gym.envs.randomization import Randomization
 from ucpr_gym.evaluation import run_episode
+from ucpr_gym.seeds import seed_range_below_held_out
 
 SETTLE_S = 2.0
 
 
-def _seeds(text: str) -> list[int]:
-    lo, _, hi = text.partition("-")
-    seeds = list(range(int(lo), int(hi or lo) + 1))
-    if not seeds or seeds[-1] >= 10_000:
-        raise SystemExit(f"--seeds must be a range of tuning seeds below 10000, got {text!r}")
-    return seeds
+def _seeds(text: str, flag: str = "--seeds") -> list[int]:
+    return seed_range_below_held_out(text, flag)
 
 
 def _cases() -> dict[str, dict]:

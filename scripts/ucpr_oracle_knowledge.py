@@ -35,6 +35,7 @@ import ucpr_gym  # noqa: F401  (registers the ids)
 from ucpr_gym.baselines.oracle import OracleFeedforward, forget, oracle_corrections
 from ucpr_gym.baselines.tracking import CascadeController
 from ucpr_gym.evaluation import evaluate
+from ucpr_gym.seeds import seed_range_below_held_out
 from ucpr_gym.training.intervals import mean_ci
 
 #: (row label, groups the oracle forgets).
@@ -87,12 +88,8 @@ FEEDBACK_ROWS = (
 )
 
 
-def _seeds(text: str) -> list[int]:
-    lo, _, hi = text.partition("-")
-    seeds = list(range(int(lo), int(hi or lo) + 1))
-    if not seeds or seeds[-1] >= 10_000:
-        raise SystemExit(f"--seeds must be a range of validation seeds below 10000, got {text!r}")
-    return seeds
+def _seeds(text: str, flag: str = "--seeds") -> list[int]:
+    return seed_range_below_held_out(text, flag)
 
 
 class CalibratedCascade(CascadeController):

@@ -34,16 +34,13 @@ import numpy as np
 import ucpr_gym  # noqa: F401  (registers the ids)
 from ucpr_gym.baselines.oracle import oracle_corrections
 from ucpr_gym.baselines.tracking import CascadeController
+from ucpr_gym.seeds import seed_range_below_held_out
 
 RIDGE = 1e-3
 
 
-def _seeds(text: str) -> list[int]:
-    lo, _, hi = text.partition("-")
-    seeds = list(range(int(lo), int(hi or lo) + 1))
-    if not seeds or seeds[-1] >= 10_000:
-        raise SystemExit(f"--seeds must be a range of seeds below 10000, got {text!r}")
-    return seeds
+def _seeds(text: str, flag: str = "--seeds") -> list[int]:
+    return seed_range_below_held_out(text, flag)
 
 
 def record(env: gym.Env, seed: int) -> tuple[np.ndarray, np.ndarray]:
@@ -107,7 +104,7 @@ def main(argv: list[str] | None = None) -> None:
         help="also fit with the true mast offsets and their products with the path (privileged)",
     )
     args = parser.parse_args(argv)
-    fit_seeds, seeds = _seeds(args.fit_seeds), _seeds(args.seeds)
+    fit_seeds, seeds = _seeds(args.fit_seeds, "--fit-seeds"), _seeds(args.seeds)
     if set(fit_seeds) & set(seeds):
         raise SystemExit("--fit-seeds and --seeds must be disjoint")
     fit = len(fit_seeds)

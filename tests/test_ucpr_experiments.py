@@ -203,3 +203,15 @@ def test_calibration_probe_batched_recording_equals_pybullet():
         np.testing.assert_allclose(obs_b[i], obs, rtol=0, atol=1e-9)
         np.testing.assert_array_equal(theta_b[i], theta)
     env.close()
+
+
+@pytest.mark.parametrize("text", ["10000-10019", "9999-10000", "5-2", "-3", "a-b", ""])
+def test_seed_ranges_below_held_out_are_refused_in_one_line(text):
+    from ucpr_gym.seeds import HELD_OUT_SEED, seed_range_below_held_out
+
+    with pytest.raises(SystemExit) as exc:
+        seed_range_below_held_out(text, "--fit-seeds")
+    message = str(exc.value)
+    assert message.startswith("--fit-seeds must be") and "\n" not in message
+    assert seed_range_below_held_out("7") == [7]
+    assert seed_range_below_held_out(f"0-{HELD_OUT_SEED - 1}")[-1] == HELD_OUT_SEED - 1

@@ -14,6 +14,7 @@ import numpy as np
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.cli.command import CliError
+from ucpr_gym.seeds import HELD_OUT_SEED
 from ucpr_gym.training.action_grid import expert_action_grid
 from ucpr_gym.training.expert_rollouts import Rollouts, collect, load_rollouts, save_rollouts
 from ucpr_gym.training.factory import (
@@ -36,7 +37,6 @@ from ucpr_gym.training.policy_regression import (
 
 __all__ = ["ACTION_GRIDS", "HELD_OUT_SEED", "VALIDATION_SHARE", "imitate"]
 
-HELD_OUT_SEED = 10_000
 VALIDATION_SHARE = 0.1
 #: Scenes whose plans a planner expert keeps (the train layouts are revisited many times).
 EXPERT_PLAN_CACHE = 128

@@ -37,6 +37,7 @@ from typing import Any
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.cli.command import CliError, ErrorParser, run_guarded
+from ucpr_gym.seeds import HELD_OUT_SEED
 from ucpr_gym.training.factory import (
     check_env_id,
     make_env_fn,
@@ -63,7 +64,7 @@ from ucpr_gym.training.reporting import TRACKING_METRICS, results_table, write_r
 
 __all__ = ["SB3Policy", "evaluate_policies", "load_model_policy", "main"]
 
-DEFAULT_EVAL_SEED = 10_000
+DEFAULT_EVAL_SEED = HELD_OUT_SEED
 DEFAULT_EPISODES = 20
 #: Names of the scripted baselines of each env (``scripted_baselines(env)``, default kwargs).
 BASELINE_NAMES = {

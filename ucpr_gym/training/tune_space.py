@@ -31,6 +31,7 @@ from typing import Any
 import gymnasium as gym
 
 from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
+from ucpr_gym.seeds import HELD_OUT_SEED
 from ucpr_gym.training.factory import TASKS, algo_class
 from ucpr_gym.training.tune_params import Param, parse_param
 
@@ -52,7 +53,7 @@ OBJECTIVES = {
     "success": "maximize",
 }
 #: First held-out evaluation seed of ``ucpr evaluate``: validation seeds must stay below it.
-TEST_SEED = 10_000
+TEST_SEED = HELD_OUT_SEED
 _TOP_KEYS = {"base", "objective", "validation", "params"}
 _VALIDATION_DEFAULTS = {"seed": 5000, "episodes": 5, "evaluations": 4}
 #: Keys of the config section that the tuner owns or that the batched backend cannot use.
