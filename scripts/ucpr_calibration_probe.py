@@ -31,6 +31,7 @@ import numpy as np
 import ucpr_gym  # noqa: F401  (registers the ids)
 from ucpr_gym.baselines.tracking import CascadeController
 from ucpr_gym.seeds import seed_range_below_held_out
+from ucpr_gym.training.policy_regression import ridge_weights
 
 RIDGE = 1e-3
 #: Every STRIDE-th step of each training episode is a row of the fits.
@@ -120,10 +121,7 @@ def fit(xs: list[np.ndarray], thetas: list[np.ndarray]) -> tuple[np.ndarray, ...
     """Ridge of θ on the features of :func:`_rows`: (mean, std, weights)."""
     x, y = _rows(xs, thetas)
     mu, sd = x.mean(0), x.std(0) + 1e-9
-    a = np.c_[(x - mu) / sd, np.ones(len(x))]
-    penalty = RIDGE * len(a) * np.eye(a.shape[1])
-    penalty[-1, -1] = 0.0
-    return mu, sd, np.linalg.solve(a.T @ a + penalty, a.T @ y)
+    return mu, sd, ridge_weights((x - mu) / sd, y, RIDGE)
 
 
 def predict(model: tuple[np.ndarray, ...], x: np.ndarray) -> np.ndarray:

@@ -51,8 +51,10 @@ ORACLE_ROWS = (
     ("oracle without the mast height offsets", ("mast_height",)),
 )
 
-#: The calibrated cascades' arguments (privileged rows; the gains were picked on the seeds
-#: of the default ``--seeds`` among k_i ∈ {0.1, 0.3, 1, 2}: an upper bound, not a policy).
+#: The calibrated cascades' arguments (privileged rows: upper bounds, not policies). The gains
+#: were picked on the default ``--seeds``: exact calibration from the first step scored 0.1318,
+#: 0.1321, 0.1371, 0.1450 mm at k_i = 0.1, 0.3, 1, 2 (0.3 kept, within 0.0003 mm of the best);
+#: heights only, k_i = 0.3 and 1 were tried (both rows below).
 FEEDBACK_ROWS = (
     {"name": "cascade + exact calibration feedforward (warm start)"},
     {

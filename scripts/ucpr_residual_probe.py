@@ -35,6 +35,7 @@ import ucpr_gym  # noqa: F401  (registers the ids)
 from ucpr_gym.baselines.oracle import oracle_corrections
 from ucpr_gym.baselines.tracking import CascadeController
 from ucpr_gym.seeds import seed_range_below_held_out
+from ucpr_gym.training.policy_regression import ridge_weights
 
 RIDGE = 1e-3
 
@@ -86,8 +87,7 @@ def ridge_rms(xs: list[np.ndarray], ys: list[np.ndarray], fit: int) -> float:
     """RMS of y − ŷ on the episodes after the first ``fit``, for a ridge fit on those."""
     x_fit, y_fit = np.concatenate(xs[:fit]), np.concatenate(ys[:fit])
     mu, sd = x_fit.mean(0), x_fit.std(0) + 1e-9
-    a = np.c_[(x_fit - mu) / sd, np.ones(len(x_fit))]
-    w = np.linalg.solve(a.T @ a + RIDGE * len(a) * np.eye(a.shape[1]), a.T @ y_fit)
+    w = ridge_weights((x_fit - mu) / sd, y_fit, RIDGE)
     x_te, y_te = np.concatenate(xs[fit:]), np.concatenate(ys[fit:])
     pred = np.c_[(x_te - mu) / sd, np.ones(len(x_te))] @ w
     return float(np.sqrt(np.mean(np.sum((y_te - pred) ** 2, axis=1))))

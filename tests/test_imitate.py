@@ -338,3 +338,20 @@ def test_imitate_refuses_configs_it_cannot_honour(tmp_path, capsys, key, value):
     err = capsys.readouterr().err.strip()
     assert f"{key} configs cannot be imitated" in err and "\n" not in err, err
     assert not (tmp_path / "runs").exists()  # no run folder begun
+
+
+def test_ridge_weights_recover_a_linear_map_and_leave_the_bias_unpenalised():
+    from ucpr_gym.training.policy_regression import ridge_weights
+
+    rng = np.random.default_rng(3)
+    x = rng.normal(size=(200, 4))
+    m, b = rng.normal(size=(4, 2)), np.array([0.5, -2.0])
+    w = ridge_weights(x, x @ m + b, 0.0)
+    np.testing.assert_allclose(w[:-1], m, atol=1e-10)
+    np.testing.assert_allclose(w[-1], b, atol=1e-10)
+    # A constant target is all bias, however large the penalty; the penalty shrinks the rest.
+    w = ridge_weights(x, np.full((200, 2), 3.0), 10.0)
+    np.testing.assert_allclose(w[-1], 3.0, atol=1e-10)
+    np.testing.assert_allclose(w[:-1], 0.0, atol=1e-10)
+    shrunk = ridge_weights(x, x @ m + b, 1.0)
+    assert np.linalg.norm(shrunk[:-1]) < np.linalg.norm(m)

@@ -20,6 +20,7 @@ __all__ = [
     "fit_critic",
     "fit_linear_actor",
     "reward_statistics",
+    "ridge_weights",
     "write_fitted_run",
 ]
 
@@ -108,22 +109,28 @@ def fit_actor(
     return loss(obs, target), val
 
 
+def ridge_weights(x: np.ndarray, y: np.ndarray, ridge: float) -> np.ndarray:
+    """The closed-form ridge regression of ``y`` (rows, outputs) on ``x`` (rows, features) with
+    a bias: weights (features + 1, outputs), the bias last, minimising
+    ``|[x 1] W − y|² + ridge · rows · |W without the bias|²`` (pure numpy, float64)."""
+    a = np.c_[np.asarray(x, dtype=np.float64), np.ones(len(x))]
+    penalty = ridge * len(a) * np.eye(a.shape[1])
+    penalty[-1, -1] = 0.0
+    return np.linalg.solve(a.T @ a + penalty, a.T @ np.asarray(y, dtype=np.float64))
+
+
 def fit_linear_actor(
     policy: Any, obs: np.ndarray, target: np.ndarray, val: np.ndarray, ridge: float
 ) -> tuple[float, float]:
     """The ridge regression of ``target`` on ``obs`` (normalised) written into the action
     layer of a linear SB3 actor (``net_arch: []``); (train, validation) MSE of the mean.
 
-    Fitted on the rows not in ``val``, with the penalty ``ridge · rows · |W|²`` (no penalty on
-    the bias), in closed form: the exact minimiser, where Adam would stop near it.
+    Fitted on the rows not in ``val`` by :func:`ridge_weights`, in closed form: the exact
+    minimiser, where Adam would stop near it.
     """
     import torch
 
-    x, y = obs[~val].astype(np.float64), target[~val].astype(np.float64)
-    a = np.c_[x, np.ones(len(x))]
-    penalty = ridge * len(a) * np.eye(a.shape[1])
-    penalty[-1, -1] = 0.0
-    w = np.linalg.solve(a.T @ a + penalty, a.T @ y)
+    w = ridge_weights(obs[~val], target[~val], ridge)
     layer = policy.action_net
     with torch.no_grad():
         layer.weight.copy_(torch.as_tensor(w[:-1].T, dtype=layer.weight.dtype))
