@@ -18,7 +18,9 @@ episodes as PyBullet's, step for step: thousands in a minute; an episode that te
 early is left out and counted); the validation episodes are always PyBullet's. ``--mlp``
 (needs torch, the ``train`` extra) also fits a 256 × 256 ELU network with Adam to the same
 rows, plus the step's fraction of the episode: whether a non-linear map of the same history
-identifies more.
+identifies more. The first rows, ``least squares``, are the scripted estimate of the
+``calibrating_cascade`` baseline (:mod:`ucpr_gym.baselines.calibration`: recursive least
+squares on the cable-length residual of the model, no training), run on the same episodes.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ import gymnasium as gym
 import numpy as np
 
 import ucpr_gym  # noqa: F401  (registers the ids)
+from ucpr_gym.baselines.calibration import MastOffsetEstimator
 from ucpr_gym.baselines.tracking import CascadeController
 from ucpr_gym.seeds import seed_range_below_held_out
 from ucpr_gym.training.policy_regression import ridge_weights
@@ -52,19 +55,25 @@ def _seeds(text: str, flag: str = "--seeds") -> list[int]:
     return seed_range_below_held_out(text, flag)
 
 
-def record(env: gym.Env, seed: int) -> tuple[np.ndarray, np.ndarray]:
-    """The cascade's episode: observations (steps, obs) before each action and θ (6,)."""
+def record(env: gym.Env, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The cascade's episode: observations (steps, obs) before each action, θ (6,) and the
+    scripted least-squares estimate θ̂ (steps, 6) of the ``calibrating_cascade``'s
+    :class:`~ucpr_gym.baselines.calibration.MastOffsetEstimator`, fed alongside the cascade
+    with what that controller reads of the same steps (it does not act)."""
     obs, info = env.reset(seed=seed)
     d = env.unwrapped.domain
     theta = np.r_[d.mast_angle_offset_rad * 1e3, d.mast_height_offset_m * 1e3]
     ctrl = CascadeController.for_env(env)
     ctrl.reset()
-    rows, done = [], False
+    estimator = MastOffsetEstimator.for_env(env)
+    keys = ("winch_length_m", "reference_tension_n", "p_ref_m", "measured_error_m")
+    rows, estimates, done = [], [], False
     while not done:
         rows.append(obs)
+        estimates.append(estimator.update(*(np.asarray(info[k])[None] for k in keys))[0] * 1e3)
         obs, _, terminated, truncated, info = env.step(ctrl.act(obs, info))
         done = terminated or truncated
-    return np.asarray(rows, float), theta
+    return np.asarray(rows, float), theta, np.asarray(estimates)
 
 
 def record_batched(seeds: list[int], num_envs: int = 64) -> tuple[list, list, int]:
@@ -189,15 +198,23 @@ def main(argv: list[str] | None = None) -> None:
     if args.backend == "batched":
         fit_obs, fit_theta, dropped = record_batched(fit_seeds)
     else:
-        fit_obs, fit_theta = map(list, zip(*(record(env, s) for s in fit_seeds), strict=True))
+        fit_obs, fit_theta = [], []
+        for s in fit_seeds:
+            obs, theta, _ = record(env, s)
+            fit_obs.append(obs)
+            fit_theta.append(theta)
     runs = [record(env, s) for s in seeds]
     env.close()
-    xs = [episode_features(o, names) for o in [*fit_obs, *(o for o, _ in runs)]]
-    thetas = [*fit_theta, *(t for _, t in runs)]
+    xs = [episode_features(o, names) for o in [*fit_obs, *(o for o, _, _ in runs)]]
+    thetas = [*fit_theta, *(t for _, t, _ in runs)]
     n = len(fit_obs)
     model = fit(xs[:n], thetas[:n])
     truth = np.array(thetas[n:])
-    predictors = [("ridge", lambda at, k: predict(model, at))]
+    scripted = [e for _, _, e in runs]
+    predictors = [
+        ("least squares", lambda at, k: np.array([e[min(k, len(e) - 1)] for e in scripted])),
+        ("ridge", lambda at, k: predict(model, at)),
+    ]
     if args.mlp:
         predictors.append(("MLP", fit_mlp(xs[:n], thetas[:n])))
     print(

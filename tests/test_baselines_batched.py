@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 
 import ucpr_gym  # noqa: F401
-from ucpr_gym.baselines import CascadeController, FeedbackController, ZeroCorrection
+from ucpr_gym.baselines import (
+    CalibratingCascade,
+    CascadeController,
+    FeedbackController,
+    ZeroCorrection,
+)
 from ucpr_gym.vector.residual import ResidualOnBatchedController
 
 FAST = {"speed": 16.0, "control_hz": 10, "planner": "random"}  # 50-step episodes
@@ -17,6 +22,7 @@ CONTROLLERS = {
     "integral": FeedbackController.for_env,
     "cascade": CascadeController.for_env,
     "cascade_cold": lambda env: CascadeController.for_env(env, warm_start=False),
+    "calibrating_cascade": CalibratingCascade.for_env,
 }
 
 

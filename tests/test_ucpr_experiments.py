@@ -199,9 +199,12 @@ def test_calibration_probe_batched_recording_equals_pybullet():
     assert dropped == 0 and len(obs_b) == 2
     env = gym.make("UCPR-v0")
     for i, seed in enumerate((21, 22)):
-        obs, theta = probe.record(env, seed)
+        obs, theta, estimates = probe.record(env, seed)
         np.testing.assert_allclose(obs_b[i], obs, rtol=0, atol=1e-9)
         np.testing.assert_array_equal(theta_b[i], theta)
+        assert estimates.shape == (len(obs), 6)
+        # the scripted estimate has the heights (drawn in ±2 mm) within 0.3 mm by the end
+        assert np.abs(estimates[-1, 3:] - theta[3:]).max() < 0.3
     env.close()
 
 

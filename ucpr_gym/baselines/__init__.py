@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from ucpr_gym.baselines.calibration import CalibratingCascade, MastOffsetEstimator
 from ucpr_gym.baselines.masts import FixedMasts, MastPlannerPolicy, mast_baselines
 from ucpr_gym.baselines.oracle import OracleFeedforward
 from ucpr_gym.baselines.tracking import (
@@ -15,9 +16,11 @@ from ucpr_gym.baselines.tracking import (
 
 __all__ = [
     "BASELINE_ALIASES",
+    "CalibratingCascade",
     "CascadeController",
     "FeedbackController",
     "FixedMasts",
+    "MastOffsetEstimator",
     "MastPlannerPolicy",
     "OracleFeedforward",
     "ZeroCorrection",

@@ -257,19 +257,32 @@ class CascadeController(FeedbackController):
         self,
         p_m: np.ndarray,
         tension_n: np.ndarray,
+        mast_offsets: np.ndarray | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Nominal rest lengths ``|A_i − p| / (1 + T_i/EA)`` (..., 3) for commanded positions
-        (..., 3) and the unit cable vectors (..., 3, 3) there (masts nominal, as in UCPR-v0)."""
-        vec = cable_vectors(self.robot, make_q(np.asarray(p_m, dtype=float)))
+        (..., 3) and the unit cable vectors (..., 3, 3) there: masts nominal, as the model of
+        UCPR-v0 has them, or at ``mast_offsets`` (..., 6: Δθ1..3, ΔH1..3) from nominal."""
+        off = None if mast_offsets is None else np.asarray(mast_offsets, dtype=float)
+        p = np.asarray(p_m, dtype=float)
+        q = make_q(p) if off is None else make_q(p, off[..., :3], off[..., 3:])
+        vec = cable_vectors(self.robot, q)
         length = np.linalg.norm(vec, axis=-1)
         rest = prestretched_rest_length_m(length, tension_n, self.robot.cable.stiffness_ea_n)
         return rest, vec / length[..., None]
+
+    def _model_offsets(self, info: dict[str, Any]) -> np.ndarray | None:
+        """The mast offsets (N, 6) the inner loop's model puts the pulleys at, after this
+        step's ``info`` (None: nominal; :class:`~ucpr_gym.baselines.calibration.
+        CalibratingCascade` estimates them)."""
+        return None
 
     def act_batch(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
         p_ref = np.asarray(info["p_ref_m"], dtype=float)
         now = np.asarray(info.get("correction_m", np.zeros_like(p_ref)), dtype=float)
         target_m, directions = self.winch_targets(
-            p_ref + now - self._winch, np.asarray(info["reference_tension_n"], dtype=float)
+            p_ref + now - self._winch,
+            np.asarray(info["reference_tension_n"], dtype=float),
+            self._model_offsets(info),
         )
         err_l = np.asarray(info["winch_length_m"], dtype=float) - target_m
         step = np.linalg.solve(directions, err_l[..., None])[..., 0]
@@ -285,9 +298,14 @@ class CascadeController(FeedbackController):
 def tracking_baselines(env: gym.Env) -> list[Any]:
     """Every scripted baseline for a ``UCPR-v0`` instance (same interface): the privileged
     ``oracle`` (bound to ``env``: evaluate it on the env it was built for), ``zero`` and, for
-    ``action_mode="cartesian"``, ``integral`` and ``cascade`` (the strongest, last)."""
+    ``action_mode="cartesian"``, ``integral``, ``cascade`` and ``calibrating_cascade`` (the
+    cascade with the online mast calibration, :mod:`ucpr_gym.baselines.calibration`: the
+    strongest, last)."""
+    from ucpr_gym.baselines.calibration import CalibratingCascade
+
     out: list[Any] = [OracleFeedforward.for_env(env), ZeroCorrection()]
     if getattr(env.unwrapped, "action_mode", "cartesian") == "cartesian":
         out.append(FeedbackController.for_env(env))
         out.append(CascadeController.for_env(env))
+        out.append(CalibratingCascade.for_env(env))
     return out

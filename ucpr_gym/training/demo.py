@@ -57,6 +57,8 @@ DEMO_CONFIGS = {"ppo": CONFIG_DIR / "agents" / "ppo_ucpr_demo.yaml"}
 DEMO_TIMESTEPS = {"sac": 60_000, "td3": 60_000, "tqc": 60_000}
 DEMO_ALGOS = ("ppo", "sac", "td3", "tqc")
 DEMO_EVAL_EPISODES = 3  # episodes of each EvalCallback evaluation while training
+#: The feedback baselines the report's verdicts compare the learned agent with, weakest first.
+VERDICT_BASELINES = ("integral", "cascade", "calibrating_cascade")
 
 
 def demo_config(algo: str) -> Path:
@@ -243,7 +245,7 @@ def run(args: argparse.Namespace) -> int:
         f"Wall time {time.perf_counter() - t0:.0f} s: planning {t_plan:.0f} s, training "
         f"{t_train:.0f} s, evaluation {time.perf_counter() - t0 - t_plan - t_train:.0f} s.",
         "",
-        *(verdict(rms, learned, b) for b in ("integral", "cascade") if b in rms),
+        *(verdict(rms, learned, b) for b in VERDICT_BASELINES if b in rms),
         "",
         "## Results (mean ± std over episodes)",
         "",
@@ -257,7 +259,7 @@ def run(args: argparse.Namespace) -> int:
     ]
     with atomic_output(out / "report.md") as tmp:
         tmp.write_text("\n".join(lines), encoding="utf-8")
-    for base in ("integral", "cascade"):
+    for base in VERDICT_BASELINES:
         if base in rms:
             print(verdict(rms, learned, base))
     print(f"report: {out / 'report.md'}")
