@@ -1,5 +1,5 @@
 """``python -m agents.oracle_student`` in a repository checkout: distil the privileged oracle
-into a frame-stacked residual on the cascade (UCPR-v0).
+into a frame-stacked residual on a cascade (UCPR-v0).
 
 The implementation lives in :mod:`ucpr_gym.training.oracle_student` (it installs with the
 package).

@@ -144,9 +144,11 @@ def test_residual_adds_the_scaled_agent_action_and_checks_input():
     wrapped.close()
 
 
-def test_residual_on_cascade_trains_natively_and_evaluates_on_pybullet(tmp_path):
-    """``residual_on: cascade`` trains on the batched backend (the batched cascade inside the
-    VecEnv); ``agents.evaluate`` adds the one-env cascade back on the PyBullet env."""
+@pytest.mark.parametrize("base", ["cascade", "calibrating_cascade"])
+def test_residual_on_cascade_trains_natively_and_evaluates_on_pybullet(tmp_path, base):
+    """``residual_on: cascade`` (or the calibrating cascade) trains on the batched backend
+    (the batched controller inside the VecEnv); ``agents.evaluate`` adds the one-env
+    controller back on the PyBullet env."""
     pytest.importorskip("stable_baselines3")
     import yaml
 
@@ -162,7 +164,7 @@ def test_residual_on_cascade_trains_natively_and_evaluates_on_pybullet(tmp_path)
         "n_timesteps": 128,
         "policy": "MlpPolicy",
         "n_envs": 2,
-        "residual_on": "cascade",
+        "residual_on": base,
         "n_steps": 64,
         "batch_size": 64,
         "n_epochs": 1,
@@ -179,20 +181,21 @@ def test_residual_on_cascade_trains_natively_and_evaluates_on_pybullet(tmp_path)
         progress_bar=False,
     )
     cfg = yaml.safe_load((run / "config.yml").read_text())
-    assert cfg["residual_on"] == "cascade" and cfg["vec_env"] == "native"
-    venv = make_native_vec_env("UCPR-v0", 2, 0, env_kwargs, residual_on="cascade")
+    assert cfg["residual_on"] == base and cfg["vec_env"] == "native"
+    venv = make_native_vec_env("UCPR-v0", 2, 0, env_kwargs, residual_on=base)
     assert isinstance(venv.venv.venv, ResidualOnBatchedController)
     venv.close()
     env = make_env_fn("UCPR-v0", env_kwargs)
     policy, _ = ev.load_model_policy(run, env)
-    assert policy.name.startswith("ppo+cascade:") and isinstance(policy.base, CascadeController)
+    assert policy.name.startswith(f"ppo+{base}:") and policy.base.name == base
     env.close()
     mk = lambda: make_env_fn("UCPR-v0", env_kwargs)  # noqa: E731
     learned = evaluate(mk, policy, [10000])
     probe = mk()
-    cascade = evaluate(mk, CascadeController.for_env(probe), [10000])
+    controller = CONTROLLERS[base]
+    cascade = evaluate(mk, controller(probe), [10000])
     probe.close()
-    # a small-std residual stays near the cascade it was trained on
+    # a small-std residual stays near the controller it was trained on
     assert learned.episodes[0].rms_error_m < 3 * cascade.episodes[0].rms_error_m
 
 

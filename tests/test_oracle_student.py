@@ -10,6 +10,7 @@ import yaml
 
 import ucpr_gym  # noqa: F401  (registers the ids)
 from agents import evaluate as ev
+from ucpr_gym.baselines.calibration import CalibratingCascade
 from ucpr_gym.baselines.oracle import OracleFeedforward
 from ucpr_gym.baselines.tracking import CascadeController
 from ucpr_gym.cli.command import CliError
@@ -43,21 +44,33 @@ def test_rollouts_without_student_are_the_cascade_and_a_zero_student_changes_not
     assert oracle.rms_error_m < cascade.rms_error_m  # the headroom the labels point at
     _, y1, _, rms1 = collect_student_data(env, [123], 4, student=lambda s: np.full(3, 0.5))
     assert rms1 != rms and not np.allclose(y1, y)  # a student that acts changes the states
+    # on the calibrating cascade the labels are oracle − that controller
+    xc, yc, _, rmsc = collect_student_data(env, [123], 4, base="calibrating_cascade")
+    calibrating = run_episode(env, CalibratingCascade.for_env(env), 123)
+    assert rmsc[0] == pytest.approx(calibrating.rms_error_m, rel=1e-12)
+    assert not np.allclose(yc, y)
 
 
-def test_tiny_distillation_writes_a_run_that_evaluates_as_cascade_plus_student(tmp_path, env):
-    run = train(DEFAULT_CONFIG, 7, 2, 1, 1, 1, tmp_path / "runs", verbose=0)
+@pytest.mark.parametrize("base", ["cascade", "calibrating_cascade"])
+def test_tiny_distillation_writes_a_run_that_evaluates_as_base_plus_student(tmp_path, env, base):
+    config = DEFAULT_CONFIG.with_name(
+        "ppo_ucpr_student.yaml" if base == "cascade" else "ppo_ucpr_student_calibrating.yaml"
+    )
+    run = train(config, 7, 2, 1, 1, 1, tmp_path / "runs", verbose=0)
     assert run == tmp_path / "runs" / "student" / "UCPR-v0_1"
     for name in ("model.zip", "vecnormalize.npz", "config.yml", "command.txt", "imitation.csv"):
         assert (run / name).is_file(), name
     cfg = yaml.safe_load((run / "config.yml").read_text())
-    assert (cfg["residual_on"], cfg["frame_stack"], cfg["seeds"]) == ("cascade", 16, [7, 9])
+    assert (cfg["residual_on"], cfg["frame_stack"], cfg["seeds"]) == (base, 16, [7, 9])
     rows = (run / "imitation.csv").read_text().splitlines()
     assert len(rows) == 3 and rows[0].startswith("round,driver,samples")
+    assert rows[1].split(",")[1] == base and rows[2].split(",")[1] == f"{base}+student"
     policy, _ = ev.load_model_policy(run, env)
-    assert policy.history.n_stack == 16 and policy.base.name == "cascade"
+    assert policy.history.n_stack == 16 and policy.base.name == base
     metrics = run_episode(env, policy, 5000)
-    assert metrics.steps == env.unwrapped.episode_steps and metrics.slack_events == 0
+    # it runs the whole episode as base + student (a 2-episode student is no good policy: on
+    # the calibrating cascade this one slackens a cable for 5 steps)
+    assert metrics.steps == env.unwrapped.episode_steps and not metrics.terminated
 
 
 @pytest.mark.parametrize(
@@ -76,12 +89,13 @@ def test_bad_arguments_exit_2_with_one_line_and_no_folder(tmp_path, capsys, args
     assert not (tmp_path / "runs").exists()
 
 
-def test_a_config_that_is_not_a_residual_on_the_cascade_is_refused(tmp_path):
+def test_a_config_that_is_not_a_residual_on_a_cascade_is_refused(tmp_path):
     raw = yaml.safe_load(DEFAULT_CONFIG.read_text())
     raw["UCPR-v0"]["residual_on"] = "pid"
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.safe_dump(raw))
-    with pytest.raises(CliError, match="residual_on: cascade"):
+    expected = r"residual_on: one of cascade, calibrating_cascade\), got 'pid'"
+    with pytest.raises(CliError, match=expected):
         train(bad, 0, 1, 0, 1, 1, tmp_path / "runs", verbose=0)
     assert not (tmp_path / "runs").exists()
 

@@ -61,7 +61,7 @@ _SCHEMA_KEYS = {
     "frame_stack",
 }
 #: ``residual_on`` values: the learned action is added to this scripted controller's.
-RESIDUAL_BASES = ("integral", "cascade")  # "pid" is accepted as an alias of "integral"
+RESIDUAL_BASES = ("integral", "cascade", "calibrating_cascade")  # "pid": alias of "integral"
 _ACTIVATIONS = {
     "tanh": "Tanh",
     "relu": "ReLU",
@@ -240,12 +240,19 @@ def check_env_starts(
 
 def make_controller(name: str, env: gym.Env) -> Any:
     """The scripted controller ``name`` of ``RESIDUAL_BASES`` for ``env``."""
-    from ucpr_gym.baselines import CascadeController, FeedbackController, canonical_baseline_name
+    from ucpr_gym.baselines import (
+        CalibratingCascade,
+        CascadeController,
+        FeedbackController,
+        canonical_baseline_name,
+    )
 
     if canonical_baseline_name(name) == "integral":
         return FeedbackController.for_env(env)
     if name == "cascade":
         return CascadeController.for_env(env)
+    if name == "calibrating_cascade":
+        return CalibratingCascade.for_env(env)
     raise ConfigError(f"residual_on must be one of {RESIDUAL_BASES}, got {name!r}")
 
 

@@ -1,5 +1,6 @@
-"""The oracle student's data: episodes driven by the cascade (plus the student), every state
-labelled with the privileged oracle's action minus the cascade's (``ucpr oracle-student``)."""
+"""The oracle student's data: episodes driven by its base controller (the ``cascade`` or the
+``calibrating_cascade``, plus the student), every state labelled with the privileged oracle's
+action minus the base's (``ucpr oracle-student``)."""
 
 from __future__ import annotations
 
@@ -18,35 +19,40 @@ def collect_student_data(
     seeds: Sequence[int],
     n_stack: int,
     student: Callable[[np.ndarray], np.ndarray] | None = None,
+    base: str = "cascade",
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[float]]:
-    """One episode per seed; every state labelled with ``clip(oracle − cascade, ±1)``.
+    """One episode per seed; every state labelled with ``clip(oracle − base, ±1)``.
 
-    ``student`` (stacked observation → residual action) drives with the cascade
-    (``clip(cascade + student, ±1)``, as ``agents.evaluate`` runs the model); without it the
-    cascade drives alone. Returns (stacked observations, labels, episode index, RMS tracking error
-    of each episode in m).
+    ``base``: the scripted controller the student is a residual on (a name of
+    :data:`~ucpr_gym.training.factory.RESIDUAL_BASES`). ``student`` (stacked observation →
+    residual action) drives with it (``clip(base + student, ±1)``, as ``agents.evaluate``
+    runs the model); without it the base drives alone. Returns (stacked observations, labels,
+    episode index, RMS tracking error of each episode in m).
     """
     from ucpr_gym.baselines.oracle import OracleFeedforward
-    from ucpr_gym.baselines.tracking import CascadeController
+    from ucpr_gym.training.factory import make_controller
 
     history = ObservationHistory(env.observation_space, n_stack)
+    controller = make_controller(base, env)
     xs, ys, eps, rms = [], [], [], []
     for i, seed in enumerate(seeds):
         obs, info = env.reset(seed=int(seed))
-        oracle, cascade = OracleFeedforward.for_env(env), CascadeController.for_env(env)
+        oracle = OracleFeedforward.for_env(env)
         oracle.reset()
-        cascade.reset()
+        controller.reset()
         history.reset()
         done, errors = False, []
         while not done:
             seen = history(obs)
-            base = cascade.act(obs, info)
+            base_action = controller.act(obs, info)
             teacher = oracle.act(obs, info)
-            label = np.clip(teacher - base, -1.0, 1.0)
+            label = np.clip(teacher - base_action, -1.0, 1.0)
             xs.append(seen)
             ys.append(label)
             eps.append(i)
-            action = base if student is None else np.clip(base + student(seen), -1.0, 1.0)
+            action = (
+                base_action if student is None else np.clip(base_action + student(seen), -1.0, 1.0)
+            )
             obs, _, terminated, truncated, info = env.step(np.asarray(action, np.float32))
             errors.append(float(info["tracking_error_m"]))
             done = terminated or truncated

@@ -1,4 +1,4 @@
-"""A residual on the cascade distilled from the privileged oracle (teacher-student DAgger).
+"""A residual on a cascade distilled from the privileged oracle (teacher-student DAgger).
 
     ucpr oracle-student [--config configs/agents/ppo_ucpr_student.yaml]
         [--seed 0 | --seeds 0,1000,2000,3000,4000] [--episodes 60] [--dagger 3]
@@ -10,17 +10,18 @@ The ``oracle`` of ``UCPR-v0`` knows the episode's true parameters; a deployable 
 not, but it sees the observation history, from which they can be inferred (measured by
 ``scripts/ucpr_residual_probe.py``). The *student* is an SB3 PPO policy that sees the last
 ``frame_stack`` observations and acts as a residual on the ``cascade``
-(``residual_on: cascade``); its label at every visited state is the oracle's action minus
-the cascade's (clipped to the action range), so cascade + student is the oracle wherever the
-student is exact. Round 0 lets the cascade drive alone (the student's starting point), each
-DAgger round lets cascade + student drive and labels the states it visits (Ross et al., 2011);
-the student is refitted on everything collected (MSE of the Gaussian mean, the action
-``predict(deterministic=True)`` returns). Not the oracle: driving with it, the cascade's
-integrators wind up on errors they never act on (its target drifts away from the oracle's,
-labels saturate and depend on that hidden state: measured validation MSE 0.99 vs 0.012 on the
-fit). The result is an ordinary PPO run folder with
-``frame_stack`` and ``residual_on`` in ``config.yml``: ``agents.evaluate --model`` scores it,
-``agents.train --resume`` could fine-tune it.
+(``residual_on: cascade``) or on the ``calibrating_cascade`` (``residual_on:
+calibrating_cascade``, the cascade with the online mast calibration); its label at every
+visited state is the oracle's action minus the base controller's (clipped to the action
+range), so base + student is the oracle wherever the student is exact. Round 0 lets the base
+drive alone (the student's starting point), each DAgger round lets base + student drive and
+labels the states it visits (Ross et al., 2011); the student is refitted on everything
+collected (MSE of the Gaussian mean, the action ``predict(deterministic=True)`` returns).
+Not the oracle: driving with it, the cascade's integrators wind up on errors they never act
+on (its target drifts away from the oracle's, labels saturate and depend on that hidden
+state: measured validation MSE 0.99 vs 0.012 on the fit). The result is an ordinary PPO run
+folder with ``frame_stack`` and ``residual_on`` in ``config.yml``: ``agents.evaluate
+--model`` scores it, ``agents.train --resume`` could fine-tune it.
 
 Episode seeds are ``seed … seed + episodes + dagger · dagger_episodes − 1``, below the
 validation seeds (5000) and the held-out ones (10000+). Writes ``<log-folder>/student/
@@ -71,6 +72,8 @@ DEFAULT_CONFIG = CONFIG_DIR / "agents" / "ppo_ucpr_student.yaml"
 RIDGE = 1e-3
 #: Every k-th episode is kept out of the fit (the validation MSE of ``imitation.csv``).
 VALIDATION_EVERY = 10
+#: The scripted controllers a student can be a residual on (``residual_on`` of its config).
+STUDENT_BASES = ("cascade", "calibrating_cascade")
 
 
 def _check_seeds(seed: Any, n_total: int) -> None:
@@ -103,7 +106,8 @@ def train_student(
     verbose: int = 1,
     ridge: float = RIDGE,
 ) -> Path:
-    """Distil the oracle into a residual on the cascade (module docstring); the run folder."""
+    """Distil the oracle into a residual on the config's cascade (module docstring); the run
+    folder."""
     require_extra(("stable_baselines3", "torch"))
     import torch
     from stable_baselines3 import PPO
@@ -125,8 +129,12 @@ def train_student(
     _check_seeds(seed, n_total)
     config = Path(config)
     raw, hyper = load_hyperparams(config, "ppo", ENV_ID)
-    if hyper.pop("residual_on", None) != "cascade":
-        raise CliError(f"{config}: the student is a residual on the cascade (residual_on: cascade)")
+    base = hyper.pop("residual_on", None)
+    if base not in STUDENT_BASES:
+        raise CliError(
+            f"{config}: the student is a residual on a cascade (residual_on: one of "
+            f"{', '.join(STUDENT_BASES)}), got {base!r}"
+        )
     if hyper.pop("env_kwargs", None):
         raise CliError(f"{config}: the student is distilled on UCPR-v0's defaults (no env_kwargs)")
     n_stack = int(hyper.pop("frame_stack", None) or 1)
@@ -149,7 +157,9 @@ def train_student(
         run = staged.path
         t0 = time.perf_counter()
         next_seed = seed
-        x, y, ep, rms = collect_student_data(env, range(next_seed, next_seed + episodes), n_stack)
+        x, y, ep, rms = collect_student_data(
+            env, range(next_seed, next_seed + episodes), n_stack, base=base
+        )
         next_seed += episodes
         norm = VecNormalize(venv, training=False, **{"norm_obs": True, **norm_kwargs})
         norm.norm_reward = False
@@ -167,7 +177,7 @@ def train_student(
         for round_k in range(dagger_rounds + 1):
             if round_k > 0:
                 nx, ny, nep, rms = collect_student_data(
-                    env, range(next_seed, next_seed + dagger_episodes), n_stack, student
+                    env, range(next_seed, next_seed + dagger_episodes), n_stack, student, base
                 )
                 next_seed += dagger_episodes
                 x, y = np.concatenate([x, nx]), np.concatenate([y, ny])
@@ -184,7 +194,7 @@ def train_student(
             rows.append(
                 {
                     "round": round_k,
-                    "driver": "cascade" if round_k == 0 else "cascade+student",
+                    "driver": base if round_k == 0 else f"{base}+student",
                     "samples": len(x),
                     "train_mse": train_mse,
                     "val_mse": val_mse,
@@ -213,7 +223,7 @@ def train_student(
             "lr": lr,
             "ridge": ridge if linear else None,
             "env_kwargs": {},
-            "residual_on": "cascade",
+            "residual_on": base,
             "frame_stack": n_stack,
             "seeds": [seed, seed + n_total - 1],
             "wall_s": round(time.perf_counter() - t0, 1),
@@ -255,7 +265,7 @@ def build_parser(prog: str = "python -m ucpr_gym.training.oracle_student") -> Er
         "--episodes",
         type=positive_int,
         default=60,
-        help="cascade-driven episodes (default: %(default)s)",
+        help="episodes the base controller drives alone (default: %(default)s)",
     )
     parser.add_argument(
         "--dagger",
