@@ -18,11 +18,12 @@ stiffness; T_i is the plan's tension). Cable i depends on mast i only, so each c
 squares) with a Gaussian prior: mean and standard deviation of the randomisation's uniform
 ranges (a builder's calibration tolerance), measurement noise ``noise_m``.
 
-What the estimate is worth (``scripts/ucpr_calibration_probe.py`` asks the same of learned
-estimators): the heights are known to ~0.07 mm within the first half-second (their spread is
-1.2 mm); the angles only as the end effector moves round the loop, since at the start ∂/∂Δθ
-barely changes (RMS error 1.5 mrad at 0.5 s, 0.9 at 2 s, 0.45 at 5 s, against a spread of
-1.7; validation seeds 5000–5009, measured with the cascade driving).
+What the estimate is worth (``scripts/ucpr_calibration_probe.py`` prints it next to learned
+estimators; validation seeds 5000–5019, the cascade driving, RMS error per offset): the
+heights are known to 0.06–0.07 mm within the first half-second (their spread is 1.2 mm); the
+angles only as the end effector moves round the loop and each cable's direction turns
+(1.43–1.64 mrad at 0.5 s against a spread of 1.44–1.68; masts 2 and 3 0.57–0.59 mrad at 2 s,
+mast 1 only by 5 s; 0.17–0.44 mrad at the end of the 10 s episode).
 
 :class:`CalibratingCascade` is the cascade with this estimate in its inner loop's model: the
 rest lengths it drives the encoders to are those of the pulleys where the estimate puts
