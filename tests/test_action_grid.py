@@ -125,7 +125,8 @@ def test_imitate_refuses_a_grid_the_expert_does_not_have(tmp_path, capsys):
         ["--env", "UCPR-v0", "--action-grid", "expert", "--epochs", "1", "-f", str(tmp_path)]
     )
     err = capsys.readouterr().err.strip()
-    assert code == 2 and "expert 'cascade' lie on no grid" in err and "\n" not in err, err
+    assert "expert 'calibrating_cascade' lie on no grid" in err, err
+    assert code == 2 and "\n" not in err, err
     assert not (tmp_path / "bc").exists() or not any((tmp_path / "bc").iterdir())
 
 

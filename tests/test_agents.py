@@ -159,12 +159,13 @@ def test_evaluate_model_and_baselines(tmp_path, capsys):
         "zero",
         "integral",
         "cascade",
+        "calibrating_cascade",
     ):
         assert f"| {name} | 2 |" in table
     for png in ("learning_curve", "tracking_error", "cables", "path_3d"):
         assert (out / f"{png}.png").read_bytes()[:4] == b"\x89PNG"
     rows = (out / "results.csv").read_text().splitlines()
-    assert len(rows) == 8 and rows[0].startswith("policy,episodes,")
+    assert len(rows) == 9 and rows[0].startswith("policy,episodes,")
     assert "results:" in capsys.readouterr().out
 
 

@@ -99,7 +99,10 @@ def build_parser(prog: str = "ucpr imitate") -> ErrorParser:
     parser.add_argument(
         "--expert",
         default=None,
-        help="scripted baseline to imitate (default: the env's last, i.e. cascade / mast_planner)",
+        help=(
+            "scripted baseline to imitate (default: the env's last, the strongest: "
+            "calibrating_cascade / mast_planner / mast_route)"
+        ),
     )
     parser.add_argument(
         "--config",
