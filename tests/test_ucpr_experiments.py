@@ -218,3 +218,36 @@ def test_seed_ranges_below_held_out_are_refused_in_one_line(text):
     assert message.startswith("--fit-seeds must be") and "\n" not in message
     assert seed_range_below_held_out("7") == [7]
     assert seed_range_below_held_out(f"0-{HELD_OUT_SEED - 1}")[-1] == HELD_OUT_SEED - 1
+
+
+def test_baseline_robustness_scores_episodes_as_the_pybullet_loop():
+    """The batched runs (3 seeds, 2 robots per batch) give each episode the RMS error of the
+    PyBullet evaluation loop; a row whose episode ended in a step is read from
+    ``final_info`` (the vector env has already reset it)."""
+    import gymnasium as gym
+    import numpy as np
+
+    from ucpr_gym.baselines import CalibratingCascade
+    from ucpr_gym.evaluation import evaluate
+
+    robust = _script("ucpr_baseline_robustness")
+    r = robust.run_batched("calibrating_cascade", [31, 32, 33], num_envs=2)
+    assert r["early"] == [] and len(r["rms_m"]) == 3
+    env = gym.make("UCPR-v0")
+    pybullet = evaluate(lambda: gym.make("UCPR-v0"), CalibratingCascade.for_env(env), [31, 32, 33])
+    env.close()
+    np.testing.assert_allclose(r["rms_m"], pybullet.values("rms_error_m"), rtol=1e-7)
+    info = {
+        "n_slack": np.array([0, 0]),
+        "_final_info": np.array([True, False]),
+        "final_info": {"n_slack": np.array([2, 0])},
+    }
+    np.testing.assert_array_equal(robust.step_metric(info, "n_slack"), [2, 0])
+
+
+@pytest.mark.parametrize(
+    "argv", [["--seeds", "9990-10001"], ["--baselines", "lqr"], ["--num-envs", "0"]]
+)
+def test_baseline_robustness_refuses_bad_arguments(argv):
+    with pytest.raises(SystemExit):
+        _script("ucpr_baseline_robustness").main(argv)
