@@ -207,3 +207,16 @@ def test_calibrating_cascade_is_the_last_baseline():
     names = [b.name for b in scripted_baselines(env)]
     assert names == ["oracle", "zero", "integral", "cascade", "calibrating_cascade"]
     env.close()
+
+
+def test_calibrating_cascade_refuses_an_estimator_of_other_rows_and_defaults_to_v0():
+    robot = gym.make("UCPR-v0").unwrapped.nominal
+    mean, std = offset_prior(Randomization())
+    two = MastOffsetEstimator(robot, 1, mean, std, num_envs=2)
+    with pytest.raises(ValueError, match="the estimator has 2 rows, the controller 1"):
+        CalibratingCascade(robot, 0.02, 0.01, 0.01, estimator=two)
+    ctrl = CalibratingCascade(robot, 0.02, 0.01, 0.01)
+    assert ctrl.estimator.delay == 1 and ctrl.ki == 0.3 and not ctrl.warm_start
+    env = gym.make("UCPR-v0", sensor_delay_steps=3)
+    assert CalibratingCascade.for_env(env).estimator.delay == 3
+    env.close()

@@ -206,6 +206,11 @@ class CalibratingCascade(CascadeController):
     buys 4 % for 27 % more ripple. On the other reference variants (same seeds) it lowers
     the cascade's error from 0.212 to 0.171 mm (``planner="random"``), 0.186 to 0.151
     (``path="random"``) and 0.278 to 0.230 (``planner="unplanned"``).
+
+    ``estimator``: the :class:`MastOffsetEstimator` it feeds (one row per env); built
+    directly without one, it assumes UCPR-v0's defaults (a sensor delay of 1 step, the
+    default randomisation's ranges as the prior), while :meth:`for_env` reads both from the
+    env.
     """
 
     def __init__(
@@ -235,7 +240,8 @@ class CalibratingCascade(CascadeController):
     @classmethod
     def for_env(cls, env: Any, **gains: Any) -> CalibratingCascade:
         """A controller for ``env`` whose estimator has the env's sensor delay and prior."""
-        gains.setdefault("estimator", MastOffsetEstimator.for_env(env))
+        if gains.get("estimator") is None:
+            gains["estimator"] = MastOffsetEstimator.for_env(env)
         return super().for_env(env, **gains)
 
     def reset(self, mask: np.ndarray | None = None) -> None:
