@@ -44,6 +44,9 @@ def test_rollouts_without_student_are_the_cascade_and_a_zero_student_changes_not
     assert oracle.rms_error_m < cascade.rms_error_m  # the headroom the labels point at
     _, y1, _, rms1 = collect_student_data(env, [123], 4, student=lambda s: np.full(3, 0.5))
     assert rms1 != rms and not np.allclose(y1, y)  # a student that acts changes the states
+    # a teacher that forgets the winch vibration gives other labels on the same states
+    _, yv, _, rmsv = collect_student_data(env, [123], 4, forget=("vibration",))
+    assert rmsv == rms and not np.allclose(yv, y)
     # on the calibrating cascade the labels are oracle − that controller
     xc, yc, _, rmsc = collect_student_data(env, [123], 4, base="calibrating_cascade")
     calibrating = run_episode(env, CalibratingCascade.for_env(env), 123)
@@ -56,12 +59,14 @@ def test_tiny_distillation_writes_a_run_that_evaluates_as_base_plus_student(tmp_
     config = DEFAULT_CONFIG.with_name(
         "ppo_ucpr_student.yaml" if base == "cascade" else "ppo_ucpr_student_calibrating.yaml"
     )
-    run = train(config, 7, 2, 1, 1, 1, tmp_path / "runs", verbose=0)
+    forget = () if base == "cascade" else ("vibration",)
+    run = train(config, 7, 2, 1, 1, 1, tmp_path / "runs", verbose=0, teacher_forget=forget)
     assert run == tmp_path / "runs" / "student" / "UCPR-v0_1"
     for name in ("model.zip", "vecnormalize.npz", "config.yml", "command.txt", "imitation.csv"):
         assert (run / name).is_file(), name
     cfg = yaml.safe_load((run / "config.yml").read_text())
     assert (cfg["residual_on"], cfg["frame_stack"], cfg["seeds"]) == (base, 16, [7, 9])
+    assert cfg["teacher_forget"] == list(forget)
     rows = (run / "imitation.csv").read_text().splitlines()
     assert len(rows) == 3 and rows[0].startswith("round,driver,samples")
     assert rows[1].split(",")[1] == base and rows[2].split(",")[1] == f"{base}+student"
@@ -80,6 +85,7 @@ def test_tiny_distillation_writes_a_run_that_evaluates_as_base_plus_student(tmp_
         (["--seed", "-1"], "--seed must be an integer in 0…5000"),
         (["--dagger", "-1"], "--dagger must be an integer >= 0"),
         (["--lr", "nan"], "--lr must be a finite number > 0"),
+        (["--teacher-forget", "vibration,noise"], "--teacher-forget: unknown knowledge group"),
     ],
 )
 def test_bad_arguments_exit_2_with_one_line_and_no_folder(tmp_path, capsys, args, message):

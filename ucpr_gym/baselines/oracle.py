@@ -22,7 +22,7 @@ from ucpr_gym.envs.randomization import EpisodeDomain
 from ucpr_gym.envs.tracking_task import action_for_correction
 from ucpr_gym.model.dynamics import InfeasibleTensionError
 
-__all__ = ["KNOWLEDGE", "OracleFeedforward", "forget", "oracle_corrections"]
+__all__ = ["KNOWLEDGE", "OracleFeedforward", "forget", "knowledge_groups", "oracle_corrections"]
 
 #: Newton iterations for the corrections (the winch command is smooth and nearly linear in δ).
 NEWTON_STEPS = 8
@@ -43,7 +43,7 @@ KNOWLEDGE = (
 )
 
 
-def _knowledge_groups(groups: Sequence[str]) -> tuple[str, ...]:
+def knowledge_groups(groups: Sequence[str]) -> tuple[str, ...]:
     """``groups`` as a tuple, refused (ValueError naming them) if any is not in KNOWLEDGE."""
     if isinstance(groups, str):
         groups = (groups,)
@@ -60,7 +60,7 @@ def forget(domain: EpisodeDomain, nominal: Any, groups: Sequence[str]) -> Episod
     does not read them). ``robot`` forgets the three robot groups; with all three forgotten
     the robot is the nominal one, as the randomisation draws only those.
     """
-    groups = _knowledge_groups(groups)
+    groups = knowledge_groups(groups)
     zero = np.zeros(3)
     changes: dict[str, Any] = {}
     robot = domain.robot
@@ -131,7 +131,7 @@ class OracleFeedforward:
     def __init__(self, env: Any, name: str = "oracle", forget: Sequence[str] = ()):
         self.name, self.env = name, env.unwrapped
         #: Groups of :data:`KNOWLEDGE` planned at their nominal values (default none).
-        self.forget = _knowledge_groups(forget)
+        self.forget = knowledge_groups(forget)
         self._delta: np.ndarray | None = None
         self._k = 0
 

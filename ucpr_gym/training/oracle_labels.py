@@ -20,8 +20,11 @@ def collect_student_data(
     n_stack: int,
     student: Callable[[np.ndarray], np.ndarray] | None = None,
     base: str = "cascade",
+    forget: Sequence[str] = (),
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[float]]:
-    """One episode per seed; every state labelled with ``clip(oracle − base, ±1)``.
+    """One episode per seed; every state labelled with ``clip(oracle − base, ±1)``; the
+    oracle planned without the ``forget`` groups of its knowledge
+    (:class:`~ucpr_gym.baselines.oracle.OracleFeedforward`'s ``forget``).
 
     ``base``: the scripted controller the student is a residual on (a name of
     :data:`~ucpr_gym.training.factory.RESIDUAL_BASES`). ``student`` (stacked observation →
@@ -37,7 +40,7 @@ def collect_student_data(
     xs, ys, eps, rms = [], [], [], []
     for i, seed in enumerate(seeds):
         obs, info = env.reset(seed=int(seed))
-        oracle = OracleFeedforward.for_env(env)
+        oracle = OracleFeedforward(env, forget=forget)
         oracle.reset()
         controller.reset()
         history.reset()

@@ -41,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from ucpr_gym.baselines.oracle import knowledge_groups
 from ucpr_gym.cli.command import CliError, ErrorParser, positive_int, run_guarded
 from ucpr_gym.config_io import CONFIG_DIR
 from ucpr_gym.training.factory import (
@@ -105,9 +106,11 @@ def train_student(
     command: str | None = None,
     verbose: int = 1,
     ridge: float = RIDGE,
+    teacher_forget: Sequence[str] = (),
 ) -> Path:
     """Distil the oracle into a residual on the config's cascade (module docstring); the run
-    folder."""
+    folder. ``teacher_forget``: groups of the oracle's knowledge (:data:`~ucpr_gym.baselines.
+    oracle.KNOWLEDGE`) its labels are planned without, e.g. ``("vibration",)``."""
     require_extra(("stable_baselines3", "torch"))
     import torch
     from stable_baselines3 import PPO
@@ -127,6 +130,10 @@ def train_student(
         raise CliError(f"--ridge must be a finite number >= 0, got {ridge}")
     n_total = episodes + dagger_rounds * dagger_episodes
     _check_seeds(seed, n_total)
+    try:
+        teacher_forget = knowledge_groups(teacher_forget)
+    except ValueError as err:
+        raise CliError(f"--teacher-forget: {err}") from None
     config = Path(config)
     raw, hyper = load_hyperparams(config, "ppo", ENV_ID)
     base = hyper.pop("residual_on", None)
@@ -158,7 +165,7 @@ def train_student(
         t0 = time.perf_counter()
         next_seed = seed
         x, y, ep, rms = collect_student_data(
-            env, range(next_seed, next_seed + episodes), n_stack, base=base
+            env, range(next_seed, next_seed + episodes), n_stack, base=base, forget=teacher_forget
         )
         next_seed += episodes
         norm = VecNormalize(venv, training=False, **{"norm_obs": True, **norm_kwargs})
@@ -177,7 +184,12 @@ def train_student(
         for round_k in range(dagger_rounds + 1):
             if round_k > 0:
                 nx, ny, nep, rms = collect_student_data(
-                    env, range(next_seed, next_seed + dagger_episodes), n_stack, student, base
+                    env,
+                    range(next_seed, next_seed + dagger_episodes),
+                    n_stack,
+                    student,
+                    base,
+                    teacher_forget,
                 )
                 next_seed += dagger_episodes
                 x, y = np.concatenate([x, nx]), np.concatenate([y, ny])
@@ -214,6 +226,7 @@ def train_student(
             "algo": "ppo",
             "method": "oracle-student dagger",
             "expert": "oracle",
+            "teacher_forget": list(teacher_forget),
             "config": str(config),
             "seed": seed,
             "episodes": episodes,
@@ -293,6 +306,15 @@ def build_parser(prog: str = "python -m ucpr_gym.training.oracle_student") -> Er
         "form; other networks are fitted by Adam; default: %(default)s)",
     )
     parser.add_argument(
+        "--teacher-forget",
+        type=lambda text: tuple(g for g in text.split(",") if g),
+        default=(),
+        metavar="GROUP[,GROUP]",
+        help="groups of the oracle's knowledge its labels are planned without (of robot, "
+        "payload, cable, winch_lag, mast_angle, mast_height, vibration; default: none), e.g. "
+        "vibration: a teacher that does not cancel the winch vibration",
+    )
+    parser.add_argument(
         "-f",
         "--log-folder",
         type=Path,
@@ -337,6 +359,7 @@ def main(
             args.lr,
             command,
             ridge=args.ridge,
+            teacher_forget=args.teacher_forget,
         )
 
     return run_guarded(body, parser.prog)
