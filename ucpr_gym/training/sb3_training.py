@@ -43,9 +43,15 @@ EVAL_SEED_OFFSET = 1000
 MAX_SEED = 2**32 - 1
 
 
-def _resolve_resume(path: Path, algo: str, normalize: bool) -> tuple[Path, NormStats | None]:
+def _resolve_resume(
+    path: Path, algo: str, normalize: bool, residual_on: str | None = None, frame_stack: int = 1
+) -> tuple[Path, NormStats | None]:
     """The model.zip to resume (a run folder, model.zip or ``pretrained:<name>``) and (when
-    normalising) its run folder's statistics, read without running code from the folder."""
+    normalising) its run folder's statistics, read without running code from the folder.
+
+    The run's ``config.yml`` (when there is one) must agree with the config in use on the
+    algorithm, the controller the policy is a residual on and the frames it sees: a residual
+    resumed as a plain policy would train silently on the wrong actions."""
     path = resolve_model_path(path)
     model = path / "model.zip" if path.is_dir() else path
     if not model.is_file():
@@ -53,11 +59,22 @@ def _resolve_resume(path: Path, algo: str, normalize: bool) -> tuple[Path, NormS
     cfg_file = model.parent / "config.yml"
     if cfg_file.is_file():
         try:
-            saved = (yaml.safe_load(cfg_file.read_text()) or {}).get("algo")
-        except (yaml.YAMLError, AttributeError, UnicodeDecodeError):
-            saved = None
-        if saved is not None and saved != algo:
-            raise CliError(f"--resume: {model} is a {saved} model, not {algo} (--algo {saved})")
+            saved = yaml.safe_load(cfg_file.read_text()) or {}
+            saved = saved if isinstance(saved, dict) else {}
+        except (yaml.YAMLError, UnicodeDecodeError):
+            saved = {}
+        if saved.get("algo") is not None and saved["algo"] != algo:
+            raise CliError(
+                f"--resume: {model} is a {saved['algo']} model, not {algo} (--algo {saved['algo']})"
+            )
+        run = (saved.get("residual_on"), int(saved.get("frame_stack") or 1))
+        if "algo" in saved and run != (residual_on, int(frame_stack)):
+            hint = f" (--config {saved['config']})" if saved.get("config") else ""
+            raise CliError(
+                f"--resume: {model} was trained with residual_on={run[0]!r}, frame_stack="
+                f"{run[1]}; the config in use has residual_on={residual_on!r}, frame_stack="
+                f"{int(frame_stack)}: pass the run's config{hint}"
+            )
     return model, read_normalization(model.parent) if normalize else None
 
 
@@ -166,7 +183,9 @@ def train(
     policy = hyper.pop("policy", "MlpPolicy")
     noise_type, noise_std = hyper.pop("noise_type", None), hyper.pop("noise_std", 0.1)
     resume_model, resume_norm = (
-        _resolve_resume(resume, algo, bool(normalize)) if resume is not None else (None, None)
+        _resolve_resume(resume, algo, bool(normalize), residual_on, frame_stack)
+        if resume is not None
+        else (None, None)
     )
     vec_env = default_vec_env(env_id, residual_on) if vec_env is None else vec_env
     if vec_env == NATIVE:  # fails before any folder exists
