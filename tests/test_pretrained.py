@@ -209,12 +209,21 @@ def test_evaluate_pretrained_one_episode(tmp_path, capsys):
 
 @pytest.mark.skipif("UCPR-v0" not in SHIPPED, reason="pretrained:UCPR-v0 not shipped")
 def test_resume_pretrained(tmp_path, capsys):
+    """A shipped agent resumes with its config; without it (a residual on a controller, 16
+    frames, resumed as a plain policy) the command refuses in one line and names the config."""
     pytest.importorskip("stable_baselines3")
+    import yaml
+
     from ucpr_gym.training.train import main
 
+    cfg = yaml.safe_load((pt.pretrained_dir("UCPR-v0") / "config.yml").read_text())
     argv = ["--env", "UCPR-v0", "--algo", "ppo", "--resume", "pretrained:UCPR-v0", "-n", "64"]
     argv += ["--n-envs", "1", "--eval-freq", "0", "--no-progress", "-f", str(tmp_path)]
-    assert main(argv) == 0
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and f"pass the run's config (--config {cfg['config']})" in err
+    assert not (tmp_path / "ppo").exists()
+    assert main([*argv, "--config", str(REPO / cfg["config"])]) == 0
     run = tmp_path / "ppo" / "UCPR-v0_1"
     assert (run / "model.zip").is_file()
     assert "pretrained/UCPR-v0/model.zip" in (run / "config.yml").read_text()

@@ -21,7 +21,7 @@ Not the oracle: driving with it, the cascade's integrators wind up on errors the
 on (its target drifts away from the oracle's, labels saturate and depend on that hidden
 state: measured validation MSE 0.99 vs 0.012 on the fit). The result is an ordinary PPO run
 folder with ``frame_stack`` and ``residual_on`` in ``config.yml``: ``agents.evaluate
---model`` scores it, ``agents.train --resume`` could fine-tune it.
+--model`` scores it, ``agents.train --resume RUN --config <its config>`` could fine-tune it.
 
 Episode seeds are ``seed … seed + episodes + dagger · dagger_episodes − 1``, below the
 validation seeds (5000) and the held-out ones (10000+). Writes ``<log-folder>/student/
