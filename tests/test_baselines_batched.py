@@ -49,7 +49,9 @@ def test_batched_controller_equals_one_controller_per_env(name):
     batch = CONTROLLERS[name](venv)
     assert batch.num_envs == n
     singles = [_vec(1) for _ in SEEDS]
-    ctrls = [CONTROLLERS[name](gym.make("UCPR-v0", **FAST)) for _ in SEEDS]
+    probe = gym.make("UCPR-v0", **FAST)  # closed at once: the controllers keep its settings
+    ctrls = [CONTROLLERS[name](probe) for _ in SEEDS]
+    probe.close()
     obs, infos = venv.reset(seed=SEEDS)
     batch.reset()
     one = [s.reset(seed=seed) for s, seed in zip(singles, SEEDS, strict=True)]

@@ -26,6 +26,15 @@ HEIGHTS = np.array([-1.5e-3, 0.8e-3, 1.9e-3])
 STRETCH = 0.15  # the true stretch is (1 + c) T/EA
 
 
+def _nominal():
+    """UCPR-v0's nominal robot (the env that holds it closed at once: an open PyBullet
+    connection would count in the leak tests)."""
+    env = gym.make("UCPR-v0")
+    robot = env.unwrapped.nominal
+    env.close()
+    return robot
+
+
 def _synthetic():
     """A loop of the UCPR-v0 reference run exactly with the masts at ANGLES/HEIGHTS: the
     encoders' rest lengths of that geometry, and the (zero, noise-free) measured error."""
@@ -75,7 +84,7 @@ def test_without_data_the_estimate_is_the_prior_and_a_switched_off_range_pins_it
     mean, std = offset_prior(Randomization())
     np.testing.assert_allclose(mean, 0.0)
     np.testing.assert_allclose(std, np.repeat([3e-3, 2e-3], 3) / np.sqrt(3))
-    robot = gym.make("UCPR-v0").unwrapped.nominal
+    robot = _nominal()
     assert not MastOffsetEstimator(robot, 1, mean, std).offsets.any()
     shifted = dataclasses.replace(
         Randomization.none(), mast_height_offset_m=(0.001, 0.001), mast_angle_offset_rad=(0, 0)
@@ -140,7 +149,7 @@ def test_reset_mask_restarts_only_those_rows():
     ],
 )
 def test_estimator_refuses_bad_settings(kwargs, match):
-    robot = gym.make("UCPR-v0").unwrapped.nominal
+    robot = _nominal()
     args = dict(robot=robot, delay_steps=1, prior_mean=np.zeros(6), prior_std=np.ones(6))
     with pytest.raises(ValueError, match=match):
         MastOffsetEstimator(**(args | kwargs))
@@ -210,7 +219,7 @@ def test_calibrating_cascade_is_the_last_baseline():
 
 
 def test_calibrating_cascade_refuses_an_estimator_of_other_rows_and_defaults_to_v0():
-    robot = gym.make("UCPR-v0").unwrapped.nominal
+    robot = _nominal()
     mean, std = offset_prior(Randomization())
     two = MastOffsetEstimator(robot, 1, mean, std, num_envs=2)
     with pytest.raises(ValueError, match="the estimator has 2 rows, the controller 1"):

@@ -99,8 +99,11 @@ def test_make_reset_step_no_passive_warning(env_id):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         env.reset(seed=1, options=FAST_RESET[env_id])
+        env.action_space.seed(1)  # random mast targets can end a v1 episode in 3 decisions
         for _ in range(3):
-            env.step(env.action_space.sample())
+            _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+            if terminated or truncated:
+                env.reset(seed=2, options=FAST_RESET[env_id])
         env.close()
     assert [str(w.message) for w in caught] == []
 
