@@ -55,25 +55,30 @@ def _seeds(text: str, flag: str = "--seeds") -> list[int]:
     return seed_range_below_held_out(text, flag)
 
 
-def record(env: gym.Env, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The cascade's episode: observations (steps, obs) before each action, θ (6,) and the
-    scripted least-squares estimate θ̂ (steps, 6) of the ``calibrating_cascade``'s
-    :class:`~ucpr_gym.baselines.calibration.MastOffsetEstimator`, fed alongside the cascade
-    with what that controller reads of the same steps (it does not act)."""
+def record(
+    env: gym.Env, seed: int, estimate: bool = True
+) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """The cascade's episode: observations (steps, obs) before each action, θ (6,) and (with
+    ``estimate``; None without) the scripted least-squares estimate θ̂ (steps, 6) of the
+    ``calibrating_cascade``'s :class:`~ucpr_gym.baselines.calibration.MastOffsetEstimator`,
+    fed alongside the cascade with what that controller reads of the same steps (it does not
+    act)."""
     obs, info = env.reset(seed=seed)
     d = env.unwrapped.domain
     theta = np.r_[d.mast_angle_offset_rad * 1e3, d.mast_height_offset_m * 1e3]
     ctrl = CascadeController.for_env(env)
     ctrl.reset()
-    estimator = MastOffsetEstimator.for_env(env)
+    estimator = MastOffsetEstimator.for_env(env) if estimate else None
     keys = ("winch_length_m", "reference_tension_n", "p_ref_m", "measured_error_m")
     rows, estimates, done = [], [], False
     while not done:
         rows.append(obs)
-        estimates.append(estimator.update(*(np.asarray(info[k])[None] for k in keys))[0] * 1e3)
+        if estimator is not None:
+            step = estimator.update(*(np.asarray(info[k])[None] for k in keys))
+            estimates.append(step[0] * 1e3)
         obs, _, terminated, truncated, info = env.step(ctrl.act(obs, info))
         done = terminated or truncated
-    return np.asarray(rows, float), theta, np.asarray(estimates)
+    return np.asarray(rows, float), theta, np.asarray(estimates) if estimate else None
 
 
 def record_batched(seeds: list[int], num_envs: int = 64) -> tuple[list, list, int]:
@@ -200,7 +205,7 @@ def main(argv: list[str] | None = None) -> None:
     else:
         fit_obs, fit_theta = [], []
         for s in fit_seeds:
-            obs, theta, _ = record(env, s)
+            obs, theta, _ = record(env, s, estimate=False)  # fits read no estimate
             fit_obs.append(obs)
             fit_theta.append(theta)
     runs = [record(env, s) for s in seeds]

@@ -164,12 +164,11 @@ class MastOffsetEstimator:
             [np.asarray(a, dtype=float) for a in (winch_length_m, reference_tension_n, p_ref_m)],
             axis=-1,
         )
-        fresh = self._fresh
-        self._buffer[fresh] = now[fresh, None, :]
-        self._buffer[~fresh] = np.concatenate(
-            [self._buffer[~fresh, 1:], now[~fresh, None, :]], axis=1
-        )
-        self._fresh = np.zeros(self.num_envs, dtype=bool)
+        buf = self._buffer
+        buf[:, :-1] = buf[:, 1:].copy()  # shift every row by one step, the newest last
+        buf[:, -1] = now
+        buf[self._fresh] = now[self._fresh, None, :]  # a restarted row: its first step only
+        self._fresh[:] = False
         old = self._buffer[:, 0]  # the step the measurement is of
         rest, tension, p_ref = old[:, 0:3], old[:, 3:6], old[:, 6:9]
         p = p_ref + np.asarray(measured_error_m, dtype=float)
