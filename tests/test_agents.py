@@ -119,6 +119,24 @@ def test_resume_continues_and_reload_predicts_equal(tmp_path):
     env.close()
 
 
+def test_resume_check_reads_the_pid_alias_as_integral(tmp_path):
+    """A run recorded as a residual on ``pid`` (the old name) resumes under a config naming
+    ``integral``, the same controller; a config naming another controller is refused."""
+    from ucpr_gym.cli.command import CliError
+    from ucpr_gym.training.sb3_training import _resolve_resume
+
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "model.zip").write_bytes(b"")
+    (run / "config.yml").write_text(yaml.safe_dump({"algo": "ppo", "residual_on": "pid"}))
+    model, _ = _resolve_resume(run, "ppo", False, residual_on="integral")
+    assert model == run / "model.zip"
+    with pytest.raises(CliError, match="residual_on='pid'.*residual_on='cascade'"):
+        _resolve_resume(run, "ppo", False, residual_on="cascade")
+    with pytest.raises(CliError, match="frame_stack=1.*frame_stack=4"):
+        _resolve_resume(run, "ppo", False, residual_on="pid", frame_stack=4)
+
+
 def test_evaluate_model_and_baselines(tmp_path, capsys):
     run = tr.train(
         "UCPR-v0",

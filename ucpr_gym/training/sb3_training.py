@@ -68,7 +68,8 @@ def _resolve_resume(
                 f"--resume: {model} is a {saved['algo']} model, not {algo} (--algo {saved['algo']})"
             )
         run = (saved.get("residual_on"), int(saved.get("frame_stack") or 1))
-        if "algo" in saved and run != (residual_on, int(frame_stack)):
+        agrees = _same_base(run[0], residual_on) and run[1] == int(frame_stack)
+        if "algo" in saved and not agrees:
             hint = f" (--config {saved['config']})" if saved.get("config") else ""
             raise CliError(
                 f"--resume: {model} was trained with residual_on={run[0]!r}, frame_stack="
@@ -76,6 +77,17 @@ def _resolve_resume(
                 f"{int(frame_stack)}: pass the run's config{hint}"
             )
     return model, read_normalization(model.parent) if normalize else None
+
+
+def _same_base(saved: Any, in_use: str | None) -> bool:
+    """Whether a run's recorded ``residual_on`` names the controller of the config in use
+    (an alias, ``pid``, is the baseline it names: ``integral``)."""
+    from ucpr_gym.baselines import canonical_baseline_name
+
+    def canon(name: Any) -> Any:
+        return canonical_baseline_name(name) if isinstance(name, str) else name
+
+    return canon(saved) == canon(in_use)
 
 
 def _check_seed(seed: int, n_envs: int) -> None:
