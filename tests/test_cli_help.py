@@ -23,7 +23,7 @@ PARSERS = {
     ),
 }
 _SUB = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
-for _name in ("plan", "simulate", "pretrained"):
+for _name in ("plan", "simulate", "pretrained", "compare"):
     PARSERS[_name] = (_SUB.choices[_name], [_name, "--help"])
 
 

@@ -1,4 +1,4 @@
-"""The ``ucpr`` command: ``ucpr plan``, ``simulate`` and ``pretrained`` (subcommands in
+"""The ``ucpr`` command: ``ucpr plan``, ``simulate``, ``pretrained`` and ``compare`` (subcommands in
 COMMANDS) and the training commands ``ucpr train|evaluate|imitate|demo|tune|oracle-student``
 (TRAINING_COMMANDS, which need the ``train`` extra)."""
 
@@ -16,7 +16,12 @@ from ucpr_gym.cli.command import ErrorParser, run_guarded
 __all__ = ["COMMANDS", "TRAINING_COMMANDS", "build_parser", "main", "version_banner"]
 
 # subcommand name -> module in ucpr_gym.cli exposing add_parser(subparsers) and run(args)
-COMMANDS = {"plan": "plan", "simulate": "simulate", "pretrained": "pretrained"}
+COMMANDS = {
+    "plan": "plan",
+    "simulate": "simulate",
+    "pretrained": "pretrained",
+    "compare": "compare",
+}
 # subcommand name -> module in ucpr_gym.training exposing main(argv, prog) with its own parser
 TRAINING_COMMANDS = {
     "train": "train",
