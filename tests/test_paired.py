@@ -99,7 +99,11 @@ def test_refusals_are_one_line_and_name_the_problem(tmp_path, capsys):
     rows = _episodes([1e-4] * 3, [[2e-4] * 3], seeds)
     rows[-1]["seed"] = 7
     other_seeds = _write(tmp_path / "other.csv", rows)
+    rows = _episodes([1e-4] * 3, [[2e-4] * 3], seeds)
+    rows[0]["rms_error_m"] = float("inf")
+    infinite = _write(tmp_path / "inf.csv", rows)
     cases = [
+        (["compare", str(infinite), "--reference", "ref"], "rms_error_m is inf for ref"),
         (["compare", str(good), "--reference", "nope"], "no policy 'nope'"),
         (["compare", str(good), "--reference", "learned"], "the reference 'learned' has 2 runs"),
         (["compare", str(good), "--reference", "ref", "--metric", "x_m"], "no column 'x_m'"),

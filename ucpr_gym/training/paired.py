@@ -80,7 +80,14 @@ def _episodes(path: Path, column: str) -> dict[str, dict[str, dict[int, float]]]
         out: dict[str, dict[str, dict[int, float]]] = defaultdict(lambda: defaultdict(dict))
         for line, row in enumerate(reader, start=2):
             run = row.get("run") or row["policy"]
-            out[row["policy"]][run][int(row["seed"])] = _value(row[column], f"{path}:{line}")
+            where = f"{path}:{line}"
+            value = _value(row[column], where)
+            if not np.isfinite(value):
+                raise ValueError(
+                    f"{where}: {column} is {value} for {row['policy']}; the metric is not "
+                    "finite here (e.g. a clearance on an env without obstacles)"
+                )
+            out[row["policy"]][run][int(_value(row["seed"], where))] = value
     if not out:
         raise ValueError(f"{path}: no episodes")
     return out
