@@ -13,6 +13,7 @@ from ucpr_gym.model.kinematics import (
     forward_kinematics,
     jacobian,
     make_q,
+    mast_partials,
 )
 from ucpr_gym.model.workspace import sample_feasible_positions
 
@@ -63,6 +64,19 @@ def test_jacobian_matches_central_differences(robot, rng):
     off = np.ones((3, 3), bool)
     np.fill_diagonal(off, False)
     assert np.all(jac[:, :, 3:6][:, off] == 0) and np.all(jac[:, :, 6:9][:, off] == 0)
+
+
+def test_mast_partials_are_the_lengths_and_the_jacobians_mast_entries(robot, rng):
+    """The online calibration's per-step kinematics equal the full functions bit for bit."""
+    q = _random_q(robot, rng, 20).reshape(4, 5, 9)
+    length, d_theta, d_height = mast_partials(robot, q)
+    jac = jacobian(robot, q)
+    idx = np.arange(3)
+    np.testing.assert_array_equal(length, cable_lengths(robot, q))
+    np.testing.assert_array_equal(d_theta, jac[..., idx, 3 + idx])
+    np.testing.assert_array_equal(d_height, jac[..., idx, 6 + idx])
+    with pytest.raises(ValueError, match="shape"):
+        mast_partials(robot, np.zeros(8))
 
 
 def test_jacobian_maps_velocities(robot, rng):

@@ -40,7 +40,7 @@ import numpy as np
 from ucpr_gym.baselines.tracking import CascadeController, single_env_of
 from ucpr_gym.control.cable import stretched_length_m
 from ucpr_gym.envs.randomization import Randomization
-from ucpr_gym.model.kinematics import cable_vectors, jacobian, make_q
+from ucpr_gym.model.kinematics import make_q, mast_partials
 from ucpr_gym.params import RobotParams
 
 __all__ = ["CalibratingCascade", "MastOffsetEstimator", "offset_prior"]
@@ -173,13 +173,9 @@ class MastOffsetEstimator:
         rest, tension, p_ref = old[:, 0:3], old[:, 3:6], old[:, 6:9]
         p = p_ref + np.asarray(measured_error_m, dtype=float)
         q = make_q(p)
-        jac = jacobian(self.robot, q)  # (N, 3, 9)
+        length, d_theta, d_height = mast_partials(self.robot, q)  # each (N, cable)
         ea = self.robot.cable.stiffness_ea_n
-        idx = np.arange(3)
-        x = np.stack(
-            [jac[:, idx, 3 + idx], jac[:, idx, 6 + idx], -rest * tension / ea], axis=-1
-        )  # (N, cable, 3)
-        length = np.linalg.norm(cable_vectors(self.robot, q), axis=-1)
+        x = np.stack([d_theta, d_height, -rest * tension / ea], axis=-1)  # (N, cable, 3)
         y = stretched_length_m(rest, tension, ea) - length  # (N, cable)
         self._info += self.weight * x[..., :, None] * x[..., None, :]
         self._eta += self.weight * x * y[..., None]

@@ -28,6 +28,7 @@ __all__ = [
     "forward_kinematics",
     "jacobian",
     "make_q",
+    "mast_partials",
 ]
 
 NQ = 9
@@ -109,6 +110,20 @@ def unit_vectors(robot: RobotParams, q: np.ndarray) -> np.ndarray:
     return lv / np.linalg.norm(lv, axis=-1, keepdims=True)
 
 
+def _length_partials(
+    robot: RobotParams, q: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """|l_i| (..., 3), u_i (..., 3, 3) and ∂|l_i|/∂Δθ_i (..., 3), from one evaluation of the
+    cable vectors (eq. 5, 6, 8)."""
+    lv = cable_vectors(robot, q)
+    length = np.linalg.norm(lv, axis=-1)
+    u = lv / length[..., None]
+    ang = np.asarray(robot.mast_angles_rad) + q[..., 3:6]
+    r = robot.base_radius_m
+    d_theta = r * (-np.sin(ang) * u[..., 0] + np.cos(ang) * u[..., 1])
+    return length, u, d_theta
+
+
 def jacobian(robot: RobotParams, q: np.ndarray) -> np.ndarray:
     """Analytic Jacobian J = ∂|l|/∂q (eq. 8), shape (..., 3, 9).
 
@@ -116,16 +131,22 @@ def jacobian(robot: RobotParams, q: np.ndarray) -> np.ndarray:
     ∂l_i/∂ΔH_i = u_i,z; cable i does not depend on the other masts.
     """
     q = _as_q(q)
-    u = unit_vectors(robot, q)
-    ang = np.asarray(robot.mast_angles_rad) + q[..., 3:6]
-    r = robot.base_radius_m
-    d_theta = r * (-np.sin(ang) * u[..., 0] + np.cos(ang) * u[..., 1])
+    _, u, d_theta = _length_partials(robot, q)
     jac = np.zeros((*q.shape[:-1], 3, NQ))
     jac[..., :, 0:3] = -u
     idx = np.arange(3)
     jac[..., idx, 3 + idx] = d_theta
     jac[..., idx, 6 + idx] = u[..., 2]
     return jac
+
+
+def mast_partials(robot: RobotParams, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The cable lengths |l_i| and the mast entries of the Jacobian (eq. 8): ∂|l_i|/∂Δθ_i and
+    ∂|l_i|/∂ΔH_i, each (..., 3), equal to :func:`cable_lengths` and ``jacobian(q)[..., i,
+    3 + i]``, ``[..., i, 6 + i]``, from one evaluation of the cable vectors (what an online
+    mast calibration needs each control step, without the 3 × 9 matrix)."""
+    length, u, d_theta = _length_partials(robot, _as_q(q))
+    return length, d_theta, u[..., 2]
 
 
 def forward_kinematics(
