@@ -1,4 +1,5 @@
-"""Re-export of :mod:`ucpr_gym.training.factory` for scripts written against ``agents.common``."""
+"""Re-export of :mod:`ucpr_gym.training.sb3.factory` for scripts written against
+``agents.common``."""
 
-from ucpr_gym.training.factory import *  # noqa: F403
-from ucpr_gym.training.factory import __all__  # noqa: F401
+from ucpr_gym.training.sb3.factory import *  # noqa: F403
+from ucpr_gym.training.sb3.factory import __all__  # noqa: F401

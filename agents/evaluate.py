@@ -1,12 +1,12 @@
 """``python -m agents.evaluate`` in a repository checkout: the same command as ``ucpr evaluate``.
 
-The implementation lives in :mod:`ucpr_gym.training.evaluate` (it installs with the package).
+The implementation lives in :mod:`ucpr_gym.training.evaluate.models` (it installs with the package).
 """
 
 import sys
 
-from ucpr_gym.training.evaluate import *  # noqa: F403 - re-exported for scripts and tests
-from ucpr_gym.training.evaluate import __all__, main  # noqa: F401
+from ucpr_gym.training.evaluate.models import *  # noqa: F403 - re-exported for scripts and tests
+from ucpr_gym.training.evaluate.models import __all__, main  # noqa: F401
 
 if __name__ == "__main__":
     sys.exit(main(prog="python -m agents.evaluate"))

@@ -21,8 +21,8 @@ import gymnasium as gym
 
 import ucpr_gym  # noqa: F401
 from ucpr_gym.baselines import CascadeController, scripted_baselines
-from ucpr_gym.evaluation import EvaluationResult, evaluate, results_markdown
-from ucpr_gym.planning.reference import METHODS
+from ucpr_gym.evaluation.loop import EvaluationResult, evaluate, results_markdown
+from ucpr_gym.planning.paths.reference import METHODS
 
 ORACLE = "oracle"
 

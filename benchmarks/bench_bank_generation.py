@@ -3,7 +3,7 @@
 Usage: ``.venv/bin/python benchmarks/bench_bank_generation.py [--no-numpy] [N_SEEDS] [LEVEL ...]``
 (default 10 train seeds 0 … N−1 of each level 1 2 3). Every seed is generated as the bank's
 generator does (``generate_layout(make_generator(), level, seed)``), once with the compiled
-kernels (``ucpr_gym.planning.clearance_kernel``, ``route_kernel``; numba) and, unless
+kernels (``ucpr_gym.masts.clearance_kernel``, ``route_kernel``; numba) and, unless
 ``--no-numpy``, once with their numpy code (side by side in this process, after a warm-up);
 both must yield the same layouts (checked). Prints, per level and path, the CPU seconds per
 accepted layout (rejections included), the planner and geometric rejections, the median CPU
@@ -18,8 +18,8 @@ import time
 
 import numpy as np
 
-from ucpr_gym.planning import clearance_kernel, route_kernel
-from ucpr_gym.scenario_bank import LEVELS, decode_obstacles, generate_layout, make_generator
+from ucpr_gym.masts import clearance_kernel, route_kernel
+from ucpr_gym.masts.scenario_bank import LEVELS, decode_obstacles, generate_layout, make_generator
 
 
 def run(level: int, seeds: range, compiled: bool) -> tuple[float, list, object, float]:

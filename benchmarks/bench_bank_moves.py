@@ -2,7 +2,7 @@
 
 Usage: ``.venv/bin/python benchmarks/bench_bank_moves.py [--bank FILE] [N_LAYOUTS] [LEVEL ...]``
 (default 30 test layouts of each level 1 2 3). For each layout the whole-loop planner
-(:class:`~ucpr_gym.planning.mast_route.MastRoutePlanner`) is rebuilt with the mast heights
+(:class:`~ucpr_gym.masts.route.MastRoutePlanner`) is rebuilt with the mast heights
 held nominal (angle moves only) and with the angles held nominal (height moves only), and each
 plan is verified as the bank's generator verifies (clearance and tension margins of the
 nominal-model rollout). A layout that neither restricted plan solves needs both kinds of move
@@ -16,9 +16,9 @@ import sys
 
 import numpy as np
 
-from ucpr_gym.planning.mast_planner import plan_rollout, rollout_margins
-from ucpr_gym.planning.mast_route import MastRoutePlanner
-from ucpr_gym.scenario_bank import LEVELS, ScenarioBank, make_generator
+from ucpr_gym.masts.planner import plan_rollout, rollout_margins
+from ucpr_gym.masts.route import MastRoutePlanner
+from ucpr_gym.masts.scenario_bank import LEVELS, ScenarioBank, make_generator
 
 
 def solves(gen, robot, obstacles, **kwargs) -> bool:

@@ -13,7 +13,7 @@ import numpy as np
 
 import ucpr_gym  # noqa: F401 - registers the ids
 from ucpr_gym.baselines import FixedMasts, MastPlannerPolicy
-from ucpr_gym.evaluation import evaluate, results_markdown
+from ucpr_gym.evaluation.loop import evaluate, results_markdown
 
 _COLS = [
     "rms_error_m",

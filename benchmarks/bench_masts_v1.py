@@ -24,9 +24,9 @@ import numpy as np
 
 import ucpr_gym  # noqa: F401 - registers the ids
 from ucpr_gym.baselines import FixedMasts, MastPlannerPolicy
-from ucpr_gym.evaluation import run_episode
-from ucpr_gym.planning.mast_route import MastRoutePlanner
-from ucpr_gym.scenario_bank import ScenarioBank
+from ucpr_gym.evaluation.loop import run_episode
+from ucpr_gym.masts.route import MastRoutePlanner
+from ucpr_gym.masts.scenario_bank import ScenarioBank
 
 _DIFFICULTY = {1: "easy", 2: "medium", 3: "hard"}
 

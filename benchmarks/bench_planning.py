@@ -15,8 +15,8 @@ from timing import median_s
 from ucpr_gym.model.dynamics import inverse_dynamics
 from ucpr_gym.model.kinematics import make_q
 from ucpr_gym.params import default_robot
-from ucpr_gym.planning.paths import paper_path
-from ucpr_gym.planning.reference import METHODS, Reference
+from ucpr_gym.planning.paths.reference import METHODS, Reference
+from ucpr_gym.planning.paths.segments import paper_path
 
 
 def main() -> None:

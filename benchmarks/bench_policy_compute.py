@@ -3,13 +3,13 @@
 Usage: ``.venv/bin/python benchmarks/bench_policy_compute.py [MODEL] [N_LAYOUTS]`` (default
 ``pretrained:UCPR-Masts-v1``, 10 test layouts). Runs the model on the first N 1-obstacle test
 layouts (episode j with seed 10000 + j) three ways in one process, interleaved per layout —
-as ``agents.evaluate`` does (its numpy forward pass, ``training/numpy_actor.py``), through
+as ``agents.evaluate`` does (its numpy forward pass, ``training/sb3/numpy_actor.py``), through
 SB3's ``model.predict``, and with the scripted ``mast_route`` planner — and prints the median
 over episodes of each one's compute per decision (``EpisodeMetrics.compute_per_decision_s``:
 median ``act`` time plus the ``reset`` setup spread over the decisions, wall clock). The
 numpy and ``predict`` runs must take the same actions to float32 rounding: the script checks
 that both episodes end alike. A model with an action grid (``config.yml`` ``action_grid``) is
-snapped to it in both (:mod:`ucpr_gym.training.action_grid`), so its figures include the snap.
+snapped to it in both (:mod:`ucpr_gym.training.sb3.action_grid`), so its figures include the snap.
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ import numpy as np
 
 import ucpr_gym  # noqa: F401 - registers the ids
 from ucpr_gym.baselines import scripted_baselines
-from ucpr_gym.evaluation import run_episode
-from ucpr_gym.training.model_policy import load_model_policy
+from ucpr_gym.evaluation.loop import run_episode
+from ucpr_gym.training.sb3.model_policy import load_model_policy
 
 
 class _Predict:

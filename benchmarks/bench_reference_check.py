@@ -17,7 +17,7 @@ import gymnasium as gym
 import numpy as np
 
 import ucpr_gym  # noqa: F401
-import ucpr_gym.envs.tracking as tracking
+import ucpr_gym.envs.tracking.env as tracking
 
 
 def _resets(kwargs: dict, n: int, check) -> tuple[list[float], list[float]]:

@@ -25,8 +25,8 @@ def _venv(kind: str, n_envs: int, seed: int):
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    from ucpr_gym.training.factory import make_env_fn
-    from ucpr_gym.training.native_vec import make_native_vec_env
+    from ucpr_gym.training.sb3.factory import make_env_fn
+    from ucpr_gym.training.sb3.native_vec import make_native_vec_env
 
     if kind == "native":
         venv = make_native_vec_env("UCPR-v0", n_envs, seed, {}, residual_on="cascade")
@@ -84,7 +84,7 @@ def main() -> None:
 
     import ucpr_gym  # noqa: F401
     from ucpr_gym.config_io import CONFIG_DIR
-    from ucpr_gym.training.factory import load_hyperparams
+    from ucpr_gym.training.sb3.factory import load_hyperparams
 
     torch.set_num_threads(1)  # as agents.train
     _, res = load_hyperparams(CONFIG_DIR / "agents" / "ppo_ucpr_cascade.yaml", "ppo", "UCPR-v0")

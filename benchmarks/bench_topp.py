@@ -21,11 +21,15 @@ from timing import median_s
 
 from ucpr_gym.cli import main as ucpr
 from ucpr_gym.params import default_robot
-from ucpr_gym.planning.feasibility import check_feasibility, max_tension_rate, uniform_speed_limit
-from ucpr_gym.planning.paths import paper_path
-from ucpr_gym.planning.reference import Reference
-from ucpr_gym.planning.topp import time_optimal
-from ucpr_gym.planning.topp_smooth import smooth
+from ucpr_gym.planning.paths.reference import Reference
+from ucpr_gym.planning.paths.segments import paper_path
+from ucpr_gym.planning.timing.feasibility import (
+    check_feasibility,
+    max_tension_rate,
+    uniform_speed_limit,
+)
+from ucpr_gym.planning.timing.topp import time_optimal
+from ucpr_gym.planning.timing.topp_smooth import smooth
 
 
 def main() -> None:

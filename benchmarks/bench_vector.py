@@ -123,7 +123,7 @@ def ppo_fps(env_id: str, n_batched: int, total: int) -> None:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor
 
-    from ucpr_gym.vector.sb3_adapter import SB3VecEnvAdapter
+    from ucpr_gym.integrations.sb3.adapter import SB3VecEnvAdapter
 
     if not _has_batched(env_id):
         print(f"{env_id}: no vector_entry_point: PPO comparison skipped")

@@ -17,7 +17,7 @@ an interrupted run leaves a valid, smaller bank with the same train/test proport
 the bank at ``--out`` where it stopped (its seed ranges and statistics; layouts depend only on
 their seed, so a resumed bank equals an uninterrupted one). The per-level acceptance
 statistics (planner rejection rate) and the generation time are stored in the bank's metadata
-and printed. See :mod:`ucpr_gym.scenario_bank` for the format."""
+and printed. See :mod:`ucpr_gym.masts.scenario_bank` for the format."""
 
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ import time
 from pathlib import Path
 
 import ucpr_gym
-from ucpr_gym.scenario_bank import (
+from ucpr_gym.masts.scenario_bank import (
     BANK_VERSION,
     DEFAULT_BANK_PATH,
     REFERENCE,

@@ -34,7 +34,7 @@ import ucpr_gym  # noqa: F401  (registers the ids)
 from ucpr_gym.baselines.calibration import MastOffsetEstimator
 from ucpr_gym.baselines.tracking import CascadeController
 from ucpr_gym.seeds import seed_range_below_held_out
-from ucpr_gym.training.policy_regression import ridge_weights
+from ucpr_gym.training.sb3.regression import ridge_weights
 
 RIDGE = 1e-3
 #: Every STRIDE-th step of each training episode is a row of the fits.

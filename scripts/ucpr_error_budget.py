@@ -24,7 +24,7 @@ import numpy as np
 import ucpr_gym  # noqa: F401  (registers the ids)
 from ucpr_gym.baselines.tracking import CascadeController
 from ucpr_gym.envs.randomization import Randomization
-from ucpr_gym.evaluation import run_episode
+from ucpr_gym.evaluation.loop import run_episode
 from ucpr_gym.seeds import seed_range_below_held_out
 
 SETTLE_S = 2.0

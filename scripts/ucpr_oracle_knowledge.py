@@ -34,9 +34,9 @@ import numpy as np
 import ucpr_gym  # noqa: F401  (registers the ids)
 from ucpr_gym.baselines.oracle import OracleFeedforward, forget, oracle_corrections
 from ucpr_gym.baselines.tracking import CascadeController
-from ucpr_gym.evaluation import evaluate
+from ucpr_gym.evaluation.intervals import mean_ci
+from ucpr_gym.evaluation.loop import evaluate
 from ucpr_gym.seeds import seed_range_below_held_out
-from ucpr_gym.training.intervals import mean_ci
 
 #: (row label, groups the oracle forgets).
 ORACLE_ROWS = (

@@ -11,8 +11,8 @@ from agents.common import make_env_fn
 from ucpr_gym.baselines import scripted_baselines
 from ucpr_gym.cli.command import CliError
 from ucpr_gym.config_io import ConfigError
-from ucpr_gym.training.action_grid import ActionGrid, action_grid_of, expert_action_grid
-from ucpr_gym.training.model_policy import load_model_policy
+from ucpr_gym.training.sb3.action_grid import ActionGrid, action_grid_of, expert_action_grid
+from ucpr_gym.training.sb3.model_policy import load_model_policy
 
 ROUTE_GRID = (19, 19, 19, 21, 21, 21)
 
@@ -131,7 +131,7 @@ def test_imitate_refuses_a_grid_the_expert_does_not_have(tmp_path, capsys):
 
 
 def test_the_shipped_masts_clone_snaps_to_the_route_grid():
-    from ucpr_gym.training.pretrained import list_pretrained
+    from ucpr_gym.training.sb3.pretrained import list_pretrained
 
     if "UCPR-Masts-v1" not in list_pretrained():
         pytest.skip("pretrained:UCPR-Masts-v1 not shipped")

@@ -123,7 +123,7 @@ def test_resume_check_reads_the_pid_alias_as_integral(tmp_path):
     """A run recorded as a residual on ``pid`` (the old name) resumes under a config naming
     ``integral``, the same controller; a config naming another controller is refused."""
     from ucpr_gym.cli.command import CliError
-    from ucpr_gym.training.sb3_training import _resolve_resume
+    from ucpr_gym.training.sb3.run import _resolve_resume
 
     run = tmp_path / "run"
     run.mkdir()

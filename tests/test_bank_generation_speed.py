@@ -6,11 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ucpr_gym.control.setpoints import setpoint_step
 from ucpr_gym.geometry import Box, Cylinder, Sphere
-from ucpr_gym.planning import clearance_kernel, mast_planner, mast_route, route_kernel
-from ucpr_gym.planning.mast_planner import plan_rollout, rollout_margins, segment_clearance
-from ucpr_gym.scenario_bank import SPLIT_SEEDS, ScenarioBank, generate_layout, make_generator
+from ucpr_gym.laws.setpoints import setpoint_step
+from ucpr_gym.masts import clearance_kernel, route_kernel
+from ucpr_gym.masts import planner as mast_planner
+from ucpr_gym.masts import route as mast_route
+from ucpr_gym.masts.planner import plan_rollout, rollout_margins, segment_clearance
+from ucpr_gym.masts.scenario_bank import SPLIT_SEEDS, ScenarioBank, generate_layout, make_generator
 
 OBSTACLES = [
     Box((0.1, 0.05, 0.15), (0.05, 0.07, 0.15), 0.4),

@@ -13,7 +13,7 @@ from ucpr_gym.baselines import (
     FeedbackController,
     ZeroCorrection,
 )
-from ucpr_gym.vector.residual import ResidualOnBatchedController
+from ucpr_gym.envs.vector_residual import ResidualOnBatchedController
 
 FAST = {"speed": 16.0, "control_hz": 10, "planner": "random"}  # 50-step episodes
 SEEDS = [3, 8, 21]
@@ -154,11 +154,11 @@ def test_residual_on_cascade_trains_natively_and_evaluates_on_pybullet(tmp_path,
     pytest.importorskip("stable_baselines3")
     import yaml
 
-    from ucpr_gym.evaluation import evaluate
-    from ucpr_gym.training import evaluate as ev
-    from ucpr_gym.training import train as tr
-    from ucpr_gym.training.factory import make_env_fn
-    from ucpr_gym.training.native_vec import make_native_vec_env
+    from ucpr_gym.evaluation.loop import evaluate
+    from ucpr_gym.training.evaluate import models as ev
+    from ucpr_gym.training.sb3 import train as tr
+    from ucpr_gym.training.sb3.factory import make_env_fn
+    from ucpr_gym.training.sb3.native_vec import make_native_vec_env
 
     env_kwargs = {"speed": 16.0, "control_hz": 10}
     config = tmp_path / "ppo.yaml"

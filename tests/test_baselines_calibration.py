@@ -16,9 +16,9 @@ from ucpr_gym.baselines.calibration import (
     MastOffsetEstimator,
     offset_prior,
 )
-from ucpr_gym.control.cable import prestretched_rest_length_m
 from ucpr_gym.envs.randomization import Randomization
-from ucpr_gym.evaluation import evaluate
+from ucpr_gym.evaluation.loop import evaluate
+from ucpr_gym.laws.cable import prestretched_rest_length_m
 from ucpr_gym.model.kinematics import cable_lengths, make_q
 
 ANGLES = np.array([2.1e-3, -1.4e-3, 0.6e-3])

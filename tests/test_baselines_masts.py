@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ucpr_gym.baselines import FixedMasts, MastPlannerPolicy, scripted_baselines
-from ucpr_gym.evaluation import evaluate
+from ucpr_gym.evaluation.loop import evaluate
 
 ID = "UCPR-Masts-v0"
 

@@ -9,7 +9,7 @@ import pytest
 import ucpr_gym  # noqa: F401
 from ucpr_gym.baselines import OracleFeedforward, ZeroCorrection, scripted_baselines
 from ucpr_gym.baselines.oracle import KNOWLEDGE, forget, oracle_corrections
-from ucpr_gym.evaluation import evaluate
+from ucpr_gym.evaluation.loop import evaluate
 
 FAST = {"speed": 16.0, "control_hz": 10}  # 50-step episodes (for the plans, not episodes)
 

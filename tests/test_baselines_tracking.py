@@ -15,7 +15,7 @@ from ucpr_gym.baselines import (
     scripted_baselines,
 )
 from ucpr_gym.envs.randomization import Randomization
-from ucpr_gym.evaluation import evaluate
+from ucpr_gym.evaluation.loop import evaluate
 
 
 def test_winch_targets_are_the_feedforward_rest_lengths():

@@ -13,9 +13,9 @@ import yaml
 
 from ucpr_gym.cli import main
 from ucpr_gym.config_io import config_path
-from ucpr_gym.planning.paths import paper_path
-from ucpr_gym.planning.reference import Reference
-from ucpr_gym.planning.table import PLAN_COLUMNS
+from ucpr_gym.planning.paths.reference import Reference
+from ucpr_gym.planning.paths.segments import paper_path
+from ucpr_gym.planning.paths.table import PLAN_COLUMNS
 
 
 def _read(path):

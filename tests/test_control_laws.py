@@ -9,7 +9,7 @@ import sys
 import numpy as np
 import pytest
 
-from ucpr_gym.control import (
+from ucpr_gym.laws import (
     MastLimits,
     cable_length_rate_m_s,
     cable_tension_n,
@@ -186,7 +186,7 @@ def test_mast_limits_from_params(robot):
 
 def test_control_and_settings_import_without_pybullet():
     code = (
-        "import sys, ucpr_gym.control, ucpr_gym.settings, ucpr_gym.planning.mast_planner; "
+        "import sys, ucpr_gym.laws, ucpr_gym.settings, ucpr_gym.masts.planner; "
         "sys.exit(1 if 'pybullet' in sys.modules else 0)"
     )
     assert subprocess.run([sys.executable, "-c", code], check=False).returncode == 0

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 import ucpr_gym  # noqa: F401 - registers the ids
-from ucpr_gym.envs import decision_clearance
-from ucpr_gym.envs.decision_clearance import ALLOWANCE_M, DecisionClearance
 from ucpr_gym.envs.rewards import clearance as clearance_term
 from ucpr_gym.geometry import Box, Cylinder, Sphere, segment_distances
+from ucpr_gym.masts import decision_clearance
+from ucpr_gym.masts.decision_clearance import ALLOWANCE_M, DecisionClearance
 
 SAFE_M = 0.03
 

@@ -12,9 +12,9 @@ import yaml
 
 from agents.demo import main, planning_report, run_planning
 from ucpr_gym.params import default_robot
-from ucpr_gym.planning.paths import paper_path
+from ucpr_gym.planning.paths.segments import paper_path
 from ucpr_gym.training.demo import DEMO_CONFIGS, demo_timesteps, mean_rms_mm, verdict
-from ucpr_gym.training.pretrained import list_pretrained
+from ucpr_gym.training.sb3.pretrained import list_pretrained
 
 
 def test_planning_part_writes_every_planner(tmp_path, capsys):
@@ -64,7 +64,7 @@ def test_demo_train_evaluate_report(tmp_path, capsys, monkeypatch):
     printed = capsys.readouterr().out
     assert "report: demo/report.md" in printed and "baseline: RMS error" in printed
     # the train command asks for the training run's settings
-    from ucpr_gym.training.train import build_parser
+    from ucpr_gym.training.sb3.train import build_parser
 
     ns = build_parser().parse_args(train_argv[3:])
     assert (ns.env, ns.algo, ns.seed, ns.vec_env) == ("UCPR-v0", "ppo", 0, "native")

@@ -19,8 +19,8 @@ from ucpr_gym.model.workspace import (
     sample_feasible_positions,
     static_tensions,
 )
-from ucpr_gym.planning.paths import paper_path
-from ucpr_gym.planning.reference import Reference
+from ucpr_gym.planning.paths.reference import Reference
+from ucpr_gym.planning.paths.segments import paper_path
 
 
 def test_mass_matrix_and_gravity_eq19(robot):

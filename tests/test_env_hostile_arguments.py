@@ -12,9 +12,9 @@ import pytest
 import ucpr_gym  # noqa: F401 - registers the ids
 from ucpr_gym.envs.arguments import MAX_EPISODE_STEPS
 from ucpr_gym.params import default_robot
-from ucpr_gym.planning.feasibility import PlanInfeasibleError, check_feasibility
-from ucpr_gym.planning.paths import paper_path
-from ucpr_gym.planning.reference import METHODS, Reference
+from ucpr_gym.planning.paths.reference import METHODS, Reference
+from ucpr_gym.planning.paths.segments import paper_path
+from ucpr_gym.planning.timing.feasibility import PlanInfeasibleError, check_feasibility
 
 
 def _refusal(env_id: str, vector: bool = False, **kwargs) -> str:
@@ -68,7 +68,7 @@ def test_random_paths_pass_the_check_over_many_seeds():
 
 
 def test_reference_is_checked_once_per_distinct_reference(monkeypatch):
-    import ucpr_gym.envs.tracking as tracking
+    import ucpr_gym.envs.tracking.env as tracking
 
     env = gym.make("UCPR-v0", planner="random").unwrapped
     calls = []

@@ -7,10 +7,11 @@ import re
 import numpy as np
 import pytest
 
-from ucpr_gym.envs import masts_task, tracking_task
 from ucpr_gym.envs.layout import ObservationLayout, lookahead_group
-from ucpr_gym.envs.masts import UcprMastsEnv
-from ucpr_gym.envs.tracking import UcprTrackingEnv
+from ucpr_gym.envs.masts import task_v0 as masts_task
+from ucpr_gym.envs.masts.v0 import UcprMastsEnv
+from ucpr_gym.envs.tracking import task as tracking_task
+from ucpr_gym.envs.tracking.env import UcprTrackingEnv
 from ucpr_gym.geometry import Box
 
 OBSTACLE = Box((0.3, 0.0, 0.2), (0.03, 0.03, 0.2))

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 import ucpr_gym
-from ucpr_gym.envs.masts import UcprMastsEnv
-from ucpr_gym.envs.scenarios import obstacle_to_config
+from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 from ucpr_gym.geometry import Box
+from ucpr_gym.masts.scenarios import obstacle_to_config
 
 ID = "UCPR-Masts-v0"
 

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import ucpr_gym  # noqa: F401 - registers the ids
-from ucpr_gym.envs.masts_task import CLEARANCE_SCALE_M
+from ucpr_gym.envs.masts.task_v0 import CLEARANCE_SCALE_M
 from ucpr_gym.geometry import Box, Cylinder, segment_distances
 from ucpr_gym.model.kinematics import anchor_points, attachment_offsets, cable_vectors, make_q
 
@@ -56,8 +56,8 @@ def test_decision_features_against_independent_geometry_and_statics(env):
 def test_capped_decision_clearance_gives_the_observation_of_the_uncapped_one(env):
     """The observation computes the clearance capped at OBS_CLEARANCE_CAP_M: below the cap
     the very same values, above it a value the observation clips to the same OBS_CLIP."""
-    from ucpr_gym.envs.masts_task import OBS_CLIP
-    from ucpr_gym.envs.masts_v1_task import OBS_CLEARANCE_CAP_M
+    from ucpr_gym.envs.masts.task_v0 import OBS_CLIP
+    from ucpr_gym.envs.masts.task_v1 import OBS_CLEARANCE_CAP_M
 
     env.reset(seed=3, options={"obstacles": LAYOUT})
     idx = np.minimum(env._k + env._horizon, env.episode_steps)

@@ -7,15 +7,15 @@ import pytest
 
 from ucpr_gym.baselines import CascadeController, FeedbackController
 from ucpr_gym.envs import episode, rewards
-from ucpr_gym.envs.mast_feedforward import obstacle_features
-from ucpr_gym.envs.masts import UcprMastsEnv
-from ucpr_gym.envs.masts_task import (
+from ucpr_gym.envs.masts.feedforward import obstacle_features
+from ucpr_gym.envs.masts.task_v0 import (
     OBSTACLE_CENTRE_SCALE_M,
     action_for_targets,
     targets_from_action,
 )
-from ucpr_gym.envs.tracking import UcprTrackingEnv
-from ucpr_gym.envs.tracking_task import action_for_correction, next_correction
+from ucpr_gym.envs.masts.v0 import UcprMastsEnv
+from ucpr_gym.envs.tracking.env import UcprTrackingEnv
+from ucpr_gym.envs.tracking.task import action_for_correction, next_correction
 from ucpr_gym.geometry import Box
 
 N = 7

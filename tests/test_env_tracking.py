@@ -8,8 +8,8 @@ import pytest
 
 import ucpr_gym
 from ucpr_gym.baselines import FeedbackController, ZeroCorrection
-from ucpr_gym.envs.tracking import UcprTrackingEnv
-from ucpr_gym.evaluation import evaluate
+from ucpr_gym.envs.tracking.env import UcprTrackingEnv
+from ucpr_gym.evaluation.loop import evaluate
 
 
 def test_registered_ids_and_dt():

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ucpr_gym.envs import rewards
-from ucpr_gym.evaluation import METRICS, evaluate, results_markdown, run_episode
+from ucpr_gym.evaluation.loop import METRICS, evaluate, results_markdown, run_episode
 
 
 class _Scripted(gym.Env):

@@ -14,7 +14,7 @@ from agents import evaluate as ev
 from agents import train as tr
 from agents.common import load_hyperparams, make_env_fn
 from ucpr_gym.cli.command import CliError
-from ucpr_gym.training.frame_stack import (
+from ucpr_gym.training.sb3.frame_stack import (
     MAX_FRAME_STACK,
     ObservationHistory,
     check_frame_stack,

@@ -15,8 +15,8 @@ from pathlib import Path
 import numpy as np
 
 from ucpr_gym.geometry import Box
+from ucpr_gym.masts.planner import MastPlanner, plan_rollout
 from ucpr_gym.params import default_robot
-from ucpr_gym.planning.mast_planner import MastPlanner, plan_rollout
 
 DATA = Path(__file__).parent / "data" / "golden_mast_planner.npz"
 DT_S = 0.02

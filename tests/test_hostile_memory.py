@@ -21,9 +21,9 @@ from ucpr_gym import checks
 from ucpr_gym.checks import MAX_SAMPLES, check_sample_count
 from ucpr_gym.cli import main
 from ucpr_gym.csv_stream import row_slices, write_csv_chunks
-from ucpr_gym.planning.paths import paper_path
-from ucpr_gym.planning.reference import Reference
-from ucpr_gym.planning.table import PLAN_COLUMNS, PlanTable, write_csv
+from ucpr_gym.planning.paths.reference import Reference
+from ucpr_gym.planning.paths.segments import paper_path
+from ucpr_gym.planning.paths.table import PLAN_COLUMNS, PlanTable, write_csv
 
 
 @pytest.fixture(autouse=True)
@@ -71,7 +71,7 @@ def test_chunk_size_does_not_change_the_output(tmp_path):
 _RSS_SCRIPT = """
 import resource, sys
 import numpy as np
-from ucpr_gym.planning.table import PlanTable, write_csv
+from ucpr_gym.planning.paths.table import PlanTable, write_csv
 n = 200_000
 rng = np.random.default_rng(0)
 table = PlanTable(np.arange(n) * 1e-3, *(rng.normal(size=(n, 3)) for _ in range(5)))

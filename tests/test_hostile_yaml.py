@@ -22,7 +22,7 @@ from ucpr_gym.config_io import (
     short_repr,
 )
 from ucpr_gym.params import default_robot, load_robot, robot_from_dict
-from ucpr_gym.planning.paths import load_path
+from ucpr_gym.planning.paths.segments import load_path
 
 BOMB = "\n".join(
     [

@@ -12,7 +12,7 @@ from agents import train as tr
 from agents.common import make_env_fn
 from ucpr_gym.baselines import FeedbackController, ZeroCorrection, scripted_baselines
 from ucpr_gym.cli.command import CliError
-from ucpr_gym.evaluation import run_episode
+from ucpr_gym.evaluation.loop import run_episode
 
 FAST_ENV = {"speed": 16.0}  # 250-step episodes
 TINY_PPO = {
@@ -203,7 +203,7 @@ def test_rollouts_save_load_round_trip_and_first(tmp_path):
 
 
 def test_layout_options_replay_the_range_of_the_split_only():
-    from ucpr_gym.training.distil import layout_options
+    from ucpr_gym.training.imitation.distil import layout_options
 
     env = make_env_fn("UCPR-Masts-v1", {})
     pool = env.unwrapped.bank.indices((1,), "train")
@@ -237,7 +237,7 @@ def test_imitate_reuses_saved_expert_data_for_another_seed(tmp_path, tiny_config
     cfg = yaml.safe_load((second / "config.yml").read_text())
     assert cfg["expert_data"] == str(shared) and cfg["expert_seeds"] == [0, 1]
     # The normalisation statistics are those of the file's first two episodes.
-    from ucpr_gym.training.normalization import read_normalization
+    from ucpr_gym.training.sb3.normalization import read_normalization
 
     stats = read_normalization(second)
     np.testing.assert_allclose(stats.obs_mean, data.first(2).obs.mean(axis=0), rtol=1e-6)
@@ -275,7 +275,7 @@ def test_imitate_bad_layouts_and_expert_data(tmp_path, capsys, argv, match):
 
 
 def test_expert_data_relayout_equals_a_collection_without_the_previous_action(tmp_path):
-    from ucpr_gym.training import expert_data
+    from ucpr_gym.training.imitation import expert_data
 
     seeds, opts = [7], [{"bank_index": 3}]
     meta = {"env": "UCPR-Masts-v1", "expert": "mast_route", "layouts": None, "seeds": seeds}
@@ -299,7 +299,7 @@ def test_expert_data_relayout_equals_a_collection_without_the_previous_action(tm
 
 
 def test_expert_data_joins_disjoint_seeds_only(tmp_path, capsys):
-    from ucpr_gym.training import expert_data
+    from ucpr_gym.training.imitation import expert_data
 
     env = make_env_fn("UCPR-v0", FAST_ENV)
     meta = {"env": "UCPR-v0", "expert": "zero", "layouts": None, "env_kwargs": FAST_ENV}
@@ -341,7 +341,7 @@ def test_imitate_refuses_configs_it_cannot_honour(tmp_path, capsys, key, value):
 
 
 def test_ridge_weights_recover_a_linear_map_and_leave_the_bias_unpenalised():
-    from ucpr_gym.training.policy_regression import ridge_weights
+    from ucpr_gym.training.sb3.regression import ridge_weights
 
     rng = np.random.default_rng(3)
     x = rng.normal(size=(200, 4))

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ucpr_gym.training.intervals import iqm, iqm_ci, mean_ci, stratified_bootstrap_ci
+from ucpr_gym.evaluation.intervals import iqm, iqm_ci, mean_ci, stratified_bootstrap_ci
 
 
 @pytest.mark.parametrize(

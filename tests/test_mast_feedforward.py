@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from ucpr_gym.control.feedforward import FeedforwardExecutor
-from ucpr_gym.envs.mast_feedforward import MastFeedforward, solve3
-from ucpr_gym.envs.masts import UcprMastsEnv
+from ucpr_gym.envs.masts.feedforward import MastFeedforward, solve3
+from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 
 
 @pytest.fixture(scope="module")

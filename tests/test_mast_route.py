@@ -5,13 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ucpr_gym.control.mast_limits import MastLimits
-from ucpr_gym.control.setpoints import setpoint_step
 from ucpr_gym.geometry import Box
+from ucpr_gym.laws.mast_limits import MastLimits
+from ucpr_gym.laws.setpoints import setpoint_step
+from ucpr_gym.masts.planner import plan_rollout, rollout_margins
+from ucpr_gym.masts.route import MastRoutePlanner, ramp_reach
+from ucpr_gym.masts.scenario_bank import reference_samples
 from ucpr_gym.params import default_robot
-from ucpr_gym.planning.mast_planner import plan_rollout, rollout_margins
-from ucpr_gym.planning.mast_route import MastRoutePlanner, ramp_reach
-from ucpr_gym.scenario_bank import reference_samples
 
 
 @pytest.fixture(scope="module")
@@ -55,8 +55,8 @@ def test_it_clears_an_obstacle_the_fixed_masts_hit(reference):
     robot = default_robot()
     zero = np.zeros((len(p), 6))
     # a thin pillar under the first cable's midpoint at t = 8 s
+    from ucpr_gym.masts.planner import pulleys
     from ucpr_gym.model.kinematics import attachment_offsets
-    from ucpr_gym.planning.mast_planner import pulleys
 
     k = 400
     b = p[k] + attachment_offsets(robot)[0]
@@ -73,7 +73,7 @@ def test_it_clears_an_obstacle_the_fixed_masts_hit(reference):
 
 def test_the_tension_grid_cache_changes_nothing(reference):
     """A programme built with the per-reference tension grids cached equals a fresh one."""
-    import ucpr_gym.planning.mast_route as route
+    import ucpr_gym.masts.route as route
 
     p, acc, dt = reference
     pillar = Box((0.25, 0.05, 0.14), (0.03, 0.04, 0.14), 0.3)

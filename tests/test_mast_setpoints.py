@@ -11,12 +11,12 @@ from cli_checks import usage_error
 
 from ucpr_gym.cli import main
 from ucpr_gym.config_io import ConfigError
+from ucpr_gym.masts.setpoints import masts_from_dict
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import cable_lengths, make_q
-from ucpr_gym.planning.mast_setpoints import masts_from_dict
-from ucpr_gym.planning.paths import paper_path
-from ucpr_gym.planning.reference import Reference
-from ucpr_gym.planning.table import MAST_COLUMNS, PLAN_COLUMNS
+from ucpr_gym.planning.paths.reference import Reference
+from ucpr_gym.planning.paths.segments import paper_path
+from ucpr_gym.planning.paths.table import MAST_COLUMNS, PLAN_COLUMNS
 
 SCHEDULE = {
     "waypoints": [

@@ -15,7 +15,7 @@ from agents import evaluate as ev
 from agents import imitate as im
 from ucpr_gym.baselines import MastPlannerPolicy, scripted_baselines
 from ucpr_gym.figures.masts import episode_scene
-from ucpr_gym.training.masts_evaluation import bank_episodes
+from ucpr_gym.training.evaluate.masts import bank_episodes
 
 ID = "UCPR-Masts-v1"
 

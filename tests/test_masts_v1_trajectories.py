@@ -30,8 +30,8 @@ import pytest
 
 import ucpr_gym  # noqa: F401 - registers the ids
 from ucpr_gym.baselines.masts import MastPlannerPolicy
-from ucpr_gym.envs.scenarios import obstacle_to_config
-from ucpr_gym.planning.mast_route import MastRoutePlanner
+from ucpr_gym.masts.route import MastRoutePlanner
+from ucpr_gym.masts.scenarios import obstacle_to_config
 
 DATA = Path(__file__).parent / "data" / "masts_v1_trajectories.npz"
 #: Float tolerance against the recorded file (another machine's rounding; module docstring).
@@ -101,7 +101,7 @@ def _flat(d: dict[str, Any], prefix: str, out: dict[str, np.ndarray]) -> None:
 
 
 def _layouts() -> dict[str, str]:
-    from ucpr_gym.scenario_bank import ScenarioBank
+    from ucpr_gym.masts.scenario_bank import ScenarioBank
 
     bank = ScenarioBank.load()
     out = {}

@@ -11,8 +11,8 @@ pytest.importorskip("stable_baselines3")
 from stable_baselines3 import PPO, SAC  # noqa: E402
 from torch import nn  # noqa: E402
 
-from ucpr_gym.training.model_policy import SB3Policy  # noqa: E402
-from ucpr_gym.training.numpy_actor import numpy_actor  # noqa: E402
+from ucpr_gym.training.sb3.model_policy import SB3Policy  # noqa: E402
+from ucpr_gym.training.sb3.numpy_actor import numpy_actor  # noqa: E402
 
 
 def _observations(env: gym.Env, n: int = 300) -> np.ndarray:

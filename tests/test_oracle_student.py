@@ -1,4 +1,4 @@
-"""The oracle's student (``ucpr_gym.training.oracle_student``): its rollouts against the
+"""The oracle's student (``ucpr_gym.training.oracle.student``): its rollouts against the
 evaluation loop's, a tiny distillation into a run folder that agents.evaluate loads, bad input."""
 
 from __future__ import annotations
@@ -14,9 +14,9 @@ from ucpr_gym.baselines.calibration import CalibratingCascade
 from ucpr_gym.baselines.oracle import OracleFeedforward
 from ucpr_gym.baselines.tracking import CascadeController
 from ucpr_gym.cli.command import CliError
-from ucpr_gym.evaluation import run_episode
-from ucpr_gym.training.oracle_student import DEFAULT_CONFIG, collect_student_data, main
-from ucpr_gym.training.oracle_student import train_student as train
+from ucpr_gym.evaluation.loop import run_episode
+from ucpr_gym.training.oracle.student import DEFAULT_CONFIG, collect_student_data, main
+from ucpr_gym.training.oracle.student import train_student as train
 
 
 @pytest.fixture(scope="module")
@@ -112,7 +112,7 @@ def test_linear_fit_is_the_ridge_regression_and_exact_without_penalty():
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    from ucpr_gym.training.oracle_student import fit_linear_actor
+    from ucpr_gym.training.oracle.student import fit_linear_actor
 
     space = gym.spaces.Box(-10, 10, (5,), np.float32)
     venv = DummyVecEnv([lambda: _BoxEnv(space)])

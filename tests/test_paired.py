@@ -8,8 +8,8 @@ import csv
 import numpy as np
 
 from ucpr_gym.cli import main
-from ucpr_gym.training.intervals import iqm, mean_ci
-from ucpr_gym.training.paired import metric_scale, paired_runs, paired_table
+from ucpr_gym.evaluation.intervals import iqm, mean_ci
+from ucpr_gym.evaluation.paired import metric_scale, paired_runs, paired_table
 
 FIELDS = ["policy", "run", "training_seed", "seed", "rms_error_m", "success"]
 

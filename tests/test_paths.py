@@ -7,10 +7,10 @@ import pytest
 import yaml
 
 from ucpr_gym.config_io import ConfigError
-from ucpr_gym.planning.deviation import arc_distance_m, path_deviation_m
-from ucpr_gym.planning.paths import load_path, paper_path, path_from_dict
-from ucpr_gym.planning.peaks import segment_peaks
-from ucpr_gym.planning.reference import METHODS, Reference
+from ucpr_gym.planning.paths.deviation import arc_distance_m, path_deviation_m
+from ucpr_gym.planning.paths.peaks import segment_peaks
+from ucpr_gym.planning.paths.reference import METHODS, Reference
+from ucpr_gym.planning.paths.segments import load_path, paper_path, path_from_dict
 
 
 def paper_eq_20_22_mm(t: np.ndarray) -> np.ndarray:

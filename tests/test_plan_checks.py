@@ -13,21 +13,21 @@ from cli_checks import usage_error
 from ucpr_gym.cli import main
 from ucpr_gym.config_io import config_path
 from ucpr_gym.model.kinematics import cable_lengths, make_q
-from ucpr_gym.planning.deviation import (
+from ucpr_gym.planning.paths.deviation import (
     DeviationError,
     check_deviation,
     distance_to_path_m,
     max_deviation,
 )
-from ucpr_gym.planning.feasibility import (
+from ucpr_gym.planning.paths.reference import Reference
+from ucpr_gym.planning.paths.segments import paper_path, path_from_dict
+from ucpr_gym.planning.timing.feasibility import (
     MastMotion,
     PlanInfeasibleError,
     cable_rates,
     check_feasibility,
     uniform_speed_limit,
 )
-from ucpr_gym.planning.paths import paper_path, path_from_dict
-from ucpr_gym.planning.reference import Reference
 
 HALF_CIRCLE = {
     "name": "half",

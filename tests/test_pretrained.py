@@ -12,8 +12,8 @@ import pytest
 
 from ucpr_gym.cli import main as ucpr_main
 from ucpr_gym.cli.command import CliError
-from ucpr_gym.training import pretrained as pt
-from ucpr_gym.training.model_card import bootstrap_ci, metrics_table
+from ucpr_gym.evaluation.model_card import bootstrap_ci, metrics_table
+from ucpr_gym.training.sb3 import pretrained as pt
 
 REPO = Path(__file__).resolve().parents[1]
 SHIPPED = pt.list_pretrained()
@@ -122,7 +122,7 @@ def test_metrics_table_reads_back(tmp_path):
 
 def test_metrics_table_reports_the_metrics_of_the_episodes_env(tmp_path):
     """Every env's episodes.csv has the same columns; mast episodes have a finite clearance."""
-    from ucpr_gym.training.model_card import CARD_METRICS, MASTS_CARD_METRICS
+    from ucpr_gym.evaluation.model_card import CARD_METRICS, MASTS_CARD_METRICS
 
     columns = sorted({c for c, _, _ in CARD_METRICS + MASTS_CARD_METRICS})
     for clearance, expected in (("0.02", MASTS_CARD_METRICS), ("inf", CARD_METRICS)):
@@ -186,7 +186,7 @@ def test_ucpr_pretrained_lists_and_prints_cards(capsys):
 
 
 def test_evaluate_unknown_pretrained_exits_2(tmp_path, capsys):
-    from ucpr_gym.training.evaluate import main
+    from ucpr_gym.training.evaluate.models import main
 
     out = tmp_path / "eval"
     code = main(["--env", "UCPR-v0", "--model", "pretrained:UCPR-v9", "--out", str(out)])
@@ -199,7 +199,7 @@ def test_evaluate_unknown_pretrained_exits_2(tmp_path, capsys):
 @pytest.mark.skipif("UCPR-v0" not in SHIPPED, reason="pretrained:UCPR-v0 not shipped")
 def test_evaluate_pretrained_one_episode(tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
-    from ucpr_gym.training.evaluate import main
+    from ucpr_gym.training.evaluate.models import main
 
     argv = ["--env", "UCPR-v0", "--model", "pretrained:UCPR-v0", "--baselines", "none"]
     assert main([*argv, "--episodes", "1", "--out", str(tmp_path)]) == 0
@@ -214,7 +214,7 @@ def test_resume_pretrained(tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
     import yaml
 
-    from ucpr_gym.training.train import main
+    from ucpr_gym.training.sb3.train import main
 
     cfg = yaml.safe_load((pt.pretrained_dir("UCPR-v0") / "config.yml").read_text())
     argv = ["--env", "UCPR-v0", "--algo", "ppo", "--resume", "pretrained:UCPR-v0", "-n", "64"]
@@ -239,7 +239,7 @@ def test_card_row_reproduces(name, tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
     import yaml
 
-    from ucpr_gym.training.evaluate import main
+    from ucpr_gym.training.evaluate.models import main
 
     env = yaml.safe_load((pt.pretrained_dir(name) / "config.yml").read_text())["env"]
     masts = env.startswith("UCPR-Masts")

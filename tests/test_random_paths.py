@@ -7,9 +7,9 @@ import pytest
 
 from ucpr_gym.model.dynamics import inverse_dynamics
 from ucpr_gym.model.kinematics import make_q
-from ucpr_gym.planning.paths import ArcSegment
-from ucpr_gym.planning.random_paths import RandomPathSpec, _arc, random_path
-from ucpr_gym.planning.reference import METHODS, Reference
+from ucpr_gym.planning.paths.random_paths import RandomPathSpec, _arc, random_path
+from ucpr_gym.planning.paths.reference import METHODS, Reference
+from ucpr_gym.planning.paths.segments import ArcSegment
 
 
 def test_arc_construction_hits_both_ends(rng):

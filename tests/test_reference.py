@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ucpr_gym.planning.paths import paper_path
-from ucpr_gym.planning.reference import METHODS, Reference
+from ucpr_gym.planning.paths.reference import METHODS, Reference
+from ucpr_gym.planning.paths.segments import paper_path
 
 PLANNED = [m for m in METHODS if m != "unplanned"]
 

@@ -10,11 +10,9 @@ import pytest
 import yaml
 
 from ucpr_gym.cli.errors import CliError
-from ucpr_gym.evaluation import EpisodeMetrics, EvaluationResult
-from ucpr_gym.figures import evaluation as figs
-from ucpr_gym.training.intervals import iqm_ci, mean_ci
-from ucpr_gym.training.model_specs import ModelSpec, parse_model_args, read_model_runs
-from ucpr_gym.training.reporting import (
+from ucpr_gym.evaluation.intervals import iqm_ci, mean_ci
+from ucpr_gym.evaluation.loop import EpisodeMetrics, EvaluationResult
+from ucpr_gym.evaluation.reporting import (
     ACROSS_SEEDS,
     HEADROOM,
     OVER_EPISODES,
@@ -23,6 +21,8 @@ from ucpr_gym.training.reporting import (
     summary_rows,
     write_reports,
 )
+from ucpr_gym.figures import evaluation as figs
+from ucpr_gym.training.evaluate.specs import ModelSpec, parse_model_args, read_model_runs
 
 SEEDS = [10000, 10001, 10002, 10003]
 META = {

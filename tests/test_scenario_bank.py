@@ -11,7 +11,7 @@ import pytest
 
 import ucpr_gym  # noqa: F401 - registers the ids
 from ucpr_gym.geometry import Box, Cylinder, Sphere
-from ucpr_gym.scenario_bank import (
+from ucpr_gym.masts.scenario_bank import (
     DEFAULT_BANK_PATH,
     SPLIT_SEEDS,
     ScenarioBank,

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from scipy.optimize import lsq_linear
 
-from ucpr_gym.envs.masts import UcprMastsEnv
-from ucpr_gym.envs.scenarios import obstacle_to_config, obstacles_from_config
+from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 from ucpr_gym.geometry import Box, Cylinder, segment_distances
-from ucpr_gym.planning.mast_planner import segment_clearance
+from ucpr_gym.masts.planner import segment_clearance
+from ucpr_gym.masts.scenarios import obstacle_to_config, obstacles_from_config
 
 
 def _exact_segment_box(a: np.ndarray, b: np.ndarray, box: Box) -> float:

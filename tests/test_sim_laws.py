@@ -1,12 +1,12 @@
 """The simulator's unrolled per-substep copies of the laws equal the vectorised laws of
-``ucpr_gym.control`` on random states (taut and slack cables, moving masts)."""
+``ucpr_gym.laws`` on random states (taut and slack cables, moving masts)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from ucpr_gym.control import (
+from ucpr_gym.laws import (
     MastLimits,
     cable_length_rate_m_s,
     cable_tension_n,

@@ -10,8 +10,8 @@ from ucpr_gym.model.dynamics import inverse_dynamics, solve_tensions
 from ucpr_gym.model.kinematics import anchor_points, make_q
 from ucpr_gym.model.workspace import sample_feasible_positions
 from ucpr_gym.params import default_robot
-from ucpr_gym.planning.paths import paper_path
-from ucpr_gym.planning.reference import Reference
+from ucpr_gym.planning.paths.reference import Reference
+from ucpr_gym.planning.paths.segments import paper_path
 from ucpr_gym.sim import UcprSim
 from ucpr_gym.sim.run import run_feedforward
 

@@ -17,23 +17,23 @@ from ucpr_gym.cli import main  # noqa: E402
 from ucpr_gym.model.dynamics import solve_tensions  # noqa: E402
 from ucpr_gym.model.kinematics import make_q  # noqa: E402
 from ucpr_gym.params import default_robot  # noqa: E402
-from ucpr_gym.planning.deviation import max_deviation  # noqa: E402
-from ucpr_gym.planning.feasibility import (  # noqa: E402
+from ucpr_gym.planning.paths.deviation import max_deviation  # noqa: E402
+from ucpr_gym.planning.paths.reference import Reference  # noqa: E402
+from ucpr_gym.planning.paths.segments import paper_path, path_from_dict  # noqa: E402
+from ucpr_gym.planning.timing.feasibility import (  # noqa: E402
     PlanInfeasibleError,
     check_feasibility,
     feasibility,
     max_tension_rate,
     uniform_speed_limit,
 )
-from ucpr_gym.planning.paths import paper_path, path_from_dict  # noqa: E402
-from ucpr_gym.planning.reference import Reference  # noqa: E402
-from ucpr_gym.planning.topp import time_optimal  # noqa: E402
-from ucpr_gym.planning.topp_constraints import (  # noqa: E402
+from ucpr_gym.planning.timing.topp import time_optimal  # noqa: E402
+from ucpr_gym.planning.timing.topp_constraints import (  # noqa: E402
     ToppInfeasibleError,
     ToppLimits,
     grid_rows,
 )
-from ucpr_gym.planning.topp_smooth import smooth  # noqa: E402
+from ucpr_gym.planning.timing.topp_smooth import smooth  # noqa: E402
 
 MARGIN = 0.5
 

@@ -137,7 +137,9 @@ def test_agents_shims_are_the_package_commands(name):
     import importlib
 
     shim = importlib.import_module(f"agents.{name}")
-    real = importlib.import_module(f"ucpr_gym.training.{name}")
+    from ucpr_gym.cli import TRAINING_COMMANDS
+
+    real = importlib.import_module(TRAINING_COMMANDS[name])
     assert shim.main is real.main and set(shim.__all__) == set(real.__all__)
     assert all(getattr(shim, n) is getattr(real, n) for n in real.__all__)
 

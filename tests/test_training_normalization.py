@@ -15,7 +15,7 @@ pytest.importorskip("stable_baselines3")
 from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize  # noqa: E402
 
 from ucpr_gym.cli.command import CliError  # noqa: E402
-from ucpr_gym.training.normalization import (  # noqa: E402
+from ucpr_gym.training.sb3.normalization import (  # noqa: E402
     NPZ_NAME,
     PKL_NAME,
     read_normalization,

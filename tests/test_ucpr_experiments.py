@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from ucpr_gym.envs.randomization import Randomization
-from ucpr_gym.training.factory import load_hyperparams
+from ucpr_gym.training.sb3.factory import load_hyperparams
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -228,7 +228,7 @@ def test_baseline_robustness_scores_episodes_as_the_pybullet_loop():
     import numpy as np
 
     from ucpr_gym.baselines import CalibratingCascade
-    from ucpr_gym.evaluation import evaluate
+    from ucpr_gym.evaluation.loop import evaluate
 
     robust = _script("ucpr_baseline_robustness")
     r = robust.run_batched("calibrating_cascade", [31, 32, 33], num_envs=2)

@@ -9,8 +9,8 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from vector_equivalence import OBS_ATOL, REW_RTOL, assert_infos_equal, assert_make_vec_is_native
 
 import ucpr_gym  # noqa: F401 - registers the ids
-from ucpr_gym.envs.masts import UcprMastsEnv
-from ucpr_gym.vector.masts import UcprMastsVectorEnv
+from ucpr_gym.envs.masts.v0 import UcprMastsEnv
+from ucpr_gym.envs.masts.vector_v0 import UcprMastsVectorEnv
 
 
 def _compare(n, seed, steps, kwargs):

@@ -7,15 +7,15 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from ucpr_gym.batched.kernel import AVAILABLE
+from ucpr_gym.batched.physics import BatchedUcpr
+from ucpr_gym.batched.statics import equilibrium_positions
 from ucpr_gym.envs.randomization import Randomization
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.model.statics import equilibrium_position
 from ucpr_gym.params import default_robot
 from ucpr_gym.settings import ActuatorParams, SensorParams, SimParams
 from ucpr_gym.sim import UcprSim
-from ucpr_gym.vector.kernel import AVAILABLE
-from ucpr_gym.vector.physics import BatchedUcpr
-from ucpr_gym.vector.statics import equilibrium_positions
 
 P0 = np.array([0.01, -0.02, 0.28])
 
@@ -174,7 +174,7 @@ def test_independent_robots_do_not_interact():
 @pytest.mark.skipif(not AVAILABLE, reason="needs numba")
 def test_compiled_loop_equals_the_numpy_laws():
     """The compiled substep loop (a copy of the cable and winch laws) equals the numpy path,
-    which calls the laws of ucpr_gym.control, step by step on random robots, states and
+    which calls the laws of ucpr_gym.laws, step by step on random robots, states and
     commands with slack cables and winches at their rate and acceleration limits."""
     robots = _robots(64, 11)
     rng = np.random.default_rng(12)

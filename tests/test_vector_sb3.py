@@ -22,7 +22,7 @@ from stable_baselines3.common.vec_env import (  # noqa: E402
     VecNormalize,
 )
 
-from ucpr_gym.vector.sb3_adapter import SB3VecEnvAdapter, unbatch_info  # noqa: E402
+from ucpr_gym.integrations.sb3.adapter import SB3VecEnvAdapter, unbatch_info  # noqa: E402
 
 # 50-step episodes (80 s / 16 · 10 Hz) that end by the env's own truncation (with is_success)
 # or, under random actions, by termination within a few steps; the registered 500-step
@@ -235,7 +235,8 @@ def test_render_equals_dummy_vec_env():
 
 def test_core_package_does_not_import_sb3():
     code = (
-        "import sys, gymnasium as gym, ucpr_gym, ucpr_gym.vector\n"
+        "import sys, gymnasium as gym, ucpr_gym\n"
+        "import ucpr_gym.envs.tracking.vector, ucpr_gym.envs.masts.vector_v0\n"
         "gym.make('UCPR-v0').close()\n"
         "assert 'stable_baselines3' not in sys.modules, 'SB3 imported'\n"
     )

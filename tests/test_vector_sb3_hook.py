@@ -19,9 +19,9 @@ pytest.importorskip("stable_baselines3")
 
 from cli_checks import exit2 as _exit2  # noqa: E402
 
-from ucpr_gym.training import evaluate as ev  # noqa: E402
-from ucpr_gym.training import train as tr  # noqa: E402
-from ucpr_gym.training.native_vec import (  # noqa: E402
+from ucpr_gym.training.evaluate import models as ev
+from ucpr_gym.training.sb3 import train as tr
+from ucpr_gym.training.sb3.native_vec import (  # noqa: E402
     BatchedEnvView,
     default_vec_env,
     has_native_backend,
@@ -87,7 +87,7 @@ def test_default_vec_env_follows_the_vector_entry_point(native_ucpr):
 def test_native_vec_env_equals_dummy_vec_env(native_ucpr):
     from stable_baselines3.common.env_util import make_vec_env
 
-    from ucpr_gym.training.factory import make_env_fn
+    from ucpr_gym.training.sb3.factory import make_env_fn
 
     native = make_native_vec_env("UCPR-v0", 2, 5, FAST_ENV)
     dummy = make_vec_env(lambda: make_env_fn("UCPR-v0", FAST_ENV), n_envs=2, seed=5)
@@ -183,7 +183,7 @@ def test_native_vec_env_class_for_make_vec_env(native_ucpr):
     """The rl-zoo3 hook: ``make_vec_env(..., vec_env_cls=NativeVecEnv)`` steps the batched env."""
     from stable_baselines3.common.env_util import make_vec_env
 
-    from ucpr_gym.vector.sb3_adapter import NativeVecEnv, SB3VecEnvAdapter
+    from ucpr_gym.integrations.sb3.adapter import NativeVecEnv, SB3VecEnvAdapter
 
     def make():
         return gym.make("UCPR-v0", **FAST_ENV)
@@ -218,7 +218,7 @@ def test_adapter_over_the_real_batched_env_equals_dummy_vec_env(env_id):
         pytest.skip(f"{env_id} has no batched backend yet")
     from stable_baselines3.common.env_util import make_vec_env
 
-    from ucpr_gym.training.factory import make_env_fn
+    from ucpr_gym.training.sb3.factory import make_env_fn
 
     native = make_native_vec_env(env_id, 3, 11, FAST_ENV)
     dummy = make_vec_env(lambda: make_env_fn(env_id, FAST_ENV), n_envs=3, seed=11)

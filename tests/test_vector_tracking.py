@@ -9,8 +9,8 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from vector_equivalence import OBS_ATOL, REW_RTOL, assert_infos_equal, assert_make_vec_is_native
 
 import ucpr_gym  # noqa: F401 - registers the ids
-from ucpr_gym.envs.tracking import UcprTrackingEnv
-from ucpr_gym.vector.tracking import UcprTrackingVectorEnv
+from ucpr_gym.envs.tracking.env import UcprTrackingEnv
+from ucpr_gym.envs.tracking.vector import UcprTrackingVectorEnv
 
 
 def _actions(steps, n, seed, aggressive=()):

@@ -9,7 +9,7 @@ import pytest
 import ucpr_gym  # noqa: F401
 from ucpr_gym.baselines import FeedbackController, ZeroCorrection
 from ucpr_gym.envs.wrappers import ResidualOnController
-from ucpr_gym.evaluation import run_episode
+from ucpr_gym.evaluation.loop import run_episode
 
 
 def test_zero_residual_equals_controller():

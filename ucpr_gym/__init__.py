@@ -17,14 +17,14 @@ ENV_IDS = ("UCPR-v0", "UCPR-Masts-v0", "UCPR-Masts-v1")
 # each env truncates itself when its loop is done and reports that horizon in
 # env.spec.max_episode_steps (envs/horizon.py).
 _ENTRY = {
-    "UCPR-v0": "ucpr_gym.envs.tracking:UcprTrackingEnv",
-    "UCPR-Masts-v0": "ucpr_gym.envs.masts:UcprMastsEnv",
-    "UCPR-Masts-v1": "ucpr_gym.envs.masts_v1:UcprMastsV1Env",
+    "UCPR-v0": "ucpr_gym.envs.tracking.env:UcprTrackingEnv",
+    "UCPR-Masts-v0": "ucpr_gym.envs.masts.v0:UcprMastsEnv",
+    "UCPR-Masts-v1": "ucpr_gym.envs.masts.v1:UcprMastsV1Env",
 }
 # Native batched vector envs (``gymnasium.make_vec(id, num_envs=N)``).
 _VECTOR_ENTRY = {
-    "UCPR-v0": "ucpr_gym.vector.tracking:UcprTrackingVectorEnv",
-    "UCPR-Masts-v0": "ucpr_gym.vector.masts:UcprMastsVectorEnv",
+    "UCPR-v0": "ucpr_gym.envs.tracking.vector:UcprTrackingVectorEnv",
+    "UCPR-Masts-v0": "ucpr_gym.envs.masts.vector_v0:UcprMastsVectorEnv",
 }
 
 for _id in ENV_IDS:

@@ -1,5 +1,5 @@
 # Search space of `ucpr tune --env UCPR-v0 --algo ppo` (the shipped default; schema in
-# ucpr_gym/training/tune_space.py). Each trial overrides the base agents.train config with the
+# ucpr_gym/training/tune/space.py). Each trial overrides the base agents.train config with the
 # sampled values and trains it on the batched backend with -n steps, from training seeds
 # 0…n_envs−1.
 base: ../agents/ppo_ucpr.yaml

@@ -45,8 +45,8 @@ def scripted_baselines(env: Any) -> list[Any]:
     """Every scripted baseline that fits ``env`` (a UCPR environment, wrapped or not); some
     (``oracle``, ``mast_planner``) read the episode from ``env``, so run each on the env it
     was built for."""
-    from ucpr_gym.envs.masts import UcprMastsEnv
-    from ucpr_gym.envs.tracking import UcprTrackingEnv
+    from ucpr_gym.envs.masts.v0 import UcprMastsEnv
+    from ucpr_gym.envs.tracking.env import UcprTrackingEnv
 
     base = env.unwrapped
     if isinstance(base, UcprTrackingEnv):

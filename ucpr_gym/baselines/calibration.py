@@ -38,8 +38,8 @@ from typing import Any
 import numpy as np
 
 from ucpr_gym.baselines.tracking import CascadeController, single_env_of
-from ucpr_gym.control.cable import stretched_length_m
 from ucpr_gym.envs.randomization import Randomization
+from ucpr_gym.laws.cable import stretched_length_m
 from ucpr_gym.model.kinematics import make_q, mast_partials
 from ucpr_gym.params import RobotParams
 

@@ -8,8 +8,8 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from ucpr_gym.planning.mast_planner import MastPlanner
-from ucpr_gym.planning.mast_route import MastRoutePlanner
+from ucpr_gym.masts.planner import MastPlanner
+from ucpr_gym.masts.route import MastRoutePlanner
 
 __all__ = ["FixedMasts", "MastPlannerPolicy", "mast_baselines"]
 
@@ -28,15 +28,15 @@ class FixedMasts:
 
 
 class MastPlannerPolicy:
-    """The receding-horizon :class:`~ucpr_gym.planning.mast_planner.MastPlanner` on the env.
+    """The receding-horizon :class:`~ucpr_gym.masts.planner.MastPlanner` on the env.
 
     It reads the scene and the reference from the environment at :meth:`reset` (called by
     the evaluation loop after ``env.reset``), decides new mast targets every ``replan_s``
     from the measured mast state (``info["mast_measured"]``) and holds them in between; the
-    env's :meth:`~ucpr_gym.envs.masts.UcprMastsEnv.action_for_targets` turns them into actions.
+    env's :meth:`~ucpr_gym.envs.masts.v0.UcprMastsEnv.action_for_targets` turns them into actions.
     ``decision_times_s`` collects the wall-clock time of every decision and
     ``setup_times_s`` that of building the planner at every reset. ``planner_cls`` may be
-    :class:`~ucpr_gym.planning.mast_route.MastRoutePlanner` (the same interface).
+    :class:`~ucpr_gym.masts.route.MastRoutePlanner` (the same interface).
 
     It decides at the first step of every ``replan_s`` block of control steps it sees: every
     ``replan_s`` when it is asked every control step (v0) or every half-second decision (v1 at
@@ -121,7 +121,7 @@ def mast_baselines(env: gym.Env) -> list[Any]:
     On v1 the last (the default expert of ``ucpr imitate``) is ``mast_route``, the whole-loop
     planner the scenario bank verifies every layout with.
     """
-    from ucpr_gym.envs.masts_v1 import UcprMastsV1Env
+    from ucpr_gym.envs.masts.v1 import UcprMastsV1Env
 
     baselines = [FixedMasts(), MastPlannerPolicy(env)]
     if isinstance(env.unwrapped, UcprMastsV1Env):

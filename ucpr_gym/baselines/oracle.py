@@ -3,7 +3,7 @@
 It is privileged: at reset it reads the episode's drawn robot (payload, cable stiffness and
 damping, winch lag), mast calibration offsets and winch vibration from the env
 (``env.unwrapped.domain``) — what no deployable controller knows — and plans the
-feedforward for them (:meth:`~ucpr_gym.envs.tracking.UcprTrackingEnv.feedforward_plan`). It
+feedforward for them (:meth:`~ucpr_gym.envs.tracking.env.UcprTrackingEnv.feedforward_plan`). It
 has no feedback, so sensor noise and delay do not reach it; what is left is what the
 quasi-static feedforward model itself misses (cable damping and dynamics) and the start,
 settled on the nominal command. Its row shows the headroom a learned policy has over the
@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ucpr_gym.envs.randomization import EpisodeDomain
-from ucpr_gym.envs.tracking_task import action_for_correction
+from ucpr_gym.envs.tracking.task import action_for_correction
 from ucpr_gym.model.dynamics import InfeasibleTensionError
 
 __all__ = ["KNOWLEDGE", "OracleFeedforward", "forget", "knowledge_groups", "oracle_corrections"]

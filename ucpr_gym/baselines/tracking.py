@@ -3,7 +3,7 @@
 Every controller acts on a batch of robots: its state has a leading axis of ``num_envs`` rows,
 :meth:`act_batch` maps a batched ``info`` (arrays (N, ...), as a Gymnasium ``VectorEnv`` gives
 it) to actions (N, 3) and ``reset(mask)`` restarts some rows (autoreset). The single-env
-interface of :mod:`ucpr_gym.evaluation` (``reset()``, ``act(obs, info)``) is the batch of one,
+interface of :mod:`ucpr_gym.evaluation.loop` (``reset()``, ``act(obs, info)``) is the batch of one,
 so one law serves ``gymnasium.make`` and the batched backend.
 """
 
@@ -15,8 +15,8 @@ import gymnasium as gym
 import numpy as np
 
 from ucpr_gym.baselines.oracle import OracleFeedforward
-from ucpr_gym.control.cable import prestretched_rest_length_m
-from ucpr_gym.envs.tracking_task import action_for_correction
+from ucpr_gym.envs.tracking.task import action_for_correction
+from ucpr_gym.laws.cable import prestretched_rest_length_m
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.params import RobotParams
 
@@ -69,7 +69,7 @@ class FeedbackController:
     capture error, noisy and delayed like the observation). The env's action is the rate of
     its correction, so the controller sends the action that moves δ_now =
     ``info["correction_m"]`` to δp, ``clip((δp − δ_now) / (rate_max · dt), ±1)``
-    (:func:`ucpr_gym.envs.tracking_task.action_for_correction`, the env's own inverse
+    (:func:`ucpr_gym.envs.tracking.task.action_for_correction`, the env's own inverse
     scaling). The integral is clamped to the correction range (anti-windup). With
     ``warm_start`` the integral starts at ``e₀ / k_i`` from the first measured error (the
     settled start's sag and calibration offset are corrected at once instead of integrated

@@ -22,14 +22,14 @@ COMMANDS = {
     "pretrained": "pretrained",
     "compare": "compare",
 }
-# subcommand name -> module in ucpr_gym.training exposing main(argv, prog) with its own parser
+# subcommand name -> module exposing main(argv, prog) with its own parser
 TRAINING_COMMANDS = {
-    "train": "train",
-    "evaluate": "evaluate",
-    "imitate": "imitate",
-    "demo": "demo",
-    "tune": "tune",
-    "oracle-student": "oracle_student",
+    "train": "ucpr_gym.training.sb3.train",
+    "evaluate": "ucpr_gym.training.evaluate.models",
+    "imitate": "ucpr_gym.training.imitation.imitate",
+    "demo": "ucpr_gym.training.demo",
+    "tune": "ucpr_gym.training.tune.study",
+    "oracle-student": "ucpr_gym.training.oracle.student",
 }
 
 
@@ -63,7 +63,7 @@ def build_parser() -> ErrorParser:
     for module in COMMANDS.values():
         importlib.import_module(f"ucpr_gym.cli.{module}").add_parser(sub)
     for name, module in TRAINING_COMMANDS.items():  # parsed by their own main(), see main()
-        doc = importlib.import_module(f"ucpr_gym.training.{module}").__doc__ or ""
+        doc = importlib.import_module(module).__doc__ or ""
         summary = doc.strip().splitlines()[0].rstrip(".")
         sub.add_parser(name, help=f"{summary[0].lower()}{summary[1:]} (train extra)")
     return parser
@@ -73,7 +73,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``ucpr`` console script; returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
     if argv and argv[0] in TRAINING_COMMANDS:  # these parse their own options
-        module = importlib.import_module(f"ucpr_gym.training.{TRAINING_COMMANDS[argv[0]]}")
+        module = importlib.import_module(TRAINING_COMMANDS[argv[0]])
         return module.main(argv[1:], prog=f"ucpr {argv[0]}")
     args = build_parser().parse_args(argv)
     module = importlib.import_module(f"ucpr_gym.cli.{COMMANDS[args.command]}")

@@ -28,7 +28,7 @@ from ucpr_gym.cli.outputs import (
 )
 from ucpr_gym.cli.outputs import guard_stdout as _guard_stdout
 from ucpr_gym.config_io import NUMBER_MAGNITUDE, truncate
-from ucpr_gym.planning.reference import METHODS
+from ucpr_gym.planning.paths.reference import METHODS
 
 __all__ = [
     "EXIT_INTERRUPTED",

@@ -1,5 +1,5 @@
 """``ucpr compare EPISODES_CSV --reference NAME [--metric COLUMN]``: paired differences of one
-metric between the policies of one evaluation (:mod:`ucpr_gym.training.paired`)."""
+metric between the policies of one evaluation (:mod:`ucpr_gym.evaluation.paired`)."""
 
 from __future__ import annotations
 
@@ -35,7 +35,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ucpr_gym.training.paired import paired_table
+    from ucpr_gym.evaluation.paired import paired_table
 
     print(paired_table(args.episodes, args.reference, args.metric), end="")
     return 0

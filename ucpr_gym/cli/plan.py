@@ -1,7 +1,7 @@
 """``ucpr plan``: sample a planned reference of the end-effector and write CSV (and a plot).
 
 ``--method topp`` times the given path itself as fast as the robot allows
-(:func:`ucpr_gym.planning.topp.time_optimal`); ``--speed`` is then a fraction of that speed.
+(:func:`ucpr_gym.planning.timing.topp.time_optimal`); ``--speed`` is then a fraction of that speed.
 
 Before anything is written the plan is checked on an internal 1 kHz grid (independent of
 ``--dt``): its distance from the given path against ``--max-deviation-m``, and every actuator
@@ -27,11 +27,15 @@ from ucpr_gym.cli.command import (
 )
 from ucpr_gym.cli.outputs import writes_in_place
 from ucpr_gym.params import load_robot
-from ucpr_gym.planning.deviation import PathDeviation, check_deviation
-from ucpr_gym.planning.feasibility import PlanFeasibility, check_feasibility, max_tension_rate
-from ucpr_gym.planning.paths import load_path, paper_path
-from ucpr_gym.planning.reference import METHODS, Reference
-from ucpr_gym.planning.table import MAST_COLUMNS, PLAN_COLUMNS, plan_table, write_csv
+from ucpr_gym.planning.paths.deviation import PathDeviation, check_deviation
+from ucpr_gym.planning.paths.reference import METHODS, Reference
+from ucpr_gym.planning.paths.segments import load_path, paper_path
+from ucpr_gym.planning.paths.table import MAST_COLUMNS, PLAN_COLUMNS, plan_table, write_csv
+from ucpr_gym.planning.timing.feasibility import (
+    PlanFeasibility,
+    check_feasibility,
+    max_tension_rate,
+)
 
 __all__ = ["DEFAULT_MAX_DEVIATION_M", "add_parser", "meta_path", "run"]
 
@@ -78,7 +82,7 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
         type=Path,
         default=None,
         help="mast set-point YAML (targets over the path's own time; see "
-        "ucpr_gym.planning.mast_setpoints): plan with the masts moving, check the mast rates, "
+        "ucpr_gym.masts.setpoints): plan with the masts moving, check the mast rates, "
         f"and add the columns {','.join(MAST_COLUMNS)}",
     )
     p.add_argument(
@@ -158,8 +162,8 @@ def _topp(args, path, robot):
     try:
         import toppra  # noqa: F401
 
-        from ucpr_gym.planning.topp import time_optimal
-        from ucpr_gym.planning.topp_constraints import ToppLimits
+        from ucpr_gym.planning.timing.topp import time_optimal
+        from ucpr_gym.planning.timing.topp_constraints import ToppLimits
     except ImportError:
         raise CliError("--method topp needs toppra: pip install 'ucpr_gym[topp]'") from None
     if args.grid < 10:
@@ -168,7 +172,7 @@ def _topp(args, path, robot):
     plan = time_optimal(path, robot, limits, n_grid=args.grid)
     optimal_s = plan.optimal_duration_s
     if args.smooth_s is not None:
-        from ucpr_gym.planning.topp_smooth import smooth
+        from ucpr_gym.planning.timing.topp_smooth import smooth
 
         plan = smooth(plan, args.smooth_s)
     return plan.at_speed(args.speed), optimal_s
@@ -191,8 +195,8 @@ def _topp_meta(plan, optimal_s: float, smooth_s: float | None) -> dict:
 
 def _obstacle_masts(args, reference, robot):
     from ucpr_gym.config_io import load_yaml
-    from ucpr_gym.envs.scenarios import obstacles_from_config
-    from ucpr_gym.planning.mast_setpoints import masts_for_obstacles
+    from ucpr_gym.masts.scenarios import obstacles_from_config
+    from ucpr_gym.masts.setpoints import masts_for_obstacles
 
     data = load_yaml(args.obstacles)
     if not isinstance(data, dict) or set(data) != {"obstacles"} or not data["obstacles"]:
@@ -213,7 +217,7 @@ def _obstacle_masts(args, reference, robot):
 def _masts(args, path, robot):
     if args.masts is None:
         return None
-    from ucpr_gym.planning.mast_setpoints import load_masts
+    from ucpr_gym.masts.setpoints import load_masts
 
     schedule = load_masts(args.masts, robot)
     if schedule.times_s[-1] > path.duration_s + 1e-9:

@@ -22,9 +22,9 @@ from ucpr_gym.cli.command import (
 )
 from ucpr_gym.csv_stream import write_csv_chunks
 from ucpr_gym.params import load_robot
-from ucpr_gym.planning.feasibility import PlanInfeasibleError, check_feasibility
-from ucpr_gym.planning.paths import load_path, paper_path
-from ucpr_gym.planning.reference import Reference
+from ucpr_gym.planning.paths.reference import Reference
+from ucpr_gym.planning.paths.segments import load_path, paper_path
+from ucpr_gym.planning.timing.feasibility import PlanInfeasibleError, check_feasibility
 
 __all__ = ["SIM_COLUMNS", "add_parser", "check_dt", "main", "run"]
 

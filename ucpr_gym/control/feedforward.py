@@ -14,11 +14,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ucpr_gym.control.cable import prestretched_rest_length_m, prestretched_rest_length_rate_m_s
+from ucpr_gym.laws.cable import prestretched_rest_length_m, prestretched_rest_length_rate_m_s
 from ucpr_gym.model.dynamics import inverse_dynamics
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.params import RobotParams
-from ucpr_gym.planning.reference import Reference
+from ucpr_gym.planning.paths.reference import Reference
 
 __all__ = ["FeedforwardExecutor", "FeedforwardPlan"]
 

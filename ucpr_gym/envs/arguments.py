@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 from ucpr_gym.params import RobotParams, default_robot, load_robot
-from ucpr_gym.planning.feasibility import PlanInfeasibleError, check_feasibility
-from ucpr_gym.planning.paths import PiecewisePath, load_path, paper_path
+from ucpr_gym.planning.paths.segments import PiecewisePath, load_path, paper_path
+from ucpr_gym.planning.timing.feasibility import PlanInfeasibleError, check_feasibility
 
 __all__ = [
     "CHECK_RATE_HZ",
@@ -100,7 +100,7 @@ def round_digits(x: float, up: bool, digits: int = 4) -> float:
 
 def check_reference(reference, robot: RobotParams, rate_hz: float = CHECK_RATE_HZ) -> None:
     """Refuse a reference the nominal ``robot`` cannot run: cable tensions in [T_min, T_max]
-    and winch speed/acceleration (:func:`~ucpr_gym.planning.feasibility.check_feasibility`,
+    and winch speed/acceleration (:func:`~ucpr_gym.planning.timing.feasibility.check_feasibility`,
     the check of ``ucpr plan``). The ValueError names the speed that would fit."""
     try:
         check_feasibility(reference, robot, rate_hz=rate_hz)

@@ -24,7 +24,7 @@ observation; a task that runs several control steps per ``step`` (``UCPR-Masts-v
 the first per control step and builds info and observation once.
 
 The computations behind the hooks are the task modules' pure, batched functions
-(:mod:`ucpr_gym.envs.tracking_task`, :mod:`ucpr_gym.envs.masts_task`,
+(:mod:`ucpr_gym.envs.tracking.task`, :mod:`ucpr_gym.envs.masts.task_v0`,
 :mod:`ucpr_gym.envs.episode`), which a batched backend calls too. The reward is
 ``self.task.reward(terms, terminated)`` and the truncation ``self.task.truncated(k, ...)``.
 

@@ -3,7 +3,7 @@ interval estimates per metric, tracking error, cable tensions and lengths vs the
 (paper Figs. 18-20 style) and the 3-D path vs the reference (Fig. 7/21 style).
 
 Every figure's title names the env id, the policies and the episode (evaluation seed) it shows.
-``meta`` is the dict :func:`ucpr_gym.training.reporting.markdown` takes (``env_id``, ``seeds``).
+``meta`` is the dict :func:`ucpr_gym.evaluation.reporting.markdown` takes (``env_id``, ``seeds``).
 """
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from ucpr_gym.evaluation import TABLE_COLUMNS  # noqa: E402
-from ucpr_gym.training.reporting import OVER_EPISODES  # noqa: E402
+from ucpr_gym.evaluation.loop import TABLE_COLUMNS  # noqa: E402
+from ucpr_gym.evaluation.reporting import OVER_EPISODES  # noqa: E402
 
 __all__ = [
     "interval_figure",
@@ -44,7 +44,7 @@ def _title(text: str, width: int = 95) -> str:
 def _run_folder(run: str) -> Path | None:
     """A run value's folder (``model.zip`` → its folder; ``pretrained:`` names resolved)."""
     from ucpr_gym.cli.command import CliError
-    from ucpr_gym.training.model_policy import _run_files
+    from ucpr_gym.training.sb3.model_policy import _run_files
 
     try:
         return _run_files(run)[1]

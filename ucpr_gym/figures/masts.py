@@ -186,8 +186,8 @@ def _obstacle_wire(ax: Any, obstacle: Obstacle) -> None:
 def _plot_path(
     out: Path, name: str, trace: list[dict[str, Any]], scene: dict[str, Any], label: str
 ) -> Path:
+    from ucpr_gym.masts.planner import pulleys
     from ucpr_gym.model.kinematics import attachment_offsets
-    from ucpr_gym.planning.mast_planner import pulleys
 
     fig = plt.figure(figsize=(7, 6), constrained_layout=True)
     ax = fig.add_subplot(projection="3d")

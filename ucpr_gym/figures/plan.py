@@ -9,7 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from ucpr_gym.planning.table import PlanTable  # noqa: E402
+from ucpr_gym.planning.paths.table import PlanTable  # noqa: E402
 
 __all__ = ["plot_plan"]
 
@@ -25,7 +25,7 @@ def plot_plan(
     topp=None,
 ) -> None:
     """Position, velocity, acceleration, jerk per axis (planned vs unplanned), lengths, tensions
-    and the 3-D path; with ``topp`` (a :class:`~ucpr_gym.planning.topp.ToppPlan`) also ṡ(s)
+    and the 3-D path; with ``topp`` (a :class:`~ucpr_gym.planning.timing.topp.ToppPlan`) also ṡ(s)
     against its limit curve."""
     k = _SCALE[units]
     rows = [

@@ -8,7 +8,7 @@ import numpy as np
 
 from ucpr_gym.model.kinematics import cable_lengths, make_q
 from ucpr_gym.params import RobotParams
-from ucpr_gym.planning.reference import Reference
+from ucpr_gym.planning.paths.reference import Reference
 
 __all__ = ["plot_simulation"]
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import fsolve
 
-from ucpr_gym.control.cable import cable_tension_n, stretched_length_m
+from ucpr_gym.laws.cable import cable_tension_n, stretched_length_m
 from ucpr_gym.model.kinematics import cable_vectors, forward_kinematics, make_q
 from ucpr_gym.model.workspace import static_tensions
 from ucpr_gym.params import RobotParams

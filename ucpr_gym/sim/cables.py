@@ -13,8 +13,8 @@ import math
 
 import numpy as np
 
-from ucpr_gym.control.cable import cable_tension_n, prestretched_rest_length_m
-from ucpr_gym.control.mast_limits import MastLimits
+from ucpr_gym.laws.cable import cable_tension_n, prestretched_rest_length_m
+from ucpr_gym.laws.mast_limits import MastLimits
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import attachment_offsets, make_q
 from ucpr_gym.params import RobotParams

@@ -26,7 +26,7 @@ def run_substeps(
 ) -> tuple[list[float], list[float], bool]:
     """Run one substep of ``body`` and ``cables`` per winch command triple in ``cmds``.
 
-    The cable law here is an unrolled copy of :func:`ucpr_gym.control.cable.cable_tension_n`
+    The cable law here is an unrolled copy of :func:`ucpr_gym.laws.cable.cable_tension_n`
     and the winch update one of :meth:`~ucpr_gym.sim.actuators.WinchBank.advance` on local
     floats (both tested equal, the winch bit for bit); the set-points advance with
     ``cables.mast``.

@@ -39,14 +39,14 @@ from ucpr_gym.config_io import CONFIG_DIR
 from ucpr_gym.model.kinematics import make_q
 from ucpr_gym.model.workspace import static_tensions
 from ucpr_gym.params import RobotParams, default_robot
-from ucpr_gym.planning.deviation import path_deviation_m
-from ucpr_gym.planning.paths import ArcSegment, PiecewisePath, paper_path
-from ucpr_gym.planning.peaks import segment_peaks
-from ucpr_gym.planning.reference import METHODS, Reference
-from ucpr_gym.planning.table import plan_table, write_csv
-from ucpr_gym.training.factory import default_config_path, require_extra
-from ucpr_gym.training.native_vec import NATIVE
-from ucpr_gym.training.pretrained import PREFIX, list_pretrained
+from ucpr_gym.planning.paths.deviation import path_deviation_m
+from ucpr_gym.planning.paths.peaks import segment_peaks
+from ucpr_gym.planning.paths.reference import METHODS, Reference
+from ucpr_gym.planning.paths.segments import ArcSegment, PiecewisePath, paper_path
+from ucpr_gym.planning.paths.table import plan_table, write_csv
+from ucpr_gym.training.sb3.factory import default_config_path, require_extra
+from ucpr_gym.training.sb3.native_vec import NATIVE
+from ucpr_gym.training.sb3.pretrained import PREFIX, list_pretrained
 
 __all__ = ["main", "planning_report", "run_planning"]
 
@@ -187,8 +187,8 @@ def verdict(rms_mm: dict[str, float], learned: str, baseline: str = "integral") 
 
 
 def run(args: argparse.Namespace) -> int:
-    from ucpr_gym.training import evaluate as ev
-    from ucpr_gym.training.train import train
+    from ucpr_gym.training.evaluate import models as ev
+    from ucpr_gym.training.sb3.train import train
 
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)

@@ -1,0 +1,425 @@
+"""``UCPR-Masts-v1``: the mast task with a scenario bank, train/test splits and decisions."""
+
+from __future__ import annotations
+
+from dataclasses import fields
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from ucpr_gym.envs.masts.task_v1 import OBS_CLEARANCE_CAP_M, MastsV1Task
+from ucpr_gym.envs.masts.v0 import DEFAULT_MAST_SPEED, UcprMastsEnv
+from ucpr_gym.masts.decision_clearance import DecisionClearance
+from ucpr_gym.masts.scenario_bank import LEVELS, MAX_OBSTACLES, SPLIT_SEEDS, ScenarioBank
+from ucpr_gym.masts.scenarios import obstacles_from_config
+from ucpr_gym.model.kinematics import attachment_offsets
+from ucpr_gym.sim.sensors import SensorReading, read_sensors, sensor_noise
+
+__all__ = ["DIFFICULTY", "UcprMastsV1Env"]
+
+_UNBOUNDED = [-np.inf] * 3
+
+#: Named difficulty levels: the obstacle counts a reset draws from.
+DIFFICULTY = {"easy": (1,), "medium": (2,), "hard": (3,), "mixed": LEVELS}
+
+
+class UcprMastsV1Env(UcprMastsEnv):
+    """Reconfigure the masts so that no cable touches an obstacle (``UCPR-Masts-v1``).
+
+    ## Description
+    The task of ``UCPR-Masts-v0`` (its docstring gives the dynamics, the action scaling, the
+    reward terms and the failure rules) with three changes:
+
+    - **Scenario bank.** A reset draws a verified layout from the bank
+      (:mod:`ucpr_gym.masts.scenario_bank`, generated once by ``scripts/make_scenario_bank.py``) in
+      a few milliseconds instead of verifying a fresh one with a planner rollout (0.2–2 s).
+      ``split="train"`` (default) draws from the train layouts, ``split="test"`` from the
+      disjoint test layouts (other generator seeds); evaluate on the test split.
+    - **Harder layouts.** ``difficulty``: ``"easy"`` (1 obstacle), ``"medium"`` (2),
+      ``"hard"`` (3) or ``"mixed"`` (1–3, uniformly over the bank's layouts); the observation
+      always has rows for 3 obstacles, so one policy can see every level.
+    - **Decisions.** One ``step`` is one decision: the action (mast targets) is held for
+      ``control_hz / decision_hz`` control steps (physics at 1 kHz, winch feedforward at
+      ``control_hz``), the reward is the sum over them, and the episode stops within a
+      decision on the first control step that terminates it. A decision computes what the
+      per-control-step loop would, bit for bit, with less work: the targets are checked and
+      sent once, the cable-obstacle clearance of the control steps before the last is
+      deferred where a bound shows that no cable can touch
+      (:mod:`ucpr_gym.masts.decision_clearance`), the reward terms are scored batched, the
+      winch vibration and sensor noise of its control steps are drawn at once (the same
+      draws; when the episode ends within the decision the Generator is left where the
+      readings made leave it) and a control step reads only the state fields it uses.
+
+    ## Action Space
+    ``Box(-1, 1, (6,), float32)``: mast angle (3) and height (3) targets, as in v0.
+
+    ## Observation Space
+    ``Box(-10, 10, (71,), float32)`` with the default ``lookahead_s``, taken at the last
+    control step of the decision: v0's groups (3 obstacle rows) *without* ``prev_action``,
+    plus what a decision needs about the targets the masts hold
+    (:mod:`ucpr_gym.envs.masts.task_v1`):
+
+    | group | entries | meaning | scale |
+    |---|---|---|---|
+    | ``p``, ``err``, ``lookahead_<h>s`` | 3, 3, 3 each | as v0 (default 0.5, 1.5, 3 s) | v0 |
+    | ``mast``, ``mast_rate`` | 6, 6 | measured mast state and rates | v0 |
+    | ``obstacle_<j>`` | 10 each, j = 0, 1, 2 | as v0 (zero rows when missing) | v0 |
+    | ``clearance`` | 3 | per-cable clearance now | / 0.1 m, ≤ 10 |
+    | ``tension`` | 3 | measured tensions | / (m_e g) |
+    | ``target_clearance`` | 3 | min clearance over the next decision ¹ | / 0.1 m, ≤ 10 |
+    | ``target_tension_margin`` | 3 | min static tension − T_min, same ¹ | / (m_e g) |
+    | ``phase`` | 2 | loop phase sin, cos | 1 |
+
+    ¹ per cable, along the reference over the next ``1 / decision_hz`` with the masts at
+    the current targets (3×3 solve with the reference's acceleration for the tension).
+    ``env.unwrapped.observation_names`` names every entry.
+
+    ## Rewards
+    The sum over the decision's control steps of v0's per-step reward. ``info`` is that of
+    the decision's last control step (positions, tensions, mast state, reward terms) with
+    these entries over the whole decision instead, so that an evaluation loop over decisions
+    measures what one over control steps would: ``min_clearance_m`` (min), ``n_slack`` and
+    ``n_collisions`` (sums over the control steps), ``tracking_error_m`` and
+    ``tension_rate_n_s`` (RMS), ``max_tracking_error_m``, ``mast_motion`` (sum of |Δ|), plus
+    ``decision_slack_steps``, ``control_steps``, ``bank_index`` (reset) and, at the end,
+    ``is_success``.
+
+    ## Starting State
+    As v0; the obstacles come from the bank (``split``, ``difficulty``; the layout index is
+    drawn with the env's RNG) or from ``options["obstacles"]`` (any layout of up to 3
+    obstacles, replayed as given; ``options["bank_index"]`` replays a bank layout).
+
+    ## Episode End
+    Truncated after the loop (``80 s / speed · decision_hz`` decisions: 40 by default);
+    terminated as in v0.
+
+    ## Arguments
+    Those of v0, plus ``split`` ("train" or "test"), ``difficulty`` (see above),
+    ``decision_hz`` (must divide ``control_hz``; default 2, the scripted planner's rate),
+    ``bank`` (a bank file; default the packaged one) and ``previous_action`` (default False;
+    True keeps v0's ``prev_action`` group, the last action, in the observation — 77 entries —
+    for the ablation that measured dropping it), ``omit_observation`` (default none: a list
+    of group names, e.g. ``["target_clearance", "target_tension_margin"]``, left out of the
+    observation — the ablations that measured what each group gives a policy; the dynamics,
+    rewards and ``info`` are unchanged). ``max_obstacles`` (v0's name; default None)
+    draws from the levels 1 … ``max_obstacles`` instead of ``difficulty``; it must be a level
+    of the bank (1, 2 or 3) and cannot be combined with a ``difficulty``.
+
+    ## Version History
+    - v1: scenario bank with train/test splits, 1–3 obstacles, decision interval.
+    - v0: initial release.
+    """
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
+    _option_keys = ("obstacles", "randomization", "bank_index")
+
+    def __init__(
+        self,
+        speed: float = DEFAULT_MAST_SPEED,
+        control_hz: int = 50,
+        decision_hz: float = 2.0,
+        split: str = "train",
+        difficulty: str = "easy",
+        bank: str | None = None,
+        previous_action: bool = False,
+        omit_observation: Any = (),
+        max_obstacles: int | None = None,
+        lookahead_s: tuple[float, ...] = (0.5, 1.5, 3.0),
+        reward_weights: dict[str, float] | None = None,
+        safe_clearance_m: float = 0.03,
+        tension_safe_n: float = 3.0,
+        terminate_on_collision: bool = True,
+        randomization: Any = True,
+        robot: Any = None,
+        path: str = "paper",
+        planner: str = "quintic",
+        max_error_m: float = 0.05,
+        max_slack_s: float = 0.1,
+        render_mode: str | None = None,
+        width: int = 320,
+        height: int = 240,
+    ):
+        if split not in SPLIT_SEEDS:
+            raise ValueError(f"split must be one of {sorted(SPLIT_SEEDS)}, got {split!r}")
+        if not isinstance(previous_action, bool):
+            raise ValueError(f"previous_action must be True or False, got {previous_action!r}")
+        if not isinstance(omit_observation, list | tuple) or not all(
+            isinstance(g, str) for g in omit_observation
+        ):
+            raise ValueError(
+                f"omit_observation must be a list of observation group names, "
+                f"got {omit_observation!r}"
+            )
+        omit_observation = tuple(omit_observation)
+        if difficulty not in DIFFICULTY:
+            raise ValueError(f"difficulty must be one of {list(DIFFICULTY)}, got {difficulty!r}")
+        levels = DIFFICULTY[difficulty]
+        if max_obstacles is not None:
+            if isinstance(max_obstacles, bool) or max_obstacles not in LEVELS:
+                raise ValueError(
+                    f"max_obstacles must be one of the bank's levels {list(LEVELS)} (or None: "
+                    f"use difficulty), got {max_obstacles!r}"
+                )
+            if difficulty != "easy":
+                raise ValueError(
+                    f"give difficulty or max_obstacles, not both (got difficulty={difficulty!r}"
+                    f", max_obstacles={max_obstacles!r})"
+                )
+            levels = tuple(n for n in LEVELS if n <= max_obstacles)
+        try:
+            ratio = float(control_hz) / float(decision_hz)
+        except (TypeError, ValueError, ZeroDivisionError):
+            raise ValueError(
+                f"decision_hz must be a positive number, got {decision_hz!r}"
+            ) from None
+        if not (np.isfinite(ratio) and ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
+            raise ValueError(
+                f"decision_hz must divide control_hz={control_hz} (a positive divisor), "
+                f"got {decision_hz!r}"
+            )
+        self.bank = ScenarioBank.load(bank)
+        ref = self.bank.meta.get("reference", {})
+        given = {"path": path, "planner": planner, "speed": float(speed), "control_hz": control_hz}
+        if isinstance(path, str) and ref and any(ref.get(k) != v for k, v in given.items()):
+            raise ValueError(
+                f"the scenario bank {self.bank.path} was made for the reference {ref}, got "
+                f"{given}; generate a bank for it with scripts/make_scenario_bank.py"
+            )
+        self._pool = self.bank.indices(levels, split)
+        shared = dict(
+            speed=speed,
+            control_hz=control_hz,
+            lookahead_s=lookahead_s,
+            reward_weights=reward_weights,
+            safe_clearance_m=safe_clearance_m,
+            tension_safe_n=tension_safe_n,
+            terminate_on_collision=terminate_on_collision,
+            randomization=randomization,
+            robot=robot,
+            path=path,
+            planner=planner,
+            max_error_m=max_error_m,
+            max_slack_s=max_slack_s,
+            render_mode=render_mode,
+            width=width,
+            height=height,
+        )
+        super().__init__(max_obstacles=MAX_OBSTACLES, **shared)
+        # EzPickle: the v1 arguments (the parent stored v0's).
+        self._ezpickle_args = ()
+        self._ezpickle_kwargs = dict(
+            shared,
+            decision_hz=decision_hz,
+            split=split,
+            difficulty=difficulty,
+            bank=bank,
+            previous_action=previous_action,
+            omit_observation=omit_observation,
+            max_obstacles=max_obstacles,
+        )
+        self.split, self.difficulty = split, difficulty
+        self.decision_hz = float(decision_hz)
+        self.steps_per_decision = round(ratio)
+        self.decision_steps = -(-self.episode_steps // self.steps_per_decision)
+        self.task = MastsV1Task(
+            **{f.name: getattr(self.task, f.name) for f in fields(self.task)},
+            previous_action=previous_action,
+            omit=omit_observation,
+        )
+        clip = self.task.obs_clip
+        self.observation_space = gym.spaces.Box(-clip, clip, (self.task.layout.size,), np.float32)
+        n = self.steps_per_decision
+        self._horizon = np.unique(np.round(np.arange(1, 5) * n / 4).astype(int))
+        self._inner = False  # inside a decision, before its last control step
+        self._low = _UNBOUNDED  # the per-cable bounds of this control step's clearance
+        self._lazy = DecisionClearance(self.safe_clearance_m)
+        self._sim_masts: tuple = (None, None)
+        self._tables: tuple | None = None  # a decision's vibration and noise (step)
+
+    def _start_episode(self, options: dict[str, Any], rng: np.random.Generator):
+        if "obstacles" in options and "bank_index" in options:
+            raise ValueError("give options['obstacles'] or options['bank_index'], not both")
+        index = -1
+        if "obstacles" in options:
+            obstacles = obstacles_from_config(options["obstacles"])
+            if len(obstacles) > self.max_obstacles:
+                raise ValueError(
+                    f"options['obstacles'] has {len(obstacles)} obstacles; at most "
+                    f"{self.max_obstacles}"
+                )
+        else:
+            if "bank_index" in options:
+                index = options["bank_index"]
+                if not isinstance(index, (int, np.integer)) or not 0 <= index < len(
+                    self.bank.level
+                ):
+                    raise ValueError(
+                        f"options['bank_index'] must be an int in [0, {len(self.bank.level)}), "
+                        f"got {index!r}"
+                    )
+                index = int(index)
+            else:
+                index = int(self._pool[rng.integers(len(self._pool))])
+            obstacles = self.bank.layout(index)
+        options = {k: v for k, v in options.items() if k != "bank_index"}
+        options["obstacles"] = obstacles
+        state, info = super()._start_episode(options, rng)
+        self._lazy.reset()
+        self._target = np.zeros(6)  # the set-points start on their (nominal) targets
+        info["bank_index"] = index
+        return state, info
+
+    def _observation(self) -> np.ndarray:
+        clear = margin = None
+        slices = self.task.layout.slices
+        if "target_clearance" in slices or "target_tension_margin" in slices:
+            idx = np.minimum(self._k + self._horizon, self.episode_steps)
+            clear, margin = self.task.decision_features(
+                self.nominal,
+                # no clearance search where the observation omits it (then +inf, unread)
+                self.obstacles if "target_clearance" in slices else (),
+                self._ff.p_m[idx],
+                self._acc[idx],
+                self._target,
+                OBS_CLEARANCE_CAP_M,
+            )
+        return self.task.observation_v1(super()._observation(), clear, margin)
+
+    # --- one decision: control steps with the targets held ----------------------------------
+
+    def _commands(self, action: np.ndarray, k: int) -> tuple[np.ndarray, ...]:
+        """Winch commands for step k towards the decision's targets; the simulator gets the
+        mast set-points on the decision's first step only (sending the same ones again
+        changes nothing), the feedforward's shadow set-points too."""
+        masts, self._sim_masts = self._sim_masts, (None, None)
+        cmd = self._feedforward.command(k, None if masts[0] is None else self._target, self._masts)
+        return cmd, *masts
+
+    def _update_clearance(self, state, first: bool) -> None:
+        """The clearance now on a decision's last control step (and at reset); before it,
+        deferred where :class:`~ucpr_gym.masts.decision_clearance.DecisionClearance`'s bound
+        shows that no cable touches an obstacle (the episode goes on), computed otherwise."""
+        inner = self._inner and not first
+        self._low = self._lazy.bound_floats(state.p_m, state.pulley_m) if inner else _UNBOUNDED
+        if min(self._low) > 0.0:
+            self._min_clear, self._n_coll = None, 0
+            return
+        super()._update_clearance(state, first)
+        self._lazy.computed(state.p_m, state.pulley_m, self._clear.min_distance_m)
+
+    def _read_state(self):
+        """The simulator's :meth:`~ucpr_gym.sim.simulator.UcprSim.control_state` (the task
+        reads nothing else of a control step's state)."""
+        return self._sim.control_state()
+
+    def _vibration_m(self, k: int) -> np.ndarray:
+        if self._tables is None:
+            return super()._vibration_m(k)
+        return self._tables[1][k - self._tables[0]]
+
+    def _read_sensors(self, state) -> SensorReading:
+        if self._tables is None:
+            return super()._read_sensors(state)
+        return read_sensors(
+            state, self.domain.sensors, None, self._tables[2][self._k - self._tables[0]]
+        )
+
+    def _failure(self, events, error_m: float) -> bool:
+        """:meth:`MastsTask.terminated <ucpr_gym.envs.masts.task_v0.MastsTask.terminated>` of
+        one control step in plain Python (tested equal to it)."""
+        return (
+            bool(events.overload.any())
+            or self._slack_run >= self.max_slack_steps
+            or error_m > self.max_error_m
+            or (self.terminate_on_collision and self._n_coll > 0)
+        )
+
+    def _decision_tables(self, n: int) -> tuple[int, np.ndarray, np.ndarray]:
+        """What the next ``n`` control steps read from the domain: the first step's index,
+        the winch vibration (n, 3) and the sensor noise (n, 4, 3), drawn at once (the same
+        draws, in the same order, as ``n`` readings one by one)."""
+        k1 = self._k + 1
+        vib = self.domain.vibration_m((k1 + np.arange(n))[:, None] * self.dt)
+        return k1, vib, sensor_noise(self.domain.sensors, self.np_random, n)
+
+    def step(self, action: np.ndarray):
+        a = self._checked_action(action)
+        self._target = self.task.targets(a)
+        sim_target = self.task.sim_targets(self._target, self._mast_offset)
+        self._sim_masts = (sim_target[:3], sim_target[3:])
+        rng = self.np_random
+        drawn = rng.bit_generator.state
+        k0 = self._k
+        self._tables = self._decision_tables(self.steps_per_decision)
+        try:
+            return self._decision(a)
+        finally:
+            self._tables = None
+            used = self._k - k0
+            if used < self.steps_per_decision:  # the episode ended: draw only what was read
+                rng.bit_generator.state = drawn
+                if used:
+                    sensor_noise(self.domain.sensors, rng, used)
+
+    def _decision(self, a: np.ndarray):
+        """The control steps of one decision with the checked action ``a`` (:meth:`step`)."""
+        slack_steps, n_slack, n_coll, sq_err, max_err = 0, 0, 0, 0.0, 0.0
+        steps, known, bounds, segments, colls, motions = [], [], [], [], [], []
+        offsets = attachment_offsets(self._sim.robot)
+        last = self.steps_per_decision - 1
+        for j in range(self.steps_per_decision):
+            self._inner = j < last
+            try:
+                step = self._control_step(a, score=False)
+            finally:
+                self._inner = False
+            done = step.terminated or step.truncated
+            if done and self._min_clear is None:  # the episode's last step: its clearance is read
+                super()._update_clearance(step.state, False)
+            steps.append(step)
+            known.append(None if self._min_clear is None else self._clear.min_distance_m)
+            bounds.append(self._low)
+            segments.append((step.state.p_m + offsets, step.state.pulley_m))
+            colls.append(self._n_coll)
+            motions.append(self._motion)
+            slack_steps += int(step.n_slack > 0)
+            n_slack += step.n_slack
+            n_coll += self._n_coll
+            sq_err += step.error_m**2
+            max_err = max(max_err, step.error_m)
+            if done:
+                break
+        clearance, min_clear = self._lazy.resolve(known, bounds, segments, self.obstacles)
+        # The decision's reward terms at once (the task's functions are batched).
+        terms = self.task.reward_terms(
+            np.array(clearance),
+            np.array(colls),
+            np.array([s.error_m for s in steps]),
+            np.array([s.events.tension_min_n for s in steps]),
+            np.array(motions),
+        )
+        rewards, terms = self.task.reward(terms, np.array([s.terminated for s in steps]))
+        total = 0.0
+        for r in rewards.tolist():
+            total += r
+        n = len(steps)
+        # sums over the control steps in their order (a reduction over the first axis adds
+        # row after row, as the running sums of the per-step loop did)
+        sq_rate = np.square(np.array([s.rate_n_s for s in steps])).sum(axis=0)
+        motion = np.abs(np.array(motions)).sum(axis=0)
+        info = self._step_info(
+            step._replace(terms={k: v[-1] for k, v in terms.items()}, reward=rewards[-1])
+        )
+        info.update(
+            min_clearance_m=min_clear,
+            n_slack=n_slack,
+            n_collisions=n_coll,
+            tracking_error_m=float(np.sqrt(sq_err / n)),
+            max_tracking_error_m=max_err,
+            tension_rate_n_s=np.sqrt(sq_rate / n),
+            mast_motion=motion,
+            decision_slack_steps=slack_steps,
+            control_steps=n,
+        )
+        return self._observation(), total, step.terminated, step.truncated, info

@@ -1,0 +1,1 @@
+"""Adapters of the project's envs to other libraries' interfaces."""

@@ -1,0 +1,1 @@
+"""Stable-Baselines3 ``VecEnv`` adapters over the native Gymnasium vector envs."""

@@ -1,0 +1,1 @@
+"""Imitation of a scripted expert: rollouts, behaviour cloning and DAgger."""

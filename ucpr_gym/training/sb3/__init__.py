@@ -1,0 +1,2 @@
+"""Stable-Baselines3 plumbing: algorithms, env construction, run folders, normalisation, saved
+models."""

@@ -1,0 +1,336 @@
+"""Shared pieces of the training commands: algorithms, hyperparameter YAML, env construction,
+the vec-env class and the check that the ``train`` extra is installed."""
+
+from __future__ import annotations
+
+import difflib
+import importlib
+import inspect
+import os
+import shutil
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+import ucpr_gym
+from ucpr_gym.cli.command import CliError
+from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
+from ucpr_gym.training.sb3.frame_stack import check_frame_stack
+
+__all__ = [
+    "ALGOS",
+    "TASKS",
+    "TRAIN_EXTRA_HINT",
+    "VEC_ENVS",
+    "algo_class",
+    "check_env_id",
+    "check_env_starts",
+    "default_config_path",
+    "error_reason",
+    "load_hyperparams",
+    "make_controller",
+    "make_env_fn",
+    "next_run_dir",
+    "parse_env_kwargs",
+    "require_extra",
+    "StagedRunDir",
+    "vec_env_class",
+]
+
+ALGOS = ("ppo", "sac", "td3", "tqc")
+#: ``--vec-env`` choices (see :func:`vec_env_class`).
+VEC_ENVS = ("dummy", "subproc")
+#: How to install what the training commands import (CPU torch first, or pip pulls CUDA).
+TRAIN_EXTRA_HINT = (
+    "pip install torch --index-url https://download.pytorch.org/whl/cpu, "
+    "then pip install 'ucpr_gym[train]'"
+)
+TASKS = {"UCPR-v0": "ucpr", "UCPR-Masts-v0": "masts", "UCPR-Masts-v1": "masts_v1"}
+_SCHEMA_KEYS = {
+    "n_timesteps",
+    "policy",
+    "n_envs",
+    "normalize",
+    "env_kwargs",
+    "policy_kwargs",
+    "noise_type",
+    "noise_std",
+    "residual_on",
+    "frame_stack",
+}
+#: ``residual_on`` values: the learned action is added to this scripted controller's.
+RESIDUAL_BASES = ("integral", "cascade", "calibrating_cascade")  # "pid": alias of "integral"
+_ACTIVATIONS = {
+    "tanh": "Tanh",
+    "relu": "ReLU",
+    "elu": "ELU",
+    "leaky_relu": "LeakyReLU",
+    "gelu": "GELU",
+}
+
+
+def require_extra(modules: tuple[str, ...], hint: str = TRAIN_EXTRA_HINT) -> None:
+    """Raise a one-line CliError naming the first of ``modules`` that cannot be imported."""
+    for name in modules:
+        try:
+            importlib.import_module(name)
+        except ImportError:
+            raise CliError(f"this command needs {name}, which is not installed: {hint}") from None
+
+
+def vec_env_class(vec_env: str, n_envs: int) -> type:
+    """The SB3 VecEnv class for ``--vec-env`` (one process per env only when it pays)."""
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    if vec_env not in VEC_ENVS:
+        raise CliError(f"unknown --vec-env {vec_env!r}; valid: {', '.join(VEC_ENVS)}")
+    return SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
+
+
+def algo_class(algo: str) -> type:
+    """The SB3 (or sb3-contrib) class of ``algo``."""
+    if algo not in ALGOS:
+        hint = difflib.get_close_matches(algo, ALGOS, n=1)
+        raise CliError(
+            f"unknown --algo {algo!r}; valid: {', '.join(ALGOS)}"
+            + (f" (did you mean {hint[0]!r}?)" if hint else "")
+        )
+    if algo == "tqc":
+        try:
+            from sb3_contrib import TQC
+        except ImportError:
+            raise CliError("--algo tqc needs sb3-contrib (pip install sb3-contrib)") from None
+        return TQC
+    import stable_baselines3 as sb3
+
+    return getattr(sb3, algo.upper())
+
+
+def check_env_id(env_id: str) -> str:
+    """``env_id`` if registered by ucpr_gym, else a CliError suggesting the closest id."""
+    if env_id not in ucpr_gym.ENV_IDS:
+        hint = difflib.get_close_matches(env_id, ucpr_gym.ENV_IDS, n=1, cutoff=0.3)
+        raise CliError(
+            f"unknown --env {env_id!r}; valid: {', '.join(ucpr_gym.ENV_IDS)}"
+            + (f" (did you mean {hint[0]!r}?)" if hint else "")
+        )
+    return env_id
+
+
+def default_config_path(algo: str, env_id: str) -> Path:
+    return CONFIG_DIR / "agents" / f"{algo}_{TASKS[env_id]}.yaml"
+
+
+def _schedule(value: Any, where: str) -> Any:
+    """``lin_3e-4`` → a linear schedule from 3e-4 to 0 (rl-zoo3 convention)."""
+    if isinstance(value, str) and value.startswith("lin_"):
+        try:
+            start = float(value[4:])
+        except ValueError:
+            raise ConfigError(f"{where}: bad schedule {value!r} (expected lin_<number>)") from None
+        return lambda progress_remaining: progress_remaining * start
+    return value
+
+
+def _policy_kwargs(raw: Any, where: str) -> dict[str, Any]:
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{where}: policy_kwargs must be a mapping, got {raw!r}")
+    out = dict(raw)
+    if "activation_fn" in out:
+        name = out["activation_fn"]
+        if name not in _ACTIVATIONS:
+            raise ConfigError(
+                f"{where}: policy_kwargs.activation_fn {name!r} not in {sorted(_ACTIVATIONS)}"
+            )
+        import torch.nn as nn
+
+        out["activation_fn"] = getattr(nn, _ACTIVATIONS[name])
+    return out
+
+
+def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Read the ``env_id`` section of an rl-zoo3-style YAML file.
+
+    Returns:
+        (raw, resolved): the section as written (for ``config.yml``) and the values ready for
+        the algorithm (schedules and activation functions resolved). Nothing is ``eval``'d;
+        unknown keys (neither schema keys nor arguments of the algorithm) are errors.
+    """
+    if not Path(path).is_file():
+        raise CliError(f"config {path} does not exist")
+    data = load_yaml(path)
+    if not isinstance(data, dict) or env_id not in data:
+        keys = sorted(data) if isinstance(data, dict) else data
+        raise ConfigError(f"{path}: no section for {env_id!r} (found {keys!r})")
+    raw = data[env_id]
+    if not isinstance(raw, dict):
+        raise ConfigError(f"{path}: {env_id} must be a mapping of hyperparameters")
+    cls = algo_class(algo)
+    accepted = set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env"}
+    unknown = sorted(set(raw) - _SCHEMA_KEYS - accepted)
+    if unknown:
+        raise ConfigError(f"{path}: {env_id}: unknown key(s) {unknown} for {algo}")
+    where = f"{path}: {env_id}"
+    res = {k: _schedule(v, f"{where}.{k}") for k, v in raw.items()}
+    if "policy_kwargs" in res:
+        res["policy_kwargs"] = _policy_kwargs(res["policy_kwargs"], f"{where}")
+    if "env_kwargs" in res and not isinstance(res["env_kwargs"], dict):
+        raise ConfigError(f"{where}: env_kwargs must be a mapping")
+    base = res.get("residual_on")
+    if base is not None and base not in (*RESIDUAL_BASES, "pid"):
+        raise ConfigError(f"{where}: residual_on must be one of {RESIDUAL_BASES}, got {base!r}")
+    check_frame_stack(res.get("frame_stack"), where)
+    n = res.get("n_timesteps", 0)
+    if isinstance(n, bool) or not isinstance(n, (int, float)) or n <= 0:
+        raise ConfigError(f"{where}: n_timesteps must be a number > 0, got {n!r}")
+    k = res.get("n_envs", 1)
+    if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+        raise ConfigError(f"{where}: n_envs must be an integer >= 1, got {k!r}")
+    defaults = {name: p.default for name, p in inspect.signature(cls.__init__).parameters.items()}
+    for key, value in raw.items():  # numbers where the algorithm's default is a number
+        default = defaults.get(key)
+        number = isinstance(default, (int, float)) and not isinstance(default, bool)
+        if number and isinstance(value, (str, bool)) and not callable(res[key]):
+            raise ConfigError(
+                f"{where}.{key} must be a number (or lin_<number> for a schedule), "
+                f"got {value!r:.60}"
+            )
+    return raw, res
+
+
+def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
+    """``key=value`` pairs, values parsed as YAML (``speed=4``, ``path=random``, ``x=[1, 2]``)."""
+    import yaml
+
+    out: dict[str, Any] = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise CliError(f"--env-kwargs expects key=value, got {item!r}")
+        try:
+            out[key] = yaml.safe_load(value)
+        except yaml.YAMLError:
+            raise CliError(f"--env-kwargs {key}: cannot parse value {value!r}") from None
+    return out
+
+
+def error_reason(err: BaseException, limit: int = 200) -> str:
+    """One short line saying what ``err`` is (its type when it has no message)."""
+    text = " ".join(str(err).split())
+    return f"{type(err).__name__}: {text}"[:limit] if text else type(err).__name__
+
+
+def check_env_starts(
+    env_id: str, env_kwargs: dict[str, Any], residual_on: str | None, seed: int
+) -> None:
+    """Make and reset one env as training will (so that kwargs failing at ``make`` or at
+    ``reset`` fail before any run folder exists); unknown kwargs raise CliError."""
+    try:
+        env = make_env_fn(env_id, env_kwargs, residual_on)
+    except TypeError as err:  # an argument the env does not take
+        reason = str(err).split(" was raised from")[0]  # gymnasium appends the kwargs
+        raise CliError(f"--env-kwargs / env_kwargs for {env_id}: {reason}") from None
+    try:
+        env.reset(seed=seed)
+    finally:
+        env.close()
+
+
+def make_controller(name: str, env: gym.Env) -> Any:
+    """The scripted controller ``name`` of ``RESIDUAL_BASES`` for ``env``."""
+    from ucpr_gym.baselines import (
+        CalibratingCascade,
+        CascadeController,
+        FeedbackController,
+        canonical_baseline_name,
+    )
+
+    if canonical_baseline_name(name) == "integral":
+        return FeedbackController.for_env(env)
+    if name == "cascade":
+        return CascadeController.for_env(env)
+    if name == "calibrating_cascade":
+        return CalibratingCascade.for_env(env)
+    raise ConfigError(f"residual_on must be one of {RESIDUAL_BASES}, got {name!r}")
+
+
+def make_env_fn(
+    env_id: str,
+    env_kwargs: dict[str, Any],
+    residual_on: str | None = None,
+) -> gym.Env:
+    """``gymnasium.make`` for a UCPR env; the env ends its own episodes, so no extra TimeLimit.
+
+    ``residual_on`` wraps it so that actions are residuals on a scripted controller.
+    Invalid kwargs raise ValueError from the environment's constructor.
+    """
+    env = gym.make(f"ucpr_gym:{env_id}", max_episode_steps=-1, **env_kwargs)
+    if residual_on is not None:
+        from ucpr_gym.envs.wrappers import ResidualOnController
+
+        env = ResidualOnController(env, lambda e: make_controller(residual_on, e))
+    return env
+
+
+def _next_free(root: Path, env_id: str) -> Path:
+    taken = [
+        int(p.name.rsplit("_", 1)[1])
+        for p in root.glob(f"{env_id}_*")
+        if p.name.rsplit("_", 1)[1].isdigit()
+    ]
+    return root / f"{env_id}_{max(taken, default=0) + 1}"
+
+
+def next_run_dir(root: Path, env_id: str) -> Path:
+    """Create and return ``root/<env_id>_<k>`` with the next free k (rl-zoo3 layout)."""
+    root.mkdir(parents=True, exist_ok=True)
+    run = _next_free(root, env_id)
+    run.mkdir()
+    return run
+
+
+class StagedRunDir:
+    """A run folder built under a hidden temporary name in ``root`` and published as
+    ``root/<env_id>_<k>`` (the next free k) only once the run has started, so that a failed
+    start leaves no folder and burns no run number.
+
+    ``path`` is the folder to build in; :meth:`publish` renames it and returns the final
+    name; :meth:`discard` removes it and the folders of ``root`` it created. A ``root`` that
+    exists but is not a directory raises :class:`CliError` (nothing created).
+    """
+
+    def __init__(self, root: Path, env_id: str, option: str = "-f/--log-folder"):
+        root = Path(root)
+        for parent in (root, *root.parents):
+            if parent.exists() and not parent.is_dir():
+                raise CliError(f"{option} {root}: {parent} is not a directory")
+        self._created = [p for p in (root, *root.parents) if not p.exists()]
+        root.mkdir(parents=True, exist_ok=True)
+        self.root, self.env_id = root, env_id
+        self.path = Path(tempfile.mkdtemp(prefix=f".{env_id}_", suffix=".partial", dir=root))
+        self.published: Path | None = None
+
+    def publish(self) -> Path:
+        """Rename the folder to ``root/<env_id>_<k>`` (atomic; the next free k)."""
+        while True:
+            run = _next_free(self.root, self.env_id)
+            try:
+                run.mkdir()  # claim the number (another run may claim one at the same time)
+            except FileExistsError:
+                continue
+            os.replace(self.path, run)  # over the empty claimed folder
+            self.published = self.path = run
+            return run
+
+    def discard(self) -> None:
+        """Remove the unpublished folder and the (then empty) folders it created."""
+        if self.published is not None:
+            return
+        shutil.rmtree(self.path, ignore_errors=True)
+        for folder in self._created:  # deepest first
+            try:
+                folder.rmdir()
+            except OSError:
+                break

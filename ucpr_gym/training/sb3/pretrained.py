@@ -1,0 +1,138 @@
+"""Pretrained agents shipped with the package: ``pretrained:<name>`` wherever a run folder goes.
+
+Each agent is a folder ``ucpr_gym/pretrained/<name>/`` (package data) holding what a run
+folder of ``ucpr train`` holds for evaluation — ``model.zip``, ``vecnormalize.npz`` (when the
+run normalised observations) and ``config.yml`` — plus ``MODEL_CARD.md``: the training command,
+seeds, wall time and metrics with confidence intervals. ``<name>`` is an env id, optionally with
+a suffix (``UCPR-v0``, ``UCPR-v0-demo``); ``pretrained:<env id>`` is the best agent for that env.
+
+    ucpr pretrained                      # list them with their card's headline
+    ucpr evaluate --env UCPR-v0 --model pretrained:UCPR-v0 --baselines all --out runs/eval
+
+The card's first line is ``# <name>: <headline>``. Its metrics table (section ``## Metrics``)
+has the columns ``| metric | value | 95 % CI |``, each value a number and each CI
+``[low, high]`` around it (see :func:`card_metrics`).
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from ucpr_gym.cli.command import CliError
+
+__all__ = [
+    "MODEL_FILES",
+    "PREFIX",
+    "PRETRAINED_DIR",
+    "card_headline",
+    "card_metrics",
+    "is_pretrained",
+    "list_pretrained",
+    "model_card",
+    "pretrained_dir",
+    "pretrained_listing",
+    "resolve_model_path",
+]
+
+PREFIX = "pretrained:"
+#: The package-data folder holding one sub-folder per shipped agent.
+PRETRAINED_DIR = Path(__file__).resolve().parents[2] / "pretrained"
+#: Files every shipped agent has (``vecnormalize.npz`` too when its config normalises).
+MODEL_FILES = ("model.zip", "config.yml", "MODEL_CARD.md")
+CARD = "MODEL_CARD.md"
+_NUMBER = r"[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?"
+_METRIC_ROW = re.compile(
+    rf"^\|\s*(?P<metric>[^|]+?)\s*\|\s*(?P<value>{_NUMBER})\s*"
+    rf"\|\s*\[\s*(?P<low>{_NUMBER})\s*,\s*(?P<high>{_NUMBER})\s*\]\s*\|\s*$"
+)
+
+
+def list_pretrained(root: Path | None = None) -> list[str]:
+    """Names of the shipped agents (folders with a ``model.zip`` and a card), sorted."""
+    root = PRETRAINED_DIR if root is None else Path(root)
+    if not root.is_dir():
+        return []
+    return sorted(
+        d.name for d in root.iterdir() if d.is_dir() and all((d / f).is_file() for f in MODEL_FILES)
+    )
+
+
+def is_pretrained(spec: str | Path) -> bool:
+    """Whether ``spec`` (a ``--model``/``--resume`` argument) names a shipped agent."""
+    return str(spec).startswith(PREFIX)
+
+
+def pretrained_dir(name: str, root: Path | None = None) -> Path:
+    """The folder of the shipped agent ``name`` (without the ``pretrained:`` prefix).
+
+    Raises:
+        CliError: no such agent; the message lists the available names.
+    """
+    names = list_pretrained(root)
+    if name not in names:
+        available = ", ".join(f"{PREFIX}{n}" for n in names) or "none shipped"
+        raise CliError(f"unknown pretrained agent {PREFIX}{name!s}; available: {available}")
+    return (PRETRAINED_DIR if root is None else Path(root)) / name
+
+
+def resolve_model_path(spec: str | Path, root: Path | None = None) -> Path:
+    """``pretrained:<name>`` → that agent's folder; any other path is returned unchanged."""
+    if is_pretrained(spec):
+        return pretrained_dir(str(spec)[len(PREFIX) :], root)
+    return Path(spec)
+
+
+def model_card(name: str, root: Path | None = None) -> str:
+    """The text of the agent's ``MODEL_CARD.md``."""
+    return (pretrained_dir(name, root) / CARD).read_text(encoding="utf-8")
+
+
+def card_headline(card: str) -> str:
+    """The headline of a card: its first line ``# <name>: <headline>`` without the name."""
+    first = card.strip().splitlines()[0] if card.strip() else ""
+    title = first.lstrip("#").strip()
+    return title.split(":", 1)[1].strip() if ":" in title else title
+
+
+def card_metrics(card: str) -> dict[str, tuple[float, float, float]]:
+    """The ``## Metrics`` table of a card: metric → (value, CI low, CI high).
+
+    Raises:
+        ValueError: no such section, a row that is not ``| metric | value | [low, high] |``,
+            or a CI that does not contain its value.
+    """
+    lines = card.splitlines()
+    try:
+        start = next(k for k, line in enumerate(lines) if line.strip() == "## Metrics")
+    except StopIteration:
+        raise ValueError("model card: no '## Metrics' section") from None
+    rows = []
+    for line in lines[start + 1 :]:
+        if line.startswith("## "):
+            break
+        if line.startswith("|"):
+            rows.append(line)
+    header = [c.strip() for c in rows[0].strip("|").split("|")] if rows else []
+    if len(rows) < 3 or header != ["metric", "value", "95 % CI"]:
+        raise ValueError("model card: the metrics table needs the header metric, value, 95 % CI")
+    metrics = {}
+    for line in rows[2:]:
+        match = _METRIC_ROW.match(line.strip())
+        if match is None:
+            raise ValueError(f"model card: metrics row {line.strip()!r} is not 'm | x | [lo, hi]'")
+        value, low, high = (float(match[k]) for k in ("value", "low", "high"))
+        if not low <= value <= high:
+            name = match["metric"]
+            raise ValueError(f"model card: {name}: {value} outside its CI [{low}, {high}]")
+        metrics[match["metric"]] = (value, low, high)
+    return metrics
+
+
+def pretrained_listing(root: Path | None = None) -> str:
+    """One line per shipped agent: ``pretrained:<name>  <headline>``."""
+    names = list_pretrained(root)
+    if not names:
+        return "no pretrained agents shipped"
+    width = max(len(PREFIX + n) for n in names)
+    return "\n".join(f"{PREFIX + n:<{width}}  {card_headline(model_card(n, root))}" for n in names)

@@ -1,0 +1,306 @@
+"""One SB3 training run: the vector envs (native, dummy or subproc; VecNormalize), the model
+(new or resumed), checkpoint and evaluation callbacks, and the run folder it saves.
+
+The command line (``ucpr train``) and the run folder's layout are in
+:mod:`ucpr_gym.training.sb3.train`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ucpr_gym.cli.command import CliError
+from ucpr_gym.training.sb3.factory import (
+    StagedRunDir,
+    algo_class,
+    check_env_id,
+    check_env_starts,
+    default_config_path,
+    error_reason,
+    load_hyperparams,
+    make_env_fn,
+    require_extra,
+    vec_env_class,
+)
+from ucpr_gym.training.sb3.frame_stack import stack_vec_env
+from ucpr_gym.training.sb3.native_vec import NATIVE, default_vec_env, make_native_vec_env
+from ucpr_gym.training.sb3.normalization import (
+    NormStats,
+    read_normalization,
+    save_normalization,
+    vec_normalize,
+)
+from ucpr_gym.training.sb3.pretrained import resolve_model_path
+
+__all__ = ["EVAL_SEED_OFFSET", "MAX_SEED", "train"]
+
+EVAL_SEED_OFFSET = 1000
+#: Largest seed numpy's legacy seeding (SB3's ``set_random_seed``) accepts.
+MAX_SEED = 2**32 - 1
+
+
+def _resolve_resume(
+    path: Path, algo: str, normalize: bool, residual_on: str | None = None, frame_stack: int = 1
+) -> tuple[Path, NormStats | None]:
+    """The model.zip to resume (a run folder, model.zip or ``pretrained:<name>``) and (when
+    normalising) its run folder's statistics, read without running code from the folder.
+
+    The run's ``config.yml`` (when there is one) must agree with the config in use on the
+    algorithm, the controller the policy is a residual on and the frames it sees: a residual
+    resumed as a plain policy would train silently on the wrong actions."""
+    path = resolve_model_path(path)
+    model = path / "model.zip" if path.is_dir() else path
+    if not model.is_file():
+        raise CliError(f"--resume: no model at {model}")
+    cfg_file = model.parent / "config.yml"
+    if cfg_file.is_file():
+        try:
+            saved = yaml.safe_load(cfg_file.read_text()) or {}
+            saved = saved if isinstance(saved, dict) else {}
+        except (yaml.YAMLError, UnicodeDecodeError):
+            saved = {}
+        if saved.get("algo") is not None and saved["algo"] != algo:
+            raise CliError(
+                f"--resume: {model} is a {saved['algo']} model, not {algo} (--algo {saved['algo']})"
+            )
+        run = (saved.get("residual_on"), int(saved.get("frame_stack") or 1))
+        agrees = _same_base(run[0], residual_on) and run[1] == int(frame_stack)
+        if "algo" in saved and not agrees:
+            hint = f" (--config {saved['config']})" if saved.get("config") else ""
+            raise CliError(
+                f"--resume: {model} was trained with residual_on={run[0]!r}, frame_stack="
+                f"{run[1]}; the config in use has residual_on={residual_on!r}, frame_stack="
+                f"{int(frame_stack)}: pass the run's config{hint}"
+            )
+    return model, read_normalization(model.parent) if normalize else None
+
+
+def _same_base(saved: Any, in_use: str | None) -> bool:
+    """Whether a run's recorded ``residual_on`` names the controller of the config in use
+    (an alias, ``pid``, is the baseline it names: ``integral``)."""
+    from ucpr_gym.baselines import canonical_baseline_name
+
+    def canon(name: Any) -> Any:
+        return canonical_baseline_name(name) if isinstance(name, str) else name
+
+    return canon(saved) == canon(in_use)
+
+
+def _check_seed(seed: int, n_envs: int) -> None:
+    top = MAX_SEED - EVAL_SEED_OFFSET - n_envs
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= top:
+        raise CliError(f"--seed must be an integer in 0…{top}, got {seed!r}")
+
+
+def _load_model(cls: type, algo: str, env_id: str, model: Path, venv: Any) -> Any:
+    try:
+        return cls.load(str(model), env=venv)
+    except CliError:
+        raise
+    except Exception as err:  # a damaged or foreign zip: whatever SB3 raised
+        if "spaces" in str(err).lower() or isinstance(err, AssertionError) and "shape" in str(err):
+            raise CliError(
+                f"--resume: {model} was trained on other observation/action spaces than "
+                f"{env_id} with these env kwargs (a run of another env?)"
+            ) from None
+        raise CliError(f"--resume: cannot load {model} as {algo} ({error_reason(err)})") from None
+
+
+def _new_model(cls: type, algo: str, config: Path, policy: Any, venv: Any, **kwargs) -> Any:
+    try:
+        return cls(policy, venv, **kwargs)
+    except CliError:
+        raise
+    except Exception as err:  # hyperparameters the algorithm refuses
+        raise CliError(f"{config}: cannot build {algo} ({error_reason(err)})") from None
+
+
+def _make_vec(
+    env_id: str,
+    env_kwargs: dict[str, Any],
+    n_envs: int,
+    seed: int,
+    vec_env: str,
+    monitor_dir: Path | None,
+    residual_on: str | None = None,
+):
+    from stable_baselines3.common.env_util import make_vec_env
+
+    if vec_env == NATIVE:
+        return make_native_vec_env(env_id, n_envs, seed, env_kwargs, monitor_dir, residual_on)
+    return make_vec_env(
+        lambda: make_env_fn(env_id, env_kwargs, residual_on),
+        n_envs=n_envs,
+        seed=seed,
+        vec_env_cls=vec_env_class(vec_env, n_envs),
+        monitor_dir=None if monitor_dir is None else str(monitor_dir),
+    )
+
+
+def train(
+    env_id: str,
+    algo: str,
+    config: Path | None = None,
+    n_timesteps: int | None = None,
+    seed: int = 0,
+    log_folder: Path = Path("runs"),
+    n_envs: int | None = None,
+    vec_env: str | None = None,
+    env_kwargs: dict[str, Any] | None = None,
+    eval_freq: int = 10_000,
+    eval_episodes: int = 5,
+    resume: Path | None = None,
+    progress_bar: bool = True,
+    verbose: int = 0,
+    command: str = "",
+    callbacks: Sequence[Any] = (),
+) -> Path:
+    """Train and save one run; returns its folder. Bad input raises CliError/ValueError.
+
+    ``config.yml`` records ``n_timesteps`` (asked) and ``n_timesteps_trained`` (taken: PPO
+    collects whole rollouts of ``n_steps × n_envs``, off-policy algorithms steps of ``n_envs``).
+
+    ``vec_env=None`` picks ``native`` (the batched backend) where the env id has one, else
+    ``dummy``; the evaluation env is then batched too (one env). ``residual_on`` works with
+    every vec env (on ``native`` the scripted controller acts on the whole batch).
+
+    ``callbacks`` (SB3 callbacks) run after the checkpoint and evaluation callbacks; one that
+    returns False stops training early (the model is still saved), as ``ucpr tune``'s pruning.
+    """
+    check_env_id(env_id)
+    require_extra(("stable_baselines3", "torch"))
+    import torch
+    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    torch.set_num_threads(1)  # small MLPs: threads only contend with the simulator processes
+    cls = algo_class(algo)
+    config = default_config_path(algo, env_id) if config is None else Path(config)
+    raw, hyper = load_hyperparams(config, algo, env_id)
+    kwargs = {**hyper.pop("env_kwargs", {}), **(env_kwargs or {})}
+    residual_on = hyper.pop("residual_on", None)
+    frame_stack = int(hyper.pop("frame_stack", None) or 1)
+    total = int(n_timesteps if n_timesteps is not None else hyper.pop("n_timesteps"))
+    hyper.pop("n_timesteps", None)
+    n_envs = int(n_envs if n_envs is not None else hyper.pop("n_envs", 1))
+    hyper.pop("n_envs", None)
+    _check_seed(seed, n_envs)
+    check_env_starts(env_id, kwargs, residual_on, seed)  # bad kwargs fail before any folder
+    normalize = hyper.pop("normalize", False)
+    norm_kwargs = normalize if isinstance(normalize, dict) else {}
+    policy = hyper.pop("policy", "MlpPolicy")
+    noise_type, noise_std = hyper.pop("noise_type", None), hyper.pop("noise_std", 0.1)
+    resume_model, resume_norm = (
+        _resolve_resume(resume, algo, bool(normalize), residual_on, frame_stack)
+        if resume is not None
+        else (None, None)
+    )
+    vec_env = default_vec_env(env_id, residual_on) if vec_env is None else vec_env
+    if vec_env == NATIVE:  # fails before any folder exists
+        make_native_vec_env(env_id, 1, None, kwargs, residual_on=residual_on).close()
+
+    # Everything is built in a hidden folder, published as <env>_<k> once it all worked.
+    staged = StagedRunDir(Path(log_folder) / algo, env_id)
+    venv = eval_env = None
+    try:
+        venv = _make_vec(
+            env_id, kwargs, n_envs, seed, vec_env, staged.path / "monitor", residual_on
+        )
+        eval_vec = NATIVE if vec_env == NATIVE else "dummy"
+        eval_env = _make_vec(
+            env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, eval_vec, None, residual_on
+        )
+        venv, eval_env = stack_vec_env(venv, frame_stack), stack_vec_env(eval_env, frame_stack)
+        if normalize:
+            if resume_norm is not None:
+                venv = vec_normalize(venv, resume_norm)
+            else:
+                venv = VecNormalize(venv, **{"norm_obs": True, "norm_reward": True, **norm_kwargs})
+            eval_env = VecNormalize(
+                eval_env,
+                training=False,
+                norm_reward=False,
+                **{k: v for k, v in norm_kwargs.items() if k not in ("norm_reward",)},
+            )
+        if noise_type is not None:
+            import numpy as np
+            from stable_baselines3.common.noise import NormalActionNoise
+
+            if noise_type != "normal":
+                raise CliError(f"{config}: noise_type {noise_type!r} not supported (use 'normal')")
+            dim = venv.action_space.shape[0]
+            hyper["action_noise"] = NormalActionNoise(np.zeros(dim), noise_std * np.ones(dim))
+        if resume_model is not None:
+            model = _load_model(cls, algo, env_id, resume_model, venv)
+            if model.observation_space != venv.observation_space:
+                raise CliError(f"--resume: model {resume_model} was trained on other spaces")
+        else:
+            model = _new_model(cls, algo, config, policy, venv, seed=seed, verbose=verbose, **hyper)
+        run = staged.publish()
+    except BaseException:
+        for v in (venv, eval_env):
+            if v is not None:
+                v.close()
+        staged.discard()
+        raise
+    model.tensorboard_log = str(run / "tb")
+    all_callbacks = [
+        CheckpointCallback(
+            save_freq=max(50_000 // n_envs, 1),
+            save_path=str(run / "checkpoints"),
+            name_prefix="model",
+            save_vecnormalize=bool(normalize),
+        )
+    ]
+    if eval_freq > 0:
+        all_callbacks.append(
+            EvalCallback(
+                eval_env,
+                best_model_save_path=str(run),
+                log_path=str(run),
+                eval_freq=max(eval_freq // n_envs, 1),
+                n_eval_episodes=eval_episodes,
+                deterministic=True,
+                verbose=verbose,
+            )
+        )
+    resolved = {
+        "env": env_id,
+        "algo": algo,
+        "config": str(config),
+        "seed": seed,
+        "n_timesteps": total,
+        "n_envs": n_envs,
+        "vec_env": vec_env,
+        "env_kwargs": kwargs,
+        "residual_on": residual_on,
+        "frame_stack": frame_stack,
+        "eval_freq": eval_freq,
+        "eval_episodes": eval_episodes,
+        "resumed_from": None if resume_model is None else str(resume_model),
+        "hyperparams": raw,
+    }
+    (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
+    (run / "command.txt").write_text((command or "ucpr_gym.training.sb3.train.train(...)") + "\n")
+    start = model.num_timesteps if resume_model is not None else 0
+    try:
+        model.learn(
+            total_timesteps=total,
+            callback=[*all_callbacks, *callbacks],
+            progress_bar=progress_bar,
+            reset_num_timesteps=resume_model is None,
+            tb_log_name=algo,
+        )
+        model.save(str(run / "model.zip"))
+        if normalize:
+            save_normalization(venv, run)
+        resolved["n_timesteps_trained"] = int(model.num_timesteps - start)
+        (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
+    finally:
+        venv.close()
+        eval_env.close()
+    return run

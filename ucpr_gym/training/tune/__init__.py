@@ -1,0 +1,1 @@
+"""``ucpr tune``: Optuna sweeps over hyperparameters and reward weights, shared by many workers."""
