@@ -7,7 +7,7 @@ all substeps of all robots in one compiled loop (robots outer, substeps inner, t
 cables unrolled), ~10-20× faster than the numpy substep of :class:`BatchedUcpr`.
 
 It copies two laws of :mod:`ucpr_gym.laws` (the cable law and the winch law) in plain
-floats; ``tests/test_vector_physics.py`` checks it equals the numpy path, which calls those
+floats; ``tests/batched/test_vector_physics.py`` checks it equals the numpy path, which calls those
 laws, to 1e-12 on random states with slack cables and rate/acceleration-limited winches.
 Without numba (``pip install numba``, the ``fast`` extra) :data:`AVAILABLE` is False and the
 numpy path runs.

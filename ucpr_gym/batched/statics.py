@@ -3,7 +3,7 @@
 :func:`equilibrium_positions` solves ``Σ_i T_i u_i = m_e g e_z`` for the end-effector
 positions of M robots with the tensions of :func:`ucpr_gym.laws.cable_tension_n` (at rest),
 as :func:`ucpr_gym.model.statics.equilibrium_position` does for one robot with a general
-solver; ``tests/test_vector_physics.py`` checks both agree to 1e-12 m. A robot whose Newton
+solver; ``tests/batched/test_vector_physics.py`` checks both agree to 1e-12 m. A robot whose Newton
 iteration does not converge with all cables taut is reported so the caller can fall back to
 the general solver.
 """

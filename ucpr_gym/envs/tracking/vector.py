@@ -72,7 +72,7 @@ class UcprTrackingVectorEnv(VectorEnv):
     ``gymnasium.make("UCPR-v0")`` gives after ``reset(seed=s)``: the same domain draws and
     sensor noise (each sub-env has its own ``np_random``, made and drawn from as the single
     env's), the same termination and truncation steps, observations and rewards equal to
-    rounding (``tests/test_vector_tracking.py``).
+    rounding (``tests/envs/test_vector_tracking.py``).
 
     ## Spaces
     ``single_observation_space`` and ``single_action_space`` are the single env's;

@@ -12,7 +12,7 @@ the output is for exactly those env kwargs: every input's observations are re-la
 by entry by name, from its own kwargs' observation to theirs (each entry must be one of the
 input's). That is only right for kwargs that change the observation alone: e.g. episodes
 collected with ``previous_action=true`` become those of the default observation (the expert
-reads the env, not the observation, so the episodes are the same; ``tests/test_imitate.py``
+reads the env, not the observation, so the episodes are the same; ``tests/training/test_imitate.py``
 checks it against a direct collection), and one collection serves both arms of that ablation.
 """
 

@@ -84,8 +84,8 @@ def run_worker(
     import optuna
     from optuna.trial import TrialState
 
-    from ucpr_gym.training.tune.storage import ask_lock
     from ucpr_gym.training.tune import trial as tune_trial
+    from ucpr_gym.training.tune.storage import ask_lock
 
     start = time.monotonic()
     current: dict[str, Any] = {}

@@ -3,7 +3,7 @@
 The scene (one box beside the paper's loop, the one ``UCPR-Masts-v0`` draws for seed 2024)
 and the reference (the env's 50 Hz samples) are stored with the decisions in
 ``tests/data/golden_mast_planner.npz``, so the test depends on the planner alone. Decisions
-are compared to 1e-12. Update on purpose only: ``python tests/test_golden_mast_planner.py
+are compared to 1e-12. Update on purpose only: ``python tests/masts/test_golden_mast_planner.py
 --write`` (takes the reference from the env).
 """
 
@@ -18,7 +18,7 @@ from ucpr_gym.geometry import Box
 from ucpr_gym.masts.planner import MastPlanner, plan_rollout
 from ucpr_gym.params import default_robot
 
-DATA = Path(__file__).parent / "data" / "golden_mast_planner.npz"
+DATA = Path(__file__).parents[1] / "data" / "golden_mast_planner.npz"
 DT_S = 0.02
 OBSTACLES = (
     Box(
@@ -65,7 +65,7 @@ def test_no_obstacles_means_nominal():
 
 if __name__ == "__main__":
     if sys.argv[1:] != ["--write"]:
-        sys.exit("usage: python tests/test_golden_mast_planner.py --write")
+        sys.exit("usage: python tests/masts/test_golden_mast_planner.py --write")
     import gymnasium as gym
 
     import ucpr_gym  # noqa: F401

@@ -7,8 +7,8 @@ import csv
 import numpy as np
 import pytest
 import yaml
-from cli_checks import usage_error
 
+from tests.cli_checks import usage_error
 from ucpr_gym.cli import main
 from ucpr_gym.config_io import ConfigError
 from ucpr_gym.masts.setpoints import masts_from_dict

@@ -88,7 +88,7 @@ def test_csv_writer_memory_is_flat(tmp_path):
         [sys.executable, "-c", _RSS_SCRIPT, str(out)],
         capture_output=True,
         text=True,
-        env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[1])},
+        env={**os.environ, "PYTHONPATH": str(Path(__file__).resolve().parents[2])},
         check=True,
         timeout=120,
     )

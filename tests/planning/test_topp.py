@@ -11,8 +11,7 @@ import yaml
 
 pytest.importorskip("toppra")
 
-from cli_checks import usage_error
-
+from tests.cli_checks import usage_error
 from ucpr_gym.cli import main  # noqa: E402
 from ucpr_gym.model.dynamics import solve_tensions  # noqa: E402
 from ucpr_gym.model.kinematics import make_q  # noqa: E402

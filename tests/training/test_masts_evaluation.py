@@ -8,11 +8,11 @@ import csv
 import gymnasium as gym
 import numpy as np
 import pytest
-from cli_checks import exit2 as _exit2
 
 import ucpr_gym  # noqa: F401 - registers the ids
 from agents import evaluate as ev
 from agents import imitate as im
+from tests.cli_checks import exit2 as _exit2
 from ucpr_gym.baselines import MastPlannerPolicy, scripted_baselines
 from ucpr_gym.figures.masts import episode_scene
 from ucpr_gym.training.evaluate.masts import bank_episodes

@@ -14,7 +14,7 @@ equal and no float more than 3.1e-9 apart; the cause — SIMD dispatch or a libr
 was not isolated).
 
 Re-record on purpose only, when a behaviour change is intended:
-``python tests/test_masts_v1_trajectories.py --write``.
+``python tests/envs/test_masts_v1_trajectories.py --write``.
 """
 
 from __future__ import annotations
@@ -33,7 +33,7 @@ from ucpr_gym.baselines.masts import MastPlannerPolicy
 from ucpr_gym.masts.route import MastRoutePlanner
 from ucpr_gym.masts.scenarios import obstacle_to_config
 
-DATA = Path(__file__).parent / "data" / "masts_v1_trajectories.npz"
+DATA = Path(__file__).parents[1] / "data" / "masts_v1_trajectories.npz"
 #: Float tolerance against the recorded file (another machine's rounding; module docstring).
 FLOAT_RTOL = 1e-8
 
@@ -208,7 +208,7 @@ def test_step_reproduces_the_recorded_trajectory(recorded, index):
 
 if __name__ == "__main__":
     if sys.argv[1:] != ["--write"]:
-        sys.exit("usage: python tests/test_masts_v1_trajectories.py --write")
+        sys.exit("usage: python tests/envs/test_masts_v1_trajectories.py --write")
     layouts = _layouts()
     data: dict[str, np.ndarray] = {}
     for i, episode in enumerate(EPISODES):

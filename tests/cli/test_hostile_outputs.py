@@ -27,7 +27,7 @@ from ucpr_gym.cli.command import (
 
 PLAN = ["plan", "--method", "quintic", "--dt", "0.05"]
 HEADER = "t,x,y,z,vx,vy,vz,ax,ay,az,l1,l2,l3,T1,T2,T3"
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 
 
 def _partials(directory: Path) -> list[Path]:

@@ -14,12 +14,12 @@ from pathlib import Path
 
 import pytest
 import yaml
-from cli_checks import TINY_PPO
 
 import ucpr_gym
+from tests.cli_checks import TINY_PPO
 from ucpr_gym.cli import main
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 TINY = {
     "ppo": TINY_PPO,
     "sac": {

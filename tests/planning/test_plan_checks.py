@@ -8,8 +8,8 @@ import json
 import numpy as np
 import pytest
 import yaml
-from cli_checks import usage_error
 
+from tests.cli_checks import usage_error
 from ucpr_gym.cli import main
 from ucpr_gym.config_io import config_path
 from ucpr_gym.model.kinematics import cable_lengths, make_q

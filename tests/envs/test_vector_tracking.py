@@ -6,9 +6,14 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
-from vector_equivalence import OBS_ATOL, REW_RTOL, assert_infos_equal, assert_make_vec_is_native
 
 import ucpr_gym  # noqa: F401 - registers the ids
+from tests.vector_equivalence import (
+    OBS_ATOL,
+    REW_RTOL,
+    assert_infos_equal,
+    assert_make_vec_is_native,
+)
 from ucpr_gym.envs.tracking.env import UcprTrackingEnv
 from ucpr_gym.envs.tracking.vector import UcprTrackingVectorEnv
 

@@ -15,7 +15,7 @@ from ucpr_gym.cli.command import CliError
 from ucpr_gym.evaluation.model_card import bootstrap_ci, metrics_table
 from ucpr_gym.training.sb3 import pretrained as pt
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 SHIPPED = pt.list_pretrained()
 CARD = """# {name}: a test agent, 0.3 mm RMS
 

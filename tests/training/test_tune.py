@@ -25,7 +25,7 @@ from ucpr_gym.training.tune import trial as tune_trial
 from ucpr_gym.training.tune.storage import JOURNAL_NAME, driver_url  # noqa: E402
 from ucpr_gym.training.tune.study import main as tune_main  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 # A tiny PPO on 100-step episodes (control_hz 10): 32 steps per rollout, one validation episode.
 BASE = """\
 UCPR-v0:

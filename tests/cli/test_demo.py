@@ -105,7 +105,7 @@ def test_demo_bad_flag(capsys):
 
 @pytest.mark.skipif(shutil.which("make") is None, reason="needs make")
 def test_make_demo_passes_the_budget(tmp_path):
-    repo = Path(__file__).resolve().parents[1]
+    repo = Path(__file__).resolve().parents[2]
     out = subprocess.run(
         ["make", "-n", "-C", str(repo), "demo", "DEMO_STEPS=3000", "DEMO_EPISODES=3"],
         capture_output=True,

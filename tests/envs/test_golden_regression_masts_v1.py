@@ -3,7 +3,7 @@
 The layout is given through ``options["obstacles"]`` (so a regenerated scenario bank does not
 change the result); the stored final observation, reward sum and info values
 (``tests/data/golden_masts_v1.npz``) are compared to 1e-9. Update them on purpose only, when a
-behaviour change is intended: ``python tests/test_golden_regression_masts_v1.py --write``.
+behaviour change is intended: ``python tests/envs/test_golden_regression_masts_v1.py --write``.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 import ucpr_gym  # noqa: F401  (registers the ids)
 from ucpr_gym.geometry import Box, Cylinder
 
-DATA = Path(__file__).parent / "data" / "golden_masts_v1.npz"
+DATA = Path(__file__).parents[1] / "data" / "golden_masts_v1.npz"
 SEED, N_DECISIONS = 2024, 8
 RTOL, ATOL = 1e-9, 1e-12
 LAYOUT = [
@@ -67,5 +67,5 @@ def test_golden_regression_masts_v1():
 
 if __name__ == "__main__":
     if sys.argv[1:] != ["--write"]:
-        sys.exit("usage: python tests/test_golden_regression_masts_v1.py --write")
+        sys.exit("usage: python tests/envs/test_golden_regression_masts_v1.py --write")
     np.savez_compressed(DATA, **rollout())

@@ -226,7 +226,7 @@ def _script():
     import importlib.util
     from pathlib import Path
 
-    path = Path(__file__).resolve().parents[1] / "scripts" / "make_scenario_bank.py"
+    path = Path(__file__).resolve().parents[2] / "scripts" / "make_scenario_bank.py"
     spec = importlib.util.spec_from_file_location("make_scenario_bank", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)

@@ -2,7 +2,7 @@
 
 The simulator is deterministic, so the stored final observation, reward sums and info values
 (``tests/data/golden_masts_v0.npz``) are compared to 1e-9. Update them on purpose only, when a
-behaviour change is intended: ``python tests/test_golden_regression_masts.py --write``.
+behaviour change is intended: ``python tests/envs/test_golden_regression_masts.py --write``.
 """
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ import numpy as np
 
 import ucpr_gym  # noqa: F401  (registers the ids)
 
-DATA = Path(__file__).parent / "data" / "golden_masts_v0.npz"
+DATA = Path(__file__).parents[1] / "data" / "golden_masts_v0.npz"
 SEED, N_STEPS = 2024, 150
 RTOL, ATOL = 1e-9, 1e-12
 _TERMS = ("clearance", "collision", "tracking", "tension_margin", "mast_effort", "failure")
@@ -66,5 +66,5 @@ def test_golden_regression_masts():
 
 if __name__ == "__main__":
     if sys.argv[1:] != ["--write"]:
-        sys.exit("usage: python tests/test_golden_regression_masts.py --write")
+        sys.exit("usage: python tests/envs/test_golden_regression_masts.py --write")
     np.savez_compressed(DATA, **rollout())

@@ -13,10 +13,9 @@ import yaml
 
 pytest.importorskip("stable_baselines3")
 
-from cli_checks import exit2 as _exit2
-
 from agents import evaluate as ev  # noqa: E402
 from agents import train as tr  # noqa: E402
+from tests.cli_checks import exit2 as _exit2
 
 TINY = {
     "n_timesteps": 64,

@@ -10,13 +10,13 @@ from pathlib import Path
 
 import pytest
 import yaml
-from cli_checks import TINY_PPO
-from cli_checks import exit2 as _exit2
 
 from agents import evaluate as ev
 from agents import train as tr
+from tests.cli_checks import TINY_PPO
+from tests.cli_checks import exit2 as _exit2
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[2]
 TINY = TINY_PPO
 
 
