@@ -10,6 +10,8 @@ TORCH_SPEC ?= torch==2.13.0
 # The exact ruff of the `dev` extra (keep both pins equal: tests/test_repository.py checks it),
 # so `ruff format` never drifts between machines.
 RUFF_SPEC ?= ruff==0.17.7
+# The layer contracts of pyproject.toml ([tool.importlinter]), pinned like ruff (same test).
+IMPORT_LINTER_SPEC ?= import-linter==2.18
 DEMO_DIR ?= runs/demo
 # `make demo DEMO_STEPS=20000` trains for fewer (or more) steps than the demo config's 1M
 # (configs/agents/ppo_ucpr_demo.yaml, batched backend); DEMO_EPISODES sets the evaluation
@@ -43,14 +45,16 @@ test: $(VENV)/.stamp-dev
 test-slow: $(VENV)/.stamp-dev
 	$(PY) -m pytest -q -m slow
 
-# Lint needs ruff only (no torch, no package install).
+# Lint needs ruff and import-linter only (no torch, no package install: lint-imports reads the
+# source from this checkout). The structure rules it does not cover are tests/test_structure.py.
 $(VENV)/.stamp-lint: Makefile | $(VENV)/bin/python
-	$(PIP) install "$(RUFF_SPEC)"
+	$(PIP) install "$(RUFF_SPEC)" "$(IMPORT_LINTER_SPEC)"
 	touch $@
 
 lint: $(VENV)/.stamp-lint
 	$(VENV)/bin/ruff check .
 	$(VENV)/bin/ruff format --check .
+	$(VENV)/bin/lint-imports --no-cache --no-logo
 
 bench: $(VENV)/.stamp-dev
 	$(PY) benchmarks/bench_planning.py

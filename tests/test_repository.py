@@ -70,3 +70,11 @@ def test_ruff_is_pinned_once_for_lint_and_dev():
     make = re.search(r"^RUFF_SPEC \?= (\S+)$", (ROOT / "Makefile").read_text(), re.MULTILINE)
     assert make is not None and dev == [make.group(1)]
     assert re.fullmatch(r"ruff==\d+\.\d+\.\d+", make.group(1))
+
+
+def test_import_linter_is_pinned_once_for_lint_and_dev():
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))["project"]
+    dev = [r for r in project["optional-dependencies"]["dev"] if r.startswith("import-linter")]
+    make = re.search(r"^IMPORT_LINTER_SPEC \?= (\S+)$", (ROOT / "Makefile").read_text(), re.M)
+    assert make is not None and dev == [make.group(1)]
+    assert re.fullmatch(r"import-linter==\d+\.\d+(\.\d+)?", make.group(1))

@@ -1,0 +1,2 @@
+"""The feedforward executor: winch commands from the nominal model along a planned reference
+(pure numpy, no pybullet)."""
