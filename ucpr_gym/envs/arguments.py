@@ -7,12 +7,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 
 import numpy as np
 
 from ucpr_gym.params import RobotParams, default_robot, load_robot
-from ucpr_gym.planning.paths.segments import PiecewisePath, load_path, paper_path
 from ucpr_gym.planning.timing.feasibility import PlanInfeasibleError, check_feasibility
 
 __all__ = [
@@ -21,7 +19,6 @@ __all__ = [
     "bounded_steps",
     "check_reference",
     "check_render_mode",
-    "load_path_arg",
     "load_robot_arg",
     "positive_int",
     "reward_weights",
@@ -52,15 +49,6 @@ def load_robot_arg(robot: str | RobotParams | None) -> RobotParams:
     if isinstance(robot, RobotParams):
         return robot
     return load_robot(robot)
-
-
-def load_path_arg(path: str | Path) -> PiecewisePath:
-    """The paper's loop (``"paper"``) or a path YAML file."""
-    if path == "paper":
-        return paper_path()
-    if not isinstance(path, (str, Path)):
-        raise ValueError(f"path must be 'paper', 'random' or a YAML file, got {path!r}")
-    return load_path(path)
 
 
 def reward_weights(

@@ -51,6 +51,7 @@ from ucpr_gym.envs import episode
 from ucpr_gym.envs.arguments import load_robot_arg, reward_weights
 from ucpr_gym.envs.horizon import SpecFollowsHorizon
 from ucpr_gym.envs.randomization import EpisodeDomain, Randomization
+from ucpr_gym.model.statics import equilibrium_position
 from ucpr_gym.params import RobotParams
 from ucpr_gym.settings import RenderParams, SensorParams, SimParams
 from ucpr_gym.sim.sensors import SensorReading, read_sensors
@@ -242,8 +243,6 @@ class UcprEnvBase(SpecFollowsHorizon, gym.Env, ABC):
     def _settle(self, domain: Any, rest_length_m: np.ndarray, p_guess_m: np.ndarray) -> Any:
         """Reset the simulator at rest where the *actual* robot of ``domain`` hangs on the
         nominal start command ``rest_length_m``; draw the reference. Returns the sim state."""
-        from ucpr_gym.model.statics import equilibrium_position
-
         d = domain
         p0 = equilibrium_position(
             d.robot, rest_length_m, p_guess_m, d.mast_angle_offset_rad, d.mast_height_offset_m

@@ -34,11 +34,13 @@ from typing import Any
 import numpy as np
 
 from ucpr_gym.control.feedforward import FeedforwardExecutor
-from ucpr_gym.envs.arguments import load_path_arg
 from ucpr_gym.geometry import Box, Cylinder, Obstacle, Sphere
+from ucpr_gym.masts.planner import plan_rollout
+from ucpr_gym.masts.route import MastRoutePlanner
 from ucpr_gym.masts.scenarios import ScenarioGenerator
 from ucpr_gym.params import default_robot
 from ucpr_gym.planning.paths.reference import Reference
+from ucpr_gym.planning.paths.segments import load_path_arg
 from ucpr_gym.settings import SimParams
 
 __all__ = [
@@ -205,8 +207,6 @@ def save_bank(path: str | os.PathLike, rows: list[dict[str, Any]], meta: dict[st
 
 def generate_layout(generator: Any, level: int, seed: int) -> dict[str, Any] | None:
     """One verified layout of ``level`` obstacles from ``seed`` (None if every try failed)."""
-    from ucpr_gym.masts.planner import plan_rollout
-
     rng = np.random.default_rng((level, seed))
     generator.n_obstacles = (level, level)
     try:
@@ -262,9 +262,6 @@ ACCEPT_CLEARANCE_M = 0.015
 def make_generator(**overrides: Any) -> ScenarioGenerator:
     """The generator the bank is made with (the reference of ``REFERENCE``); ``overrides``
     replace its fields."""
-
-    from ucpr_gym.masts.route import MastRoutePlanner
-
     p_m, acc, dt = reference_samples(**REFERENCE)
     robot, actuators = default_robot(), SimParams().actuators
     kwargs = dict(

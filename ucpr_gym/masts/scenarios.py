@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from ucpr_gym.geometry import Box, Cylinder, Obstacle, point_distance
+from ucpr_gym.geometry import Box, Cylinder, Obstacle, Sphere, point_distance
 from ucpr_gym.masts.planner import (
     MastPlanner,
     plan_rollout,
@@ -292,8 +292,6 @@ def obstacle_to_config(o: Obstacle) -> dict[str, Any]:
 
 def obstacles_from_config(items: Sequence[Any]) -> tuple[Obstacle, ...]:
     """Obstacles from Obstacle objects or dicts as :func:`obstacle_to_config` writes them."""
-    from ucpr_gym.geometry import Sphere
-
     kinds = {"box": Box, "cylinder": Cylinder, "sphere": Sphere}
     out: list[Obstacle] = []
     for k, item in enumerate(items):

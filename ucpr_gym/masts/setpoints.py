@@ -21,6 +21,7 @@ import numpy as np
 
 from ucpr_gym.checks import check_positive
 from ucpr_gym.config_io import ConfigError, load_yaml
+from ucpr_gym.masts.planner import MastPlanner, plan_rollout, rollout_margins
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.profiles import Quintic
 from ucpr_gym.planning.timing.cable_rates import MastMotion
@@ -142,8 +143,6 @@ def masts_for_obstacles(
 
     Returns the mast motion, the smallest cable-obstacle clearance along it (m) and when.
     """
-    from ucpr_gym.masts.planner import MastPlanner, plan_rollout, rollout_margins
-
     dt_s = check_positive("dt", dt_s)
     t = reference.times(dt_s)
     p, _, a, _ = reference.sample(t)

@@ -14,7 +14,6 @@ from ucpr_gym.envs.arguments import (
     bounded_steps,
     check_reference,
     check_render_mode,
-    load_path_arg,
     positive_int,
     round_digits,
 )
@@ -26,6 +25,7 @@ from ucpr_gym.laws.mast_limits import MastLimits
 from ucpr_gym.masts.scenarios import ScenarioGenerator, obstacles_from_config
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.paths.reference import Reference
+from ucpr_gym.planning.paths.segments import load_path_arg
 
 __all__ = ["DEFAULT_MAST_SPEED", "UcprMastsEnv"]
 

@@ -15,7 +15,6 @@ from ucpr_gym.envs.arguments import (
     bounded_steps,
     check_reference,
     check_render_mode,
-    load_path_arg,
     positive_int,
     round_digits,
 )
@@ -26,7 +25,7 @@ from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.paths.random_paths import random_path
 from ucpr_gym.planning.paths.reference import METHODS, TOPP, Reference
-from ucpr_gym.planning.paths.segments import PiecewisePath
+from ucpr_gym.planning.paths.segments import PiecewisePath, load_path_arg
 
 __all__ = ["DEFAULT_SPEED", "UcprTrackingEnv"]
 

@@ -17,13 +17,12 @@ import numpy as np
 from ucpr_gym.batched.physics import BatchedUcpr, BatchState
 from ucpr_gym.batched.statics import equilibrium_positions
 from ucpr_gym.envs import episode
-from ucpr_gym.envs.arguments import load_path_arg
 from ucpr_gym.envs.randomization import EpisodeDomain, Randomization
 from ucpr_gym.envs.tracking.env import UcprTrackingEnv
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.model.statics import equilibrium_position
 from ucpr_gym.planning.paths.reference import METHODS, Reference
-from ucpr_gym.planning.paths.segments import PiecewisePath
+from ucpr_gym.planning.paths.segments import PiecewisePath, load_path_arg
 from ucpr_gym.settings import SensorParams
 from ucpr_gym.sim import FeedforwardExecutor
 

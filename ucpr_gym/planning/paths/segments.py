@@ -32,6 +32,7 @@ __all__ = [
     "LineSegment",
     "PiecewisePath",
     "load_path",
+    "load_path_arg",
     "path_from_dict",
     "paper_path",
 ]
@@ -319,3 +320,13 @@ def load_path(path: str | Path) -> PiecewisePath:
 def paper_path() -> PiecewisePath:
     """The paper's six-segment closed loop (configs/paths/paper.yaml)."""
     return load_path(config_path("paths/paper.yaml"))
+
+
+def load_path_arg(path: str | Path) -> PiecewisePath:
+    """The paper's loop (``"paper"``) or a path YAML file: an env's or a scenario bank's
+    ``path`` argument."""
+    if path == "paper":
+        return paper_path()
+    if not isinstance(path, (str, Path)):
+        raise ValueError(f"path must be 'paper', 'random' or a YAML file, got {path!r}")
+    return load_path(path)
