@@ -9,9 +9,9 @@ import pytest
 from ucpr_gym.geometry import Box, Cylinder, Sphere
 from ucpr_gym.laws.setpoints import setpoint_step
 from ucpr_gym.masts import clearance_kernel, route_kernel
-from ucpr_gym.masts import planner as mast_planner
 from ucpr_gym.masts import route as mast_route
-from ucpr_gym.masts.planner import plan_rollout, rollout_margins, segment_clearance
+from ucpr_gym.masts.clearance import capped_search, segment_clearance
+from ucpr_gym.masts.planner import plan_rollout, rollout_margins
 from ucpr_gym.masts.scenario_bank import SPLIT_SEEDS, ScenarioBank, generate_layout, make_generator
 
 OBSTACLES = [
@@ -46,7 +46,7 @@ def test_numpy_capped_clearance_is_the_capped_search(monkeypatch):
     a, b = _segments(5_000, 7)
     for k, o in enumerate(OBSTACLES):
         capped = segment_clearance(a, b, [o], 16, cap_m=0.05)[:, 0]
-        searched = mast_planner.capped_search(a, b - a, o, 16, 0.05)
+        searched = capped_search(a, b - a, o, 16, 0.05)
         np.testing.assert_array_equal(capped, searched, err_msg=f"obstacle {k}")
 
 

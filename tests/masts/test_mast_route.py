@@ -55,7 +55,7 @@ def test_it_clears_an_obstacle_the_fixed_masts_hit(reference):
     robot = default_robot()
     zero = np.zeros((len(p), 6))
     # a thin pillar under the first cable's midpoint at t = 8 s
-    from ucpr_gym.masts.planner import pulleys
+    from ucpr_gym.masts.mast_model import pulleys
     from ucpr_gym.model.kinematics import attachment_offsets
 
     k = 400

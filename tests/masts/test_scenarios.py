@@ -8,7 +8,7 @@ from scipy.optimize import lsq_linear
 
 from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 from ucpr_gym.geometry import Box, Cylinder, segment_distances
-from ucpr_gym.masts.planner import segment_clearance
+from ucpr_gym.masts.clearance import segment_clearance
 from ucpr_gym.masts.scenarios import obstacle_to_config, obstacles_from_config
 
 

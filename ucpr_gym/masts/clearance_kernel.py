@@ -1,8 +1,8 @@
 """A compiled capped segment clearance (optional numba): the bound, then the golden section.
 
-:func:`~ucpr_gym.masts.planner.segment_clearance` with a cap bounds every segment
-(:func:`~ucpr_gym.masts.planner.segment_gap_bound`) and searches the near ones
-(:func:`~ucpr_gym.masts.planner.capped_search`), in numpy over the whole batch. This
+:func:`~ucpr_gym.masts.clearance.segment_clearance` with a cap bounds every segment
+(:func:`~ucpr_gym.masts.clearance.segment_gap_bound`) and searches the near ones
+(:func:`~ucpr_gym.masts.clearance.capped_search`), in numpy over the whole batch. This
 module does the same per segment in one compiled loop (no temporaries), with the very same
 floating-point operations in the same order, so its results equal numpy's bit for bit (a test
 compares them on random segments of every obstacle kind; numba does not contract a*b + c into

@@ -1,18 +1,9 @@
-"""Model-based mast planning: batched cable-obstacle clearance and a receding-horizon search.
+"""The receding-horizon mast planner and the rollout that verifies a plan on the model.
 
 Pure numpy (no pybullet), so that the scenario generator, the scripted baseline and the tests
-share one planner. Conventions: a mast configuration is ``m = [Δθ1..3, ΔH1..3]`` (rad, m),
-offsets from nominal in the *model's* coordinates.
-
-Clearance of a cable segment ``B + t (A − B)`` to a convex obstacle is a convex function of t,
-so a golden-section search on t ∈ [0, 1] finds its minimum; :func:`segment_clearance` runs it
-vectorised over any batch of segments (``_GOLDEN_ITERS`` iterations: the bracket shrinks to
-0.618^32 ≈ 2e-7 of the segment, 0.1 µm on a 0.6 m cable). It costs one point-distance
-evaluation per iteration for the whole batch, so the planner can score thousands of cable
-poses per decision (about 15x faster than :func:`ucpr_gym.geometry.segment_distances` on a
-batch of 2,000 segments; slower than it for a single pose, which is what the env uses). With
-``cap_m`` and numba installed it runs compiled per segment
-(:mod:`~ucpr_gym.masts.clearance_kernel`, the same results).
+share one planner. Conventions (:mod:`ucpr_gym.masts.mast_model`): a mast configuration is
+``m = [Δθ1..3, ΔH1..3]`` (rad, m), offsets from nominal in the *model's* coordinates; the
+cable clearances are :func:`~ucpr_gym.masts.clearance.segment_clearance`'s.
 
 :class:`MastPlanner` decides a target configuration every ``replan_s``: cable i depends only on
 mast i, so per mast it scores a grid of (Δθ_i, ΔH_i) targets by the minimum clearance of cable i
@@ -21,209 +12,33 @@ acceleration-limited ramps from the current state, so a move that sweeps the cab
 obstacle scores 0), then combines the best candidates of the three masts into the
 configuration with the largest capped minimum clearance whose tensions stay ≥ T_min +
 ``tension_margin_n`` along the window (statics plus the reference's acceleration, 3x3 solve).
+:func:`plan_rollout` runs a planner (this one or
+:class:`~ucpr_gym.masts.route.MastRoutePlanner`) from the nominal state with the simulator's
+set-point law; :func:`rollout_margins` scores what it returns.
 """
 
 from __future__ import annotations
 
 import itertools
-import math
 from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from ucpr_gym.geometry import (
-    Box,
-    Cylinder,
-    Obstacle,
-    Sphere,
-    grouped_point_distances,
-    obstacle_arrays,
-)
-from ucpr_gym.laws.mast_limits import MastLimits
+from ucpr_gym.geometry import Obstacle
 from ucpr_gym.laws.setpoints import setpoint_step
-from ucpr_gym.masts import clearance_kernel, route_kernel
-from ucpr_gym.model.dynamics import solve_tensions
-from ucpr_gym.model.kinematics import anchor_points, attachment_offsets, make_q
+from ucpr_gym.masts import route_kernel
+from ucpr_gym.masts.clearance import segment_clearance
+from ucpr_gym.masts.mast_model import MastPlannerBase, mast_ramp, mast_tensions, pulleys
+from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.params import RobotParams
 from ucpr_gym.settings import ActuatorParams
 
-__all__ = [
-    "MastPlanner",
-    "mast_ramp",
-    "mast_tensions",
-    "plan_rollout",
-    "pulleys",
-    "rollout_margins",
-    "capped_search",
-    "segment_clearance",
-    "segment_gap_bound",
-]
+__all__ = ["MastPlanner", "plan_rollout", "rollout_margins"]
 
-_GOLDEN_ITERS = 32
 _PLANNER_ITERS = 16  # 0.618^16 = 5e-4 of a 0.6 m cable: < 0.3 mm of distance
-_INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
-_KERNEL_KIND = {
-    Sphere: clearance_kernel.SPHERE,
-    Box: clearance_kernel.BOX,
-    Cylinder: clearance_kernel.CYLINDER,
-}
 
 
-def segment_clearance(
-    a_m: np.ndarray,
-    b_m: np.ndarray,
-    obstacles: Sequence[Obstacle],
-    iterations: int = _GOLDEN_ITERS,
-    cap_m: float | None = None,
-) -> np.ndarray:
-    """Distances of segments a→b (..., 3) to each obstacle, shape (..., n_obstacles); 0 if
-    they meet (golden-section search on the convex distance along the segment; fewer
-    ``iterations`` trade accuracy for speed: the bracket is 0.618^iterations of the segment,
-    and the distance is never underestimated).
-
-    With ``cap_m`` the result is ``min(distance, cap_m)``: a segment whose distance to an
-    obstacle's bounding sphere is already ≥ ``cap_m`` gets ``cap_m`` without the search (a
-    planner that only scores clearances below a cap skips most segments this way)."""
-    a = np.asarray(a_m, dtype=float)
-    b = np.asarray(b_m, dtype=float)
-    shape = np.broadcast_shapes(a.shape, b.shape)[:-1]
-    a = np.broadcast_to(a, (*shape, 3)).reshape(-1, 3)
-    d = np.broadcast_to(b, (*shape, 3)).reshape(-1, 3) - a
-    out = np.zeros((a.shape[0], len(obstacles)))
-    if cap_m is not None:
-        for k, o in enumerate(obstacles):
-            out[:, k] = _capped_column(a, d, o, iterations, cap_m)
-        return out.reshape(*shape, len(obstacles))
-    for kind in (Sphere, Box, Cylinder):
-        idx = [k for k, o in enumerate(obstacles) if type(o) is kind]
-        if idx:
-            out[:, idx] = _golden(*obstacle_arrays([obstacles[k] for k in idx]), a, d, iterations)
-    return out.reshape(*shape, len(obstacles))
-
-
-def _bounds(o: Obstacle) -> tuple[np.ndarray, float, float]:
-    """Centre, horizontal radius and vertical half-extent of a vertical cylinder holding
-    ``o`` (a sphere: its centre and radius, inf half-extent marks it)."""
-    c = np.asarray(o.center_m, dtype=float)
-    if isinstance(o, Box):
-        return c, float(math.hypot(o.half_extents_m[0], o.half_extents_m[1])), o.half_extents_m[2]
-    if isinstance(o, Cylinder):
-        return c, float(o.radius_m), o.height_m / 2
-    return c, float(o.radius_m), math.inf
-
-
-def _capped_column(
-    a: np.ndarray, d: np.ndarray, o: Obstacle, iterations: int, cap_m: float
-) -> np.ndarray:
-    """``min(distance, cap_m)`` (S,) of segments a + t d to ``o``: the bound, then the search
-    of the near segments; compiled (the same operations, the same results) if numba is
-    installed."""
-    if clearance_kernel.AVAILABLE:
-        kind, centers, extra = obstacle_arrays([o])
-        _, radius, half_z = _bounds(o)
-        return clearance_kernel.capped_clearance(
-            _KERNEL_KIND[kind], centers[0], extra[0], radius, half_z, a, d, iterations, cap_m
-        )
-    out = np.full(len(a), float(cap_m))
-    near = segment_gap_bound(a, d, o) < cap_m
-    if np.any(near):
-        out[near] = capped_search(a[near], d[near], o, iterations, cap_m)
-    return out
-
-
-def capped_search(
-    a: np.ndarray, d: np.ndarray, o: Obstacle, iterations: int, cap_m: float
-) -> np.ndarray:
-    """``min(distance, cap_m)`` (S,) of segments a + t d (S, 3) to ``o`` by the golden-section
-    search (each segment's result does not depend on the others in the batch)."""
-    return np.minimum(_golden(*obstacle_arrays([o]), a, d, iterations)[:, 0], cap_m)
-
-
-def segment_gap_bound(a: np.ndarray, d: np.ndarray, o: Obstacle) -> np.ndarray:
-    """Lower bound (S,) of the distance of segments a + t d to ``o``: for a sphere the
-    distance to it; else the larger of the horizontal gap (the segment's projection to
-    the bounding disc) and the vertical gap (its z range to the obstacle's); a projection
-    never lengthens a distance."""
-    c, r, hz = _bounds(o)
-    dims = slice(0, 3) if math.isinf(hz) else slice(0, 2)
-    rel, dv = c[dims] - a[:, dims], d[:, dims]
-    dd = np.einsum("ij,ij->i", dv, dv)
-    t = np.clip(np.einsum("ij,ij->i", rel, dv) / np.where(dd > 0, dd, 1.0), 0.0, 1.0)
-    gap = rel - t[:, None] * dv
-    out = np.sqrt(np.einsum("ij,ij->i", gap, gap)) - r
-    if math.isinf(hz):
-        return out
-    z0, z1 = a[:, 2], a[:, 2] + d[:, 2]
-    lo, hi = np.minimum(z0, z1), np.maximum(z0, z1)
-    return np.maximum(out, np.maximum(lo - (c[2] + hz), (c[2] - hz) - hi))
-
-
-def _golden(
-    kind: type,
-    centers: np.ndarray,
-    extra: np.ndarray,
-    a: np.ndarray,
-    d: np.ndarray,
-    iterations: int,
-) -> np.ndarray:
-    a_, d_ = a[:, None, None, :], d[:, None, None, :]
-
-    def f(t: np.ndarray) -> np.ndarray:  # t (S, O) -> distances (S, O)
-        return grouped_point_distances(kind, centers, extra, a_ + t[..., None, None] * d_)[..., 0]
-
-    shape = (a.shape[0], centers.shape[0])
-    lo, hi = np.zeros(shape), np.ones(shape)
-    c, e = hi - _INV_PHI, lo + _INV_PHI  # interior points c < e
-    fc, fe = f(c), f(e)
-    best = np.minimum(np.minimum(f(lo), f(hi)), np.minimum(fc, fe))
-    for _ in range(iterations):
-        left = fc < fe  # the minimum lies in [lo, e]; else in [c, hi]
-        hi, lo = np.where(left, e, hi), np.where(left, lo, c)
-        x = np.where(left, hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo))
-        fx = f(x)
-        best = np.minimum(best, fx)
-        c, fc, e, fe = (
-            np.where(left, x, e),
-            np.where(left, fx, fe),
-            np.where(left, c, x),
-            np.where(left, fc, fx),
-        )
-    return best
-
-
-def mast_ramp(
-    start: np.ndarray, target: np.ndarray, tau_s: np.ndarray, rate: np.ndarray, accel: np.ndarray
-) -> np.ndarray:
-    """Positions at times ``tau_s`` (k,) of rest-to-target moves (trapezoidal: accelerate,
-    cruise at ``rate``; decelerating into the target is neglected), broadcast over the
-    leading shape of ``start``/``target`` (..., n): result (..., k, n)."""
-    delta = np.asarray(target, float) - np.asarray(start, float)
-    tau = np.asarray(tau_s, float)[:, None]
-    t_acc = rate / accel
-    dist = np.where(tau < t_acc, 0.5 * accel * tau**2, rate * tau - 0.5 * rate * t_acc)
-    moved = np.minimum(np.abs(delta)[..., None, :], dist)
-    return np.asarray(start, float)[..., None, :] + np.sign(delta)[..., None, :] * moved
-
-
-def pulleys(robot: RobotParams, masts: np.ndarray) -> np.ndarray:
-    """Pulley positions (..., 3, 3) for mast configurations (..., 6)."""
-    m = np.asarray(masts, dtype=float)
-    q = make_q(np.zeros((*m.shape[:-1], 3)), m[..., :3], m[..., 3:])
-    return anchor_points(robot, q)
-
-
-def mast_tensions(
-    robot: RobotParams, p_m: np.ndarray, a_m_s2: np.ndarray, masts: np.ndarray
-) -> np.ndarray:
-    """Cable tensions (..., 3) of mast configurations ``masts`` (..., 6) with the end effector
-    at ``p_m`` accelerating at ``a_m_s2`` (both broadcast to (..., 3); masts at rest)."""
-    q = make_q(np.broadcast_to(p_m, (*masts.shape[:-1], 3)), masts[..., :3], masts[..., 3:])
-    qdd = np.zeros_like(q)
-    qdd[..., :3] = a_m_s2
-    return solve_tensions(robot, q, qdd)
-
-
-class MastPlanner:
+class MastPlanner(MastPlannerBase):
     """Receding-horizon search for mast targets (see the module docstring).
 
     Args:
@@ -261,9 +76,16 @@ class MastPlanner:
         nominal_weight: float = 0.02,
         actuators: ActuatorParams | None = None,
     ):
-        self.robot, self.obstacles = robot, tuple(obstacles)
-        self.p, self.acc, self.dt = np.asarray(reference_p_m), np.asarray(reference_a_m_s2), dt_s
-        self.limits = MastLimits.from_params(robot, actuators)
+        super().__init__(
+            robot,
+            obstacles,
+            reference_p_m,
+            reference_a_m_s2,
+            dt_s,
+            tension_margin_n,
+            top_k,
+            actuators,
+        )
         lim = self.limits
         ang = np.linspace(lim.low[0], lim.high[0], angle_steps)
         hgt = np.linspace(lim.low[3], lim.high[3], height_steps)
@@ -271,9 +93,6 @@ class MastPlanner:
         self.tau = np.linspace(window_s / window_samples, window_s, window_samples)
         self.cap, self.travel_weight = clearance_cap_m, travel_weight
         self.nominal_weight = nominal_weight
-        self.t_min = robot.cable.tension_min_n + tension_margin_n
-        self.top_k = top_k
-        self.offsets = attachment_offsets(robot)
         self._scale = np.array([lim.high[0]] * 3 + [lim.high[3]] * 3)
         self._nominal = int(np.argmin(np.abs(self.grid).sum(-1)))
         self._target: np.ndarray | None = None

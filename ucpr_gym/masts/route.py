@@ -34,7 +34,8 @@ the same floating-point operations, so the tables are the same bytes.
 stay in [T_min + ``tension_margin_n``, T_max] along the move (all three masts together, the
 one coupling the per-mast programmes miss); it is a table lookup and one small 3×3 batch.
 The interface is :class:`MastPlanner`'s (``decide(k, masts_now)``, ``reset()``, ``limits``,
-``p``, ``dt``), so :func:`~ucpr_gym.masts.planner.plan_rollout` runs it unchanged.
+``p``, ``dt``; both are built on :class:`~ucpr_gym.masts.mast_model.MastPlannerBase`), so
+:func:`~ucpr_gym.masts.planner.plan_rollout` runs it unchanged.
 """
 
 from __future__ import annotations
@@ -46,10 +47,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from ucpr_gym.geometry import Obstacle
-from ucpr_gym.laws.mast_limits import MastLimits
 from ucpr_gym.masts import route_kernel
-from ucpr_gym.masts.planner import mast_ramp, mast_tensions, segment_clearance
-from ucpr_gym.model.kinematics import attachment_offsets
+from ucpr_gym.masts.clearance import segment_clearance
+from ucpr_gym.masts.mast_model import MastPlannerBase, mast_ramp, mast_tensions
 from ucpr_gym.params import RobotParams
 from ucpr_gym.settings import ActuatorParams
 
@@ -72,7 +72,7 @@ def ramp_reach(duration_s: float, rate: np.ndarray, accel: np.ndarray) -> np.nda
     )
 
 
-class MastRoutePlanner:
+class MastRoutePlanner(MastPlannerBase):
     """Whole-loop dynamic programme for the mast targets (see the module docstring).
 
     Args:
@@ -124,9 +124,17 @@ class MastRoutePlanner:
         top_k: int = 3,
         actuators: ActuatorParams | None = None,
     ):
-        self.robot, self.obstacles = robot, tuple(obstacles)
-        self.p, self.acc, self.dt = np.asarray(reference_p_m), np.asarray(reference_a_m_s2), dt_s
-        self.limits = lim = MastLimits.from_params(robot, actuators)
+        super().__init__(
+            robot,
+            obstacles,
+            reference_p_m,
+            reference_a_m_s2,
+            dt_s,
+            tension_margin_n,
+            top_k,
+            actuators,
+        )
+        lim = self.limits
         self.steps = max(1, round(decision_s / dt_s))  # reference samples per decision
         self.n_dec = max(1, -(-(len(self.p) - 1) // self.steps))
         self.angles = np.linspace(lim.low[0], lim.high[0], angle_steps)
@@ -136,10 +144,7 @@ class MastRoutePlanner:
                 f"tension_floor_n must be in [0, tension_margin_n={tension_margin_n}], got "
                 f"{tension_floor_n!r}"
             )
-        self.t_min = robot.cable.tension_min_n + tension_margin_n
         self.floor_gap_n = tension_margin_n - tension_floor_n  # deficit at the floor
-        self.top_k = top_k
-        self.offsets = attachment_offsets(robot)
         reach = reach_fraction * ramp_reach(self.steps * dt_s, lim.rate, lim.accel)
         ja = int(reach[0] // (self.angles[1] - self.angles[0])) if angle_steps > 1 else 0
         jh = int(reach[3] // (self.heights[1] - self.heights[0])) if height_steps > 1 else 0

@@ -38,13 +38,9 @@ from typing import Any
 import numpy as np
 
 from ucpr_gym.geometry import Box, Cylinder, Obstacle, Sphere, point_distance
-from ucpr_gym.masts.planner import (
-    MastPlanner,
-    plan_rollout,
-    pulleys,
-    rollout_margins,
-    segment_clearance,
-)
+from ucpr_gym.masts.clearance import segment_clearance
+from ucpr_gym.masts.mast_model import pulleys
+from ucpr_gym.masts.planner import MastPlanner, plan_rollout, rollout_margins
 from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.params import RobotParams
 

@@ -26,7 +26,8 @@ import numpy as np
 from ucpr_gym.envs.layout import CABLES, ObservationLayout
 from ucpr_gym.envs.masts.task_v0 import CLEARANCE_SCALE_M, OBS_CLIP, MastsTask, masts_layout
 from ucpr_gym.geometry import Obstacle
-from ucpr_gym.masts.planner import pulleys, segment_clearance
+from ucpr_gym.masts.clearance import segment_clearance
+from ucpr_gym.masts.mast_model import pulleys
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import attachment_offsets, make_q
 from ucpr_gym.params import RobotParams
