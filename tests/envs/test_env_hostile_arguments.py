@@ -68,7 +68,7 @@ def test_random_paths_pass_the_check_over_many_seeds():
 
 
 def test_reference_is_checked_once_per_distinct_reference(monkeypatch):
-    import ucpr_gym.envs.tracking.env as tracking
+    import ucpr_gym.envs.tracking.references as tracking
 
     env = gym.make("UCPR-v0", planner="random").unwrapped
     calls = []

@@ -13,30 +13,22 @@ from ucpr_gym.control.feedforward import FeedforwardExecutor, FeedforwardPlan
 from ucpr_gym.envs.arguments import (
     MAX_EPISODE_STEPS,
     bounded_steps,
-    check_reference,
     check_render_mode,
     positive_int,
     round_digits,
 )
 from ucpr_gym.envs.base import UcprEnvBase
 from ucpr_gym.envs.randomization import Randomization
+from ucpr_gym.envs.tracking.references import TrackingReferences
 from ucpr_gym.envs.tracking.task import REWARD_DEFAULTS, TrackingTask
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.params import RobotParams
-from ucpr_gym.planning.paths.random_paths import random_path
-from ucpr_gym.planning.paths.reference import METHODS, TOPP, Reference
-from ucpr_gym.planning.paths.segments import PiecewisePath, load_path_arg
+from ucpr_gym.planning.paths.reference import METHODS, TOPP
 
 __all__ = ["DEFAULT_SPEED", "UcprTrackingEnv"]
 
 DEFAULT_SPEED = 8.0
 DEFAULT_CONTROL_HZ = 50
-#: Duration of a random path's loop at speed 1 (that of the paper's loop).
-RANDOM_LOOP_S = 80.0
-#: Draws of a random path whose reference the nominal robot cannot run before reset gives up.
-MAX_PATH_DRAWS = 20
-#: References kept checked (the fixed path's per planner; random paths are not kept).
-_CACHE_SIZE = 16
 
 
 class UcprTrackingEnv(UcprEnvBase, EzPickle):
@@ -131,7 +123,8 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
     winch speed and acceleration within limits
     (:func:`~ucpr_gym.envs.arguments.check_reference`, the check of ``ucpr plan``), checked at
     construction for a fixed path (each planner of "random") and at reset for a random path
-    (redrawn up to ``MAX_PATH_DRAWS`` times); else ``ValueError`` naming the speed that fits.
+    (redrawn up to :data:`~ucpr_gym.envs.tracking.references.MAX_PATH_DRAWS` (20) times); else
+    ``ValueError`` naming the speed that fits.
     An episode has at most ``MAX_EPISODE_STEPS`` (1,000,000) control steps; ``reward_weights``
     must be finite numbers.
 
@@ -222,15 +215,8 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
             randomization=randomization,
             max_slack_s=max_slack_s,
         )
-        self._path_choice = path
-        self._fixed_path = None if path == "random" else load_path_arg(path)
-        self._references: dict[tuple[str, PiecewisePath], Reference] = {}
-        if planner == TOPP:
-            self.loop_duration_s = self._new_reference(self._fixed_path, TOPP).duration_s
-        else:
-            self.loop_duration_s = (
-                self._fixed_path.duration_s if self._fixed_path else RANDOM_LOOP_S
-            ) / self.speed
+        self.references = TrackingReferences(self.nominal, planner, path, self.speed, self.n_loops)
+        self.loop_duration_s = self.references.loop_duration_s
         if self.n_loops > MAX_EPISODE_STEPS:
             digits = str(self.n_loops)
             raise ValueError(
@@ -243,9 +229,7 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
             f"speed={self.speed:g}, n_loops={self.n_loops}, control_hz={control_hz}",
             f"speed >= {round_digits(slowest, up=True):g} fits",
         )
-        if self._fixed_path is not None:  # refuse a reference the robot cannot run, now
-            for method in METHODS if planner == "random" else (planner,):
-                self._reference(self._fixed_path, method)
+        self.references.check_fixed()  # refuse a fixed reference the robot cannot run, now
         self._lookahead_steps = tuple(round(h / self.dt) for h in self.lookahead_s)
         self.task = TrackingTask(
             dt_s=self.dt,
@@ -307,73 +291,11 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
             correction_m,
         )
 
-    # --- the episode's reference (shared with the batched backend) ---------------------------
-
-    def _new_reference(self, path: PiecewisePath, planner: str) -> Reference:
-        """``planner`` on ``path`` at this env's speed (for the nominal robot's limits)."""
-        return Reference(path, planner, self.speed, robot=self.nominal)
-
-    def _reference(self, path: PiecewisePath, planner: str, keep: bool = True) -> Reference:
-        """The reference of ``planner`` on ``path``, refused (ValueError, nothing changed) if
-        its loop length differs from this env's, if ``n_loops > 1`` and the path is open, or
-        if the nominal robot cannot run it (:func:`~ucpr_gym.envs.arguments.check_reference`).
-        Checked once per distinct (planner, path) while ``keep``."""
-        key = (planner, path)
-        if key in self._references:
-            return self._references[key]
-        reference = self._new_reference(path, planner)
-        loop_s = reference.duration_s if planner == TOPP else path.duration_s / self.speed
-        if abs(loop_s - self.loop_duration_s) > 1e-9:
-            raise ValueError(
-                f"path '{path.name}' with planner {planner!r} lasts {loop_s * self.speed} s at "
-                f"speed 1; this env was built for {self.loop_duration_s * self.speed} s loops"
-            )
-        if self.n_loops > 1 and not path.closed:
-            raise ValueError(f"n_loops={self.n_loops} needs a closed path; '{path.name}' is open")
-        check_reference(reference, self.nominal)
-        if keep:
-            if len(self._references) >= _CACHE_SIZE:
-                self._references.clear()
-            self._references[key] = reference
-        return reference
-
-    def _episode_planner(self, options: dict[str, Any], rng: np.random.Generator) -> str:
-        """The episode's planner: ``options["planner"]`` or the env's (drawn if "random")."""
-        planner = options.get("planner", self.planner)
-        if planner == "random":
-            planner = str(rng.choice(METHODS))
-        if planner not in (*METHODS, TOPP):
-            raise ValueError(
-                f"options['planner'] must be one of {(*METHODS, TOPP)}, got {planner!r}"
-            )
-        return planner
-
-    def _episode_reference(
-        self, planner: str, path: Any, rng: np.random.Generator
-    ) -> tuple[PiecewisePath, Reference]:
-        """The episode's path and checked reference: ``path`` (an option: a PiecewisePath,
-        "paper" or a YAML file), the fixed path, or a random path, drawn again (up to
-        :data:`MAX_PATH_DRAWS` times) while the nominal robot cannot run its reference."""
-        if path is not None:
-            path = path if isinstance(path, PiecewisePath) else load_path_arg(path)
-            return path, self._reference(path, planner, keep=path is self._fixed_path)
-        if self._fixed_path is not None:
-            return self._fixed_path, self._reference(self._fixed_path, planner)
-        if planner == TOPP:
-            raise ValueError("planner='topp' needs a fixed path, not path='random'")
-        for _ in range(MAX_PATH_DRAWS):
-            path = random_path(self.nominal, rng, self.speed, duration_s=RANDOM_LOOP_S)
-            try:
-                return path, self._reference(path, planner, keep=False)
-            except ValueError as err:
-                refused = err
-        raise ValueError(f"no random path in {MAX_PATH_DRAWS} draws fits: {refused}")
-
     # --- hooks -------------------------------------------------------------------------------
 
     def _start_episode(self, options: dict[str, Any], rng: np.random.Generator):
-        planner = self._episode_planner(options, rng)
-        path, self.reference = self._episode_reference(planner, options.get("path"), rng)
+        planner = self.references.episode_planner(options, rng)
+        path, self.reference = self.references.episode_reference(planner, options.get("path"), rng)
         d = self._sample_domain(options, rng)
         self._ff = self.feedforward_plan()
         self._given = self.reference.scaled_path.sample(self._ff.t_s)[0]

@@ -97,14 +97,14 @@ class TrackingEpisodes:
             raise ValueError(f"unknown reset option(s) {unknown}; valid: {list(env._option_keys)}")
         planner = options.get("planner", env.planner)
         if planner != "random":
-            env._episode_planner({"planner": planner}, None)  # raises as the single env
+            env.references.episode_planner({"planner": planner}, None)  # raises as the single env
         if options.get("path") is not None:
             path = options["path"]
             options["path"] = path = (
                 path if isinstance(path, PiecewisePath) else load_path_arg(path)
             )
             for method in METHODS if planner == "random" else (planner,):
-                env._episode_reference(method, path, None)  # the single env's checks
+                env.references.episode_reference(method, path, None)  # the single env's checks
         if "randomization" in options:
             options["randomization"] = Randomization.from_config(options["randomization"])
 
@@ -119,8 +119,8 @@ class TrackingEpisodes:
             rng.bit_generator.state = saved[1]
             rng.standard_normal(_N_CHANNELS * 3 * int(self.k[i]))
         self._noise_rng[i] = None
-        planner = env._episode_planner(options, rng)
-        path, reference = env._episode_reference(planner, options.get("path"), rng)
+        planner = env.references.episode_planner(options, rng)
+        path, reference = env.references.episode_reference(planner, options.get("path"), rng)
         rand = options.get("randomization", env.randomization)
         d = rand.sample(env.nominal, SensorParams(), rng)
         slot = self._plan_slot(i, planner, path, reference)
@@ -153,7 +153,7 @@ class TrackingEpisodes:
 
     def _plan_slot(self, i: int, planner: str, path: PiecewisePath, reference: Reference) -> int:
         """The bank row of the feedforward plan of ``planner`` on ``path``."""
-        shared = path is self.env._fixed_path
+        shared = path is self.env.references.fixed_path
         key = (planner, id(path))
         if shared and key in self._plan_slots:
             return self._plan_slots[key]
