@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -21,6 +22,7 @@ from ucpr_gym.envs.base import UcprEnvBase
 from ucpr_gym.envs.masts.feedforward import MastFeedforward, obstacle_features
 from ucpr_gym.envs.masts.task_v0 import REWARD_DEFAULTS, MastsTask
 from ucpr_gym.envs.randomization import Randomization
+from ucpr_gym.geometry import Obstacle
 from ucpr_gym.laws.mast_limits import MastLimits
 from ucpr_gym.masts.scenarios import ScenarioGenerator, obstacles_from_config
 from ucpr_gym.params import RobotParams
@@ -226,19 +228,32 @@ class UcprMastsEnv(UcprEnvBase, EzPickle):
         ``targets``: the inverse of the env's scaling, in [−1, 1] within the travel."""
         return self.task.action_for_targets(np.asarray(targets, dtype=float))
 
+    # --- the episode's obstacles -------------------------------------------------------------
+
+    def given_obstacles(self, config: Sequence[Any]) -> tuple[Obstacle, ...]:
+        """The layout of ``options["obstacles"]`` (Obstacle objects or their dicts), refused
+        (ValueError) if it has more obstacles than the env takes."""
+        obstacles = obstacles_from_config(config)
+        if len(obstacles) > self.max_obstacles:
+            raise ValueError(
+                f"options['obstacles'] has {len(obstacles)} obstacles; {self._obstacle_limit()}"
+            )
+        return obstacles
+
+    def _obstacle_limit(self) -> str:
+        """How :meth:`given_obstacles` states the most obstacles the env takes."""
+        return f"this env observes at most max_obstacles={self.max_obstacles}"
+
+    def _episode_obstacles(self, options: dict[str, Any], rng: np.random.Generator):
+        """The episode's layout: ``options["obstacles"]`` or the generator's."""
+        if "obstacles" in options:
+            return self.given_obstacles(options["obstacles"])
+        return self.generator.sample(rng).obstacles
+
     # --- hooks -------------------------------------------------------------------------------
 
     def _start_episode(self, options: dict[str, Any], rng: np.random.Generator):
-        if "obstacles" in options:
-            obstacles = obstacles_from_config(options["obstacles"])
-            if len(obstacles) > self.max_obstacles:
-                raise ValueError(
-                    f"options['obstacles'] has {len(obstacles)} obstacles; this "
-                    f"env observes at most max_obstacles={self.max_obstacles}"
-                )
-        else:
-            obstacles = self.generator.sample(rng).obstacles
-        self.obstacles = obstacles
+        self.obstacles = obstacles = self._episode_obstacles(options, rng)
         d = self._sample_domain(options, rng)
         self._mast_offset = np.concatenate([d.mast_angle_offset_rad, d.mast_height_offset_m])
         self._sim.set_obstacles(obstacles)

@@ -8,20 +8,17 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from ucpr_gym.envs.masts.arguments_v1 import DIFFICULTY, MastsV1Arguments, load_bank_for
 from ucpr_gym.envs.masts.task_v1 import OBS_CLEARANCE_CAP_M, MastsV1Task
 from ucpr_gym.envs.masts.v0 import DEFAULT_MAST_SPEED, UcprMastsEnv
 from ucpr_gym.masts.decision_clearance import DecisionClearance
-from ucpr_gym.masts.scenario_bank import LEVELS, MAX_OBSTACLES, SPLIT_SEEDS, ScenarioBank
-from ucpr_gym.masts.scenarios import obstacles_from_config
+from ucpr_gym.masts.scenario_bank import MAX_OBSTACLES
 from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.sim.sensors import SensorReading, read_sensors, sensor_noise
 
 __all__ = ["DIFFICULTY", "UcprMastsV1Env"]
 
 _UNBOUNDED = [-np.inf] * 3
-
-#: Named difficulty levels: the obstacle counts a reset draws from.
-DIFFICULTY = {"easy": (1,), "medium": (2,), "hard": (3,), "mixed": LEVELS}
 
 
 class UcprMastsV1Env(UcprMastsEnv):
@@ -140,53 +137,17 @@ class UcprMastsV1Env(UcprMastsEnv):
         width: int = 320,
         height: int = 240,
     ):
-        if split not in SPLIT_SEEDS:
-            raise ValueError(f"split must be one of {sorted(SPLIT_SEEDS)}, got {split!r}")
-        if not isinstance(previous_action, bool):
-            raise ValueError(f"previous_action must be True or False, got {previous_action!r}")
-        if not isinstance(omit_observation, list | tuple) or not all(
-            isinstance(g, str) for g in omit_observation
-        ):
-            raise ValueError(
-                f"omit_observation must be a list of observation group names, "
-                f"got {omit_observation!r}"
-            )
-        omit_observation = tuple(omit_observation)
-        if difficulty not in DIFFICULTY:
-            raise ValueError(f"difficulty must be one of {list(DIFFICULTY)}, got {difficulty!r}")
-        levels = DIFFICULTY[difficulty]
-        if max_obstacles is not None:
-            if isinstance(max_obstacles, bool) or max_obstacles not in LEVELS:
-                raise ValueError(
-                    f"max_obstacles must be one of the bank's levels {list(LEVELS)} (or None: "
-                    f"use difficulty), got {max_obstacles!r}"
-                )
-            if difficulty != "easy":
-                raise ValueError(
-                    f"give difficulty or max_obstacles, not both (got difficulty={difficulty!r}"
-                    f", max_obstacles={max_obstacles!r})"
-                )
-            levels = tuple(n for n in LEVELS if n <= max_obstacles)
-        try:
-            ratio = float(control_hz) / float(decision_hz)
-        except (TypeError, ValueError, ZeroDivisionError):
-            raise ValueError(
-                f"decision_hz must be a positive number, got {decision_hz!r}"
-            ) from None
-        if not (np.isfinite(ratio) and ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
-            raise ValueError(
-                f"decision_hz must divide control_hz={control_hz} (a positive divisor), "
-                f"got {decision_hz!r}"
-            )
-        self.bank = ScenarioBank.load(bank)
-        ref = self.bank.meta.get("reference", {})
-        given = {"path": path, "planner": planner, "speed": float(speed), "control_hz": control_hz}
-        if isinstance(path, str) and ref and any(ref.get(k) != v for k, v in given.items()):
-            raise ValueError(
-                f"the scenario bank {self.bank.path} was made for the reference {ref}, got "
-                f"{given}; generate a bank for it with scripts/make_scenario_bank.py"
-            )
-        self._pool = self.bank.indices(levels, split)
+        args = MastsV1Arguments.checked(
+            split=split,
+            previous_action=previous_action,
+            omit_observation=omit_observation,
+            difficulty=difficulty,
+            max_obstacles=max_obstacles,
+            control_hz=control_hz,
+            decision_hz=decision_hz,
+        )
+        self.bank = load_bank_for(bank, path, planner, speed, control_hz)
+        self._pool = self.bank.indices(args.levels, split)
         shared = dict(
             speed=speed,
             control_hz=control_hz,
@@ -215,17 +176,17 @@ class UcprMastsV1Env(UcprMastsEnv):
             difficulty=difficulty,
             bank=bank,
             previous_action=previous_action,
-            omit_observation=omit_observation,
+            omit_observation=args.omit_observation,
             max_obstacles=max_obstacles,
         )
         self.split, self.difficulty = split, difficulty
-        self.decision_hz = float(decision_hz)
-        self.steps_per_decision = round(ratio)
+        self.decision_hz = args.decision_hz
+        self.steps_per_decision = args.steps_per_decision
         self.decision_steps = -(-self.episode_steps // self.steps_per_decision)
         self.task = MastsV1Task(
             **{f.name: getattr(self.task, f.name) for f in fields(self.task)},
             previous_action=previous_action,
-            omit=omit_observation,
+            omit=args.omit_observation,
         )
         clip = self.task.obs_clip
         self.observation_space = gym.spaces.Box(-clip, clip, (self.task.layout.size,), np.float32)
@@ -237,37 +198,36 @@ class UcprMastsV1Env(UcprMastsEnv):
         self._sim_masts: tuple = (None, None)
         self._tables: tuple | None = None  # a decision's vibration and noise (step)
 
-    def _start_episode(self, options: dict[str, Any], rng: np.random.Generator):
+    def _obstacle_limit(self) -> str:
+        return f"at most {self.max_obstacles}"
+
+    def _episode_obstacles(self, options: dict[str, Any], rng: np.random.Generator):
+        """The episode's layout: ``options["obstacles"]``, the bank's layout
+        ``options["bank_index"]`` or one drawn from the pool (``_bank_index``: its index, -1
+        for given obstacles)."""
         if "obstacles" in options and "bank_index" in options:
             raise ValueError("give options['obstacles'] or options['bank_index'], not both")
-        index = -1
+        self._bank_index = -1
         if "obstacles" in options:
-            obstacles = obstacles_from_config(options["obstacles"])
-            if len(obstacles) > self.max_obstacles:
+            return self.given_obstacles(options["obstacles"])
+        if "bank_index" in options:
+            index = options["bank_index"]
+            if not isinstance(index, (int, np.integer)) or not 0 <= index < len(self.bank.level):
                 raise ValueError(
-                    f"options['obstacles'] has {len(obstacles)} obstacles; at most "
-                    f"{self.max_obstacles}"
+                    f"options['bank_index'] must be an int in [0, {len(self.bank.level)}), "
+                    f"got {index!r}"
                 )
+            index = int(index)
         else:
-            if "bank_index" in options:
-                index = options["bank_index"]
-                if not isinstance(index, (int, np.integer)) or not 0 <= index < len(
-                    self.bank.level
-                ):
-                    raise ValueError(
-                        f"options['bank_index'] must be an int in [0, {len(self.bank.level)}), "
-                        f"got {index!r}"
-                    )
-                index = int(index)
-            else:
-                index = int(self._pool[rng.integers(len(self._pool))])
-            obstacles = self.bank.layout(index)
-        options = {k: v for k, v in options.items() if k != "bank_index"}
-        options["obstacles"] = obstacles
+            index = int(self._pool[rng.integers(len(self._pool))])
+        self._bank_index = index
+        return self.bank.layout(index)
+
+    def _start_episode(self, options: dict[str, Any], rng: np.random.Generator):
         state, info = super()._start_episode(options, rng)
         self._lazy.reset()
         self._target = np.zeros(6)  # the set-points start on their (nominal) targets
-        info["bank_index"] = index
+        info["bank_index"] = self._bank_index
         return state, info
 
     def _observation(self) -> np.ndarray:

@@ -29,7 +29,6 @@ from ucpr_gym.envs.tracking.vector import check_actions, check_max_episode_steps
 from ucpr_gym.envs.tracking.vector_episodes import sensor_sigmas
 from ucpr_gym.envs.vector_infos import add_batch, add_final_obs
 from ucpr_gym.geometry import segment_distances
-from ucpr_gym.masts.scenarios import obstacles_from_config
 from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.model.statics import equilibrium_position
 from ucpr_gym.settings import SensorParams
@@ -118,13 +117,7 @@ class UcprMastsVectorEnv(VectorEnv):
         if unknown:
             raise ValueError(f"unknown reset option(s) {unknown}; valid: {list(keys)}")
         if "obstacles" in options:
-            obstacles = obstacles_from_config(options["obstacles"])
-            if len(obstacles) > self.env.max_obstacles:
-                raise ValueError(
-                    f"options['obstacles'] has {len(obstacles)} obstacles; this "
-                    f"env observes at most max_obstacles={self.env.max_obstacles}"
-                )
-            options["obstacles"] = obstacles
+            options["obstacles"] = self.env.given_obstacles(options["obstacles"])
         if "randomization" in options:
             options["randomization"] = Randomization.from_config(options["randomization"])
         return options
