@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
-from ucpr_gym.cli.errors import CliError
+from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.intervals import iqm_ci, mean_ci
 from ucpr_gym.evaluation.loop import EpisodeMetrics, EvaluationResult
 from ucpr_gym.evaluation.reporting import (

@@ -12,8 +12,8 @@ import pytest
 
 from ucpr_gym.cli import main as ucpr_main
 from ucpr_gym.cli.command import CliError
+from ucpr_gym.evaluation import pretrained as pt
 from ucpr_gym.evaluation.model_card import bootstrap_ci, metrics_table
-from ucpr_gym.training.sb3 import pretrained as pt
 
 REPO = Path(__file__).resolve().parents[2]
 SHIPPED = pt.list_pretrained()

@@ -1,5 +1,8 @@
 """Shared CLI plumbing: argument types, one-line errors with exit code 2, safe outputs.
 
+Exit codes live here; the error the library raises, :class:`~ucpr_gym.errors.CliError`, in
+:mod:`ucpr_gym.errors` (re-exported here).
+
 Outputs: :mod:`ucpr_gym.cli.outputs` (re-exported here).
 
 :func:`run_guarded` turns user errors, I/O errors (full disk, ``ulimit -f``, permissions) and
@@ -18,7 +21,6 @@ import threading
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
-from ucpr_gym.cli.errors import EXIT_INTERRUPTED, EXIT_TERMINATED, EXIT_USAGE, CliError
 from ucpr_gym.cli.outputs import (
     TMP_PREFIX,
     add_force_arg,
@@ -28,6 +30,7 @@ from ucpr_gym.cli.outputs import (
 )
 from ucpr_gym.cli.outputs import guard_stdout as _guard_stdout
 from ucpr_gym.config_io import NUMBER_MAGNITUDE, truncate
+from ucpr_gym.errors import CliError
 from ucpr_gym.planning.paths.reference import METHODS
 
 __all__ = [
@@ -47,6 +50,10 @@ __all__ = [
     "run_guarded",
     "writes_in_place",
 ]
+
+EXIT_USAGE = 2
+EXIT_INTERRUPTED = 130  # 128 + SIGINT
+EXIT_TERMINATED = 143  # 128 + SIGTERM
 
 
 class DefaultsHelpFormatter(argparse.HelpFormatter):

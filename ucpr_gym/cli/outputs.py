@@ -29,7 +29,7 @@ import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
-from ucpr_gym.cli.errors import CliError
+from ucpr_gym.errors import CliError
 
 __all__ = [
     "TMP_PREFIX",

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from ucpr_gym.training.sb3.pretrained import PREFIX, model_card, pretrained_listing
+from ucpr_gym.evaluation.pretrained import PREFIX, model_card, pretrained_listing
 
 __all__ = ["add_parser", "run"]
 

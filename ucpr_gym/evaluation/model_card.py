@@ -1,7 +1,7 @@
 """The metrics section of a pretrained agent's ``MODEL_CARD.md``, from an evaluation's
 ``episodes.csv``: per metric the mean over the evaluation episodes and its 95 % percentile
 bootstrap confidence interval (resampling episodes), in the format
-:func:`ucpr_gym.training.sb3.pretrained.card_metrics` reads back.
+:func:`ucpr_gym.evaluation.pretrained.card_metrics` reads back.
 
     python -m ucpr_gym.evaluation.model_card runs/eval/episodes.csv pretrained:UCPR-v0
 

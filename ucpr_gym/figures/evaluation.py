@@ -21,7 +21,9 @@ import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from ucpr_gym.errors import CliError  # noqa: E402
 from ucpr_gym.evaluation.loop import TABLE_COLUMNS  # noqa: E402
+from ucpr_gym.evaluation.pretrained import run_files  # noqa: E402
 from ucpr_gym.evaluation.reporting import OVER_EPISODES  # noqa: E402
 
 __all__ = [
@@ -43,11 +45,8 @@ def _title(text: str, width: int = 95) -> str:
 
 def _run_folder(run: str) -> Path | None:
     """A run value's folder (``model.zip`` → its folder; ``pretrained:`` names resolved)."""
-    from ucpr_gym.cli.command import CliError
-    from ucpr_gym.training.sb3.model_policy import _run_files
-
     try:
-        return _run_files(run)[1]
+        return run_files(run)[1]
     except CliError:
         return None
 

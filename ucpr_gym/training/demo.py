@@ -36,6 +36,7 @@ from ucpr_gym.cli.command import (
     run_guarded,
 )
 from ucpr_gym.config_io import CONFIG_DIR
+from ucpr_gym.evaluation.pretrained import PREFIX, list_pretrained
 from ucpr_gym.model.kinematics import make_q
 from ucpr_gym.model.workspace import static_tensions
 from ucpr_gym.params import RobotParams, default_robot
@@ -46,7 +47,6 @@ from ucpr_gym.planning.paths.segments import ArcSegment, PiecewisePath, paper_pa
 from ucpr_gym.planning.paths.table import plan_table, write_csv
 from ucpr_gym.training.sb3.factory import default_config_path, require_extra
 from ucpr_gym.training.sb3.native_vec import NATIVE
-from ucpr_gym.training.sb3.pretrained import PREFIX, list_pretrained
 
 __all__ = ["main", "planning_report", "run_planning"]
 

@@ -14,7 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from ucpr_gym.cli.command import CliError
+from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.loop import MASTS_METRICS
 from ucpr_gym.evaluation.reporting import PolicyRuns, results_table
 

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ucpr_gym.cli.command import CliError
+from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.loop import EvaluationResult, run_episode
 from ucpr_gym.training.sb3.factory import make_env_fn
 from ucpr_gym.training.sb3.native_vec import BatchedEnvView

@@ -10,10 +10,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ucpr_gym.cli.command import CliError
+from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.loop import EvaluationResult
+from ucpr_gym.evaluation.pretrained import run_files
 from ucpr_gym.evaluation.reporting import PolicyRuns
-from ucpr_gym.training.sb3.model_policy import SB3Policy, _run_files, load_model_policy
+from ucpr_gym.training.sb3.model_policy import SB3Policy, load_model_policy
 
 __all__ = [
     "ModelRuns",
@@ -88,7 +89,7 @@ def read_model_runs(specs: Sequence[ModelSpec]) -> list[ModelRuns]:
     were trained on different env ids or algorithms, is a CliError."""
     out = []
     for spec in specs:
-        configs = tuple(_run_files(run)[2] for run in spec.runs)
+        configs = tuple(run_files(run)[2] for run in spec.runs)
         for key, what in (("env", "env ids"), ("algo", "algorithms")):
             seen = {str(c.get(key)) for c in configs if c.get(key) is not None}
             if len(seen) > 1:

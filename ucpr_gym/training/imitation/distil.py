@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
-from ucpr_gym.cli.command import CliError
+from ucpr_gym.errors import CliError
 from ucpr_gym.seeds import HELD_OUT_SEED
 from ucpr_gym.training.imitation.rollouts import Rollouts, collect, load_rollouts, save_rollouts
 from ucpr_gym.training.sb3.action_grid import expert_action_grid

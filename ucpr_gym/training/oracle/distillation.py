@@ -12,8 +12,8 @@ from typing import Any
 import numpy as np
 
 from ucpr_gym.baselines.oracle import knowledge_groups
-from ucpr_gym.cli.command import CliError
 from ucpr_gym.config_io import CONFIG_DIR
+from ucpr_gym.errors import CliError
 from ucpr_gym.training.oracle.labels import collect_student_data
 from ucpr_gym.training.sb3.factory import (
     StagedRunDir,

@@ -15,8 +15,8 @@ from typing import Any
 import gymnasium as gym
 
 import ucpr_gym
-from ucpr_gym.cli.command import CliError
 from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
+from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.frame_stack import check_frame_stack
 
 __all__ = [

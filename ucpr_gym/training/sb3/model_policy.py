@@ -8,16 +8,15 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
-import yaml
 
-from ucpr_gym.cli.command import CliError
 from ucpr_gym.config_io import ConfigError
+from ucpr_gym.errors import CliError
+from ucpr_gym.evaluation.pretrained import is_pretrained, run_files
 from ucpr_gym.training.sb3.action_grid import ActionGrid, action_grid_of
 from ucpr_gym.training.sb3.factory import ALGOS, algo_class, make_controller
 from ucpr_gym.training.sb3.frame_stack import ObservationHistory, frame_stack_of
 from ucpr_gym.training.sb3.normalization import read_normalization
 from ucpr_gym.training.sb3.numpy_actor import numpy_actor
-from ucpr_gym.training.sb3.pretrained import is_pretrained, resolve_model_path
 
 __all__ = ["SB3Policy", "load_model_policy"]
 
@@ -80,29 +79,12 @@ class SB3Policy:
         return np.asarray(action, dtype=np.float32)
 
 
-def _run_files(path: Path) -> tuple[Path, Path, dict[str, Any]]:
-    """The model.zip, its folder (normalisation statistics) and its config.yml.
-
-    ``path``: a run folder, a model.zip or ``pretrained:<name>`` (a shipped agent's folder).
-    """
-    path = resolve_model_path(path)
-    model = path / "model.zip" if path.is_dir() else path
-    if not model.is_file():
-        raise CliError(f"--model: no model at {model}")
-    cfg_file = model.parent / "config.yml"
-    try:
-        cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.is_file() else {}
-    except (yaml.YAMLError, UnicodeDecodeError) as err:
-        raise CliError(f"--model: {cfg_file} is not a run's config.yml ({err})") from None
-    return model, model.parent, cfg if isinstance(cfg, dict) else {}
-
-
 def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB3Policy, dict]:
     """Load a run folder, model.zip or ``pretrained:<name>``; checks its spaces against ``env``.
 
     The normalisation statistics are read without running code from the folder (``model.zip``
     itself is loaded by SB3 with pickle: a model from an untrusted source is code)."""
-    model_file, folder, cfg = _run_files(path)
+    model_file, folder, cfg = run_files(path)
     stats = read_normalization(folder)
     algos = [cfg["algo"]] if cfg.get("algo") in ALGOS else list(ALGOS)
     model = None

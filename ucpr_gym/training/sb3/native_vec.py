@@ -14,7 +14,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from ucpr_gym.cli.command import CliError
+from ucpr_gym.errors import CliError
 
 __all__ = [
     "NATIVE",

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from ucpr_gym.cli.command import CliError
+from ucpr_gym.errors import CliError
 
 __all__ = [
     "ALLOWED_CLASSES",

@@ -13,7 +13,8 @@ from typing import Any
 
 import yaml
 
-from ucpr_gym.cli.command import CliError
+from ucpr_gym.errors import CliError
+from ucpr_gym.evaluation.pretrained import resolve_model_path
 from ucpr_gym.training.sb3.factory import (
     StagedRunDir,
     algo_class,
@@ -34,7 +35,6 @@ from ucpr_gym.training.sb3.normalization import (
     save_normalization,
     vec_normalize,
 )
-from ucpr_gym.training.sb3.pretrained import resolve_model_path
 
 __all__ = ["EVAL_SEED_OFFSET", "MAX_SEED", "train"]
 
@@ -90,7 +90,7 @@ def _same_base(saved: Any, in_use: str | None) -> bool:
     return canon(saved) == canon(in_use)
 
 
-def _check_seed(seed: int, n_envs: int) -> None:
+def check_seed(seed: int, n_envs: int) -> None:
     top = MAX_SEED - EVAL_SEED_OFFSET - n_envs
     if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= top:
         raise CliError(f"--seed must be an integer in 0…{top}, got {seed!r}")
@@ -188,7 +188,7 @@ def train(
     hyper.pop("n_timesteps", None)
     n_envs = int(n_envs if n_envs is not None else hyper.pop("n_envs", 1))
     hyper.pop("n_envs", None)
-    _check_seed(seed, n_envs)
+    check_seed(seed, n_envs)
     check_env_starts(env_id, kwargs, residual_on, seed)  # bad kwargs fail before any folder
     normalize = hyper.pop("normalize", False)
     norm_kwargs = normalize if isinstance(normalize, dict) else {}

@@ -41,7 +41,7 @@ from ucpr_gym.training.sb3.factory import (
     require_extra,
 )
 from ucpr_gym.training.sb3.native_vec import NATIVE
-from ucpr_gym.training.sb3.run import EVAL_SEED_OFFSET, _check_seed, train  # noqa: F401
+from ucpr_gym.training.sb3.run import EVAL_SEED_OFFSET, check_seed, train  # noqa: F401
 
 __all__ = ["MAX_SEEDS", "main", "parse_seeds", "train", "train_seeds"]
 
@@ -104,7 +104,7 @@ def train_seeds(
     _, hyper = load_hyperparams(config, algo, env_id)
     for s in seeds:  # the range check train() makes, for every seed before any run
         try:
-            _check_seed(s, int(n_envs if n_envs is not None else hyper.get("n_envs", 1)))
+            check_seed(s, int(n_envs if n_envs is not None else hyper.get("n_envs", 1)))
         except CliError as err:
             raise CliError(f"--seeds: {str(err).removeprefix('--seed ')}") from None
     runs = []

@@ -135,14 +135,14 @@ def _accepted(fn: Any) -> set[str]:
     return set(inspect.signature(fn).parameters) - {"self", "args", "kwargs"}
 
 
-def _env_class(env_id: str) -> type:
+def env_class(env_id: str) -> type:
     module, _, name = str(gym.spec(env_id).entry_point).partition(":")
     return getattr(importlib.import_module(module), name)
 
 
 def _reward_terms(env_id: str) -> set[str]:
     """The env's reward term names (the default ``reward_weights`` its module passes on)."""
-    module = importlib.import_module(_env_class(env_id).__module__)
+    module = importlib.import_module(env_class(env_id).__module__)
     return set(getattr(module, "REWARD_DEFAULTS", {}))
 
 
@@ -175,7 +175,7 @@ def _check_name(name: str, cls: type, env_id: str, where: str) -> None:
             f"{where}: unknown reward weight {parts[2]!r} of {env_id}; valid: {sorted(terms)}"
         )
     elif head == "env_kwargs" and len(parts) == 2:
-        if parts[1] in _accepted(_env_class(env_id).__init__) - {"render_mode"}:
+        if parts[1] in _accepted(env_class(env_id).__init__) - {"render_mode"}:
             return
     raise ConfigError(f"{where}: unknown parameter {name!r} for {cls.__name__} on {env_id}")
 

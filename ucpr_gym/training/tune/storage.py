@@ -4,7 +4,7 @@ number of workers on any number of machines share.
 
 Everything here checks before it writes: a malformed or unreachable URL, or a study of the same
 name with another signature (search space, base config, objective/direction, budget, seeds),
-raises :class:`~ucpr_gym.cli.command.CliError` before any study or file is created.
+raises :class:`~ucpr_gym.errors.CliError` before any study or file is created.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from ucpr_gym.cli.command import CliError
+from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.factory import error_reason
 
 __all__ = [

@@ -29,7 +29,7 @@ from ucpr_gym.training.evaluate.policies import BATCHED, evaluate_policies
 from ucpr_gym.training.sb3.model_policy import SB3Policy, load_model_policy
 from ucpr_gym.training.sb3.native_vec import NATIVE
 from ucpr_gym.training.sb3.run import train
-from ucpr_gym.training.tune.space import SearchSpace, _env_class
+from ucpr_gym.training.tune.space import SearchSpace, env_class
 
 __all__ = ["METRIC_ATTRS", "TrialPruned", "run_trial", "worker_id"]
 
@@ -82,7 +82,7 @@ def _live_policy(model: Any) -> SB3Policy:
 
 def _failure_error_m(env_id: str, env_kwargs: dict[str, Any]) -> float:
     """The tracking error at which the env terminates (its ``max_error_m``), else 0."""
-    params = inspect.signature(_env_class(env_id).__init__).parameters
+    params = inspect.signature(env_class(env_id).__init__).parameters
     default = params["max_error_m"].default if "max_error_m" in params else 0.0
     return float(env_kwargs.get("max_error_m", default))
 

@@ -18,8 +18,11 @@ from __future__ import annotations
 
 import re
 from pathlib import Path
+from typing import Any
 
-from ucpr_gym.cli.command import CliError
+import yaml
+
+from ucpr_gym.errors import CliError
 
 __all__ = [
     "MODEL_FILES",
@@ -33,11 +36,12 @@ __all__ = [
     "pretrained_dir",
     "pretrained_listing",
     "resolve_model_path",
+    "run_files",
 ]
 
 PREFIX = "pretrained:"
 #: The package-data folder holding one sub-folder per shipped agent.
-PRETRAINED_DIR = Path(__file__).resolve().parents[2] / "pretrained"
+PRETRAINED_DIR = Path(__file__).resolve().parents[1] / "pretrained"
 #: Files every shipped agent has (``vecnormalize.npz`` too when its config normalises).
 MODEL_FILES = ("model.zip", "config.yml", "MODEL_CARD.md")
 CARD = "MODEL_CARD.md"
@@ -136,3 +140,20 @@ def pretrained_listing(root: Path | None = None) -> str:
         return "no pretrained agents shipped"
     width = max(len(PREFIX + n) for n in names)
     return "\n".join(f"{PREFIX + n:<{width}}  {card_headline(model_card(n, root))}" for n in names)
+
+
+def run_files(path: Path) -> tuple[Path, Path, dict[str, Any]]:
+    """The model.zip, its folder (normalisation statistics) and its config.yml.
+
+    ``path``: a run folder, a model.zip or ``pretrained:<name>`` (a shipped agent's folder).
+    """
+    path = resolve_model_path(path)
+    model = path / "model.zip" if path.is_dir() else path
+    if not model.is_file():
+        raise CliError(f"--model: no model at {model}")
+    cfg_file = model.parent / "config.yml"
+    try:
+        cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.is_file() else {}
+    except (yaml.YAMLError, UnicodeDecodeError) as err:
+        raise CliError(f"--model: {cfg_file} is not a run's config.yml ({err})") from None
+    return model, model.parent, cfg if isinstance(cfg, dict) else {}
