@@ -11,10 +11,10 @@ import pytest
 import yaml
 
 from agents.demo import main, planning_report, run_planning
+from ucpr_gym.evaluation.pretrained import list_pretrained
 from ucpr_gym.params import default_robot
 from ucpr_gym.planning.paths.segments import paper_path
 from ucpr_gym.training.demo import DEMO_CONFIGS, demo_timesteps, mean_rms_mm, verdict
-from ucpr_gym.training.sb3.pretrained import list_pretrained
 
 
 def test_planning_part_writes_every_planner(tmp_path, capsys):

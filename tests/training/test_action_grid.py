@@ -131,7 +131,7 @@ def test_imitate_refuses_a_grid_the_expert_does_not_have(tmp_path, capsys):
 
 
 def test_the_shipped_masts_clone_snaps_to_the_route_grid():
-    from ucpr_gym.training.sb3.pretrained import list_pretrained
+    from ucpr_gym.evaluation.pretrained import list_pretrained
 
     if "UCPR-Masts-v1" not in list_pretrained():
         pytest.skip("pretrained:UCPR-Masts-v1 not shipped")
