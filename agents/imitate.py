@@ -1,13 +1,16 @@
 """``python -m agents.imitate`` in a repository checkout: the same command as ``ucpr imitate``.
 
-The implementation lives in :mod:`ucpr_gym.training.imitation.imitate` (it installs with the
-package).
+The command lives in
+:mod:`ucpr_gym.cli.imitate`, the library it runs in
+:mod:`ucpr_gym.training.imitation.imitate`
+(both install with the package); the library's names are re-exported here for scripts.
 """
 
 import sys
 
-from ucpr_gym.training.imitation.imitate import *  # noqa: F403 - re-exported for scripts and tests
-from ucpr_gym.training.imitation.imitate import __all__, main  # noqa: F401
+from ucpr_gym.cli.imitate import *  # noqa: F403
+from ucpr_gym.cli.imitate import __all__, main  # noqa: F401
+from ucpr_gym.training.imitation.imitate import *  # noqa: F403 - the library, re-exported for scripts and tests
 
 if __name__ == "__main__":
     sys.exit(main(prog="python -m agents.imitate"))

@@ -1,12 +1,16 @@
 """``python -m agents.train`` in a repository checkout: the same command as ``ucpr train``.
 
-The implementation lives in :mod:`ucpr_gym.training.sb3.train` (it installs with the package).
+The command lives in
+:mod:`ucpr_gym.cli.train`, the library it runs in
+:mod:`ucpr_gym.training.sb3.train`
+(both install with the package); the library's names are re-exported here for scripts.
 """
 
 import sys
 
-from ucpr_gym.training.sb3.train import *  # noqa: F403 - re-exported for scripts and tests
-from ucpr_gym.training.sb3.train import __all__, main  # noqa: F401
+from ucpr_gym.cli.train import *  # noqa: F403
+from ucpr_gym.cli.train import __all__, main  # noqa: F401
+from ucpr_gym.training.sb3.train import *  # noqa: F403 - the library, re-exported for scripts and tests
 
 if __name__ == "__main__":
     sys.exit(main(prog="python -m agents.train"))

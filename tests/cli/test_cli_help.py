@@ -7,13 +7,17 @@ import re
 
 import pytest
 
-from ucpr_gym.cli import TRAINING_COMMANDS, build_parser, main
-from ucpr_gym.training import demo
-from ucpr_gym.training.evaluate import models as evaluate
-from ucpr_gym.training.imitation import imitate
-from ucpr_gym.training.oracle import student as oracle_student
-from ucpr_gym.training.sb3 import train
-from ucpr_gym.training.tune import study as tune
+from ucpr_gym.cli import (
+    TRAINING_COMMANDS,
+    build_parser,
+    demo,
+    evaluate,
+    imitate,
+    main,
+    oracle_student,
+    train,
+    tune,
+)
 
 #: command -> (parser, argv of ``ucpr`` that prints its help)
 PARSERS = {

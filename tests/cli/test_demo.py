@@ -64,7 +64,7 @@ def test_demo_train_evaluate_report(tmp_path, capsys, monkeypatch):
     printed = capsys.readouterr().out
     assert "report: demo/report.md" in printed and "baseline: RMS error" in printed
     # the train command asks for the training run's settings
-    from ucpr_gym.training.sb3.train import build_parser
+    from ucpr_gym.cli.train import build_parser
 
     ns = build_parser().parse_args(train_argv[3:])
     assert (ns.env, ns.algo, ns.seed, ns.vec_env) == ("UCPR-v0", "ppo", 0, "native")

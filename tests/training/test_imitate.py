@@ -275,7 +275,7 @@ def test_imitate_bad_layouts_and_expert_data(tmp_path, capsys, argv, match):
 
 
 def test_expert_data_relayout_equals_a_collection_without_the_previous_action(tmp_path):
-    from ucpr_gym.training.imitation import expert_data
+    from ucpr_gym.cli import expert_data
 
     seeds, opts = [7], [{"bank_index": 3}]
     meta = {"env": "UCPR-Masts-v1", "expert": "mast_route", "layouts": None, "seeds": seeds}
@@ -299,7 +299,7 @@ def test_expert_data_relayout_equals_a_collection_without_the_previous_action(tm
 
 
 def test_expert_data_joins_disjoint_seeds_only(tmp_path, capsys):
-    from ucpr_gym.training.imitation import expert_data
+    from ucpr_gym.cli import expert_data
 
     env = make_env_fn("UCPR-v0", FAST_ENV)
     meta = {"env": "UCPR-v0", "expert": "zero", "layouts": None, "env_kwargs": FAST_ENV}

@@ -14,8 +14,9 @@ from ucpr_gym.baselines.calibration import CalibratingCascade
 from ucpr_gym.baselines.oracle import OracleFeedforward
 from ucpr_gym.baselines.tracking import CascadeController
 from ucpr_gym.cli.command import CliError
+from ucpr_gym.cli.oracle_student import main
 from ucpr_gym.evaluation.loop import run_episode
-from ucpr_gym.training.oracle.student import DEFAULT_CONFIG, collect_student_data, main
+from ucpr_gym.training.oracle.student import DEFAULT_CONFIG, collect_student_data
 from ucpr_gym.training.oracle.student import train_student as train
 
 

@@ -22,14 +22,14 @@ COMMANDS = {
     "pretrained": "pretrained",
     "compare": "compare",
 }
-# subcommand name -> module exposing main(argv, prog) with its own parser
+# subcommand name -> module in ucpr_gym.cli exposing main(argv, prog) with its own parser
 TRAINING_COMMANDS = {
-    "train": "ucpr_gym.training.sb3.train",
-    "evaluate": "ucpr_gym.training.evaluate.models",
-    "imitate": "ucpr_gym.training.imitation.imitate",
-    "demo": "ucpr_gym.training.demo",
-    "tune": "ucpr_gym.training.tune.study",
-    "oracle-student": "ucpr_gym.training.oracle.student",
+    "train": "ucpr_gym.cli.train",
+    "evaluate": "ucpr_gym.cli.evaluate",
+    "imitate": "ucpr_gym.cli.imitate",
+    "demo": "ucpr_gym.cli.demo",
+    "tune": "ucpr_gym.cli.tune",
+    "oracle-student": "ucpr_gym.cli.oracle_student",
 }
 
 

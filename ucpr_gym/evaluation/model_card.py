@@ -3,7 +3,7 @@
 bootstrap confidence interval (resampling episodes), in the format
 :func:`ucpr_gym.evaluation.pretrained.card_metrics` reads back.
 
-    python -m ucpr_gym.evaluation.model_card runs/eval/episodes.csv pretrained:UCPR-v0
+    python -m ucpr_gym.cli.model_card runs/eval/episodes.csv pretrained:UCPR-v0
 
 The metrics are those of the env the episodes come from: :data:`MASTS_CARD_METRICS` for the
 mast envs (every episode has an obstacle, so a finite ``min_clearance_m``), else
@@ -13,7 +13,6 @@ mast envs (every episode has an obstacle, so a finite ``min_clearance_m``), else
 from __future__ import annotations
 
 import csv
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -86,9 +85,3 @@ def metrics_table(episodes_csv: Path, policy: str, metrics: Sequence | None = No
         low, high = bootstrap_ci(x)
         lines.append(f"| {label} | {x.mean():.4g} | [{low:.4g}, {high:.4g}] |")
     return "\n".join(lines) + "\n"
-
-
-if __name__ == "__main__":
-    if len(sys.argv) != 3:
-        sys.exit("usage: python -m ucpr_gym.evaluation.model_card EPISODES_CSV POLICY")
-    print(metrics_table(Path(sys.argv[1]), sys.argv[2]), end="")

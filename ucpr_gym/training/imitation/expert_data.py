@@ -1,7 +1,5 @@
-"""Join expert-rollouts files of ``ucpr imitate`` into one, optionally re-laid-out.
-
-    python -m ucpr_gym.training.imitation.expert_data OUT.npz IN.npz [IN.npz ...]
-        [--env-kwargs key=value ...]
+"""Join expert-rollouts files of ``ucpr imitate`` into one, optionally re-laid-out
+(:func:`join_files`; the command is ``python -m ucpr_gym.cli.expert_data``).
 
 Every input is an ``expert_rollouts.npz``
 (:func:`~ucpr_gym.training.imitation.rollouts.save_rollouts`) of the same env, expert and
@@ -19,18 +17,16 @@ checks it against a direct collection), and one collection serves both arms of t
 from __future__ import annotations
 
 import json
-import shlex
-import sys
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ucpr_gym.cli.command import CliError, ErrorParser, run_guarded
+from ucpr_gym.errors import CliError
 from ucpr_gym.training.imitation.rollouts import Rollouts, load_rollouts, save_rollouts
 
-__all__ = ["join_rollouts", "main", "relayout"]
+__all__ = ["join_files", "join_rollouts", "relayout"]
 
 _SAME = ("env", "expert", "layouts", "env_kwargs")
 
@@ -90,65 +86,38 @@ def _names(env_id: str, env_kwargs: dict[str, Any]) -> list[str]:
         env.close()
 
 
-def main(
-    argv: Sequence[str] | None = None,
-    prog: str = "python -m ucpr_gym.training.imitation.expert_data",
-):
-    """Run the command with ``argv`` (default ``sys.argv[1:]``); returns the exit code."""
-    from ucpr_gym.training.sb3.factory import parse_env_kwargs
+def join_files(
+    out: Path, inputs: Sequence[Path], env_kwargs: dict[str, Any] | None = None, joined_by: str = ""
+) -> Rollouts:
+    """Join the expert-rollouts files ``inputs`` into ``out`` (a new file); returns the joined
+    episodes. ``env_kwargs`` (None: the inputs' own, which must agree): re-lay every input's
+    observations out for these kwargs (:func:`relayout`). ``joined_by`` is recorded."""
+    if out.exists():
+        raise CliError(f"{out} exists; give a new file")
+    parts = []
+    for path in inputs:
+        try:
+            parts.append(load_rollouts(path))
+        except ValueError as err:
+            raise CliError(str(err)) from None
+    if env_kwargs is not None:
+        target = json.loads(json.dumps(env_kwargs))
+        names: dict[str, list[str]] = {}
 
-    argv = list(sys.argv[1:] if argv is None else argv)
-    parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
-    parser.add_argument("out", type=Path, help="the joined file (.npz)")
-    parser.add_argument("inputs", type=Path, nargs="+", help="expert_rollouts.npz files")
-    parser.add_argument(
-        "--env-kwargs",
-        nargs="*",
-        default=None,
-        metavar="KEY=VALUE",
-        help="the output's env kwargs (bare: the defaults); each input's observations are "
-        "re-laid-out for them (observation-only kwargs such as previous_action; default: "
-        "the inputs' own, which must agree)",
-    )
-    args = parser.parse_args(argv)
+        def names_of(env_id: str, kwargs: dict[str, Any]) -> list[str]:
+            key = json.dumps([env_id, kwargs], sort_keys=True)
+            if key not in names:
+                names[key] = _names(env_id, kwargs)
+            return names[key]
 
-    def body() -> int:
-        if args.out.exists():
-            raise CliError(f"{args.out} exists; give a new file")
-        parts = []
-        for path in args.inputs:
-            try:
-                parts.append(load_rollouts(path))
-            except ValueError as err:
-                raise CliError(str(err)) from None
-        if args.env_kwargs is not None:
-            target = json.loads(json.dumps(parse_env_kwargs(args.env_kwargs)))
-            names: dict[str, list[str]] = {}
-
-            def names_of(env_id: str, kwargs: dict[str, Any]) -> list[str]:
-                key = json.dumps([env_id, kwargs], sort_keys=True)
-                if key not in names:
-                    names[key] = _names(env_id, kwargs)
-                return names[key]
-
-            parts = [
-                (
-                    relayout(d, names_of(m["env"], m["env_kwargs"]), names_of(m["env"], target)),
-                    {**m, "env_kwargs": target},
-                )
-                for d, m in parts
-            ]
-        data, meta = join_rollouts(parts)
-        meta["joined_by"] = shlex.join([*prog.split(), *argv])
-        save_rollouts(args.out, data, meta)
-        print(
-            f"{args.out}: {len(data.returns)} episodes, {len(data.obs)} samples, "
-            f"{data.obs.shape[1]} observation entries"
-        )
-        return 0
-
-    return run_guarded(body, parser.prog)
-
-
-if __name__ == "__main__":
-    sys.exit(main())
+        parts = [
+            (
+                relayout(d, names_of(m["env"], m["env_kwargs"]), names_of(m["env"], target)),
+                {**m, "env_kwargs": target},
+            )
+            for d, m in parts
+        ]
+    data, meta = join_rollouts(parts)
+    meta["joined_by"] = joined_by
+    save_rollouts(out, data, meta)
+    return data
