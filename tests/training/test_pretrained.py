@@ -186,7 +186,7 @@ def test_ucpr_pretrained_lists_and_prints_cards(capsys):
 
 
 def test_evaluate_unknown_pretrained_exits_2(tmp_path, capsys):
-    from ucpr_gym.training.evaluate.models import main
+    from ucpr_gym.cli.evaluate import main
 
     out = tmp_path / "eval"
     code = main(["--env", "UCPR-v0", "--model", "pretrained:UCPR-v9", "--out", str(out)])
@@ -199,7 +199,7 @@ def test_evaluate_unknown_pretrained_exits_2(tmp_path, capsys):
 @pytest.mark.skipif("UCPR-v0" not in SHIPPED, reason="pretrained:UCPR-v0 not shipped")
 def test_evaluate_pretrained_one_episode(tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
-    from ucpr_gym.training.evaluate.models import main
+    from ucpr_gym.cli.evaluate import main
 
     argv = ["--env", "UCPR-v0", "--model", "pretrained:UCPR-v0", "--baselines", "none"]
     assert main([*argv, "--episodes", "1", "--out", str(tmp_path)]) == 0
@@ -214,7 +214,7 @@ def test_resume_pretrained(tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
     import yaml
 
-    from ucpr_gym.training.sb3.train import main
+    from ucpr_gym.cli.train import main
 
     cfg = yaml.safe_load((pt.pretrained_dir("UCPR-v0") / "config.yml").read_text())
     argv = ["--env", "UCPR-v0", "--algo", "ppo", "--resume", "pretrained:UCPR-v0", "-n", "64"]
@@ -239,7 +239,7 @@ def test_card_row_reproduces(name, tmp_path, capsys):
     pytest.importorskip("stable_baselines3")
     import yaml
 
-    from ucpr_gym.training.evaluate.models import main
+    from ucpr_gym.cli.evaluate import main
 
     env = yaml.safe_load((pt.pretrained_dir(name) / "config.yml").read_text())["env"]
     masts = env.startswith("UCPR-Masts")
