@@ -154,9 +154,9 @@ def test_residual_on_cascade_trains_natively_and_evaluates_on_pybullet(tmp_path,
     pytest.importorskip("stable_baselines3")
     import yaml
 
+    from agents import evaluate as ev
+    from agents import train as tr
     from ucpr_gym.evaluation.loop import evaluate
-    from ucpr_gym.training.evaluate import models as ev
-    from ucpr_gym.training.sb3 import train as tr
     from ucpr_gym.training.sb3.factory import make_env_fn
     from ucpr_gym.training.sb3.native_vec import make_native_vec_env
 

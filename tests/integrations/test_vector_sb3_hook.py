@@ -17,9 +17,9 @@ from gymnasium.vector import AutoresetMode, SyncVectorEnv
 
 pytest.importorskip("stable_baselines3")
 
+from agents import evaluate as ev
+from agents import train as tr
 from tests.cli_checks import exit2 as _exit2  # noqa: E402
-from ucpr_gym.training.evaluate import models as ev
-from ucpr_gym.training.sb3 import train as tr
 from ucpr_gym.training.sb3.native_vec import (  # noqa: E402
     BatchedEnvView,
     default_vec_env,

@@ -20,8 +20,8 @@ import optuna  # noqa: E402
 from optuna.trial import TrialState  # noqa: E402
 
 from tests.pg_cluster import find_binaries, pg_cluster  # noqa: E402
-from ucpr_gym.cli.tune import main as tune_main  # noqa: E402
 from ucpr_gym.cli.train import main as train_main  # noqa: E402
+from ucpr_gym.cli.tune import main as tune_main  # noqa: E402
 from ucpr_gym.training.tune import trial as tune_trial
 from ucpr_gym.training.tune.storage import JOURNAL_NAME, driver_url  # noqa: E402
 

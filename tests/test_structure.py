@@ -1,0 +1,249 @@
+"""The package's structure rules (docs/design.md §1), checked on the source as text.
+
+import-linter (``make lint``) checks the layer contracts between packages; this file checks
+what it cannot see or does not count:
+
+- no import cycle between modules, function-local imports included;
+- no private name (``_x``) imported from another module;
+- a function-local import only for an optional dependency, with a comment naming it
+  (``# optional: torch``), and the named dependency really imported behind it;
+- no library module outside ``ucpr_gym/cli/`` imports the command line;
+- no source file over 400 lines, no package folder over 16 modules.
+"""
+
+from __future__ import annotations
+
+import ast
+import re
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGE = ROOT / "ucpr_gym"
+MAX_LINES = 400
+MAX_MODULES = 16
+#: Dependencies outside the core install (``pyproject.toml`` extras): the only ones a function
+#: may import lazily.
+OPTIONAL = {
+    "imageio",
+    "matplotlib",
+    "moviepy",
+    "numba",
+    "optuna",
+    "psycopg2",
+    "ruckig",
+    "sb3_contrib",
+    "stable_baselines3",
+    "toppra",
+    "torch",
+}
+_OPTIONAL_COMMENT = re.compile(r"#\s*optional:\s*([\w, ]+)")
+
+
+@dataclass(frozen=True)
+class Import:
+    source: str  # importing module
+    target: str  # imported module (ucpr_gym.*) or top-level third-party name
+    names: tuple[str, ...]  # names taken by ``from target import ...``
+    line: int
+    local: bool  # inside a function
+    comment: str  # the optional dependency named on this line or the one above ("" if none)
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+@cache
+def _modules() -> dict[str, Path]:
+    return {_module_name(p): p for p in sorted(PACKAGE.rglob("*.py"))}
+
+
+def _resolve(module: str, modules: dict[str, Path]) -> str:
+    while module not in modules and "." in module:
+        module = module.rsplit(".", 1)[0]
+    return module
+
+
+@cache
+def _imports() -> tuple[Import, ...]:
+    modules = _modules()
+    out = []
+    for name, path in modules.items():
+        text = path.read_text(encoding="utf-8")
+        lines = text.splitlines()
+        tree = ast.parse(text)
+        local = {
+            id(node)
+            for fn in ast.walk(tree)
+            if isinstance(fn, ast.FunctionDef | ast.AsyncFunctionDef)
+            for node in ast.walk(fn)
+        }
+        package = name if path.name == "__init__.py" else name.rsplit(".", 1)[0]
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.Import | ast.ImportFrom):
+                continue
+            near = " ".join(lines[max(node.lineno - 2, 0) : node.end_lineno])
+            found = _OPTIONAL_COMMENT.search(near)
+            comment = found.group(1).strip() if found else ""
+            if isinstance(node, ast.Import):
+                targets = [(alias.name, ()) for alias in node.names]
+            else:
+                base = node.module or ""
+                if node.level:
+                    up = package.split(".")[: len(package.split(".")) - node.level + 1]
+                    base = ".".join(up + ([node.module] if node.module else []))
+                names = tuple(alias.name for alias in node.names)
+                # ``from pkg import module``: the module is the target
+                subs = [n for n in names if f"{base}.{n}" in modules]
+                targets = [(f"{base}.{n}", ()) for n in subs]
+                rest = tuple(n for n in names if n not in subs)
+                if rest or not subs:
+                    targets.append((base, rest))
+            for target, names in targets:
+                if target.split(".")[0] == "ucpr_gym":
+                    target = _resolve(target, modules)
+                else:
+                    target = target.split(".")[0]
+                out.append(Import(name, target, names, node.lineno, id(node) in local, comment))
+    return tuple(out)
+
+
+def _internal() -> list[Import]:
+    return [i for i in _imports() if i.target.split(".")[0] == "ucpr_gym"]
+
+
+def _cycles(edges: dict[str, set[str]]) -> list[list[str]]:
+    """Strongly connected components with more than one module (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    on_stack: set[str] = set()
+    found = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on_stack.add(v)
+        for w in sorted(edges.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in on_stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            component = []
+            while True:
+                w = stack.pop()
+                on_stack.discard(w)
+                component.append(w)
+                if w == v:
+                    break
+            if len(component) > 1:
+                found.append(sorted(component))
+
+    for v in sorted(edges):
+        if v not in index:
+            visit(v)
+    return found
+
+
+def _edges(imports) -> dict[str, set[str]]:
+    edges: dict[str, set[str]] = {}
+    for i in imports:
+        if i.target != i.source:
+            edges.setdefault(i.source, set()).add(i.target)
+    return edges
+
+
+def test_the_analysis_sees_imports():
+    """A guard for the tests below: the parser finds the package's real imports."""
+    imports = _imports()
+    assert len(_modules()) > 100 and len(_internal()) > 300
+    assert any(
+        i.source == "ucpr_gym.sim.bullet" and i.target == "ucpr_gym.sim._pybullet" for i in imports
+    )
+    assert _cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
+
+
+def test_no_import_cycles_function_local_imports_included():
+    assert _cycles(_edges(_internal())) == []
+
+
+def test_no_private_name_imported_across_modules():
+    hits = [
+        f"{i.source}:{i.line} imports {name} from {i.target}"
+        for i in _internal()
+        for name in i.names
+        if name.startswith("_") and not name.startswith("__")
+    ]
+    assert hits == []
+
+
+def test_library_does_not_import_the_command_line():
+    hits = [
+        f"{i.source}:{i.line} imports {i.target}"
+        for i in _internal()
+        if i.target.startswith("ucpr_gym.cli") and not i.source.startswith("ucpr_gym.cli")
+    ]
+    assert hits == []
+
+
+@cache
+def _third_party_closure(module: str) -> frozenset[str]:
+    """The third-party names ``module`` imports at module level, itself or through the package
+    modules it imports at module level."""
+    seen, todo, names = set(), [module], set()
+    while todo:
+        m = todo.pop()
+        if m in seen:
+            continue
+        seen.add(m)
+        for i in _imports():
+            if i.source == m and not i.local:
+                if i.target.split(".")[0] == "ucpr_gym":
+                    todo.append(i.target)
+                else:
+                    names.add(i.target)
+    return frozenset(names)
+
+
+def test_function_local_imports_are_optional_dependencies_named_in_a_comment():
+    bad = []
+    for i in _imports():
+        if not i.local:
+            continue
+        where = f"{i.source}:{i.line} ({i.target})"
+        named = {n.strip() for n in i.comment.split(",") if n.strip()}
+        if not named:
+            bad.append(f"{where}: no '# optional: <dependency>' comment")
+        elif not named <= OPTIONAL:
+            bad.append(f"{where}: {sorted(named - OPTIONAL)} is not an optional dependency")
+        elif i.target.split(".")[0] == "ucpr_gym":
+            if not named & _third_party_closure(i.target):
+                bad.append(f"{where}: does not import {sorted(named)}")
+        elif i.target not in named:
+            bad.append(f"{where}: imports {i.target}, the comment names {sorted(named)}")
+    assert bad == []
+
+
+def test_no_source_file_over_400_lines():
+    long = {
+        str(p.relative_to(ROOT)): n
+        for p in _modules().values()
+        if (n := len(p.read_text(encoding="utf-8").splitlines())) > MAX_LINES
+    }
+    assert long == {}
+
+
+@pytest.mark.parametrize(
+    "folder",
+    sorted({p.parent for p in _modules().values()}),
+    ids=lambda p: str(p.relative_to(ROOT)),
+)
+def test_no_package_folder_over_16_modules(folder):
+    assert len(list(folder.glob("*.py"))) <= MAX_MODULES
