@@ -18,10 +18,10 @@ from scipy.optimize import brentq
 from ucpr_gym.planning.profiles.arrays import (
     FloatArray,
     ProfileOutput,
-    _finite,
-    _out,
-    _positive,
-    _times,
+    finite_value,
+    positive_value,
+    profile_output,
+    relative_times,
 )
 
 
@@ -89,10 +89,10 @@ class DoubleS:
     def __init__(
         self, p0: float, p1: float, duration_s: float, b: float = 1 / 3, c: float = 1 / 4
     ) -> None:
-        p0, p1 = _finite("p0", p0), _finite("p1", p1)
-        dt = _positive("duration_s", duration_s)
+        p0, p1 = finite_value("p0", p0), finite_value("p1", p1)
+        dt = positive_value("duration_s", duration_s)
         for key, val in (("b", b), ("c", c)):
-            if not 0.0 < _finite(key, val) <= 0.5:
+            if not 0.0 < finite_value(key, val) <= 0.5:
                 raise ValueError(f"{key} must be in (0, 1/2], got {val!r}")
         b, c = float(b), float(c)
         # Eq. 45 with eps = sign(p1 - p0): the paper's sign(g0_hat - g7_hat) would map a forward
@@ -144,10 +144,10 @@ class DoubleS:
             ValueError: for non-finite inputs, non-positive limits, |v0| or |v1| > v_max, or a
                 displacement too short to change velocity from v0 to v1 without overshoot.
         """
-        p0, p1 = _finite("p0", p0), _finite("p1", p1)
-        v0, v1 = _finite("v0", v0), _finite("v1", v1)
+        p0, p1 = finite_value("p0", p0), finite_value("p1", p1)
+        v0, v1 = finite_value("v0", v0), finite_value("v1", v1)
         vh, ah, jh = (
-            _positive(k, x) for k, x in (("v_max", v_max), ("a_max", a_max), ("j_max", j_max))
+            positive_value(k, x) for k, x in (("v_max", v_max), ("a_max", a_max), ("j_max", j_max))
         )
         for key, val in (("v0", v0), ("v1", v1)):
             if abs(val) > vh:
@@ -236,10 +236,10 @@ class DoubleS:
 
     def __call__(self, t: ArrayLike) -> ProfileOutput:
         """Evaluate p, v, a, j (eq. 41-44, converted back with eq. 47) at relative times t."""
-        s = _times(t, self.duration_s)
+        s = relative_times(t, self.duration_s)
         p, v, a, j = self._curve(s)
         e = self._eps
-        return _out(e * p, e * v, e * a, e * j)
+        return profile_output(e * p, e * v, e * a, e * j)
 
     def __repr__(self) -> str:
         kind = (

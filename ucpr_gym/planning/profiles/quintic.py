@@ -7,7 +7,13 @@ from typing import ClassVar
 
 from numpy.typing import ArrayLike
 
-from ucpr_gym.planning.profiles.arrays import ProfileOutput, _finite, _out, _positive, _times
+from ucpr_gym.planning.profiles.arrays import (
+    ProfileOutput,
+    finite_value,
+    positive_value,
+    profile_output,
+    relative_times,
+)
 
 
 @dataclass(frozen=True)
@@ -26,8 +32,8 @@ class Quintic:
 
     def __post_init__(self) -> None:
         for key in ("p0", "p1", "v0", "v1", "a0", "a1"):
-            object.__setattr__(self, key, _finite(key, getattr(self, key)))
-        dt = _positive("duration_s", self.duration_s)
+            object.__setattr__(self, key, finite_value(key, getattr(self, key)))
+        dt = positive_value("duration_s", self.duration_s)
         object.__setattr__(self, "duration_s", dt)
         dp, v0, v1, a0, a1 = self.p1 - self.p0, self.v0, self.v1, self.a0, self.a1
         s3 = (20 * dp - (8 * v1 + 12 * v0) * dt - (3 * a0 - a1) * dt**2) / (2 * dt**3)
@@ -37,10 +43,10 @@ class Quintic:
 
     def __call__(self, t: ArrayLike) -> ProfileOutput:
         """Evaluate p, v, a, j (eq. 23-25 and the derivative of eq. 25) at relative times t."""
-        s = _times(t, self.duration_s)
+        s = relative_times(t, self.duration_s)
         c0, c1, c2, c3, c4, c5 = self.coefficients
         p = c0 + s * (c1 + s * (c2 + s * (c3 + s * (c4 + s * c5))))
         v = c1 + s * (2 * c2 + s * (3 * c3 + s * (4 * c4 + s * 5 * c5)))
         a = 2 * c2 + s * (6 * c3 + s * (12 * c4 + s * 20 * c5))
         j = 6 * c3 + s * (24 * c4 + s * 60 * c5)
-        return _out(p, v, a, j)
+        return profile_output(p, v, a, j)
