@@ -23,10 +23,10 @@ from ucpr_gym.cli import main as ucpr
 from ucpr_gym.params import default_robot
 from ucpr_gym.planning.paths.reference import Reference
 from ucpr_gym.planning.paths.segments import paper_path
+from ucpr_gym.planning.paths.speed_limit import uniform_speed_limit
 from ucpr_gym.planning.timing.feasibility import (
     check_feasibility,
     max_tension_rate,
-    uniform_speed_limit,
 )
 from ucpr_gym.planning.timing.topp import time_optimal
 from ucpr_gym.planning.timing.topp_smooth import smooth

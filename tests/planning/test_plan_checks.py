@@ -21,12 +21,12 @@ from ucpr_gym.planning.paths.deviation import (
 )
 from ucpr_gym.planning.paths.reference import Reference
 from ucpr_gym.planning.paths.segments import paper_path, path_from_dict
+from ucpr_gym.planning.paths.speed_limit import uniform_speed_limit
 from ucpr_gym.planning.timing.feasibility import (
     MastMotion,
     PlanInfeasibleError,
     cable_rates,
     check_feasibility,
-    uniform_speed_limit,
 )
 
 HALF_CIRCLE = {

@@ -19,12 +19,12 @@ from ucpr_gym.params import default_robot  # noqa: E402
 from ucpr_gym.planning.paths.deviation import max_deviation  # noqa: E402
 from ucpr_gym.planning.paths.reference import Reference  # noqa: E402
 from ucpr_gym.planning.paths.segments import paper_path, path_from_dict  # noqa: E402
+from ucpr_gym.planning.paths.speed_limit import uniform_speed_limit  # noqa: E402
 from ucpr_gym.planning.timing.feasibility import (  # noqa: E402
     PlanInfeasibleError,
     check_feasibility,
     feasibility,
     max_tension_rate,
-    uniform_speed_limit,
 )
 from ucpr_gym.planning.timing.topp import time_optimal  # noqa: E402
 from ucpr_gym.planning.timing.topp_constraints import (  # noqa: E402

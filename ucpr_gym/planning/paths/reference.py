@@ -33,11 +33,11 @@ ALL_METHODS = (*METHODS, TOPP)
 
 @functools.lru_cache(maxsize=32)
 def _optimal(path: PiecewisePath, robot: RobotParams, smooth_s: float | None):
-    from ucpr_gym.planning.timing.topp import time_optimal
+    from ucpr_gym.planning.timing.topp import time_optimal  # optional: toppra
 
     plan = time_optimal(path, robot)
     if smooth_s is not None:
-        from ucpr_gym.planning.timing.topp_smooth import smooth
+        from ucpr_gym.planning.timing.topp_smooth import smooth  # optional: toppra
 
         plan = smooth(plan, smooth_s)
     return plan

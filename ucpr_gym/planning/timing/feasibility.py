@@ -24,8 +24,6 @@ from ucpr_gym.checks import check_positive
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import make_q
 from ucpr_gym.params import RobotParams
-from ucpr_gym.planning.paths.reference import Reference
-from ucpr_gym.planning.paths.segments import PiecewisePath
 from ucpr_gym.planning.timing.cable_rates import MastMotion, cable_rates
 from ucpr_gym.planning.timing.feasibility_results import (
     PlanFeasibility,
@@ -42,7 +40,6 @@ __all__ = [
     "check_feasibility",
     "feasibility",
     "max_tension_rate",
-    "uniform_speed_limit",
 ]
 
 
@@ -208,23 +205,6 @@ def check_feasibility(
     if not result.feasible:
         raise PlanInfeasibleError(result, getattr(reference, "speed", 1.0))
     return result
-
-
-def uniform_speed_limit(
-    path: PiecewisePath, method: str, robot: RobotParams, iters: int = 40
-) -> float:
-    """Largest speed factor in [1, 64] at which ``Reference(path, method, speed)`` passes
-    :func:`check_feasibility`, by ``iters`` bisections (each one full check): the uniform
-    planner's limit found without the speed factors the checks compute."""
-    lo, hi = 1.0, 64.0
-    for _ in range(iters):
-        mid = 0.5 * (lo + hi)
-        try:
-            check_feasibility(Reference(path, method, mid), robot)
-            lo = mid
-        except PlanInfeasibleError:
-            hi = mid
-    return lo
 
 
 def max_tension_rate(

@@ -8,8 +8,9 @@ winch drum speed and acceleration, optional end-effector limits), discretised wi
 
 Between grid points s̈ is constant (toppra's model): the timing is bang-bang, so s̈ and the
 tensions jump at the grid points where the active constraint switches; the plan's tension rate
-is bounded only by the grid (see ``ucpr plan --method topp``'s report). Requires the ``topp``
-extra (``pip install ucpr_gym[topp]``).
+is bounded only by the grid (see ``ucpr plan --method topp``'s report). Importing this module
+needs the ``topp`` extra (``pip install ucpr_gym[topp]``): callers that must work without it
+import it lazily (:class:`~ucpr_gym.planning.paths.reference.Reference`, ``ucpr plan``).
 
 ``time_optimal(path, robot)`` returns a :class:`ToppPlan`: a reference with the interface of
 :class:`~ucpr_gym.planning.paths.reference.Reference` (``duration_s``, ``sample``, ``times``,
@@ -19,10 +20,15 @@ extra (``pip install ucpr_gym[topp]``).
 from __future__ import annotations
 
 import numpy as np
+import toppra
+from toppra.constraint import DiscretizationType, LinearConstraint
+from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
+from toppra.interpolator import AbstractGeometricPath
 
 from ucpr_gym.checks import check_positive, check_times
 from ucpr_gym.params import RobotParams
 from ucpr_gym.planning.paths.segments import PiecewisePath
+from ucpr_gym.planning.timing.cable_rates import cable_rates
 from ucpr_gym.planning.timing.topp_constraints import (
     LIMIT_FRACTION,
     ArcLengthPath,
@@ -38,42 +44,46 @@ _X_CAP = 1e8  # stands for "no bound on ṡ²" (toppra needs finite bounds)
 _ACTIVE_TOL = 1e-3  # a constraint is active where its slack is below 0.1 % of its range
 
 
-def _constraint(robot: RobotParams, apath: ArcLengthPath, limits: ToppLimits, s0: float):
-    from toppra.constraint import DiscretizationType, LinearConstraint
-    from toppra.constraint.linear_constraint import canlinear_colloc_to_interpolate
+class _UcprConstraint(LinearConstraint):
+    """The robot's rows of :func:`~.topp_constraints.grid_rows` on one piece starting at arc
+    length ``s0`` (toppra's "interpolation" discretisation)."""
 
-    class UcprConstraint(LinearConstraint):
-        def __init__(self) -> None:
-            super().__init__()
-            self.dof = 3
-            self.identical = True
-            self.set_discretization_type(DiscretizationType.Interpolation)
-            self._format_string = "    UCPR tensions, winch speed/acceleration\n"
+    def __init__(self, robot: RobotParams, apath: ArcLengthPath, limits: ToppLimits, s0: float):
+        super().__init__()
+        self.dof = 3
+        self.identical = True
+        self.set_discretization_type(DiscretizationType.Interpolation)
+        self._format_string = "    UCPR tensions, winch speed/acceleration\n"
+        self._robot, self._apath, self._limits, self._s0 = robot, apath, limits, s0
 
-        def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
-            a, b, c, g, x_max = grid_rows(robot, apath, s0 + np.asarray(gridpoints), limits)
-            f = np.eye(a.shape[1])
-            xbound = np.column_stack([np.zeros(len(x_max)), np.minimum(x_max, _X_CAP)])
-            # toppra's parameter order is (a, b, c, F, g, ubound, xbound); the helper passes
-            # its last two arguments through in place.
-            return canlinear_colloc_to_interpolate(
-                a, b, c, f, g[0], None, xbound, gridpoints, identical=True
-            )
+    def compute_constraint_params(self, path, gridpoints, *args, **kwargs):
+        a, b, c, g, x_max = grid_rows(
+            self._robot, self._apath, self._s0 + np.asarray(gridpoints), self._limits
+        )
+        f = np.eye(a.shape[1])
+        xbound = np.column_stack([np.zeros(len(x_max)), np.minimum(x_max, _X_CAP)])
+        # toppra's parameter order is (a, b, c, F, g, ubound, xbound); the helper passes
+        # its last two arguments through in place.
+        return canlinear_colloc_to_interpolate(
+            a, b, c, f, g[0], None, xbound, gridpoints, identical=True
+        )
 
-    return UcprConstraint()
 
+class _Piece(AbstractGeometricPath):
+    """The arc-length path between ``s0`` and ``s1`` as toppra's geometric path (from 0)."""
 
-def _piece_path(apath: ArcLengthPath, s0: float, s1: float):
-    from toppra.interpolator import AbstractGeometricPath
+    dof = 3
 
-    class Piece(AbstractGeometricPath):
-        dof = 3
-        path_interval = np.array([0.0, s1 - s0])
+    def __init__(self, apath: ArcLengthPath, s0: float, s1: float):
+        self._apath, self._s0 = apath, s0
+        self._interval = np.array([0.0, s1 - s0])
 
-        def __call__(self, path_positions, order: int = 0):
-            return apath(s0 + np.asarray(path_positions, dtype=float), order)
+    @property
+    def path_interval(self) -> np.ndarray:
+        return self._interval
 
-    return Piece()
+    def __call__(self, path_positions, order: int = 0):
+        return self._apath(self._s0 + np.asarray(path_positions, dtype=float), order)
 
 
 def _grid(apath: ArcLengthPath, n_grid: int) -> np.ndarray:
@@ -124,8 +134,6 @@ def time_optimal(
         ToppInfeasibleError: no timing exists (the path leaves the feasible workspace); the
             error names the arc length, point and segment.
     """
-    import toppra
-
     limits = ToppLimits() if limits is None else limits
     if int(n_grid) < 10:
         raise ValueError(f"n_grid must be an integer >= 10, got {n_grid!r}")
@@ -140,8 +148,8 @@ def time_optimal(
     for s0, s1 in zip(corners[:-1], corners[1:], strict=True):
         local = grid[(grid >= s0) & (grid <= s1)] - s0
         algo = toppra.algorithm.TOPPRA(
-            [_constraint(robot, apath, limits, s0)],
-            _piece_path(apath, s0, s1),
+            [_UcprConstraint(robot, apath, limits, s0)],
+            _Piece(apath, s0, s1),
             gridpoints=local,
             solver_wrapper="seidel",
         )
@@ -295,7 +303,5 @@ class ToppPlan:
         return runs
 
     def _rate(self) -> np.ndarray:
-        from ucpr_gym.planning.timing.cable_rates import cable_rates
-
         p, dp = self.apath(self.s_m, 0), self.apath(self.s_m, 1)
         return cable_rates(self.robot, p, dp, np.zeros_like(p))[1]
