@@ -1,15 +1,15 @@
 """UCPR-v0 scripted-baseline table: every baseline × every planner on the same seeds.
 
     python benchmarks/baseline_table.py [--seeds 20] [--first-seed 10000] [--speed 8]
-        [--planners quintic,cycloid] [--earlier-cascade]
+        [--planners quintic,cycloid]
 
 Prints a Markdown table (mean ± std over episodes) of RMS/max tracking error, slack, tension
 ripple, min tension and return, then the headroom per planner: the best scripted baseline's
 RMS error, the privileged ``oracle``'s (the feedforward with the episode's true parameters)
-and each baseline's share of the headroom closed, (best − policy) / (best − oracle).
-``--earlier-cascade`` adds the cascade without its warm start (``warm_start=False``). Each
+and each baseline's share of the headroom closed, (best − policy) / (best − oracle). Each
 baseline is built on the env it runs on (the oracle reads the episode from it). The README's
-baseline table comes from this script.
+baseline table comes from this script (``docs/results/baselines.md``: how the baselines' gains
+were chosen).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import time
 import gymnasium as gym
 
 import ucpr_gym  # noqa: F401
-from ucpr_gym.baselines import CascadeController, scripted_baselines
+from ucpr_gym.baselines import scripted_baselines
 from ucpr_gym.evaluation.loop import EvaluationResult, evaluate, results_markdown
 from ucpr_gym.planning.paths.reference import METHODS
 
@@ -53,7 +53,6 @@ def main() -> None:
     parser.add_argument("--first-seed", type=int, default=10_000)
     parser.add_argument("--speed", type=float, default=8.0)
     parser.add_argument("--planners", default=",".join(METHODS))
-    parser.add_argument("--earlier-cascade", action="store_true")
     args = parser.parse_args()
     seeds = range(args.first_seed, args.first_seed + args.seeds)
     planners = args.planners.split(",")
@@ -73,12 +72,6 @@ def main() -> None:
         builders = [
             lambda env, n=n: next(b for b in scripted_baselines(env) if b.name == n) for n in names
         ]
-        if args.earlier_cascade:
-            builders.append(
-                lambda env: CascadeController.for_env(
-                    env, warm_start=False, name="cascade (earlier)"
-                )
-            )
         table[planner] = {}
         for build in builders:
             env = make()

@@ -1,6 +1,6 @@
 """Where the cascade's UCPR-v0 tracking error comes from: one randomised factor at a time.
 
-    python scripts/ucpr_error_budget.py [--seeds 100-109] [--earlier-cascade]
+    python scripts/ucpr_error_budget.py [--seeds 100-109]
 
 For the default randomisation, for none, and with only one factor of
 :class:`ucpr_gym.envs.randomization.Randomization` randomised (every other at its nominal
@@ -53,17 +53,14 @@ def _cases() -> dict[str, dict]:
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seeds", default="100-109", help="tuning seeds, e.g. 100-109")
-    parser.add_argument(
-        "--earlier-cascade", action="store_true", help="the cascade without its warm start"
-    )
     args = parser.parse_args(argv)
     seeds = _seeds(args.seeds)
-    print(f"cascade (warm_start={not args.earlier_cascade}), seeds {seeds[0]}-{seeds[-1]}")
+    print(f"cascade, seeds {seeds[0]}-{seeds[-1]}")
     print(f"{'randomisation':34s} RMS [mm]  after {SETTLE_S:g} s [mm]")
     bound = []
     for name, randomization in _cases().items():
         env = gym.make("UCPR-v0", randomization=randomization)
-        ctrl = CascadeController.for_env(env, warm_start=not args.earlier_cascade)
+        ctrl = CascadeController.for_env(env)
         settle = round(SETTLE_S / env.unwrapped.dt)
         total, late = [], []
         for seed in seeds:

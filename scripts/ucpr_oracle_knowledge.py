@@ -60,14 +60,12 @@ FEEDBACK_ROWS = (
     {
         "name": "cascade + exact calibration from the first step, k_i = 0.3",
         "absolute": True,
-        "warm_start": False,
         "ki": 0.3,
     },
     *(
         {
             "name": f"the same with the angles known from step {k} on ({k / 50:g} s at 50 Hz)",
             "absolute": True,
-            "warm_start": False,
             "ki": 0.3,
             "angles_from_step": k,
         }
@@ -76,14 +74,12 @@ FEEDBACK_ROWS = (
     {
         "name": "the same with the mast heights only (angles unknown), k_i = 0.3",
         "absolute": True,
-        "warm_start": False,
         "ki": 0.3,
         "unknown": ("robot", "vibration", "mast_angle"),
     },
     {
         "name": "the same with the mast heights only, k_i = 1",
         "absolute": True,
-        "warm_start": False,
         "ki": 1.0,
         "unknown": ("robot", "vibration", "mast_angle"),
     },
@@ -100,9 +96,10 @@ class CalibratedCascade(CascadeController):
 
     ``absolute=False``: δ_cal,k − δ_cal,0 on top of the cascade with its warm start (which
     takes the first, noisy error); ``absolute=True``: δ_cal,k itself from the first step, so
-    the start's offset comes from the calibration (pass ``warm_start=False``). ``unknown``:
-    the groups of the draw the feedforward is planned without (default the robot and the
-    vibration: the calibration only; add ``"mast_angle"`` for the heights only).
+    the start's offset comes from the calibration and the integral starts cold
+    (:attr:`starts_warm`). ``unknown``: the groups of the draw the feedforward is planned
+    without (default the robot and the vibration: the calibration only; add ``"mast_angle"``
+    for the heights only).
     """
 
     def __init__(
@@ -114,11 +111,17 @@ class CalibratedCascade(CascadeController):
         **kwargs: Any,
     ):
         kwargs.setdefault("name", "cascade + calibration feedforward")
-        super().__init__(*args, **kwargs)
         self.absolute, self.unknown = bool(absolute), tuple(unknown)
+        super().__init__(*args, **kwargs)
         self.angles_from_step = int(angles_from_step)
         self._ff: np.ndarray | None = None
         self._k = 0
+
+    @property
+    def starts_warm(self) -> bool:
+        """The cascade's warm start, unless the absolute feedforward supplies the start's
+        offset."""
+        return not self.absolute
 
     def reset(self, mask: np.ndarray | None = None) -> None:
         super().reset(mask)

@@ -70,6 +70,13 @@ def test_calibrated_cascade_is_the_cascade_without_mast_offsets_and_differs_with
     from ucpr_gym.baselines.tracking import CascadeController
 
     knowledge = _script("ucpr_oracle_knowledge")
+
+    def _cascade(env, gains):
+        if not gains.get("warm_start", True):  # the deprecated cold-start cascade
+            with pytest.warns(DeprecationWarning, match="warm_start=False"):
+                return CascadeController.for_env(env, **gains)
+        return CascadeController.for_env(env, **gains)
+
     fast = {"speed": 16.0, "control_hz": 10}
     low = {"ki": 0.3, "warm_start": False}
     cases = [
@@ -87,7 +94,7 @@ def test_calibrated_cascade_is_the_cascade_without_mast_offsets_and_differs_with
     for randomization, gains, calibrated, equal in cases:
         actions = []
         for make in (
-            lambda e, gains=gains: CascadeController.for_env(e, **gains),
+            lambda e, gains=gains: _cascade(e, gains),
             lambda e, calibrated=calibrated: knowledge.CalibratedCascade.for_env(e, **calibrated),
         ):
             env = gym.make("UCPR-v0", randomization=randomization, **fast)

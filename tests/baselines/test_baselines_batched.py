@@ -15,13 +15,19 @@ from ucpr_gym.baselines import (
 )
 from ucpr_gym.envs.vector_residual import ResidualOnBatchedController
 
+
+def _cascade_cold(env):
+    with pytest.warns(DeprecationWarning, match="warm_start=False"):
+        return CascadeController.for_env(env, warm_start=False)
+
+
 FAST = {"speed": 16.0, "control_hz": 10, "planner": "random"}  # 50-step episodes
 SEEDS = [3, 8, 21]
 CONTROLLERS = {
     "zero": lambda env: ZeroCorrection(num_envs=getattr(env.unwrapped, "num_envs", 1)),
     "integral": FeedbackController.for_env,
     "cascade": CascadeController.for_env,
-    "cascade_cold": lambda env: CascadeController.for_env(env, warm_start=False),
+    "cascade_cold": lambda env: _cascade_cold(env),
     "calibrating_cascade": CalibratingCascade.for_env,
 }
 

@@ -79,7 +79,8 @@ def test_the_tuned_feedback_controller_is_an_integrator_named_integral_with_pid_
 
     ctrl = FeedbackController(dt_s=0.02, max_correction_m=0.01, max_rate_m_s=0.01)
     assert ctrl.name == "integral" and ctrl.kp == 0.0 and ctrl.kd == 0.0 and ctrl.ki > 0
-    assert canonical_baseline_name("pid") == "integral"
+    with pytest.warns(DeprecationWarning, match="'integral'"):
+        assert canonical_baseline_name("pid") == "integral"
     assert canonical_baseline_name("cascade") == "cascade"
 
 
@@ -90,7 +91,8 @@ def _first_warm_start(planner: str, rand: Randomization) -> tuple[np.ndarray, np
     ctrl = CascadeController.for_env(env)
     ctrl.act(obs, info)
     e0 = np.asarray(info["measured_error_m"])
-    cold = CascadeController.for_env(env, warm_start=False)
+    with pytest.warns(DeprecationWarning, match="warm_start=False"):
+        cold = CascadeController.for_env(env, warm_start=False)
     cold.act(obs, info)
     np.testing.assert_allclose(cold._integral[0], e0 * ctrl.dt_s, rtol=0, atol=1e-15)
     env.close()

@@ -18,12 +18,9 @@ stiffness; T_i is the plan's tension). Cable i depends on mast i only, so each c
 squares) with a Gaussian prior: mean and standard deviation of the randomisation's uniform
 ranges (a builder's calibration tolerance), measurement noise ``noise_m``.
 
-What the estimate is worth (``scripts/ucpr_calibration_probe.py`` prints it next to learned
-estimators; validation seeds 5000–5019, the cascade driving, RMS error per offset): the
-heights are known to 0.06–0.07 mm within the first half-second (their spread is 1.2 mm); the
-angles only as the end effector moves round the loop and each cable's direction turns
-(1.43–1.64 mrad at 0.5 s against a spread of 1.44–1.68; masts 2 and 3 0.57–0.59 mrad at 2 s,
-mast 1 only by 5 s; 0.17–0.44 mrad at the end of the 10 s episode).
+How well the offsets are identified over an episode (heights within the first half-second,
+angles only as the end effector moves round the loop and each cable's direction turns) is
+measured by ``scripts/ucpr_calibration_probe.py``: ``docs/results/baselines.md``.
 
 :class:`CalibratingCascade` is the cascade with this estimate in its inner loop's model: the
 rest lengths it drives the encoders to are those of the pulleys where the estimate puts
@@ -45,13 +42,11 @@ from ucpr_gym.params import RobotParams
 
 __all__ = ["CalibratingCascade", "MastOffsetEstimator", "offset_prior"]
 
-#: Measurement noise of the residual y_i (m): a grid 1.5e-4 / 2e-4 / 3e-4 / 6e-4 / 1.2e-3
-#: gave the calibrating cascade 0.1414 / 0.1410 / 0.1408 / 0.1433 / 0.1634 mm RMS error
-#: (PyBullet, UCPR-v0 defaults, validation seeds 5000–5019); the motion capture's default
-#: noise is 2e-4 m per axis.
+#: Measurement noise of the residual y_i (m), tuned on validation seeds
+#: (``docs/results/baselines.md``); the motion capture's default noise is 2e-4 m per axis.
 NOISE_M = 3e-4
 #: Prior standard deviation of c_i (the stretch share): payload ±20 % and stiffness ±30 %
-#: of the default randomisation, to first order (0.1 / 0.4 give the same error to 1e-4 mm).
+#: of the default randomisation, to first order.
 STRETCH_STD = 0.2
 #: Floor of a prior standard deviation (rad or m): a range switched off pins its offset.
 _MIN_STD = 1e-7
@@ -190,23 +185,19 @@ class CalibratingCascade(CascadeController):
     Each step it adds the step's data to a :class:`MastOffsetEstimator` and computes the
     inner loop's target rest lengths with the pulleys at the estimated offsets. Uses only
     what the cascade uses (the nominal model, the plan, the encoders and the motion capture)
-    plus the randomisation's ranges as its prior. Gains: k_i = 0.3 /s without warm start
-    (the inner loop removes the start's calibration offset; the warm start would add it
-    twice), k_w = 20 /s as the cascade. On PyBullet validation seeds 5000–5019 (UCPR-v0
-    defaults, where the cascade scores 0.189 mm, 28.6 N/s ripple): k_i = 0 / 0.1 / 0.3 / 1 /
-    2 gave 0.1393 / 0.1396 / 0.1408 / 0.1458 / 0.1533 mm RMS error (ripple 26.4–28.8 N/s);
-    the warm start 0.1678 mm at k_i = 2; k_w = 10 / 40 (at k_i = 0.3) 0.1748 / 0.1348 mm with
-    23.8 / 33.6 N/s of ripple against 26.5 at 20. The small integrator is kept for what the
-    model does not cover (k_i = 0 is within 0.002 mm), and k_w is the cascade's, since 40
-    buys 4 % for 27 % more ripple. On the other reference variants (same seeds) it lowers
-    the cascade's error from 0.212 to 0.171 mm (``planner="random"``), 0.186 to 0.151
-    (``path="random"``) and 0.278 to 0.230 (``planner="unplanned"``).
+    plus the randomisation's ranges as its prior. Gains: k_i = 0.3 /s, k_w = 20 /s (the
+    cascade's). The outer integral starts cold (:attr:`starts_warm` False): the inner loop
+    removes the start's calibration offset, and a warm start would add it twice; the small
+    integrator is kept for what the model does not cover. How the gains were tuned and what
+    it scores: ``docs/results/baselines.md``.
 
     ``estimator``: the :class:`MastOffsetEstimator` it feeds (one row per env); built
     directly without one, it assumes UCPR-v0's defaults (a sensor delay of 1 step, the
     default randomisation's ranges as the prior), while :meth:`for_env` reads both from the
     env.
     """
+
+    starts_warm = False
 
     def __init__(
         self,
@@ -218,7 +209,7 @@ class CalibratingCascade(CascadeController):
         name: str = "calibrating_cascade",
         **gains: Any,
     ):
-        defaults = {"ki": 0.3, "warm_start": False}
+        defaults = {"ki": 0.3}
         num_envs = int(gains.get("num_envs", 1))
         if estimator is None:
             mean, std = offset_prior(Randomization())

@@ -9,9 +9,8 @@ import gymnasium as gym
 import numpy as np
 
 from ucpr_gym.masts.planner import MastPlanner
-from ucpr_gym.masts.route import MastRoutePlanner
 
-__all__ = ["FixedMasts", "MastPlannerPolicy", "mast_baselines"]
+__all__ = ["FixedMasts", "MastPlannerPolicy"]
 
 
 class FixedMasts:
@@ -113,17 +112,3 @@ class MastPlannerPolicy:
             self.decision_times_s.append(time.perf_counter() - t0)
             self._action = self.env.action_for_targets(target).astype(np.float32)
         return self._action.copy()
-
-
-def mast_baselines(env: gym.Env) -> list[Any]:
-    """Every scripted baseline for a ``UCPR-Masts-v0``/``-v1`` instance (same interface).
-
-    On v1 the last (the default expert of ``ucpr imitate``) is ``mast_route``, the whole-loop
-    planner the scenario bank verifies every layout with.
-    """
-    from ucpr_gym.envs.masts.v1 import UcprMastsV1Env
-
-    baselines = [FixedMasts(), MastPlannerPolicy(env)]
-    if isinstance(env.unwrapped, UcprMastsV1Env):
-        baselines.append(MastPlannerPolicy(env, name="mast_route", planner_cls=MastRoutePlanner))
-    return baselines

@@ -9,12 +9,12 @@ so one law serves ``gymnasium.make`` and the batched backend.
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
-from ucpr_gym.baselines.oracle import OracleFeedforward
 from ucpr_gym.envs.tracking.task import action_for_correction
 from ucpr_gym.laws.cable import prestretched_rest_length_m
 from ucpr_gym.model.kinematics import cable_vectors, make_q
@@ -25,7 +25,6 @@ __all__ = [
     "FeedbackController",
     "ZeroCorrection",
     "single_env_of",
-    "tracking_baselines",
 ]
 
 
@@ -63,7 +62,7 @@ class ZeroCorrection:
 
 class FeedbackController:
     """PID on the measured Cartesian tracking error, on top of the feedforward (the
-    ``integral`` baseline with its default gains; ``pid`` is an alias of that name).
+    ``integral`` baseline with its default gains; ``pid`` is a deprecated alias of that name).
 
     ``δp = −(k_p e + k_i ∫e dt + k_d ė)`` with e = ``info["measured_error_m"]`` (the motion
     capture error, noisy and delayed like the observation). The env's action is the rate of
@@ -75,11 +74,8 @@ class FeedbackController:
     settled start's sag and calibration offset are corrected at once instead of integrated
     from zero). Works with ``action_mode="cartesian"``.
 
-    Default gains (k_p = 0, k_i = 3 /s, k_d = 0, no warm start) were tuned on UCPR-v0's
-    defaults by a grid over k_p ∈ {0, 0.05, 0.1, 0.2, 0.5}, k_i ∈ {2, …, 20} on seeds 100-107
-    for the best return: with stiff cables any proportional share feeds motion-capture noise
-    straight into the cable tension (ripple and slack), so the tuned controller is a pure
-    integrator.
+    Default gains: k_p = 0, k_i = 3 /s, k_d = 0, no warm start (a pure integrator; how they
+    were tuned and what they score: ``docs/results/baselines.md``).
     """
 
     #: The ``info`` entries the controller reads.
@@ -195,9 +191,8 @@ class CascadeController(FeedbackController):
 
     The feedforward's lag compensation ``τ·dL0/dt`` uses the nominal winch lag; a real lag
     ``τ'`` leaves a rest-length error ``≈ (τ − τ')·dL0/dt`` that follows the reference
-    velocity, which an integrator on the (delayed, noisy) position error cannot follow
-    (measured: with the lag randomisation off, the pid's RMS error drops from 0.33 to 0.11 mm
-    after the first second). The encoders see it directly and without delay:
+    velocity, which an integrator on the (delayed, noisy) position error cannot follow. The
+    encoders see it directly and without delay:
     ``e_L = L_enc − L_target(δ − δ_w)``, the encoder reading minus the rest lengths the nominal
     model asks for the outer loop's share of the current correction δ (:meth:`winch_targets`,
     from ``info``'s reference position and tension). The inner loop integrates it into an
@@ -205,22 +200,19 @@ class CascadeController(FeedbackController):
     too-long cable is shortened), clamped to the correction range; the env is sent the rate
     towards ``δ_pid + δ_w``. Uses the nominal model and the plan only, like the feedforward.
 
-    Gains (k_i = 2 /s, k_w = 20 /s, k_p = k_d = 0) from a grid k_i ∈ {2, 3, 5},
-    k_w ∈ {5, 10, 20, 40} on UCPR-v0's defaults, seeds 100-107, for the best return (the pid's
-    rule): RMS error 0.250 mm and ripple 32.7 N/s there, vs the pid's 0.400 mm and 35.8 N/s;
-    larger k_i cuts the error further (0.19 mm at k_i = 5) but feeds motion-capture noise into
-    the tension (ripple 48 N/s). ``warm_start=True`` (the default): the integral starts from
-    the first measured error, which removes the settled start's offset at once (less the
-    offset −U⁻¹·e_L that a reference starting with a velocity, "unplanned", gets from the lag
-    term of its start command and loses once it moves; e_L = 0 for a reference starting at
-    rest); on the tuning
-    seeds 100-119 (quintic, defaults) RMS error 0.192 vs 0.239 mm without it, ripple 31.6 vs
-    30.8 N/s, return −31.7 vs −33.3. With it, a grid k_i ∈ {2, 3, 5} × k_w ∈ {10, 20, 40} on
-    those seeds kept the gains: return −31.67, within 0.05 of the best (k_w = 10: −31.62 at
-    0.225 mm); larger gains reach 0.18 mm with 35-45 N/s ripple and a lower return. Held-out
-    check (seeds 10000-10019, never tuned on): 0.177 vs 0.224 mm; unplanned (tuning seeds
-    0.264 vs 0.327, held-out 0.249 vs 0.295). ``warm_start=False`` is the earlier cascade.
+    Gains: k_i = 2 /s, k_w = 20 /s, k_p = k_d = 0. The outer integral starts warm (when
+    :attr:`starts_warm`, True here): from the first measured error, which removes the settled
+    start's offset at once, less the offset −U⁻¹·e_L that a reference starting with a velocity
+    ("unplanned") gets from the lag term of its start command and loses once it moves
+    (e_L = 0 for a reference starting at rest). A subclass whose model removes the start's
+    offset itself sets :attr:`starts_warm` False. Passing ``warm_start=False`` to a class that
+    starts warm (the cascade without its warm start, an earlier version) is deprecated
+    (``DeprecationWarning``). How the gains were tuned and what they score:
+    ``docs/results/baselines.md``.
     """
+
+    #: Whether the outer integral starts from the first measured error by default.
+    starts_warm: bool = True
 
     info_keys = (*FeedbackController.info_keys, "p_ref_m", "reference_tension_n", "winch_length_m")
 
@@ -237,7 +229,14 @@ class CascadeController(FeedbackController):
         if not kw >= 0:
             raise ValueError(f"kw must be >= 0, got {kw}")
         self.robot, self.kw = robot, float(kw)
-        defaults = {"ki": 2.0, "warm_start": True}
+        if self.starts_warm and "warm_start" in gains and not gains["warm_start"]:
+            warnings.warn(
+                f"{type(self).__name__}(warm_start=False), the cascade without its warm start, "
+                "is deprecated and will be removed; the cascade starts warm",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+        defaults = {"ki": 2.0, "warm_start": self.starts_warm}
         super().__init__(dt_s, max_correction_m, max_rate_m_s, name=name, **(defaults | gains))
 
     @staticmethod
@@ -293,19 +292,3 @@ class CascadeController(FeedbackController):
             self._winch + self.kw * self.dt_s * step, -self.max_correction_m, self.max_correction_m
         )
         return self._actions_towards(outer + self._winch, info)
-
-
-def tracking_baselines(env: gym.Env) -> list[Any]:
-    """Every scripted baseline for a ``UCPR-v0`` instance (same interface): the privileged
-    ``oracle`` (bound to ``env``: evaluate it on the env it was built for), ``zero`` and, for
-    ``action_mode="cartesian"``, ``integral``, ``cascade`` and ``calibrating_cascade`` (the
-    cascade with the online mast calibration, :mod:`ucpr_gym.baselines.calibration`: the
-    strongest, last)."""
-    from ucpr_gym.baselines.calibration import CalibratingCascade
-
-    out: list[Any] = [OracleFeedforward.for_env(env), ZeroCorrection()]
-    if getattr(env.unwrapped, "action_mode", "cartesian") == "cartesian":
-        out.append(FeedbackController.for_env(env))
-        out.append(CascadeController.for_env(env))
-        out.append(CalibratingCascade.for_env(env))
-    return out
