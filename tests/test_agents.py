@@ -129,12 +129,15 @@ def test_resume_check_reads_the_pid_alias_as_integral(tmp_path):
     run.mkdir()
     (run / "model.zip").write_bytes(b"")
     (run / "config.yml").write_text(yaml.safe_dump({"algo": "ppo", "residual_on": "pid"}))
-    model, _ = _resolve_resume(run, "ppo", False, residual_on="integral")
+    with pytest.warns(DeprecationWarning, match="'integral'"):
+        model, _ = _resolve_resume(run, "ppo", False, residual_on="integral")
     assert model == run / "model.zip"
-    with pytest.raises(CliError, match="residual_on='pid'.*residual_on='cascade'"):
-        _resolve_resume(run, "ppo", False, residual_on="cascade")
-    with pytest.raises(CliError, match="frame_stack=1.*frame_stack=4"):
-        _resolve_resume(run, "ppo", False, residual_on="pid", frame_stack=4)
+    with pytest.warns(DeprecationWarning, match="'integral'"):
+        with pytest.raises(CliError, match="residual_on='pid'.*residual_on='cascade'"):
+            _resolve_resume(run, "ppo", False, residual_on="cascade")
+    with pytest.warns(DeprecationWarning, match="'integral'"):
+        with pytest.raises(CliError, match="frame_stack=1.*frame_stack=4"):
+            _resolve_resume(run, "ppo", False, residual_on="pid", frame_stack=4)
 
 
 def test_evaluate_model_and_baselines(tmp_path, capsys):
@@ -254,18 +257,20 @@ def test_evaluate_rejects_model_with_other_spaces(tmp_path, capsys):
 
 
 def test_residual_on_pid_trains_and_evaluates_as_pid_plus_model(tmp_path):
-    run = tr.train(
-        "UCPR-v0",
-        "ppo",
-        _config(tmp_path, "ppo", residual_on="pid"),
-        log_folder=tmp_path / "runs",
-        env_kwargs=FAST_ENV,
-        eval_freq=0,
-        progress_bar=False,
-    )
+    with pytest.warns(DeprecationWarning, match="'integral'"):
+        run = tr.train(
+            "UCPR-v0",
+            "ppo",
+            _config(tmp_path, "ppo", residual_on="pid"),
+            log_folder=tmp_path / "runs",
+            env_kwargs=FAST_ENV,
+            eval_freq=0,
+            progress_bar=False,
+        )
     assert yaml.safe_load((run / "config.yml").read_text())["residual_on"] == "pid"
     env = make_env_fn("UCPR-v0", FAST_ENV)
-    policy, _ = ev.load_model_policy(run, env)
+    with pytest.warns(DeprecationWarning, match="'integral'"):
+        policy, _ = ev.load_model_policy(run, env)
     assert policy.name.startswith("ppo+pid:") and policy.base is not None
     env.close()
     with pytest.raises(ValueError, match="residual_on must be one of"):

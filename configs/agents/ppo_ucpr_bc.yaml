@@ -1,5 +1,5 @@
-# PPO fine-tuning of a policy cloned from the scripted integral controller (`pid`) on UCPR-v0:
-#   python -m agents.imitate --env UCPR-v0 --expert pid --config configs/agents/ppo_ucpr_bc.yaml
+# PPO fine-tuning of a policy cloned from the scripted integral controller (`integral`) on UCPR-v0:
+#   python -m agents.imitate --env UCPR-v0 --expert integral --config configs/agents/ppo_ucpr_bc.yaml
 #   python -m agents.train --env UCPR-v0 --algo ppo --config configs/agents/ppo_ucpr_bc.yaml \
 #       --resume runs/bc/UCPR-v0_1
 # The clone starts at the baseline's level, so the steps go to improving on it: a smaller

@@ -1,8 +1,8 @@
-# PPO residual on top of the scripted integral controller (`pid`) for UCPR-v0: the learned
-# action is added to the pid's, so training starts at the best scripted baseline.
+# PPO residual on top of the scripted integral controller (`integral`) for UCPR-v0: the learned
+# action is added to the integral controller's, so training starts at its level.
 UCPR-v0:
   n_timesteps: 300000
-  residual_on: pid
+  residual_on: integral
   policy: MlpPolicy
   n_envs: 4
   normalize: {norm_obs: true, norm_reward: true, gamma: 0.98}

@@ -123,7 +123,7 @@ def test_collect_steps_with_the_driver_and_labels_with_the_expert():
 def test_imitate_writes_a_ppo_run_that_evaluates_and_fine_tunes(tmp_path, tiny_config):
     run = im.imitate(
         "UCPR-v0",
-        "pid",
+        "integral",
         tiny_config,
         episodes=2,
         dagger_rounds=1,
@@ -226,12 +226,12 @@ def test_imitate_reuses_saved_expert_data_for_another_seed(tmp_path, tiny_config
     common = dict(
         dagger_rounds=0, epochs=2, log_folder=tmp_path / "runs", env_kwargs=FAST_ENV, verbose=0
     )
-    first = im.imitate("UCPR-v0", "pid", tiny_config, episodes=3, seed=0, **common)
+    first = im.imitate("UCPR-v0", "integral", tiny_config, episodes=3, seed=0, **common)
     shared = first / "expert_rollouts.npz"
     data, meta = im.load_rollouts(shared)
     assert meta["seeds"] == [0, 1, 2] and meta["expert"] == "integral"
     second = im.imitate(
-        "UCPR-v0", "pid", tiny_config, episodes=2, seed=1, expert_data=shared, **common
+        "UCPR-v0", "integral", tiny_config, episodes=2, seed=1, expert_data=shared, **common
     )
     assert not (second / "expert_rollouts.npz").exists()  # nothing new collected
     cfg = yaml.safe_load((second / "config.yml").read_text())
@@ -250,14 +250,14 @@ def test_imitate_reuses_saved_expert_data_for_another_seed(tmp_path, tiny_config
     with pytest.raises(CliError, match="recorded env_kwargs"):
         im.imitate(
             "UCPR-v0",
-            "pid",
+            "integral",
             tiny_config,
             episodes=2,
             expert_data=shared,
             **{**common, "env_kwargs": {"speed": 8.0}},
         )
     with pytest.raises(CliError, match="has 3 episodes, --episodes asks 4"):
-        im.imitate("UCPR-v0", "pid", tiny_config, episodes=4, expert_data=shared, **common)
+        im.imitate("UCPR-v0", "integral", tiny_config, episodes=4, expert_data=shared, **common)
     assert sorted((tmp_path / "runs" / "bc").iterdir()) == before
 
 

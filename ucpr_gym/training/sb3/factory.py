@@ -61,7 +61,7 @@ _SCHEMA_KEYS = {
     "frame_stack",
 }
 #: ``residual_on`` values: the learned action is added to this scripted controller's.
-RESIDUAL_BASES = ("integral", "cascade", "calibrating_cascade")  # "pid": alias of "integral"
+RESIDUAL_BASES = ("integral", "cascade", "calibrating_cascade")  # "pid": deprecated alias
 _ACTIVATIONS = {
     "tanh": "Tanh",
     "relu": "ReLU",
