@@ -26,6 +26,9 @@ from ucpr_gym.cli.command import (
     positive_float,
 )
 from ucpr_gym.cli.outputs import writes_in_place
+from ucpr_gym.config_io import load_yaml
+from ucpr_gym.masts.scenarios import obstacles_from_config
+from ucpr_gym.masts.setpoints import load_masts, masts_for_obstacles
 from ucpr_gym.params import load_robot
 from ucpr_gym.planning.paths.deviation import PathDeviation, check_deviation
 from ucpr_gym.planning.paths.reference import METHODS, Reference
@@ -36,6 +39,7 @@ from ucpr_gym.planning.timing.feasibility import (
     check_feasibility,
     max_tension_rate,
 )
+from ucpr_gym.planning.timing.topp_constraints import ToppLimits
 
 __all__ = ["DEFAULT_MAX_DEVIATION_M", "add_parser", "meta_path", "run"]
 
@@ -160,10 +164,7 @@ def _meta(args, reference: Reference, dev: PathDeviation, feas: PlanFeasibility)
 
 def _topp(args, path, robot):
     try:
-        import toppra  # noqa: F401
-
-        from ucpr_gym.planning.timing.topp import time_optimal
-        from ucpr_gym.planning.timing.topp_constraints import ToppLimits
+        from ucpr_gym.planning.timing.topp import time_optimal  # optional: toppra
     except ImportError:
         raise CliError("--method topp needs toppra: pip install 'ucpr_gym[topp]'") from None
     if args.grid < 10:
@@ -172,7 +173,7 @@ def _topp(args, path, robot):
     plan = time_optimal(path, robot, limits, n_grid=args.grid)
     optimal_s = plan.optimal_duration_s
     if args.smooth_s is not None:
-        from ucpr_gym.planning.timing.topp_smooth import smooth
+        from ucpr_gym.planning.timing.topp_smooth import smooth  # optional: toppra
 
         plan = smooth(plan, args.smooth_s)
     return plan.at_speed(args.speed), optimal_s
@@ -194,10 +195,6 @@ def _topp_meta(plan, optimal_s: float, smooth_s: float | None) -> dict:
 
 
 def _obstacle_masts(args, reference, robot):
-    from ucpr_gym.config_io import load_yaml
-    from ucpr_gym.masts.scenarios import obstacles_from_config
-    from ucpr_gym.masts.setpoints import masts_for_obstacles
-
     data = load_yaml(args.obstacles)
     if not isinstance(data, dict) or set(data) != {"obstacles"} or not data["obstacles"]:
         raise CliError(f"{args.obstacles}: expected a mapping with a non-empty list 'obstacles'")
@@ -217,8 +214,6 @@ def _obstacle_masts(args, reference, robot):
 def _masts(args, path, robot):
     if args.masts is None:
         return None
-    from ucpr_gym.masts.setpoints import load_masts
-
     schedule = load_masts(args.masts, robot)
     if schedule.times_s[-1] > path.duration_s + 1e-9:
         raise CliError(
@@ -269,7 +264,7 @@ def run(args: argparse.Namespace) -> int:
         if meta_tmp is not None:
             meta_tmp.write_text(json.dumps(meta, indent=1) + "\n", encoding="utf-8")
         if args.plot is not None:
-            from ucpr_gym.figures.plan import plot_plan
+            from ucpr_gym.figures.plan import plot_plan  # optional: matplotlib
 
             png_tmp = stack.enter_context(atomic_output(args.plot, args.force))
             topp = reference if args.method == "topp" else None

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import importlib.util
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -20,11 +21,16 @@ from ucpr_gym.cli.command import (
     atomic_output,
     run_guarded,
 )
+from ucpr_gym.control.feedforward import FeedforwardExecutor
 from ucpr_gym.csv_stream import write_csv_chunks
+from ucpr_gym.figures.simulation import plot_simulation
 from ucpr_gym.params import load_robot
 from ucpr_gym.planning.paths.reference import Reference
 from ucpr_gym.planning.paths.segments import load_path, paper_path
 from ucpr_gym.planning.timing.feasibility import PlanInfeasibleError, check_feasibility
+from ucpr_gym.settings import SimParams
+from ucpr_gym.sim import UcprSim
+from ucpr_gym.sim.run import run_feedforward
 
 __all__ = ["SIM_COLUMNS", "add_parser", "check_dt", "main", "run"]
 
@@ -78,10 +84,6 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _simulate(robot, reference: Reference, dt_s: float, frame_dt_s: float | None = None):
-    from ucpr_gym.control.feedforward import FeedforwardExecutor
-    from ucpr_gym.sim import UcprSim
-    from ucpr_gym.sim.run import run_feedforward
-
     mode = "rgb_array" if frame_dt_s is not None else None
     with UcprSim(robot, render_mode=mode) as sim:
         try:
@@ -121,8 +123,6 @@ def check_dt(dt_s: float, duration_s: float) -> None:
     Checked before the simulator starts or any output is opened; the sample count is bounded
     like every sample grid (:func:`ucpr_gym.checks.check_sample_count`).
     """
-    from ucpr_gym.sim import SimParams
-
     physics_dt_s = SimParams().physics_dt_s
     if dt_s < physics_dt_s * (1 - 1e-9):
         raise CliError(
@@ -145,7 +145,7 @@ def check_dt(dt_s: float, duration_s: float) -> None:
 
 def _write_video(path: Path, frames: Sequence[np.ndarray]) -> None:
     try:
-        import imageio.v2 as imageio
+        import imageio.v2 as imageio  # optional: imageio
     except ImportError:
         raise CliError(
             "--video needs imageio and imageio-ffmpeg (pip install imageio imageio-ffmpeg)"
@@ -179,13 +179,10 @@ def run(args: argparse.Namespace) -> int:
             if "tension" in exc.quantity:  # no feedforward exists: a cable would have to push
                 raise CliError(line) from None
             print(f"ucpr simulate: warning: {line}", file=sys.stderr)
-    if args.video is not None:
-        with contextlib.suppress(ImportError):
-            import imageio_ffmpeg  # noqa: F401 - checked before the long run
-        if "imageio_ffmpeg" not in sys.modules:
-            raise CliError(
-                "--video needs imageio and imageio-ffmpeg (pip install imageio imageio-ffmpeg)"
-            )
+    if args.video is not None and importlib.util.find_spec("imageio_ffmpeg") is None:
+        raise CliError(  # checked before the long run
+            "--video needs imageio and imageio-ffmpeg (pip install imageio imageio-ffmpeg)"
+        )
     with contextlib.ExitStack() as stack:
         csv_tmp = stack.enter_context(atomic_output(args.out, args.force))
         png_tmp = (
@@ -202,8 +199,6 @@ def run(args: argparse.Namespace) -> int:
         trace = _simulate(robot, reference, args.dt, frame_dt)
         _write_csv(csv_tmp, trace, args.units)
         if png_tmp is not None:
-            from ucpr_gym.figures.simulation import plot_simulation
-
             other = (
                 trace if args.method == "unplanned" else _simulate(robot, unplanned_ref, args.dt)
             )
