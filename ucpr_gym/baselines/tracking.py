@@ -206,9 +206,8 @@ class CascadeController(FeedbackController):
     ("unplanned") gets from the lag term of its start command and loses once it moves
     (e_L = 0 for a reference starting at rest). A subclass whose model removes the start's
     offset itself sets :attr:`starts_warm` False. Passing ``warm_start=False`` to a class that
-    starts warm (the cascade without its warm start, an earlier version) is deprecated
-    (``DeprecationWarning``). How the gains were tuned and what they score:
-    ``docs/results/baselines.md``.
+    starts warm is deprecated (``DeprecationWarning``). How the gains were tuned and what they
+    score: ``docs/results/baselines.md``.
     """
 
     #: Whether the outer integral starts from the first measured error by default.
