@@ -1,1 +1,2 @@
-"""Pure numpy/scipy model of the UCPR: kinematics, dynamics, workspace (no pybullet)."""
+"""Pure numpy/scipy model of the UCPR: kinematics, dynamics, statics, workspace and the fields
+of its physical state (no pybullet)."""

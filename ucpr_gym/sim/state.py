@@ -9,6 +9,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ucpr_gym.model.kinematics import make_q
+from ucpr_gym.model.state import RobotState
 from ucpr_gym.params import MastParams
 
 __all__ = [
@@ -26,23 +27,11 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class SimState:
-    """The true state (SI units; mast values are offsets Δθ_i, ΔH_i from nominal)."""
+class SimState(RobotState):
+    """The true state of the simulated robot at ``time_s`` (the fields of :class:`RobotState`;
+    SI units, mast values are offsets Δθ_i, ΔH_i from nominal)."""
 
     time_s: float
-    p_m: np.ndarray
-    v_m_s: np.ndarray
-    mast_angle_rad: np.ndarray
-    mast_height_m: np.ndarray
-    mast_angle_rate_rad_s: np.ndarray
-    mast_height_rate_m_s: np.ndarray
-    pulley_m: np.ndarray
-    cable_length_m: np.ndarray
-    rest_length_m: np.ndarray
-    winch_rate_m_s: np.ndarray
-    tension_n: np.ndarray
-    mast_torque_n_m: np.ndarray
-    mast_force_n: np.ndarray
 
     @property
     def q(self) -> np.ndarray:
