@@ -30,6 +30,7 @@ from ucpr_gym.sim.joints import EE_JOINTS, MAST_JOINTS
 from ucpr_gym.sim.kernel import run_substeps
 from ucpr_gym.sim.multibody import RobotBody, build_robot, geometry_key, set_masses
 from ucpr_gym.sim.obstacles import ObstacleBodies
+from ucpr_gym.sim.render import Renderer
 from ucpr_gym.sim.sensors import SensorReading, read_sensors
 from ucpr_gym.sim.state import (
     Clearance,
@@ -94,8 +95,6 @@ class UcprSim:
         self._step_count = 0
         self.set_obstacles(obstacles)
         if render_mode is not None:
-            from ucpr_gym.sim.render import Renderer
-
             self._renderer = Renderer(c, robot, render or RenderParams(), render_mode)
         self.reset()
 
