@@ -46,7 +46,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
     ) from exc
 
 from ucpr_gym.integrations.sb3.sub_envs import SubEnvAccess
-from ucpr_gym.integrations.sb3.unbatch import _FINAL_KEYS, _copy_obs, unbatch_info
+from ucpr_gym.integrations.sb3.unbatch import FINAL_KEYS, copy_obs, unbatch_info
 
 __all__ = ["NativeVecEnv", "SB3VecEnvAdapter", "unbatch_info"]
 
@@ -117,7 +117,7 @@ class SB3VecEnvAdapter(SubEnvAccess, VecEnv):
         self._options = [{} for _ in range(self.num_envs)]
         self._was_reset = True
         self._actions = None
-        return _copy_obs(obs)
+        return copy_obs(obs)
 
     def step_async(self, actions: np.ndarray) -> None:
         """Store the actions of every sub-env; shape ``(num_envs, *single action shape)``."""
@@ -144,7 +144,7 @@ class SB3VecEnvAdapter(SubEnvAccess, VecEnv):
         terminated = np.asarray(terminated, dtype=bool)
         truncated = np.asarray(truncated, dtype=bool)
         dones = terminated | truncated
-        step_infos = unbatch_info({k: v for k, v in infos.items() if k not in _FINAL_KEYS}, n)
+        step_infos = unbatch_info({k: v for k, v in infos.items() if k not in FINAL_KEYS}, n)
         if dones.any():
             ended = np.flatnonzero(dones).tolist()
             final_mask = np.asarray(infos.get("_final_obs", np.zeros(n, bool)), dtype=bool)
@@ -160,13 +160,13 @@ class SB3VecEnvAdapter(SubEnvAccess, VecEnv):
                 info = finals[i] if finals is not None else {}
                 if "episode" in reset_info:  # from a vector RecordEpisodeStatistics
                     info["episode"] = reset_info.pop("episode")
-                info["terminal_observation"] = _copy_obs(infos["final_obs"][i])
+                info["terminal_observation"] = copy_obs(infos["final_obs"][i])
                 self.reset_infos[i] = reset_info
                 step_infos[i] = info
         for i, info in enumerate(step_infos):
             info["TimeLimit.truncated"] = bool(truncated[i] and not terminated[i])
         return (
-            _copy_obs(obs),
+            copy_obs(obs),
             np.asarray(rewards, dtype=np.float32).copy(),
             dones,
             step_infos,

@@ -1,5 +1,5 @@
 """Per-sub-env rows of batched Gymnasium data for SB3: :func:`unbatch_info` splits a vector
-``info`` into one dict per sub-env, :func:`_copy_obs` copies an observation."""
+``info`` into one dict per sub-env, :func:`copy_obs` copies an observation."""
 
 from __future__ import annotations
 
@@ -7,9 +7,10 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["unbatch_info"]
+__all__ = ["FINAL_KEYS", "copy_obs", "unbatch_info"]
 
-_FINAL_KEYS = ("final_obs", "_final_obs", "final_info", "_final_info")
+FINAL_KEYS = ("final_obs", "_final_obs", "final_info", "_final_info")
+"""The keys of a vector ``info`` that carry the last observation and info of ended episodes."""
 
 
 def _column(value: Any, n: int) -> list[Any]:
@@ -45,10 +46,10 @@ def unbatch_info(infos: dict[str, Any], n: int) -> list[dict[str, Any]]:
     return out
 
 
-def _copy_obs(obs: Any) -> Any:
+def copy_obs(obs: Any) -> Any:
     """A copy of an observation (array, dict or tuple of arrays; batched or not)."""
     if isinstance(obs, dict):
-        return {k: _copy_obs(v) for k, v in obs.items()}
+        return {k: copy_obs(v) for k, v in obs.items()}
     if isinstance(obs, tuple):
-        return tuple(_copy_obs(v) for v in obs)
+        return tuple(copy_obs(v) for v in obs)
     return np.array(obs)
