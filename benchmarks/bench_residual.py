@@ -25,7 +25,7 @@ def _venv(kind: str, n_envs: int, seed: int):
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
-    from ucpr_gym.training.sb3.factory import make_env_fn
+    from ucpr_gym.training.sb3.environments import make_env_fn
     from ucpr_gym.training.sb3.native_vec import make_native_vec_env
 
     if kind == "native":

@@ -20,7 +20,8 @@ import numpy as np
 
 import ucpr_gym  # noqa: F401  (registers the ids)
 from ucpr_gym.seeds import seed_range_below_held_out
-from ucpr_gym.training.sb3.factory import RESIDUAL_BASES, make_controller
+from ucpr_gym.training.sb3.environments import make_controller
+from ucpr_gym.training.sb3.factory import RESIDUAL_BASES
 
 DEFAULT_BASELINES = ("integral", "cascade", "calibrating_cascade")
 

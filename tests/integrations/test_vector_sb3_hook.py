@@ -86,7 +86,7 @@ def test_default_vec_env_follows_the_vector_entry_point(native_ucpr):
 def test_native_vec_env_equals_dummy_vec_env(native_ucpr):
     from stable_baselines3.common.env_util import make_vec_env
 
-    from ucpr_gym.training.sb3.factory import make_env_fn
+    from ucpr_gym.training.sb3.environments import make_env_fn
 
     native = make_native_vec_env("UCPR-v0", 2, 5, FAST_ENV)
     dummy = make_vec_env(lambda: make_env_fn("UCPR-v0", FAST_ENV), n_envs=2, seed=5)
@@ -217,7 +217,7 @@ def test_adapter_over_the_real_batched_env_equals_dummy_vec_env(env_id):
         pytest.skip(f"{env_id} has no batched backend yet")
     from stable_baselines3.common.env_util import make_vec_env
 
-    from ucpr_gym.training.sb3.factory import make_env_fn
+    from ucpr_gym.training.sb3.environments import make_env_fn
 
     native = make_native_vec_env(env_id, 3, 11, FAST_ENV)
     dummy = make_vec_env(lambda: make_env_fn(env_id, FAST_ENV), n_envs=3, seed=11)

@@ -6,6 +6,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from ucpr_gym.evaluation.paired import paired_table
+
 __all__ = ["add_parser", "run"]
 
 
@@ -35,7 +37,5 @@ def add_parser(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ucpr_gym.evaluation.paired import paired_table
-
     print(paired_table(args.episodes, args.reference, args.metric), end="")
     return 0

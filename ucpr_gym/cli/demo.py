@@ -56,7 +56,6 @@ from ucpr_gym.training.demo import (
 )
 from ucpr_gym.training.sb3.factory import require_extra
 from ucpr_gym.training.sb3.native_vec import NATIVE
-from ucpr_gym.training.sb3.train import train
 
 __all__ = ["build_parser", "main", "run", "run_planning"]
 
@@ -108,6 +107,8 @@ def _shown(path: Path) -> str:
 
 def run(args: argparse.Namespace) -> int:
     """The job: plan, train, evaluate (``ucpr evaluate``), write ``report.md``."""
+    from ucpr_gym.training.sb3.train import train  # optional: stable_baselines3
+
     out: Path = args.out
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()

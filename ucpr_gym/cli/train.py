@@ -29,15 +29,15 @@ from pathlib import Path
 import yaml
 
 from ucpr_gym.cli.command import ErrorParser, positive_int, run_guarded
-from ucpr_gym.training.sb3.factory import ALGOS, VEC_ENVS, parse_env_kwargs
+from ucpr_gym.training.sb3.factory import ALGOS, VEC_ENVS, parse_env_kwargs, require_extra
 from ucpr_gym.training.sb3.native_vec import NATIVE
-from ucpr_gym.training.sb3.train import parse_seeds, train, train_seeds
+from ucpr_gym.training.sb3.seeds import parse_seeds
 
 __all__ = ["build_parser", "main", "seeds_arg"]
 
 
 def seeds_arg(text: str) -> list[int]:
-    """argparse type of ``--seeds``: :func:`~ucpr_gym.training.sb3.train.parse_seeds`."""
+    """argparse type of ``--seeds``: :func:`~ucpr_gym.training.sb3.seeds.parse_seeds`."""
     try:
         return parse_seeds(text)
     except ValueError as err:
@@ -45,7 +45,8 @@ def seeds_arg(text: str) -> list[int]:
 
 
 def build_parser(prog: str = "ucpr train") -> ErrorParser:
-    """The command-line options of :func:`train` (shared by ``ucpr train``)."""
+    """The command-line options of :func:`~ucpr_gym.training.sb3.train.train` (shared by
+    ``ucpr train``)."""
     parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument(
         "--env", required=True, help="environment id: UCPR-v0, UCPR-Masts-v0 or UCPR-Masts-v1"
@@ -132,6 +133,9 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr train") -> int:
     command = shlex.join([*prog.split(), *argv])
 
     def body() -> int:
+        require_extra(("stable_baselines3", "torch"))
+        from ucpr_gym.training.sb3.train import train, train_seeds  # optional: stable_baselines3
+
         common = {
             "n_timesteps": args.n_timesteps,
             "log_folder": args.log_folder,

@@ -16,13 +16,17 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+import ucpr_gym  # noqa: E402, F401 - registers the ids
 from ucpr_gym.geometry import Box, Cylinder, Obstacle, Sphere  # noqa: E402
+from ucpr_gym.masts.planner import pulleys  # noqa: E402
+from ucpr_gym.model.kinematics import attachment_offsets  # noqa: E402
 
 __all__ = ["episode_scene", "plot_masts"]
 
@@ -42,10 +46,6 @@ def episode_scene(
 ) -> dict[str, Any]:
     """The whole reference (N, 3), the obstacles, the robot and the safe clearance of the
     episode ``reset(seed, options)`` starts (a fresh env, so the plots need no policy)."""
-    import gymnasium as gym
-
-    import ucpr_gym  # noqa: F401 - registers the ids
-
     env = gym.make(env_id, **env_kwargs)
     try:
         env.reset(seed=int(seed), options=options)
@@ -186,9 +186,6 @@ def _obstacle_wire(ax: Any, obstacle: Obstacle) -> None:
 def _plot_path(
     out: Path, name: str, trace: list[dict[str, Any]], scene: dict[str, Any], label: str
 ) -> Path:
-    from ucpr_gym.masts.planner import pulleys
-    from ucpr_gym.model.kinematics import attachment_offsets
-
     fig = plt.figure(figsize=(7, 6), constrained_layout=True)
     ax = fig.add_subplot(projection="3d")
     ax.plot(*(1e3 * scene["p_ref_m"].T), "b-", lw=1.2, label="reference (whole loop)")

@@ -4,11 +4,15 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
+import matplotlib
 
-from ucpr_gym.model.kinematics import cable_lengths, make_q
-from ucpr_gym.params import RobotParams
-from ucpr_gym.planning.paths.reference import Reference
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ucpr_gym.model.kinematics import cable_lengths, make_q  # noqa: E402
+from ucpr_gym.params import RobotParams  # noqa: E402
+from ucpr_gym.planning.paths.reference import Reference  # noqa: E402
 
 __all__ = ["plot_simulation"]
 
@@ -25,11 +29,6 @@ def plot_simulation(
 ) -> None:
     """Four panels: cable lengths (simulated, planned, unplanned), tensions (simulated,
     inverse dynamics, unplanned simulated), the 3-D path vs the reference, tracking error."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     k = 1000.0 if units == "mm" else 1.0
     t = trace.t_s
     planned_l = cable_lengths(robot, make_q(reference.sample(t)[0]))

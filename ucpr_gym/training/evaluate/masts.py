@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ucpr_gym.envs.masts.arguments_v1 import DIFFICULTY
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.loop import MASTS_METRICS
 from ucpr_gym.evaluation.reporting import PolicyRuns, results_table
@@ -56,8 +57,6 @@ def evaluation_split(
 def bank_episodes(probe: Any, n: int) -> list[dict[str, Any]] | None:
     """One ``{"bank_index": j}`` per episode: the probe env's split's layouts at its
     difficulty, in bank order, at most ``n``; None for an env without a scenario bank."""
-    from ucpr_gym.envs.masts.v1 import DIFFICULTY
-
     base = probe.unwrapped
     if not hasattr(base, "bank"):
         return None
@@ -90,7 +89,7 @@ def write_masts(
 ) -> str:
     """``masts.md`` (the masts columns, with the intervals of ``results.md``) and the masts
     figures of the first episode; returns the table."""
-    from ucpr_gym.figures.masts import plot_masts
+    from ucpr_gym.figures.masts import plot_masts  # optional: matplotlib
 
     plot_masts(out, traces, env_id, env_kwargs, seed, layouts)
     table = results_table(policies, MASTS_METRICS)

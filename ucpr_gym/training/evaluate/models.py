@@ -25,11 +25,8 @@ from ucpr_gym.training.evaluate.specs import (
     parse_model_args,
     read_model_runs,
 )
-from ucpr_gym.training.sb3.factory import (
-    check_env_id,
-    make_env_fn,
-    require_extra,
-)
+from ucpr_gym.training.sb3.environments import make_env_fn
+from ucpr_gym.training.sb3.factory import check_env_id, require_extra
 from ucpr_gym.training.sb3.model_policy import SB3Policy, load_model_policy
 from ucpr_gym.training.sb3.native_vec import has_native_backend
 
@@ -142,7 +139,7 @@ def evaluate(
         "command": command,
     }
     write_reports(out, grouped, meta)
-    from ucpr_gym.figures.evaluation import plot_evaluation
+    from ucpr_gym.figures.evaluation import plot_evaluation  # optional: matplotlib
 
     plot_evaluation(out, traces, grouped, meta)
     if masts:

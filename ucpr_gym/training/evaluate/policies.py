@@ -12,7 +12,7 @@ import numpy as np
 
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.loop import EvaluationResult, run_episode
-from ucpr_gym.training.sb3.factory import make_env_fn
+from ucpr_gym.training.sb3.environments import make_env_fn
 from ucpr_gym.training.sb3.native_vec import BatchedEnvView
 
 __all__ = ["BATCHED", "evaluate_policies"]
@@ -78,7 +78,7 @@ def _safe(name: str) -> str:
 
 def _write_video(path: Path, frames: list[np.ndarray], fps: int) -> None:
     try:
-        import imageio.v2 as imageio
+        import imageio.v2 as imageio  # optional: imageio
     except ImportError:
         raise CliError(
             "--video needs imageio and imageio-ffmpeg (pip install 'ucpr_gym[video]')"

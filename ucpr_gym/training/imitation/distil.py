@@ -13,17 +13,16 @@ from typing import Any
 import numpy as np
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
+from ucpr_gym.envs.masts.arguments_v1 import DIFFICULTY
 from ucpr_gym.errors import CliError
 from ucpr_gym.seeds import HELD_OUT_SEED
 from ucpr_gym.training.imitation.rollouts import Rollouts, collect, load_rollouts, save_rollouts
 from ucpr_gym.training.sb3.action_grid import expert_action_grid
+from ucpr_gym.training.sb3.environments import make_env_fn
 from ucpr_gym.training.sb3.factory import (
-    StagedRunDir,
     check_env_id,
     default_config_path,
-    error_reason,
     load_hyperparams,
-    make_env_fn,
     require_extra,
 )
 from ucpr_gym.training.sb3.normalization import fit_obs_statistics
@@ -31,6 +30,7 @@ from ucpr_gym.training.sb3.regression import (
     discounted,
     fit_actor,
     fit_critic,
+    new_fitted_run,
     reward_statistics,
     write_fitted_run,
 )
@@ -69,8 +69,6 @@ def layout_options(
     that layouts outside that range (e.g. validation layouts) never reach training."""
     if layouts is None:
         return None
-    from ucpr_gym.envs.masts.v1 import DIFFICULTY
-
     base = env.unwrapped
     if not hasattr(base, "bank"):
         raise CliError("--layouts: this env has no scenario bank (UCPR-Masts-v1 has)")
@@ -136,8 +134,10 @@ def imitate(
     ``"none"`` (default) leaves it continuous."""
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    from stable_baselines3.common.vec_env import (
+        DummyVecEnv,
+        VecNormalize,
+    )  # optional: stable_baselines3
 
     for name, value in (
         ("episodes", episodes),
@@ -203,12 +203,10 @@ def imitate(
         if expert_data is not None:
             data, expert_seeds = _expert_data(Path(expert_data), episodes, recorded)
         venv = DummyVecEnv([lambda: make_env_fn(env_id, kwargs)])
-        try:
-            model = PPO(policy_name, venv, seed=seed, verbose=0, **hyper)
-        except Exception as err:  # hyperparameters PPO refuses
-            raise CliError(f"{config}: cannot build ppo ({error_reason(err)})") from None
         # Built in a hidden folder, published as bc/<env>_<k> once everything is written.
-        staged = StagedRunDir(Path(log_folder) / "bc", env_id)
+        model, staged = new_fitted_run(
+            config, policy_name, venv, seed, hyper, Path(log_folder) / "bc", env_id
+        )
         run = staged.path
 
         next_seed = seed

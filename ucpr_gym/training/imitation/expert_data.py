@@ -25,6 +25,7 @@ import numpy as np
 
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.imitation.rollouts import Rollouts, load_rollouts, save_rollouts
+from ucpr_gym.training.sb3.environments import make_env_fn
 
 __all__ = ["join_files", "join_rollouts", "relayout"]
 
@@ -77,8 +78,6 @@ def relayout(data: Rollouts, names_from: Sequence[str], names_to: Sequence[str])
 
 
 def _names(env_id: str, env_kwargs: dict[str, Any]) -> list[str]:
-    from ucpr_gym.training.sb3.factory import make_env_fn
-
     env = make_env_fn(env_id, env_kwargs)
     try:
         return list(env.unwrapped.observation_names)

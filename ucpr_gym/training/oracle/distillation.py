@@ -15,16 +15,19 @@ from ucpr_gym.baselines.oracle import knowledge_groups
 from ucpr_gym.config_io import CONFIG_DIR
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.oracle.labels import collect_student_data
+from ucpr_gym.training.sb3.environments import make_env_fn
 from ucpr_gym.training.sb3.factory import (
-    StagedRunDir,
-    error_reason,
     load_hyperparams,
-    make_env_fn,
     require_extra,
 )
 from ucpr_gym.training.sb3.frame_stack import stack_vec_env
 from ucpr_gym.training.sb3.normalization import fit_obs_statistics
-from ucpr_gym.training.sb3.regression import fit_actor, fit_linear_actor, write_fitted_run
+from ucpr_gym.training.sb3.regression import (
+    fit_actor,
+    fit_linear_actor,
+    new_fitted_run,
+    write_fitted_run,
+)
 
 __all__ = [
     "DEFAULT_CONFIG",
@@ -78,9 +81,11 @@ def train_student(
     folder. ``teacher_forget``: groups of the oracle's knowledge (:data:`~ucpr_gym.baselines.
     oracle.KNOWLEDGE`) its labels are planned without, e.g. ``("vibration",)``."""
     require_extra(("stable_baselines3", "torch"))
-    import torch
-    from stable_baselines3 import PPO
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
+    import torch  # optional: torch
+    from stable_baselines3.common.vec_env import (
+        DummyVecEnv,
+        VecNormalize,
+    )  # optional: stable_baselines3
 
     torch.set_num_threads(1)
     for name, value in (("episodes", episodes), ("dagger-episodes", dagger_episodes)):
@@ -122,11 +127,9 @@ def train_student(
     venv = stack_vec_env(DummyVecEnv([lambda: make_env_fn(ENV_ID, {})]), n_stack)
     staged = None
     try:
-        try:
-            model = PPO(policy_name, venv, seed=seed, verbose=0, **hyper)
-        except Exception as err:  # hyperparameters PPO refuses
-            raise CliError(f"{config}: cannot build ppo ({error_reason(err)})") from None
-        staged = StagedRunDir(Path(log_folder) / "student", ENV_ID)
+        model, staged = new_fitted_run(
+            config, policy_name, venv, seed, hyper, Path(log_folder) / "student", ENV_ID
+        )
         run = staged.path
         t0 = time.perf_counter()
         next_seed = seed

@@ -9,6 +9,8 @@ from typing import Any
 
 import numpy as np
 
+from ucpr_gym.baselines.oracle import OracleFeedforward
+from ucpr_gym.training.sb3.environments import make_controller
 from ucpr_gym.training.sb3.frame_stack import ObservationHistory
 
 __all__ = ["collect_student_data"]
@@ -32,9 +34,6 @@ def collect_student_data(
     runs the model); without it the base drives alone. Returns (stacked observations, labels,
     episode index, RMS tracking error of each episode in m).
     """
-    from ucpr_gym.baselines.oracle import OracleFeedforward
-    from ucpr_gym.training.sb3.factory import make_controller
-
     history = ObservationHistory(env.observation_space, n_stack)
     controller = make_controller(base, env)
     xs, ys, eps, rms = [], [], [], []

@@ -1,5 +1,9 @@
-"""Shared pieces of the training commands: algorithms, hyperparameter YAML, env construction,
-the vec-env class and the check that the ``train`` extra is installed."""
+"""Shared pieces of the training commands: algorithms, hyperparameter YAML, ``--env-kwargs``,
+the vec-env class, run folders and the check that the ``train`` extra is installed.
+
+The command parsers read their choices here, so this module imports no optional dependency at
+module level: SB3 and torch are imported by the functions that need them. The envs training
+builds are :mod:`ucpr_gym.training.sb3.environments`'s."""
 
 from __future__ import annotations
 
@@ -12,7 +16,7 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
+import yaml
 
 import ucpr_gym
 from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
@@ -26,12 +30,9 @@ __all__ = [
     "VEC_ENVS",
     "algo_class",
     "check_env_id",
-    "check_env_starts",
     "default_config_path",
     "error_reason",
     "load_hyperparams",
-    "make_controller",
-    "make_env_fn",
     "next_run_dir",
     "parse_env_kwargs",
     "require_extra",
@@ -82,7 +83,10 @@ def require_extra(modules: tuple[str, ...], hint: str = TRAIN_EXTRA_HINT) -> Non
 
 def vec_env_class(vec_env: str, n_envs: int) -> type:
     """The SB3 VecEnv class for ``--vec-env`` (one process per env only when it pays)."""
-    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+    from stable_baselines3.common.vec_env import (
+        DummyVecEnv,
+        SubprocVecEnv,
+    )  # optional: stable_baselines3
 
     if vec_env not in VEC_ENVS:
         raise CliError(f"unknown --vec-env {vec_env!r}; valid: {', '.join(VEC_ENVS)}")
@@ -99,11 +103,11 @@ def algo_class(algo: str) -> type:
         )
     if algo == "tqc":
         try:
-            from sb3_contrib import TQC
+            from sb3_contrib import TQC  # optional: sb3_contrib
         except ImportError:
             raise CliError("--algo tqc needs sb3-contrib (pip install sb3-contrib)") from None
         return TQC
-    import stable_baselines3 as sb3
+    import stable_baselines3 as sb3  # optional: stable_baselines3
 
     return getattr(sb3, algo.upper())
 
@@ -144,7 +148,7 @@ def _policy_kwargs(raw: Any, where: str) -> dict[str, Any]:
             raise ConfigError(
                 f"{where}: policy_kwargs.activation_fn {name!r} not in {sorted(_ACTIVATIONS)}"
             )
-        import torch.nn as nn
+        import torch.nn as nn  # optional: torch
 
         out["activation_fn"] = getattr(nn, _ACTIVATIONS[name])
     return out
@@ -202,8 +206,6 @@ def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any]
 
 def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
     """``key=value`` pairs, values parsed as YAML (``speed=4``, ``path=random``, ``x=[1, 2]``)."""
-    import yaml
-
     out: dict[str, Any] = {}
     for item in items or []:
         key, sep, value = item.partition("=")
@@ -220,58 +222,6 @@ def error_reason(err: BaseException, limit: int = 200) -> str:
     """One short line saying what ``err`` is (its type when it has no message)."""
     text = " ".join(str(err).split())
     return f"{type(err).__name__}: {text}"[:limit] if text else type(err).__name__
-
-
-def check_env_starts(
-    env_id: str, env_kwargs: dict[str, Any], residual_on: str | None, seed: int
-) -> None:
-    """Make and reset one env as training will (so that kwargs failing at ``make`` or at
-    ``reset`` fail before any run folder exists); unknown kwargs raise CliError."""
-    try:
-        env = make_env_fn(env_id, env_kwargs, residual_on)
-    except TypeError as err:  # an argument the env does not take
-        reason = str(err).split(" was raised from")[0]  # gymnasium appends the kwargs
-        raise CliError(f"--env-kwargs / env_kwargs for {env_id}: {reason}") from None
-    try:
-        env.reset(seed=seed)
-    finally:
-        env.close()
-
-
-def make_controller(name: str, env: gym.Env) -> Any:
-    """The scripted controller ``name`` of ``RESIDUAL_BASES`` for ``env``."""
-    from ucpr_gym.baselines import (
-        CalibratingCascade,
-        CascadeController,
-        FeedbackController,
-        canonical_baseline_name,
-    )
-
-    if canonical_baseline_name(name) == "integral":
-        return FeedbackController.for_env(env)
-    if name == "cascade":
-        return CascadeController.for_env(env)
-    if name == "calibrating_cascade":
-        return CalibratingCascade.for_env(env)
-    raise ConfigError(f"residual_on must be one of {RESIDUAL_BASES}, got {name!r}")
-
-
-def make_env_fn(
-    env_id: str,
-    env_kwargs: dict[str, Any],
-    residual_on: str | None = None,
-) -> gym.Env:
-    """``gymnasium.make`` for a UCPR env; the env ends its own episodes, so no extra TimeLimit.
-
-    ``residual_on`` wraps it so that actions are residuals on a scripted controller.
-    Invalid kwargs raise ValueError from the environment's constructor.
-    """
-    env = gym.make(f"ucpr_gym:{env_id}", max_episode_steps=-1, **env_kwargs)
-    if residual_on is not None:
-        from ucpr_gym.envs.wrappers import ResidualOnController
-
-        env = ResidualOnController(env, lambda e: make_controller(residual_on, e))
-    return env
 
 
 def _next_free(root: Path, env_id: str) -> Path:

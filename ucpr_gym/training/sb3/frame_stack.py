@@ -50,7 +50,7 @@ def stack_vec_env(venv: Any, n_stack: int) -> Any:
     """``VecFrameStack(venv, n_stack)``, or ``venv`` itself for one frame."""
     if n_stack == 1:
         return venv
-    from stable_baselines3.common.vec_env import VecFrameStack
+    from stable_baselines3.common.vec_env import VecFrameStack  # optional: stable_baselines3
 
     return VecFrameStack(venv, n_stack)
 
@@ -64,6 +64,7 @@ class ObservationHistory:
     """
 
     def __init__(self, observation_space: Any, n_stack: int):
+        # optional: stable_baselines3
         from stable_baselines3.common.vec_env.stacked_observations import StackedObservations
 
         self.n_stack = int(n_stack)

@@ -13,7 +13,8 @@ from ucpr_gym.config_io import ConfigError
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.pretrained import is_pretrained, run_files
 from ucpr_gym.training.sb3.action_grid import ActionGrid, action_grid_of
-from ucpr_gym.training.sb3.factory import ALGOS, algo_class, make_controller
+from ucpr_gym.training.sb3.environments import make_controller
+from ucpr_gym.training.sb3.factory import ALGOS, algo_class
 from ucpr_gym.training.sb3.frame_stack import ObservationHistory, frame_stack_of
 from ucpr_gym.training.sb3.normalization import read_normalization
 from ucpr_gym.training.sb3.numpy_actor import numpy_actor

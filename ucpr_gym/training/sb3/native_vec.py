@@ -1,27 +1,27 @@
-"""``--vec-env native``: train or evaluate on an env id's batched backend through SB3.
+"""``--vec-env native``: an env id's batched backend, the default vec env of training, and
+one robot of it seen as a single env for evaluation (:class:`BatchedEnvView`).
 
 An env id registered with a ``vector_entry_point`` has a native Gymnasium ``VectorEnv``
-(``gymnasium.make_vec(id, num_envs=N)``) that steps all N robots at once. SB3 sees it through
-:class:`ucpr_gym.integrations.sb3.adapter.SB3VecEnvAdapter`, under ``VecMonitor`` (the per-env
-``Monitor`` of the other vec envs cannot wrap a batched env).
+(``gymnasium.make_vec(id, num_envs=N)``) that steps all N robots at once. Training sees it
+through SB3 (:func:`ucpr_gym.training.sb3.vec_envs.make_native_vec_env`); this module imports
+no optional dependency (the command parsers read :data:`NATIVE`).
 """
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from ucpr_gym.errors import CliError
+from ucpr_gym.integrations.sb3.unbatch import unbatch_info
 
 __all__ = [
     "NATIVE",
     "BatchedEnvView",
     "default_vec_env",
     "has_native_backend",
-    "make_native_vec_env",
 ]
 
 NATIVE = "native"
@@ -42,60 +42,6 @@ def default_vec_env(env_id: str, residual_on: str | None = None) -> str:
     return NATIVE if has_native_backend(env_id) else "dummy"
 
 
-def make_native_vec_env(
-    env_id: str,
-    n_envs: int,
-    seed: int | None,
-    env_kwargs: dict[str, Any] | None = None,
-    monitor_dir: Path | None = None,
-    residual_on: str | None = None,
-) -> Any:
-    """The batched env of ``env_id`` as an SB3 VecEnv, seeded ``seed … seed+n_envs−1``.
-
-    ``gymnasium.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point",
-    max_episode_steps=-1, **env_kwargs)`` (no extra time limit, as ``make_env_fn``) in
-    :class:`~ucpr_gym.integrations.sb3.adapter.SB3VecEnvAdapter` under ``VecMonitor`` (writing
-    ``monitor_dir/native.monitor.csv`` when given). ``residual_on`` (a name of
-    :data:`~ucpr_gym.training.sb3.factory.RESIDUAL_BASES`) adds that scripted controller, batched
-    over the N robots, to the agent's actions
-    (:class:`~ucpr_gym.envs.vector_residual.ResidualOnBatchedController`), as
-    :func:`~ucpr_gym.training.sb3.factory.make_env_fn` does for one env.
-
-    Raises:
-        CliError: ``env_id`` has no batched backend.
-        ValueError: from the environment, for bad ``env_kwargs``.
-    """
-    if not has_native_backend(env_id):
-        raise CliError(
-            f"--vec-env native: {env_id} has no batched backend (no vector_entry_point); "
-            "use --vec-env dummy or subproc"
-        )
-    from stable_baselines3.common.vec_env import VecMonitor
-
-    from ucpr_gym.integrations.sb3.adapter import SB3VecEnvAdapter
-
-    venv = gym.make_vec(
-        env_id,
-        num_envs=n_envs,
-        vectorization_mode="vector_entry_point",
-        max_episode_steps=-1,  # as make_env_fn: the env ends its own episodes
-        **(env_kwargs or {}),
-    )
-    if residual_on is not None:
-        from ucpr_gym.envs.vector_residual import ResidualOnBatchedController
-        from ucpr_gym.training.sb3.factory import make_controller
-
-        venv = ResidualOnBatchedController(venv, lambda v: make_controller(residual_on, v))
-    adapter = SB3VecEnvAdapter(venv)
-    if seed is not None:
-        adapter.seed(seed)
-    filename = None
-    if monitor_dir is not None:
-        Path(monitor_dir).mkdir(parents=True, exist_ok=True)
-        filename = str(Path(monitor_dir) / NATIVE)
-    return VecMonitor(adapter, filename=filename)
-
-
 class BatchedEnvView(gym.Env):
     """A one-robot batched env seen as a single ``gymnasium.Env`` (for evaluation).
 
@@ -106,8 +52,6 @@ class BatchedEnvView(gym.Env):
     """
 
     def __init__(self, env_id: str, env_kwargs: dict[str, Any] | None = None):
-        from ucpr_gym.integrations.sb3.adapter import unbatch_info
-
         if not has_native_backend(env_id):
             raise CliError(
                 f"--backend batched: {env_id} has no batched backend (no vector_entry_point)"

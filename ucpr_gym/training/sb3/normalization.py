@@ -90,7 +90,9 @@ def fit_obs_statistics(norm: Any, obs: np.ndarray, std_floor: float = 0.0) -> No
 
 def stats_of(norm: Any) -> NormStats:
     """The statistics of a ``VecNormalize`` (Box observations)."""
-    from stable_baselines3.common.running_mean_std import RunningMeanStd
+    from stable_baselines3.common.running_mean_std import (
+        RunningMeanStd,
+    )  # optional: stable_baselines3
 
     if not isinstance(norm.obs_rms, RunningMeanStd):
         raise CliError("VecNormalize statistics: only Box observation spaces are supported")
@@ -147,7 +149,7 @@ def _from_npz(file: Path) -> NormStats:
 
 
 def _from_pickle(file: Path) -> NormStats:
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.vec_env import VecNormalize  # optional: stable_baselines3
 
     norm = _RestrictedUnpickler(io.BytesIO(file.read_bytes())).load()
     if not isinstance(norm, VecNormalize):
@@ -186,7 +188,7 @@ def read_normalization(folder: Path) -> NormStats | None:
 def vec_normalize(venv: Any, stats: NormStats, training: bool = True) -> Any:
     """``VecNormalize(venv)`` carrying ``stats`` (as ``VecNormalize.load`` would); a venv whose
     observations have another shape raises :class:`CliError`."""
-    from stable_baselines3.common.vec_env import VecNormalize
+    from stable_baselines3.common.vec_env import VecNormalize  # optional: stable_baselines3
 
     shape = venv.observation_space.shape
     if stats.obs_mean.shape != shape:

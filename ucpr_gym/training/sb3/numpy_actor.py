@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 
 __all__ = ["NumpyActor", "numpy_actor"]
@@ -47,11 +48,13 @@ class NumpyActor:
 def numpy_actor(policy: Any, action_space: Any) -> NumpyActor | None:
     """The :class:`NumpyActor` of an SB3 MLP ``ActorCriticPolicy``, or ``None`` if the policy
     is of another kind (see the module docstring)."""
-    import gymnasium as gym
+    # optional: stable_baselines3
     from stable_baselines3.common.distributions import DiagGaussianDistribution
-    from stable_baselines3.common.policies import ActorCriticPolicy
-    from stable_baselines3.common.torch_layers import FlattenExtractor
-    from torch import nn
+    from stable_baselines3.common.policies import ActorCriticPolicy  # optional: stable_baselines3
+    from stable_baselines3.common.torch_layers import (
+        FlattenExtractor,
+    )  # optional: stable_baselines3
+    from torch import nn  # optional: torch
 
     if not (
         type(policy) is ActorCriticPolicy

@@ -1,7 +1,8 @@
 """Regression of an SB3 actor-critic: the actor's Gaussian mean and the critic's values (MSE).
 
 Also the return targets of the critic: discounted returns and VecNormalize's reward statistics,
-and the run folder a fitted policy is written to.
+and the new PPO model and run folder of a fitted policy (:func:`new_fitted_run`,
+:func:`write_fitted_run`).
 """
 
 from __future__ import annotations
@@ -14,11 +15,16 @@ from typing import Any
 import numpy as np
 import yaml
 
+from ucpr_gym.errors import CliError
+from ucpr_gym.training.sb3.factory import StagedRunDir, error_reason
+from ucpr_gym.training.sb3.normalization import save_normalization
+
 __all__ = [
     "discounted",
     "fit_actor",
     "fit_critic",
     "fit_linear_actor",
+    "new_fitted_run",
     "reward_statistics",
     "ridge_weights",
     "write_fitted_run",
@@ -37,7 +43,7 @@ def _regress(
     seed: int,
 ) -> Any:
     """Minibatch Adam on ``mean((predict(x) − y)²)`` over ``params``; returns the loss fn."""
-    import torch
+    import torch  # optional: torch
 
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
@@ -128,7 +134,7 @@ def fit_linear_actor(
     Fitted on the rows not in ``val`` by :func:`ridge_weights`, in closed form: the exact
     minimiser, where Adam would stop near it.
     """
-    import torch
+    import torch  # optional: torch
 
     w = ridge_weights(obs[~val], target[~val], ridge)
     layer = policy.action_net
@@ -208,6 +214,27 @@ def fit_critic(
     return loss(obs, target)
 
 
+def new_fitted_run(
+    config: Path,
+    policy: str,
+    venv: Any,
+    seed: int,
+    hyper: dict[str, Any],
+    root: Path,
+    env_id: str,
+) -> tuple[Any, StagedRunDir]:
+    """A new PPO model of ``policy`` on ``venv`` for a fitted policy (hyperparameters PPO
+    refuses raise a CliError naming ``config``) and its run folder, staged in ``root`` and
+    published as ``root/<env_id>_<k>`` (:class:`~ucpr_gym.training.sb3.factory.StagedRunDir`)."""
+    from stable_baselines3 import PPO  # optional: stable_baselines3
+
+    try:
+        model = PPO(policy, venv, seed=seed, verbose=0, **hyper)
+    except Exception as err:  # hyperparameters PPO refuses
+        raise CliError(f"{config}: cannot build ppo ({error_reason(err)})") from None
+    return model, StagedRunDir(root, env_id)
+
+
 def write_fitted_run(
     run: Path,
     model: Any,
@@ -219,8 +246,6 @@ def write_fitted_run(
     """Write a fitted policy's run folder (what ``agents.evaluate --model`` reads):
     ``model.zip``, ``vecnormalize.*`` (if ``norm``), ``imitation.csv`` (one row per round),
     ``config.yml`` (``resolved``) and ``command.txt``."""
-    from ucpr_gym.training.sb3.normalization import save_normalization
-
     model.save(str(run / "model.zip"))
     if norm is not None:
         save_normalization(norm, run)

@@ -1,8 +1,9 @@
 """One SB3 training run: the vector envs (native, dummy or subproc; VecNormalize), the model
 (new or resumed), checkpoint and evaluation callbacks, and the run folder it saves.
 
-The command line (``ucpr train``) and the run folder's layout are in
-:mod:`ucpr_gym.training.sb3.train`.
+The command line (``ucpr train``) and the run folder's layout are in :mod:`ucpr_gym.cli.train`.
+Part of the ``train`` extra: imports stable-baselines3 and torch (``ucpr train`` imports it
+once it has checked that they are installed).
 """
 
 from __future__ import annotations
@@ -11,36 +12,38 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import torch
 import yaml
+from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+from stable_baselines3.common.noise import NormalActionNoise
+from stable_baselines3.common.vec_env import VecNormalize
 
+from ucpr_gym.baselines import canonical_baseline_name
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.pretrained import resolve_model_path
+from ucpr_gym.training.sb3.environments import check_env_starts
 from ucpr_gym.training.sb3.factory import (
     StagedRunDir,
     algo_class,
     check_env_id,
-    check_env_starts,
     default_config_path,
     error_reason,
     load_hyperparams,
-    make_env_fn,
     require_extra,
-    vec_env_class,
 )
 from ucpr_gym.training.sb3.frame_stack import stack_vec_env
-from ucpr_gym.training.sb3.native_vec import NATIVE, default_vec_env, make_native_vec_env
+from ucpr_gym.training.sb3.native_vec import NATIVE, default_vec_env
 from ucpr_gym.training.sb3.normalization import (
     NormStats,
     read_normalization,
     save_normalization,
     vec_normalize,
 )
+from ucpr_gym.training.sb3.seeds import EVAL_SEED_OFFSET, MAX_SEED, check_seed
+from ucpr_gym.training.sb3.vec_envs import make_native_vec_env, make_vec
 
 __all__ = ["EVAL_SEED_OFFSET", "MAX_SEED", "train"]
-
-EVAL_SEED_OFFSET = 1000
-#: Largest seed numpy's legacy seeding (SB3's ``set_random_seed``) accepts.
-MAX_SEED = 2**32 - 1
 
 
 def _resolve_resume(
@@ -82,18 +85,11 @@ def _resolve_resume(
 def _same_base(saved: Any, in_use: str | None) -> bool:
     """Whether a run's recorded ``residual_on`` names the controller of the config in use
     (an alias, ``pid``, is the baseline it names: ``integral``)."""
-    from ucpr_gym.baselines import canonical_baseline_name
 
     def canon(name: Any) -> Any:
         return canonical_baseline_name(name) if isinstance(name, str) else name
 
     return canon(saved) == canon(in_use)
-
-
-def check_seed(seed: int, n_envs: int) -> None:
-    top = MAX_SEED - EVAL_SEED_OFFSET - n_envs
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= top:
-        raise CliError(f"--seed must be an integer in 0…{top}, got {seed!r}")
 
 
 def _load_model(cls: type, algo: str, env_id: str, model: Path, venv: Any) -> Any:
@@ -117,28 +113,6 @@ def _new_model(cls: type, algo: str, config: Path, policy: Any, venv: Any, **kwa
         raise
     except Exception as err:  # hyperparameters the algorithm refuses
         raise CliError(f"{config}: cannot build {algo} ({error_reason(err)})") from None
-
-
-def _make_vec(
-    env_id: str,
-    env_kwargs: dict[str, Any],
-    n_envs: int,
-    seed: int,
-    vec_env: str,
-    monitor_dir: Path | None,
-    residual_on: str | None = None,
-):
-    from stable_baselines3.common.env_util import make_vec_env
-
-    if vec_env == NATIVE:
-        return make_native_vec_env(env_id, n_envs, seed, env_kwargs, monitor_dir, residual_on)
-    return make_vec_env(
-        lambda: make_env_fn(env_id, env_kwargs, residual_on),
-        n_envs=n_envs,
-        seed=seed,
-        vec_env_cls=vec_env_class(vec_env, n_envs),
-        monitor_dir=None if monitor_dir is None else str(monitor_dir),
-    )
 
 
 def train(
@@ -173,10 +147,6 @@ def train(
     """
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
-    import torch
-    from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
-    from stable_baselines3.common.vec_env import VecNormalize
-
     torch.set_num_threads(1)  # small MLPs: threads only contend with the simulator processes
     cls = algo_class(algo)
     config = default_config_path(algo, env_id) if config is None else Path(config)
@@ -207,13 +177,9 @@ def train(
     staged = StagedRunDir(Path(log_folder) / algo, env_id)
     venv = eval_env = None
     try:
-        venv = _make_vec(
-            env_id, kwargs, n_envs, seed, vec_env, staged.path / "monitor", residual_on
-        )
+        venv = make_vec(env_id, kwargs, n_envs, seed, vec_env, staged.path / "monitor", residual_on)
         eval_vec = NATIVE if vec_env == NATIVE else "dummy"
-        eval_env = _make_vec(
-            env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, eval_vec, None, residual_on
-        )
+        eval_env = make_vec(env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, eval_vec, None, residual_on)
         venv, eval_env = stack_vec_env(venv, frame_stack), stack_vec_env(eval_env, frame_stack)
         if normalize:
             if resume_norm is not None:
@@ -227,9 +193,6 @@ def train(
                 **{k: v for k, v in norm_kwargs.items() if k not in ("norm_reward",)},
             )
         if noise_type is not None:
-            import numpy as np
-            from stable_baselines3.common.noise import NormalActionNoise
-
             if noise_type != "normal":
                 raise CliError(f"{config}: noise_type {noise_type!r} not supported (use 'normal')")
             dim = venv.action_space.shape[0]

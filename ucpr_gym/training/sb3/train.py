@@ -1,12 +1,13 @@
-"""Train one SB3 run per seed (:func:`train_seeds`) and read ``--seeds`` lists
-(:func:`parse_seeds`); :func:`train` (one run) is :func:`ucpr_gym.training.sb3.run.train`.
+"""Train one SB3 run per seed (:func:`train_seeds`); :func:`train` (one run) is
+:func:`ucpr_gym.training.sb3.run.train`, :func:`parse_seeds` reads ``--seeds`` lists
+(:mod:`ucpr_gym.training.sb3.seeds`).
 
-The command is ``ucpr train`` (:mod:`ucpr_gym.cli.train`).
+The command is ``ucpr train`` (:mod:`ucpr_gym.cli.train`, which imports this module once it has
+checked that the ``train`` extra is installed: it imports stable-baselines3 and torch).
 """
 
 from __future__ import annotations
 
-import re
 import shlex
 from collections.abc import Sequence
 from pathlib import Path
@@ -20,36 +21,10 @@ from ucpr_gym.training.sb3.factory import (
     load_hyperparams,
     require_extra,
 )
-from ucpr_gym.training.sb3.run import EVAL_SEED_OFFSET, check_seed, train  # noqa: F401
+from ucpr_gym.training.sb3.run import train
+from ucpr_gym.training.sb3.seeds import MAX_SEEDS, check_seed, parse_seeds
 
 __all__ = ["MAX_SEEDS", "parse_seeds", "train", "train_seeds"]
-
-#: Most runs one ``--seeds`` may start (a typo like ``0-1000`` should not train for days).
-MAX_SEEDS = 100
-_ITEM = re.compile(r"^(\d+)(?:-(\d+))?$")
-
-
-def parse_seeds(text: str) -> list[int]:
-    """``0-4`` → [0, 1, 2, 3, 4]; ``0,2,5`` → [0, 2, 5]; ranges and numbers may be mixed
-    (``0-2,10``). Raises ValueError naming the bad part (empty range, repeats, > MAX_SEEDS)."""
-    seeds: list[int] = []
-    for item in str(text).split(","):
-        match = _ITEM.match(item.strip())
-        if match is None:
-            raise ValueError(
-                f"--seeds: expected seeds ≥ 0 as a range LOW-HIGH (0-4) or a list (0,2,5), "
-                f"got {item.strip()!r}"
-            )
-        lo, hi = int(match[1]), int(match[2] if match[2] is not None else match[1])
-        if hi < lo:
-            raise ValueError(f"--seeds: the range {item.strip()} is empty (LOW-HIGH, LOW ≤ HIGH)")
-        if hi - lo + 1 + len(seeds) > MAX_SEEDS:
-            raise ValueError(f"--seeds {text}: more than {MAX_SEEDS} seeds")
-        seeds += range(lo, hi + 1)
-    repeated = sorted({s for s in seeds if seeds.count(s) > 1})
-    if repeated:
-        raise ValueError(f"--seeds {text}: seed {repeated[0]} appears twice")
-    return seeds
 
 
 def train_seeds(

@@ -16,9 +16,16 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-import yaml
+import matplotlib
 
-from ucpr_gym.training.tune.space import SearchSpace
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import optuna  # noqa: E402
+import yaml  # noqa: E402
+from optuna.trial import TrialState  # noqa: E402
+from optuna.visualization import matplotlib as ovm  # noqa: E402
+
+from ucpr_gym.training.tune.space import SearchSpace  # noqa: E402
 
 __all__ = ["write_report"]
 
@@ -74,11 +81,6 @@ def best_config(study: Any, space: SearchSpace, n_timesteps: int) -> str:
 
 
 def _figure(path: Path, plot: Any) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # Optuna marks its matplotlib plots experimental
         ax = plot()
@@ -90,9 +92,6 @@ def _figure(path: Path, plot: Any) -> None:
 
 
 def _importances(study: Any, complete: list[Any], out: Path, lines: list[str]) -> None:
-    import optuna
-    from optuna.visualization import matplotlib as ovm
-
     varied = [p for p in complete[0].params if len({repr(t.params.get(p)) for t in complete}) > 1]
     if len(complete) < 2 or not varied:
         why = f"{len(complete)} completed trial(s)" if len(complete) < 2 else "no parameter varied"
@@ -114,9 +113,6 @@ def _importances(study: Any, complete: list[Any], out: Path, lines: list[str]) -
 
 def write_report(study: Any, space: SearchSpace, out: Path, n_timesteps: int, seeds: Any) -> str:
     """Write the report files into ``out``; returns the summary lines to print."""
-    import optuna
-    from optuna.trial import TrialState
-
     out.mkdir(parents=True, exist_ok=True)
     trials = study.get_trials(deepcopy=False)
     states = {s.name: sum(t.state == s for t in trials) for s in TrialState}

@@ -24,15 +24,20 @@ import copy
 import importlib
 import inspect
 import json
+import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
+import yaml
+from stable_baselines3.common.vec_env import VecNormalize
 
 from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
+from ucpr_gym.errors import CliError
 from ucpr_gym.seeds import HELD_OUT_SEED
-from ucpr_gym.training.sb3.factory import TASKS, algo_class
+from ucpr_gym.training.sb3.environments import check_env_starts
+from ucpr_gym.training.sb3.factory import TASKS, algo_class, load_hyperparams
 from ucpr_gym.training.tune.params import Param, parse_param
 
 __all__ = [
@@ -40,6 +45,7 @@ __all__ = [
     "TEST_SEED",
     "Param",
     "SearchSpace",
+    "check_space",
     "default_space_path",
     "load_space",
     "set_path",
@@ -163,8 +169,6 @@ def _check_name(name: str, cls: type, env_id: str, where: str) -> None:
         if parts[1] in _accepted(policy.__init__) - {"observation_space", "action_space"}:
             return
     elif head == "normalize" and len(parts) == 2:
-        from stable_baselines3.common.vec_env import VecNormalize
-
         if parts[1] in _accepted(VecNormalize.__init__) - {"venv", "training"}:
             return
     elif head == "env_kwargs" and parts[1:2] == ["reward_weights"] and len(parts) == 3:
@@ -202,8 +206,6 @@ def _validation(raw: Any, path: Path) -> dict[str, int]:
 
 def load_space(path: Path, env_id: str, algo: str) -> SearchSpace:
     """Read and check a space file for ``algo`` on ``env_id`` (nothing is written)."""
-    from ucpr_gym.training.sb3.factory import load_hyperparams
-
     path = Path(path)
     if not path.is_file():
         raise ConfigError(f"--space {path} does not exist")
@@ -248,3 +250,21 @@ def load_space(path: Path, env_id: str, algo: str) -> SearchSpace:
         val["evaluations"],
         tuple(params),
     )
+
+
+def check_space(space: SearchSpace) -> None:
+    """Build the base config with every parameter at its first value (low end / first choice)
+    and start its env, so that a space that cannot train fails before anything is written."""
+    values = {p.name: p.choices[0] if p.choices else p.low for p in space.params}
+    for p in space.params:
+        if p.distribution == "int":
+            values[p.name] = int(p.low)
+    section = space.config_section(values)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / space.base_path.name
+        path.write_text(yaml.safe_dump({space.env_id: section}))
+        try:
+            load_hyperparams(path, space.algo, space.env_id)
+        except (CliError, ConfigError) as err:
+            raise ConfigError(f"{space.path}: {str(err).replace(str(path) + ': ', '')}") from None
+    check_env_starts(space.env_id, section.get("env_kwargs") or {}, None, 0)

@@ -18,6 +18,11 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
+import optuna
+import sqlalchemy
+from optuna.storages.journal import JournalFileBackend, JournalStorage
+from sqlalchemy.engine import make_url
+
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.factory import error_reason
 
@@ -65,9 +70,6 @@ def driver_url(url: str) -> str:
 
 def probe_postgres(url: str) -> None:
     """Connect once (5 s timeout); a malformed or unreachable URL raises CliError."""
-    import sqlalchemy
-    from sqlalchemy.engine import make_url
-
     try:
         parsed = make_url(driver_url(url))
     except Exception as err:  # sqlalchemy.exc.ArgumentError and friends
@@ -91,12 +93,7 @@ def probe_postgres(url: str) -> None:
 def open_storage(url: str | None, run_dir: Path) -> Any:
     """The Optuna storage: PostgreSQL for a ``postgresql://`` URL, else the run folder's
     journal file (``run_dir`` must exist)."""
-    import optuna
-    from optuna.storages.journal import JournalFileBackend, JournalStorage
-
     if is_postgres(url):
-        import sqlalchemy
-
         engine = sqlalchemy.create_engine(driver_url(url), connect_args={"connect_timeout": 5})
         try:  # workers starting at once on a fresh database would all create Optuna's tables
             with _advisory_lock(engine, "ucpr_tune:schema"):
@@ -117,8 +114,6 @@ def _read_only_storage(url: str | None, run_dir: Path) -> Any | None:
 
 def existing_study(url: str | None, run_dir: Path, name: str) -> Any | None:
     """The study ``name`` if the storage has it (nothing is created), else None."""
-    import optuna
-
     storage = _read_only_storage(url, run_dir)
     if storage is None or name not in optuna.study.get_all_study_names(storage):
         return None
@@ -131,8 +126,6 @@ def _differences(stored: dict[str, Any], wanted: dict[str, Any]) -> list[str]:
 
 def check_compatible(study: Any, signature: dict[str, Any], where: str) -> None:
     """Raise CliError unless ``study`` was created with ``signature`` (and its direction)."""
-    import optuna
-
     want = optuna.study.StudyDirection[signature["direction"].upper()]
     if len(study.directions) != 1 or study.directions[0] != want:
         raise CliError(
@@ -158,8 +151,6 @@ def open_study(
     storage: Any, where: str, name: str, signature: dict[str, Any], sampler: Any, pruner: Any
 ) -> Any:
     """Create or join the study ``name`` in ``storage`` and record ``signature`` in it."""
-    import optuna
-
     study = optuna.create_study(
         storage=storage,
         study_name=name,
@@ -177,8 +168,6 @@ def open_study(
 def describe(url: str | None, run_dir: Path) -> str:
     """The storage as a message names it (no password)."""
     if is_postgres(url):
-        from sqlalchemy.engine import make_url
-
         return make_url(driver_url(url)).render_as_string(hide_password=True)
     return str(run_dir / JOURNAL_NAME)
 
@@ -186,8 +175,6 @@ def describe(url: str | None, run_dir: Path) -> str:
 @contextlib.contextmanager
 def _advisory_lock(engine: Any, name: str) -> Iterator[None]:
     """A PostgreSQL session-level advisory lock on ``name`` (held on its own connection)."""
-    import sqlalchemy
-
     key = zlib.crc32(name.encode()) - 2**31
     with engine.connect() as conn:
         conn.execute(sqlalchemy.text("SELECT pg_advisory_lock(:k)"), {"k": key})

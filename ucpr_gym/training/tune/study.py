@@ -1,24 +1,19 @@
 """Tune hyperparameters and reward weights with Optuna; many workers can share one study
 (:func:`tune`; the command is ``ucpr tune``, :mod:`ucpr_gym.cli.tune`, whose docstring
-describes the study, its storage and the report)."""
+describes the study, its storage and the report).
+
+The command's parser reads its choices here, so this module imports no optional dependency at
+module level; the rest of :mod:`ucpr_gym.training.tune` (Optuna, SB3) is imported by
+:func:`tune` once it has checked that they are installed."""
 
 from __future__ import annotations
 
-import tempfile
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from ucpr_gym.config_io import ConfigError
 from ucpr_gym.errors import CliError
-from ucpr_gym.training.sb3.factory import (
-    TASKS,
-    check_env_id,
-    check_env_starts,
-    load_hyperparams,
-    require_extra,
-)
+from ucpr_gym.training.sb3.factory import TASKS, algo_class, check_env_id, require_extra
+from ucpr_gym.training.sb3.native_vec import has_native_backend
 
 __all__ = ["DEFAULT_STEPS", "PRUNERS", "SAMPLERS", "parse_seeds", "tune"]
 
@@ -43,24 +38,6 @@ def parse_seeds(text: str) -> list[int]:
     if len(set(seeds)) != len(seeds):
         raise CliError(f"--seeds {text!r} repeats a seed")
     return seeds
-
-
-def _check_space(space: Any) -> None:
-    """Build the base config with every parameter at its first value (low end / first choice)
-    and start its env, so that a space that cannot train fails before anything is written."""
-    values = {p.name: p.choices[0] if p.choices else p.low for p in space.params}
-    for p in space.params:
-        if p.distribution == "int":
-            values[p.name] = int(p.low)
-    section = space.config_section(values)
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / space.base_path.name
-        path.write_text(yaml.safe_dump({space.env_id: section}))
-        try:
-            load_hyperparams(path, space.algo, space.env_id)
-        except (CliError, ConfigError) as err:
-            raise ConfigError(f"{space.path}: {str(err).replace(str(path) + ': ', '')}") from None
-    check_env_starts(space.env_id, section.get("env_kwargs") or {}, None, 0)
 
 
 def _max_n_envs(space: Any) -> int:
@@ -93,10 +70,9 @@ def tune(
     env_id = check_env_id(env_id)
     require_extra(("optuna",), TUNE_EXTRA_HINT)
     require_extra(("stable_baselines3", "torch"))
-    from ucpr_gym.training.sb3.factory import algo_class
-    from ucpr_gym.training.sb3.native_vec import has_native_backend
-    from ucpr_gym.training.tune.space import default_space_path, load_space
-    from ucpr_gym.training.tune.storage import (
+    # optional: stable_baselines3
+    from ucpr_gym.training.tune.space import check_space, default_space_path, load_space
+    from ucpr_gym.training.tune.storage import (  # optional: optuna
         SIGNATURE_ATTR,
         check_compatible,
         check_study_name,
@@ -158,11 +134,11 @@ def tune(
         if study is None:
             raise CliError(f"--report: no study {name!r} in {where}")
         return _report(study, search, run_dir, n_timesteps, seeds)
-    _check_space(search)
+    check_space(search)
 
-    import optuna
+    import optuna  # optional: optuna
 
-    from ucpr_gym.training.tune.worker import run_worker, sampler_pruner
+    from ucpr_gym.training.tune.worker import run_worker, sampler_pruner  # optional: optuna
 
     optuna.logging.set_verbosity(optuna.logging.ERROR)  # this command prints its own lines
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -175,6 +151,6 @@ def tune(
 
 
 def _report(study: Any, space: Any, run_dir: Path, n_timesteps: int, seeds: Any) -> str:
-    from ucpr_gym.training.tune.report import write_report
+    from ucpr_gym.training.tune.report import write_report  # optional: optuna
 
     return write_report(study, space, run_dir / "report", n_timesteps, seeds)

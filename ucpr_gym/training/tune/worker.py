@@ -10,7 +10,12 @@ import time
 from pathlib import Path
 from typing import Any
 
+import optuna
+from optuna.trial import TrialState
+
 from ucpr_gym.training.sb3.factory import error_reason
+from ucpr_gym.training.tune import trial as tune_trial
+from ucpr_gym.training.tune.storage import ask_lock
 
 __all__ = ["fail_dead_local_trials", "run_worker", "sampler_pruner"]
 
@@ -19,8 +24,6 @@ def sampler_pruner(
     sampler_name: str, pruner_name: str, n_startup_trials: int, seeds: list[int] | None
 ) -> tuple[Any, Any]:
     """The Optuna sampler (GridSampler over ``seeds`` when given) and pruner."""
-    import optuna
-
     if seeds is not None:
         sampler: Any = optuna.samplers.GridSampler({"seed": seeds})
     elif sampler_name == "random":
@@ -42,8 +45,6 @@ def fail_dead_local_trials(study: Any, storage: Any) -> None:
     Only for the embedded journal file (one machine): hosts sharing a database may share a
     host name (containers), where another machine's live worker would look dead.
     """
-    from optuna.trial import TrialState
-
     if getattr(storage, "engine", None) is not None:
         return
     host = socket.gethostname()
@@ -81,12 +82,6 @@ def run_worker(
     A trial that raises is FAIL with its error as the ``error`` attribute and the loop goes on;
     an interrupt (Ctrl-C, SIGTERM) fails the running trial (``error: interrupted``) and stops.
     """
-    import optuna
-    from optuna.trial import TrialState
-
-    from ucpr_gym.training.tune import trial as tune_trial
-    from ucpr_gym.training.tune.storage import ask_lock
-
     start = time.monotonic()
     current: dict[str, Any] = {}
     while timeout_s is None or time.monotonic() - start < timeout_s:
