@@ -26,7 +26,7 @@ def _venv(kind: str, n_envs: int, seed: int):
     from stable_baselines3.common.vec_env import DummyVecEnv, VecNormalize
 
     from ucpr_gym.training.sb3.environments import make_env_fn
-    from ucpr_gym.training.sb3.native_vec import make_native_vec_env
+    from ucpr_gym.training.sb3.vec_envs import make_native_vec_env
 
     if kind == "native":
         venv = make_native_vec_env("UCPR-v0", n_envs, seed, {}, residual_on="cascade")

@@ -27,7 +27,7 @@ import ucpr_gym  # noqa: F401  (registers the ids)
 
 
 def _rollout(cfg: dict, seed: int, n: int, model=None, norm=None) -> tuple[float, float]:
-    from ucpr_gym.training.sb3.native_vec import make_native_vec_env
+    from ucpr_gym.training.sb3.vec_envs import make_native_vec_env
 
     kwargs = cfg.get("env_kwargs") or {}
     probe = gym.make(cfg["env"], **kwargs)

@@ -158,7 +158,7 @@ def test_residual_on_cascade_trains_natively_and_evaluates_on_pybullet(tmp_path,
     from agents import train as tr
     from ucpr_gym.evaluation.loop import evaluate
     from ucpr_gym.training.sb3.environments import make_env_fn
-    from ucpr_gym.training.sb3.native_vec import make_native_vec_env
+    from ucpr_gym.training.sb3.vec_envs import make_native_vec_env
 
     env_kwargs = {"speed": 16.0, "control_hz": 10}
     config = tmp_path / "ppo.yaml"

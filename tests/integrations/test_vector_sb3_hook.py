@@ -24,8 +24,8 @@ from ucpr_gym.training.sb3.native_vec import (  # noqa: E402
     BatchedEnvView,
     default_vec_env,
     has_native_backend,
-    make_native_vec_env,
 )
+from ucpr_gym.training.sb3.vec_envs import make_native_vec_env  # noqa: E402
 
 FAST_ENV = {"speed": 16.0, "control_hz": 10}  # 50-step episodes
 PPO_TINY = {
