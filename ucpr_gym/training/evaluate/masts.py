@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from ucpr_gym.envs.masts.arguments_v1 import DIFFICULTY
+from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.loop import MASTS_METRICS
 from ucpr_gym.evaluation.reporting import PolicyRuns, results_table
@@ -73,8 +74,6 @@ def bank_episodes(probe: Any, n: int) -> list[dict[str, Any]] | None:
 
 def is_masts(probe: Any) -> bool:
     """Whether the env is a masts env (it has the masts table and figures)."""
-    from ucpr_gym.envs.masts.v0 import UcprMastsEnv
-
     return isinstance(probe.unwrapped, UcprMastsEnv)
 
 
