@@ -15,6 +15,9 @@ from __future__ import annotations
 
 import ast
 import re
+import subprocess
+import sys
+import tomllib
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -29,6 +32,7 @@ MAX_MODULES = 16
 #: may import lazily.
 OPTIONAL = {
     "imageio",
+    "imageio_ffmpeg",
     "matplotlib",
     "moviepy",
     "numba",
@@ -36,11 +40,12 @@ OPTIONAL = {
     "psycopg2",
     "ruckig",
     "sb3_contrib",
+    "sqlalchemy",  # comes with optuna (``ucpr tune --storage``)
     "stable_baselines3",
     "toppra",
     "torch",
 }
-_OPTIONAL_COMMENT = re.compile(r"#\s*optional:\s*([\w, ]+)")
+_OPTIONAL_COMMENT = re.compile(r"#\s*optional:\s*(\w+(?:\s*,\s*\w+)*)")
 
 
 @dataclass(frozen=True)
@@ -87,8 +92,12 @@ def _imports() -> tuple[Import, ...]:
         for node in ast.walk(tree):
             if not isinstance(node, ast.Import | ast.ImportFrom):
                 continue
-            near = " ".join(lines[max(node.lineno - 2, 0) : node.end_lineno])
-            found = _OPTIONAL_COMMENT.search(near)
+            # the comment stands on the import's own lines, or alone on the line above it
+            own = " ".join(lines[node.lineno - 1 : node.end_lineno])
+            above = lines[node.lineno - 2].strip() if node.lineno > 1 else ""
+            found = _OPTIONAL_COMMENT.search(own) or (
+                _OPTIONAL_COMMENT.match(above) if above.startswith("#") else None
+            )
             comment = found.group(1).strip() if found else ""
             if isinstance(node, ast.Import):
                 targets = [(alias.name, ()) for alias in node.names]
@@ -247,3 +256,30 @@ def test_no_source_file_over_400_lines():
 )
 def test_no_package_folder_over_16_modules(folder):
     assert len(list(folder.glob("*.py"))) <= MAX_MODULES
+
+
+def _contracts() -> dict[str, dict]:
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text(encoding="utf-8"))
+    return {c["id"]: c for c in config["tool"]["importlinter"]["contracts"]}
+
+
+def test_every_package_and_root_module_is_in_a_layer():
+    """A new folder or root module cannot escape the layer contract by not being named in it."""
+    named = {
+        name.strip()
+        for layer in _contracts()["layers"]["layers"]
+        for name in re.split(r"[|:]", layer)
+    }
+    top = {p.stem for p in PACKAGE.glob("*.py") if p.stem != "__init__"}
+    top |= {p.parent.name for p in PACKAGE.glob("*/__init__.py")}
+    assert top == named
+
+
+def test_layer_contracts_hold():
+    """``lint-imports`` (also run by ``make lint``) on this checkout: every contract kept."""
+    pytest.importorskip("importlinter")
+    exe = Path(sys.executable).with_name("lint-imports")
+    result = subprocess.run(
+        [str(exe), "--no-cache", "--no-logo"], cwd=ROOT, capture_output=True, text=True
+    )
+    assert result.returncode == 0, result.stdout[-3000:]
