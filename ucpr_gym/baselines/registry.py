@@ -20,6 +20,7 @@ from ucpr_gym.baselines.tracking import CascadeController, FeedbackController, Z
 from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 from ucpr_gym.envs.masts.v1 import UcprMastsV1Env
 from ucpr_gym.envs.tracking.env import UcprTrackingEnv
+from ucpr_gym.errors import UcprDeprecationWarning
 from ucpr_gym.masts.route import MastRoutePlanner
 
 __all__ = [
@@ -42,7 +43,7 @@ def canonical_baseline_name(name: str) -> str:
     if name in BASELINE_ALIASES:
         warnings.warn(
             f"the baseline name {name!r} is deprecated; use {BASELINE_ALIASES[name]!r}",
-            DeprecationWarning,
+            UcprDeprecationWarning,
             stacklevel=2,
         )
     return BASELINE_ALIASES.get(name, name)

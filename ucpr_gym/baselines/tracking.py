@@ -16,6 +16,7 @@ import gymnasium as gym
 import numpy as np
 
 from ucpr_gym.envs.tracking.task import action_for_correction
+from ucpr_gym.errors import UcprDeprecationWarning
 from ucpr_gym.laws.cable import prestretched_rest_length_m
 from ucpr_gym.model.kinematics import cable_vectors, make_q
 from ucpr_gym.params import RobotParams
@@ -232,7 +233,7 @@ class CascadeController(FeedbackController):
             warnings.warn(
                 f"{type(self).__name__}(warm_start=False), the cascade without its warm start, "
                 "is deprecated and will be removed; the cascade starts warm",
-                DeprecationWarning,
+                UcprDeprecationWarning,
                 stacklevel=2,
             )
         defaults = {"ki": 2.0, "warm_start": self.starts_warm}

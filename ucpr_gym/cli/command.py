@@ -18,6 +18,7 @@ import math
 import signal
 import sys
 import threading
+import warnings
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -30,7 +31,7 @@ from ucpr_gym.cli.outputs import (
 )
 from ucpr_gym.cli.outputs import guard_stdout as _guard_stdout
 from ucpr_gym.config_io import NUMBER_MAGNITUDE, truncate
-from ucpr_gym.errors import CliError
+from ucpr_gym.errors import CliError, UcprDeprecationWarning
 from ucpr_gym.planning.paths.reference import METHODS
 
 __all__ = [
@@ -184,10 +185,14 @@ def run_guarded(fn: Callable[[], int | None], prog: str) -> int:
 
     User errors (CliError, ValueError), I/O errors (OSError: full disk, ``ulimit -f``,
     permissions) and MemoryError give exit code 2, SIGINT 130, SIGTERM 143. Messages are cut
-    to one line of at most 300 characters.
+    to one line of at most 300 characters. The package's deprecation warnings are shown on
+    stderr (once per place), not hidden as Python does outside ``__main__``.
     """
     try:
-        with _guard_stdout(), _signals():
+        with _guard_stdout(), _signals(), warnings.catch_warnings():
+            # Python hides a DeprecationWarning raised outside __main__; a command's user is
+            # the one who must see that a name or option they gave is deprecated.
+            warnings.simplefilter("default", UcprDeprecationWarning)
             return int(fn() or 0)
     except (CliError, ValueError) as exc:
         msg = _one_line(exc)
