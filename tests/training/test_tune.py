@@ -275,6 +275,7 @@ def test_bad_space_files_are_one_line_errors(why, tmp_path, capsys):
         ["--n-trials", "1", "--seeds", "4999"],  # training seeds would reach the validation seeds
         ["--n-trials", "1", "--study-name", "../x"],
         ["--n-trials", "1", "--report"],  # no such study
+        *(["--n-trials", "1", "--heartbeat-interval", s] for s in ("0", "-1", "nan", "inf", "x")),
     ],
 )
 def test_bad_arguments_are_one_line_errors(more, tmp_path, capsys):
@@ -294,5 +295,5 @@ def test_ucpr_tune_is_registered():
         check=True,
     ).stdout
     flags = "--n-trials --storage --study-name --timeout --n-startup-trials --sampler --pruner"
-    for flag in (*flags.split(), "--space", "--seeds", "--report", "--log-folder"):
+    for flag in (*flags.split(), "--space", "--seeds", "--report", "--log-folder", "--heartbeat"):
         assert flag in out

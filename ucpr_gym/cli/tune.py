@@ -3,6 +3,7 @@
     ucpr tune --env UCPR-v0 --algo ppo --n-trials N [-n STEPS_PER_TRIAL] [--storage URL]
         [--study-name NAME] [--timeout S] [--n-startup-trials K] [--sampler tpe|random]
         [--pruner median|halving|none] [--space FILE] [--seeds 0-4] [--report] [-f runs]
+        [--heartbeat-interval S]
 
 (``python -m agents.tune ...`` in a repository checkout; the library function is
 :func:`ucpr_gym.training.tune.study.tune`.) Each trial samples a config from the
@@ -14,6 +15,14 @@ workers on any number of machines join it by running the same command. ``--n-tri
 study's total, however many workers join. ``--seeds 0-4`` trains the space's base config once
 per training seed instead (Optuna's GridSampler over seeds). ``--report`` (and the end of a
 run) writes ``report/best_config.yaml``, ``report/trials.csv`` and figures.
+
+A running trial beats every ``--heartbeat-interval`` seconds (Optuna's heartbeat in PostgreSQL,
+a ``heartbeat`` trial attribute in the journal). A trial that stops beating for three intervals
+(its worker was killed) is failed by the next worker, which queues its parameters again (up to
+3 retries); the failed trial then does not count toward ``--n-trials``, and a worker whose
+budget is used waits for the trials still running before it reports. A journal whose last line
+was torn by a crash mid-write is repaired when a worker opens it: the torn record is dropped,
+the file as found is kept as ``study.journal.torn-<time>-<pid>``, and one line says so.
 """
 
 from __future__ import annotations
@@ -24,8 +33,16 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from ucpr_gym.cli.command import ErrorParser, positive_float, positive_int, run_guarded
+from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.factory import ALGOS
-from ucpr_gym.training.tune.study import DEFAULT_STEPS, PRUNERS, SAMPLERS, tune
+from ucpr_gym.training.tune.study import (
+    DEFAULT_HEARTBEAT_S,
+    DEFAULT_STEPS,
+    PRUNERS,
+    SAMPLERS,
+    check_heartbeat_interval,
+    tune,
+)
 
 __all__ = ["build_parser", "main", "run"]
 
@@ -38,6 +55,13 @@ def _non_negative_int(text: str) -> int:
     if value < 0:
         raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r:.40}")
     return value
+
+
+def _heartbeat_interval(text: str) -> float:
+    try:
+        return check_heartbeat_interval(text)
+    except CliError as err:
+        raise argparse.ArgumentTypeError(str(err).split(": ", 1)[1]) from None
 
 
 def build_parser(prog: str = "ucpr tune") -> ErrorParser:
@@ -107,6 +131,16 @@ def build_parser(prog: str = "ucpr tune") -> ErrorParser:
     parser.add_argument(
         "-f", "--log-folder", type=Path, default=Path("runs"), help="root of the run folders"
     )
+    parser.add_argument(
+        "--heartbeat-interval",
+        type=_heartbeat_interval,
+        default=DEFAULT_HEARTBEAT_S,
+        metavar="S",
+        help="seconds between two heartbeats of a running trial (default %(default)g); a trial "
+        "silent for 3*S (its worker was killed) is failed by the next worker and its "
+        "parameters retried, and it does not count toward --n-trials. A journal's torn last "
+        "line (a crash mid-write) is dropped when a worker opens it, a copy kept beside it",
+    )
     return parser
 
 
@@ -134,6 +168,7 @@ def run(args: argparse.Namespace) -> int:
         args.seeds,
         args.report,
         args.log_folder,
+        args.heartbeat_interval,
     )
     print(report, flush=True)
     return 0

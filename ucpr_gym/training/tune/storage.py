@@ -5,6 +5,10 @@ number of workers on any number of machines share.
 Everything here checks before it writes: a malformed or unreachable URL, or a study of the same
 name with another signature (search space, base config, objective/direction, budget, seeds),
 raises :class:`~ucpr_gym.errors.CliError` before any study or file is created.
+
+A journal whose last line is torn (a worker killed while it appended) is repaired when a worker
+opens it (:func:`repair_journal`): Optuna reads past such a line, but the next append would
+join it to a whole record and leave a line that no later read can decode.
 """
 
 from __future__ import annotations
@@ -12,7 +16,12 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import json
+import os
 import re
+import shutil
+import sys
+import time
+import warnings
 import zlib
 from collections.abc import Iterator
 from pathlib import Path
@@ -20,11 +29,12 @@ from typing import Any
 
 import optuna
 import sqlalchemy
-from optuna.storages.journal import JournalFileBackend, JournalStorage
+from optuna.storages.journal import JournalFileBackend, JournalFileSymlinkLock, JournalStorage
 from sqlalchemy.engine import make_url
 
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.factory import error_reason
+from ucpr_gym.training.tune import heartbeat
 
 __all__ = [
     "JOURNAL_NAME",
@@ -37,6 +47,7 @@ __all__ = [
     "open_storage",
     "open_study",
     "probe_postgres",
+    "repair_journal",
 ]
 
 JOURNAL_NAME = "study.journal"
@@ -90,19 +101,80 @@ def probe_postgres(url: str) -> None:
         ) from None
 
 
-def open_storage(url: str | None, run_dir: Path) -> Any:
+def open_storage(url: str | None, run_dir: Path, heartbeat_interval_s: float | None = None) -> Any:
     """The Optuna storage: PostgreSQL for a ``postgresql://`` URL, else the run folder's
-    journal file (``run_dir`` must exist)."""
+    journal file (``run_dir`` must exist). With ``heartbeat_interval_s`` (a worker's storage)
+    a database records Optuna's heartbeat of running trials and retries stale ones
+    (:mod:`~ucpr_gym.training.tune.heartbeat`), and a torn journal is repaired first."""
     if is_postgres(url):
+        beat: dict[str, Any] = {}
+        if heartbeat_interval_s is not None:
+            beat = {
+                "heartbeat_interval": heartbeat_interval_s,
+                "grace_period": heartbeat.grace_period_s(heartbeat_interval_s),
+                "heartbeat_stale_trial_callback": heartbeat.retry_callback(),
+            }
         engine = sqlalchemy.create_engine(driver_url(url), connect_args={"connect_timeout": 5})
         try:  # workers starting at once on a fresh database would all create Optuna's tables
-            with _advisory_lock(engine, "ucpr_tune:schema"):
+            with _advisory_lock(engine, "ucpr_tune:schema"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
                 return optuna.storages.RDBStorage(
-                    driver_url(url), engine_kwargs={"connect_args": {"connect_timeout": 5}}
+                    driver_url(url), engine_kwargs={"connect_args": {"connect_timeout": 5}}, **beat
                 )
         finally:
             engine.dispose()
+    if heartbeat_interval_s is not None:
+        repair_journal(run_dir / JOURNAL_NAME)
     return JournalStorage(JournalFileBackend(str(run_dir / JOURNAL_NAME)))
+
+
+def repair_journal(path: Path) -> Path | None:
+    """Drop a torn last line of the journal ``path`` (one without its newline: the tail of a
+    record whose writer was killed mid-write), after keeping the file as found in
+    ``<path>.torn-<time>-<pid>``; says so on one stderr line and returns the copy's path
+    (None when the file is whole or absent). It holds the journal's own lock, under which
+    every append happens, so a record being written is never taken for a torn one."""
+    if not path.is_file():
+        return None
+    lock = JournalFileSymlinkLock(str(path))
+    lock.acquire()
+    try:
+        with open(path, "rb+") as fh:
+            size = fh.seek(0, os.SEEK_END)
+            keep = _whole_lines_end(fh, size)
+            if keep == size:
+                return None
+            copy = path.with_name(
+                f"{path.name}.torn-{time.strftime('%Y%m%d-%H%M%S')}-{os.getpid()}"
+            )
+            shutil.copyfile(path, copy)
+            with open(copy, "rb") as kept:
+                os.fsync(kept.fileno())
+            fh.truncate(keep)
+            fh.flush()
+            os.fsync(fh.fileno())
+    finally:
+        lock.release()
+    print(
+        f"{path}: dropped its torn last record ({size - keep} bytes without a line end, a write "
+        f"cut off by a crash); the file as found is kept as {copy}",
+        file=sys.stderr,
+        flush=True,
+    )
+    return copy
+
+
+def _whole_lines_end(fh: Any, size: int, chunk: int = 1 << 16) -> int:
+    """The offset just past the last newline of the open file ``fh`` of ``size`` bytes."""
+    end = size
+    while end > 0:
+        start = max(0, end - chunk)
+        fh.seek(start)
+        at = fh.read(end - start).rfind(b"\n")
+        if at >= 0:
+            return start + at + 1
+        end = start
+    return 0
 
 
 def _read_only_storage(url: str | None, run_dir: Path) -> Any | None:

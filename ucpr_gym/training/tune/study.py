@@ -8,6 +8,7 @@ module level; the rest of :mod:`ucpr_gym.training.tune` (Optuna, SB3) is importe
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -15,12 +16,39 @@ from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.factory import TASKS, algo_class, check_env_id, require_extra
 from ucpr_gym.training.sb3.native_vec import has_native_backend
 
-__all__ = ["DEFAULT_STEPS", "PRUNERS", "SAMPLERS", "parse_seeds", "tune"]
+__all__ = [
+    "DEFAULT_HEARTBEAT_S",
+    "DEFAULT_STEPS",
+    "HEARTBEAT_RANGE_S",
+    "PRUNERS",
+    "SAMPLERS",
+    "check_heartbeat_interval",
+    "parse_seeds",
+    "tune",
+]
 
 TUNE_EXTRA_HINT = "pip install 'ucpr_gym[tune]' (optuna, psycopg2-binary)"
 SAMPLERS = ("tpe", "random")
 PRUNERS = ("median", "halving", "none")
 DEFAULT_STEPS = 20_000
+#: Seconds between two heartbeats of a running trial (``--heartbeat-interval``), and its range.
+DEFAULT_HEARTBEAT_S = 60.0
+HEARTBEAT_RANGE_S = (0.1, 86_400.0)
+
+
+def check_heartbeat_interval(seconds: float) -> float:
+    """``seconds`` as a float if it is a finite number in :data:`HEARTBEAT_RANGE_S`, else a
+    CliError naming the value."""
+    lo, hi = HEARTBEAT_RANGE_S
+    try:
+        value = float(seconds)
+    except (TypeError, ValueError):
+        value = math.nan
+    if isinstance(seconds, bool) or not lo <= value <= hi:  # NaN fails the comparison too
+        raise CliError(
+            f"--heartbeat-interval: expected seconds in [{lo:g}, {hi:g}], got {str(seconds)[:40]!r}"
+        )
+    return value
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -63,11 +91,16 @@ def tune(
     seeds: str | None = None,
     report: bool = False,
     log_folder: Path = Path("runs"),
+    heartbeat_interval: float = DEFAULT_HEARTBEAT_S,
 ) -> str:
     """Run (or join) a study and return its report (``report``: only the report of an
     existing study). ``seeds`` (e.g. ``"0-4"``): one trial per training seed of the space's
-    base config instead. Everything is checked before anything is written."""
+    base config instead. A running trial beats every ``heartbeat_interval`` seconds; one that
+    stops beating for three intervals (its worker was killed) is failed and its parameters
+    retried (:mod:`ucpr_gym.training.tune.heartbeat`). Everything is checked before anything
+    is written; a torn last line of the study's journal is dropped (a copy kept) on joining."""
     env_id = check_env_id(env_id)
+    heartbeat_interval = check_heartbeat_interval(heartbeat_interval)
     require_extra(("optuna",), TUNE_EXTRA_HINT)
     require_extra(("stable_baselines3", "torch"))
     # optional: stable_baselines3
@@ -142,11 +175,13 @@ def tune(
 
     optuna.logging.set_verbosity(optuna.logging.ERROR)  # this command prints its own lines
     run_dir.mkdir(parents=True, exist_ok=True)
-    db = open_storage(storage, run_dir)
+    db = open_storage(storage, run_dir, heartbeat_interval)
     optuna_sampler, optuna_pruner = sampler_pruner(sampler, pruner, n_startup_trials, seeds)
     study = open_study(db, where, name, signature, optuna_sampler, optuna_pruner)
     print(f"study {name!r} in {where}: {n_trials} trials of {n_timesteps} steps", flush=True)
-    run_worker(study, db, search, n_timesteps, seeds, n_trials, run_dir, timeout)
+    run_worker(
+        study, db, search, n_timesteps, seeds, n_trials, run_dir, timeout, heartbeat_interval
+    )
     return _report(study, search, run_dir, n_timesteps, seeds)
 
 

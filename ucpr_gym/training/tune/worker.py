@@ -1,11 +1,10 @@
-"""The loop of one ``ucpr tune`` worker: count the study's trials and ask for a new one under
-one lock (so the study ends with exactly ``--n-trials``), run it, record how it ended."""
+"""The loop of one ``ucpr tune`` worker: fail stale trials, count the study's trials and ask for
+a new one under one lock (so the study ends with exactly ``--n-trials``), run it while it beats
+(:mod:`~ucpr_gym.training.tune.heartbeat`), record how it ended."""
 
 from __future__ import annotations
 
 import contextlib
-import os
-import socket
 import time
 from pathlib import Path
 from typing import Any
@@ -15,9 +14,16 @@ from optuna.trial import TrialState
 
 from ucpr_gym.training.sb3.factory import error_reason
 from ucpr_gym.training.tune import trial as tune_trial
+from ucpr_gym.training.tune.heartbeat import (
+    MAX_RETRY,
+    budget_used,
+    fail_stale_trials,
+    journal_heartbeat,
+    retried_as,
+)
 from ucpr_gym.training.tune.storage import ask_lock
 
-__all__ = ["fail_dead_local_trials", "run_worker", "sampler_pruner"]
+__all__ = ["run_worker", "sampler_pruner"]
 
 
 def sampler_pruner(
@@ -39,33 +45,6 @@ def sampler_pruner(
     return sampler, pruner
 
 
-def fail_dead_local_trials(study: Any, storage: Any) -> None:
-    """RUNNING trials of workers on this host whose process is gone (killed) become FAIL.
-
-    Only for the embedded journal file (one machine): hosts sharing a database may share a
-    host name (containers), where another machine's live worker would look dead.
-    """
-    if getattr(storage, "engine", None) is not None:
-        return
-    host = socket.gethostname()
-    for t in study.get_trials(deepcopy=False, states=(TrialState.RUNNING,)):
-        who, _, pid = str(t.user_attrs.get("worker", "")).rpartition(":")
-        if who != host or not pid.isdigit() or _alive(int(pid)):
-            continue
-        storage.set_trial_user_attr(t._trial_id, "error", f"worker {who}:{pid} died")
-        storage.set_trial_state_values(t._trial_id, TrialState.FAIL)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def run_worker(
     study: Any,
     storage: Any,
@@ -74,32 +53,53 @@ def run_worker(
     seeds: list[int] | None,
     n_trials: int,
     run_dir: Path,
-    timeout_s: float | None = None,
+    timeout_s: float | None,
+    heartbeat_interval_s: float,
 ) -> None:
-    """Run trials until the study has ``n_trials`` (every worker counts and asks under one
-    lock) or, with ``timeout_s``, until that many seconds have passed (no new trial then).
+    """Run trials until the study has ``n_trials`` finished ones and none running (every
+    worker counts and asks under one lock) or, with ``timeout_s``, until that many seconds have
+    passed (no new trial then). A running trial beats every ``heartbeat_interval_s``.
+
+    Each pass first fails the trials of killed workers (no heartbeat for the grace period) and
+    queues their parameters again; a queued retry runs before any new trial. When the budget is
+    used but trials of other workers still run, the worker waits for them (polling every
+    heartbeat interval), so that it fails and retries a stale one.
 
     A trial that raises is FAIL with its error as the ``error`` attribute and the loop goes on;
     an interrupt (Ctrl-C, SIGTERM) fails the running trial (``error: interrupted``) and stops.
     """
     start = time.monotonic()
     current: dict[str, Any] = {}
+    waiting_said = False
     while timeout_s is None or time.monotonic() - start < timeout_s:
         gate = contextlib.ExitStack()
         gate.enter_context(ask_lock(storage, study.study_name, run_dir))
         try:
-            fail_dead_local_trials(study, storage)
-            if len(study.get_trials(deepcopy=False)) >= n_trials:
-                return
+            stale = fail_stale_trials(study, storage, heartbeat_interval_s)
+            trials = study.get_trials(deepcopy=False)
+            _print_stale(stale, trials)
+            if budget_used(trials) >= n_trials and all(
+                t.state != TrialState.WAITING for t in trials
+            ):
+                running = sum(t.state == TrialState.RUNNING for t in trials)
+                if not running:
+                    return
+                gate.close()
+                if not waiting_said:
+                    print(f"waiting for {running} running trial(s) of other workers", flush=True)
+                    waiting_said = True
+                time.sleep(heartbeat_interval_s)
+                continue
 
             def objective(trial: Any, gate: contextlib.ExitStack = gate) -> float:
-                gate.close()  # the trial exists: other workers may ask now
-                current["trial"], current["t0"] = trial, time.monotonic()
                 trial.set_user_attr("worker", tune_trial.worker_id())
+                gate.close()  # the trial exists and names its worker: other workers may ask now
+                current["trial"], current["t0"] = trial, time.monotonic()
                 try:
-                    return tune_trial.run_trial(
-                        trial, space, n_timesteps, run_dir / "trials", seeds
-                    )
+                    with journal_heartbeat(storage, trial, heartbeat_interval_s):
+                        return tune_trial.run_trial(
+                            trial, space, n_timesteps, run_dir / "trials", seeds
+                        )
                 except tune_trial.TrialPruned as err:
                     raise optuna.TrialPruned(str(err)) from None
                 except optuna.TrialPruned:
@@ -122,6 +122,17 @@ def run_worker(
         finally:
             gate.close()
         _print_trial(study, current, space)
+
+
+def _print_stale(stale: list[int], trials: list[Any]) -> None:
+    retries = retried_as(trials)
+    for number in stale:
+        again = (
+            f"retried as trial {retries[number]}"
+            if number in retries
+            else f"not retried again (its parameters failed {MAX_RETRY + 1} times)"
+        )
+        print(f"trial {number} fail: its worker stopped beating; {again}", flush=True)
 
 
 def _print_trial(study: Any, current: dict[str, Any], space: Any) -> None:
