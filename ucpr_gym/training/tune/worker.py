@@ -5,6 +5,7 @@ a new one under one lock (so the study ends with exactly ``--n-trials``), run it
 from __future__ import annotations
 
 import contextlib
+import math
 import time
 from pathlib import Path
 from typing import Any
@@ -88,7 +89,8 @@ def run_worker(
                 if not waiting_said:
                     print(f"waiting for {running} running trial(s) of other workers", flush=True)
                     waiting_said = True
-                time.sleep(heartbeat_interval_s)
+                left = math.inf if timeout_s is None else timeout_s - (time.monotonic() - start)
+                time.sleep(max(0.0, min(heartbeat_interval_s, left)))
                 continue
 
             def objective(trial: Any, gate: contextlib.ExitStack = gate) -> float:
