@@ -78,3 +78,18 @@ def test_import_linter_is_pinned_once_for_lint_and_dev():
     make = re.search(r"^IMPORT_LINTER_SPEC \?= (\S+)$", (ROOT / "Makefile").read_text(), re.M)
     assert make is not None and dev == [make.group(1)]
     assert re.fullmatch(r"import-linter==\d+\.\d+(\.\d+)?", make.group(1))
+
+
+def test_database_urls_given_to_other_tools_name_their_driver():
+    """SQLAlchemy 2.1 maps a bare ``postgresql://`` to psycopg 3, which the tune extra does not
+    install: a URL the docs hand to another tool (optuna-dashboard, optuna's CLI) names it."""
+    tools = re.compile(r"^\s*(optuna-dashboard|optuna)\s.*?\b(postgresql(\+\w+)?)://", re.M)
+    bare = [
+        f"{f.relative_to(ROOT)}: {m.group(0).strip()}"
+        for f in _text_files()
+        if f.suffix == ".md"
+        for m in tools.finditer(f.read_text(encoding="utf-8"))
+        if m.group(3) is None
+    ]
+    assert bare == []
+    assert any(tools.search(f.read_text(encoding="utf-8")) for f in _text_files())
