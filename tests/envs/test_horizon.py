@@ -99,3 +99,44 @@ def test_sb3_monitor_and_time_feature_see_the_whole_loop():
     obs = wrapped.step(zero[0])[0]
     assert obs[-1] == pytest.approx(1.0 - 1.0 / 1000)
     wrapped.close()
+
+
+def test_masts_v1_horizon_is_its_decisions():
+    """A UCPR-Masts-v1 ``step`` is one decision: the spec (what TimeFeatureWrapper reads) counts
+    the step calls of a whole episode, not the control steps inside them."""
+    env = gym.make("UCPR-Masts-v1", randomization=False)
+    base = env.unwrapped
+    assert env.spec.max_episode_steps == base.decision_steps == 40
+    assert base.episode_steps == 1000
+    env.reset(seed=0, options={"obstacles": []})
+    n, term = 0, False
+    zero = np.zeros(env.action_space.shape, np.float32)
+    while True:
+        *_, term, trunc, _ = env.step(zero)
+        n += 1
+        if term or trunc:
+            break
+    assert (n, term) == (40, False)
+    env.close()
+    fast = gym.make("UCPR-Masts-v1", decision_hz=5.0)
+    assert fast.spec.max_episode_steps == fast.unwrapped.decision_steps == 100
+    fast.close()
+
+
+@pytest.mark.parametrize(
+    ("env_id", "kwargs", "fps"),
+    [
+        ("UCPR-v0", {}, 50),
+        ("UCPR-v0", {"control_hz": 25}, 25),
+        ("UCPR-Masts-v0", {"control_hz": 20}, 20),
+        ("UCPR-Masts-v1", {}, 2.0),
+        ("UCPR-Masts-v1", {"decision_hz": 5.0}, 5.0),
+    ],
+)
+def test_render_fps_is_the_step_rate(env_id, kwargs, fps):
+    """One frame per ``step``: RecordVideo plays at real speed at any control or decision rate,
+    and the class's metadata is not changed by an instance."""
+    env = gym.make(env_id, **kwargs)
+    assert env.metadata["render_fps"] == fps == env.unwrapped.metadata["render_fps"]
+    assert type(env.unwrapped).metadata["render_fps"] in (50, 2)
+    env.close()

@@ -76,7 +76,8 @@ class ControlStep(NamedTuple):
 
 class UcprEnvBase(SpecFollowsHorizon, gym.Env, ABC):
     """An env that owns a :class:`~ucpr_gym.sim.simulator.UcprSim` and a task (module
-    docstring); its ``spec.max_episode_steps`` is its ``episode_steps``.
+    docstring); its ``spec.max_episode_steps`` is its ``horizon_steps`` (the ``step`` calls of an
+    episode) and its ``metadata["render_fps"]`` its ``control_hz``.
 
     A subclass checks its own arguments, calls :meth:`_init_common`, sets ``self.task`` (with
     ``layout``, ``obs_clip``, ``reward`` and ``truncated``) and calls
@@ -115,6 +116,8 @@ class UcprEnvBase(SpecFollowsHorizon, gym.Env, ABC):
         self.sim_params = SimParams()
         self.physics_dt = self.sim_params.physics_dt_s
         self.dt = 1.0 / check_positive("control_hz", control_hz)
+        # a frame per step: RecordVideo plays at real speed whatever the control rate
+        self.metadata = {**type(self).metadata, "render_fps": control_hz}
         self.n_substeps = self.sim_params.substeps(self.dt)
         self.max_slack_steps = max(1, round(check_positive("max_slack_s", max_slack_s) / self.dt))
         self._weight_n = self.nominal.end_effector_mass_kg * self.nominal.gravity_m_s2

@@ -88,8 +88,9 @@ class UcprMastsV1Env(UcprMastsEnv):
     obstacles, replayed as given; ``options["bank_index"]`` replays a bank layout).
 
     ## Episode End
-    Truncated after the loop (``80 s / speed · decision_hz`` decisions: 40 by default);
-    terminated as in v0.
+    Truncated after the loop (``80 s / speed · decision_hz`` decisions: 40 by default, the
+    ``env.spec.max_episode_steps`` it reports); terminated as in v0. ``metadata["render_fps"]``
+    is ``decision_hz``: one frame per decision.
 
     ## Arguments
     Those of v0, plus ``split`` ("train" or "test"), ``difficulty`` (see above),
@@ -183,6 +184,7 @@ class UcprMastsV1Env(UcprMastsEnv):
         self.decision_hz = args.decision_hz
         self.steps_per_decision = args.steps_per_decision
         self.decision_steps = -(-self.episode_steps // self.steps_per_decision)
+        self.metadata = {**type(self).metadata, "render_fps": self.decision_hz}  # a frame a step
         self.task = MastsV1Task(
             **{f.name: getattr(self.task, f.name) for f in fields(self.task)},
             previous_action=previous_action,
@@ -197,6 +199,11 @@ class UcprMastsV1Env(UcprMastsEnv):
         self._lazy = DecisionClearance(self.safe_clearance_m)
         self._sim_masts: tuple = (None, None)
         self._tables: tuple | None = None  # a decision's vibration and noise (step)
+
+    @property
+    def horizon_steps(self) -> int:
+        """A ``step`` is a decision: ``decision_steps`` of them make the episode."""
+        return self.decision_steps
 
     def _obstacle_limit(self) -> str:
         return f"at most {self.max_obstacles}"
