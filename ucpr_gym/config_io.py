@@ -40,6 +40,7 @@ __all__ = [
     "check_magnitude",
     "config_path",
     "load_yaml",
+    "parse_yaml",
     "short_repr",
     "truncate",
 ]
@@ -225,13 +226,24 @@ def load_yaml(path: str | Path) -> Any:
             and, for YAML errors, the line and column.
     """
     path = Path(path)
-    text = _read_text(path)
+    return parse_yaml(_read_text(path), str(path))
+
+
+def parse_yaml(text: str, source: str) -> Any:
+    """``text`` (from ``source``, named in errors) read with the hardened safe loader.
+
+    Raises:
+        ConfigError: oversized or invalid YAML; the message names ``source`` and, for YAML
+            errors, the line and column.
+    """
+    if len(text) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"{source}: larger than {MAX_CONFIG_BYTES} bytes; not a config file")
     try:
         return yaml.load(text, Loader=_ConfigLoader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
         problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"{path}: invalid YAML{where}: {problem}") from None
+        raise ConfigError(f"{source}: invalid YAML{where}: {problem}") from None
     except RecursionError:  # defensive: compose_node bounds the depth
-        raise ConfigError(f"{path}: invalid YAML: nested too deeply") from None
+        raise ConfigError(f"{source}: invalid YAML: nested too deeply") from None

@@ -13,6 +13,11 @@ import pytest
 from ucpr_gym.cli import main as ucpr_main
 from ucpr_gym.cli.command import CliError
 from ucpr_gym.evaluation import pretrained as pt
+from ucpr_gym.evaluation.card_front_matter import (
+    front_matter,
+    split_front_matter,
+    with_front_matter,
+)
 from ucpr_gym.evaluation.model_card import bootstrap_ci, metrics_table
 
 REPO = Path(__file__).resolve().parents[2]
@@ -163,7 +168,9 @@ def test_shipped_agent_folder(name):
         assert (folder / "vecnormalize.npz").is_file()
     assert not (folder / "vecnormalize.pkl").exists()  # loading never needs the pickle
     card = pt.model_card(name)
-    assert card.startswith(f"# {name}: ")
+    header, body = split_front_matter(card)
+    assert body.startswith(f"# {name}: ") and header["library_name"] == "stable-baselines3"
+    assert card == pt.card_with_front_matter(name)  # the header is the card's own table
     metrics = pt.card_metrics(card)
     headline = "whole loops" if cfg["env"].startswith("UCPR-Masts") else "RMS err [mm]"
     assert {headline, "success rate"} <= set(metrics)
@@ -257,3 +264,31 @@ def test_card_row_reproduces(name, tmp_path, capsys):
         return
     for metric in ("RMS err [mm]", "max err [mm]", "return", "success rate"):
         assert got[metric][0] == pytest.approx(card[metric][0], rel=0.01, abs=1e-3), metric
+
+
+def test_front_matter_carries_every_metric_with_its_interval():
+    metrics = {"RMS err [mm]": (0.3, 0.2, 0.4), "success rate": (1.0, 1.0, 1.0)}
+    header = front_matter(metrics, "UCPR-v0", "ppo")
+    assert header["tags"][0] == "UCPR-v0" and header["model-index"][0]["name"] == "PPO-UCPR-v0"
+    (result,) = header["model-index"][0]["results"]
+    assert result["dataset"] == {"name": "UCPR-v0", "type": "UCPR-v0"}
+    got = {
+        m["name"]: (m["value"], m["args"]["ci95_low"], m["args"]["ci95_high"])
+        for m in result["metrics"]
+    }
+    assert got == metrics
+    assert [m["type"] for m in result["metrics"]] == ["rms_err_mm", "success_rate"]
+    card = "# UCPR-v0-x: a test agent, 0.3 mm RMS\n\nbody\n"
+    once = with_front_matter(card, header)
+    assert once.startswith("---\n") and split_front_matter(once) == (header, card)
+    assert with_front_matter(once, header) == once  # replaced, not stacked
+    assert pt.card_headline(once) == "a test agent, 0.3 mm RMS"
+
+
+@pytest.mark.parametrize(
+    ("card", "match"),
+    [("---\nlibrary_name: x\n# no end\n", "never closed"), ("---\n- a list\n---\n", "mapping")],
+)
+def test_bad_front_matter_is_refused(card, match):
+    with pytest.raises(ValueError, match=match):
+        split_front_matter(card)

@@ -9,7 +9,9 @@ a suffix (``UCPR-v0``, ``UCPR-v0-demo``); ``pretrained:<env id>`` is the best ag
     ucpr pretrained                      # list them with their card's headline
     ucpr evaluate --env UCPR-v0 --model pretrained:UCPR-v0 --baselines all --out runs/eval
 
-The card's first line is ``# <name>: <headline>``. Its metrics table (section ``## Metrics``)
+A card starts with its Hugging Face front matter
+(:mod:`~ucpr_gym.evaluation.card_front_matter`), then the line ``# <name>: <headline>``. Its
+metrics table (section ``## Metrics``)
 has the columns ``| metric | value | 95 % CI |``, each value a number and each CI
 ``[low, high]`` around it (see :func:`card_metrics`).
 """
@@ -22,13 +24,20 @@ from typing import Any
 
 import yaml
 
+from ucpr_gym.config_io import load_yaml
 from ucpr_gym.errors import CliError
+from ucpr_gym.evaluation.card_front_matter import (
+    front_matter,
+    split_front_matter,
+    with_front_matter,
+)
 
 __all__ = [
     "MODEL_FILES",
     "PREFIX",
     "PRETRAINED_DIR",
     "card_headline",
+    "card_with_front_matter",
     "card_metrics",
     "is_pretrained",
     "list_pretrained",
@@ -92,9 +101,20 @@ def model_card(name: str, root: Path | None = None) -> str:
     return (pretrained_dir(name, root) / CARD).read_text(encoding="utf-8")
 
 
+def card_with_front_matter(name: str, root: Path | None = None) -> str:
+    """The card of ``name`` with the front matter of its own metrics table and ``config.yml``
+    (``env``, ``algo``): what the shipped card must be."""
+    config = load_yaml(pretrained_dir(name, root) / "config.yml")
+    card = model_card(name, root)
+    header = front_matter(card_metrics(card), config["env"], config["algo"])
+    return with_front_matter(card, header)
+
+
 def card_headline(card: str) -> str:
-    """The headline of a card: its first line ``# <name>: <headline>`` without the name."""
-    first = card.strip().splitlines()[0] if card.strip() else ""
+    """The headline of a card: the first line ``# <name>: <headline>`` of its body (after the
+    front matter) without the name."""
+    body = split_front_matter(card)[1]
+    first = body.strip().splitlines()[0] if body.strip() else ""
     title = first.lstrip("#").strip()
     return title.split(":", 1)[1].strip() if ":" in title else title
 
