@@ -52,6 +52,8 @@ class _Case:
             kwargs: dict[str, Any] = {"num_envs": n, "vectorization_mode": mode}
             if mode != "vector_entry_point":
                 kwargs["vector_kwargs"] = {"autoreset_mode": AutoresetMode.SAME_STEP}
+            else:
+                kwargs["autoreset_mode"] = AutoresetMode.SAME_STEP  # as SB3's adapter runs it
             self.env = gym.make_vec(env_id, **kwargs)
             space = self.env.single_action_space
         self.vector = mode is not None
@@ -123,7 +125,7 @@ def ppo_fps(env_id: str, n_batched: int, total: int) -> None:
     from stable_baselines3.common.env_util import make_vec_env
     from stable_baselines3.common.vec_env import SubprocVecEnv, VecMonitor
 
-    from ucpr_gym.integrations.sb3.adapter import SB3VecEnvAdapter
+    from ucpr_gym.integrations.sb3.adapter import SB3VecEnvAdapter, make_batched
 
     if not _has_batched(env_id):
         print(f"{env_id}: no vector_entry_point: PPO comparison skipped")
@@ -132,7 +134,7 @@ def ppo_fps(env_id: str, n_batched: int, total: int) -> None:
     subproc = make_vec_env(
         lambda: gym.make(f"ucpr_gym:{env_id}"), n_envs=4, seed=0, vec_env_cls=SubprocVecEnv
     )
-    adapter = SB3VecEnvAdapter(gym.make_vec(env_id, num_envs=n_batched))
+    adapter = SB3VecEnvAdapter(make_batched(env_id, n_batched))
     adapter.seed(0)
     rows = [
         ("4 SubprocVecEnv PyBullet", 4, subproc),

@@ -17,6 +17,7 @@ import argparse
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.vector import AutoresetMode
 
 import ucpr_gym  # noqa: F401  (registers the ids)
 from ucpr_gym.seeds import seed_range_below_held_out
@@ -42,7 +43,7 @@ def run_batched(name: str, seeds: list[int], num_envs: int) -> dict[str, object]
     early, slack, rms = [], [], []
     for start in range(0, len(seeds), num_envs):
         chunk = seeds[start : start + num_envs]
-        vec = gym.make_vec("UCPR-v0", num_envs=len(chunk))
+        vec = gym.make_vec("UCPR-v0", num_envs=len(chunk), autoreset_mode=AutoresetMode.SAME_STEP)
         obs, info = vec.reset(seed=chunk[0])  # sub-env i gets seed chunk[0] + i
         ctrl = make_controller(name, vec)
         ctrl.reset()

@@ -29,6 +29,7 @@ import argparse
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.vector import AutoresetMode
 
 import ucpr_gym  # noqa: F401  (registers the ids)
 from ucpr_gym.baselines.calibration import MastOffsetEstimator
@@ -87,7 +88,7 @@ def record_batched(seeds: list[int], num_envs: int = 64) -> tuple[list, list, in
     runs_obs, runs_theta, dropped = [], [], 0
     for start in range(0, len(seeds), num_envs):
         chunk = seeds[start : start + num_envs]
-        vec = gym.make_vec("UCPR-v0", num_envs=len(chunk))
+        vec = gym.make_vec("UCPR-v0", num_envs=len(chunk), autoreset_mode=AutoresetMode.SAME_STEP)
         obs, info = vec.reset(seed=chunk[0])
         d = info["domain"]
         theta = np.c_[d["mast_angle_offset_rad"] * 1e3, d["mast_height_offset_m"] * 1e3]

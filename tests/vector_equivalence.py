@@ -34,14 +34,53 @@ def assert_infos_equal(vec, ref, where=""):
                 np.testing.assert_allclose(v, r, rtol=1e-6, atol=1e-7, err_msg=path)
 
 
+def rollout_differences(vec, ref, seed, actions, check_infos=True):
+    """Reset ``vec`` (a native vector env) and ``ref`` (a SyncVectorEnv of the single env, in
+    the same autoreset mode) with ``seed`` and step both with ``actions`` (T, N, A).
+
+    Asserts equal terminations, truncations and (with ``check_infos``) infos at every step;
+    in ``DISABLED`` mode resets the ended sub-envs of both after each step
+    (``reset(options={"reset_mask": ended})``) and compares those resets too. Returns the
+    largest observation and relative reward differences, the episode ends and terminations.
+    """
+    mode = ref.metadata["autoreset_mode"]
+    assert vec.metadata["autoreset_mode"] == mode
+    vo, vi = vec.reset(seed=seed)
+    ro, ri = ref.reset(seed=seed)
+    max_obs = float(np.abs(vo - ro).max())
+    if check_infos:
+        assert_infos_equal(vi, ri, "reset")
+    max_rew = 0.0
+    ends = failures = 0
+    for t, a in enumerate(actions):
+        vo, vr, vt, vtr, vi = vec.step(a)
+        ro, rr, rt, rtr, ri = ref.step(a)
+        np.testing.assert_array_equal(vt, rt, err_msg=f"terminated at step {t}")
+        np.testing.assert_array_equal(vtr, rtr, err_msg=f"truncated at step {t}")
+        max_obs = max(max_obs, float(np.abs(vo - ro).max()))
+        max_rew = max(max_rew, float(np.max(np.abs(vr - rr) / np.maximum(np.abs(rr), 1e-9))))
+        if check_infos:
+            assert_infos_equal(vi, ri, f"step {t}")
+        ended = rt | rtr
+        ends += int(np.sum(ended))
+        failures += int(np.sum(rt))
+        if mode == AutoresetMode.DISABLED and ended.any():
+            vo, vi = vec.reset(options={"reset_mask": ended.copy()})
+            ro, ri = ref.reset(options={"reset_mask": ended.copy()})
+            max_obs = max(max_obs, float(np.abs(vo - ro).max()))
+            if check_infos:
+                assert_infos_equal(vi, ri, f"reset after step {t}")
+    return max_obs, max_rew, ends, failures
+
+
 def assert_make_vec_is_native(env_id, num_envs, native_cls, episode_steps):
-    """``gym.make_vec(env_id)`` gives ``native_cls`` (SAME_STEP autoreset, the single env's
+    """``gym.make_vec(env_id)`` gives ``native_cls`` (NEXT_STEP autoreset, the single env's
     spaces batched, no TimeLimit) whose own loop ends episodes after ``episode_steps``."""
     vec = gym.make_vec(env_id, num_envs=num_envs)
     single = gym.make(env_id)
     try:
         assert isinstance(vec.unwrapped, native_cls)
-        assert vec.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+        assert vec.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
         assert vec.single_observation_space == single.observation_space
         assert vec.single_action_space == single.action_space
         assert vec.observation_space.shape == (num_envs, *single.observation_space.shape)

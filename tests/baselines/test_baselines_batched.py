@@ -5,6 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.vector import AutoresetMode
 
 import ucpr_gym  # noqa: F401
 from ucpr_gym.baselines import (
@@ -38,6 +39,7 @@ def _vec(n: int, limit: int = 23):
         num_envs=n,
         vectorization_mode="vector_entry_point",
         max_episode_steps=limit,
+        autoreset_mode=AutoresetMode.SAME_STEP,  # the loop resets the controller rows that ended
         **FAST,
     )
 

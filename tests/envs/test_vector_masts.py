@@ -11,40 +11,28 @@ import ucpr_gym  # noqa: F401 - registers the ids
 from tests.vector_equivalence import (
     OBS_ATOL,
     REW_RTOL,
-    assert_infos_equal,
     assert_make_vec_is_native,
+    rollout_differences,
 )
 from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 from ucpr_gym.envs.masts.vector_v0 import UcprMastsVectorEnv
 
 
-def _compare(n, seed, steps, kwargs):
-    vec = UcprMastsVectorEnv(n, **kwargs)
+def _compare(n, seed, steps, kwargs, mode=AutoresetMode.SAME_STEP):
+    """The native vector env against a SyncVectorEnv (autoreset ``mode``) over ``steps``
+    random mast targets: asserts they are equal; returns the episode ends."""
+    vec = UcprMastsVectorEnv(n, autoreset_mode=mode, **kwargs)
     ref = SyncVectorEnv(
-        [lambda: gym.make("UCPR-Masts-v0", **kwargs) for _ in range(n)],
-        autoreset_mode=AutoresetMode.SAME_STEP,
+        [lambda: gym.make("UCPR-Masts-v0", **kwargs) for _ in range(n)], autoreset_mode=mode
     )
-    rng = np.random.default_rng(seed)
+    actions = np.random.default_rng(seed).uniform(-1, 1, (steps, n, 6)).astype(np.float32)
     try:
-        vo, vi = vec.reset(seed=seed)
-        ro, ri = ref.reset(seed=seed)
-        np.testing.assert_allclose(vo, ro, atol=OBS_ATOL)
-        assert_infos_equal(vi, ri, "reset")
-        ends = 0
-        for t in range(steps):
-            a = rng.uniform(-1, 1, (n, 6)).astype(np.float32)
-            vo, vr, vt, vtr, vi = vec.step(a)
-            ro, rr, rt, rtr, ri = ref.step(a)
-            np.testing.assert_array_equal(vt, rt, err_msg=f"terminated at step {t}")
-            np.testing.assert_array_equal(vtr, rtr, err_msg=f"truncated at step {t}")
-            np.testing.assert_allclose(vo, ro, atol=OBS_ATOL, err_msg=f"obs at step {t}")
-            np.testing.assert_allclose(vr, rr, rtol=REW_RTOL, atol=1e-9, err_msg=f"reward {t}")
-            assert_infos_equal(vi, ri, f"step {t}")
-            ends += int(np.sum(rt | rtr))
-        return ends
+        max_obs, max_rew, ends, _ = rollout_differences(vec, ref, seed, actions)
     finally:
         vec.close()
         ref.close()
+    assert max_obs <= OBS_ATOL and max_rew <= REW_RTOL
+    return ends
 
 
 def test_make_vec_gives_the_native_env_with_the_single_spaces():

@@ -11,8 +11,8 @@ import ucpr_gym  # noqa: F401 - registers the ids
 from tests.vector_equivalence import (
     OBS_ATOL,
     REW_RTOL,
-    assert_infos_equal,
     assert_make_vec_is_native,
+    rollout_differences,
 )
 from ucpr_gym.envs.tracking.env import UcprTrackingEnv
 from ucpr_gym.envs.tracking.vector import UcprTrackingVectorEnv
@@ -27,35 +27,16 @@ def _actions(steps, n, seed, aggressive=()):
     return a.astype(np.float32)
 
 
-def _compare(n, seed, actions, kwargs=None, check_infos=True):
-    """Run the native vector env and a SAME_STEP SyncVectorEnv side by side; returns the
-    largest observation and relative reward differences and the episode ends seen."""
+def _compare(n, seed, actions, kwargs=None, check_infos=True, mode=AutoresetMode.SAME_STEP):
+    """Run the native vector env and a SyncVectorEnv (autoreset ``mode``) side by side;
+    returns the largest observation and relative reward differences and the episode ends."""
     kwargs = kwargs or {}
-    vec = gym.make_vec("UCPR-v0", num_envs=n, **kwargs)
+    vec = gym.make_vec("UCPR-v0", num_envs=n, autoreset_mode=mode, **kwargs)
     ref = SyncVectorEnv(
-        [lambda: gym.make("UCPR-v0", **kwargs) for _ in range(n)],
-        autoreset_mode=AutoresetMode.SAME_STEP,
+        [lambda: gym.make("UCPR-v0", **kwargs) for _ in range(n)], autoreset_mode=mode
     )
     try:
-        vo, vi = vec.reset(seed=seed)
-        ro, ri = ref.reset(seed=seed)
-        assert np.abs(vo - ro).max() <= OBS_ATOL
-        if check_infos:
-            assert_infos_equal(vi, ri, "reset")
-        max_obs = max_rew = 0.0
-        ends = failures = 0
-        for t, a in enumerate(actions):
-            vo, vr, vt, vtr, vi = vec.step(a)
-            ro, rr, rt, rtr, ri = ref.step(a)
-            np.testing.assert_array_equal(vt, rt, err_msg=f"terminated at step {t}")
-            np.testing.assert_array_equal(vtr, rtr, err_msg=f"truncated at step {t}")
-            max_obs = max(max_obs, float(np.abs(vo - ro).max()))
-            max_rew = max(max_rew, float(np.max(np.abs(vr - rr) / np.maximum(np.abs(rr), 1e-9))))
-            if check_infos:
-                assert_infos_equal(vi, ri, f"step {t}")
-            ends += int(np.sum(rt | rtr))
-            failures += int(np.sum(rt))
-        return max_obs, max_rew, ends, failures
+        return rollout_differences(vec, ref, seed, actions, check_infos)
     finally:
         vec.close()
         ref.close()

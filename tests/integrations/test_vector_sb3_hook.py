@@ -1,8 +1,9 @@
 """``ucpr train --vec-env native`` and ``ucpr evaluate --backend batched``.
 
 Until an id has its own batched backend, the tests give ``UCPR-v0`` a ``vector_entry_point``
-that returns a same-step ``SyncVectorEnv`` of the PyBullet env: a legitimate vector entry
-point with exactly the batched env's contract, so a run on it must equal a DummyVecEnv run.
+that returns a ``SyncVectorEnv`` of the PyBullet env: a legitimate vector entry point with
+exactly the batched env's contract (``autoreset_mode`` keyword, Gymnasium's NEXT_STEP by
+default, so the callers must ask for SAME_STEP), so a run on it must equal a DummyVecEnv run.
 """
 
 from __future__ import annotations
@@ -40,20 +41,25 @@ PPO_TINY = {
 }
 
 
-def _sync_same_step(num_envs: int = 1, max_episode_steps: int | None = None, **kwargs):
+def _sync_entry_point(
+    num_envs: int = 1,
+    max_episode_steps: int | None = None,
+    autoreset_mode: AutoresetMode = AutoresetMode.NEXT_STEP,
+    **kwargs,
+):
     return SyncVectorEnv(
         [
             lambda: gym.make("UCPR-v0", max_episode_steps=max_episode_steps, **kwargs)
             for _ in range(num_envs)
         ],
-        autoreset_mode=AutoresetMode.SAME_STEP,
+        autoreset_mode=autoreset_mode,
     )
 
 
 @pytest.fixture
 def native_ucpr(monkeypatch):
     spec = gym.spec("UCPR-v0")
-    patched = dataclasses.replace(spec, vector_entry_point=_sync_same_step)
+    patched = dataclasses.replace(spec, vector_entry_point=_sync_entry_point)
     monkeypatch.setitem(gym.registry, "UCPR-v0", patched)
     return "UCPR-v0"
 

@@ -27,7 +27,8 @@ class ResidualOnBatchedController(VectorWrapper):
 
     Args:
         venv: a vector env with same-step autoreset, e.g.
-            ``gymnasium.make_vec("UCPR-v0", num_envs=64)``.
+            ``gymnasium.make_vec("UCPR-v0", num_envs=64, autoreset_mode=AutoresetMode.SAME_STEP)``
+            (the native vector envs default to ``NEXT_STEP``, which is refused).
         make_controller: builds the batched controller from ``venv`` (``num_envs`` rows,
             ``reset(mask)``, ``act_batch(obs, info)``), e.g. ``CascadeController.for_env``.
         scale: weight k of the agent's actions (> 0).
@@ -41,7 +42,10 @@ class ResidualOnBatchedController(VectorWrapper):
         super().__init__(venv)
         mode = venv.metadata.get("autoreset_mode", AutoresetMode.NEXT_STEP)
         if mode not in (AutoresetMode.SAME_STEP, AutoresetMode.SAME_STEP.value):
-            raise ValueError(f"venv autoreset_mode must be SAME_STEP, got {mode!r}")
+            raise ValueError(
+                f"venv autoreset_mode must be SAME_STEP, got {mode!r} (make_vec(..., "
+                "autoreset_mode=AutoresetMode.SAME_STEP))"
+            )
         if not scale > 0:
             raise ValueError(f"scale must be > 0, got {scale!r}")
         self.controller = make_controller(venv)

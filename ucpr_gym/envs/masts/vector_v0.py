@@ -27,7 +27,8 @@ from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 from ucpr_gym.envs.randomization import Randomization
 from ucpr_gym.envs.tracking.vector import check_actions, check_max_episode_steps, check_num_envs
 from ucpr_gym.envs.tracking.vector_episodes import sensor_sigmas
-from ucpr_gym.envs.vector_infos import add_batch, add_final_obs
+from ucpr_gym.envs.vector_autoreset import Autoreset
+from ucpr_gym.envs.vector_infos import add_batch
 from ucpr_gym.geometry import segment_distances
 from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.model.statics import equilibrium_position
@@ -39,17 +40,25 @@ __all__ = ["UcprMastsVectorEnv"]
 class UcprMastsVectorEnv(VectorEnv):
     """``UCPR-Masts-v0`` for N robots at once, equal to N ``gymnasium.make("UCPR-Masts-v0")``.
 
-    Spaces, autoreset (``AutoresetMode.SAME_STEP``), seeding, ``max_episode_steps`` and bad
+    Spaces, ``autoreset_mode`` (default ``NEXT_STEP``), seeding, ``max_episode_steps`` and bad
     input as :class:`~ucpr_gym.envs.tracking.vector.UcprTrackingVectorEnv`; every keyword of
     :class:`~ucpr_gym.envs.masts.v0.UcprMastsEnv` with its checks. ``reset(options=...)`` takes
     the single env's ``obstacles`` and ``randomization`` (applied to every sub-env) and
     ``reset_mask``. Rendering is not supported (use the single env).
     """
 
-    metadata = {"render_modes": [], "render_fps": 50, "autoreset_mode": AutoresetMode.SAME_STEP}
+    metadata = {"render_modes": [], "render_fps": 50, "autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any):
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        **kwargs: Any,
+    ):
         n = check_num_envs(num_envs)
+        self.autoreset = Autoreset(autoreset_mode, n)
+        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset.mode}
         limit = check_max_episode_steps(max_episode_steps)
         if check_render_mode(kwargs.get("render_mode"), ["human", "rgb_array"]) is not None:
             raise ValueError(
@@ -108,6 +117,7 @@ class UcprMastsVectorEnv(VectorEnv):
             if seeds[i] is not None or self._rngs[i] is None:
                 self._rngs[i] = seeding.np_random(seeds[i])[0]
         info = self._reset_envs(mask, options)
+        self.autoreset.cleared(mask)
         self._started = True
         return self._observation(), add_batch({}, info, mask, n)
 
@@ -195,12 +205,17 @@ class UcprMastsVectorEnv(VectorEnv):
     # --- step --------------------------------------------------------------------------------
 
     def step(self, actions):
-        """Step every sub-env; sub-envs that end are reset in the same call (SAME_STEP)."""
+        """Step every sub-env; sub-envs that end are reset as ``autoreset_mode`` says."""
         self._check_open()
         if not self._started:
             raise RuntimeError("call reset() before step()")
         a = check_actions(actions, self.action_space.shape)
         task, n = self.task, self.num_envs
+        restart = self.autoreset.begin()
+        if restart.any():  # stepped from step 0 with its draws undone, then reset
+            rows = np.flatnonzero(restart)
+            drawn = [self._rngs[i].bit_generator.state for i in rows]
+            self.k[restart] = 0
         self.k += 1
         k = self.k
         self.target = target = task.targets(a)
@@ -214,8 +229,8 @@ class UcprMastsVectorEnv(VectorEnv):
         amp, freq, phase = self.vib
         cmd = cmd + amp * np.sin(2 * np.pi * freq * (k * self.dt)[:, None] + phase)
         events = self.physics.step(cmd, self.n_substeps, interpolate=True)
-        if not events.finite.all():
-            bad = int(np.flatnonzero(~events.finite)[0])
+        if not (events.finite | restart).all():
+            bad = int(np.flatnonzero(~(events.finite | restart))[0])
             raise RuntimeError(f"the simulation of sub-env {bad} diverged at step {k[bad]}")
         state = self.physics.state(efforts=False)
         self._read(state, np.ones(n, dtype=bool), first=False)
@@ -257,15 +272,16 @@ class UcprMastsVectorEnv(VectorEnv):
             "mast_measured": self.masts.copy(),
             "mast_target": target,
         }
-        ended = terminated | truncated
-        infos = add_batch({}, info, ~ended, n)
-        if ended.any():
-            success = task.is_success(own_truncated, self.collided, self.slack_steps)
-            parts = [(info, ended), ({"is_success": success}, terminated | own_truncated)]
-            add_final_obs(infos, obs, ended, parts)
-            add_batch(infos, self._reset_envs(ended, {}), ended, n)
-            obs[ended] = self._observation()[ended]
-        return obs, reward.astype(np.float64), terminated, truncated, infos
+        if restart.any():
+            for i, st in zip(rows, drawn, strict=True):
+                self._rngs[i].bit_generator.state = st
+
+        def success() -> dict[str, np.ndarray]:
+            return {"is_success": task.is_success(own_truncated, self.collided, self.slack_steps)}
+
+        step = (obs, reward.astype(np.float64), terminated, truncated, info)
+        last = (success, terminated | own_truncated)
+        return self.autoreset.end(step, restart, last, self._reset_envs, self._observation)
 
     def _observation(self) -> np.ndarray:
         k = self.k

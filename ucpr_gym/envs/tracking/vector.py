@@ -18,7 +18,8 @@ from ucpr_gym.envs import episode
 from ucpr_gym.envs.arguments import check_render_mode
 from ucpr_gym.envs.tracking.env import UcprTrackingEnv
 from ucpr_gym.envs.tracking.vector_episodes import TrackingEpisodes
-from ucpr_gym.envs.vector_infos import add_batch, add_final_obs
+from ucpr_gym.envs.vector_autoreset import Autoreset
+from ucpr_gym.envs.vector_infos import add_batch
 from ucpr_gym.settings import RenderParams, SensorParams
 from ucpr_gym.sim import UcprSim
 
@@ -81,17 +82,18 @@ class UcprTrackingVectorEnv(VectorEnv):
     and no sub-env is stepped. Finite out-of-range actions are clipped as by the single env.
 
     ## Autoreset
-    ``metadata["autoreset_mode"] = AutoresetMode.SAME_STEP``: a sub-env that terminates or
-    truncates in ``step`` is reset in the same call; its row of the returned observation is
-    the new episode's first observation, ``infos["final_obs"]`` (object array, None elsewhere)
-    and ``infos["final_info"]`` hold the ended episode's last observation and info, marked by
-    ``infos["_final_obs"]`` / ``infos["_final_info"]`` — exactly as
-    ``SyncVectorEnv(..., autoreset_mode=AutoresetMode.SAME_STEP)``. Chosen because SB3, which
-    most users of this env train with, resets the same way (``terminal_observation``), and a
-    step never returns a dummy transition. ``infos`` is a dict of arrays with ``_key`` masks.
+    ``autoreset_mode`` (default ``AutoresetMode.NEXT_STEP``, Gymnasium's; also in
+    ``metadata["autoreset_mode"]``) as ``SyncVectorEnv(..., autoreset_mode=...)`` of the single
+    env (:mod:`ucpr_gym.envs.vector_autoreset`): ``NEXT_STEP`` returns an ended episode's last
+    observation and resets that sub-env at the next ``step`` (reward 0, its action ignored);
+    ``SAME_STEP`` resets it in the same call and puts its last observation and info in
+    ``infos["final_obs"]`` / ``infos["final_info"]`` (what SB3's adapter needs);
+    ``DISABLED`` resets nothing (``reset(options={"reset_mask": mask})`` restarts the ended
+    ones; stepping one before raises). ``infos`` is a dict of arrays with ``_key`` masks.
 
     ## Arguments
-    ``num_envs`` (int ≥ 1), ``max_episode_steps`` (as ``gymnasium.make``: truncate after that
+    ``num_envs`` (int ≥ 1), ``autoreset_mode`` (an ``AutoresetMode`` or its value),
+    ``max_episode_steps`` (as ``gymnasium.make``: truncate after that
     many steps; None or -1 for none; ``make_vec`` passes the registered 500) and every keyword
     of :class:`~ucpr_gym.envs.tracking.env.UcprTrackingEnv` with its name, default, checks and error
     messages. ``render_mode="rgb_array"`` draws sub-env 0 with the PyBullet renderer;
@@ -109,11 +111,19 @@ class UcprTrackingVectorEnv(VectorEnv):
     metadata = {
         "render_modes": ["rgb_array"],
         "render_fps": 50,
-        "autoreset_mode": AutoresetMode.SAME_STEP,
+        "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
 
-    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any):
+    def __init__(
+        self,
+        num_envs: int = 1,
+        max_episode_steps: int | None = None,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        **kwargs: Any,
+    ):
         n = check_num_envs(num_envs)
+        self.autoreset = Autoreset(autoreset_mode, n)
+        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset.mode}
         limit = check_max_episode_steps(max_episode_steps)
         render_mode = check_render_mode(kwargs.get("render_mode"), ["human", "rgb_array"])
         if render_mode == "human":
@@ -177,6 +187,7 @@ class UcprTrackingVectorEnv(VectorEnv):
                 if seeds[i] is not None or self._rngs[i] is None:
                     self._rngs[i] = seeding.np_random(seeds[i])[0]
         info = self._reset_envs(mask, options)
+        self.autoreset.cleared(mask)
         self._started = True
         if isinstance(seed, int):
             self._np_random, self._np_random_seed = seeding.np_random(seed)
@@ -205,16 +216,20 @@ class UcprTrackingVectorEnv(VectorEnv):
     # --- step --------------------------------------------------------------------------------
 
     def step(self, actions: np.ndarray):
-        """Step every sub-env; sub-envs that end are reset in the same call (SAME_STEP)."""
+        """Step every sub-env; sub-envs that end are reset as ``autoreset_mode`` says."""
         self._check_open()
         if not self._started:
             raise RuntimeError("call reset() before step()")
         a = check_actions(actions, self.action_space.shape)
+        restart = self.autoreset.begin()
         ep = self.episodes
+        if restart.any():  # stepped from step 0, then reset (which rewinds by the ended k)
+            k_ended = ep.k[restart]
+            ep.k[restart] = 0
         command = ep.commands(a)
         events = self.physics.step(command, self.n_substeps, interpolate=True)
-        if not events.finite.all():
-            bad = int(np.flatnonzero(~events.finite)[0])
+        if not (events.finite | restart).all():
+            bad = int(np.flatnonzero(~(events.finite | restart))[0])
             raise RuntimeError(f"the simulation of sub-env {bad} diverged at step {ep.k[bad]}")
         state = self.physics.state(efforts=False)  # UCPR-v0 does not use the mast efforts
         ep.sense(state)
@@ -232,19 +247,14 @@ class UcprTrackingVectorEnv(VectorEnv):
         truncated = own_truncated
         if self.max_episode_steps is not None:  # as gymnasium's TimeLimit
             truncated = own_truncated | (k >= self.max_episode_steps)
-        obs_end = self._observation(a)
+        obs = self._observation(a)
         info = ep.step_info(state, events, err, rate, n_slack, terms)
         ep.prev_action, ep.prev_tension = a, state.tension_n
-        ended = terminated | truncated
-        infos = add_batch({}, info, ~ended, self.num_envs)
-        if ended.any():
-            summary = ep.summary(own_truncated)
-            parts = [(info, ended), (summary, terminated | own_truncated)]
-            add_final_obs(infos, obs_end, ended, parts)
-            add_batch(infos, self._reset_envs(ended, {}), ended, self.num_envs)
-            obs = self._observation()
-            obs_end[ended] = obs[ended]
-        return obs_end, reward.astype(np.float64), terminated, truncated, infos
+        if restart.any():
+            ep.k[restart] = k_ended
+        step = (obs, reward.astype(np.float64), terminated, truncated, info)
+        last = (lambda: ep.summary(own_truncated), terminated | own_truncated)
+        return self.autoreset.end(step, restart, last, self._reset_envs, self._observation)
 
     def _observation(self, action: np.ndarray | None = None) -> np.ndarray:
         return self.episodes.observation(self.task, action)

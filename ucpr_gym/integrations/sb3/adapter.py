@@ -1,7 +1,8 @@
 """An SB3 ``VecEnv`` over any Gymnasium ``VectorEnv`` with same-step autoreset.
 
 Stable-Baselines3 does not accept a Gymnasium ``VectorEnv``. :class:`SB3VecEnvAdapter` maps
-one onto SB3's API so that a batched environment (``gymnasium.make_vec(id, num_envs=N)``)
+one onto SB3's API so that a batched environment (``gymnasium.make_vec(id, num_envs=N,
+autoreset_mode=AUTORESET_MODE)``)
 trains under ``VecNormalize``, ``VecMonitor`` and ``EvalCallback`` exactly like a
 ``DummyVecEnv`` of the same single envs:
 
@@ -16,8 +17,10 @@ trains under ``VecNormalize``, ``VecMonitor`` and ``EvalCallback`` exactly like 
   ``reset_infos``. ``is_success`` and ``episode`` keys pass through, so SB3's success-rate and
   episode logging work.
 
-The vector env must declare ``metadata["autoreset_mode"] = AutoresetMode.SAME_STEP`` (the mode
-whose returned observation is the one SB3 expects after a done).
+The vector env must declare ``metadata["autoreset_mode"] = AutoresetMode.SAME_STEP``
+(:data:`AUTORESET_MODE`, the mode whose returned observation is the one SB3 expects after a
+done); the native vector envs default to Gymnasium's ``NEXT_STEP`` and take it as the
+``make_vec`` keyword ``autoreset_mode``.
 
 Importing this module imports stable-baselines3 (the ``train`` extra); nothing in the core
 package imports it.
@@ -25,6 +28,7 @@ package imports it.
 
 from __future__ import annotations
 
+import functools
 import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -48,14 +52,36 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 from ucpr_gym.integrations.sb3.sub_envs import SubEnvAccess
 from ucpr_gym.integrations.sb3.unbatch import FINAL_KEYS, copy_obs, unbatch_info
 
-__all__ = ["NativeVecEnv", "SB3VecEnvAdapter", "unbatch_info"]
+__all__ = ["AUTORESET_MODE", "NativeVecEnv", "SB3VecEnvAdapter", "make_batched", "unbatch_info"]
+
+AUTORESET_MODE = AutoresetMode.SAME_STEP
+"""The autoreset mode :class:`SB3VecEnvAdapter` needs of its vector env."""
+
+
+def make_batched(env_id: str, num_envs: int, **kwargs: Any) -> VectorEnv:
+    """``gymnasium.make_vec(env_id, num_envs, vectorization_mode="vector_entry_point",
+    autoreset_mode=AUTORESET_MODE, **kwargs)``: the batched env in the mode the adapter needs.
+
+    A vector env that takes no ``autoreset_mode`` keyword (another package's) is made without
+    it; :class:`SB3VecEnvAdapter` then checks the mode it declares.
+    """
+    make = functools.partial(
+        gym.make_vec, env_id, num_envs=num_envs, vectorization_mode="vector_entry_point"
+    )
+    try:
+        return make(autoreset_mode=AUTORESET_MODE, **kwargs)
+    except TypeError as exc:
+        if "unexpected keyword argument 'autoreset_mode'" not in str(exc):
+            raise
+    return make(**kwargs)
 
 
 class SB3VecEnvAdapter(SubEnvAccess, VecEnv):
     """An SB3 ``VecEnv`` stepping a Gymnasium ``VectorEnv`` with same-step autoreset.
 
     Args:
-        venv: the vector env, e.g. ``gymnasium.make_vec("UCPR-v0", num_envs=256)`` or a
+        venv: the vector env, e.g. ``gymnasium.make_vec("UCPR-v0", num_envs=256,
+            autoreset_mode=AUTORESET_MODE)`` or a
             ``SyncVectorEnv(..., autoreset_mode=AutoresetMode.SAME_STEP)``.
 
     ``get_attr`` / ``set_attr`` / ``env_method`` / ``env_is_wrapped`` act on each sub-env of a
@@ -72,10 +98,11 @@ class SB3VecEnvAdapter(SubEnvAccess, VecEnv):
                 f"venv must be a gymnasium.vector.VectorEnv, got {type(venv).__name__}"
             )
         mode = venv.metadata.get("autoreset_mode", AutoresetMode.NEXT_STEP)
-        if mode not in (AutoresetMode.SAME_STEP, AutoresetMode.SAME_STEP.value):
+        if mode not in (AUTORESET_MODE, AUTORESET_MODE.value):
             raise ValueError(
                 f"venv autoreset_mode is {mode!r}; SB3VecEnvAdapter needs "
-                "AutoresetMode.SAME_STEP (e.g. SyncVectorEnv(..., "
+                "AutoresetMode.SAME_STEP (e.g. gymnasium.make_vec(id, num_envs, "
+                "autoreset_mode=AutoresetMode.SAME_STEP) or SyncVectorEnv(..., "
                 "autoreset_mode=AutoresetMode.SAME_STEP))"
             )
         self.venv = venv
@@ -214,8 +241,7 @@ class NativeVecEnv(VecMonitor):
     For code that builds VecEnvs through SB3's ``make_vec_env(..., vec_env_cls=...)``, e.g.
     rl-zoo3 (``ExperimentManager.default_vec_env_cls = NativeVecEnv``): calls ``env_fns[0]()``
     once to read its ``spec`` (the id and the kwargs it was made with), closes it, and steps
-    ``SB3VecEnvAdapter(gymnasium.make_vec(id, num_envs=len(env_fns),
-    vectorization_mode="vector_entry_point", **kwargs))`` under this ``VecMonitor``. The
+    ``SB3VecEnvAdapter(make_batched(id, len(env_fns), **kwargs))`` under this ``VecMonitor``. The
     single-env wrappers the functions would apply (``Monitor``, rl-zoo3's ``env_wrapper``) are
     not: VecMonitor takes Monitor's place (without a CSV file); use VecEnv wrappers (rl-zoo3's
     ``vec_env_wrapper``) for the rest.
@@ -231,10 +257,9 @@ class NativeVecEnv(VecMonitor):
             name = None if spec is None else spec.id
             raise ValueError(f"env id {name!r} has no vector_entry_point (no batched backend)")
         limit = -1 if spec.max_episode_steps is None else spec.max_episode_steps
-        venv = gym.make_vec(
+        venv = make_batched(
             spec.id,
-            num_envs=len(env_fns),
-            vectorization_mode="vector_entry_point",
+            len(env_fns),
             max_episode_steps=limit,  # the TimeLimit the functions applied (-1: none)
             **spec.kwargs,
         )

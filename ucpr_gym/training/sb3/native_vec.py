@@ -13,6 +13,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.vector import AutoresetMode
 
 from ucpr_gym.errors import CliError
 from ucpr_gym.integrations.sb3.unbatch import unbatch_info
@@ -45,10 +46,10 @@ def default_vec_env(env_id: str, residual_on: str | None = None) -> str:
 class BatchedEnvView(gym.Env):
     """A one-robot batched env seen as a single ``gymnasium.Env`` (for evaluation).
 
-    Wraps ``gymnasium.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point")``
-    (same-step autoreset): ``reset(seed, options)`` and ``step(action)`` return sub-env 0's
-    observation and info; the step that ends an episode returns its ``final_obs`` and
-    ``final_info``, as the single env does. Call ``reset`` after an episode ends.
+    Wraps ``gymnasium.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point",
+    autoreset_mode=AutoresetMode.SAME_STEP)``: ``reset(seed, options)`` and ``step(action)``
+    return sub-env 0's observation and info; the step that ends an episode returns its
+    ``final_obs`` and ``final_info``, as the single env does. Call ``reset`` after an episode ends.
     """
 
     def __init__(self, env_id: str, env_kwargs: dict[str, Any] | None = None):
@@ -62,6 +63,7 @@ class BatchedEnvView(gym.Env):
             num_envs=1,
             vectorization_mode="vector_entry_point",
             max_episode_steps=-1,
+            autoreset_mode=AutoresetMode.SAME_STEP,  # the ended step's obs/info: final_*
             **(env_kwargs or {}),
         )
         self.observation_space = self.venv.single_observation_space

@@ -10,13 +10,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecMonitor
 
 from ucpr_gym.envs.vector_residual import ResidualOnBatchedController
 from ucpr_gym.errors import CliError
-from ucpr_gym.integrations.sb3.adapter import SB3VecEnvAdapter
+from ucpr_gym.integrations.sb3.adapter import SB3VecEnvAdapter, make_batched
 from ucpr_gym.training.sb3.environments import make_controller, make_env_fn
 from ucpr_gym.training.sb3.factory import vec_env_class
 from ucpr_gym.training.sb3.native_vec import NATIVE, has_native_backend
@@ -34,8 +33,8 @@ def make_native_vec_env(
 ) -> Any:
     """The batched env of ``env_id`` as an SB3 VecEnv, seeded ``seed … seed+n_envs−1``.
 
-    ``gymnasium.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point",
-    max_episode_steps=-1, **env_kwargs)`` (no extra time limit, as ``make_env_fn``) in
+    ``make_batched(env_id, n_envs, max_episode_steps=-1, **env_kwargs)`` (no extra time limit, as
+    ``make_env_fn``; same-step autoreset, as the adapter and the residual wrapper need) in
     :class:`~ucpr_gym.integrations.sb3.adapter.SB3VecEnvAdapter` under ``VecMonitor`` (writing
     ``monitor_dir/native.monitor.csv`` when given). ``residual_on`` (a name of
     :data:`~ucpr_gym.training.sb3.factory.RESIDUAL_BASES`) adds that scripted controller, batched
@@ -52,10 +51,9 @@ def make_native_vec_env(
             f"--vec-env native: {env_id} has no batched backend (no vector_entry_point); "
             "use --vec-env dummy or subproc"
         )
-    venv = gym.make_vec(
+    venv = make_batched(
         env_id,
-        num_envs=n_envs,
-        vectorization_mode="vector_entry_point",
+        n_envs,
         max_episode_steps=-1,  # as make_env_fn: the env ends its own episodes
         **(env_kwargs or {}),
     )
