@@ -72,11 +72,12 @@ def test_other_settings_equal_the_pybullet_env(kwargs):
 
 
 @pytest.mark.slow
-def test_hundred_seeds_equal_the_pybullet_env():
+@pytest.mark.parametrize("mode", list(AutoresetMode), ids=[m.name for m in AutoresetMode])
+def test_hundred_seeds_equal_the_pybullet_env(mode):
     actions = _actions(505, 10, 2, aggressive=(0, 5))
     worst_obs = worst_rew = 0.0
     for seed in range(0, 100, 10):
-        max_obs, max_rew, _, _ = _compare(10, seed, actions, check_infos=False)
+        max_obs, max_rew, _, _ = _compare(10, seed, actions, check_infos=False, mode=mode)
         worst_obs, worst_rew = max(worst_obs, max_obs), max(worst_rew, max_rew)
     assert worst_obs <= OBS_ATOL and worst_rew <= REW_RTOL
 
