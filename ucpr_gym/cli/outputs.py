@@ -3,9 +3,10 @@
 :func:`atomic_output`, by what ``--out`` names:
 
 - a regular file, or a new name: written to a temporary file in a hidden directory
-  ``.ucpr-partial-<pid>-*`` beside it, then moved over it with ``os.replace`` only if the
-  whole write succeeded. A replaced file keeps its mode (and, as root, its owner). A read-only
-  file (no write bit, or not writable by the user) is refused unless ``force``. A kill that
+  ``.ucpr-partial-<pid>-*`` beside it, flushed to disk (``fsync``), then moved over it with
+  ``os.replace`` only if the whole write succeeded (the folder is fsynced after the rename).
+  A replaced file keeps its mode (and, as root, its owner). A read-only file (no write bit,
+  or not writable by the user) is refused unless ``force``. A kill that
   skips the clean-up (SIGKILL, OOM) leaves only that hidden directory, whose name matches no
   ``*.csv``/``*.png`` glob; the next run writing into the same directory removes it once its
   process is gone.
@@ -25,10 +26,16 @@ import os
 import shutil
 import stat
 import sys
-import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 
+from ucpr_gym.durable import (
+    TMP_PREFIX,
+    clean_stale_partials,
+    fsync_path,
+    staging_dir,
+    umask,
+)
 from ucpr_gym.errors import CliError
 
 __all__ = [
@@ -39,8 +46,6 @@ __all__ = [
     "guard_stdout",
     "writes_in_place",
 ]
-
-TMP_PREFIX = ".ucpr-partial-"
 
 
 def add_force_arg(parser: argparse.ArgumentParser) -> None:
@@ -63,30 +68,6 @@ def _is_stream_name(path: Path) -> bool:
     return text == "-" or text in _STREAM_NAMES or text.startswith(_STREAM_PREFIXES)
 
 
-def _pid_alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except (PermissionError, OverflowError, ValueError):
-        return True  # someone else's process (or not a pid we can judge): keep its files
-    return True
-
-
-def clean_stale_partials(directory: Path) -> None:
-    """Remove ``.ucpr-partial-<pid>-*`` directories whose process no longer exists."""
-    try:
-        entries = list(os.scandir(directory))
-    except OSError:
-        return
-    for entry in entries:
-        if not entry.name.startswith(TMP_PREFIX):
-            continue
-        pid_text = entry.name[len(TMP_PREFIX) :].split("-", 1)[0]
-        if pid_text.isdigit() and not _pid_alive(int(pid_text)):
-            shutil.rmtree(entry.path, ignore_errors=True)
-
-
 def writes_in_place(path: Path) -> bool:
     """True if :func:`atomic_output` writes ``path`` in place: standard output, ``/dev/fd/N``,
     a character device or a FIFO (symlinks followed). Such a destination has no directory of
@@ -99,12 +80,6 @@ def writes_in_place(path: Path) -> bool:
     except OSError:
         return False
     return stat.S_ISCHR(mode) or stat.S_ISFIFO(mode)
-
-
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
 
 
 _STDOUT_NAMES = ("-", "/dev/stdout", "/dev/fd/1", "/proc/self/fd/1")
@@ -178,9 +153,8 @@ def atomic_output(path: Path, force: bool = False) -> Iterator[Path]:
     parent = real.parent
     if not parent.is_dir():
         raise CliError(f"cannot write {path}: directory {parent} does not exist")
-    clean_stale_partials(parent)
     try:
-        tmp_dir = Path(tempfile.mkdtemp(prefix=f"{TMP_PREFIX}{os.getpid()}-", dir=parent))
+        tmp_dir = staging_dir(parent)
     except OSError as exc:
         raise CliError(f"cannot write {path}: directory {parent}: {exc.strerror}") from None
     tmp_path = tmp_dir / real.name  # same name: the format can be inferred from the suffix
@@ -193,16 +167,19 @@ def atomic_output(path: Path, force: bool = False) -> Iterator[Path]:
                 raise CliError(f"cannot write {path}: {exc.strerror or exc}") from None
             raise
         try:
-            os.chmod(tmp_path, stat.S_IMODE(st.st_mode) if st else 0o666 & ~_umask())
+            os.chmod(tmp_path, stat.S_IMODE(st.st_mode) if st else 0o666 & ~umask())
             if st is not None and os.geteuid() == 0:
                 with contextlib.suppress(OSError):
                     os.chown(tmp_path, st.st_uid, st.st_gid)
+            fsync_path(tmp_path)
             os.replace(tmp_path, real)
         except OSError as exc:
             hint = " (an immutable or protected file?)" if exc.errno == errno.EPERM else ""
             raise CliError(f"cannot write {path}: {exc.strerror}{hint}") from None
     finally:
         shutil.rmtree(tmp_dir, ignore_errors=True)
+    with contextlib.suppress(OSError):  # the rename itself, on disk (best effort)
+        fsync_path(parent)
 
 
 @contextlib.contextmanager

@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from ucpr_gym.durable import naming_file
 from ucpr_gym.evaluation.intervals import CONFIDENCE, REPS, iqm_ci, mean_ci
 from ucpr_gym.evaluation.loop import METRICS, TABLE_COLUMNS, TIMINGS, EvaluationResult
 
@@ -233,7 +234,7 @@ def _seeds(p: PolicyRuns) -> tuple[int | None, ...]:
 
 
 def _write_csv(path: Path, rows: list[dict[str, Any]]) -> None:
-    with open(path, "w", newline="") as fh:
+    with naming_file(path), open(path, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
@@ -261,7 +262,8 @@ def write_reports(out: Path, policies: Sequence[PolicyRuns], meta: dict[str, Any
     _write_csv(out / "seeds.csv", seeds)
     _write_csv(out / "episodes.csv", episodes)
     _write_csv(out / "compute.csv", compute)
-    (out / "results.md").write_text(markdown(policies, meta))
+    with naming_file(out / "results.md"):
+        (out / "results.md").write_text(markdown(policies, meta))
 
 
 def _drop(row: dict[str, Any], metrics: Sequence[str]) -> dict[str, Any]:

@@ -21,6 +21,7 @@ import numpy as np  # noqa: E402
 import yaml  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from ucpr_gym.durable import naming_file  # noqa: E402
 from ucpr_gym.errors import CliError  # noqa: E402
 from ucpr_gym.evaluation.loop import TABLE_COLUMNS  # noqa: E402
 from ucpr_gym.evaluation.pretrained import run_files  # noqa: E402
@@ -183,7 +184,8 @@ def _episode(traces: dict[str, Any], meta: dict[str, Any]) -> str:
 
 
 def _save(fig: Figure, path: Path) -> Path:
-    fig.savefig(path, dpi=90)
+    with naming_file(path):
+        fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
 

@@ -24,6 +24,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 import ucpr_gym  # noqa: E402, F401 - registers the ids
+from ucpr_gym.durable import naming_file  # noqa: E402
 from ucpr_gym.geometry import Box, Cylinder, Obstacle, Sphere  # noqa: E402
 from ucpr_gym.masts.planner import pulleys  # noqa: E402
 from ucpr_gym.model.kinematics import attachment_offsets  # noqa: E402
@@ -109,7 +110,8 @@ def _plot_clearance(
     axes[-1].set_xlabel("t [s] (sampled at each decision's end; capped at 300 mm)")
     fig.suptitle(f"cable clearance: {', '.join(traces)} on {label}", fontsize=9)
     path = out / "masts_clearance.png"
-    fig.savefig(path, dpi=90)
+    with naming_file(path):
+        fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
 
@@ -145,7 +147,8 @@ def _plot_state(out: Path, traces: dict[str, list[dict[str, Any]]], label: str) 
         fontsize=9,
     )
     path = out / "masts_state.png"
-    fig.savefig(path, dpi=90)
+    with naming_file(path):
+        fig.savefig(path, dpi=90)
     plt.close(fig)
     return path
 
@@ -212,6 +215,7 @@ def _plot_path(
         fontsize=9,
     )
     path = out / f"masts_path_3d_{_safe(name)}.png"
-    fig.savefig(path, dpi=90)
+    with naming_file(path):
+        fig.savefig(path, dpi=90)
     plt.close(fig)
     return path

@@ -14,6 +14,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ucpr_gym.durable import naming_file
 from ucpr_gym.envs.masts.arguments_v1 import DIFFICULTY
 from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 from ucpr_gym.errors import CliError
@@ -92,5 +93,6 @@ def write_masts(
 
     plot_masts(out, traces, env_id, env_kwargs, seed, layouts)
     table = results_table(policies, MASTS_METRICS)
-    (Path(out) / "masts.md").write_text(table)
+    with naming_file(Path(out) / "masts.md"):
+        (Path(out) / "masts.md").write_text(table)
     return table

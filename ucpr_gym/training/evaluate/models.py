@@ -18,6 +18,7 @@ from ucpr_gym.training.evaluate.masts import (
     is_masts,
     write_masts,
 )
+from ucpr_gym.training.evaluate.outputs import check_out, staged_output
 from ucpr_gym.training.evaluate.policies import BATCHED, evaluate_policies
 from ucpr_gym.training.evaluate.specs import (
     group_results,
@@ -60,6 +61,9 @@ def evaluate(
 
     ``env_kwargs`` None: the models' env_kwargs from their config.yml (they must agree), else
     the env's defaults. Bad input raises CliError/ValueError before anything is written.
+    Every output is written into a staging folder and published as ``out`` only once all of
+    them are written (:mod:`ucpr_gym.training.evaluate.outputs`): a failure leaves ``out`` as
+    it was.
     """
     env_id = check_env_id(env_id)
     if backend == BATCHED and baselines not in (None, "none"):
@@ -76,6 +80,7 @@ def evaluate(
     for parent in (out, *out.parents):
         if parent.exists() and not parent.is_dir():
             raise CliError(f"--out {out}: {parent} is not a directory")
+    check_out(out)  # before any work: the folder is replaced whole at the end
     cli_kwargs = {} if env_kwargs is None else env_kwargs
     specs = read_model_runs(parse_model_args(models))
     model_kwargs = [cfg.get("env_kwargs", {}) for mr in specs for cfg in mr.configs]
@@ -115,33 +120,33 @@ def evaluate(
     record += [True] * len(wanted)
     if not policies:
         raise CliError("nothing to evaluate: give --model and/or --baselines")
-    out.mkdir(parents=True, exist_ok=True)
     seeds = list(range(seed, seed + (len(layouts) if layouts else episodes)))
-    results, traces = evaluate_policies(
-        env_id,
-        policies,
-        seeds,
-        env_kwargs,
-        video_dir=out if video else None,
-        backend=backend,
-        episode_options=layouts,
-        record=record,
-    )
-    grouped = group_results(models, specs, results)
-    meta = {
-        "env_id": env_id,
-        "env_kwargs": env_kwargs,
-        "seeds": seeds,
-        "split": split,
-        "layouts": None if layouts is None else [o["bank_index"] for o in layouts],
-        "backend": backend,
-        "metrics": None if masts else TRACKING_METRICS,
-        "command": command,
-    }
-    write_reports(out, grouped, meta)
-    from ucpr_gym.figures.evaluation import plot_evaluation  # optional: matplotlib
+    with staged_output(out) as stage:  # published as out only once everything is written
+        results, traces = evaluate_policies(
+            env_id,
+            policies,
+            seeds,
+            env_kwargs,
+            video_dir=stage if video else None,
+            backend=backend,
+            episode_options=layouts,
+            record=record,
+        )
+        grouped = group_results(models, specs, results)
+        meta = {
+            "env_id": env_id,
+            "env_kwargs": env_kwargs,
+            "seeds": seeds,
+            "split": split,
+            "layouts": None if layouts is None else [o["bank_index"] for o in layouts],
+            "backend": backend,
+            "metrics": None if masts else TRACKING_METRICS,
+            "command": command,
+        }
+        write_reports(stage, grouped, meta)
+        from ucpr_gym.figures.evaluation import plot_evaluation  # optional: matplotlib
 
-    plot_evaluation(out, traces, grouped, meta)
-    if masts:
-        return write_masts(out, grouped, traces, env_id, env_kwargs, seeds[0], layouts)
+        plot_evaluation(stage, traces, grouped, meta)
+        if masts:
+            return write_masts(stage, grouped, traces, env_id, env_kwargs, seeds[0], layouts)
     return results_table(grouped, TRACKING_METRICS)

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from ucpr_gym.durable import naming_file
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.loop import EvaluationResult, run_episode
 from ucpr_gym.training.sb3.environments import make_env_fn
@@ -83,4 +84,5 @@ def _write_video(path: Path, frames: list[np.ndarray], fps: int) -> None:
         raise CliError(
             "--video needs imageio and imageio-ffmpeg (pip install 'ucpr_gym[video]')"
         ) from None
-    imageio.mimsave(path, frames, fps=fps, macro_block_size=1)
+    with naming_file(path):
+        imageio.mimsave(path, frames, fps=fps, macro_block_size=1)

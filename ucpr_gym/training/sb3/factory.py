@@ -10,7 +10,6 @@ from __future__ import annotations
 import difflib
 import importlib
 import inspect
-import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -20,6 +19,7 @@ import yaml
 
 import ucpr_gym
 from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
+from ucpr_gym.durable import publish_dir
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.frame_stack import check_frame_stack
 
@@ -263,14 +263,15 @@ class StagedRunDir:
         self.published: Path | None = None
 
     def publish(self) -> Path:
-        """Rename the folder to ``root/<env_id>_<k>`` (atomic; the next free k)."""
+        """Rename the folder to ``root/<env_id>_<k>`` (atomic; the next free k), its files and
+        the rename flushed to disk (:func:`ucpr_gym.durable.publish_dir`)."""
         while True:
             run = _next_free(self.root, self.env_id)
             try:
                 run.mkdir()  # claim the number (another run may claim one at the same time)
             except FileExistsError:
                 continue
-            os.replace(self.path, run)  # over the empty claimed folder
+            publish_dir(self.path, run)  # fsynced, then renamed over the empty claimed folder
             self.published = self.path = run
             return run
 
