@@ -21,12 +21,25 @@ from collections.abc import Callable
 import numpy as np
 from scipy.stats import trim_mean
 
-__all__ = ["CONFIDENCE", "REPS", "iqm", "iqm_ci", "mean_ci", "stratified_bootstrap_ci"]
+__all__ = [
+    "BOOTSTRAP_CHUNK_ELEMENTS",
+    "CONFIDENCE",
+    "REPS",
+    "iqm",
+    "iqm_ci",
+    "mean_ci",
+    "stratified_bootstrap_ci",
+]
 
 #: Coverage of every interval.
 CONFIDENCE = 0.95
 #: Bootstrap replicates (the interval's Monte-Carlo error is ~1 % of its width at 2000).
 REPS = 2000
+#: Resampled scores drawn at a time: replicates are drawn and reduced in chunks of at most
+#: this many scores (16 B each: the index and the score), ~32 MB whatever ``reps × n``.
+#: Drawing ``k`` replicates and then the next ``m`` consumes the generator exactly as drawing
+#: ``k + m`` at once, so the interval does not depend on the chunk size.
+BOOTSTRAP_CHUNK_ELEMENTS = 1 << 21
 
 
 def iqm(scores: np.ndarray, axis: int | None = None) -> np.ndarray | float:
@@ -54,8 +67,9 @@ def stratified_bootstrap_ci(
 
     Args:
         scores: ``(n_runs,)`` (one task) or ``(n_runs, n_tasks)``.
-        statistic: maps a ``(reps, n_runs * n_tasks)`` batch of resampled scores to ``(reps,)``
-            (default: the IQM of each replicate).
+        statistic: maps a ``(k, n_runs * n_tasks)`` batch of resampled scores to ``(k,)``, one
+            value per row (default: the IQM of each replicate); it is called on chunks of
+            replicates (:data:`BOOTSTRAP_CHUNK_ELEMENTS`), so memory stays bounded.
         reps: bootstrap replicates (> 0).
         confidence: coverage in (0, 1).
         seed: seed of the generator that draws the resamples.
@@ -71,10 +85,15 @@ def stratified_bootstrap_ci(
     stat = statistic or (lambda batch: iqm(batch, axis=1))
     n_runs, n_tasks = a.shape
     rng = np.random.default_rng(seed)
-    rows = rng.integers(0, n_runs, size=(reps, n_runs, n_tasks))
-    resampled = a[rows, np.arange(n_tasks)].reshape(reps, n_runs * n_tasks)
-    with np.errstate(invalid="ignore"):  # inf − inf of a metric that is inf in some runs
-        values = np.asarray(stat(resampled), dtype=float)
+    per_chunk = max(1, BOOTSTRAP_CHUNK_ELEMENTS // (n_runs * n_tasks))
+    values = np.empty(reps)
+    for start in range(0, reps, per_chunk):
+        k = min(per_chunk, reps - start)
+        rows = rng.integers(0, n_runs, size=(k, n_runs, n_tasks))
+        resampled = a[rows, np.arange(n_tasks)].reshape(k, n_runs * n_tasks)
+        del rows
+        with np.errstate(invalid="ignore"):  # inf − inf of a metric that is inf in some runs
+            values[start : start + k] = np.asarray(stat(resampled), dtype=float)
     alpha = 100.0 * (1.0 - confidence) / 2.0
     if not np.all(np.isfinite(values)):
         lo = hi = float(np.mean(values)) if np.all(values == values[0]) else float("nan")

@@ -23,15 +23,22 @@ from __future__ import annotations
 
 import csv
 from collections import defaultdict
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TextIO
 
 import numpy as np
 
 from ucpr_gym.evaluation.intervals import iqm_ci, mean_ci
 from ucpr_gym.evaluation.model_card import CARD_METRICS, MASTS_CARD_METRICS
 
-__all__ = ["PairedRun", "metric_scale", "paired_runs", "paired_table"]
+__all__ = ["MAX_LINE_CHARS", "PairedRun", "metric_scale", "paired_runs", "paired_table"]
+
+#: Longest line of an ``episodes.csv`` read (an evaluation's lines are ~300 characters): the file
+#: is read line by line, each line bounded, so a file with no line ends (``/dev/zero``) is
+#: refused after reading this much instead of filling the memory.
+MAX_LINE_CHARS = 64 * 1024
 
 
 @dataclass(frozen=True)
@@ -69,10 +76,20 @@ def _value(text: str, where: str) -> float:
         raise ValueError(f"{where}: not a number: {text!r}") from None
 
 
+def _lines(fh: TextIO, path: Path) -> Iterator[str]:
+    """The lines of ``fh``, each read with a bound (:data:`MAX_LINE_CHARS`)."""
+    while line := fh.readline(MAX_LINE_CHARS + 1):
+        if len(line) > MAX_LINE_CHARS:
+            raise ValueError(
+                f"{path}: a line longer than {MAX_LINE_CHARS} characters; not an episodes.csv"
+            )
+        yield line
+
+
 def _episodes(path: Path, column: str) -> dict[str, dict[str, dict[int, float]]]:
-    """policy -> run -> {evaluation seed: value of ``column``}."""
+    """policy -> run -> {evaluation seed: value of ``column``}, read line by line."""
     with open(path, newline="") as fh:
-        reader = csv.DictReader(fh)
+        reader = csv.DictReader(_lines(fh, path))
         fields = reader.fieldnames or []
         for need in ("policy", "seed", column):
             if need not in fields:
