@@ -39,7 +39,9 @@ __all__ = [
     "ConfigError",
     "check_magnitude",
     "config_path",
+    "dump_yaml",
     "load_yaml",
+    "parse_yaml",
     "short_repr",
     "truncate",
 ]
@@ -217,6 +219,24 @@ def _read_text(path: Path) -> str:
         raise ConfigError(f"{path}: not UTF-8 text (byte {exc.start})") from None
 
 
+def parse_yaml(text: str, where: str) -> Any:
+    """Parse YAML ``text`` with the hardened safe loader (module docstring).
+
+    Raises:
+        ConfigError: invalid YAML; the message starts with ``where`` and gives the line and
+            column.
+    """
+    try:
+        return yaml.load(text, Loader=_ConfigLoader)  # noqa: S506 - a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        at = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ConfigError(f"{where}: invalid YAML{at}: {problem}") from None
+    except RecursionError:  # defensive: compose_node bounds the depth
+        raise ConfigError(f"{where}: invalid YAML: nested too deeply") from None
+
+
 def load_yaml(path: str | Path) -> Any:
     """Read a config YAML file with the hardened safe loader (module docstring).
 
@@ -225,13 +245,15 @@ def load_yaml(path: str | Path) -> Any:
             and, for YAML errors, the line and column.
     """
     path = Path(path)
-    text = _read_text(path)
-    try:
-        return yaml.load(text, Loader=_ConfigLoader)  # noqa: S506 - a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1}, column {mark.column + 1})" if mark else ""
-        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
-        raise ConfigError(f"{path}: invalid YAML{where}: {problem}") from None
-    except RecursionError:  # defensive: compose_node bounds the depth
-        raise ConfigError(f"{path}: invalid YAML: nested too deeply") from None
+    return parse_yaml(_read_text(path), str(path))
+
+
+class _NoAliasDumper(yaml.SafeDumper):
+    def ignore_aliases(self, data: Any) -> bool:
+        return True
+
+
+def dump_yaml(data: Any, sort_keys: bool = False) -> str:
+    """``yaml.safe_dump`` without anchors or aliases (a value used twice is written twice), so
+    that :func:`load_yaml`, which refuses aliases, reads back every file the package writes."""
+    return yaml.dump(data, Dumper=_NoAliasDumper, sort_keys=sort_keys)

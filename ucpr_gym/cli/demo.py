@@ -27,8 +27,6 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
-import yaml
-
 from ucpr_gym.cli import TRAINING_COMMANDS
 from ucpr_gym.cli.command import (
     ErrorParser,
@@ -37,6 +35,7 @@ from ucpr_gym.cli.command import (
     positive_int,
     run_guarded,
 )
+from ucpr_gym.config_io import load_yaml
 from ucpr_gym.evaluation.pretrained import PREFIX, list_pretrained
 from ucpr_gym.params import default_robot
 from ucpr_gym.planning.paths.reference import METHODS, Reference
@@ -134,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
         progress_bar=args.progress,
         command=f"# run by: {args.command}\n{train_command(args, config, out / 'train')}",
     )
-    trained = yaml.safe_load((run_dir / "config.yml").read_text())["n_timesteps_trained"]
+    trained = load_yaml(run_dir / "config.yml")["n_timesteps_trained"]
     t_train = time.perf_counter() - t0 - t_plan
     pretrained = f"{PREFIX}{DEMO_ENV}" if DEMO_ENV in list_pretrained() else None
     shown = f", the pretrained agent {pretrained}" if pretrained else ""

@@ -26,9 +26,8 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-import yaml
-
 from ucpr_gym.cli.command import ErrorParser, positive_int, run_guarded
+from ucpr_gym.config_io import load_yaml
 from ucpr_gym.training.sb3.factory import ALGOS, VEC_ENVS, parse_env_kwargs, require_extra
 from ucpr_gym.training.sb3.native_vec import NATIVE
 from ucpr_gym.training.sb3.seeds import parse_seeds
@@ -179,7 +178,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr train") -> int:
 
 
 def _print_done(run: Path) -> None:
-    cfg = yaml.safe_load((run / "config.yml").read_text())
+    cfg = load_yaml(run / "config.yml")
     asked, taken = cfg["n_timesteps"], cfg["n_timesteps_trained"]
     note = "" if asked == taken else f" (asked for {asked}; PPO trains whole rollouts)"
     if asked != taken and cfg["algo"] != "ppo":

@@ -20,8 +20,7 @@ import re
 from pathlib import Path
 from typing import Any
 
-import yaml
-
+from ucpr_gym.config_io import ConfigError, load_yaml
 from ucpr_gym.errors import CliError
 
 __all__ = [
@@ -153,7 +152,21 @@ def run_files(path: Path) -> tuple[Path, Path, dict[str, Any]]:
         raise CliError(f"--model: no model at {model}")
     cfg_file = model.parent / "config.yml"
     try:
-        cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.is_file() else {}
-    except (yaml.YAMLError, UnicodeDecodeError) as err:
-        raise CliError(f"--model: {cfg_file} is not a run's config.yml ({err})") from None
-    return model, model.parent, cfg if isinstance(cfg, dict) else {}
+        cfg = read_run_config(cfg_file)
+    except ConfigError as err:
+        raise CliError(f"--model: not a run's config.yml: {err}") from None
+    return model, model.parent, cfg
+
+
+def read_run_config(cfg_file: Path) -> dict[str, Any]:
+    """A run folder's ``config.yml``, read with the hardened loader
+    (:func:`ucpr_gym.config_io.load_yaml`: no aliases, bounded size and depth); ``{}`` when
+    the file is absent or holds no mapping.
+
+    Raises:
+        ConfigError: the file is unreadable, oversized or not such YAML (names the file).
+    """
+    if not Path(cfg_file).is_file():
+        return {}
+    cfg = load_yaml(cfg_file)
+    return cfg if isinstance(cfg, dict) else {}

@@ -18,13 +18,12 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import yaml  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from ucpr_gym.durable import naming_file  # noqa: E402
 from ucpr_gym.errors import CliError  # noqa: E402
 from ucpr_gym.evaluation.loop import TABLE_COLUMNS  # noqa: E402
-from ucpr_gym.evaluation.pretrained import run_files  # noqa: E402
+from ucpr_gym.evaluation.pretrained import read_run_config, run_files  # noqa: E402
 from ucpr_gym.evaluation.reporting import OVER_EPISODES  # noqa: E402
 
 __all__ = [
@@ -65,8 +64,7 @@ def learning_curve_figure(policies: Sequence[Any], meta: dict[str, Any]) -> Figu
             seen.add(folder.resolve())
             if (folder / "evaluations.npz").is_file():
                 cfg_file = folder / "config.yml"
-                cfg = yaml.safe_load(cfg_file.read_text()) if cfg_file.is_file() else {}
-                algo = (cfg or {}).get("algo", "model")
+                algo = read_run_config(cfg_file).get("algo", "model")
                 found.append((f"{algo}: {run}", np.load(folder / "evaluations.npz")))
     if not found:
         return None

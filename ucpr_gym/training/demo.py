@@ -7,9 +7,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-import yaml
-
-from ucpr_gym.config_io import CONFIG_DIR
+from ucpr_gym.config_io import CONFIG_DIR, load_yaml
 from ucpr_gym.model.kinematics import make_q
 from ucpr_gym.model.workspace import static_tensions
 from ucpr_gym.params import RobotParams
@@ -50,7 +48,7 @@ def demo_timesteps(algo: str) -> int:
     """The demo's default training budget of ``algo`` (its demo config's ``n_timesteps``)."""
     if algo in DEMO_TIMESTEPS:
         return DEMO_TIMESTEPS[algo]
-    raw = yaml.safe_load(demo_config(algo).read_text(encoding="utf-8"))
+    raw = load_yaml(demo_config(algo))
     return int(raw[DEMO_ENV]["n_timesteps"])
 
 

@@ -15,10 +15,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 import ucpr_gym
-from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
+from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml, parse_yaml
 from ucpr_gym.durable import publish_dir
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.frame_stack import check_frame_stack
@@ -212,9 +210,9 @@ def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
         if not sep or not key:
             raise CliError(f"--env-kwargs expects key=value, got {item!r}")
         try:
-            out[key] = yaml.safe_load(value)
-        except yaml.YAMLError:
-            raise CliError(f"--env-kwargs {key}: cannot parse value {value!r}") from None
+            out[key] = parse_yaml(value, f"--env-kwargs {key}")
+        except ConfigError as err:
+            raise CliError(str(err)) from None
     return out
 
 

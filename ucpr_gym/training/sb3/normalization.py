@@ -5,24 +5,34 @@ any code. A run folder therefore also holds the statistics as plain arrays,
 ``vecnormalize.npz`` (read with ``allow_pickle=False``), and loading prefers it. An older
 folder with only the pickle is read by a restricted unpickler that builds nothing but the
 classes SB3's pickle of a ``VecNormalize`` needs (:data:`ALLOWED_CLASSES`) and refuses the
-file otherwise. (``model.zip`` itself is still loaded by SB3 with pickle: a model from an
-untrusted source is code.)
+file otherwise. It also bounds what those classes allocate: a saved ``VecNormalize`` rebuilds
+its objects from their state and never calls the classes ``VecNormalize``,
+``RunningMeanStd`` or ``Box`` (which allocate arrays of any shape the arguments name: a
+127-byte pickle can ask for gigabytes), so such a call is refused; every array it builds holds
+at most :data:`MAX_PICKLED_BYTES` and every dtype at most :data:`MAX_ITEMSIZE` bytes.
+(``model.zip`` itself is still loaded by SB3 with pickle: a model from an untrusted source is
+code.)
 """
 
 from __future__ import annotations
 
 import io
+import math
 import pickle
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from gymnasium.spaces import Box
 
+from ucpr_gym.config_io import short_repr
 from ucpr_gym.errors import CliError
 
 __all__ = [
     "ALLOWED_CLASSES",
+    "MAX_ITEMSIZE",
+    "MAX_PICKLED_BYTES",
     "NPZ_NAME",
     "PKL_NAME",
     "NormStats",
@@ -71,11 +81,92 @@ class NormStats:
     norm_reward: bool
 
 
+#: Largest array the restricted unpickler builds (an observation's statistics take ~1 kB).
+MAX_PICKLED_BYTES = 1 << 24
+#: Largest dtype it builds (a float64 is 8 bytes; a sub-array dtype can name any size).
+MAX_ITEMSIZE = 64
+
+
+def _check_array(shape: Any, dtype: Any) -> None:
+    """Refuse an array of ``shape`` and ``dtype`` above MAX_PICKLED_BYTES, before building it."""
+    dims = shape if isinstance(shape, (tuple, list)) else (shape,)
+    if not all(isinstance(d, int) for d in dims):
+        return  # not a shape: numpy refuses it
+    size = np.dtype(dtype).itemsize if dtype is not None else 8
+    total = math.prod(max(d, 0) for d in dims) * size
+    if total > MAX_PICKLED_BYTES:
+        raise pickle.UnpicklingError(
+            f"an array of shape {short_repr(tuple(dims), 60)} ({total:.3g} bytes) is larger "
+            f"than {MAX_PICKLED_BYTES} bytes"
+        )
+
+
+def _bounded_dtype(*args: Any) -> np.dtype:
+    dtype = np.dtype(*args)
+    if dtype.itemsize > MAX_ITEMSIZE:
+        raise pickle.UnpicklingError(
+            f"a dtype of {dtype.itemsize} bytes is larger than {MAX_ITEMSIZE} bytes"
+        )
+    return dtype
+
+
+def _bounded_ndarray(shape: Any, dtype: Any = float, *args: Any, **kwargs: Any) -> np.ndarray:
+    _check_array(shape, dtype)
+    return np.ndarray(shape, dtype, *args, **kwargs)
+
+
+def _refuse_calls(cls: type) -> type:
+    """A subclass of ``cls`` that unpickling can rebuild from its state (NEWOBJ, BUILD) but
+    not construct by a call (REDUCE), which would run ``cls.__init__`` on the file's values."""
+
+    def init(self: Any, *args: Any, **kwargs: Any) -> None:
+        raise pickle.UnpicklingError(
+            f"calls {cls.__name__}(...), which a saved VecNormalize never does"
+        )
+
+    return type(cls.__name__, (cls,), {"__init__": init, "__module__": __name__})
+
+
+def _allowed_objects(find_class: Any) -> dict[tuple[str, str], Any]:
+    """What :data:`ALLOWED_CLASSES` resolve to in the restricted unpickler (``find_class``:
+    the plain lookup): the classes as call-refusing subclasses, numpy's constructors with
+    their sizes bounded."""
+    from stable_baselines3.common.running_mean_std import (
+        RunningMeanStd,
+    )  # optional: stable_baselines3
+    from stable_baselines3.common.vec_env import VecNormalize  # optional: stable_baselines3
+
+    out: dict[tuple[str, str], Any] = {
+        ("stable_baselines3.common.vec_env.vec_normalize", "VecNormalize"): VecNormalize,
+        ("stable_baselines3.common.running_mean_std", "RunningMeanStd"): RunningMeanStd,
+        ("gymnasium.spaces.box", "Box"): Box,
+    }
+    out = {key: _refuse_calls(cls) for key, cls in out.items()}
+    out[("numpy", "ndarray")] = _bounded_ndarray
+    out[("numpy", "dtype")] = _bounded_dtype
+    for module, name in ALLOWED_CLASSES:
+        if name == "_reconstruct":
+            real = find_class(module, name)
+
+            def reconstruct(subtype: Any, shape: Any, dtype: Any, real: Any = real) -> Any:
+                if subtype is not _bounded_ndarray:
+                    raise pickle.UnpicklingError("rebuilds an array that is not a numpy.ndarray")
+                _check_array(shape, dtype)
+                return real(np.ndarray, shape, dtype)
+
+            out[(module, name)] = reconstruct
+        elif name == "scalar":  # its bytes are the file's: bounded by its size
+            out[(module, name)] = find_class(module, name)
+    return out
+
+
 class _RestrictedUnpickler(pickle.Unpickler):
     def find_class(self, module: str, name: str) -> Any:
         if (module, name) not in ALLOWED_CLASSES:
             raise pickle.UnpicklingError(f"refers to {module}.{name}, which is not allowed")
-        return super().find_class(module, name)
+        if not hasattr(self, "_objects"):
+            self._objects = _allowed_objects(super().find_class)
+        return self._objects[(module, name)]
 
 
 def fit_obs_statistics(norm: Any, obs: np.ndarray, std_floor: float = 0.0) -> None:

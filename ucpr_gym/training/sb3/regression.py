@@ -13,8 +13,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
+from ucpr_gym.config_io import dump_yaml
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.factory import StagedRunDir, error_reason
 from ucpr_gym.training.sb3.normalization import save_normalization
@@ -253,5 +253,5 @@ def write_fitted_run(
         writer = csv.DictWriter(fh, fieldnames=list(rows[0]))
         writer.writeheader()
         writer.writerows(rows)
-    (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
+    (run / "config.yml").write_text(dump_yaml(resolved))
     (run / "command.txt").write_text(command + "\n")

@@ -14,14 +14,14 @@ from typing import Any
 
 import numpy as np
 import torch
-import yaml
 from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import VecNormalize
 
 from ucpr_gym.baselines import canonical_baseline_name
+from ucpr_gym.config_io import ConfigError, dump_yaml
 from ucpr_gym.errors import CliError
-from ucpr_gym.evaluation.pretrained import resolve_model_path
+from ucpr_gym.evaluation.pretrained import read_run_config, resolve_model_path
 from ucpr_gym.training.sb3.environments import check_env_starts
 from ucpr_gym.training.sb3.factory import (
     StagedRunDir,
@@ -62,9 +62,8 @@ def _resolve_resume(
     cfg_file = model.parent / "config.yml"
     if cfg_file.is_file():
         try:
-            saved = yaml.safe_load(cfg_file.read_text()) or {}
-            saved = saved if isinstance(saved, dict) else {}
-        except (yaml.YAMLError, UnicodeDecodeError):
+            saved = read_run_config(cfg_file)
+        except ConfigError:
             saved = {}
         if saved.get("algo") is not None and saved["algo"] != algo:
             raise CliError(
@@ -247,7 +246,7 @@ def train(
         "resumed_from": None if resume_model is None else str(resume_model),
         "hyperparams": raw,
     }
-    (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
+    (run / "config.yml").write_text(dump_yaml(resolved))
     (run / "command.txt").write_text((command or "ucpr_gym.training.sb3.train.train(...)") + "\n")
     start = model.num_timesteps if resume_model is not None else 0
     try:
@@ -262,7 +261,7 @@ def train(
         if normalize:
             save_normalization(venv, run)
         resolved["n_timesteps_trained"] = int(model.num_timesteps - start)
-        (run / "config.yml").write_text(yaml.safe_dump(resolved, sort_keys=False))
+        (run / "config.yml").write_text(dump_yaml(resolved))
     finally:
         venv.close()
         eval_env.close()
