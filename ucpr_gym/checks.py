@@ -11,6 +11,7 @@ __all__ = [
     "MAX_SAMPLES",
     "SAMPLE_BYTES",
     "available_memory_bytes",
+    "check_memory_count",
     "check_positive",
     "check_sample_count",
     "check_times",
@@ -64,6 +65,23 @@ def _bytes(n: float) -> str:
             return f"{n:.3g} {unit}"
         n /= 1000
     return f"{n:.3g} TB"  # pragma: no cover
+
+
+def check_memory_count(name: str, n: int, bytes_each: int) -> int:
+    """``n`` if ``n`` items of ``bytes_each`` (measured) fit in MEMORY_FRACTION of the available
+    memory (no bound when it is unknown), else ValueError naming ``name``, the bytes needed and
+    the largest ``n`` that fits; checked before any allocation."""
+    avail = available_memory_bytes()
+    if avail is None:
+        return n
+    limit = max(1, int(avail * MEMORY_FRACTION) // bytes_each)
+    if n > limit:
+        raise ValueError(
+            f"{name}={n:,} needs ~{_bytes(n * bytes_each)} (~{_bytes(bytes_each)} each); the "
+            f"limit here is {name} <= {limit:,} ({MEMORY_FRACTION:g} of the available memory, "
+            f"{_bytes(avail)})"
+        )
+    return n
 
 
 def check_sample_count(duration_s: float, dt_s: float, bytes_per_sample: int = SAMPLE_BYTES) -> int:

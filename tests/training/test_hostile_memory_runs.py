@@ -15,6 +15,7 @@ pytest.importorskip("stable_baselines3")
 from gymnasium.spaces import Box  # noqa: E402
 from stable_baselines3.common.running_mean_std import RunningMeanStd  # noqa: E402
 
+from ucpr_gym import checks  # noqa: E402
 from ucpr_gym.cli import main  # noqa: E402
 from ucpr_gym.config_io import dump_yaml, load_yaml  # noqa: E402
 from ucpr_gym.errors import CliError  # noqa: E402
@@ -101,3 +102,18 @@ def test_written_configs_have_no_aliases_and_read_back(tmp_path):
         "env_kwargs": {"a": [1, 2]},
         "hyperparams": {"a": [1, 2]},
     }
+
+
+@pytest.mark.parametrize(("vec_env", "per_env"), [("native", 160_000), ("dummy", 32_000_000)])
+def test_n_envs_above_the_memory_is_refused_naming_the_bound(
+    tmp_path, capsys, monkeypatch, vec_env, per_env
+):
+    monkeypatch.setattr(checks, "available_memory_bytes", lambda: 10_000_000_000)
+    limit = 5_000_000_000 // per_env
+    argv = ["train", "--env", "UCPR-v0", "--algo", "ppo", "-f", str(tmp_path / "runs")]
+    argv += ["--vec-env", vec_env, "--n-envs", str(limit + 1)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert f"--n-envs={limit + 1:,} needs" in err and f"--n-envs <= {limit:,}" in err
+    assert not (tmp_path / "runs").exists()

@@ -20,6 +20,7 @@ from gymnasium.vector.utils import batch_space
 
 from ucpr_gym.batched.physics import BatchedUcpr
 from ucpr_gym.batched.statics import equilibrium_positions
+from ucpr_gym.checks import check_memory_count
 from ucpr_gym.envs import episode
 from ucpr_gym.envs.arguments import check_render_mode
 from ucpr_gym.envs.masts.feedforward import MastFeedforward, obstacle_features
@@ -33,7 +34,10 @@ from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.model.statics import equilibrium_position
 from ucpr_gym.settings import SensorParams
 
-__all__ = ["UcprMastsVectorEnv"]
+__all__ = ["SUB_ENV_BYTES", "UcprMastsVectorEnv"]
+
+#: Memory per sub-env (measured: 0.70 MB at num_envs=200, after reset and steps).
+SUB_ENV_BYTES = 1_000_000
 
 
 class UcprMastsVectorEnv(VectorEnv):
@@ -49,7 +53,7 @@ class UcprMastsVectorEnv(VectorEnv):
     metadata = {"render_modes": [], "render_fps": 50, "autoreset_mode": AutoresetMode.SAME_STEP}
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any):
-        n = check_num_envs(num_envs)
+        n = check_memory_count("num_envs", check_num_envs(num_envs), SUB_ENV_BYTES)
         limit = check_max_episode_steps(max_episode_steps)
         if check_render_mode(kwargs.get("render_mode"), ["human", "rgb_array"]) is not None:
             raise ValueError(

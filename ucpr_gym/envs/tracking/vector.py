@@ -14,6 +14,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ucpr_gym.batched.physics import BatchedUcpr
+from ucpr_gym.checks import check_memory_count
 from ucpr_gym.envs import episode
 from ucpr_gym.envs.arguments import check_render_mode
 from ucpr_gym.envs.tracking.env import UcprTrackingEnv
@@ -22,7 +23,10 @@ from ucpr_gym.envs.vector_infos import add_batch, add_final_obs
 from ucpr_gym.settings import RenderParams, SensorParams
 from ucpr_gym.sim import UcprSim
 
-__all__ = ["UcprTrackingVectorEnv", "check_actions", "check_num_envs"]
+__all__ = ["SUB_ENV_BYTES", "UcprTrackingVectorEnv", "check_actions", "check_num_envs"]
+
+#: Memory per sub-env (measured: 65 kB at num_envs=2000, 136 kB at 200, after reset and steps).
+SUB_ENV_BYTES = 160_000
 
 
 def check_num_envs(num_envs: object) -> int:
@@ -113,7 +117,7 @@ class UcprTrackingVectorEnv(VectorEnv):
     }
 
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, **kwargs: Any):
-        n = check_num_envs(num_envs)
+        n = check_memory_count("num_envs", check_num_envs(num_envs), SUB_ENV_BYTES)
         limit = check_max_episode_steps(max_episode_steps)
         render_mode = check_render_mode(kwargs.get("render_mode"), ["human", "rgb_array"])
         if render_mode == "human":

@@ -41,7 +41,7 @@ from ucpr_gym.training.sb3.normalization import (
     vec_normalize,
 )
 from ucpr_gym.training.sb3.seeds import EVAL_SEED_OFFSET, MAX_SEED, check_seed
-from ucpr_gym.training.sb3.vec_envs import make_native_vec_env, make_vec
+from ucpr_gym.training.sb3.vec_envs import check_n_envs, make_native_vec_env, make_vec
 
 __all__ = ["EVAL_SEED_OFFSET", "MAX_SEED", "train"]
 
@@ -169,6 +169,7 @@ def train(
         else (None, None)
     )
     vec_env = default_vec_env(env_id, residual_on) if vec_env is None else vec_env
+    check_n_envs(env_id, n_envs, vec_env)
     if vec_env == NATIVE:  # fails before any folder exists
         make_native_vec_env(env_id, 1, None, kwargs, residual_on=residual_on).close()
 

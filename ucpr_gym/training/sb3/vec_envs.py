@@ -14,6 +14,9 @@ import gymnasium as gym
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecMonitor
 
+from ucpr_gym.checks import check_memory_count
+from ucpr_gym.envs.masts.vector_v0 import SUB_ENV_BYTES as MASTS_ENV_BYTES
+from ucpr_gym.envs.tracking.vector import SUB_ENV_BYTES as TRACKING_ENV_BYTES
 from ucpr_gym.envs.vector_residual import ResidualOnBatchedController
 from ucpr_gym.errors import CliError
 from ucpr_gym.integrations.sb3.adapter import SB3VecEnvAdapter
@@ -21,7 +24,33 @@ from ucpr_gym.training.sb3.environments import make_controller, make_env_fn
 from ucpr_gym.training.sb3.factory import vec_env_class
 from ucpr_gym.training.sb3.native_vec import NATIVE, has_native_backend
 
-__all__ = ["make_native_vec_env", "make_vec"]
+__all__ = [
+    "PYBULLET_ENV_BYTES",
+    "SUBPROC_WORKER_BYTES",
+    "check_n_envs",
+    "make_native_vec_env",
+    "make_vec",
+]
+
+#: Memory per PyBullet env of a dummy or subproc VecEnv (measured: 28 MB for UCPR-v0).
+PYBULLET_ENV_BYTES = 32_000_000
+#: Memory per SubprocVecEnv worker process with the package imported (measured: ~240 MB).
+SUBPROC_WORKER_BYTES = 256_000_000
+_NATIVE_ENV_BYTES = {"UCPR-v0": TRACKING_ENV_BYTES, "UCPR-Masts-v0": MASTS_ENV_BYTES}
+
+
+def check_n_envs(env_id: str, n_envs: int, vec_env: str) -> None:
+    """Refuse ``--n-envs`` above what the available memory holds at the measured memory per
+    env of ``vec_env`` (:func:`ucpr_gym.checks.check_memory_count`): CliError naming the bound."""
+    per_env = (
+        _NATIVE_ENV_BYTES.get(env_id, PYBULLET_ENV_BYTES)
+        if vec_env == NATIVE
+        else PYBULLET_ENV_BYTES + (SUBPROC_WORKER_BYTES if vec_env == "subproc" else 0)
+    )
+    try:
+        check_memory_count("--n-envs", n_envs, per_env)
+    except ValueError as err:
+        raise CliError(f"{err} (--vec-env {vec_env})") from None
 
 
 def make_native_vec_env(
