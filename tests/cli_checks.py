@@ -4,6 +4,8 @@ training-command tests train with."""
 from __future__ import annotations
 
 import sys
+import tracemalloc
+from collections.abc import Callable
 
 import pytest
 
@@ -49,3 +51,13 @@ def exit2(fn, argv, capsys) -> str:
     assert code == 2, err
     assert err and "\n" not in err and "Traceback" not in err, err
     return err
+
+
+def peak_traced_bytes(fn: Callable[[], object]) -> int:
+    """The peak of the memory Python allocates (tracemalloc) while ``fn()`` runs."""
+    tracemalloc.start()
+    try:
+        fn()
+        return tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()

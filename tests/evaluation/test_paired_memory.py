@@ -4,25 +4,16 @@ a bound on each line (``/dev/zero`` is refused after 64 k characters, not after 
 
 from __future__ import annotations
 
-import tracemalloc
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from tests.cli_checks import peak_traced_bytes
 from ucpr_gym.cli import main
 from ucpr_gym.evaluation import intervals
 from ucpr_gym.evaluation.intervals import iqm_ci, mean_ci, stratified_bootstrap_ci
 from ucpr_gym.evaluation.paired import MAX_LINE_CHARS, paired_table
-
-
-def _peak_bytes(fn) -> int:
-    tracemalloc.start()
-    try:
-        fn()
-        return tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
 
 
 @pytest.mark.parametrize("shape", [(1,), (7,), (5, 3), (333,), (4, 11)])
@@ -41,7 +32,7 @@ def test_chunk_size_does_not_change_the_interval(monkeypatch, shape):
 
 def test_bootstrap_memory_does_not_grow_with_replicates_times_episodes():
     values = np.random.default_rng(0).normal(size=20_000)  # unchunked: 2000 × 20 k × 16 B
-    peak = _peak_bytes(lambda: mean_ci(values))
+    peak = peak_traced_bytes(lambda: mean_ci(values))
     assert peak < 3 * 16 * intervals.BOOTSTRAP_CHUNK_ELEMENTS, peak  # measured ~34 MB
 
 
@@ -51,7 +42,7 @@ def _read_dev_zero() -> None:
 
 
 def test_a_file_without_line_ends_is_refused_within_one_line(tmp_path, capsys):
-    peak = _peak_bytes(_read_dev_zero)
+    peak = peak_traced_bytes(_read_dev_zero)
     assert peak < 1_000_000, peak  # measured ~0.3 MB
     assert main(["compare", "/dev/zero", "--reference", "ref"]) == 2
     err = capsys.readouterr().err.strip()

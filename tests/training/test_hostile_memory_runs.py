@@ -5,7 +5,6 @@ the hardened loader; the files the package writes have no aliases to refuse."""
 from __future__ import annotations
 
 import pickle
-import tracemalloc
 
 import numpy as np
 import pytest
@@ -15,6 +14,7 @@ pytest.importorskip("stable_baselines3")
 from gymnasium.spaces import Box  # noqa: E402
 from stable_baselines3.common.running_mean_std import RunningMeanStd  # noqa: E402
 
+from tests.cli_checks import peak_traced_bytes  # noqa: E402
 from ucpr_gym import checks  # noqa: E402
 from ucpr_gym.cli import main  # noqa: E402
 from ucpr_gym.config_io import dump_yaml, load_yaml  # noqa: E402
@@ -31,15 +31,6 @@ class _Call:
 
     def __reduce__(self):
         return self.fn, self.args
-
-
-def _peak_bytes(fn) -> int:
-    tracemalloc.start()
-    try:
-        fn()
-        return tracemalloc.get_traced_memory()[1]
-    finally:
-        tracemalloc.stop()
 
 
 @pytest.mark.parametrize(
@@ -61,7 +52,7 @@ def test_a_crafted_pickle_is_refused_before_it_allocates(tmp_path, call, match):
             read_normalization(tmp_path)
 
     read()  # imports done
-    assert _peak_bytes(read) < 2_000_000  # measured ~0.1 MB
+    assert peak_traced_bytes(read) < 2_000_000  # measured ~0.1 MB
 
 
 def _bomb(levels: int = 9) -> str:
@@ -79,7 +70,7 @@ def test_an_alias_bomb_in_a_run_config_is_refused_in_one_line(tmp_path, capsys):
     argv = ["evaluate", "--env", "UCPR-v0", "--model", str(run), "--out", str(tmp_path / "o")]
     assert main(argv) == 2  # warm-up: imports
     capsys.readouterr()
-    peak = _peak_bytes(lambda: main(argv))
+    peak = peak_traced_bytes(lambda: main(argv))
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "aliases are not allowed" in err
     assert str(run / "config.yml") in err
