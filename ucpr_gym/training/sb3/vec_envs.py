@@ -34,7 +34,8 @@ __all__ = [
 
 #: Memory per PyBullet env of a dummy or subproc VecEnv (measured: 28 MB for UCPR-v0).
 PYBULLET_ENV_BYTES = 32_000_000
-#: Memory per SubprocVecEnv worker process with the package imported (measured: ~240 MB).
+#: Memory per SubprocVecEnv worker process (a Python process with the package and SB3 imported:
+#: 240 MB max RSS measured; a worker itself was not measured).
 SUBPROC_WORKER_BYTES = 256_000_000
 _NATIVE_ENV_BYTES = {"UCPR-v0": TRACKING_ENV_BYTES, "UCPR-Masts-v0": MASTS_ENV_BYTES}
 
