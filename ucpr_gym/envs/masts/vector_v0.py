@@ -20,6 +20,7 @@ from gymnasium.vector.utils import batch_space
 
 from ucpr_gym.batched.physics import BatchedUcpr
 from ucpr_gym.batched.statics import equilibrium_positions
+from ucpr_gym.checks import check_memory_count
 from ucpr_gym.envs import episode
 from ucpr_gym.envs.arguments import check_render_mode
 from ucpr_gym.envs.masts.feedforward import MastFeedforward, obstacle_features
@@ -34,7 +35,10 @@ from ucpr_gym.model.kinematics import attachment_offsets
 from ucpr_gym.model.statics import equilibrium_position
 from ucpr_gym.settings import SensorParams
 
-__all__ = ["UcprMastsVectorEnv"]
+__all__ = ["SUB_ENV_BYTES", "UcprMastsVectorEnv"]
+
+#: Memory per sub-env (measured: 0.70 MB at num_envs=200, after reset and steps).
+SUB_ENV_BYTES = 1_000_000
 
 
 class UcprMastsVectorEnv(VectorEnv):
@@ -56,7 +60,7 @@ class UcprMastsVectorEnv(VectorEnv):
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         **kwargs: Any,
     ):
-        n = check_num_envs(num_envs)
+        n = check_memory_count("num_envs", check_num_envs(num_envs), SUB_ENV_BYTES)
         self.autoreset = Autoreset(autoreset_mode, n)
         self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset.mode}
         limit = check_max_episode_steps(max_episode_steps)

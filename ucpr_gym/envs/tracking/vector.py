@@ -14,6 +14,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from ucpr_gym.batched.physics import BatchedUcpr
+from ucpr_gym.checks import check_memory_count
 from ucpr_gym.envs import episode
 from ucpr_gym.envs.arguments import check_render_mode
 from ucpr_gym.envs.tracking.env import UcprTrackingEnv
@@ -23,7 +24,10 @@ from ucpr_gym.envs.vector_infos import add_batch
 from ucpr_gym.settings import RenderParams, SensorParams
 from ucpr_gym.sim import UcprSim
 
-__all__ = ["UcprTrackingVectorEnv", "check_actions", "check_num_envs"]
+__all__ = ["SUB_ENV_BYTES", "UcprTrackingVectorEnv", "check_actions", "check_num_envs"]
+
+#: Memory per sub-env (measured: 65 kB at num_envs=2000, 136 kB at 200, after reset and steps).
+SUB_ENV_BYTES = 160_000
 
 
 def check_num_envs(num_envs: object) -> int:
@@ -121,7 +125,7 @@ class UcprTrackingVectorEnv(VectorEnv):
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         **kwargs: Any,
     ):
-        n = check_num_envs(num_envs)
+        n = check_memory_count("num_envs", check_num_envs(num_envs), SUB_ENV_BYTES)
         self.autoreset = Autoreset(autoreset_mode, n)
         self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset.mode}
         limit = check_max_episode_steps(max_episode_steps)

@@ -10,16 +10,14 @@ from __future__ import annotations
 import difflib
 import importlib
 import inspect
-import os
 import shutil
 import tempfile
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 import ucpr_gym
-from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
+from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml, parse_yaml
+from ucpr_gym.durable import publish_dir
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.frame_stack import check_frame_stack
 
@@ -212,9 +210,9 @@ def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
         if not sep or not key:
             raise CliError(f"--env-kwargs expects key=value, got {item!r}")
         try:
-            out[key] = yaml.safe_load(value)
-        except yaml.YAMLError:
-            raise CliError(f"--env-kwargs {key}: cannot parse value {value!r}") from None
+            out[key] = parse_yaml(value, f"--env-kwargs {key}")
+        except ConfigError as err:
+            raise CliError(str(err)) from None
     return out
 
 
@@ -263,14 +261,15 @@ class StagedRunDir:
         self.published: Path | None = None
 
     def publish(self) -> Path:
-        """Rename the folder to ``root/<env_id>_<k>`` (atomic; the next free k)."""
+        """Rename the folder to ``root/<env_id>_<k>`` (atomic; the next free k), its files and
+        the rename flushed to disk (:func:`ucpr_gym.durable.publish_dir`)."""
         while True:
             run = _next_free(self.root, self.env_id)
             try:
                 run.mkdir()  # claim the number (another run may claim one at the same time)
             except FileExistsError:
                 continue
-            os.replace(self.path, run)  # over the empty claimed folder
+            publish_dir(self.path, run)  # fsynced, then renamed over the empty claimed folder
             self.published = self.path = run
             return run
 
