@@ -27,6 +27,7 @@ from tests.training.test_tune import (  # noqa: E402
     _worker,
     pg_url,  # noqa: F401 (the fixture)
 )
+from ucpr_gym.config_io import load_yaml  # noqa: E402
 from ucpr_gym.training.tune.heartbeat import budget_used  # noqa: E402
 from ucpr_gym.training.tune.storage import JOURNAL_NAME, driver_url  # noqa: E402
 
@@ -98,13 +99,17 @@ def test_a_journal_trial_whose_heartbeat_stopped_is_retried_despite_pid_reuse(tm
     _check_attrs(trials)
 
 
-def _training(url: str) -> bool:
-    """Whether a trial has sampled its parameters (it trains) and has beaten once."""
+def _training(url: str, n_params: int) -> bool:
+    """Whether a trial has sampled all its ``n_params`` parameters (it trains) and has beaten
+    once. (Killed while it samples, its retry keeps the ones drawn and samples the rest.)"""
     engine = sqlalchemy.create_engine(driver_url(url))
-    query = "SELECT count(*) FROM trial_heartbeats JOIN trial_params USING (trial_id)"
+    query = (
+        "SELECT count(*) FROM trial_heartbeats JOIN trial_params USING (trial_id) "
+        f"GROUP BY trial_id HAVING count(*) >= {int(n_params)}"
+    )
     try:
         with engine.connect() as conn:
-            return conn.execute(sqlalchemy.text(query)).scalar() > 0
+            return conn.execute(sqlalchemy.text(query)).first() is not None
     except sqlalchemy.exc.ProgrammingError:  # the worker has not created Optuna's tables yet
         return False
     finally:
@@ -117,7 +122,8 @@ def test_a_sigkilled_postgres_worker_s_trial_is_failed_and_retried(pg_url, tmp_p
     args = _args(space, tmp_path / "w0", *args, *FAST_BEAT)
     victim = _worker(args)
     deadline = time.monotonic() + 120
-    while not _training(pg_url):
+    n_params = len(load_yaml(space)["params"])
+    while not _training(pg_url, n_params):
         assert victim.poll() is None and time.monotonic() < deadline, victim.communicate()
         time.sleep(0.05)
     os.kill(victim.pid, signal.SIGKILL)
