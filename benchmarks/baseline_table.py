@@ -7,9 +7,9 @@ Prints a Markdown table (mean ± std over episodes) of RMS/max tracking error, s
 ripple, min tension and return, then the headroom per planner: the best scripted baseline's
 RMS error, the privileged ``oracle``'s (the feedforward with the episode's true parameters)
 and each baseline's share of the headroom closed, (best − policy) / (best − oracle). Each
-baseline is built on the env it runs on (the oracle reads the episode from it). The README's
-baseline table comes from this script (``docs/results/baselines.md``: how the baselines' gains
-were chosen).
+baseline is built on the env it runs on (the oracle reads the episode from it). The baseline
+table of ``docs/environments.md`` comes from this script (``docs/results/baselines.md``: how the
+baselines' gains were chosen).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 # PPO mast agent for UCPR-Masts-v1 (rl-zoo3 schema), also the network of its clone of the
-# mast_route planner (README "Results", pretrained:UCPR-Masts-v1): 400 expert episodes on train
+# mast_route planner (docs/results/history.md, pretrained:UCPR-Masts-v1): 400 expert episodes on train
 # layouts 200-1999 (layouts 0-199 kept for validation), then 4 DAgger rounds of 100 episodes
 # the clone drives and the planner labels; the expert data are collected once and shared by
 # the training seeds:

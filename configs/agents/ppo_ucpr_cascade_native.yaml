@@ -3,7 +3,7 @@
 # small initial std (the residual starts at zero, i.e. at the cascade).
 #   python -m agents.train --env UCPR-v0 --algo ppo \
 #       --config configs/agents/ppo_ucpr_cascade_native.yaml --seed 0 --vec-env native
-# Measured (README "Results"): 5 training seeds (0, 2000, 4000, 6000, 8000), each the
+# Measured (docs/results/history.md): 5 training seeds (0, 2000, 4000, 6000, 8000), each the
 # 399,872-step checkpoint of a run asked for 800k and stopped at the 30-min budget (27 min,
 # five at once on 2 shared cores; constant learning rate, so n_timesteps 400000 gives the
 # same run up to its last rollout). Held-out seeds 10000-10019: IQM 0.178 [0.178, 0.179] mm

@@ -128,7 +128,7 @@ def test_bad_run_folders_one_line_and_nothing_written(tmp_path, capsys):
 
 
 def test_run_folder_files_are_the_ones_the_readme_promises(tmp_path):
-    readme = (REPO / "README.md").read_text()
+    readme = (REPO / "docs" / "training.md").read_text()  # the training guide
     always = re.search(r"Every run folder `runs/<algo>/<env>_<k>/` holds (.*?);", readme, re.S)
     assert always, "README: the run folder's files"
     promised = re.findall(r"`([\w.]+/?)`", always.group(1))

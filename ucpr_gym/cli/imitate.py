@@ -39,15 +39,15 @@ varies is blown up: on ``UCPR-Masts-v1`` the expert moved the first mast's angle
 episodes, so that entry's std was 2e-3 (1e-4, the sensor noise, without those 2) and the
 clone's own small errors of that mast reached it as inputs of many σ (clipped at ±10). On
 those 400 episodes the seed-0 clone completed 40 % of 40 validation loops with the floor
-(0.1), none without it (README "Results").
+(0.1), none without it (docs/results/history.md).
 
 ``--action-grid expert`` snaps the policy's action to the grid the expert's actions lie on
 (``mast_route``: 19 angles × 21 heights over each mast's travel), in the DAgger rounds and
 wherever the run folder is evaluated (``config.yml`` records it: ``action_grid``). A
 continuous clone of that piecewise-constant planner moves the masts a little at every
 decision; the tension ripple this causes slackened cables in most failed episodes
-(:mod:`ucpr_gym.training.sb3.action_grid`, README "Results"). ``ucpr train --resume`` fine-tunes
-the continuous policy and leaves the grid out.
+(:mod:`ucpr_gym.training.sb3.action_grid`, docs/results/history.md). ``ucpr train --resume``
+fine-tunes the continuous policy and leaves the grid out.
 """
 
 from __future__ import annotations

@@ -99,7 +99,7 @@ METRICS = tuple(f.name for f in fields(EpisodeMetrics) if f.name not in ("seed",
 #: The metrics that are wall-clock times of the policy, not functions of the episode seed: they
 #: are compared by no ``==`` and written to ``compute.csv``, not to the reproducible metric files.
 TIMINGS = ("policy_setup_s", "compute_per_decision_s")
-#: The columns of the masts tables (README "Results"), in order.
+#: The columns of the masts tables (docs/results/history.md), in order.
 MASTS_METRICS = (
     "collision_free",
     "whole_loop",

@@ -38,7 +38,8 @@ CARD_METRICS = (
     ("episode_return", "return", 1.0),
     ("success", "success rate", 1.0),
 )
-#: The same for a ``UCPR-Masts-v0``/``-v1`` card (the columns of the README masts table).
+#: The same for a ``UCPR-Masts-v0``/``-v1`` card (the columns of the masts table of
+#: docs/results/history.md).
 MASTS_CARD_METRICS = (
     ("collision_free", "collision-free", 1.0),
     ("whole_loop", "whole loops", 1.0),

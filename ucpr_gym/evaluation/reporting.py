@@ -36,7 +36,7 @@ __all__ = [
     "write_reports",
 ]
 
-#: The columns of a tracking env's (``UCPR-v0``) results table, as in README "Results".
+#: The columns of a tracking env's (``UCPR-v0``) results table, as in docs/results/history.md.
 TRACKING_METRICS = (
     "rms_error_m",
     "max_error_m",

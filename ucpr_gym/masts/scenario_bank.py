@@ -253,8 +253,8 @@ def reference_samples(speed: float, control_hz: int, path: str, planner: str):
 
 #: What a bank layout's verifying rollout must keep (nominal model): every tension
 #: T_min + this (the randomised robot in the PyBullet env went slack on plans that kept
-#: 3.5 N or less and kept every one that kept 3.6 N or more: README, UCPR-Masts-v1), and this
-#: cable clearance.
+#: 3.5 N or less and kept every one that kept 3.6 N or more: docs/results/history.md,
+#: UCPR-Masts-v1), and this cable clearance.
 ACCEPT_TENSION_MARGIN_N = 3.5
 ACCEPT_CLEARANCE_M = 0.015
 

@@ -7,7 +7,7 @@ its programme moves to another, so its actions are piecewise constant. A regress
 of it is a continuous function of the observation: its small errors (0.02 of the half
 travel, RMS) change the targets a little at every decision, the mast drives keep starting
 and stopping, and the cable tensions ripple 2.3× as much as under the planner — the slack
-steps that failed the clone's episodes (README "Results"). Snapping the clone's action to
+steps that failed the clone's episodes (docs/results/history.md). Snapping the clone's action to
 the planner's grid restores piecewise-constant targets: the network still decides where
 the masts go, the grid only says which targets exist.
 
