@@ -1,4 +1,4 @@
-"""Attributes and methods of the sub-envs behind :class:`~.sb3_adapter.SB3VecEnvAdapter`:
+"""Attributes and methods of the sub-envs behind :class:`~.adapter.SB3VecEnvAdapter`:
 SB3's ``get_attr`` / ``set_attr`` / ``env_method`` / ``env_is_wrapped``."""
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""Argument checks and output arrays shared by the 1-D time laws of :mod:`.profiles`."""
+"""Argument checks and output arrays shared by the 1-D time laws of
+:mod:`ucpr_gym.planning.profiles`."""
 
 from __future__ import annotations
 

@@ -5,7 +5,7 @@ With s the arc length, every limit is linear in (u, x) = (s̈, ṡ²) for this p
 - cable tensions ``T = U⁻¹ m_e (p'(s) u + p''(s) x + g e_z)`` in [T_min + margin, T_max]
   (inverse dynamics with the masts at a fixed state, nominal by default);
 - winch drum acceleration ``l̈ = a_l(s) u + b_l(s) x`` within ±accel_max, and drum speed
-  ``|l'(s)| ṡ ≤ rate_max`` (a bound on x), both from :func:`cable_rates.cable_rates`;
+  ``|l'(s)| ṡ ≤ rate_max`` (a bound on x), both from :func:`~.cable_rates.cable_rates`;
 - optionally the end-effector speed ``ṡ ≤ v_max`` (|p'(s)| = 1) and per-axis acceleration
   ``|p̈_i| ≤ a_max``.
 """
