@@ -20,11 +20,12 @@ DEMO_STEPS ?=
 DEMO_EPISODES ?=
 DEMO_ARGS = $(if $(DEMO_STEPS),-n $(DEMO_STEPS)) $(if $(DEMO_EPISODES),--episodes $(DEMO_EPISODES))
 
-.PHONY: help venv test test-slow lint demo bench clean
+.PHONY: help venv test test-slow lint docs demo bench clean
 
 help:
 	@echo "make demo   - set up and run the main job (writes $(DEMO_DIR)/; DEMO_STEPS=N to shorten)"
 	@echo "make test   - set up and run the fast test suite (not 'slow')"
+	@echo "make docs   - build the documentation site strictly into site/ (mkdocs)"
 	@echo "make test-slow / lint / bench / clean"
 
 $(VENV)/bin/python:
@@ -56,6 +57,16 @@ lint: $(VENV)/.stamp-lint
 	$(VENV)/bin/ruff format --check .
 	$(VENV)/bin/lint-imports --no-cache --no-logo
 
+# The documentation site needs the package (its env pages construct each env; no torch) and
+# the `docs` extra. --strict: every link, anchor and docstring cross-reference must resolve.
+$(VENV)/.stamp-docs: pyproject.toml | $(VENV)/bin/python
+	$(PIP) install -e ".[docs]"
+	touch $@
+
+# The two variables silence the banners that mkdocs-material and properdocs print on every build.
+docs: $(VENV)/.stamp-docs
+	NO_MKDOCS_2_WARNING=1 DISABLE_MKDOCS_2_WARNING=true $(VENV)/bin/mkdocs build --strict
+
 bench: $(VENV)/.stamp-dev
 	$(PY) benchmarks/bench_planning.py
 	$(PY) benchmarks/bench_sim.py
@@ -68,4 +79,4 @@ demo: $(VENV)/.stamp-dev
 	$(PY) -m agents.demo --out $(DEMO_DIR) $(DEMO_ARGS)
 
 clean:
-	rm -rf $(VENV) runs/demo .pytest_cache .ruff_cache
+	rm -rf $(VENV) runs/demo site .pytest_cache .ruff_cache
