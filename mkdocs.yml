@@ -110,34 +110,27 @@ nav:
       - Repository layout: layout.md
   - API reference:
       - ucpr_gym and its root modules: reference/index.md
-      - Laws:
-          - ucpr_gym.laws: reference/laws.md
-      - Model:
-          - ucpr_gym.model: reference/model.md
+      - ucpr_gym.laws: reference/laws.md
+      - ucpr_gym.model: reference/model.md
       - Planning:
           - ucpr_gym.planning: reference/planning.md
           - ucpr_gym.planning.paths: reference/planning/paths.md
           - ucpr_gym.planning.profiles: reference/planning/profiles.md
           - ucpr_gym.planning.timing: reference/planning/timing.md
-      - Control:
-          - ucpr_gym.control: reference/control.md
-      - Simulator, batched backend, masts:
-          - ucpr_gym.sim: reference/sim.md
-          - ucpr_gym.batched: reference/batched.md
-          - ucpr_gym.masts: reference/masts.md
+      - ucpr_gym.control: reference/control.md
+      - ucpr_gym.sim: reference/sim.md
+      - ucpr_gym.batched: reference/batched.md
+      - ucpr_gym.masts: reference/masts.md
       - Environments:
           - ucpr_gym.envs: reference/envs.md
           - ucpr_gym.envs.masts: reference/envs/masts.md
           - ucpr_gym.envs.tracking: reference/envs/tracking.md
-      - Baselines:
-          - ucpr_gym.baselines: reference/baselines.md
+      - ucpr_gym.baselines: reference/baselines.md
       - Integrations:
           - ucpr_gym.integrations: reference/integrations.md
           - ucpr_gym.integrations.sb3: reference/integrations/sb3.md
-      - Evaluation:
-          - ucpr_gym.evaluation: reference/evaluation.md
-      - Figures:
-          - ucpr_gym.figures: reference/figures.md
+      - ucpr_gym.evaluation: reference/evaluation.md
+      - ucpr_gym.figures: reference/figures.md
       - Training:
           - ucpr_gym.training: reference/training.md
           - ucpr_gym.training.evaluate: reference/training/evaluate.md
@@ -145,5 +138,4 @@ nav:
           - ucpr_gym.training.oracle: reference/training/oracle.md
           - ucpr_gym.training.sb3: reference/training/sb3.md
           - ucpr_gym.training.tune: reference/training/tune.md
-      - Command line:
-          - ucpr_gym.cli: reference/cli.md
+      - ucpr_gym.cli: reference/cli.md

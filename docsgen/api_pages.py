@@ -29,11 +29,16 @@ class ApiPage:
     modules: tuple[str, ...]  # dotted modules, the package's own ``__init__`` first
 
     def markdown(self) -> str:
-        """The page: a title and one mkdocstrings block per module."""
+        """The page: a title and one mkdocstrings block per module (of a subpackage's
+        ``__init__`` its docstring only: what it re-exports is documented where it is defined)."""
         blocks = [f"# `{self.package}`\n"]
         for module in self.modules:
             if module == self.package:
-                blocks.append(f"::: {module}\n    options:\n      show_root_heading: false\n")
+                # a subpackage's __init__ re-exports objects its modules document below
+                members = "" if self.package == PACKAGE else "      members: false\n"
+                blocks.append(
+                    f"::: {module}\n    options:\n      show_root_heading: false\n{members}"
+                )
             else:
                 blocks.append(f"::: {module}\n")
         return "\n".join(blocks)

@@ -164,7 +164,7 @@ def env_page(env_id: str) -> str:
     resolve = _resolver(cls)
     package = cls.__module__.rsplit(".", 1)[0]  # an env class never lives in an __init__
     text = [f"# {env_id}\n", rewrite_roles(summary, package, resolve) + "\n"]
-    text.append(_table(("", ""), facts) + "\n")
+    text.append(_table(facts[0], facts[1:]) + "\n")
     for title in SECTIONS:
         text.append(f"## {title}\n")
         text.append(rewrite_roles(sections[title], package, resolve) + "\n")
