@@ -9,8 +9,9 @@ tension ripple of the deterministic policy over ``--episodes`` robots seeded ``s
 on the batched backend with the run's ``env_kwargs`` and ``residual_on``; the first line is
 the scripted base (zero action: the feedforward, or the ``residual_on`` controller alone).
 The batched backend equals the PyBullet env step for step, and this is ~10× cheaper than
-``agents.evaluate`` per checkpoint. The checkpoint pickles are loaded with SB3's pickle: use
-it on run folders you made.
+``agents.evaluate`` per checkpoint. Nothing is unpickled from the run folders: the checkpoints
+load by :func:`ucpr_gym.training.sb3.model_zip.load_model`, their statistics by the restricted
+unpickler of :mod:`ucpr_gym.training.sb3.normalization`.
 """
 
 from __future__ import annotations
@@ -21,9 +22,9 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-import yaml
 
 import ucpr_gym  # noqa: F401  (registers the ids)
+from ucpr_gym.evaluation.pretrained import read_run_config
 
 
 def _rollout(cfg: dict, seed: int, n: int, model=None, norm=None) -> tuple[float, float]:
@@ -41,7 +42,8 @@ def _rollout(cfg: dict, seed: int, n: int, model=None, norm=None) -> tuple[float
             if model is None:
                 action = np.zeros((n, *venv.action_space.shape), dtype=np.float32)
             else:
-                action, _ = model.predict(norm.normalize_obs(obs), deterministic=True)
+                z = obs if norm is None else norm(obs)
+                action, _ = model.predict(z, deterministic=True)
             obs, _, _, infos = venv.step(action)
             sq += np.array([i["tracking_error_m"] for i in infos]) ** 2
             rate += np.array([np.mean(np.square(i["tension_rate_n_s"])) for i in infos])
@@ -60,8 +62,14 @@ def main(argv: list[str] | None = None) -> None:
         raise SystemExit("--seed/--episodes: validation seeds must lie in 0-9999")
     from stable_baselines3 import PPO
 
+    from ucpr_gym.training.sb3.model_zip import load_model  # optional: stable_baselines3
+    from ucpr_gym.training.sb3.normalization import (  # optional: stable_baselines3
+        observation_normalization,
+        read_normalization_file,
+    )
+
     for run in args.runs:
-        cfg = yaml.safe_load((run / "config.yml").read_text())
+        cfg = read_run_config(run / "config.yml")
         rms, ripple = _rollout(cfg, args.seed, args.episodes)
         base = cfg.get("residual_on") or "zero"
         print(f"{run}  {base} alone: RMS {rms * 1e3:.4f} mm, ripple {ripple:.2f} N/s")
@@ -70,20 +78,11 @@ def main(argv: list[str] | None = None) -> None:
             (int(m[1]), p) for p in run.glob("checkpoints/*.zip") if (m := pattern.search(p.name))
         ]
         for steps, zip_path in sorted(found):
-            norm = _load_norm(zip_path.with_name(f"model_vecnormalize_{steps}_steps.pkl"))
-            model = PPO.load(str(zip_path), device="cpu")
+            pkl = zip_path.with_name(f"model_vecnormalize_{steps}_steps.pkl")
+            norm = observation_normalization(read_normalization_file(pkl))
+            model = load_model(PPO, zip_path, hyperparams=cfg.get("hyperparams"))
             rms, ripple = _rollout(cfg, args.seed, args.episodes, model, norm)
             print(f"{run}  {steps:>9,} steps: RMS {rms * 1e3:.4f} mm, ripple {ripple:.2f} N/s")
-
-
-def _load_norm(path: Path):
-    """A checkpoint's VecNormalize (SB3's pickle), frozen for evaluation."""
-    import pickle
-
-    with open(path, "rb") as fh:
-        norm = pickle.load(fh)
-    norm.training = False
-    return norm
 
 
 if __name__ == "__main__":

@@ -12,7 +12,7 @@ from stable_baselines3 import PPO, SAC  # noqa: E402
 from torch import nn  # noqa: E402
 
 from ucpr_gym.training.sb3.model_policy import SB3Policy  # noqa: E402
-from ucpr_gym.training.sb3.numpy_actor import numpy_actor  # noqa: E402
+from ucpr_gym.training.sb3.numpy_actor import ObservationNormalization, numpy_actor  # noqa: E402
 
 
 def _observations(env: gym.Env, n: int = 300) -> np.ndarray:
@@ -65,7 +65,7 @@ def test_sb3_policy_uses_the_numpy_actor_with_normalisation():
     env = gym.make("Pendulum-v1")
     model = PPO("MlpPolicy", env, seed=1, device="cpu")
     rms = SimpleNamespace(mean=np.array([0.5, -0.2, 1.0]), var=np.array([0.3, 2.0, 1e-3]))
-    policy = SB3Policy("ppo", model, rms, clip_obs=10.0)
+    policy = SB3Policy("ppo", model, ObservationNormalization(rms.mean, rms.var, 10.0))
     assert policy.actor is not None
     for o in _observations(env, 50):
         z = policy.normalize(o)

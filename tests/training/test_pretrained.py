@@ -38,7 +38,8 @@ CARD = """# {name}: a test agent, 0.3 mm RMS
 def _agent(root: Path, name: str, card: str | None = CARD) -> Path:
     d = root / name
     d.mkdir(parents=True)
-    (d / "model.zip").write_bytes(b"zip")
+    for f in pt.MODEL_FILES[:3]:  # the actor file and model.zip: listing only checks they exist
+        (d / f).write_bytes(b"x")
     (d / "config.yml").write_text("algo: ppo\n")
     if card is not None:
         (d / "MODEL_CARD.md").write_text(card.format(name=name))
@@ -161,7 +162,9 @@ def test_shipped_agent_folder(name):
 
     folder = pt.pretrained_dir(name)
     size = sum(p.stat().st_size for p in folder.rglob("*") if p.is_file())
-    assert size < 1_000_000, f"{name}: {size} bytes"
+    # the largest, UCPR-Masts-v1 (256 × 256), is 1.06 MB: model.zip 0.70 MB (weights and the
+    # Adam state fine-tuning resumes from) and the actor file's copy of the actor 0.35 MB
+    assert size < 1_200_000, f"{name}: {size} bytes"
     cfg = yaml.safe_load((folder / "config.yml").read_text())
     assert name == cfg["env"] or name.startswith(cfg["env"] + "-")
     if cfg["hyperparams"].get("normalize"):

@@ -1,9 +1,13 @@
 """Pretrained agents shipped with the package: ``pretrained:<name>`` wherever a run folder goes.
 
-Each agent is a folder ``ucpr_gym/pretrained/<name>/`` (package data) holding what a run
-folder of ``ucpr train`` holds for evaluation — ``model.zip``, ``vecnormalize.npz`` (when the
-run normalised observations) and ``config.yml`` — plus ``MODEL_CARD.md``: the training command,
-seeds, wall time and metrics with confidence intervals. ``<name>`` is an env id, optionally with
+Each agent is a folder ``ucpr_gym/pretrained/<name>/`` (package data) holding its actor file
+(``actor.json`` + ``actor.npz``: weights, activation, observation normalisation and spaces,
+no code; :mod:`~ucpr_gym.training.sb3.numpy_actor`), which ``ucpr evaluate`` runs in numpy, and
+what a run folder of ``ucpr train`` holds to train on — ``model.zip`` (loaded without
+unpickling, for ``ucpr train --resume``), ``vecnormalize.npz`` (when the run normalised
+observations) and ``config.yml`` — plus ``MODEL_CARD.md``: the training command, seeds, wall
+time and metrics with confidence intervals. ``scripts/export_actors.py`` rewrites the actor
+files from the model.zip. ``<name>`` is an env id, optionally with
 a suffix (``UCPR-v0``, ``UCPR-v0-demo``); ``pretrained:<env id>`` is the best agent for that env.
 
     ucpr pretrained                      # list them with their card's headline
@@ -50,7 +54,7 @@ PREFIX = "pretrained:"
 #: The package-data folder holding one sub-folder per shipped agent.
 PRETRAINED_DIR = Path(__file__).resolve().parents[1] / "pretrained"
 #: Files every shipped agent has (``vecnormalize.npz`` too when its config normalises).
-MODEL_FILES = ("model.zip", "config.yml", "MODEL_CARD.md")
+MODEL_FILES = ("actor.json", "actor.npz", "model.zip", "config.yml", "MODEL_CARD.md")
 CARD = "MODEL_CARD.md"
 _NUMBER = r"[-+]?\d+(?:\.\d*)?(?:[eE][-+]?\d+)?"
 _METRIC_ROW = re.compile(
@@ -60,7 +64,7 @@ _METRIC_ROW = re.compile(
 
 
 def list_pretrained(root: Path | None = None) -> list[str]:
-    """Names of the shipped agents (folders with a ``model.zip`` and a card), sorted."""
+    """Names of the shipped agents (folders with every one of :data:`MODEL_FILES`), sorted."""
     root = PRETRAINED_DIR if root is None else Path(root)
     if not root.is_dir():
         return []

@@ -22,6 +22,7 @@ from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.frame_stack import check_frame_stack
 
 __all__ = [
+    "ACTIVATIONS",
     "ALGOS",
     "TASKS",
     "TRAIN_EXTRA_HINT",
@@ -34,6 +35,7 @@ __all__ = [
     "next_run_dir",
     "parse_env_kwargs",
     "require_extra",
+    "schedule",
     "StagedRunDir",
     "vec_env_class",
 ]
@@ -61,7 +63,8 @@ _SCHEMA_KEYS = {
 }
 #: ``residual_on`` values: the learned action is added to this scripted controller's.
 RESIDUAL_BASES = ("integral", "cascade", "calibrating_cascade")  # "pid": deprecated alias
-_ACTIVATIONS = {
+#: ``policy_kwargs.activation_fn`` names → ``torch.nn`` classes.
+ACTIVATIONS = {
     "tanh": "Tanh",
     "relu": "ReLU",
     "elu": "ELU",
@@ -125,7 +128,7 @@ def default_config_path(algo: str, env_id: str) -> Path:
     return CONFIG_DIR / "agents" / f"{algo}_{TASKS[env_id]}.yaml"
 
 
-def _schedule(value: Any, where: str) -> Any:
+def schedule(value: Any, where: str) -> Any:
     """``lin_3e-4`` → a linear schedule from 3e-4 to 0 (rl-zoo3 convention)."""
     if isinstance(value, str) and value.startswith("lin_"):
         try:
@@ -142,13 +145,13 @@ def _policy_kwargs(raw: Any, where: str) -> dict[str, Any]:
     out = dict(raw)
     if "activation_fn" in out:
         name = out["activation_fn"]
-        if name not in _ACTIVATIONS:
+        if name not in ACTIVATIONS:
             raise ConfigError(
-                f"{where}: policy_kwargs.activation_fn {name!r} not in {sorted(_ACTIVATIONS)}"
+                f"{where}: policy_kwargs.activation_fn {name!r} not in {sorted(ACTIVATIONS)}"
             )
         import torch.nn as nn  # optional: torch
 
-        out["activation_fn"] = getattr(nn, _ACTIVATIONS[name])
+        out["activation_fn"] = getattr(nn, ACTIVATIONS[name])
     return out
 
 
@@ -175,7 +178,7 @@ def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any]
     if unknown:
         raise ConfigError(f"{path}: {env_id}: unknown key(s) {unknown} for {algo}")
     where = f"{path}: {env_id}"
-    res = {k: _schedule(v, f"{where}.{k}") for k, v in raw.items()}
+    res = {k: schedule(v, f"{where}.{k}") for k, v in raw.items()}
     if "policy_kwargs" in res:
         res["policy_kwargs"] = _policy_kwargs(res["policy_kwargs"], f"{where}")
     if "env_kwargs" in res and not isinstance(res["env_kwargs"], dict):

@@ -1,23 +1,39 @@
-"""A saved SB3 model (run folder, model.zip or ``pretrained:<name>``, with its VecNormalize
-statistics) behind the scripted baselines' policy interface, for ``ucpr evaluate``."""
+"""A saved policy (run folder, model.zip, actor file or ``pretrained:<name>``, with its
+normalisation statistics) behind the scripted baselines' policy interface, for ``ucpr evaluate``.
+
+Nothing is unpickled: a folder with an actor file (``actor.json`` + ``actor.npz``,
+:mod:`~ucpr_gym.training.sb3.numpy_actor`; every shipped agent) is run in numpy without SB3;
+a ``model.zip`` is loaded by :func:`~ucpr_gym.training.sb3.model_zip.load_model`."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
 from ucpr_gym.config_io import ConfigError
 from ucpr_gym.errors import CliError
-from ucpr_gym.evaluation.pretrained import is_pretrained, run_files
+from ucpr_gym.evaluation.pretrained import (
+    is_pretrained,
+    read_run_config,
+    resolve_model_path,
+    run_files,
+)
 from ucpr_gym.training.sb3.action_grid import ActionGrid, action_grid_of
 from ucpr_gym.training.sb3.environments import make_controller
 from ucpr_gym.training.sb3.factory import ALGOS, algo_class
 from ucpr_gym.training.sb3.frame_stack import ObservationHistory, frame_stack_of
-from ucpr_gym.training.sb3.normalization import read_normalization
-from ucpr_gym.training.sb3.numpy_actor import numpy_actor
+from ucpr_gym.training.sb3.model_zip import load_model
+from ucpr_gym.training.sb3.normalization import observation_normalization, read_normalization
+from ucpr_gym.training.sb3.numpy_actor import (
+    ACTOR_JSON,
+    NumpyActor,
+    ObservationNormalization,
+    has_actor,
+    load_actor,
+    numpy_actor,
+)
 
 __all__ = ["SB3Policy", "load_model_policy"]
 
@@ -33,25 +49,29 @@ class SB3Policy:
     numpy (:mod:`~ucpr_gym.training.sb3.numpy_actor`: the same function, a tenth of the time of
     SB3's ``predict`` inside an evaluation loop); any other model runs through ``predict``.
     ``action_grid``: the grid the action is snapped to (:mod:`~ucpr_gym.training.sb3.action_grid`;
-    a clone trained with ``ucpr imitate --action-grid expert``).
+    a clone trained with ``ucpr imitate --action-grid expert``). ``actor``: the numpy actor to
+    run (an actor file's); ``model`` is then ``None``.
     """
 
     def __init__(
         self,
         name: str,
         model: Any,
-        obs_rms: Any = None,
-        clip_obs: float = 10.0,
-        epsilon: float = 1e-8,
+        normalization: ObservationNormalization | None = None,
         base: Any = None,
         history: ObservationHistory | None = None,
         action_grid: ActionGrid | None = None,
+        actor: NumpyActor | None = None,
     ):
         self.name, self.model, self.base, self.history = name, model, base, history
         self.action_grid = action_grid
-        self._rms, self._clip, self._eps = obs_rms, clip_obs, epsilon
+        self.normalization = normalization
         policy = getattr(model, "policy", None)
-        self.actor = None if policy is None else numpy_actor(policy, model.action_space)
+        if actor is None and policy is not None:
+            actor = numpy_actor(policy, model.action_space)
+        if actor is None and model is None:
+            raise ValueError("SB3Policy needs a model or an actor")
+        self.actor = actor
 
     def reset(self) -> None:
         """A base controller and an observation history restart (MLPs are stateless)."""
@@ -61,10 +81,7 @@ class SB3Policy:
             self.history.reset()
 
     def normalize(self, obs: np.ndarray) -> np.ndarray:
-        if self._rms is None:
-            return obs
-        z = (obs - self._rms.mean) / np.sqrt(self._rms.var + self._eps)
-        return np.clip(z, -self._clip, self._clip).astype(np.float32)
+        return obs if self.normalization is None else self.normalization(obs)
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         seen = obs if self.history is None else self.history(obs)
@@ -81,22 +98,23 @@ class SB3Policy:
 
 
 def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB3Policy, dict]:
-    """Load a run folder, model.zip or ``pretrained:<name>``; checks its spaces against ``env``.
-
-    The normalisation statistics are read without running code from the folder (``model.zip``
-    itself is loaded by SB3 with pickle: a model from an untrusted source is code)."""
-    model_file, folder, cfg = run_files(path)
-    stats = read_normalization(folder)
-    algos = [cfg["algo"]] if cfg.get("algo") in ALGOS else list(ALGOS)
-    model = None
-    for algo in algos:
+    """Load a run folder, model.zip, actor-file folder or ``pretrained:<name>``; checks its
+    spaces against ``env``. Nothing from the files is unpickled (module docstring)."""
+    folder = resolve_model_path(path)
+    if folder.is_dir() and has_actor(folder):
         try:
-            model = algo_class(algo).load(str(model_file), device="cpu")
-            break
-        except Exception:  # not a model of this algorithm (or not a model at all)
-            continue
-    if model is None:
-        raise CliError(f"--model: {model_file} is not a model of {', '.join(algos)}")
+            cfg = read_run_config(folder / "config.yml")
+        except ConfigError as err:
+            raise CliError(f"--model: not a run's config.yml: {err}") from None
+        exported = load_actor(folder)
+        model, model_file, actor = None, folder / ACTOR_JSON, exported.actor
+        spaces = (exported.observation_space, exported.action_space)
+        norm = exported.normalization
+    else:
+        model_file, folder, cfg = run_files(path)
+        norm = observation_normalization(read_normalization(folder))
+        model, actor = _load_zip(model_file, cfg, env), None
+        spaces = (model.observation_space, model.action_space)
     base = env.unwrapped
     try:
         n_stack = frame_stack_of(cfg, f"--model {folder / 'config.yml'}")
@@ -105,30 +123,57 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
         raise CliError(str(err)) from None
     history = ObservationHistory(base.observation_space, n_stack) if n_stack > 1 else None
     obs_space = base.observation_space if history is None else history.observation_space
-    if model.observation_space != obs_space or model.action_space != base.action_space:
+    if spaces[0] != obs_space or spaces[1] != base.action_space:
         stacked = f" ({n_stack} frames stacked)" if history is not None else ""
         raise CliError(
-            f"--model {model_file}: trained on spaces {model.observation_space} / "
-            f"{model.action_space}, but the env has {obs_space}{stacked} / "
+            f"--model {model_file}: trained on spaces {spaces[0]} / "
+            f"{spaces[1]}, but the env has {obs_space}{stacked} / "
             f"{base.action_space}"
         )
-    rms, clip, eps = None, 10.0, 1e-8
-    if stats is not None and stats.norm_obs:
-        if stats.obs_mean.shape != obs_space.shape:
-            raise CliError(
-                f"--model {model_file}: its normalisation statistics are for observations of "
-                f"shape {stats.obs_mean.shape}, the env's are {obs_space.shape}"
-            )
-        rms = SimpleNamespace(mean=stats.obs_mean, var=stats.obs_var)
-        clip, eps = stats.clip_obs, stats.epsilon
+    if norm is not None and norm.mean.shape != obs_space.shape:
+        raise CliError(
+            f"--model {model_file}: its normalisation statistics are for observations of "
+            f"shape {norm.mean.shape}, the env's are {obs_space.shape}"
+        )
     base_name = cfg.get("residual_on")
     base = make_controller(base_name, env) if base_name else None
     algo_label = (
         "bc" if str(cfg.get("method", "")).startswith("bc") else cfg.get("algo", "model")
     ) + (f"+{base_name}" if base_name else "")
-    stem = "" if Path(model_file).name == "model.zip" else f"/{Path(model_file).stem}"
+    stem = "" if Path(model_file).name in ("model.zip", ACTOR_JSON) else f"/{Path(model_file).stem}"
     label = name or (
         str(path) if is_pretrained(path) else f"{algo_label}:{Path(model_file).parent.name}{stem}"
     )
-    policy = SB3Policy(label, model, rms, clip, eps, base=base, history=history, action_grid=grid)
+    policy = SB3Policy(
+        label, model, norm, base=base, history=history, action_grid=grid, actor=actor
+    )
     return policy, cfg
+
+
+def _load_zip(model_file: Path, cfg: dict[str, Any], env: Any) -> Any:
+    """The model.zip as the first of the run's algorithm (else any of :data:`ALGOS`) that
+    loads it, its spaces rebuilt against the env's (not unpickled)."""
+    algos = [cfg["algo"]] if cfg.get("algo") in ALGOS else list(ALGOS)
+    hyper = cfg.get("hyperparams") if isinstance(cfg.get("hyperparams"), dict) else None
+    try:
+        n_stack = frame_stack_of(cfg, f"--model {model_file.parent / 'config.yml'}")
+    except ConfigError as err:
+        raise CliError(str(err)) from None
+    base = env.unwrapped
+    obs_space = (
+        base.observation_space
+        if n_stack == 1
+        else ObservationHistory(base.observation_space, n_stack).observation_space
+    )
+    refusals = []
+    for algo in algos:
+        try:
+            spaces = (obs_space, base.action_space)
+            return load_model(algo_class(algo), model_file, None, spaces, hyper)
+        except CliError as err:  # refused before SB3 saw it
+            refusals.append(err)
+        except Exception:  # not a model of this algorithm (or not a model at all)
+            continue
+    if len(refusals) == len(algos):
+        raise refusals[0]
+    raise CliError(f"--model: {model_file} is not a model of {', '.join(algos)}")

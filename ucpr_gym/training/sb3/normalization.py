@@ -10,8 +10,7 @@ its objects from their state and never calls the classes ``VecNormalize``,
 ``RunningMeanStd`` or ``Box`` (which allocate arrays of any shape the arguments name: a
 127-byte pickle can ask for gigabytes), so such a call is refused; every array it builds holds
 at most :data:`MAX_PICKLED_BYTES` and every dtype at most :data:`MAX_ITEMSIZE` bytes.
-(``model.zip`` itself is still loaded by SB3 with pickle: a model from an untrusted source is
-code.)
+(``model.zip`` is loaded without unpickling by :mod:`~ucpr_gym.training.sb3.model_zip`.)
 """
 
 from __future__ import annotations
@@ -28,6 +27,7 @@ from gymnasium.spaces import Box
 
 from ucpr_gym.config_io import short_repr
 from ucpr_gym.errors import CliError
+from ucpr_gym.training.sb3.numpy_actor import ObservationNormalization
 
 __all__ = [
     "ALLOWED_CLASSES",
@@ -37,7 +37,9 @@ __all__ = [
     "PKL_NAME",
     "NormStats",
     "fit_obs_statistics",
+    "observation_normalization",
     "read_normalization",
+    "read_normalization_file",
     "save_normalization",
     "stats_of",
     "vec_normalize",
@@ -255,10 +257,16 @@ def read_normalization(folder: Path) -> NormStats | None:
     folder = Path(folder)
     npz, pkl = folder / NPZ_NAME, folder / PKL_NAME
     file = npz if npz.is_file() else pkl if pkl.is_file() else None
-    if file is None:
-        return None
+    return None if file is None else read_normalization_file(file)
+
+
+def read_normalization_file(file: Path) -> NormStats:
+    """The statistics of one file: an ``.npz`` read with ``allow_pickle=False``, any other
+    name (an SB3 pickle, as a checkpoint's ``model_vecnormalize_<k>_steps.pkl``) by the
+    restricted unpickler. A file that is not such statistics raises :class:`CliError`."""
+    file = Path(file)
     try:
-        stats = _from_npz(file) if file == npz else _from_pickle(file)
+        stats = _from_npz(file) if file.suffix == ".npz" else _from_pickle(file)
     except CliError:
         raise
     except Exception as err:  # a damaged or crafted file: whatever the parser raised
@@ -274,6 +282,14 @@ def read_normalization(folder: Path) -> NormStats | None:
     if not good:
         raise CliError(f"{file}: not VecNormalize statistics (bad observation mean/variance)")
     return stats
+
+
+def observation_normalization(stats: NormStats | None) -> ObservationNormalization | None:
+    """What ``stats`` does to an observation at evaluation (``None``: observations are not
+    normalised)."""
+    if stats is None or not stats.norm_obs:
+        return None
+    return ObservationNormalization(stats.obs_mean, stats.obs_var, stats.clip_obs, stats.epsilon)
 
 
 def vec_normalize(venv: Any, stats: NormStats, training: bool = True) -> Any:

@@ -33,6 +33,7 @@ from ucpr_gym.training.sb3.factory import (
     require_extra,
 )
 from ucpr_gym.training.sb3.frame_stack import stack_vec_env
+from ucpr_gym.training.sb3.model_zip import load_model
 from ucpr_gym.training.sb3.native_vec import NATIVE, default_vec_env
 from ucpr_gym.training.sb3.normalization import (
     NormStats,
@@ -92,10 +93,18 @@ def _same_base(saved: Any, in_use: str | None) -> bool:
 
 
 def _load_model(cls: type, algo: str, env_id: str, model: Path, venv: Any) -> Any:
+    """The model.zip to train on, nothing unpickled from it (its schedules rebuilt from the
+    run's ``config.yml``: :func:`~ucpr_gym.training.sb3.model_zip.load_model`)."""
     try:
-        return cls.load(str(model), env=venv)
-    except CliError:
-        raise
+        saved = read_run_config(model.parent / "config.yml")
+    except ConfigError:
+        saved = {}
+    hyper = saved.get("hyperparams") if isinstance(saved.get("hyperparams"), dict) else None
+    spaces = (venv.observation_space, venv.action_space)
+    try:
+        return load_model(cls, model, venv, spaces, hyper, training=True)
+    except CliError as err:
+        raise CliError(f"--resume: {err}") from None
     except Exception as err:  # a damaged or foreign zip: whatever SB3 raised
         if "spaces" in str(err).lower() or isinstance(err, AssertionError) and "shape" in str(err):
             raise CliError(

@@ -17,7 +17,6 @@ import math
 import os
 import socket
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -28,6 +27,7 @@ from ucpr_gym.evaluation.loop import EvaluationResult
 from ucpr_gym.training.evaluate.policies import BATCHED, evaluate_policies
 from ucpr_gym.training.sb3.model_policy import SB3Policy, load_model_policy
 from ucpr_gym.training.sb3.native_vec import NATIVE
+from ucpr_gym.training.sb3.numpy_actor import ObservationNormalization
 from ucpr_gym.training.sb3.run import train
 from ucpr_gym.training.tune.space import SearchSpace, env_class
 
@@ -76,8 +76,10 @@ def _live_policy(model: Any) -> SB3Policy:
     norm = model.get_vec_normalize_env()
     if norm is None or not norm.norm_obs:
         return SB3Policy("trial", model)
-    rms = SimpleNamespace(mean=norm.obs_rms.mean.copy(), var=norm.obs_rms.var.copy())
-    return SB3Policy("trial", model, rms, norm.clip_obs, norm.epsilon)
+    stats = ObservationNormalization(
+        norm.obs_rms.mean.copy(), norm.obs_rms.var.copy(), norm.clip_obs, norm.epsilon
+    )
+    return SB3Policy("trial", model, stats)
 
 
 def _failure_error_m(env_id: str, env_kwargs: dict[str, Any]) -> float:
