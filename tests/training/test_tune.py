@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import yaml
 
 pytest.importorskip("optuna")
 pytest.importorskip("stable_baselines3")
@@ -297,3 +298,48 @@ def test_ucpr_tune_is_registered():
     flags = "--n-trials --storage --study-name --timeout --n-startup-trials --sampler --pruner"
     for flag in (*flags.split(), "--space", "--seeds", "--report", "--log-folder", "--heartbeat"):
         assert flag in out
+
+
+@pytest.mark.parametrize(
+    ("objective", "direction"),
+    [
+        ("rms_error_m", "minimize"),
+        ("tension_ripple_n_s", "minimize"),
+        ("episode_return", "maximize"),
+        ("success", "maximize"),
+    ],
+)
+def test_each_objective_has_its_direction_and_the_best_trial_is_the_best_value(
+    objective, direction, tmp_path, capsys, monkeypatch
+):
+    """A stub trial function with known values (no training): the study optimises in the
+    objective's direction, and the best trial and best_config.yaml are those of the best value."""
+    from ucpr_gym.training.tune.space import OBJECTIVES
+
+    assert OBJECTIVES[objective] == direction
+    values = [0.3, 0.1, 0.2, 0.4]  # trial 1 is the lowest, trial 3 the highest
+
+    def stub(trial, space, *args, **kwargs):
+        for p in space.params:  # the trial's parameters, sampled as run_trial samples them
+            p.suggest(trial)
+        return values[trial.number]
+
+    monkeypatch.setattr(tune_trial, "run_trial", stub)
+    space = _space(tmp_path / "space", extra=f"objective: {objective}\n")
+    args = _args(space, tmp_path / "runs", "--n-trials", "4", "--pruner", "none")
+    assert _tune(args) == 0, capsys.readouterr().err
+    folder = tmp_path / "runs" / "tune" / "ppo-UCPR-v0"
+    storage = optuna.storages.journal.JournalStorage(
+        optuna.storages.journal.JournalFileBackend(str(folder / JOURNAL_NAME))
+    )
+    study = optuna.load_study(study_name="ppo-UCPR-v0", storage=storage)
+    assert study.direction.name.lower() == direction
+    best = 1 if direction == "minimize" else 3
+    assert study.best_trial.number == best
+    config = (folder / "report" / "best_config.yaml").read_text()
+    assert config.startswith(f"# Best trial {best} of study") and f"= {values[best]:.6g} " in config
+    section = yaml.safe_load(config)["UCPR-v0"]
+    params = study.trials[best].params
+    assert section["learning_rate"] == params["learning_rate"]
+    weight = params["env_kwargs.reward_weights.tension_smoothness"]
+    assert section["env_kwargs"]["reward_weights"]["tension_smoothness"] == weight
