@@ -45,8 +45,8 @@ def test_csv_columns_and_plot(tmp_path, capsys):
     assert data.shape == (501, 16) and np.all(np.isfinite(data))
     assert np.allclose(np.diff(data[:, 0]), 0.01)
     err = np.linalg.norm(data[:, 1:4] - data[:, 4:7], axis=1)
-    assert err.max() < 1e-3
-    assert np.allclose(data[:, 10:13], data[:, 13:16], rtol=0.05)
+    assert err.max() < 3e-4  # measured 9.4e-5 m
+    assert np.allclose(data[:, 10:13], data[:, 13:16], rtol=0.02)  # measured 0.0058
     assert png.stat().st_size > 10_000 and png.read_bytes()[:4] == b"\x89PNG"
     assert "wrote" in capsys.readouterr().out
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sim.csv", "sim.png"]

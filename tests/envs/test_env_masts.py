@@ -116,7 +116,7 @@ def test_masts_move_and_end_effector_keeps_tracking():
         slack += info["n_slack"]
         assert not term
     assert np.abs(info["mast_measured"]).max() > 0.1
-    assert max(errs) < 0.005 and slack == 0
+    assert max(errs) < 5e-4 and slack == 0  # measured 1.3e-4 m
     env.close()
 
 

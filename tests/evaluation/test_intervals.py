@@ -1,5 +1,5 @@
-"""IQM and stratified-bootstrap intervals against hand-computed values, rliable's IQM and
-scipy's bootstrap."""
+"""IQM and stratified-bootstrap intervals against hand-computed values and scipy's bootstrap
+(rliable's definitions)."""
 
 from __future__ import annotations
 
@@ -25,10 +25,26 @@ def test_iqm_of_known_arrays(scores, expected):
     assert iqm_ci(scores)[0] == pytest.approx(expected)
 
 
-def test_iqm_is_rliables_definition():
-    metrics = pytest.importorskip("rliable.metrics")
-    scores = np.random.default_rng(0).normal(size=(7, 3))
-    assert iqm(scores) == pytest.approx(metrics.aggregate_iqm(scores))
+def test_iqm_and_its_stratified_interval_match_scipy():
+    """rliable's IQM is ``trim_mean(scores, 0.25, axis=None)``; its stratified bootstrap
+    resamples each task's runs on their own, which is scipy's bootstrap of one sample per task
+    (``paired=False``) with the IQM of their union as the statistic."""
+    from scipy.stats import bootstrap, trim_mean
+
+    scores = np.random.default_rng(2).normal(size=(12, 3)) * [1, 2, 5] + [0, 1, 3]
+    point, lo, hi = iqm_ci(scores, reps=20_000)
+    assert point == pytest.approx(trim_mean(scores.reshape(-1), 0.25))
+
+    def union_iqm(*samples, axis=-1):
+        return trim_mean(np.concatenate(samples, axis=axis), 0.25, axis=axis)
+
+    ref = bootstrap(
+        tuple(scores.T), union_iqm, method="percentile", n_resamples=20_000, random_state=0
+    ).confidence_interval
+    # measured: +0.0022 / -0.0220 (interval width 1.53; scipy's own seed-to-seed spread of the
+    # upper end is 0.007); pooling the tasks instead is off by 0.15 / 0.39
+    assert lo == pytest.approx(ref.low, abs=0.05)
+    assert hi == pytest.approx(ref.high, abs=0.05)
 
 
 def test_two_runs_interval_by_hand():
@@ -74,8 +90,9 @@ def test_mean_ci_matches_scipy_percentile_bootstrap():
     mean, lo, hi = mean_ci(x, reps=20_000)
     ref = bootstrap((x,), np.mean, method="percentile", n_resamples=20_000, random_state=0)
     assert mean == pytest.approx(x.mean())
-    assert lo == pytest.approx(ref.confidence_interval.low, abs=0.03)
-    assert hi == pytest.approx(ref.confidence_interval.high, abs=0.03)
+    # measured: -0.0003 / -0.0007 (interval width 0.51, scipy's seed-to-seed spread 0.002)
+    assert lo == pytest.approx(ref.confidence_interval.low, abs=0.003)
+    assert hi == pytest.approx(ref.confidence_interval.high, abs=0.003)
 
 
 def test_metrics_that_are_not_finite():

@@ -74,8 +74,8 @@ def test_quintic_loop_tracks_reference(loops, report):
         f"quintic speed 1: max tracking error {err.max() * 1e3:.4f} mm, "
         f"max tension error {rel.max() * 100:.4f} %"
     )
-    assert err.max() < 1e-3
-    assert rel.max() < 0.02
+    assert err.max() < 2e-5  # measured 5.5e-6 m
+    assert rel.max() < 1e-4  # measured 2.7e-5
     assert not tr.slack_periods.any() and not tr.overload_periods.any()
 
 
