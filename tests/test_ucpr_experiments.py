@@ -21,6 +21,13 @@ def _script(name: str):
     return module
 
 
+def _refused(exc: pytest.ExceptionInfo, flag: str) -> None:
+    """The script stopped with a one-line message naming ``flag`` (``SystemExit(message)``:
+    exit status 1, the message on stderr), not with a success or bare status code."""
+    code = exc.value.code
+    assert isinstance(code, str) and code.startswith(f"{flag} must") and "\n" not in code, code
+
+
 def test_native_residual_config_loads_for_ppo():
     raw, res = load_hyperparams(
         REPO / "configs/agents/ppo_ucpr_cascade_native.yaml", "ppo", "UCPR-v0"
@@ -51,14 +58,16 @@ def test_error_budget_cases_randomise_one_factor_each():
 
 @pytest.mark.parametrize("text", ["10000-10019", "5-2"])
 def test_error_budget_refuses_held_out_or_empty_seeds(text):
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as exc:
         _script("ucpr_error_budget")._seeds(text)
+    _refused(exc, "--seeds")
 
 
 @pytest.mark.parametrize("text", ["10000-10019", "9990-10009", "5-2"])
 def test_oracle_knowledge_refuses_held_out_or_empty_seeds(text):
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as exc:
         _script("ucpr_oracle_knowledge")._seeds(text)
+    _refused(exc, "--seeds")
 
 
 def test_calibrated_cascade_is_the_cascade_without_mast_offsets_and_differs_with_them():
@@ -139,8 +148,9 @@ def test_probe_offset_features_are_the_true_offsets_and_their_products_with_the_
 
 @pytest.mark.parametrize("text", ["10000-10019", "9999-10000", "3-1"])
 def test_calibration_probe_refuses_held_out_or_empty_seeds(text):
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as exc:
         _script("ucpr_calibration_probe")._seeds(text)
+    _refused(exc, "--seeds")
 
 
 def test_calibration_probe_features_are_running_means_of_the_history():
@@ -256,5 +266,6 @@ def test_baseline_robustness_scores_episodes_as_the_pybullet_loop():
     "argv", [["--seeds", "9990-10001"], ["--baselines", "lqr"], ["--num-envs", "0"]]
 )
 def test_baseline_robustness_refuses_bad_arguments(argv):
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as exc:
         _script("ucpr_baseline_robustness").main(argv)
+    _refused(exc, argv[0])

@@ -78,14 +78,16 @@ def test_help_shows_every_default(name, capsys):
 
 
 def test_defaults_are_the_real_ones(capsys):
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as exc:
         main(["evaluate", "--help"])
+    assert exc.value.code == 0
     blocks = _blocks(capsys.readouterr().out)
     assert "(default: 20)" in blocks["--episodes"] and "(default: 10000)" in blocks["--seed"]
     for name in ("oracle", "zero", "integral", "cascade", "fixed_masts", "mast_planner"):
         assert name in blocks["--baselines"]
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as exc:
         main(["train", "--help"])
+    assert exc.value.code == 0
     blocks = _blocks(capsys.readouterr().out)
     assert "(default: 10000)" in blocks["--eval-freq"] and "(default: runs)" in blocks["-f"]
     assert "rounds up to whole rollouts" in blocks["-n"]

@@ -137,8 +137,9 @@ def test_cli_vec_env_native_and_help(native_ucpr, tmp_path, capsys):
     cfg = yaml.safe_load(next((tmp_path / "runs").rglob("config.yml")).read_text())
     assert cfg["vec_env"] == "native"
     capsys.readouterr()
-    with pytest.raises(SystemExit):
+    with pytest.raises(SystemExit) as exc:
         tr.main(["--help"])
+    assert exc.value.code == 0
     assert "native where the env id has a batched backend" in " ".join(
         capsys.readouterr().out.split()
     )
