@@ -21,12 +21,11 @@ from pathlib import Path
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation import pretrained as pt
 from ucpr_gym.training.sb3.factory import ALGOS, algo_class
+from ucpr_gym.training.sb3.model_zip import export_actor
 
 
 def export(folder: Path) -> str:
     """Export one run folder; returns the line printed for it."""
-    from ucpr_gym.training.sb3.model_zip import export_actor  # optional: stable_baselines3
-
     algo = pt.read_run_config(folder / "config.yml").get("algo", "ppo")
     if algo not in ALGOS:
         raise CliError(f"{folder / 'config.yml'}: algo {algo!r} not in {ALGOS}")

@@ -255,13 +255,15 @@ def load_model(
     spaces: tuple[Any, Any] = (None, None),
     hyperparams: dict[str, Any] | None = None,
     training: bool = False,
+    device: str = "cpu",
 ) -> Any:
-    """``cls.load(path, env)`` with nothing unpickled from the file.
+    """``cls.load(path, env, device=device)`` with nothing unpickled from the file.
 
     ``spaces``: the (observation, action) spaces the model should have (the env's), used for
     the rebuilt spaces that agree with them. ``hyperparams``: the run's recorded
     hyperparameters (``config.yml``), ``None`` when it has none. ``training``: the model
     will train on (``--resume``), so entries that only training uses must be rebuilt exactly.
+    ``device``: torch's (``"auto"``: the GPU if there is one, as a new model's default).
 
     Raises:
         CliError: a file that is too large, not a model.zip, or holds a pickled entry that
@@ -275,10 +277,12 @@ def load_model(
             raise _Refused(f"larger than {MAX_ZIP_BYTES} bytes")
         raw = path.read_bytes()
         custom = rebuilt_entries(cls, zip_data(raw), spaces, hyperparams, training)
-    except (OSError, ValueError, zipfile.BadZipFile, UnicodeDecodeError) as err:
+    except OSError as err:
+        raise CliError(f"{path}: cannot be read ({err.strerror or type(err).__name__})") from None
+    except (ValueError, zipfile.BadZipFile) as err:  # UnicodeDecodeError is a ValueError
         reason = " ".join(str(err).split())[:200] or type(err).__name__
-        raise CliError(f"{path}: not loaded without running code from it ({reason})") from None
-    return cls.load(io.BytesIO(raw), env=env, device="cpu", custom_objects=custom)
+        raise CliError(f"{path}: not a model.zip loadable without unpickling ({reason})") from None
+    return cls.load(io.BytesIO(raw), env=env, device=device, custom_objects=custom)
 
 
 def export_actor(folder: Path, algo_cls: type) -> ExportedActor:

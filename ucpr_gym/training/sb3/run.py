@@ -102,9 +102,9 @@ def _load_model(cls: type, algo: str, env_id: str, model: Path, venv: Any) -> An
     hyper = saved.get("hyperparams") if isinstance(saved.get("hyperparams"), dict) else None
     spaces = (venv.observation_space, venv.action_space)
     try:
-        return load_model(cls, model, venv, spaces, hyper, training=True)
+        return load_model(cls, model, venv, spaces, hyper, training=True, device="auto")
     except CliError as err:
-        raise CliError(f"--resume: {err}") from None
+        raise CliError(f"--resume: cannot load as {algo}: {err}") from None
     except Exception as err:  # a damaged or foreign zip: whatever SB3 raised
         if "spaces" in str(err).lower() or isinstance(err, AssertionError) and "shape" in str(err):
             raise CliError(
