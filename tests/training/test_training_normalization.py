@@ -65,6 +65,23 @@ def test_statistics_equal_sb3_load_from_npz_and_from_pickle_alone(tmp_path, keep
     _assert_same(reference, norm)
 
 
+def test_a_seeded_observation_space_generator_is_read_and_discarded(tmp_path):
+    """A native vec env's observation space carries a seeded ``numpy.random.Generator``
+    (bit generator, SeedSequence): its pickle (a checkpoint's, as scripts/validation_curve.py
+    reads) gives the statistics, and no generator is built from the file."""
+    norm = _trained_norm()
+    norm.observation_space.seed(5)  # its pickle now holds a PCG64 generator and its seed
+    save_normalization(norm, tmp_path)
+    (tmp_path / NPZ_NAME).unlink()
+    assert b"__generator_ctor" in (tmp_path / PKL_NAME).read_bytes()
+    reference = VecNormalize.load(str(tmp_path / PKL_NAME), _venv())
+    _assert_same(vec_normalize(_venv(), read_normalization(tmp_path)), reference)
+    crafted = pickle.dumps(np.random.Generator(np.random.PCG64(1)))  # not a VecNormalize
+    (tmp_path / PKL_NAME).write_bytes(crafted)
+    with pytest.raises(CliError, match="not a VecNormalize"):
+        read_normalization(tmp_path)
+
+
 def test_no_statistics_is_none(tmp_path):
     assert read_normalization(tmp_path) is None
 

@@ -9,7 +9,9 @@ file otherwise. It also bounds what those classes allocate: a saved ``VecNormali
 its objects from their state and never calls the classes ``VecNormalize``,
 ``RunningMeanStd`` or ``Box`` (which allocate arrays of any shape the arguments name: a
 127-byte pickle can ask for gigabytes), so such a call is refused; every array it builds holds
-at most :data:`MAX_PICKLED_BYTES` and every dtype at most :data:`MAX_ITEMSIZE` bytes.
+at most :data:`MAX_PICKLED_BYTES` and every dtype at most :data:`MAX_ITEMSIZE` bytes. A pickled
+``numpy.random`` generator (an observation space's, in a native vec env's pickle) is read and
+discarded: nothing is built from it.
 (``model.zip`` is loaded without unpickling by :mod:`~ucpr_gym.training.sb3.model_zip`.)
 """
 
@@ -61,6 +63,16 @@ ALLOWED_CLASSES = frozenset(
         ("numpy._core.multiarray", "scalar"),
         ("numpy.core.multiarray", "_reconstruct"),
         ("numpy.core.multiarray", "scalar"),
+        *(("numpy.random._pickle", name) for name in ("__generator_ctor", "__bit_generator_ctor")),
+        ("numpy.random.bit_generator", "SeedSequence"),
+        ("numpy.random.bit_generator", "__pyx_unpickle_SeedSequence"),
+        *(
+            (f"numpy.random._{module}", name)
+            for module, names in (("mt19937", ("MT19937",)), ("pcg64", ("PCG64", "PCG64DXSM")))
+            for name in names
+        ),
+        ("numpy.random._philox", "Philox"),
+        ("numpy.random._sfc64", "SFC64"),
     }
 )
 
@@ -159,7 +171,21 @@ def _allowed_objects(find_class: Any) -> dict[tuple[str, str], Any]:
             out[(module, name)] = reconstruct
         elif name == "scalar":  # its bytes are the file's: bounded by its size
             out[(module, name)] = find_class(module, name)
+        elif module.startswith("numpy.random."):
+            out[(module, name)] = _Discarded
     return out
+
+
+class _Discarded:
+    """What the restricted unpickler makes of a pickled ``numpy.random`` generator (the seeded
+    random generator of an observation space, in a native vec env's pickle): nothing is built
+    from its arguments or state, since the statistics do not need it."""
+
+    def __init__(self, *args: Any, **kwargs: Any):
+        pass
+
+    def __setstate__(self, state: Any) -> None:
+        pass
 
 
 class _RestrictedUnpickler(pickle.Unpickler):
