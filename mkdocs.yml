@@ -98,7 +98,7 @@ nav:
       - The model: model.md
       - Physics: physics.md
       - Testing and benchmarks: testing.md
-      # TO ADD ON MERGE (pages written on other branches): - Security: security.md
+      - What loading a file can do (security): security.md
   - Results:
       # TO ADD ON MERGE (pages written on other branches):
       #   - Leaderboard: results/leaderboard.md   (generated from results/leaderboard_<env id>.csv)
