@@ -25,6 +25,7 @@ _ENTRY = {
 _VECTOR_ENTRY = {
     "UCPR-v0": "ucpr_gym.envs.tracking.vector:UcprTrackingVectorEnv",
     "UCPR-Masts-v0": "ucpr_gym.envs.masts.vector_v0:UcprMastsVectorEnv",
+    "UCPR-Masts-v1": "ucpr_gym.envs.masts.vector_v1:UcprMastsV1VectorEnv",
 }
 
 for _id in ENV_IDS:

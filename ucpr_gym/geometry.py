@@ -25,6 +25,7 @@ __all__ = [
     "Sphere",
     "grouped_point_distances",
     "obstacle_arrays",
+    "paired_segment_distances",
     "point_distance",
     "segment_distance",
     "segment_distances",
@@ -149,21 +150,39 @@ def point_distance(obstacle: Obstacle, points_m: np.ndarray) -> np.ndarray:
 def _segment_group(
     kind: type, centers: np.ndarray, extra: np.ndarray, a: np.ndarray, d: np.ndarray
 ) -> np.ndarray:
-    """Distances (S, O) of segments a + t d (S, 3) to O same-type obstacles."""
-    n_obs = centers.shape[0]
-    a_, d_ = a[:, None, None, :], d[:, None, None, :]
+    """Distances (S, O) of segments a + t d (S, 3) to O same-type obstacles: every pair of
+    :func:`paired_segment_distances`."""
+    s, o = a.shape[0], centers.shape[0]
+    pairs = paired_segment_distances(
+        kind,
+        np.tile(centers, (s, 1)),
+        np.tile(extra, (s, 1)),
+        np.repeat(a, o, axis=0),
+        np.repeat(d, o, axis=0),
+    )
+    return pairs.reshape(s, o)
+
+
+def paired_segment_distances(
+    kind: type, centers: np.ndarray, extra: np.ndarray, a: np.ndarray, d: np.ndarray
+) -> np.ndarray:
+    """Distance (P,) of segment ``a[j] + t d[j]`` (P, 3) to obstacle j of type ``kind``
+    (centres (P, 3) and shape parameters (P, k) as :func:`obstacle_arrays` gives them): one
+    obstacle per segment, so that segments of scenes with different obstacles (a batch of
+    robots) are measured in one call; each pair's result is that of
+    :func:`segment_distances` for it, bit for bit."""
     if kind is Sphere:
-        dd = np.sum(d * d, axis=-1)[:, None]
-        rel = centers[None, :, :] - a[:, None, :]
-        t = np.sum(rel * d[:, None, :], axis=-1) / np.where(dd > 0, dd, 1.0)
+        dd = np.sum(d * d, axis=-1)
+        rel = centers - a
+        t = np.sum(rel * d, axis=-1) / np.where(dd > 0, dd, 1.0)
         t = np.clip(np.where(dd > 0, t, 0.0), 0.0, 1.0)
-        return grouped_point_distances(kind, centers, extra, a_ + t[..., None, None] * d_)[..., 0]
+        return grouped_point_distances(kind, centers, extra, (a + t[:, None] * d)[:, None, :])[:, 0]
     # Convex in t: sample, keep the bracket around the best sample, sample it again.
-    shape = (a.shape[0], n_obs)
-    lo, width = np.zeros(shape), np.ones(shape)
-    best = np.full(shape, np.inf)
+    a_, d_ = a[:, None, :], d[:, None, :]
+    lo, width = np.zeros(len(a)), np.ones(len(a))
+    best = np.full(len(a), np.inf)
     for n, grid in zip(_GRID, _GRIDS, strict=True):
-        t = lo[..., None] + width[..., None] * grid
+        t = lo[:, None] + width[:, None] * grid
         f = grouped_point_distances(kind, centers, extra, a_ + t[..., None] * d_)
         k = f.argmin(axis=-1)
         best = np.minimum(best, f.min(axis=-1))

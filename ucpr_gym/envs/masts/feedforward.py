@@ -10,15 +10,23 @@ from ucpr_gym.control.feedforward import FeedforwardPlan
 from ucpr_gym.geometry import Box, Cylinder, Obstacle
 from ucpr_gym.laws.cable import prestretched_rest_length_m
 from ucpr_gym.laws.mast_limits import MastLimits
+from ucpr_gym.laws.setpoints import setpoint_step
 from ucpr_gym.model.dynamics import solve_tensions
 from ucpr_gym.model.kinematics import attachment_offsets, cable_lengths, make_q
 from ucpr_gym.params import RobotParams
 from ucpr_gym.sim.actuators import SetpointBank
 
-__all__ = ["OBSTACLE_FEATURES", "MastFeedforward", "obstacle_features", "solve3"]
+__all__ = [
+    "OBSTACLE_FEATURES",
+    "BatchedMastFeedforward",
+    "MastFeedforward",
+    "obstacle_features",
+    "solve3",
+]
 
 OBSTACLE_FEATURES = 10
 _NO_MOVE = np.zeros((3, 6))
+_STEPS_AHEAD = np.array([0.0, 1.0, 2.0])
 
 try:  # numpy's gufunc behind np.linalg.solve (numpy >= 1.8)
     from numpy.linalg import _umath_linalg
@@ -121,6 +129,53 @@ class MastFeedforward:
             masts = measured + _NO_MOVE
         delta = self._rest(self._b3[k], self._rhs3[k], masts) - self._rest3[k]
         return self.plan.command_m[k] + delta[1] + self._lag * (delta[2] - delta[0]) / (2 * self.dt)
+
+
+class BatchedMastFeedforward:
+    """:class:`MastFeedforward` for N robots at once, each with its own shadow set-points.
+
+    The shadow follows the targets by :func:`~ucpr_gym.laws.setpoint_step` (the law the
+    simulator's set-point generator runs, the same operations as its per-joint loop), and the
+    three poses of every robot go through :meth:`MastFeedforward.rest_lengths`' hot path in
+    one call: robot i's commands equal those of a :class:`MastFeedforward` fed its steps.
+
+    Args:
+        single: the feedforward of one robot (its reference tables are shared).
+        num_envs: N.
+    """
+
+    def __init__(self, single: MastFeedforward, num_envs: int):
+        self.single, self.n_sub = single, single.n_sub
+        bank = single._bank
+        self._rate, self._accel = np.array(bank._vmax), np.array(bank._amax)
+        self._dt_s = bank._dt
+        self.pos, self.vel, self.target = (np.zeros((num_envs, 6)) for _ in range(3))
+
+    def reset(self, mask: np.ndarray) -> None:
+        """The shadows of the robots of ``mask`` at rest on nominal."""
+        self.pos[mask] = self.vel[mask] = self.target[mask] = 0.0
+
+    def command(self, k: np.ndarray, target: np.ndarray | None, measured: np.ndarray) -> np.ndarray:
+        """Winch commands (N, 3) for the steps ``k`` (N,) (masts ``measured`` (N, 6) now)
+        towards the mast ``target`` (N, 6) (None: the last one given)."""
+        ff = self.single
+        if target is not None:
+            self.target = np.array(target, dtype=float)
+        before = self.pos
+        if not (np.array_equal(self.pos, self.target) and not self.vel.any()):
+            for _ in range(self.n_sub):
+                self.pos, self.vel = setpoint_step(
+                    self.pos, self.vel, self.target, self._rate, self._accel, self._dt_s
+                )
+        move = self.pos - before
+        masts = measured[:, None, :] + _STEPS_AHEAD[:, None] * move[:, None, :]
+        n = len(k)
+        rest = ff._rest(
+            ff._b3[k].reshape(3 * n, 3, 3), ff._rhs3[k].reshape(3 * n, 3, 1), masts.reshape(-1, 6)
+        )
+        delta = rest.reshape(n, 3, 3) - ff._rest3[k]
+        lag = ff._lag * (delta[:, 2] - delta[:, 0]) / (2 * ff.dt)
+        return ff.plan.command_m[k] + delta[:, 1] + lag
 
 
 def solve3(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -133,17 +133,43 @@ class MastsV1Task(MastsTask):
         """Per cable (..., 3): min clearance and min static tension − T_min over the
         horizon samples (..., n, 3) with the masts at ``targets`` (..., 6); with ``cap_m``
         the clearance is ``min(clearance, cap_m)`` (the observation passes
-        :data:`OBS_CLEARANCE_CAP_M`)."""
+        :data:`OBS_CLEARANCE_CAP_M`): :meth:`target_clearance` and
+        :meth:`target_tension_margin`."""
+        return (
+            MastsV1Task.target_clearance(robot, obstacles, p_ahead_m, targets, cap_m),
+            MastsV1Task.target_tension_margin(robot, p_ahead_m, a_ahead_m_s2, targets),
+        )
+
+    @staticmethod
+    def target_clearance(
+        robot: RobotParams,
+        obstacles: Sequence[Obstacle],
+        p_ahead_m: np.ndarray,
+        targets: np.ndarray,
+        cap_m: float | None = None,
+    ) -> np.ndarray:
+        """Per cable (..., 3): the min clearance to ``obstacles`` over the horizon samples
+        (..., n, 3) with the masts at ``targets`` (..., 6) (inf without obstacles), capped at
+        ``cap_m``."""
+        if not obstacles:
+            return np.full((*np.shape(p_ahead_m)[:-2], 3), np.inf)
         t = np.asarray(targets, dtype=float)[..., None, :]
         t = np.broadcast_to(t, (*np.shape(p_ahead_m)[:-1], 6))
         b = p_ahead_m[..., None, :] + attachment_offsets(robot)  # (..., n, 3 cables, 3)
-        if obstacles:
-            clear = segment_clearance(b, pulleys(robot, t), obstacles, 16, cap_m=cap_m)
-            clear = clear.min(-1).min(-2)
-        else:
-            clear = np.full((*np.shape(p_ahead_m)[:-2], 3), np.inf)
+        clear = segment_clearance(b, pulleys(robot, t), obstacles, 16, cap_m=cap_m)
+        return clear.min(-1).min(-2)
+
+    @staticmethod
+    def target_tension_margin(
+        robot: RobotParams, p_ahead_m: np.ndarray, a_ahead_m_s2: np.ndarray, targets: np.ndarray
+    ) -> np.ndarray:
+        """Per cable (..., 3): the min static tension − T_min over the horizon samples
+        (..., n, 3) (3×3 solve with the accelerations ``a_ahead_m_s2``) with the masts at
+        ``targets`` (..., 6)."""
+        t = np.asarray(targets, dtype=float)[..., None, :]
+        t = np.broadcast_to(t, (*np.shape(p_ahead_m)[:-1], 6))
         q = make_q(p_ahead_m, t[..., :3], t[..., 3:])
         qdd = np.zeros_like(q)
         qdd[..., :3] = a_ahead_m_s2
         tension = solve_tensions(robot, q, qdd).min(-2)
-        return clear, tension - robot.cable.tension_min_n
+        return tension - robot.cable.tension_min_n

@@ -52,6 +52,8 @@ class UcprMastsVectorEnv(VectorEnv):
     """
 
     metadata = {"render_modes": [], "render_fps": 50, "autoreset_mode": AutoresetMode.NEXT_STEP}
+    env_id = "UCPR-Masts-v0"
+    single_env_cls: type[UcprMastsEnv] = UcprMastsEnv
 
     def __init__(
         self,
@@ -66,10 +68,10 @@ class UcprMastsVectorEnv(VectorEnv):
         limit = check_max_episode_steps(max_episode_steps)
         if check_render_mode(kwargs.get("render_mode"), ["human", "rgb_array"]) is not None:
             raise ValueError(
-                "rendering is not supported by the UCPR-Masts-v0 vector env; "
-                "use gymnasium.make('UCPR-Masts-v0', render_mode=...)"
+                f"rendering is not supported by the {self.env_id} vector env; "
+                f"use gymnasium.make('{self.env_id}', render_mode=...)"
             )
-        env = UcprMastsEnv(**kwargs)  # checks every keyword as the single env does
+        env = self.single_env_cls(**kwargs)  # checks every keyword as the single env does
         env.close()
         self.env, self.task = env, env.task
         self.num_envs, self.render_mode, self.max_episode_steps = n, None, limit
@@ -80,8 +82,7 @@ class UcprMastsVectorEnv(VectorEnv):
         self.dt, self.n_substeps, self.episode_steps = env.dt, env.n_substeps, env.episode_steps
         self.ff = env._ff
         self.physics = BatchedUcpr(n, env.nominal, env.sim_params)
-        args = (env.nominal, env._ff, env._acc, env.dt, env.limits, env.sim_params.physics_dt_s)
-        self._feedforward = [MastFeedforward(*args) for _ in range(n)]
+        self._feedforward = self._make_feedforward(n)
         self._rngs: list[np.random.Generator | None] = [None] * n
         self.obstacles: list[tuple] = [()] * n
         self.domains: list[Any] = [None] * n
@@ -136,24 +137,38 @@ class UcprMastsVectorEnv(VectorEnv):
             options["randomization"] = Randomization.from_config(options["randomization"])
         return options
 
+    def _make_feedforward(self, n: int) -> Any:
+        """The winch feedforward of the N sub-envs (one :class:`MastFeedforward` each)."""
+        env = self.env
+        args = (env.nominal, env._ff, env._acc, env.dt, env.limits, env.sim_params.physics_dt_s)
+        return [MastFeedforward(*args) for _ in range(n)]
+
+    def _reset_feedforward(self, mask: np.ndarray) -> None:
+        """The feedforward of the sub-envs of ``mask`` at the start of an episode."""
+        for i in np.flatnonzero(mask):
+            self._feedforward[i].reset()
+
+    def _episode_obstacles(self, i: int, options: dict[str, Any], rng: np.random.Generator):
+        """Sub-env ``i``'s layout: ``options["obstacles"]`` or the generator's (``rng``)."""
+        obstacles = options.get("obstacles")
+        return self.env.generator.sample(rng).obstacles if obstacles is None else obstacles
+
     def _reset_envs(self, mask: np.ndarray, options: dict[str, Any]) -> dict[str, Any]:
         env, ph = self.env, self.physics
         idx = np.flatnonzero(mask)
         for i in idx:
             rng = self._rngs[i]
-            obstacles = options.get("obstacles")
-            if obstacles is None:
-                obstacles = env.generator.sample(rng).obstacles
+            obstacles = self._episode_obstacles(i, options, rng)
             d = options.get("randomization", env.randomization).sample(
                 env.nominal, SensorParams(), rng
             )
             self.obstacles[i], self.domains[i] = obstacles, d
             self.offset[i] = np.concatenate([d.mast_angle_offset_rad, d.mast_height_offset_m])
             ph.place_masts(i, d.robot, d.mast_angle_offset_rad, d.mast_height_offset_m)
-            self._feedforward[i].reset()
             self.features[i] = obstacle_features(obstacles, env.max_obstacles)
             self.sigma[i] = sensor_sigmas(d.sensors)
             self.vib[:, i] = d.vibration_amplitude_m, d.vibration_freq_hz, d.vibration_phase_rad
+        self._reset_feedforward(mask)
         command, guess = self.ff.command_m[0], self.ff.p_m[0]
         robots = [self.domains[i].robot for i in idx]
         ea = np.array([[r.cable.stiffness_ea_n] for r in robots])
