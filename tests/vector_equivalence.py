@@ -6,8 +6,22 @@ import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
+from ucpr_gym.geometry import Sphere
+from ucpr_gym.masts.mast_model import pulleys
+from ucpr_gym.model.kinematics import attachment_offsets
+from ucpr_gym.params import load_robot
+
 OBS_ATOL = 1e-5
 REW_RTOL = 1e-5
+
+
+def on_cable(cable: int, share: float = 0.5, radius_m: float = 0.02) -> Sphere:
+    """A sphere on the nominal robot's ``cable`` at the start (``share`` of the way from the
+    end-effector to the pulley): every cable of every randomised robot meets it at reset."""
+    robot = load_robot()
+    b = np.array([0.0, 0.0, 0.3]) + attachment_offsets(robot)[cable]
+    a = pulleys(robot, np.zeros(6))[cable]
+    return Sphere(tuple(b + share * (a - b)), radius_m)
 
 
 def assert_infos_equal(vec, ref, where=""):
@@ -34,19 +48,22 @@ def assert_infos_equal(vec, ref, where=""):
                 np.testing.assert_allclose(v, r, rtol=1e-6, atol=1e-7, err_msg=path)
 
 
-def rollout_differences(vec, ref, seed, actions, check_infos=True):
+def rollout_differences(vec, ref, seed, actions, check_infos=True, options=None, counts=None):
     """Reset ``vec`` (a native vector env) and ``ref`` (a SyncVectorEnv of the single env, in
-    the same autoreset mode) with ``seed`` and step both with ``actions`` (T, N, A).
+    the same autoreset mode) with ``seed`` (and ``options``) and step both with ``actions``
+    (T, N, A).
 
     Asserts equal terminations, truncations and (with ``check_infos``) infos at every step;
     in ``DISABLED`` mode resets the ended sub-envs of both after each step
     (``reset(options={"reset_mask": ended})``) and compares those resets too. Returns the
     largest observation and relative reward differences, the episode ends and terminations.
+    ``counts`` (a dict) gets what the reference's infos hold over the rollout (see
+    :func:`count_events`).
     """
     mode = ref.metadata["autoreset_mode"]
     assert vec.metadata["autoreset_mode"] == mode
-    vo, vi = vec.reset(seed=seed)
-    ro, ri = ref.reset(seed=seed)
+    vo, vi = vec.reset(seed=seed, options=options)
+    ro, ri = ref.reset(seed=seed, options=options)
     max_obs = float(np.abs(vo - ro).max())
     if check_infos:
         assert_infos_equal(vi, ri, "reset")
@@ -61,6 +78,8 @@ def rollout_differences(vec, ref, seed, actions, check_infos=True):
         max_rew = max(max_rew, float(np.max(np.abs(vr - rr) / np.maximum(np.abs(rr), 1e-9))))
         if check_infos:
             assert_infos_equal(vi, ri, f"step {t}")
+        if counts is not None:
+            count_events(counts, ri, len(rr))
         ended = rt | rtr
         ends += int(np.sum(ended))
         failures += int(np.sum(rt))
@@ -71,6 +90,30 @@ def rollout_differences(vec, ref, seed, actions, check_infos=True):
             if check_infos:
                 assert_infos_equal(vi, ri, f"reset after step {t}")
     return max_obs, max_rew, ends, failures
+
+
+def count_events(counts, infos, num_envs):
+    """Add a step's ``n_collisions``, collision reward terms, successful and unsuccessful
+    episode ends (those of ``infos`` and of its ``final_info``) to ``counts``."""
+    parts = [infos]
+    if "final_info" in infos:
+        parts.append(infos["final_info"])
+    for part in parts:
+        mask = part.get("_n_collisions", np.zeros(num_envs, dtype=bool))
+        collisions = int(np.sum(part.get("n_collisions", np.zeros(num_envs))[mask]))
+        counts["collisions"] = counts.get("collisions", 0) + collisions
+        terms = part.get("reward_terms", {})
+        if "collision" in terms:
+            counts["collision_reward"] = counts.get("collision_reward", 0.0) + float(
+                np.sum(terms["collision"][terms["_collision"]])
+            )
+        if "is_success" in part:
+            done = part["_is_success"]
+            counts["successes"] = counts.get("successes", 0) + int(np.sum(part["is_success"][done]))
+            counts["unsuccessful_ends"] = counts.get("unsuccessful_ends", 0) + int(
+                np.sum(~part["is_success"][done])
+            )
+    return counts
 
 
 def assert_make_vec_is_native(env_id, num_envs, native_cls, episode_steps):

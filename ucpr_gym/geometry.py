@@ -21,6 +21,7 @@ import numpy as np
 __all__ = [
     "Box",
     "Cylinder",
+    "SEGMENT_GRIDS",
     "Obstacle",
     "Sphere",
     "grouped_point_distances",
@@ -35,6 +36,8 @@ __all__ = [
 # shrinks to (2/256)·(1/16)^4 ≈ 1.2e-7 of the segment (a sub-micrometre distance error).
 _GRID = (257, 33, 33, 33, 33)
 _GRIDS = tuple(np.linspace(0.0, 1.0, n) for n in _GRID)
+#: The refinement's sample points per round (for a compiled copy of the refinement).
+SEGMENT_GRIDS = _GRIDS
 
 
 def _vec3(value: Sequence[float], name: str) -> tuple[float, float, float]:

@@ -235,3 +235,29 @@ def test_batched_equilibrium_equals_the_single_solver():
         batch.pulley_minus_offset(np.arange(2)), rest[:2] * 3.0, ea[:2], weight[:2], guess[:2]
     )
     assert not ok.any()
+
+
+def test_compiled_setpoint_steps_equal_the_law_bit_for_bit():
+    """Random set-points, some at rest on their targets, some arriving within the steps,
+    rate- and acceleration-limited: n compiled steps equal n calls of setpoint_step."""
+    from ucpr_gym.batched import kernel
+    from ucpr_gym.laws import setpoint_step
+
+    rng = np.random.default_rng(5)
+    n = 64
+    pos = rng.uniform(-0.3, 0.3, (n, 6))
+    vel = rng.uniform(-0.2, 0.2, (n, 6))
+    target = rng.uniform(-0.3, 0.3, (n, 6))
+    target[:8] = pos[:8]
+    vel[:8] = 0.0  # at rest on the target
+    target[8:16] = pos[8:16] + rng.uniform(-1e-4, 1e-4, (8, 6))  # arrive within the steps
+    rate = np.tile([0.5, 0.5, 0.5, 0.05, 0.05, 0.05], (n, 1))
+    accel = np.tile([2.0, 2.0, 2.0, 0.5, 0.5, 0.5], (n, 1))
+    want_p, want_v = pos.copy(), vel.copy()
+    for _ in range(40):
+        want_p, want_v = setpoint_step(want_p, want_v, target, rate, accel, 1e-3)
+    got_p, got_v = pos.copy(), vel.copy()
+    kernel.setpoint_steps(got_p, got_v, target, rate, accel, 1e-3, 40)
+    np.testing.assert_array_equal(got_p, want_p)
+    np.testing.assert_array_equal(got_v, want_v)
+    assert (got_p[8:16] == target[8:16]).any() and (got_p[16:] != target[16:]).any()

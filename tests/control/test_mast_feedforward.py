@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ucpr_gym.control.feedforward import FeedforwardExecutor
-from ucpr_gym.envs.masts.feedforward import MastFeedforward, solve3
+from ucpr_gym.envs.masts.feedforward import BatchedMastFeedforward, MastFeedforward, solve3
 from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 
 
@@ -171,3 +171,32 @@ def test_command_without_a_target_keeps_the_last_one(setup):
             given.command(k, target, measured),
         )
     assert held._bank.target == given._bank.target != [0.0] * 6
+
+
+def test_batched_feedforward_equals_one_feedforward_per_robot_bit_for_bit(setup):
+    """N robots with their own targets, readings and steps (one at rest on its targets, one
+    given no new target): each row equals a MastFeedforward fed that robot's calls."""
+    env, plan, acc = setup
+    n = 4
+    single = [_feedforward(env, plan, acc) for _ in range(n)]
+    batch = BatchedMastFeedforward(_feedforward(env, plan, acc), n)
+    rng = np.random.default_rng(3)
+    k = np.array([1, 5, 40, 300])
+    for step in range(12):
+        target = rng.uniform(-1, 1, (n, 6)) * env.limits.high
+        target[1] = 0.0  # robot 1 rests on its (nominal) targets
+        given = target if step % 4 == 0 else None
+        measured = rng.normal(0, 1e-3, (n, 6))
+        got = batch.command(k, given, measured)
+        for i in range(n):
+            want = single[i].command(int(k[i]), None if given is None else given[i], measured[i])
+            np.testing.assert_array_equal(got[i], want)
+        k = k + 1
+    mask = np.array([True, False, True, False])
+    batch.reset(mask)
+    for i in np.flatnonzero(mask):
+        single[i].reset()
+    measured = np.zeros((n, 6))
+    got = batch.command(k, None, measured)
+    for i in range(n):
+        np.testing.assert_array_equal(got[i], single[i].command(int(k[i]), None, measured[i]))

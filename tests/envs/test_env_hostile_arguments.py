@@ -125,6 +125,10 @@ def test_reward_weights_must_be_a_mapping(env_id):
         ("UCPR-Masts-v0", {"speed": 40.0}),
         ("UCPR-Masts-v0", {"speed": 1e-9}),
         ("UCPR-Masts-v0", {"reward_weights": {"tracking": float("inf")}}),
+        ("UCPR-Masts-v1", {"speed": 40.0}),
+        ("UCPR-Masts-v1", {"decision_hz": 7}),
+        ("UCPR-Masts-v1", {"difficulty": "hard", "max_obstacles": 2}),
+        ("UCPR-Masts-v1", {"reward_weights": {"tracking": float("inf")}}),
     ],
 )
 def test_batched_backend_gives_the_same_errors(env_id, kwargs):

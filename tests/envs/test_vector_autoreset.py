@@ -13,10 +13,10 @@ import ucpr_gym  # noqa: F401 - registers the ids
 from tests.vector_equivalence import OBS_ATOL, REW_RTOL, rollout_differences
 
 MODES = list(AutoresetMode)
-NATIVE_IDS = ["UCPR-v0", "UCPR-Masts-v0"]
+NATIVE_IDS = ["UCPR-v0", "UCPR-Masts-v0", "UCPR-Masts-v1"]
 # short episodes (time limit) and hard actions (failures) so that every mode autoresets
-LIMIT = {"UCPR-v0": 25, "UCPR-Masts-v0": 12}
-STEPS = {"UCPR-v0": 60, "UCPR-Masts-v0": 27}
+LIMIT = {"UCPR-v0": 25, "UCPR-Masts-v0": 12, "UCPR-Masts-v1": 3}
+STEPS = {"UCPR-v0": 60, "UCPR-Masts-v0": 27, "UCPR-Masts-v1": 7}
 
 
 def _actions(env_id, n, seed):

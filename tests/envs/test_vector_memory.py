@@ -17,7 +17,8 @@ AVAILABLE = 10_000_000_000
 
 
 @pytest.mark.parametrize(
-    ("env_id", "per_env"), [("UCPR-v0", TRACKING_BYTES), ("UCPR-Masts-v0", MASTS_BYTES)]
+    ("env_id", "per_env"),
+    [("UCPR-v0", TRACKING_BYTES), ("UCPR-Masts-v0", MASTS_BYTES), ("UCPR-Masts-v1", MASTS_BYTES)],
 )
 def test_num_envs_above_the_memory_is_refused_naming_the_bound(monkeypatch, env_id, per_env):
     monkeypatch.setattr(checks, "available_memory_bytes", lambda: AVAILABLE)

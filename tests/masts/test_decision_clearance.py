@@ -16,7 +16,7 @@ from ucpr_gym.masts.decision_clearance import ALLOWANCE_M, DecisionClearance
 SAFE_M = 0.03
 
 
-def _scene(rng: np.random.Generator) -> list:
+def random_scene(rng: np.random.Generator) -> list:
     out = []
     for _ in range(int(rng.integers(1, 4))):
         c = rng.uniform(-0.25, 0.25, 3)
@@ -30,7 +30,7 @@ def _scene(rng: np.random.Generator) -> list:
     return out
 
 
-def _walk(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
+def random_walk(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
     """End-effector positions (n, 3) and pulleys (n, 3, 3) moving a few mm per step."""
     p = np.cumsum(rng.normal(0, 0.004, (n, 3)), axis=0) + [0.0, 0.0, 0.3]
     ang = np.array([0.0, 2.1, 4.2]) + np.cumsum(rng.normal(0, 0.01, (n, 3)), axis=0)
@@ -48,8 +48,8 @@ def test_bound_is_below_every_exact_clearance_and_close_to_it():
     offsets = np.array([[0.05, 0.0, 0.0], [-0.02, 0.04, 0.0], [-0.02, -0.04, 0.0]])
     slack_m, lows = [], []
     for _ in range(40):
-        obstacles = _scene(rng)
-        p, pulley = _walk(rng, 25)
+        obstacles = random_scene(rng)
+        p, pulley = random_walk(rng, 25)
         lazy = DecisionClearance(SAFE_M)
         lazy.computed(p[0], pulley[0], _exact(p[0], pulley[0], offsets, obstacles))
         for k in range(1, 25):
@@ -75,7 +75,7 @@ def test_batched_segment_distances_equal_the_per_step_ones_bit_for_bit():
     """What resolve relies on: a row's distance does not depend on the rows batched with it."""
     rng = np.random.default_rng(22)
     for _ in range(30):
-        obstacles = _scene(rng)
+        obstacles = random_scene(rng)
         b, a = rng.uniform(-0.3, 0.3, (12, 3, 3)), rng.uniform(-0.5, 0.5, (12, 3, 3))
         rows = segment_distances(b.reshape(-1, 3), a.reshape(-1, 3), obstacles)
         for s in range(12):
@@ -88,12 +88,12 @@ def test_batched_segment_distances_equal_the_per_step_ones_bit_for_bit():
 def test_resolve_gives_the_minimum_and_the_reward_terms_of_computing_every_step(seed):
     rng = np.random.default_rng(100 + seed)
     offsets = np.array([[0.05, 0.0, 0.0], [-0.02, 0.04, 0.0], [-0.02, -0.04, 0.0]])
-    p, pulley = _walk(rng, 26)
+    p, pulley = random_walk(rng, 26)
     # a sphere next to cable 0 half-way along the decision (closer than the safe distance
     # for some seeds, touching for others) and the random scene
     mid = 0.5 * (p[13] + offsets[0] + pulley[13, 0])
     gap = rng.uniform(-0.01, 0.1)
-    obstacles = [Sphere(tuple(mid + [0.0, 0.0, 0.04 + gap]), 0.04), *_scene(rng)]
+    obstacles = [Sphere(tuple(mid + [0.0, 0.0, 0.04 + gap]), 0.04), *random_scene(rng)]
     exact = [_exact(p[k], pulley[k], offsets, obstacles) for k in range(26)]
     lazy = DecisionClearance(SAFE_M)
     lazy.computed(p[0], pulley[0], exact[0])

@@ -7,9 +7,11 @@ all substeps of all robots in one compiled loop (robots outer, substeps inner, t
 cables unrolled), ~10-20× faster than the numpy substep of :class:`BatchedUcpr`.
 
 It copies two laws of :mod:`ucpr_gym.laws` (the cable law and the winch law) in plain
-floats; ``tests/batched/test_vector_physics.py`` checks it equals the numpy path, which calls those
-laws, to 1e-12 on random states with slack cables and rate/acceleration-limited winches.
-Without numba (``pip install numba``, the ``fast`` extra) :data:`AVAILABLE` is False and the
+floats; ``tests/batched/test_vector_physics.py`` checks it equals the numpy path, which calls
+those laws, to 1e-12 on random states with slack cables and rate/acceleration-limited winches.
+:func:`setpoint_steps` copies the mast set-point law (:func:`~ucpr_gym.laws.setpoint_step`,
+the same operations in the same order, for the steps where the masts move; tested equal bit for
+bit). Without numba (``pip install numba``, the ``fast`` extra) :data:`AVAILABLE` is False and the
 numpy path runs.
 """
 
@@ -17,12 +19,14 @@ from __future__ import annotations
 
 import math
 
+from ucpr_gym.laws.setpoints import ARRIVE_TOLERANCE
+
 try:
     import numba
 except ImportError:  # pragma: no cover - exercised where numba is absent
     numba = None
 
-__all__ = ["AVAILABLE", "run_static_substeps"]
+__all__ = ["AVAILABLE", "run_static_substeps", "setpoint_steps"]
 
 AVAILABLE = numba is not None
 
@@ -115,3 +119,39 @@ def _run_static_substeps(
 run_static_substeps = (
     numba.njit(cache=True, nogil=True)(_run_static_substeps) if AVAILABLE else _run_static_substeps
 )
+
+
+def _setpoint_steps(pos, vel, target, rate_max, accel_max, dt, n_steps):  # noqa: ANN001, ANN202
+    for i in range(pos.shape[0]):
+        for j in range(pos.shape[1]):
+            p, v0, tgt = pos[i, j], vel[i, j], target[i, j]
+            a, rate = accel_max[i, j], rate_max[i, j]
+            adt = a * dt
+            for _ in range(n_steps):
+                e = tgt - p
+                if e == 0.0 and v0 == 0.0:
+                    break  # at rest on its target: no later step changes it
+                vd = math.copysign(min(rate, math.sqrt(2.0 * a * abs(e))), e)
+                v = v0 + max(-adt, min(adt, vd - v0))
+                step = v * dt
+                if (
+                    (e > 0 and step >= e)
+                    or (e < 0 and step <= e)
+                    or (abs(e) < ARRIVE_TOLERANCE and abs(v) <= adt)
+                ):
+                    p, v0 = tgt, 0.0
+                else:
+                    p, v0 = p + step, v
+            pos[i, j], vel[i, j] = p, v0
+
+
+_setpoint_steps_compiled = (
+    numba.njit(cache=True, nogil=True)(_setpoint_steps) if AVAILABLE else _setpoint_steps
+)
+
+
+def setpoint_steps(pos, vel, target, rate_max, accel_max, dt_s: float, n_steps: int) -> None:  # noqa: ANN001
+    """``n_steps`` steps of :func:`~ucpr_gym.laws.setpoint_step` on the set-points ``pos``,
+    ``vel`` (N, M, changed in place) towards ``target`` with the limits ``rate_max``,
+    ``accel_max`` (all (N, M) float arrays, C-contiguous), compiled if :data:`AVAILABLE`."""
+    _setpoint_steps_compiled(pos, vel, target, rate_max, accel_max, float(dt_s), int(n_steps))

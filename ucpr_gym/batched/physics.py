@@ -266,9 +266,7 @@ class BatchedUcpr:
                 self.l0, self.wrate, c, self.w_rate, self.w_accel, self.w_lag, dt
             )
             if not self._static:
-                self.sp_pos, self.sp_vel = setpoint_step(
-                    self.sp_pos, self.sp_vel, self.sp_target, self.sp_rate, self.sp_accel, dt
-                )
+                self._setpoint_step()
                 self._static = bool(
                     not self.qd.any()
                     and not self.sp_vel.any()
@@ -282,6 +280,18 @@ class BatchedUcpr:
             tension_min_n=lo,
             tension_max_n=hi,
             finite=np.isfinite(f).all(axis=1),
+        )
+
+    def _setpoint_step(self) -> None:
+        """One substep of the mast set-points (:func:`~ucpr_gym.laws.setpoint_step`; its
+        compiled copy, bit for bit the same, on the numba backend)."""
+        if self.backend == "numba":
+            kernel.setpoint_steps(
+                self.sp_pos, self.sp_vel, self.sp_target, self.sp_rate, self.sp_accel, self.dt, 1
+            )
+            return
+        self.sp_pos, self.sp_vel = setpoint_step(
+            self.sp_pos, self.sp_vel, self.sp_target, self.sp_rate, self.sp_accel, self.dt
         )
 
     def _move_masts(self, pulley_m: np.ndarray, d: np.ndarray, k: np.ndarray) -> None:

@@ -1,9 +1,11 @@
 """Cable-obstacle clearance of N robots at once, each in its own scene, and its deferral.
 
 :class:`ObstacleRows` holds the obstacles of N scenes (up to a few per scene) as arrays and
-measures segments of any of them in one call (:func:`ucpr_gym.geometry.paired_segment_distances`:
-each result is that of :func:`~ucpr_gym.geometry.segment_distances` for the segment and its
-scene, bit for bit). :class:`BatchedDecisionClearance` is
+measures segments of any of them in one call
+(:func:`ucpr_gym.geometry.paired_segment_distances`, compiled for boxes and cylinders where
+numba is installed: :func:`~ucpr_gym.masts.clearance_kernel.paired_grid_distances`); each
+result is that of :func:`~ucpr_gym.geometry.segment_distances` for the segment and its
+scene, bit for bit. :class:`BatchedDecisionClearance` is
 :class:`~ucpr_gym.masts.decision_clearance.DecisionClearance` for N robots: the same bound
 (the distance is 1-Lipschitz in the segment's end points) and the same resolution at the end
 of a decision, so that a batched ``UCPR-Masts-v1`` computes the clearances a decision reads
@@ -17,13 +19,22 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ucpr_gym.geometry import Box, Cylinder, Obstacle, Sphere, paired_segment_distances
+from ucpr_gym.geometry import (
+    SEGMENT_GRIDS,
+    Box,
+    Cylinder,
+    Obstacle,
+    Sphere,
+    paired_segment_distances,
+)
+from ucpr_gym.masts import clearance_kernel
 from ucpr_gym.masts.decision_clearance import ALLOWANCE_M
 
 __all__ = ["BatchedDecisionClearance", "ObstacleRows"]
 
 _KINDS = (Sphere, Box, Cylinder)
 _EXTRA = {Sphere: 1, Box: 5, Cylinder: 2}
+_COMPILED = {Box: clearance_kernel.BOX, Cylinder: clearance_kernel.CYLINDER}
 
 
 def _extra(o: Obstacle) -> list[float]:
@@ -73,9 +84,11 @@ class ObstacleRows:
             if len(q) == 0:
                 continue
             r = rows[q]
-            dist = paired_segment_distances(
-                kind, self._centers[kind][r, s], self._extras[kind][r, s], start_m[q], d[q]
-            )
+            args = (self._centers[kind][r, s], self._extras[kind][r, s], start_m[q], d[q])
+            if clearance_kernel.AVAILABLE and kind in _COMPILED:  # the same operations
+                dist = clearance_kernel.paired_grid_distances(_COMPILED[kind], *args, SEGMENT_GRIDS)
+            else:
+                dist = paired_segment_distances(kind, *args)
             np.minimum.at(out, q, dist)
         return out
 

@@ -22,7 +22,7 @@ try:
 except ImportError:  # pragma: no cover - exercised where numba is absent
     numba = None
 
-__all__ = ["AVAILABLE", "capped_clearance"]
+__all__ = ["AVAILABLE", "capped_clearance", "paired_grid_distances"]
 
 AVAILABLE = numba is not None
 _INV_PHI = (math.sqrt(5.0) - 1.0) / 2.0
@@ -99,9 +99,32 @@ def _capped(kind, center, e, radius, half_z, a, d, iterations, cap, out):  # noq
         out[s] = min(best, cap)
 
 
+def _paired_grid(kind, centers, extras, a, d, grids, sizes, out):  # noqa: ANN001, ANN202
+    """The grid refinement of ``geometry.paired_segment_distances``, one pair at a time."""
+    for p in range(a.shape[0]):
+        cx, cy, cz = centers[p, 0], centers[p, 1], centers[p, 2]
+        e = extras[p]
+        ax, ay, az = a[p, 0], a[p, 1], a[p, 2]
+        dx, dy, dz = d[p, 0], d[p, 1], d[p, 2]
+        lo, width, best = 0.0, 1.0, math.inf
+        for r in range(sizes.shape[0]):
+            n = sizes[r]
+            k, f_min = 0, math.inf
+            for i in range(n):
+                f = _distance(kind, cx, cy, cz, e, ax, ay, az, dx, dy, dz, lo + width * grids[r, i])
+                if f < f_min:
+                    k, f_min = i, f
+            best = min(best, f_min)
+            step = width / (n - 1)
+            lo = max(lo + (k - 1) * step, 0.0)
+            width = min(2 * step, 1.0 - lo)
+        out[p] = best
+
+
 if AVAILABLE:
     _distance = numba.njit(cache=True, nogil=True, inline="always")(_distance)
     _capped = numba.njit(cache=True, nogil=True)(_capped)
+    _paired_grid = numba.njit(cache=True, nogil=True)(_paired_grid)
 
 
 def capped_clearance(
@@ -129,6 +152,36 @@ def capped_clearance(
         np.ascontiguousarray(d, dtype=float),
         int(iterations),
         float(cap_m),
+        out,
+    )
+    return out
+
+
+def paired_grid_distances(
+    kind: int,
+    centers: np.ndarray,
+    extras: np.ndarray,
+    a: np.ndarray,
+    d: np.ndarray,
+    grids: tuple[np.ndarray, ...],
+) -> np.ndarray:
+    """Distance (P,) of segment a[j] + t d[j] (P, 3) to obstacle j (``kind`` BOX or
+    CYLINDER, centres (P, 3), shape rows (P, k) of ``obstacle_arrays``) by the grid
+    refinement of :func:`ucpr_gym.geometry.paired_segment_distances` over ``grids`` (its
+    sample points per round); compiled if :data:`AVAILABLE`."""
+    sizes = np.array([len(g) for g in grids], dtype=np.int64)
+    table = np.zeros((len(grids), int(sizes.max())))
+    for r, g in enumerate(grids):
+        table[r, : len(g)] = g
+    out = np.empty(len(a))
+    _paired_grid(
+        int(kind),
+        np.ascontiguousarray(centers, dtype=float),
+        np.ascontiguousarray(extras, dtype=float),
+        np.ascontiguousarray(a, dtype=float),
+        np.ascontiguousarray(d, dtype=float),
+        table,
+        sizes,
         out,
     )
     return out

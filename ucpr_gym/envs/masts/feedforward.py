@@ -6,6 +6,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ucpr_gym.batched import kernel
 from ucpr_gym.control.feedforward import FeedforwardPlan
 from ucpr_gym.geometry import Box, Cylinder, Obstacle
 from ucpr_gym.laws.cable import prestretched_rest_length_m
@@ -135,7 +136,8 @@ class BatchedMastFeedforward:
     """:class:`MastFeedforward` for N robots at once, each with its own shadow set-points.
 
     The shadow follows the targets by :func:`~ucpr_gym.laws.setpoint_step` (the law the
-    simulator's set-point generator runs, the same operations as its per-joint loop), and the
+    simulator's set-point generator runs, the same operations as its per-joint loop; its
+    compiled copy :func:`~ucpr_gym.batched.kernel.setpoint_steps` where numba is installed), and the
     three poses of every robot go through :meth:`MastFeedforward.rest_lengths`' hot path in
     one call: robot i's commands equal those of a :class:`MastFeedforward` fed its steps.
 
@@ -150,6 +152,8 @@ class BatchedMastFeedforward:
         self._rate, self._accel = np.array(bank._vmax), np.array(bank._amax)
         self._dt_s = bank._dt
         self.pos, self.vel, self.target = (np.zeros((num_envs, 6)) for _ in range(3))
+        self._rate_n = np.tile(self._rate, (num_envs, 1))
+        self._accel_n = np.tile(self._accel, (num_envs, 1))
 
     def reset(self, mask: np.ndarray) -> None:
         """The shadows of the robots of ``mask`` at rest on nominal."""
@@ -161,12 +165,18 @@ class BatchedMastFeedforward:
         ff = self.single
         if target is not None:
             self.target = np.array(target, dtype=float)
-        before = self.pos
+        before = self.pos.copy()
         if not (np.array_equal(self.pos, self.target) and not self.vel.any()):
-            for _ in range(self.n_sub):
-                self.pos, self.vel = setpoint_step(
-                    self.pos, self.vel, self.target, self._rate, self._accel, self._dt_s
+            if kernel.AVAILABLE:  # the same operations, compiled
+                limits = (self._rate_n, self._accel_n)
+                kernel.setpoint_steps(
+                    self.pos, self.vel, self.target, *limits, self._dt_s, self.n_sub
                 )
+            else:
+                for _ in range(self.n_sub):
+                    self.pos, self.vel = setpoint_step(
+                        self.pos, self.vel, self.target, self._rate, self._accel, self._dt_s
+                    )
         move = self.pos - before
         masts = measured[:, None, :] + _STEPS_AHEAD[:, None] * move[:, None, :]
         n = len(k)
