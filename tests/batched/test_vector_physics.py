@@ -261,3 +261,44 @@ def test_compiled_setpoint_steps_equal_the_law_bit_for_bit():
     np.testing.assert_array_equal(got_p, want_p)
     np.testing.assert_array_equal(got_v, want_v)
     assert (got_p[8:16] == target[8:16]).any() and (got_p[16:] != target[16:]).any()
+
+
+def test_compiled_moving_masts_equal_the_numpy_laws():
+    """The compiled moving-mast loop against the numpy substeps: randomised robots, mast
+    targets changing (moving, arriving, at rest), slack and force-limited motors; each step
+    from the numpy path's state, to 1e-12 (libm's cos/sin and the unrolled sums may round the
+    last bit differently from numpy's, which slack transitions amplify over many steps)."""
+    from ucpr_gym.batched import kernel
+
+    if not kernel.AVAILABLE:
+        pytest.skip("numba is not installed")
+    nominal = default_robot()
+    weak = nominal.replace(mast=replace(nominal.mast, torque_max_n_m=0.5, force_max_n=205.0))
+    robots = [*_robots(3, 11), weak]
+    sims = {b: BatchedUcpr(4, nominal, backend=b) for b in ("numpy", "numba")}
+    p0 = np.array([0.0, 0.0, 0.3])
+    for sim in sims.values():
+        for i, r in enumerate(robots):
+            sim.reset_one(i, r, p0, np.zeros(3), np.zeros(3))
+    rng = np.random.default_rng(2)
+    base = sims["numpy"].prev_cmd.copy()
+    for step in range(60):
+        if step % 15 == 0:
+            targets = rng.uniform(-1, 1, (4, 6)) * [0.3, 0.3, 0.3, 0.05, 0.05, 0.05]
+            targets[0] = 0.0  # robot 0 rests
+            for sim in sims.values():
+                sim.set_mast_targets(targets)
+        cmd = base + rng.normal(0, 2e-3, (4, 3)) + (0.02 if step == 30 else 0.0)  # slack
+        a, b = sims["numpy"], sims["numba"]
+        for name in ("p", "v", "q", "qd", "l0", "wrate", "sp_pos", "sp_vel", "prev_cmd"):
+            setattr(b, name, getattr(a, name).copy())
+        b.geometry.valid = False
+        events = {name: sim.step(cmd, 20) for name, sim in sims.items()}
+        for name in ("p", "v", "q", "qd", "l0", "wrate", "sp_pos", "sp_vel"):
+            np.testing.assert_allclose(getattr(b, name), getattr(a, name), rtol=0, atol=1e-12)
+        np.testing.assert_allclose(
+            events["numba"].tension_min_n, events["numpy"].tension_min_n, rtol=0, atol=1e-7
+        )
+        np.testing.assert_array_equal(events["numba"].slack, events["numpy"].slack)
+        np.testing.assert_allclose(b.efforts(), a.efforts(), rtol=0, atol=1e-7)
+    assert sims["numba"].compiled_steps > 0

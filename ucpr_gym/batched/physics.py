@@ -237,6 +237,8 @@ class BatchedUcpr:
             events = self._step_compiled(cmd, n, interpolate, hold_bound, lo, hi)
             if events is not None:
                 return events
+        if self.backend == "numba" and not self._static:
+            return self._step_moving_compiled(cmd, n, interpolate, lo, hi)
         f = np.empty((self.num_envs, 3))
         for s in range(n):
             c = prev + ((s + 1) / n) * diff if interpolate else cmd
@@ -267,12 +269,7 @@ class BatchedUcpr:
             )
             if not self._static:
                 self._setpoint_step()
-                self._static = bool(
-                    not self.qd.any()
-                    and not self.sp_vel.any()
-                    and np.array_equal(self.sp_pos, self.sp_target)
-                    and np.array_equal(self.q, self.sp_pos)
-                )
+                self._static = self._at_rest()
         self.prev_cmd = cmd.copy()
         return BatchEvents(
             slack=lo <= 0.0,
@@ -280,6 +277,34 @@ class BatchedUcpr:
             tension_min_n=lo,
             tension_max_n=hi,
             finite=np.isfinite(f).all(axis=1),
+        )
+
+    def _step_moving_compiled(self, cmd, n, interpolate, lo, hi) -> BatchEvents:
+        """All substeps with the masts moving in the compiled loop
+        (:func:`~ucpr_gym.batched.kernel.run_moving_substeps`, tested equal to the numpy path)."""
+        kernel.step_moving(self, cmd, n, interpolate, lo, hi)
+        self._static = self._at_rest()
+        return self._compiled_events(cmd, lo, hi)
+
+    def _at_rest(self) -> bool:
+        """No mast moves and every set-point rests on its target, where the mast is."""
+        return bool(
+            not self.qd.any()
+            and not self.sp_vel.any()
+            and np.array_equal(self.sp_pos, self.sp_target)
+            and np.array_equal(self.q, self.sp_pos)
+        )
+
+    def _compiled_events(self, cmd: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> BatchEvents:
+        """The events of a step the compiled loop ran (its commands ``cmd`` now the last)."""
+        self.prev_cmd = cmd.copy()
+        self.compiled_steps += 1
+        return BatchEvents(
+            slack=lo <= 0.0,
+            overload=hi > self.t_max,
+            tension_min_n=lo,
+            tension_max_n=hi,
+            finite=np.isfinite(self.p).all(axis=1) & np.isfinite(self.v).all(axis=1),
         )
 
     def _setpoint_step(self) -> None:
@@ -339,15 +364,7 @@ class BatchedUcpr:
             hi.fill(-np.inf)
             return None
         self.motors.hold()
-        self.prev_cmd = cmd.copy()
-        self.compiled_steps += 1
-        return BatchEvents(
-            slack=lo <= 0.0,
-            overload=hi > self.t_max,
-            tension_min_n=lo,
-            tension_max_n=hi,
-            finite=np.isfinite(self.p).all(axis=1) & np.isfinite(self.v).all(axis=1),
-        )
+        return self._compiled_events(cmd, lo, hi)
 
 
 def _lengths(
