@@ -2,15 +2,17 @@
 PyBullet env, ``make_vec(..., "sync")`` and ``"async"`` (same run); PPO fps on it against 4
 ``SubprocVecEnv`` PyBullet envs (same run); peak RSS of a process holding N = 1024.
 
-    python benchmarks/bench_vector.py [--quick] [--ids UCPR-v0,UCPR-Masts-v0]
+    python benchmarks/bench_vector.py [--quick] [--ids UCPR-v0,UCPR-Masts-v0,UCPR-Masts-v1]
         [--n 1,16,64,256,1024] [--repeats 3] [--no-ppo] [--no-rss]
 
 Random actions; an ended episode is reset inside the timed loop (same-step autoreset for the
-vector envs, so every counted step is a physics step). Medians of ``--repeats`` runs, the
-configurations interleaved within each repeat. "per core ×" divides each rate by the cores it
-can use (async: min(4, cpus); the others 1) and by the single env's rate. PPO: SB3 defaults and
-``MlpPolicy``, except ``n_steps = 8192 / n_envs`` so both collect the same 8192-sample rollouts
-and do the same gradient work. An id without a ``vector_entry_point`` skips its batched rows.
+vector envs, so every counted step is a physics step; a ``UCPR-Masts-v1`` step is a decision).
+Medians of ``--repeats`` runs, the configurations interleaved within each repeat; "reset ms"
+is the time of a seeded ``reset()`` of the whole env divided by its sub-envs. "per core ×"
+divides each rate by the cores it can use (async: min(4, cpus); the others 1) and by the
+single env's rate. PPO: SB3 defaults and ``MlpPolicy``, except ``n_steps = 8192 / n_envs`` so
+both collect the same 8192-sample rollouts and do the same gradient work. An id without a
+``vector_entry_point`` skips its batched rows.
 """
 
 from __future__ import annotations
@@ -59,10 +61,13 @@ class _Case:
         self.vector = mode is not None
         self.actions = _actions(space, (steps, n) if self.vector else (steps,), 0)
         self.rates: list[float] = []
+        self.resets_s: list[float] = []  # reset time per sub-env
 
     def rate(self, seed: int) -> float:
         env = self.env
+        t0 = time.perf_counter()
         env.reset(seed=seed)
+        self.resets_s.append((time.perf_counter() - t0) / self.n)
         t0 = time.perf_counter()
         if self.vector:
             for a in self.actions:
@@ -108,12 +113,16 @@ def throughput(env_id: str, ns: list[int], repeats: int, single_steps: int, env_
             case.close()
     single = float(np.median(cases[0].rates))
     print(f"\n{env_id}: env-steps/s, median of {repeats} (random actions)")
-    print(f"  {'backend':<20} {'N':>5} {'env-steps/s':>12} {'cores':>6} {'per core ×':>11}")
+    print(
+        f"  {'backend':<20} {'N':>5} {'env-steps/s':>12} {'cores':>6} {'per core ×':>11} "
+        f"{'reset ms':>9}"
+    )
     for case in cases:
         med = float(np.median(case.rates))
+        reset_ms = float(np.median(case.resets_s)) * 1e3
         print(
             f"  {case.label:<20} {case.n:>5} {med:>12,.0f} {case.cores:>6} "
-            f"{med / case.cores / single:>11.1f}"
+            f"{med / case.cores / single:>11.1f} {reset_ms:>9.2f}"
         )
     return single
 

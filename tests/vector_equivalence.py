@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+import pytest
 from gymnasium.vector import AutoresetMode
 
 from ucpr_gym.geometry import Sphere
@@ -114,6 +115,20 @@ def count_events(counts, infos, num_envs):
                 np.sum(~part["is_success"][done])
             )
     return counts
+
+
+def assert_episode_rows_close(csv_a, csv_b):
+    """Two ``episodes.csv`` texts have the same columns and rows: numbers to 1e-5 relative
+    (1e-7 absolute), names and flags exactly."""
+    rows_a = [line.split(",") for line in csv_a.splitlines()]
+    rows_b = [line.split(",") for line in csv_b.splitlines()]
+    assert rows_a[0] == rows_b[0] and len(rows_a) == len(rows_b)
+    for a, b in zip(rows_a[1:], rows_b[1:], strict=True):
+        for x, y in zip(a, b, strict=True):
+            try:
+                assert float(x) == pytest.approx(float(y), rel=1e-5, abs=1e-7), (x, y)
+            except ValueError:
+                assert x == y  # names and flags
 
 
 def assert_make_vec_is_native(env_id, num_envs, native_cls, episode_steps):

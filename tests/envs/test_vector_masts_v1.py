@@ -16,7 +16,6 @@ from tests.vector_equivalence import (
     on_cable,
     rollout_differences,
 )
-from ucpr_gym.envs.masts.v1 import UcprMastsV1Env
 from ucpr_gym.envs.masts.vector_v1 import UcprMastsV1VectorEnv
 
 MODES = list(AutoresetMode)
@@ -101,12 +100,7 @@ def test_bad_input_and_keyword_errors():
         UcprMastsV1VectorEnv(0)
     with pytest.raises(ValueError, match="not supported by the UCPR-Masts-v1"):
         UcprMastsV1VectorEnv(2, render_mode="rgb_array")
-    for kwargs in ({"split": "val"}, {"decision_hz": 3}, {"difficulty": "hardest"}):
-        with pytest.raises(ValueError) as single:
-            UcprMastsV1Env(**kwargs)
-        with pytest.raises(ValueError) as vec:
-            UcprMastsV1VectorEnv(2, **kwargs)
-        assert str(vec.value) == str(single.value)
+    # the keyword errors are the single env's: tests/envs/test_env_hostile_arguments.py
     vec = UcprMastsV1VectorEnv(2)
     try:
         with pytest.raises(RuntimeError, match="reset"):

@@ -21,6 +21,7 @@ pytest.importorskip("stable_baselines3")
 from agents import evaluate as ev
 from agents import train as tr
 from tests.cli_checks import exit2 as _exit2  # noqa: E402
+from tests.vector_equivalence import assert_episode_rows_close  # noqa: E402
 from ucpr_gym.training.sb3.native_vec import (  # noqa: E402
     BatchedEnvView,
     default_vec_env,
@@ -261,12 +262,5 @@ def test_policy_trained_on_the_batched_env_scores_the_same_on_pybullet(tmp_path)
         out = tmp_path / backend
         argv = ["--env", "UCPR-v0", "--model", str(run), "--episodes", "2", "--out", str(out)]
         assert ev.main([*argv, "--backend", backend, "--baselines", "none"]) == 0
-        lines = (out / "episodes.csv").read_text().splitlines()
-        rows[backend] = [line.split(",") for line in lines]
-    assert rows["pybullet"][0] == rows["batched"][0]  # same columns
-    for a, b in zip(rows["pybullet"][1:], rows["batched"][1:], strict=True):
-        for x, y in zip(a, b, strict=True):
-            try:
-                assert float(x) == pytest.approx(float(y), rel=1e-5, abs=1e-7), (x, y)
-            except ValueError:
-                assert x == y  # names and flags
+        rows[backend] = (out / "episodes.csv").read_text()
+    assert_episode_rows_close(rows["pybullet"], rows["batched"])

@@ -36,7 +36,11 @@ PYBULLET_ENV_BYTES = 32_000_000
 #: Memory per SubprocVecEnv worker process (a Python process with the package and SB3 imported:
 #: 240 MB max RSS measured; a worker itself was not measured).
 SUBPROC_WORKER_BYTES = 256_000_000
-_NATIVE_ENV_BYTES = {"UCPR-v0": TRACKING_ENV_BYTES, "UCPR-Masts-v0": MASTS_ENV_BYTES}
+_NATIVE_ENV_BYTES = {
+    "UCPR-v0": TRACKING_ENV_BYTES,
+    "UCPR-Masts-v0": MASTS_ENV_BYTES,
+    "UCPR-Masts-v1": MASTS_ENV_BYTES,
+}
 
 
 def check_n_envs(env_id: str, n_envs: int, vec_env: str) -> None:
