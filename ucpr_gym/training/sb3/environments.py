@@ -30,11 +30,7 @@ def check_env_starts(
 ) -> None:
     """Make and reset one env as training will (so that kwargs failing at ``make`` or at
     ``reset`` fail before any run folder exists); unknown kwargs raise CliError."""
-    try:
-        env = make_env_fn(env_id, env_kwargs, residual_on)
-    except TypeError as err:  # an argument the env does not take
-        reason = str(err).split(" was raised from")[0]  # gymnasium appends the kwargs
-        raise CliError(f"--env-kwargs / env_kwargs for {env_id}: {reason}") from None
+    env = make_env_fn(env_id, env_kwargs, residual_on)
     try:
         env.reset(seed=seed)
     finally:
@@ -60,9 +56,14 @@ def make_env_fn(
     """``gymnasium.make`` for a UCPR env; the env ends its own episodes, so no extra TimeLimit.
 
     ``residual_on`` wraps it so that actions are residuals on a scripted controller.
-    Invalid kwargs raise ValueError from the environment's constructor.
+    Invalid kwargs raise ValueError from the environment's constructor; a keyword the env does
+    not take (from ``--env-kwargs`` or a run folder's ``config.yml``) raises CliError naming it.
     """
-    env = gym.make(f"ucpr_gym:{env_id}", max_episode_steps=-1, **env_kwargs)
+    try:
+        env = gym.make(f"ucpr_gym:{env_id}", max_episode_steps=-1, **env_kwargs)
+    except TypeError as err:  # an argument the env does not take
+        reason = str(err).split(" was raised from")[0]  # gymnasium appends the kwargs
+        raise CliError(f"--env-kwargs / env_kwargs for {env_id}: {reason}") from None
     if residual_on is not None:
         env = ResidualOnController(env, lambda e: make_controller(residual_on, e))
     return env
