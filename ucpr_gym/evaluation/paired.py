@@ -30,6 +30,7 @@ from typing import TextIO
 
 import numpy as np
 
+from ucpr_gym.config_io import truncate
 from ucpr_gym.evaluation.intervals import iqm_ci, mean_ci
 from ucpr_gym.evaluation.model_card import CARD_METRICS, MASTS_CARD_METRICS
 
@@ -68,12 +69,25 @@ def metric_scale(column: str) -> tuple[str, float]:
 
 
 def _value(text: str, where: str) -> float:
+    if text is None:  # a row shorter than the header (csv.DictReader fills in None)
+        raise ValueError(f"{where}: fewer fields than the header")
     if text in ("True", "False"):
         return float(text == "True")
     try:
         return float(text)
     except ValueError:
         raise ValueError(f"{where}: not a number: {text!r}") from None
+
+
+def _seed(text: str, where: str) -> int:
+    """An evaluation seed: a plain integer (``10000.7``, ``nan`` or ``inf`` are refused, not
+    truncated)."""
+    if text is None:
+        raise ValueError(f"{where}: fewer fields than the header")
+    try:
+        return int(text.strip())
+    except ValueError:
+        raise ValueError(f"{where}: seed must be an integer, got {truncate(text, 40)!r}") from None
 
 
 def _lines(fh: TextIO, path: Path) -> Iterator[str]:
@@ -95,16 +109,22 @@ def _episodes(path: Path, column: str) -> dict[str, dict[str, dict[int, float]]]
             if need not in fields:
                 raise ValueError(f"{path}: no column {need!r} (columns: {', '.join(fields)})")
         out: dict[str, dict[str, dict[int, float]]] = defaultdict(lambda: defaultdict(dict))
-        for line, row in enumerate(reader, start=2):
-            run = row.get("run") or row["policy"]
-            where = f"{path}:{line}"
-            value = _value(row[column], where)
-            if not np.isfinite(value):
-                raise ValueError(
-                    f"{where}: {column} is {value} for {row['policy']}; the metric is not "
-                    "finite here (e.g. a clearance on an env without obstacles)"
-                )
-            out[row["policy"]][run][int(_value(row["seed"], where))] = value
+        try:
+            for row in reader:
+                where = f"{path}:{reader.line_num}"
+                if None in row:
+                    raise ValueError(f"{where}: more fields than the header")
+                run = row.get("run") or row["policy"]
+                value = _value(row[column], where)
+                if not np.isfinite(value):
+                    raise ValueError(
+                        f"{where}: {column} is {value} for {truncate(row['policy'], 40)}; the "
+                        "metric is not finite here (e.g. a clearance on an env without obstacles)"
+                    )
+                out[row["policy"]][run][_seed(row["seed"], where)] = value
+        except csv.Error as err:  # e.g. a field over csv.field_size_limit()
+            at = f"{path}:{reader.line_num + 1}"  # the record being read starts after line_num
+            raise ValueError(f"{at}: not an episodes.csv ({err})") from None
     if not out:
         raise ValueError(f"{path}: no episodes")
     return out
@@ -139,6 +159,13 @@ def paired_runs(path: Path, reference: str, column: str) -> list[PairedRun]:
     return out
 
 
+def _text(label: str) -> str:
+    """A policy or run label as one markdown table cell: ``|`` escaped, a line break or other
+    control character shown as its escape (``\\n``), so that no label breaks the table."""
+    out = label.replace("\\", "\\\\").replace("|", "\\|")
+    return "".join(c if c.isprintable() else c.encode("unicode_escape").decode() for c in out)
+
+
 def _cell(est: float, lo: float, hi: float, scale: float) -> str:
     return f"{scale * est:+.4g} [{scale * lo:+.4g}, {scale * hi:+.4g}]"
 
@@ -150,7 +177,8 @@ def paired_table(path: Path, reference: str, column: str) -> str:
     label, scale = metric_scale(column)
     n = len(runs[0].diff)
     lines = [
-        f"{label}: policy − {reference}, paired over {n} evaluation episodes (the same seeds)",
+        f"{label}: policy − {_text(reference)}, paired over {n} evaluation episodes "
+        "(the same seeds)",
         "",
         "| policy | run | interval | difference [95 % CI] | episodes below | episodes above |",
         "|---|---|---|---|---|---|",
@@ -163,13 +191,14 @@ def paired_table(path: Path, reference: str, column: str) -> str:
             means = np.array([r.diff.mean() for r in group])
             below = sum(r.below for r in group) / len(group)
             above = sum(r.above for r in group) / len(group)
+            cell = _cell(*iqm_ci(means), scale)
             lines.append(
-                f"| {policy} | {len(group)} runs | seeds (IQM) | {_cell(*iqm_ci(means), scale)} "
+                f"| {_text(policy)} | {len(group)} runs | seeds (IQM) | {cell} "
                 f"| {below:.3g} per run | {above:.3g} per run |"
             )
         for r in group:
             lines.append(
-                f"| {policy} | {r.run} | episodes | {_cell(*mean_ci(r.diff), scale)} "
+                f"| {_text(policy)} | {_text(r.run)} | episodes | {_cell(*mean_ci(r.diff), scale)} "
                 f"| {r.below} | {r.above} |"
             )
     return "\n".join(lines) + "\n"
