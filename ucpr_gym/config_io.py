@@ -253,7 +253,9 @@ class _NoAliasDumper(yaml.SafeDumper):
         return True
 
 
-def dump_yaml(data: Any, sort_keys: bool = False) -> str:
+def dump_yaml(data: Any, sort_keys: bool = False, **options: Any) -> str:
     """``yaml.safe_dump`` without anchors or aliases (a value used twice is written twice), so
-    that :func:`load_yaml`, which refuses aliases, reads back every file the package writes."""
-    return yaml.dump(data, Dumper=_NoAliasDumper, sort_keys=sort_keys)
+    that :func:`load_yaml`, which refuses aliases, reads back every file the package writes.
+    ``options`` are ``yaml.dump``'s (e.g. ``default_flow_style``, ``allow_unicode``,
+    ``width``)."""
+    return yaml.dump(data, Dumper=_NoAliasDumper, sort_keys=sort_keys, **options)

@@ -220,7 +220,9 @@ def test_seeds_run_one_config_per_training_seed(tmp_path, capsys):
 
 
 def test_a_failing_trial_is_failed_with_its_error_and_the_study_goes_on(tmp_path, capsys):
-    params = "  batch_size: {distribution: categorical, choices: [1]}\n"  # PPO refuses it
+    # a layer of -1 units: torch refuses it when the trial builds the policy (batch_size 1,
+    # which PPO refuses too, is now refused with the space, before any study: test_tune_hostile)
+    params = "  policy_kwargs.net_arch: {distribution: categorical, choices: [[-1]]}\n"
     space = _space(tmp_path / "space", params)
     code = _tune(_args(space, tmp_path / "runs", "--n-trials", "2"))
     out = capsys.readouterr().out

@@ -28,9 +28,7 @@ from __future__ import annotations
 import re
 from typing import Any
 
-import yaml
-
-from ucpr_gym.config_io import parse_yaml
+from ucpr_gym.config_io import dump_yaml, parse_yaml
 
 __all__ = ["FENCE", "front_matter", "metric_type", "split_front_matter", "with_front_matter"]
 
@@ -106,5 +104,5 @@ def front_matter(
 def with_front_matter(card: str, header: dict[str, Any]) -> str:
     """``card`` with ``header`` as its front matter (an existing header is replaced)."""
     _, body = split_front_matter(card)
-    text = yaml.safe_dump(header, sort_keys=False, allow_unicode=True, width=100)
+    text = dump_yaml(header, allow_unicode=True, width=100)
     return f"{FENCE}\n{text}{FENCE}\n\n{body}"

@@ -16,10 +16,11 @@ from pathlib import Path
 from typing import Any
 
 import ucpr_gym
-from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml, parse_yaml
+from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml, parse_yaml, short_repr
 from ucpr_gym.durable import publish_dir
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.frame_stack import check_frame_stack
+from ucpr_gym.training.sb3.hyperparam_ranges import check_hyperparam
 
 __all__ = [
     "ALGOS",
@@ -163,9 +164,14 @@ def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any]
     if not Path(path).is_file():
         raise CliError(f"config {path} does not exist")
     data = load_yaml(path)
-    if not isinstance(data, dict) or env_id not in data:
-        keys = sorted(data) if isinstance(data, dict) else data
-        raise ConfigError(f"{path}: no section for {env_id!r} (found {keys!r})")
+    if not isinstance(data, dict):  # never its contents: the file may be any text file
+        raise ConfigError(
+            f"{path}: not a hyperparameter file (a mapping of env id -> section; found "
+            f"{'nothing' if data is None else 'a ' + type(data).__name__})"
+        )
+    if env_id not in data:
+        keys = short_repr(sorted(map(str, data)), 120)
+        raise ConfigError(f"{path}: no section for {env_id!r} (sections: {keys})")
     raw = data[env_id]
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: {env_id} must be a mapping of hyperparameters")
@@ -199,6 +205,9 @@ def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any]
                 f"{where}.{key} must be a number (or lin_<number> for a schedule), "
                 f"got {value!r:.60}"
             )
+    for key, value in raw.items():  # ranges: a value SB3 would fail on, or misuse, is refused
+        if not callable(res[key]):
+            check_hyperparam(key, value, where)
     return raw, res
 
 

@@ -8,9 +8,7 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-import yaml
-
-from ucpr_gym.config_io import ConfigError
+from ucpr_gym.config_io import ConfigError, dump_yaml
 
 __all__ = ["DISTRIBUTIONS", "Param", "parse_param"]
 
@@ -67,7 +65,7 @@ class Param:
 def _label(choice: Any) -> Any:
     if choice is None or isinstance(choice, (bool, int, float, str)):
         return choice
-    return yaml.safe_dump(choice, default_flow_style=True).strip()
+    return dump_yaml(choice, sort_keys=True, default_flow_style=True).strip()
 
 
 def _number(value: Any, where: str) -> float:

@@ -21,10 +21,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import optuna  # noqa: E402
-import yaml  # noqa: E402
 from optuna.trial import TrialState  # noqa: E402
 from optuna.visualization import matplotlib as ovm  # noqa: E402
 
+from ucpr_gym.config_io import dump_yaml  # noqa: E402
 from ucpr_gym.training.tune.space import SearchSpace  # noqa: E402
 
 __all__ = ["write_report"]
@@ -77,7 +77,7 @@ def best_config(study: Any, space: SearchSpace, n_timesteps: int) -> str:
         f"# Base config: {space.base_path.name}; search space: {space.path.name}.\n"
         f"# Train it: ucpr train --env {space.env_id} --algo {space.algo} --config THIS_FILE\n"
     )
-    return head + yaml.safe_dump({space.env_id: section}, sort_keys=False)
+    return head + dump_yaml({space.env_id: section})
 
 
 def _figure(path: Path, plot: Any) -> None:

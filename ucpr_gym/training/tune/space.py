@@ -30,14 +30,14 @@ from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import yaml
 from stable_baselines3.common.vec_env import VecNormalize
 
-from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
+from ucpr_gym.config_io import CONFIG_DIR, ConfigError, dump_yaml, load_yaml, short_repr
 from ucpr_gym.errors import CliError
 from ucpr_gym.seeds import HELD_OUT_SEED
 from ucpr_gym.training.sb3.environments import check_env_starts
 from ucpr_gym.training.sb3.factory import TASKS, algo_class, load_hyperparams
+from ucpr_gym.training.sb3.hyperparam_ranges import check_param_range
 from ucpr_gym.training.tune.params import Param, parse_param
 
 __all__ = [
@@ -215,7 +215,13 @@ def load_space(path: Path, env_id: str, algo: str) -> SearchSpace:
     extra = sorted(set(data) - _TOP_KEYS)
     if extra:
         raise ConfigError(f"{path}: unknown key(s) {extra}; valid: {sorted(_TOP_KEYS)}")
-    base_path = path.parent / data["base"] if "base" in data else None
+    base = data.get("base")
+    if "base" in data and not (isinstance(base, str) and base.strip()):
+        raise ConfigError(
+            f"{path}: base must be the path of an agents config (a string), got "
+            f"{short_repr(base, 40)}"
+        )
+    base_path = path.parent / base if "base" in data else None
     if base_path is None:
         base_path = CONFIG_DIR / "agents" / f"{algo}_{TASKS.get(env_id, env_id)}.yaml"
     raw, _ = load_hyperparams(base_path, algo, env_id)
@@ -237,7 +243,12 @@ def load_space(path: Path, env_id: str, algo: str) -> SearchSpace:
     for name, spec in params_raw.items():
         where = f"{path}: params.{name}"
         _check_name(str(name), cls, env_id, where)
-        params.append(parse_param(str(name), spec, where))
+        param = parse_param(str(name), spec, where)
+        bounds = [param.low, param.high]
+        if param.distribution == "int":
+            bounds = [int(b) for b in bounds]
+        check_param_range(param.name, list(param.choices) or bounds, where)
+        params.append(param)
     return SearchSpace(
         path,
         env_id,
@@ -262,7 +273,7 @@ def check_space(space: SearchSpace) -> None:
     section = space.config_section(values)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / space.base_path.name
-        path.write_text(yaml.safe_dump({space.env_id: section}))
+        path.write_text(dump_yaml({space.env_id: section}))
         try:
             load_hyperparams(path, space.algo, space.env_id)
         except (CliError, ConfigError) as err:

@@ -21,9 +21,9 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
-import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
+from ucpr_gym.config_io import dump_yaml, load_yaml
 from ucpr_gym.evaluation.loop import EvaluationResult
 from ucpr_gym.training.evaluate.policies import BATCHED, evaluate_policies
 from ucpr_gym.training.sb3.model_policy import SB3Policy, load_model_policy
@@ -139,7 +139,7 @@ def run_trial(
     folder = Path(trials_dir) / f"trial_{trial.number:04d}"
     folder.mkdir(parents=True, exist_ok=True)
     config = folder / "config.yaml"
-    config.write_text(yaml.safe_dump({space.env_id: section}, sort_keys=False))
+    config.write_text(dump_yaml({space.env_id: section}))
     val_kwargs = validation_env_kwargs(space, section)
     failure_m = _failure_error_m(space.env_id, val_kwargs)
 
@@ -167,7 +167,7 @@ def run_trial(
         command=f"ucpr tune: trial {trial.number} of study {trial.study.study_name}",
         callbacks=[callback],
     )
-    trained = yaml.safe_load((run / "config.yml").read_text()).get("n_timesteps_trained")
+    trained = load_yaml(run / "config.yml").get("n_timesteps_trained")
     _set_attrs(trial, {"run": str(run), "n_timesteps_trained": trained})
     if callback.pruned_at is not None:
         assert callback.last is not None

@@ -1,0 +1,119 @@
+"""The valid range of each numeric SB3 hyperparameter the training configs and the tune spaces
+set, so that a value SB3 would fail on (or silently misuse) is refused when the file is read,
+before any run folder or study exists.
+
+A config's value is checked by :func:`check_hyperparam` (``ucpr train``, ``ucpr imitate`` and
+every trial read configs through :func:`~ucpr_gym.training.sb3.factory.load_hyperparams`); a
+tune space's parameter by :func:`check_param_range`, on both bounds of a ``float``/``int``
+distribution (the ranges are intervals, so every value between them is valid too) and on every
+categorical choice. Names not listed here (``policy_kwargs``, ``env_kwargs``, ``normalize``,
+...) are checked where they are used.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+from ucpr_gym.config_io import ConfigError, short_repr
+
+__all__ = ["HYPERPARAM_RANGES", "Range", "check_hyperparam", "check_param_range"]
+
+
+@dataclass(frozen=True)
+class Range:
+    """An interval of valid values (``low``/``high`` excluded where ``*_open``); ``integer``:
+    only integers; ``also``: values valid outside the interval (e.g. SB3's ``-1``)."""
+
+    low: float = -math.inf
+    high: float = math.inf
+    low_open: bool = False
+    high_open: bool = False
+    integer: bool = False
+    also: tuple[float, ...] = ()
+
+    def contains(self, value: float) -> bool:
+        if value in self.also:
+            return True
+        if self.integer and value != int(value):
+            return False
+        above = value > self.low if self.low_open else value >= self.low
+        below = value < self.high if self.high_open else value <= self.high
+        return above and below
+
+    def describe(self) -> str:
+        kind = "an integer" if self.integer else "a number"
+        parts = []
+        if self.low > -math.inf:
+            parts.append(f"{'>' if self.low_open else '>='} {self.low:g}")
+        if self.high < math.inf:
+            parts.append(f"{'<' if self.high_open else '<='} {self.high:g}")
+        text = f"{kind} {' and '.join(parts)}" if parts else kind
+        return text + "".join(f" (or {a:g})" for a in self.also)
+
+
+_POSITIVE = Range(0.0, low_open=True)
+_NON_NEGATIVE = Range(0.0)
+_UNIT = Range(0.0, 1.0)
+_COUNT = Range(1.0, integer=True)
+
+#: Algorithm argument (or ``n_envs``) -> its valid values, for PPO, SAC, TD3 and TQC.
+HYPERPARAM_RANGES: dict[str, Range] = {
+    "n_envs": _COUNT,
+    "learning_rate": _POSITIVE,
+    "n_steps": _COUNT,
+    # PPO's advantage normalisation needs 2; a minibatch of 1 is no use to the others either
+    "batch_size": Range(2.0, integer=True),
+    "n_epochs": _COUNT,
+    "gamma": _UNIT,
+    "gae_lambda": _UNIT,
+    "clip_range": _POSITIVE,
+    "clip_range_vf": _POSITIVE,
+    "ent_coef": _NON_NEGATIVE,
+    "vf_coef": _NON_NEGATIVE,
+    "max_grad_norm": _POSITIVE,
+    "target_kl": _POSITIVE,
+    "buffer_size": _COUNT,
+    "learning_starts": Range(0.0, integer=True),
+    "tau": Range(0.0, 1.0, low_open=True),
+    "train_freq": _COUNT,
+    "gradient_steps": Range(1.0, integer=True, also=(-1.0,)),  # -1: as many as env steps
+    "target_update_interval": _COUNT,
+    "policy_delay": _COUNT,
+    "target_policy_noise": _NON_NEGATIVE,
+    "target_noise_clip": _NON_NEGATIVE,
+    "top_quantiles_to_drop_per_net": Range(0.0, integer=True),
+}
+
+
+def _problem(name: str, value: Any) -> str | None:
+    """Why ``value`` is not a valid ``name`` (None if it is, or if it is not a plain number:
+    ``ent_coef: auto``, a ``lin_`` schedule, ``train_freq: [1, episode]`` are checked by SB3's
+    own parsing and the config reader)."""
+    valid = HYPERPARAM_RANGES.get(name)
+    if valid is None or value is None or isinstance(value, str | list | tuple | dict):
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        return f"must be {valid.describe()}, got {short_repr(value, 40)}"
+    if valid.integer and not isinstance(value, int) and value not in valid.also:
+        return f"must be {valid.describe()}, got {value!r}"
+    if not math.isfinite(value) or not valid.contains(value):
+        return f"must be {valid.describe()}, got {value!r}"
+    return None
+
+
+def check_hyperparam(name: str, value: Any, where: str) -> None:
+    """Raise ConfigError ``"<where>.<name> must be …, got …"`` unless ``value`` is valid."""
+    problem = _problem(name, value)
+    if problem:
+        raise ConfigError(f"{where}.{name} {problem}")
+
+
+def check_param_range(name: str, values: list[Any], where: str) -> None:
+    """Raise ConfigError naming ``where`` unless every one of ``values`` (a distribution's
+    bounds, or its choices) is a valid ``name``."""
+    for value in values:
+        problem = _problem(name, value)
+        if problem:
+            raise ConfigError(f"{where}: {name} {problem}")
