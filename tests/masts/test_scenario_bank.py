@@ -181,8 +181,9 @@ def test_reset_replays_a_given_layout_and_a_bank_index(bank):
     layout = [Box((0.3, 0.0, 0.2), (0.03, 0.03, 0.2))]
     _, info = env.reset(seed=0, options={"obstacles": layout})
     assert info["obstacles"] == tuple(layout) and info["bank_index"] == -1
-    _, info = env.reset(seed=0, options={"bank_index": 1})
-    assert info["obstacles"] == bank.layout(1)
+    j = int(np.flatnonzero(bank.split == 0)[1])  # a train layout, as the env's split
+    _, info = env.reset(seed=0, options={"bank_index": j})
+    assert info["obstacles"] == bank.layout(j) and info["bank_index"] == j
     env.close()
 
 

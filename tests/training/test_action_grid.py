@@ -65,7 +65,7 @@ def test_action_grid_of_a_config_names_the_file_and_the_value():
 
 
 def test_the_mast_route_experts_actions_lie_on_its_grid():
-    env = make_env_fn("UCPR-Masts-v1", {})
+    env = make_env_fn("UCPR-Masts-v1", {"split": "test"})  # bank layouts 0-2 are test layouts
     by_name = {b.name: b for b in scripted_baselines(env)}
     route = by_name["mast_route"]
     grid = expert_action_grid(route)

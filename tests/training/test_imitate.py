@@ -277,7 +277,7 @@ def test_imitate_bad_layouts_and_expert_data(tmp_path, capsys, argv, match):
 def test_expert_data_relayout_equals_a_collection_without_the_previous_action(tmp_path):
     from ucpr_gym.cli import expert_data
 
-    seeds, opts = [7], [{"bank_index": 3}]
+    seeds, opts = [7], [{"bank_index": 3, "any_split": True}]  # a test layout
     meta = {"env": "UCPR-Masts-v1", "expert": "mast_route", "layouts": None, "seeds": seeds}
     files = {}
     for prev in (True, False):

@@ -173,7 +173,7 @@ def test_planner_decides_at_the_first_decision_of_every_half_second(decision_hz,
 
 
 def test_plan_cache_reuses_the_plan_of_a_replayed_layout():
-    env = gym.make(ID)
+    env = gym.make(ID, split="test")  # bank layouts 0 and 1 are test layouts
     _Recorder.built = 0
     policy = MastPlannerPolicy(env, planner_cls=_Recorder, cache_plans=1)
     for index in (0, 0, 1, 0):

@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from ucpr_gym.config_io import short_repr, truncate
 from ucpr_gym.control.feedforward import FeedforwardExecutor
 from ucpr_gym.geometry import Box, Cylinder, Obstacle, Sphere
 from ucpr_gym.masts.planner import plan_rollout
@@ -103,6 +104,57 @@ def quantised(obstacles: Sequence[Obstacle]) -> tuple[Obstacle, ...]:
     return decode_obstacles(encode_obstacles(obstacles, len(obstacles)))
 
 
+def _shape_problem(arrays: dict[str, np.ndarray]) -> str | None:
+    """What is wrong with the arrays' shapes and dtypes (None: nothing)."""
+    n = len(arrays["level"]) if arrays["level"].ndim == 1 else -1
+    expected = {
+        "level": (n,),
+        "split": (n,),
+        "seed": (n,),
+        "obstacles": (n, MAX_OBSTACLES, 9),
+        "margins": (n, 3),
+        "plan": (n, arrays["plan"].shape[1] if arrays["plan"].ndim == 3 else -1, 6),
+    }
+    for key, shape in expected.items():
+        a = arrays[key]
+        if a.shape != shape or -1 in shape:
+            want = "(L,)" if len(shape) == 1 else f"(L, {', '.join(map(str, shape[1:]))})"
+            return f"array {key!r} has shape {a.shape}, expected {want.replace('-1', 'D')}"
+        numeric = np.issubdtype(a.dtype, np.integer if len(shape) == 1 else np.floating)
+        if not numeric:
+            return f"array {key!r} has dtype {a.dtype}, expected numbers"
+    return None
+
+
+def _entry_problem(arrays: dict[str, np.ndarray]) -> str | None:
+    """The first layout (entry) whose values are not those of a verified layout: a level not in
+    LEVELS, a split other than 0/1, an obstacle kind other than 0-3, as many obstacles as its
+    level, NaN/inf in its obstacles, margins or plan, a size <= 0 (None: every entry is good)."""
+    obstacles, kind = arrays["obstacles"], arrays["obstacles"][:, :, 0]
+    known = np.isin(kind, list(_KIND.values()) + [0])
+    sizes = obstacles[:, :, 4:7]
+    size_bad = (
+        ((kind == 1)[..., None] & (sizes <= 0)).any(-1)
+        | ((kind == 2)[..., None] & (sizes[..., :2] <= 0)).any(-1)
+        | ((kind == 3) & (sizes[..., 0] <= 0))
+    )
+    checks = (
+        (~np.isin(arrays["level"], LEVELS), f"level not in {list(LEVELS)}"),
+        (~np.isin(arrays["split"], (0, 1)), "split not 0 (train) or 1 (test)"),
+        (~np.all(np.isfinite(obstacles), axis=(1, 2)), "non-finite obstacle parameters"),
+        (~known.all(axis=1), "unknown obstacle kind (valid: 0 none, 1 box, 2 cylinder, 3 sphere)"),
+        ((kind != 0).sum(axis=1) != arrays["level"], "obstacle count differs from its level"),
+        (size_bad.any(axis=1), "an obstacle size <= 0"),
+        (~np.all(np.isfinite(arrays["margins"]), axis=1), "non-finite margins"),
+        (~np.all(np.isfinite(arrays["plan"]), axis=(1, 2)), "non-finite plan"),
+    )
+    for bad, what in checks:
+        if bad.any():
+            j = int(np.flatnonzero(bad)[0])
+            return f"layout {j}: {what} ({int(bad.sum())} layouts)"
+    return None
+
+
 @dataclass(frozen=True)
 class ScenarioBank:
     """The loaded bank: per-layout arrays (module docstring) and the metadata."""
@@ -122,6 +174,8 @@ class ScenarioBank:
         if it is missing, unreadable, of another version or inconsistent."""
         p = Path(DEFAULT_BANK_PATH if path is None else path)
         how = REGENERATE.format(path=p)
+        if p.is_dir():
+            raise ValueError(f"scenario bank {p} is a directory, not a bank file (.npz)")
         if not p.is_file():
             raise ValueError(f"scenario bank {p} does not exist; generate it with `{how}`")
         try:
@@ -131,23 +185,21 @@ class ScenarioBank:
                     raise ValueError(f"missing arrays {missing}")
                 arrays = {k: z[k] for k in _KEYS}
             meta = json.loads(str(arrays.pop("meta")))
+            if not isinstance(meta, dict):
+                raise ValueError("meta is not a JSON object")
         except Exception as exc:  # noqa: BLE001 - any read error means a corrupt file
             raise ValueError(
-                f"scenario bank {p} is corrupt ({exc}); regenerate it with `{how}`"
+                f"scenario bank {p} is corrupt ({truncate(str(exc), 120)}); regenerate it "
+                f"with `{how}`"
             ) from None
-        n = len(arrays["level"])
-        shapes_ok = (
-            all(len(a) == n for a in arrays.values())
-            and arrays["obstacles"].shape[1:] == (MAX_OBSTACLES, 9)
-            and arrays["margins"].shape[1:] == (3,)
-            and arrays["plan"].ndim == 3
-            and np.all(np.isfinite(arrays["obstacles"]))
-        )
-        if meta.get("version") != BANK_VERSION or not shapes_ok:
+        if meta.get("version") != BANK_VERSION:
             raise ValueError(
-                f"scenario bank {p} is corrupt or of version {meta.get('version')!r} "
+                f"scenario bank {p} is corrupt or of version {short_repr(meta.get('version'))} "
                 f"(expected {BANK_VERSION}); regenerate it with `{how}`"
             )
+        problem = _shape_problem(arrays) or _entry_problem(arrays)
+        if problem:
+            raise ValueError(f"scenario bank {p} is corrupt: {problem}; regenerate it with `{how}`")
         return cls(**arrays, meta=meta, path=str(p))
 
     def indices(self, levels: Sequence[int], split: str) -> np.ndarray:

@@ -6,14 +6,16 @@ the order :class:`MastsV1Arguments.checked` lists them (the env checks these bef
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from ucpr_gym.envs.arguments import MAX_EPISODE_STEPS
 from ucpr_gym.masts.scenario_bank import LEVELS, SPLIT_SEEDS, ScenarioBank
 
-__all__ = ["DIFFICULTY", "MastsV1Arguments", "load_bank_for"]
+__all__ = ["DIFFICULTY", "MastsV1Arguments", "bank_index_option", "load_bank_for"]
 
 #: Named difficulty levels: the obstacle counts a reset draws from.
 DIFFICULTY = {"easy": (1,), "medium": (2,), "hard": (3,), "mixed": LEVELS}
@@ -73,17 +75,7 @@ class MastsV1Arguments:
                     f", max_obstacles={max_obstacles!r})"
                 )
             levels = tuple(n for n in LEVELS if n <= max_obstacles)
-        try:
-            ratio = float(control_hz) / float(decision_hz)
-        except (TypeError, ValueError, ZeroDivisionError):
-            raise ValueError(
-                f"decision_hz must be a positive number, got {decision_hz!r}"
-            ) from None
-        if not (np.isfinite(ratio) and ratio >= 1 and abs(ratio - round(ratio)) < 1e-9):
-            raise ValueError(
-                f"decision_hz must divide control_hz={control_hz} (a positive divisor), "
-                f"got {decision_hz!r}"
-            )
+        ratio = _decision_ratio(control_hz, decision_hz)
         return cls(
             split=split,
             difficulty=difficulty,
@@ -91,8 +83,32 @@ class MastsV1Arguments:
             previous_action=previous_action,
             omit_observation=tuple(omit_observation),
             decision_hz=float(decision_hz),
-            steps_per_decision=round(ratio),
+            steps_per_decision=ratio,
         )
+
+
+def _decision_ratio(control_hz: Any, decision_hz: Any) -> int:
+    """The control steps per decision, ``control_hz / decision_hz``: a whole number from 1 to
+    :data:`~ucpr_gym.envs.arguments.MAX_EPISODE_STEPS`. ``decision_hz`` must be a real number
+    (not a bool, not a string such as ``"2"``: nothing is converted silently)."""
+    number = isinstance(decision_hz, int | float | np.integer | np.floating)
+    if not number or isinstance(decision_hz, bool | np.bool_) or not decision_hz > 0:
+        raise ValueError(f"decision_hz must be a positive number, got {decision_hz!r:.40}")
+    try:
+        ratio = float(control_hz) / float(decision_hz)
+    except (TypeError, ValueError, ZeroDivisionError, OverflowError):
+        ratio = math.nan  # control_hz is checked (and named) by the v0 arguments
+    if not (math.isfinite(ratio) and 1 <= ratio <= MAX_EPISODE_STEPS):
+        raise ValueError(
+            f"decision_hz must divide control_hz={control_hz!r:.40} (a positive divisor, at "
+            f"most {MAX_EPISODE_STEPS:_} control steps per decision), got {decision_hz!r:.40}"
+        )
+    if abs(ratio - round(ratio)) >= 1e-9:
+        raise ValueError(
+            f"decision_hz must divide control_hz={control_hz!r:.40} (a positive divisor), "
+            f"got {decision_hz!r:.40}"
+        )
+    return round(ratio)
 
 
 def load_bank_for(bank: Any, path: Any, planner: Any, speed: Any, control_hz: Any) -> ScenarioBank:
@@ -108,3 +124,24 @@ def load_bank_for(bank: Any, path: Any, planner: Any, speed: Any, control_hz: An
             f"{given}; generate a bank for it with scripts/make_scenario_bank.py"
         )
     return loaded
+
+
+def bank_index_option(bank: ScenarioBank, options: dict[str, Any], split: str) -> int:
+    """The layout ``options["bank_index"]`` of a reset: an int (not a bool) indexing ``bank``,
+    of the env's ``split`` unless ``options["any_split"]`` is True (the explicit opt-in to
+    replay, say, a test layout on a ``split="train"`` env; without it that leak is refused)."""
+    index, any_split = options["bank_index"], options.get("any_split", False)
+    ok = isinstance(index, int | np.integer) and not isinstance(index, bool | np.bool_)
+    if not ok or not 0 <= index < len(bank.level):
+        raise ValueError(
+            f"options['bank_index'] must be an int in [0, {len(bank.level)}), got {index!r:.40}"
+        )
+    if not isinstance(any_split, bool):
+        raise ValueError(f"options['any_split'] must be True or False, got {any_split!r:.40}")
+    layout_split = list(SPLIT_SEEDS)[int(bank.split[index])]
+    if layout_split != split and not any_split:
+        raise ValueError(
+            f"options['bank_index']={int(index)} is a {layout_split} layout and this env's split "
+            f"is {split!r}; give options['any_split']=True to replay it anyway"
+        )
+    return int(index)

@@ -8,7 +8,12 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from ucpr_gym.envs.masts.arguments_v1 import DIFFICULTY, MastsV1Arguments, load_bank_for
+from ucpr_gym.envs.masts.arguments_v1 import (
+    DIFFICULTY,
+    MastsV1Arguments,
+    bank_index_option,
+    load_bank_for,
+)
 from ucpr_gym.envs.masts.task_v1 import OBS_CLEARANCE_CAP_M, MastsV1Task
 from ucpr_gym.envs.masts.v0 import DEFAULT_MAST_SPEED, UcprMastsEnv
 from ucpr_gym.masts.decision_clearance import DecisionClearance
@@ -85,7 +90,9 @@ class UcprMastsV1Env(UcprMastsEnv):
     ## Starting State
     As v0; the obstacles come from the bank (``split``, ``difficulty``; the layout index is
     drawn with the env's RNG) or from ``options["obstacles"]`` (any layout of up to 3
-    obstacles, replayed as given; ``options["bank_index"]`` replays a bank layout).
+    obstacles, replayed as given; ``options["bank_index"]`` replays a bank layout of the
+    env's split — a layout of the other split is refused, so that no test layout reaches a
+    ``split="train"`` env by accident, unless ``options["any_split"]`` is True as well).
 
     ## Episode End
     Truncated after the loop (``80 s / speed · decision_hz`` decisions: 40 by default, the
@@ -110,7 +117,7 @@ class UcprMastsV1Env(UcprMastsEnv):
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
-    _option_keys = ("obstacles", "randomization", "bank_index")
+    _option_keys = ("obstacles", "randomization", "bank_index", "any_split")
 
     def __init__(
         self,
@@ -214,17 +221,13 @@ class UcprMastsV1Env(UcprMastsEnv):
         for given obstacles)."""
         if "obstacles" in options and "bank_index" in options:
             raise ValueError("give options['obstacles'] or options['bank_index'], not both")
+        if "any_split" in options and "bank_index" not in options:
+            raise ValueError("options['any_split'] goes with options['bank_index'] only")
         self._bank_index = -1
         if "obstacles" in options:
             return self.given_obstacles(options["obstacles"])
         if "bank_index" in options:
-            index = options["bank_index"]
-            if not isinstance(index, (int, np.integer)) or not 0 <= index < len(self.bank.level):
-                raise ValueError(
-                    f"options['bank_index'] must be an int in [0, {len(self.bank.level)}), "
-                    f"got {index!r}"
-                )
-            index = int(index)
+            index = bank_index_option(self.bank, options, self.split)
         else:
             index = int(self._pool[rng.integers(len(self._pool))])
         self._bank_index = index
