@@ -15,6 +15,7 @@ before the manifest) one with a ``results.md`` and only files named ``*.csv``, `
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import shutil
 from collections.abc import Iterator
@@ -44,9 +45,24 @@ def _listed(folder: Path) -> set[str] | None:
     return set(raw.decode("utf-8", errors="replace").splitlines())
 
 
+def _symlink_loop(path: Path) -> Path | None:
+    """The first of ``path`` and its parents that is a symlink loop (None if there is none)."""
+    for p in (path, *path.parents):
+        if p.is_symlink():
+            try:
+                p.stat()
+            except OSError as exc:
+                if exc.errno == errno.ELOOP:
+                    return p
+    return None
+
+
 def check_out(out: Path) -> None:
     """Raise CliError unless publishing into ``out`` destroys nothing but an earlier
-    evaluation (module docstring)."""
+    evaluation (module docstring), or if ``out`` or a parent is a symlink loop."""
+    loop = _symlink_loop(Path(os.path.abspath(out)))
+    if loop is not None:
+        raise CliError(f"--out {out}: {loop} is a symlink loop (it resolves to itself)")
     out = Path(os.path.realpath(out))
     if not out.is_dir():
         return

@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from ucpr_gym.durable import naming_file
+
 __all__ = ["Rollouts", "collect", "load_rollouts", "save_rollouts"]
 
 
@@ -94,7 +96,12 @@ def collect(
 
 def save_rollouts(path: Path, data: Rollouts, meta: dict[str, Any]) -> None:
     """Write ``data`` and ``meta`` (JSON-serialisable: env id, kwargs, expert, seeds…) to
-    ``path`` (compressed ``.npz``)."""
+    ``path`` (compressed ``.npz``); a write error names it."""
+    with naming_file(path):
+        _savez(path, data, meta)
+
+
+def _savez(path: Path, data: Rollouts, meta: dict[str, Any]) -> None:
     np.savez_compressed(
         path,
         obs=data.obs,
@@ -111,6 +118,9 @@ def load_rollouts(path: Path) -> tuple[Rollouts, dict[str, Any]]:
     """Read a file of :func:`save_rollouts`; ``ValueError`` naming it if it is not one."""
     keys = ("obs", "expert_action", "episode", "reward", "returns", "successes", "meta")
     try:
+        with open(path, "rb") as fh:  # np.load calls any other file "pickled data"
+            if fh.read(4) != b"PK\x03\x04":
+                raise ValueError("not an .npz archive")
         with np.load(path, allow_pickle=False) as f:
             arrays = {k: f[k] for k in keys}
         meta = json.loads(str(arrays.pop("meta")))

@@ -27,6 +27,7 @@ import numpy as np
 from gymnasium.spaces import Box
 
 from ucpr_gym.config_io import short_repr
+from ucpr_gym.durable import naming_file
 from ucpr_gym.errors import CliError
 
 __all__ = [
@@ -208,8 +209,9 @@ def save_normalization(norm: Any, folder: Path) -> None:
     ``folder/vecnormalize.npz`` (the same statistics as arrays)."""
     folder = Path(folder)
     stats = stats_of(norm)
-    norm.save(str(folder / PKL_NAME))
-    with open(folder / NPZ_NAME, "wb") as fh:
+    with naming_file(folder / PKL_NAME):
+        norm.save(str(folder / PKL_NAME))
+    with naming_file(folder / NPZ_NAME), open(folder / NPZ_NAME, "wb") as fh:
         np.savez(fh, **{k: np.asarray(v) for k, v in stats.__dict__.items()})
 
 

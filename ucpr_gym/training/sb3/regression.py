@@ -15,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from ucpr_gym.config_io import dump_yaml
+from ucpr_gym.durable import naming_file
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.factory import StagedRunDir, error_reason
 from ucpr_gym.training.sb3.normalization import save_normalization
@@ -246,7 +247,8 @@ def write_fitted_run(
     """Write a fitted policy's run folder (what ``agents.evaluate --model`` reads):
     ``model.zip``, ``vecnormalize.*`` (if ``norm``), ``imitation.csv`` (one row per round),
     ``config.yml`` (``resolved``) and ``command.txt``."""
-    model.save(str(run / "model.zip"))
+    with naming_file(run / "model.zip"):
+        model.save(str(run / "model.zip"))
     if norm is not None:
         save_normalization(norm, run)
     with open(run / "imitation.csv", "w", newline="") as fh:

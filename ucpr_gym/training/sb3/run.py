@@ -20,6 +20,7 @@ from stable_baselines3.common.vec_env import VecNormalize
 
 from ucpr_gym.baselines import canonical_baseline_name
 from ucpr_gym.config_io import ConfigError, dump_yaml
+from ucpr_gym.durable import naming_file
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.pretrained import read_run_config, resolve_model_path
 from ucpr_gym.training.sb3.environments import check_env_starts
@@ -258,7 +259,8 @@ def train(
             reset_num_timesteps=resume_model is None,
             tb_log_name=algo,
         )
-        model.save(str(run / "model.zip"))
+        with naming_file(run / "model.zip"):
+            model.save(str(run / "model.zip"))
         if normalize:
             save_normalization(venv, run)
         resolved["n_timesteps_trained"] = int(model.num_timesteps - start)

@@ -47,6 +47,7 @@ __all__ = [
     "open_storage",
     "open_study",
     "probe_postgres",
+    "redacted",
     "repair_journal",
 ]
 
@@ -79,15 +80,33 @@ def driver_url(url: str) -> str:
     return url
 
 
+#: ``scheme://user:`` then the password, up to the last ``@`` (however malformed the rest).
+_PASSWORD = re.compile(r"(?<=://)[^/@:]*:(.*)@")
+
+
+def redacted(url: str, text: str | None = None) -> str:
+    """``text`` (default: ``url`` itself) with the password of the database URL ``url``
+    replaced by ``***``, found by its place in the text (so also in a URL no parser accepts)."""
+    text = url if text is None else text
+    found = _PASSWORD.search(url)
+    return text.replace(found.group(1), "***") if found and found.group(1) else text
+
+
 def probe_postgres(url: str) -> None:
-    """Connect once (5 s timeout); a malformed or unreachable URL raises CliError."""
+    """Connect once (5 s timeout); a malformed or unreachable URL raises CliError (its
+    password never shown)."""
     try:
         parsed = make_url(driver_url(url))
     except Exception as err:  # sqlalchemy.exc.ArgumentError and friends
-        raise CliError(f"--storage {url!r} is not a database URL ({error_reason(err)})") from None
+        raise CliError(
+            redacted(url, f"--storage {url!r} is not a database URL ({error_reason(err)})")
+        ) from None
     if parsed.get_backend_name() not in _POSTGRES or not parsed.database:
         raise CliError(
-            f"--storage {url!r}: expected postgresql://USER[:PASSWORD]@HOST[:PORT]/DATABASE"
+            redacted(
+                url,
+                f"--storage {url!r}: expected postgresql://USER[:PASSWORD]@HOST[:PORT]/DATABASE",
+            )
         )
     try:
         engine = sqlalchemy.create_engine(parsed, connect_args={"connect_timeout": 5})
@@ -96,9 +115,8 @@ def probe_postgres(url: str) -> None:
         engine.dispose()
     except Exception as err:  # OperationalError (refused, unknown host/db, auth), ...
         reason = " ".join(str(getattr(err, "orig", err)).split())[:200]
-        raise CliError(
-            f"--storage {parsed.render_as_string(hide_password=True)}: cannot connect ({reason})"
-        ) from None
+        shown = parsed.render_as_string(hide_password=True)
+        raise CliError(redacted(url, f"--storage {shown}: cannot connect ({reason})")) from None
 
 
 def open_storage(url: str | None, run_dir: Path, heartbeat_interval_s: float | None = None) -> Any:
@@ -123,9 +141,17 @@ def open_storage(url: str | None, run_dir: Path, heartbeat_interval_s: float | N
                 )
         finally:
             engine.dispose()
+    journal = run_dir / JOURNAL_NAME
     if heartbeat_interval_s is not None:
-        repair_journal(run_dir / JOURNAL_NAME)
-    return JournalStorage(JournalFileBackend(str(run_dir / JOURNAL_NAME)))
+        repair_journal(journal)
+    try:
+        return JournalStorage(JournalFileBackend(str(journal)))
+    except (ValueError, KeyError, TypeError, AttributeError, IndexError) as err:
+        # a line that is not JSON (UnicodeDecodeError, JSONDecodeError) or not Optuna's record
+        raise CliError(
+            f"{journal}: not an Optuna study journal ({error_reason(err, 120)}); move it away "
+            "or give another --study-name"
+        ) from None
 
 
 def repair_journal(path: Path) -> Path | None:

@@ -8,10 +8,12 @@ module level; the rest of :mod:`ucpr_gym.training.tune` (Optuna, SB3) is importe
 
 from __future__ import annotations
 
+import contextlib
 import math
 from pathlib import Path
 from typing import Any
 
+from ucpr_gym.durable import naming_file
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.factory import TASKS, algo_class, check_env_id, require_extra
 from ucpr_gym.training.sb3.native_vec import has_native_backend
@@ -115,6 +117,7 @@ def tune(
         open_storage,
         open_study,
         probe_postgres,
+        redacted,
     )
 
     algo_class(algo)
@@ -141,8 +144,11 @@ def tune(
         )
     if storage is not None and not is_postgres(storage):
         raise CliError(
-            f"--storage {storage!r}: expected postgresql://USER[:PASSWORD]@HOST[:PORT]/"
-            "DATABASE (leave it out for the embedded journal file)"
+            redacted(
+                storage,
+                f"--storage {storage!r}: expected postgresql://USER[:PASSWORD]@HOST[:PORT]/"
+                "DATABASE (leave it out for the embedded journal file)",
+            )
         )
     if storage is not None:
         probe_postgres(storage)
@@ -175,13 +181,16 @@ def tune(
 
     optuna.logging.set_verbosity(optuna.logging.ERROR)  # this command prints its own lines
     run_dir.mkdir(parents=True, exist_ok=True)
-    db = open_storage(storage, run_dir, heartbeat_interval)
-    optuna_sampler, optuna_pruner = sampler_pruner(sampler, pruner, n_startup_trials, seeds)
-    study = open_study(db, where, name, signature, optuna_sampler, optuna_pruner)
-    print(f"study {name!r} in {where}: {n_trials} trials of {n_timesteps} steps", flush=True)
-    run_worker(
-        study, db, search, n_timesteps, seeds, n_trials, run_dir, timeout, heartbeat_interval
-    )
+    # an OSError naming no file past here is an append to the journal (a trial's own errors
+    # fail that trial): "File too large" or "No space left" names it
+    with contextlib.nullcontext() if is_postgres(storage) else naming_file(where):
+        db = open_storage(storage, run_dir, heartbeat_interval)
+        optuna_sampler, optuna_pruner = sampler_pruner(sampler, pruner, n_startup_trials, seeds)
+        study = open_study(db, where, name, signature, optuna_sampler, optuna_pruner)
+        print(f"study {name!r} in {where}: {n_trials} trials of {n_timesteps} steps", flush=True)
+        run_worker(
+            study, db, search, n_timesteps, seeds, n_trials, run_dir, timeout, heartbeat_interval
+        )
     return _report(study, search, run_dir, n_timesteps, seeds)
 
 
