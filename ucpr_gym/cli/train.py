@@ -2,7 +2,7 @@
 
     ucpr train --env UCPR-v0 --algo ppo [--config FILE] [-n N] [--seed S | --seeds 0-4]
         [-f runs] [--n-envs K] [--vec-env {native,dummy,subproc}] [--env-kwargs key=value ...]
-        [--eval-freq N] [--eval-episodes N] [--resume RUN_DIR_OR_MODEL]
+        [--eval-freq N] [--eval-episodes N] [--save-freq N] [--resume RUN_DIR_OR_MODEL]
 
 (``python -m agents.train ...`` in a repository checkout; the library functions are
 :func:`~ucpr_gym.training.sb3.train.train` and :func:`~ucpr_gym.training.sb3.train.train_seeds`.)
@@ -10,9 +10,11 @@ Each run writes ``<log-folder>/<algo>/<env>_<k>/``: ``model.zip``, ``vecnormaliz
 ``vecnormalize.npz`` (when normalising; loading reads the ``.npz``),
 ``config.yml`` (the resolved settings and ``n_timesteps_trained``, the steps actually taken:
 PPO rounds ``-n`` up to whole rollouts of ``n_steps × n_envs``), ``command.txt``,
-``checkpoints/`` (``model_<steps>_steps.zip`` every 50k steps, empty before), Monitor CSVs in
-``monitor/`` and TensorBoard logs in ``tb/``; with ``--eval-freq N`` > 0 (the default) and at
-least N steps trained, also ``evaluations.npz`` and ``best_model.zip`` (EvalCallback). Training
+``checkpoints/`` (``model_<steps>_steps.zip`` every ``--save-freq`` steps, default the config's
+``save_freq``, else 50k; empty before), Monitor CSVs in ``monitor/`` and TensorBoard logs in
+``tb/``; with ``--eval-freq N`` > 0 (the default) and at least N steps trained, also
+``evaluations.npz`` and ``best_model.zip`` (EvalCallback; TensorBoard then also gets the task
+metrics of its episodes, :mod:`ucpr_gym.training.sb3.task_metrics`). Training
 seeds are ``seed … seed+n_envs−1``; the EvalCallback uses ``seed + 1000``; ``ucpr evaluate``
 defaults to held-out seeds from 10,000. ``--seeds 0-4`` (or ``0,2,5``) trains one such run per
 seed, one after the other, each with the ``--seed`` command in its ``command.txt``.
@@ -113,6 +115,12 @@ def build_parser(prog: str = "ucpr train") -> ErrorParser:
         help="episodes per evaluation (seeds from seed+1000)",
     )
     parser.add_argument(
+        "--save-freq",
+        type=positive_int,
+        default=None,
+        help="save a checkpoint every N env steps (default: the config's save_freq, else 50000)",
+    )
+    parser.add_argument(
         "--resume",
         type=Path,
         default=None,
@@ -142,6 +150,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr train") -> int:
             "env_kwargs": parse_env_kwargs(args.env_kwargs),
             "eval_freq": args.eval_freq,
             "eval_episodes": args.eval_episodes,
+            "save_freq": args.save_freq,
             "resume": args.resume,
             "progress_bar": not args.no_progress,
             "verbose": args.verbose,

@@ -36,6 +36,7 @@ import numpy as np
 
 __all__ = [
     "MASTS_METRICS",
+    "InfoAccumulator",
     "METRICS",
     "TABLE_COLUMNS",
     "TIMINGS",
@@ -114,11 +115,15 @@ MASTS_METRICS = (
 
 
 @dataclass
-class _Accumulator:
-    err: list[float]
-    path_err: list[float]
-    tensions: list[np.ndarray]
-    rates: list[np.ndarray]
+class InfoAccumulator:
+    """The per-step ``info`` metrics of one episode (the contract in the module docstring),
+    summed up step by step: :meth:`add` each step's info, :meth:`metrics` at the end. The one
+    place these metrics are computed (the evaluation loop, the training's evaluation callback)."""
+
+    err: list[float] = field(default_factory=list)
+    path_err: list[float] = field(default_factory=list)
+    tensions: list[np.ndarray] = field(default_factory=list)
+    rates: list[np.ndarray] = field(default_factory=list)
     slack: int = 0
     slack_steps: int = 0
     clearance: float = math.inf
@@ -126,6 +131,7 @@ class _Accumulator:
     mast_travel: float = 0.0
 
     def add(self, info: dict[str, Any]) -> None:
+        """Count one step's info."""
         self.err.append(float(info["tracking_error_m"]))
         self.path_err.append(float(info["path_error_m"]))
         self.tensions.append(np.asarray(info["tensions_n"], dtype=float))
@@ -135,6 +141,25 @@ class _Accumulator:
         self.clearance = min(self.clearance, float(info.get("min_clearance_m", math.inf)))
         self.collisions += int(info.get("n_collisions", 0))
         self.mast_travel += float(np.sum(np.abs(info.get("mast_motion", 0.0))))
+
+    def metrics(self) -> dict[str, Any]:
+        """The episode's metrics so far, by their :class:`EpisodeMetrics` names (≥ 1 step)."""
+        err, perr = np.asarray(self.err), np.asarray(self.path_err)
+        tens, rates = np.asarray(self.tensions), np.asarray(self.rates)
+        return {
+            "rms_error_m": float(np.sqrt(np.mean(err**2))),
+            "max_error_m": float(err.max()),
+            "rms_path_error_m": float(np.sqrt(np.mean(perr**2))),
+            "max_path_error_m": float(perr.max()),
+            "min_tension_n": float(tens.min()),
+            "max_tension_n": float(tens.max()),
+            "slack_events": self.slack,
+            "tension_ripple_n_s": float(np.sqrt(np.mean(rates**2))),
+            "min_clearance_m": self.clearance,
+            "collisions": self.collisions,
+            "mast_travel": self.mast_travel,
+            "slack_steps": self.slack_steps,
+        }
 
 
 def run_episode(
@@ -156,7 +181,7 @@ def run_episode(
     policy.reset()
     setup_s = time.perf_counter() - t0
     act_s: list[float] = []
-    acc = _Accumulator([], [], [], [])
+    acc = InfoAccumulator()
     total, steps = 0.0, 0
     terminated = truncated = False
     if frames is not None:
@@ -173,28 +198,15 @@ def run_episode(
             trace.append(info)
         if frames is not None:
             frames.append(env.render())
-    err, perr = np.asarray(acc.err), np.asarray(acc.path_err)
-    tens, rates = np.asarray(acc.tensions), np.asarray(acc.rates)
     return EpisodeMetrics(
         seed=int(seed),
         steps=steps,
         episode_return=total,
-        rms_error_m=float(np.sqrt(np.mean(err**2))),
-        max_error_m=float(err.max()),
-        rms_path_error_m=float(np.sqrt(np.mean(perr**2))),
-        max_path_error_m=float(perr.max()),
-        min_tension_n=float(tens.min()),
-        max_tension_n=float(tens.max()),
-        slack_events=acc.slack,
-        tension_ripple_n_s=float(np.sqrt(np.mean(rates**2))),
-        min_clearance_m=acc.clearance,
-        collisions=acc.collisions,
-        mast_travel=acc.mast_travel,
+        **acc.metrics(),
         success=bool(info.get("is_success", False)),
         terminated=bool(terminated),
         collision_free=acc.collisions == 0,
         whole_loop=not terminated and acc.collisions == 0,
-        slack_steps=acc.slack_steps,
         policy_setup_s=setup_s,
         compute_per_decision_s=setup_s / max(steps, 1) + float(np.median(act_s)),
         layout=layout,

@@ -26,8 +26,10 @@ __all__ = [
     "TASKS",
     "TRAIN_EXTRA_HINT",
     "VEC_ENVS",
+    "DEFAULT_SAVE_FREQ",
     "algo_class",
     "check_env_id",
+    "check_save_freq",
     "default_config_path",
     "error_reason",
     "load_hyperparams",
@@ -58,7 +60,10 @@ _SCHEMA_KEYS = {
     "noise_std",
     "residual_on",
     "frame_stack",
+    "save_freq",
 }
+#: Environment steps between checkpoints unless ``--save-freq`` or the config's ``save_freq``.
+DEFAULT_SAVE_FREQ = 50_000
 #: ``residual_on`` values: the learned action is added to this scripted controller's.
 RESIDUAL_BASES = ("integral", "cascade", "calibrating_cascade")  # "pid": deprecated alias
 _ACTIVATIONS = {
@@ -152,6 +157,17 @@ def _policy_kwargs(raw: Any, where: str) -> dict[str, Any]:
     return out
 
 
+def check_save_freq(value: Any, where: str) -> int:
+    """``value`` as a checkpoint interval in env steps (an int > 0); ConfigError naming
+    ``where`` (the option or the config section) and the value otherwise."""
+    if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
+        raise ConfigError(
+            f"{where}: save_freq must be an integer > 0 (env steps between checkpoints), "
+            f"got {value!r:.60}"
+        )
+    return value
+
+
 def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any], dict[str, Any]]:
     """Read the ``env_id`` section of an rl-zoo3-style YAML file.
 
@@ -187,6 +203,8 @@ def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any]
     n = res.get("n_timesteps", 0)
     if isinstance(n, bool) or not isinstance(n, (int, float)) or n <= 0:
         raise ConfigError(f"{where}: n_timesteps must be a number > 0, got {n!r}")
+    if "save_freq" in res:
+        check_save_freq(res["save_freq"], where)
     k = res.get("n_envs", 1)
     if isinstance(k, bool) or not isinstance(k, int) or k < 1:
         raise ConfigError(f"{where}: n_envs must be an integer >= 1, got {k!r}")

@@ -8,13 +8,14 @@ once it has checked that they are installed).
 
 from __future__ import annotations
 
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
-from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
+from stable_baselines3.common.callbacks import CheckpointCallback
 from stable_baselines3.common.noise import NormalActionNoise
 from stable_baselines3.common.vec_env import VecNormalize
 
@@ -24,9 +25,11 @@ from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.pretrained import read_run_config, resolve_model_path
 from ucpr_gym.training.sb3.environments import check_env_starts
 from ucpr_gym.training.sb3.factory import (
+    DEFAULT_SAVE_FREQ,
     StagedRunDir,
     algo_class,
     check_env_id,
+    check_save_freq,
     default_config_path,
     error_reason,
     load_hyperparams,
@@ -41,6 +44,7 @@ from ucpr_gym.training.sb3.normalization import (
     vec_normalize,
 )
 from ucpr_gym.training.sb3.seeds import EVAL_SEED_OFFSET, MAX_SEED, check_seed
+from ucpr_gym.training.sb3.task_metrics import TaskMetricsEvalCallback
 from ucpr_gym.training.sb3.vec_envs import check_n_envs, make_native_vec_env, make_vec
 
 __all__ = ["EVAL_SEED_OFFSET", "MAX_SEED", "train"]
@@ -131,15 +135,22 @@ def train(
     verbose: int = 0,
     command: str = "",
     callbacks: Sequence[Any] = (),
+    save_freq: int | None = None,
 ) -> Path:
     """Train and save one run; returns its folder. Bad input raises CliError/ValueError.
 
     ``config.yml`` records ``n_timesteps`` (asked) and ``n_timesteps_trained`` (taken: PPO
-    collects whole rollouts of ``n_steps × n_envs``, off-policy algorithms steps of ``n_envs``).
+    collects whole rollouts of ``n_steps × n_envs``, off-policy algorithms steps of ``n_envs``)
+    and ``wall_time_s``, the wall-clock seconds of ``learn`` (training, incl. its evaluations
+    and checkpoints; not the set-up before it).
 
     ``vec_env=None`` picks ``native`` (the batched backend) where the env id has one, else
     ``dummy``; the evaluation env is then batched too (one env). ``residual_on`` works with
     every vec env (on ``native`` the scripted controller acts on the whole batch).
+
+    ``save_freq``: env steps between checkpoints (default: the config's ``save_freq``, else
+    :data:`~ucpr_gym.training.sb3.factory.DEFAULT_SAVE_FREQ`). The evaluation callback also
+    logs the task metrics (:mod:`ucpr_gym.training.sb3.task_metrics`).
 
     ``callbacks`` (SB3 callbacks) run after the checkpoint and evaluation callbacks; one that
     returns False stops training early (the model is still saved), as ``ucpr tune``'s pruning.
@@ -155,6 +166,12 @@ def train(
     frame_stack = int(hyper.pop("frame_stack", None) or 1)
     total = int(n_timesteps if n_timesteps is not None else hyper.pop("n_timesteps"))
     hyper.pop("n_timesteps", None)
+    config_freq = hyper.pop("save_freq", None)
+    every = (
+        check_save_freq(save_freq, "--save-freq")
+        if save_freq is not None
+        else config_freq or DEFAULT_SAVE_FREQ
+    )
     n_envs = int(n_envs if n_envs is not None else hyper.pop("n_envs", 1))
     hyper.pop("n_envs", None)
     check_seed(seed, n_envs)
@@ -213,7 +230,7 @@ def train(
     model.tensorboard_log = str(run / "tb")
     all_callbacks = [
         CheckpointCallback(
-            save_freq=max(50_000 // n_envs, 1),
+            save_freq=max(every // n_envs, 1),
             save_path=str(run / "checkpoints"),
             name_prefix="model",
             save_vecnormalize=bool(normalize),
@@ -221,7 +238,7 @@ def train(
     ]
     if eval_freq > 0:
         all_callbacks.append(
-            EvalCallback(
+            TaskMetricsEvalCallback(
                 eval_env,
                 best_model_save_path=str(run),
                 log_path=str(run),
@@ -244,12 +261,14 @@ def train(
         "frame_stack": frame_stack,
         "eval_freq": eval_freq,
         "eval_episodes": eval_episodes,
+        "save_freq": every,
         "resumed_from": None if resume_model is None else str(resume_model),
         "hyperparams": raw,
     }
     (run / "config.yml").write_text(dump_yaml(resolved))
     (run / "command.txt").write_text((command or "ucpr_gym.training.sb3.train.train(...)") + "\n")
     start = model.num_timesteps if resume_model is not None else 0
+    t0 = time.perf_counter()
     try:
         model.learn(
             total_timesteps=total,
@@ -262,6 +281,7 @@ def train(
         if normalize:
             save_normalization(venv, run)
         resolved["n_timesteps_trained"] = int(model.num_timesteps - start)
+        resolved["wall_time_s"] = round(time.perf_counter() - t0, 1)
         (run / "config.yml").write_text(dump_yaml(resolved))
     finally:
         venv.close()
