@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from ucpr_gym import durable
-from ucpr_gym.durable import TMP_PREFIX, naming_file, publish_dir, staging_dir
+from ucpr_gym.durable import TMP_PREFIX, naming_file, publish_dir, replace_file, staging_dir
 
 
 def _stage(parent: Path, files: dict[str, str]) -> Path:
@@ -73,3 +73,16 @@ def test_naming_file_names_the_file_a_bare_oserror_came_from(tmp_path):
     with pytest.raises(OSError) as exc, naming_file(tmp_path / "f.png"):
         raise OSError(2, "No such file", "other")
     assert exc.value.filename == "other"
+
+
+def test_replace_file_keeps_the_mode_and_a_failed_write_leaves_the_file_as_it_was(tmp_path):
+    dest = tmp_path / "board.csv"
+    dest.write_text("old\n")
+    dest.chmod(0o640)
+    replace_file(dest, "new\n")
+    assert dest.read_text() == "new\n" and dest.stat().st_mode & 0o777 == 0o640
+    with pytest.raises(UnicodeEncodeError):
+        replace_file(dest, "half\n\udcff")  # fails while writing
+    assert dest.read_text() == "new\n" and sorted(p.name for p in tmp_path.iterdir()) == [
+        "board.csv"
+    ]

@@ -43,6 +43,7 @@ OPTIONAL = {
     "sqlalchemy",  # comes with optuna (``ucpr tune --storage``)
     "stable_baselines3",
     "toppra",
+    "tqdm",  # the train extra: progress bars of ``ucpr evaluate``
     "torch",
 }
 _OPTIONAL_COMMENT = re.compile(r"#\s*optional:\s*(\w+(?:\s*,\s*\w+)*)")

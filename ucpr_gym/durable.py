@@ -35,6 +35,7 @@ __all__ = [
     "fsync_tree",
     "naming_file",
     "publish_dir",
+    "replace_file",
     "staging_dir",
     "umask",
 ]
@@ -141,6 +142,29 @@ def publish_dir(staged: str | Path, dest: str | Path) -> Path:
         fsync_path(dest.parent)
     if old is not None:
         shutil.rmtree(old, ignore_errors=True)
+    return dest
+
+
+def replace_file(dest: str | Path, text: str) -> Path:
+    """Write ``text`` (UTF-8) to the file ``dest`` durably: into a hidden ``.ucpr-partial-*``
+    file beside it, fsynced, renamed over ``dest`` (an existing file keeps its mode), then the
+    folder fsynced. A failure leaves ``dest`` as it was and no temporary file behind."""
+    dest = Path(os.path.realpath(dest))  # a symlink stays a link to the replaced file
+    mode = dest.stat().st_mode & 0o7777 if dest.is_file() else 0o666 & ~umask()
+    fd, tmp = tempfile.mkstemp(prefix=f"{TMP_PREFIX}{os.getpid()}-", dir=dest.parent)
+    try:
+        with naming_file(dest), os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.chmod(tmp, mode)
+        os.replace(tmp, dest)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            os.unlink(tmp)
+        raise
+    with contextlib.suppress(OSError):  # a parent we cannot open (no read bit): best effort
+        fsync_path(dest.parent)
     return dest
 
 

@@ -2,7 +2,8 @@
 
     ucpr evaluate --env UCPR-v0 [--model [LABEL=]RUN [RUN ...] ...] [--baselines all]
         [--episodes 20] [--seed 10000] --out DIR [--env-kwargs key=value ...] [--video]
-        [--backend {pybullet,batched}] [--split {train,test}]
+        [--backend {pybullet,batched}] [--split {train,test}] [--no-progress]
+        [--leaderboard docs/results/leaderboard_<env id>.csv [--policy-name NAME]]
 
 (``python -m agents.evaluate ...`` in a repository checkout; the library function is
 :func:`ucpr_gym.training.evaluate.models.evaluate`.) Each ``--model`` is one policy
@@ -25,6 +26,12 @@ episode's ``layout`` (bank index). Masts envs also get ``masts.md`` (collision-f
 loops, success, min clearance, slack steps, ripple, mast travel, compute per decision, with the
 same intervals) and the masts figures (clearance, mast angles and heights over time, cables and
 obstacles in 3-D).
+
+``--leaderboard FILE`` also adds or replaces each evaluated policy's row in the task's
+leaderboard file (:mod:`ucpr_gym.evaluation.leaderboard`: its columns and protocol; a learned
+policy needs >= 5 run folders; an evaluation off the protocol is refused before it runs);
+``--policy-name`` names the row when one policy is evaluated. A progress bar per policy goes
+to stderr (``--no-progress``: none); stdout carries only the tables.
 """
 
 from __future__ import annotations
@@ -116,6 +123,21 @@ def build_parser(prog: str = "ucpr evaluate") -> ErrorParser:
         help="pybullet: the single PyBullet env; batched: the env id's batched backend (its "
         "vector_entry_point), one robot",
     )
+    parser.add_argument(
+        "--leaderboard",
+        type=Path,
+        default=None,
+        metavar="CSV",
+        help="also add or replace each policy's row in this leaderboard file, e.g. "
+        "docs/results/leaderboard_UCPR-v0.csv (the evaluation must follow its protocol)",
+    )
+    parser.add_argument(
+        "--policy-name",
+        default=None,
+        metavar="NAME",
+        help="the leaderboard row's name, when one policy is evaluated (default: its label)",
+    )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar on stderr")
     return parser
 
 
@@ -125,6 +147,8 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr evaluate") -> int:
     parser = build_parser(prog)
     args = parser.parse_args(argv)
     args.command = shlex.join([*prog.split(), *argv])
+    if args.policy_name is not None and args.leaderboard is None:
+        parser.error("--policy-name names a leaderboard row: give --leaderboard too")
     if args.baselines is None:
         args.baselines = "none" if args.backend == BATCHED else "all"
     return run_guarded(lambda: run(args), parser.prog)
@@ -144,9 +168,14 @@ def run(args: argparse.Namespace) -> int:
         args.split,
         args.backend,
         args.command,
+        args.leaderboard,
+        args.policy_name,
+        not args.no_progress,
     )
     print(summary)
     print(f"results: {args.out / 'results.md'}")
+    if args.leaderboard is not None:
+        print(f"leaderboard: {args.leaderboard}")
     return 0
 
 

@@ -29,9 +29,11 @@ __all__ = [
     "ORACLE",
     "PolicyRuns",
     "TRACKING_METRICS",
+    "estimate_cell",
     "headroom",
     "markdown",
     "results_table",
+    "seeds_text",
     "summary_rows",
     "write_reports",
 ]
@@ -135,7 +137,8 @@ def summary_rows(policies: Sequence[PolicyRuns]) -> list[dict[str, Any]]:
     return rows
 
 
-def _cell(value: float, lo: float, hi: float, scale: float) -> str:
+def estimate_cell(value: float, lo: float, hi: float, scale: float) -> str:
+    """``value [lo, hi]`` times ``scale`` to 3 significant digits (``n/a`` if not finite)."""
     if not math.isfinite(value):
         return "n/a"
     text = f"{scale * value:.3g}"
@@ -144,10 +147,12 @@ def _cell(value: float, lo: float, hi: float, scale: float) -> str:
     return text
 
 
-def _seeds_text(seeds: Sequence[int]) -> str:
+def seeds_text(seeds: Sequence[int], dash: str = "–", sep: str = ", ") -> str:
+    """``first–last`` (joined by ``dash``) for a consecutive run of seeds, else the seeds
+    joined by ``sep``."""
     s = list(seeds)
-    consecutive = s == list(range(s[0], s[0] + len(s)))
-    return f"{s[0]}–{s[-1]}" if consecutive and len(s) > 1 else ", ".join(map(str, s))
+    consecutive = bool(s) and s == list(range(s[0], s[0] + len(s)))
+    return f"{s[0]}{dash}{s[-1]}" if consecutive and len(s) > 1 else sep.join(map(str, s))
 
 
 def results_table(policies: Sequence[PolicyRuns], metrics: Sequence[str] | None = None) -> str:
@@ -162,9 +167,11 @@ def results_table(policies: Sequence[PolicyRuns], metrics: Sequence[str] | None 
     for row in rows:
         tag = "seeds" if row["interval"] == ACROSS_SEEDS else "episodes"
         cells = [row["policy"], str(row["episodes"]), str(row["seeds"]), tag]
-        cells += [_cell(row[m], row[f"{m}_lo"], row[f"{m}_hi"], k) for m, _, k in cols]
+        cells += [estimate_cell(row[m], row[f"{m}_lo"], row[f"{m}_hi"], k) for m, _, k in cols]
         if ref:
-            cells.append(_cell(row[HEADROOM], row[f"{HEADROOM}_lo"], row[f"{HEADROOM}_hi"], 1.0))
+            cells.append(
+                estimate_cell(row[HEADROOM], row[f"{HEADROOM}_lo"], row[f"{HEADROOM}_hi"], 1.0)
+            )
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -175,7 +182,7 @@ def _metadata(meta: dict[str, Any]) -> list[str]:
     return [
         f"- env id: `{meta['env_id']}`",
         f"- env kwargs: `{meta['env_kwargs']}`" + ("" if meta["env_kwargs"] else " (defaults)"),
-        f"- evaluation seeds: {_seeds_text(seeds)} ({len(seeds)} episodes per run folder and "
+        f"- evaluation seeds: {seeds_text(seeds)} ({len(seeds)} episodes per run folder and "
         "per scripted baseline)",
         f"- split: `{split}`" if split else "- split: none (this env id has no layout split)",
         *(
@@ -224,7 +231,7 @@ def markdown(
     for p in policies:
         for run, res, seed in zip(p.runs, p.results, _seeds(p), strict=True):
             cells = [p.label, run, "" if seed is None else str(seed)]
-            cells += [_cell(res.mean(m), math.nan, math.nan, k) for m, _, k in cols]
+            cells += [estimate_cell(res.mean(m), math.nan, math.nan, k) for m, _, k in cols]
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

@@ -10,6 +10,7 @@ from typing import Any
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.errors import CliError
+from ucpr_gym.evaluation.leaderboard import board_rows, check_request, update_board
 from ucpr_gym.evaluation.reporting import TRACKING_METRICS, results_table, write_reports
 from ucpr_gym.seeds import HELD_OUT_SEED
 from ucpr_gym.training.evaluate.masts import (
@@ -55,6 +56,9 @@ def evaluate(
     split: str | None = None,
     backend: str = "pybullet",
     command: str = "",
+    leaderboard: Path | None = None,
+    policy_name: str | None = None,
+    progress: bool = False,
 ) -> str:
     """Evaluate ``models`` (one list of ``[LABEL=]RUN`` values per policy) and the
     ``baselines`` (``all``, ``none`` or a comma list) into ``out``; returns the summary table.
@@ -64,6 +68,11 @@ def evaluate(
     Every output is written into a staging folder and published as ``out`` only once all of
     them are written (:mod:`ucpr_gym.training.evaluate.outputs`): a failure leaves ``out`` as
     it was.
+
+    ``leaderboard`` (a CSV file): also add or replace each policy's row there
+    (:mod:`ucpr_gym.evaluation.leaderboard`; ``policy_name`` names the row of the only
+    policy), once ``out`` is published; the request is checked against the task's protocol
+    before any episode runs. ``progress``: a progress bar per policy on stderr.
     """
     env_id = check_env_id(env_id)
     if backend == BATCHED and baselines not in (None, "none"):
@@ -121,6 +130,17 @@ def evaluate(
     if not policies:
         raise CliError("nothing to evaluate: give --model and/or --baselines")
     seeds = list(range(seed, seed + (len(layouts) if layouts else episodes)))
+    if leaderboard is not None:
+        check_request(
+            leaderboard,
+            env_id,
+            env_kwargs,
+            seeds,
+            split,
+            [mr.training_seeds for mr in specs],
+            len(wanted),
+            policy_name,
+        )
     with staged_output(out) as stage:  # published as out only once everything is written
         results, traces = evaluate_policies(
             env_id,
@@ -131,6 +151,7 @@ def evaluate(
             backend=backend,
             episode_options=layouts,
             record=record,
+            progress=progress,
         )
         grouped = group_results(models, specs, results)
         meta = {
@@ -147,6 +168,12 @@ def evaluate(
         from ucpr_gym.figures.evaluation import plot_evaluation  # optional: matplotlib
 
         plot_evaluation(stage, traces, grouped, meta)
-        if masts:
-            return write_masts(stage, grouped, traces, env_id, env_kwargs, seeds[0], layouts)
-    return results_table(grouped, TRACKING_METRICS)
+        table = (
+            write_masts(stage, grouped, traces, env_id, env_kwargs, seeds[0], layouts)
+            if masts
+            else results_table(grouped, TRACKING_METRICS)
+        )
+    if leaderboard is not None:
+        configs = [mr.configs for mr in specs] + [()] * len(wanted)
+        update_board(leaderboard, env_id, board_rows(grouped, configs, meta, policy_name))
+    return table

@@ -4,6 +4,7 @@ results are :mod:`ucpr_gym.evaluation.reporting`'s."""
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -30,6 +31,7 @@ def evaluate_policies(
     backend: str = "pybullet",
     episode_options: Sequence[dict[str, Any] | None] | None = None,
     record: Sequence[bool] | None = None,
+    progress: bool = False,
 ) -> tuple[list[EvaluationResult], dict[str, list[dict]]]:
     """Every policy on the same seeds; the first seed's step infos per policy for plots.
 
@@ -42,6 +44,7 @@ def evaluate_policies(
     ``backend="batched"`` runs them on the env id's batched backend (one robot).
     ``record[i]`` False: no trace or video of policy ``i`` (e.g. a second training seed of a
     policy whose first seed's episode is already recorded under the same name).
+    ``progress``: a tqdm bar per policy (its episodes) on stderr, when tqdm is installed.
     """
     results, traces = [], {}
     record = [True] * len(policies) if record is None else list(record)
@@ -52,7 +55,7 @@ def evaluate_policies(
         try:
             policy = factory(env)
             episodes = []
-            for k, seed in enumerate(seeds):
+            for k, seed in _bar(seeds, policy.name, progress):
                 trace = [] if k == 0 and rec else None
                 frames = [] if k == 0 and video else None
                 opts = episode_options[k] if episode_options is not None else None
@@ -71,6 +74,17 @@ def evaluate_policies(
             env.close()
         results.append(EvaluationResult(policy.name, tuple(episodes)))
     return results, traces
+
+
+def _bar(seeds: Sequence[int], name: str, progress: bool) -> Any:
+    """``enumerate(seeds)``, shown as a progress bar on stderr with ``progress``."""
+    if not progress:
+        return enumerate(seeds)
+    try:
+        from tqdm import tqdm  # optional: tqdm
+    except ImportError:
+        return enumerate(seeds)
+    return enumerate(tqdm(seeds, desc=name, unit="episode", file=sys.stderr, leave=True))
 
 
 def _safe(name: str) -> str:
