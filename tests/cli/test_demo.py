@@ -11,6 +11,8 @@ import pytest
 import yaml
 
 from agents.demo import main, planning_report, run_planning
+from ucpr_gym.cli import demo as demo_cli
+from ucpr_gym.errors import UcprDeprecationWarning
 from ucpr_gym.evaluation.pretrained import list_pretrained
 from ucpr_gym.params import default_robot
 from ucpr_gym.planning.paths.segments import paper_path
@@ -35,6 +37,7 @@ def test_planning_report_speed_scales_peaks():
 def test_demo_train_evaluate_report(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     argv = ["--out", "demo", "-n", "256", "--episodes", "2", "--eval-freq", "0", "--dt", "0.1"]
+    argv += ["--no-progress"]
     assert main(argv, prog="python -m agents.demo") == 0
     out = tmp_path / "demo"
     report = (out / "report.md").read_text()
@@ -61,8 +64,10 @@ def test_demo_train_evaluate_report(tmp_path, capsys, monkeypatch):
     assert f"for {n_steps} steps on the native backend" in report
     assert "the `integral` baseline: RMS error" in report
     assert (out / "eval" / "cables.png").is_file()
-    printed = capsys.readouterr().out
+    captured = capsys.readouterr()
+    printed = captured.out
     assert "report: demo/report.md" in printed and "baseline: RMS error" in printed
+    assert "episode/s" not in captured.err and "100%" not in captured.err  # --no-progress
     # the train command asks for the training run's settings
     from ucpr_gym.cli.train import build_parser
 
@@ -94,6 +99,28 @@ def test_demo_budget_is_the_demo_config():
     raw = yaml.safe_load(DEMO_CONFIGS["ppo"].read_text())
     assert demo_timesteps("ppo") == raw["UCPR-v0"]["n_timesteps"]
     assert demo_timesteps("sac") == 60_000
+
+
+@pytest.mark.parametrize(
+    ("flags", "deprecated", "progress"),
+    [
+        ([], False, True),
+        (["--no-progress"], False, False),
+        (["--progress"], True, True),
+    ],
+)
+def test_demo_shows_progress_by_default_and_progress_is_a_deprecated_no_op(
+    monkeypatch, recwarn, flags, deprecated, progress
+):
+    seen = []
+    monkeypatch.setattr(demo_cli, "require_extra", lambda *a, **k: None)
+    monkeypatch.setattr(demo_cli, "run", lambda args: seen.append(args) or 0)
+    assert main(flags) == 0
+    assert [not a.no_progress for a in seen] == [progress]
+    warned = [w for w in recwarn if issubclass(w.category, UcprDeprecationWarning)]
+    assert len(warned) == int(deprecated)
+    if deprecated:
+        assert "--progress is deprecated and does nothing" in str(warned[0].message)
 
 
 def test_demo_bad_flag(capsys):

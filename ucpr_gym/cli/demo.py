@@ -4,6 +4,7 @@ It plans the paper loop with every planner, trains an agent on UCPR-v0 from a sh
 evaluates it against the scripted baselines on held-out seeds and writes one report.
 
     ucpr demo --out runs/demo [--algo ppo] [-n N] [--episodes 20] [--vec-env native]
+        [--no-progress]
 
 (``python -m agents.demo`` in a repository checkout; ``make demo DEMO_STEPS=N`` there; the
 pieces: :mod:`ucpr_gym.training.demo`.) PPO
@@ -24,6 +25,7 @@ import importlib
 import shlex
 import sys
 import time
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -36,6 +38,7 @@ from ucpr_gym.cli.command import (
     run_guarded,
 )
 from ucpr_gym.config_io import load_yaml
+from ucpr_gym.errors import UcprDeprecationWarning
 from ucpr_gym.evaluation.pretrained import PREFIX, list_pretrained
 from ucpr_gym.params import default_robot
 from ucpr_gym.planning.paths.reference import METHODS, Reference
@@ -130,7 +133,7 @@ def run(args: argparse.Namespace) -> int:
         vec_env=args.vec_env,
         eval_freq=args.eval_freq,
         eval_episodes=DEMO_EVAL_EPISODES,
-        progress_bar=args.progress,
+        progress_bar=not args.no_progress,
         command=f"# run by: {args.command}\n{train_command(args, config, out / 'train')}",
     )
     trained = load_yaml(run_dir / "config.yml")["n_timesteps_trained"]
@@ -145,6 +148,7 @@ def run(args: argparse.Namespace) -> int:
     eval_argv = ["--env", DEMO_ENV, "--model", str(run_dir)]
     eval_argv += ["--model", pretrained] if pretrained else []
     eval_argv += ["--baselines", "all", "--episodes", str(args.episodes), "--out", str(eval_dir)]
+    eval_argv += ["--no-progress"] if args.no_progress else []
     eval_argv += ["--env-kwargs"]  # every policy on the env's defaults, as the baselines
     eval_prog = sibling(args.prog, "evaluate")
     # `ucpr evaluate`, imported as `ucpr` imports its commands: when it runs (its imports
@@ -228,7 +232,13 @@ def build_parser(prog: str = "ucpr demo") -> ErrorParser:
         default=NATIVE,
         help="training envs: native = the batched backend; dummy/subproc: PyBullet envs",
     )
-    parser.add_argument("--progress", action="store_true", help="show SB3's progress bar")
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bars (training and evaluation; on stderr by default)",
+    )
+    # deprecated no-op: progress is shown by default, as in every command
+    parser.add_argument("--progress", action="store_true", help=argparse.SUPPRESS)
     return parser
 
 
@@ -242,6 +252,13 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr demo") -> int:
         args.n_timesteps = demo_timesteps(args.algo)
 
     def body() -> int:
+        if args.progress:
+            warnings.warn(
+                f"{prog} --progress is deprecated and does nothing: every command shows its "
+                "progress by default (--no-progress turns it off)",
+                UcprDeprecationWarning,
+                stacklevel=2,
+            )
         require_extra(("stable_baselines3", "torch", "matplotlib"))
         return run(args)
 
