@@ -355,3 +355,14 @@ def test_ridge_weights_recover_a_linear_map_and_leave_the_bias_unpenalised():
     np.testing.assert_allclose(w[:-1], 0.0, atol=1e-10)
     shrunk = ridge_weights(x, x @ m + b, 1.0)
     assert np.linalg.norm(shrunk[:-1]) < np.linalg.norm(m)
+
+
+@pytest.mark.parametrize("quiet", [False, True])
+def test_imitate_shows_progress_on_stderr_unless_no_progress(tmp_path, tiny_config, capsys, quiet):
+    argv = ["--env", "UCPR-v0", "--expert", "integral", "--config", str(tiny_config)]
+    argv += ["--episodes", "2", "--dagger", "1", "--dagger-episodes", "1", "--epochs", "1"]
+    argv += ["-f", str(tmp_path / "runs"), "--env-kwargs", "speed=16"]
+    assert im.main(argv + (["--no-progress"] if quiet else [])) == 0
+    err = capsys.readouterr().err
+    bars = ("expert: 100%", "2/2", "DAgger 1: 100%")
+    assert all((bar in err) != quiet for bar in bars), err[-300:]

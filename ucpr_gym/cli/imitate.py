@@ -3,7 +3,7 @@
     ucpr imitate --env UCPR-Masts-v0 [--expert mast_planner] [--config FILE]
         [--episodes 60] [--dagger 2] [--dagger-episodes 30] [--epochs 30] [--seed 0]
         [-f runs] [--env-kwargs key=value ...] [--layouts FIRST-LAST] [--expert-data FILE]
-        [--obs-std-floor 0.1] [--action-grid {none,expert}]
+        [--obs-std-floor 0.1] [--action-grid {none,expert}] [--no-progress]
 
 (``python -m agents.imitate ...`` in a repository checkout; the library function is
 :func:`ucpr_gym.training.imitation.distil.imitate`.)
@@ -139,6 +139,9 @@ def build_parser(prog: str = "ucpr imitate") -> ErrorParser:
         help="'expert': snap the policy's action to the grid the expert's actions lie on "
         "(mast_route's target grid); 'none': a continuous action",
     )
+    parser.add_argument(
+        "--no-progress", action="store_true", help="no progress bars (on stderr by default)"
+    )
     return parser
 
 
@@ -187,6 +190,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr imitate") -> int:
             expert_data=args.expert_data,
             obs_std_floor=args.obs_std_floor,
             action_grid=args.action_grid,
+            progress=not args.no_progress,
         )
         print(f"run saved to {run}")
         return 0

@@ -4,7 +4,6 @@ results are :mod:`ucpr_gym.evaluation.reporting`'s."""
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
@@ -14,6 +13,7 @@ import numpy as np
 from ucpr_gym.durable import naming_file
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.loop import EvaluationResult, run_episode
+from ucpr_gym.training.progress import progress as progress_bar
 from ucpr_gym.training.sb3.environments import make_env_fn
 from ucpr_gym.training.sb3.native_vec import BatchedEnvView
 
@@ -55,7 +55,7 @@ def evaluate_policies(
         try:
             policy = factory(env)
             episodes = []
-            for k, seed in _bar(seeds, policy.name, progress):
+            for k, seed in enumerate(progress_bar(seeds, policy.name, "episode", progress)):
                 trace = [] if k == 0 and rec else None
                 frames = [] if k == 0 and video else None
                 opts = episode_options[k] if episode_options is not None else None
@@ -74,17 +74,6 @@ def evaluate_policies(
             env.close()
         results.append(EvaluationResult(policy.name, tuple(episodes)))
     return results, traces
-
-
-def _bar(seeds: Sequence[int], name: str, progress: bool) -> Any:
-    """``enumerate(seeds)``, shown as a progress bar on stderr with ``progress``."""
-    if not progress:
-        return enumerate(seeds)
-    try:
-        from tqdm import tqdm  # optional: tqdm
-    except ImportError:
-        return enumerate(seeds)
-    return enumerate(tqdm(seeds, desc=name, unit="episode", file=sys.stderr, leave=True))
 
 
 def _safe(name: str) -> str:

@@ -120,6 +120,7 @@ def imitate(
     expert_data: Path | None = None,
     obs_std_floor: float = OBS_STD_FLOOR,
     action_grid: str = "none",
+    progress: bool = False,
 ) -> Path:
     """Behaviour cloning + DAgger from a scripted baseline; returns the run folder.
 
@@ -131,7 +132,8 @@ def imitate(
     :mod:`ucpr_gym.training.imitation.imitate`); ``action_grid``: ``"expert"`` snaps the policy's
     action to the grid the expert's actions lie on (:mod:`ucpr_gym.training.sb3.action_grid`),
     in the DAgger rounds and, recorded in ``config.yml``, wherever the run is evaluated;
-    ``"none"`` (default) leaves it continuous."""
+    ``"none"`` (default) leaves it continuous; ``progress``: a progress bar over the episodes
+    of each collection (the expert's, each DAgger round's) on stderr."""
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
     from stable_baselines3.common.vec_env import (
@@ -213,7 +215,11 @@ def imitate(
         if expert_data is None:
             expert_seeds = list(range(next_seed, next_seed + episodes))
             data = collect(
-                env, expert, expert_seeds, options=layout_options(env, layouts, expert_seeds)
+                env,
+                expert,
+                expert_seeds,
+                options=layout_options(env, layouts, expert_seeds),
+                shown="expert" if progress else None,
             )
             save_rollouts(run / "expert_rollouts.npz", data, {**recorded, "seeds": expert_seeds})
         next_seed += episodes
@@ -247,6 +253,7 @@ def imitate(
                     seeds_k,
                     driver=driver,
                     options=layout_options(env, layouts, seeds_k),
+                    shown=f"DAgger {round_k}" if progress else None,
                 )
                 next_seed += dagger_episodes
                 offset = all_ep.max() + 1

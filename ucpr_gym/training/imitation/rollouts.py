@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from ucpr_gym.training.progress import progress
+
 __all__ = ["Rollouts", "collect", "load_rollouts", "save_rollouts"]
 
 
@@ -48,6 +50,7 @@ def collect(
     seeds: Sequence[int],
     driver: Callable[[np.ndarray], np.ndarray] | None = None,
     options: Sequence[dict[str, Any] | None] | None = None,
+    shown: str | None = None,
 ) -> Rollouts:
     """Run one episode per seed; label every observation with ``expert.act``.
 
@@ -58,13 +61,14 @@ def collect(
     action depends on its integral, which the observation holds only while the pid itself
     drives (measured on UCPR-v0: validation MSE 8e-6 after plain cloning, 0.19 after two
     DAgger rounds), so clone it with ``--dagger 0``. ``options``: the reset options of each
-    episode (e.g. ``{"bank_index": j}``, a scenario-bank layout), one per seed.
+    episode (e.g. ``{"bank_index": j}``, a scenario-bank layout), one per seed. ``shown``:
+    the name of a progress bar over the episodes on stderr (None: no bar).
     """
     if options is not None and len(options) != len(seeds):
         raise ValueError(f"options: one per seed ({len(seeds)}), got {len(options)}")
     obs_l, act_l, ep_l, rew_l, returns, successes = [], [], [], [], [], []
     start = 0
-    for i, seed in enumerate(seeds):
+    for i, seed in enumerate(progress(seeds, shown or "", "episode", shown is not None)):
         opts = None if options is None else options[i]
         obs, info = env.reset(seed=int(seed), options=opts)
         expert.reset()
