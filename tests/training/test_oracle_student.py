@@ -154,3 +154,14 @@ def test_seeds_whose_episodes_overlap_or_reach_validation_are_refused_before_any
     assert main(["--seeds", "0,4900", "-f", str(runs)]) == 2
     assert "4900…5049 must lie below 5000" in capsys.readouterr().err
     assert not runs.exists()
+
+
+@pytest.mark.parametrize("quiet", [False, True])
+def test_progress_bars_on_stderr_unless_no_progress(tmp_path, capsys, quiet):
+    argv = ["--seed", "7", "--episodes", "2", "--dagger", "1", "--dagger-episodes", "1"]
+    argv += ["--epochs", "1", "-f", str(tmp_path / "runs")]
+    assert main(argv + (["--no-progress"] if quiet else [])) == 0
+    captured = capsys.readouterr()
+    bars = ("round 0: 100%", "2/2", "round 1: 100%")
+    assert all((bar in captured.err) != quiet for bar in bars), captured.err[-300:]
+    assert "100%" not in captured.out  # stdout: the round lines and the run folder only

@@ -2,7 +2,7 @@
 
     ucpr oracle-student [--config configs/agents/ppo_ucpr_student.yaml]
         [--seed 0 | --seeds 0,1000,2000,3000,4000] [--episodes 60] [--dagger 3]
-        [--dagger-episodes 30] [--epochs 30] [--lr 1e-3] [--ridge 1e-3] [-f runs]
+        [--dagger-episodes 30] [--epochs 30] [--lr 1e-3] [--ridge 1e-3] [-f runs] [--no-progress]
 
 (``python -m agents.oracle_student`` in a repository checkout; the library function is
 :func:`ucpr_gym.training.oracle.student.train_students`.)
@@ -115,6 +115,9 @@ def build_parser(prog: str = "python -m ucpr_gym.cli.oracle_student") -> ErrorPa
         default=Path("runs"),
         help="runs go to LOG_FOLDER/student/UCPR-v0_<k> (default: %(default)s)",
     )
+    parser.add_argument(
+        "--no-progress", action="store_true", help="no progress bars (on stderr by default)"
+    )
     return parser
 
 
@@ -141,6 +144,7 @@ def main(
             command,
             ridge=args.ridge,
             teacher_forget=args.teacher_forget,
+            progress=not args.no_progress,
         )
         for run in runs:
             print(f"run saved to {run}", flush=True)

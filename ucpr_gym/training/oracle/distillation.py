@@ -76,10 +76,12 @@ def train_student(
     verbose: int = 1,
     ridge: float = RIDGE,
     teacher_forget: Sequence[str] = (),
+    progress: bool = False,
 ) -> Path:
     """Distil the oracle into a residual on the config's cascade (module docstring); the run
     folder. ``teacher_forget``: groups of the oracle's knowledge (:data:`~ucpr_gym.baselines.
-    oracle.KNOWLEDGE`) its labels are planned without, e.g. ``("vibration",)``."""
+    oracle.KNOWLEDGE`) its labels are planned without, e.g. ``("vibration",)``; ``progress``:
+    a progress bar over the episodes of each round on stderr."""
     require_extra(("stable_baselines3", "torch"))
     import torch  # optional: torch
     from stable_baselines3.common.vec_env import (
@@ -134,7 +136,12 @@ def train_student(
         t0 = time.perf_counter()
         next_seed = seed
         x, y, ep, rms = collect_student_data(
-            env, range(next_seed, next_seed + episodes), n_stack, base=base, forget=teacher_forget
+            env,
+            range(next_seed, next_seed + episodes),
+            n_stack,
+            base=base,
+            forget=teacher_forget,
+            shown="round 0" if progress else None,
         )
         next_seed += episodes
         norm = VecNormalize(venv, training=False, **{"norm_obs": True, **norm_kwargs})
@@ -159,6 +166,7 @@ def train_student(
                     student,
                     base,
                     teacher_forget,
+                    shown=f"round {round_k}" if progress else None,
                 )
                 next_seed += dagger_episodes
                 x, y = np.concatenate([x, nx]), np.concatenate([y, ny])

@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from ucpr_gym.baselines.oracle import OracleFeedforward
+from ucpr_gym.training.progress import progress
 from ucpr_gym.training.sb3.environments import make_controller
 from ucpr_gym.training.sb3.frame_stack import ObservationHistory
 
@@ -23,6 +24,7 @@ def collect_student_data(
     student: Callable[[np.ndarray], np.ndarray] | None = None,
     base: str = "cascade",
     forget: Sequence[str] = (),
+    shown: str | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[float]]:
     """One episode per seed; every state labelled with ``clip(oracle − base, ±1)``; the
     oracle planned without the ``forget`` groups of its knowledge
@@ -32,12 +34,13 @@ def collect_student_data(
     :data:`~ucpr_gym.training.sb3.factory.RESIDUAL_BASES`). ``student`` (stacked observation →
     residual action) drives with it (``clip(base + student, ±1)``, as ``agents.evaluate``
     runs the model); without it the base drives alone. Returns (stacked observations, labels,
-    episode index, RMS tracking error of each episode in m).
+    episode index, RMS tracking error of each episode in m). ``shown``: the name of a
+    progress bar over the episodes on stderr (None: no bar).
     """
     history = ObservationHistory(env.observation_space, n_stack)
     controller = make_controller(base, env)
     xs, ys, eps, rms = [], [], [], []
-    for i, seed in enumerate(seeds):
+    for i, seed in enumerate(progress(seeds, shown or "", "episode", shown is not None)):
         obs, info = env.reset(seed=int(seed))
         oracle = OracleFeedforward(env, forget=forget)
         oracle.reset()

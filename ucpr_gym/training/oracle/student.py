@@ -45,6 +45,7 @@ def train_students(
     command: str = "",
     ridge: float = RIDGE,
     teacher_forget: Sequence[str] = (),
+    progress: bool = False,
 ) -> Iterator[Path]:
     """:func:`train_student` once per seed; yields each run folder when it is saved. Every
     seed's episode range is checked (disjoint, below the validation seeds) before the first
@@ -68,4 +69,5 @@ def train_students(
             command,
             ridge=ridge,
             teacher_forget=teacher_forget,
+            progress=progress,
         )
