@@ -43,7 +43,7 @@ from ucpr_gym.durable import replace_file
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation import reporting
 from ucpr_gym.evaluation.loop import MASTS_METRICS, METRICS, TIMINGS
-from ucpr_gym.evaluation.reporting import TRACKING_METRICS, PolicyRuns
+from ucpr_gym.evaluation.reporting import PolicyRuns
 from ucpr_gym.seeds import HELD_OUT_SEED
 
 __all__ = [
@@ -71,7 +71,7 @@ class Protocol:
     episode ``i`` also replays layout ``i`` of ``split``, so ``episodes`` is the split's layout
     count); ``budget_steps`` the training budget per seed (None: not fixed yet); ``primary``
     the metric the page sorts by (``higher_is_better`` its direction); ``columns`` the metrics
-    the page shows."""
+    the page shows (the file has them all)."""
 
     env_id: str
     first_seed: int
@@ -91,7 +91,15 @@ class Protocol:
 #: The protocol of each task that has a leaderboard.
 PROTOCOLS = {
     "UCPR-v0": Protocol(
-        "UCPR-v0", HELD_OUT_SEED, 100, None, 1_000_000, "rms_error_m", False, TRACKING_METRICS
+        "UCPR-v0",
+        HELD_OUT_SEED,
+        100,
+        None,
+        1_000_000,
+        "rms_error_m",
+        False,
+        ("rms_error_m", "max_error_m", "slack_events", "tension_ripple_n_s", "episode_return")
+        + ("success",),
     ),
     "UCPR-Masts-v1": Protocol(
         "UCPR-Masts-v1",

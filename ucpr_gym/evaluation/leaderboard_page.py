@@ -89,9 +89,10 @@ def _protocol_table(boards: Mapping[str, Sequence[dict[str, str]]]) -> list[str]
 def _task(env_id: str, rows: Sequence[dict[str, str]]) -> list[str]:
     p = PROTOCOLS[env_id]
     data = board_path(Path("."), env_id).name
-    lines = [f"## {env_id}", "", f"Data: [{data}]({data}).", ""]
+    lines = [f"## {env_id}", ""]
     if not rows:
         return [*lines, "No policy on this board yet.", ""]
+    lines += [f"Data: [{data}]({data}) (every metric, with its interval).", ""]
     metrics = [(m, *_HEADINGS[m]) for m in p.columns]
     heads = ["#", "policy", "kind", "algo", "framework", "training seeds", "steps"]
     heads += [h for _, h, _ in metrics] + ["wall time per seed [s]"]
@@ -106,10 +107,16 @@ def _task(env_id: str, rows: Sequence[dict[str, str]]) -> list[str]:
         ]
         cells.append(r["wall_time_s_per_seed"])
         lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
-    lines += ["", "Commands (each row's `ucpr evaluate`, with its backend):", ""]
+    lines += ["", "Commands (the `ucpr evaluate` that wrote each row, its backend):", ""]
+    by_command: dict[tuple[str, str], list[str]] = {}
     for _, r in ranked:
-        config = f"; trained with `{r['train_config']}`" if r["train_config"] else ""
-        lines.append(f"- {r['policy']} ({r['backend']}{config}): `{r['command']}`")
+        by_command.setdefault((r["command"], r["backend"]), []).append(r["policy"])
+    for (command, backend), names in by_command.items():
+        lines.append(f"- {', '.join(names)} ({backend}): `{command}`")
+    configs = {r["policy"]: r["train_config"] for _, r in ranked if r["train_config"]}
+    if configs:
+        lines += ["", "Training configs (`ucpr train --config`):", ""]
+        lines += [f"- {name}: `{config}`" for name, config in configs.items()]
     return [*lines, ""]
 
 
