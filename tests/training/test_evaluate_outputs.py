@@ -19,7 +19,9 @@ from ucpr_gym.durable import TMP_PREFIX  # noqa: E402
 from ucpr_gym.training.evaluate.outputs import MANIFEST  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
-ARGS = ["evaluate", "--env", "UCPR-v0", "--episodes", "1", "--env-kwargs", "speed=16"]
+# --no-progress: the tests read stderr for the one-line error alone (the bars go there too)
+ARGS = ["evaluate", "--env", "UCPR-v0", "--episodes", "1", "--no-progress"]
+ARGS += ["--env-kwargs", "speed=16"]
 
 
 def _snapshot(folder: Path) -> dict[str, bytes]:
