@@ -237,8 +237,11 @@ def build_parser(prog: str = "ucpr demo") -> ErrorParser:
         action="store_true",
         help="no progress bars (training and evaluation; on stderr by default)",
     )
-    # deprecated no-op: progress is shown by default, as in every command
-    parser.add_argument("--progress", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument(
+        "--progress",
+        action="store_true",
+        help="deprecated, does nothing: progress is shown by default (--no-progress: none)",
+    )
     return parser
 
 
