@@ -3,6 +3,7 @@ them, incl. the check that the committed page is up to date with its data (CI)."
 
 from __future__ import annotations
 
+import csv
 import subprocess
 import sys
 from dataclasses import replace
@@ -250,6 +251,23 @@ def test_stale_names_the_command_that_regenerates_the_page(tmp_path):
         board_rows([_scripted("integral", [3e-4])], [()], _meta()),
     )
     assert "out of date with its data" in stale(tmp_path)
+
+
+def test_the_committed_leaderboard_page_is_up_to_date_with_its_data():
+    """The CI check: regenerate with the command in the message and commit the page."""
+    reason = stale(RESULTS)
+    assert reason is None, reason
+
+
+def test_the_committed_boards_follow_their_protocols():
+    for env_id, p in PROTOCOLS.items():
+        with open(board_path(RESULTS, env_id), newline="") as fh:
+            rows = list(csv.DictReader(fh))
+        assert rows, env_id
+        for r in rows:
+            assert r["eval_seeds"] == f"{p.seeds[0]}-{p.seeds[-1]}"
+            assert int(r["episodes"]) == p.episodes and r["split"] == (p.split or "")
+            assert r["kind"] == "scripted" or int(r["n_seeds"]) >= 5
 
 
 def test_the_script_checks_and_writes_the_page(tmp_path):
