@@ -13,6 +13,7 @@ import numpy as np
 from ucpr_gym.durable import naming_file
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.loop import EvaluationResult, run_episode
+from ucpr_gym.training.progress import progress as progress_bar
 from ucpr_gym.training.sb3.environments import make_env_fn
 from ucpr_gym.training.sb3.native_vec import BatchedEnvView
 
@@ -30,6 +31,7 @@ def evaluate_policies(
     backend: str = "pybullet",
     episode_options: Sequence[dict[str, Any] | None] | None = None,
     record: Sequence[bool] | None = None,
+    progress: bool = False,
 ) -> tuple[list[EvaluationResult], dict[str, list[dict]]]:
     """Every policy on the same seeds; the first seed's step infos per policy for plots.
 
@@ -42,6 +44,7 @@ def evaluate_policies(
     ``backend="batched"`` runs them on the env id's batched backend (one robot).
     ``record[i]`` False: no trace or video of policy ``i`` (e.g. a second training seed of a
     policy whose first seed's episode is already recorded under the same name).
+    ``progress``: a tqdm bar per policy (its episodes) on stderr, when tqdm is installed.
     """
     results, traces = [], {}
     record = [True] * len(policies) if record is None else list(record)
@@ -52,7 +55,7 @@ def evaluate_policies(
         try:
             policy = factory(env)
             episodes = []
-            for k, seed in enumerate(seeds):
+            for k, seed in enumerate(progress_bar(seeds, policy.name, "episode", progress)):
                 trace = [] if k == 0 and rec else None
                 frames = [] if k == 0 and video else None
                 opts = episode_options[k] if episode_options is not None else None
