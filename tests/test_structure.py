@@ -31,6 +31,7 @@ MAX_MODULES = 16
 #: Dependencies outside the core install (``pyproject.toml`` extras): the only ones a function
 #: may import lazily.
 OPTIONAL = {
+    "flax",  # comes with sbx (the ``jax`` extra)
     "imageio",
     "imageio_ffmpeg",
     "matplotlib",
@@ -38,8 +39,10 @@ OPTIONAL = {
     "numba",
     "optuna",
     "psycopg2",
+    "jax",
     "ruckig",
     "sb3_contrib",
+    "sbx",
     "sqlalchemy",  # comes with optuna (``ucpr tune --storage``)
     "stable_baselines3",
     "toppra",

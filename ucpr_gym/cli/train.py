@@ -1,6 +1,7 @@
 """Train an SB3 agent on a UCPR environment from an rl-zoo3-style hyperparameter YAML.
 
-    ucpr train --env UCPR-v0 --algo ppo [--config FILE] [-n N] [--seed S | --seeds 0-4]
+    ucpr train --env UCPR-v0 --algo ppo [--framework sb3|sbx] [--config FILE] [-n N]
+        [--seed S | --seeds 0-4]
         [-f runs] [--n-envs K] [--vec-env {native,dummy,subproc}] [--env-kwargs key=value ...]
         [--eval-freq N] [--eval-episodes N] [--resume RUN_DIR_OR_MODEL]
 
@@ -28,7 +29,14 @@ from pathlib import Path
 
 from ucpr_gym.cli.command import ErrorParser, positive_int, run_guarded
 from ucpr_gym.config_io import load_yaml
-from ucpr_gym.training.sb3.factory import ALGOS, VEC_ENVS, parse_env_kwargs, require_extra
+from ucpr_gym.training.sb3.factory import (
+    ALGOS,
+    FRAMEWORK_ALGOS,
+    FRAMEWORKS,
+    VEC_ENVS,
+    parse_env_kwargs,
+    require_extra,
+)
 from ucpr_gym.training.sb3.native_vec import NATIVE
 from ucpr_gym.training.sb3.seeds import parse_seeds
 
@@ -50,7 +58,17 @@ def build_parser(prog: str = "ucpr train") -> ErrorParser:
     parser.add_argument(
         "--env", required=True, help="environment id: UCPR-v0, UCPR-Masts-v0 or UCPR-Masts-v1"
     )
-    parser.add_argument("--algo", required=True, help=f"SB3 algorithm: {', '.join(ALGOS)}")
+    parser.add_argument("--algo", required=True, help=f"algorithm: {', '.join(ALGOS)}")
+    parser.add_argument(
+        "--framework",
+        choices=FRAMEWORKS,
+        default=None,
+        help="sb3: Stable-Baselines3 (torch; "
+        + ", ".join(FRAMEWORK_ALGOS["sb3"])
+        + "); sbx: SBX, Stable Baselines Jax (the jax extra; "
+        + ", ".join(FRAMEWORK_ALGOS["sbx"])
+        + ") (default: the config's framework, else sb3)",
+    )
     parser.add_argument(
         "--config",
         type=Path,
@@ -145,6 +163,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr train") -> int:
             "resume": args.resume,
             "progress_bar": not args.no_progress,
             "verbose": args.verbose,
+            "framework": args.framework,
         }
         if args.seeds is None:
             run = train(

@@ -23,6 +23,9 @@ from ucpr_gym.training.sb3.frame_stack import check_frame_stack
 
 __all__ = [
     "ALGOS",
+    "FRAMEWORKS",
+    "FRAMEWORK_ALGOS",
+    "SBX_EXTRA_HINT",
     "TASKS",
     "TRAIN_EXTRA_HINT",
     "VEC_ENVS",
@@ -30,6 +33,7 @@ __all__ = [
     "check_env_id",
     "default_config_path",
     "error_reason",
+    "framework_of",
     "load_hyperparams",
     "next_run_dir",
     "parse_env_kwargs",
@@ -38,7 +42,13 @@ __all__ = [
     "vec_env_class",
 ]
 
-ALGOS = ("ppo", "sac", "td3", "tqc")
+ALGOS = ("ppo", "sac", "td3", "tqc", "crossq")
+#: ``--framework`` choices: Stable-Baselines3 (torch) and SBX (Stable Baselines Jax, same API).
+FRAMEWORKS = ("sb3", "sbx")
+#: The algorithms of each framework (CrossQ is SBX's only).
+FRAMEWORK_ALGOS = {"sb3": ("ppo", "sac", "td3", "tqc"), "sbx": ("ppo", "sac", "tqc", "crossq")}
+#: How to install SBX (CPU jax; SBX runs on SB3, so the ``train`` extra too).
+SBX_EXTRA_HINT = "pip install 'jax[cpu]' sbx-rl (or pip install 'ucpr_gym[train,jax]')"
 #: ``--vec-env`` choices (see :func:`vec_env_class`).
 VEC_ENVS = ("dummy", "subproc")
 #: How to install what the training commands import (CPU torch first, or pip pulls CUDA).
@@ -58,9 +68,11 @@ _SCHEMA_KEYS = {
     "noise_std",
     "residual_on",
     "frame_stack",
+    "framework",
 }
 #: ``residual_on`` values: the learned action is added to this scripted controller's.
 RESIDUAL_BASES = ("integral", "cascade", "calibrating_cascade")  # "pid": deprecated alias
+#: ``activation_fn`` names → torch.nn classes (SB3); SBX takes flax.linen's function of the name.
 _ACTIVATIONS = {
     "tanh": "Tanh",
     "relu": "ReLU",
@@ -91,14 +103,36 @@ def vec_env_class(vec_env: str, n_envs: int) -> type:
     return SubprocVecEnv if vec_env == "subproc" and n_envs > 1 else DummyVecEnv
 
 
-def algo_class(algo: str) -> type:
-    """The SB3 (or sb3-contrib) class of ``algo``."""
+def framework_of(section: dict[str, Any], where: str, override: str | None = None) -> str:
+    """The framework a run trains with: ``override`` (``--framework``), else the config
+    section's ``framework:``, else ``sb3``; an unknown name raises a one-line CliError."""
+    name = override if override is not None else section.get("framework", "sb3")
+    if name not in FRAMEWORKS:
+        source = "--framework" if override is not None else f"{where}: framework"
+        raise CliError(f"unknown {source} {name!r}; valid: {', '.join(FRAMEWORKS)}")
+    return name
+
+
+def algo_class(algo: str, framework: str = "sb3") -> type:
+    """The class of ``algo`` in ``framework``: SB3 (sb3-contrib for TQC) or SBX."""
     if algo not in ALGOS:
         hint = difflib.get_close_matches(algo, ALGOS, n=1)
         raise CliError(
             f"unknown --algo {algo!r}; valid: {', '.join(ALGOS)}"
             + (f" (did you mean {hint[0]!r}?)" if hint else "")
         )
+    framework_of({}, "", framework)
+    if algo not in FRAMEWORK_ALGOS[framework]:
+        others = [f for f in FRAMEWORKS if algo in FRAMEWORK_ALGOS[f]]
+        raise CliError(
+            f"--algo {algo} is not in --framework {framework} (its algorithms: "
+            f"{', '.join(FRAMEWORK_ALGOS[framework])}; {algo} is in --framework {others[0]})"
+        )
+    if framework == "sbx":
+        require_extra(("jax", "sbx"), SBX_EXTRA_HINT)
+        import sbx  # optional: sbx
+
+        return {"ppo": sbx.PPO, "sac": sbx.SAC, "tqc": sbx.TQC, "crossq": sbx.CrossQ}[algo]
     if algo == "tqc":
         try:
             from sb3_contrib import TQC  # optional: sb3_contrib
@@ -136,7 +170,7 @@ def _schedule(value: Any, where: str) -> Any:
     return value
 
 
-def _policy_kwargs(raw: Any, where: str) -> dict[str, Any]:
+def _policy_kwargs(raw: Any, where: str, framework: str = "sb3") -> dict[str, Any]:
     if not isinstance(raw, dict):
         raise ConfigError(f"{where}: policy_kwargs must be a mapping, got {raw!r}")
     out = dict(raw)
@@ -146,19 +180,28 @@ def _policy_kwargs(raw: Any, where: str) -> dict[str, Any]:
             raise ConfigError(
                 f"{where}: policy_kwargs.activation_fn {name!r} not in {sorted(_ACTIVATIONS)}"
             )
-        import torch.nn as nn  # optional: torch
+        if framework == "sbx":
+            import flax.linen as fnn  # optional: flax
 
-        out["activation_fn"] = getattr(nn, _ACTIVATIONS[name])
+            out["activation_fn"] = getattr(fnn, name)
+        else:
+            import torch.nn as nn  # optional: torch
+
+            out["activation_fn"] = getattr(nn, _ACTIVATIONS[name])
     return out
 
 
-def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Read the ``env_id`` section of an rl-zoo3-style YAML file.
+def load_hyperparams(
+    path: Path, algo: str, env_id: str, framework: str | None = None
+) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Read the ``env_id`` section of an rl-zoo3-style YAML file, checked against ``algo`` of
+    the framework :func:`framework_of` names (``framework``, else the section's, else sb3).
 
     Returns:
         (raw, resolved): the section as written (for ``config.yml``) and the values ready for
-        the algorithm (schedules and activation functions resolved). Nothing is ``eval``'d;
-        unknown keys (neither schema keys nor arguments of the algorithm) are errors.
+        the algorithm (schedules and activation functions resolved; no ``framework`` key).
+        Nothing is ``eval``'d; unknown keys (neither schema keys nor arguments of the
+        algorithm) are errors.
     """
     if not Path(path).is_file():
         raise CliError(f"config {path} does not exist")
@@ -169,15 +212,16 @@ def load_hyperparams(path: Path, algo: str, env_id: str) -> tuple[dict[str, Any]
     raw = data[env_id]
     if not isinstance(raw, dict):
         raise ConfigError(f"{path}: {env_id} must be a mapping of hyperparameters")
-    cls = algo_class(algo)
+    where = f"{path}: {env_id}"
+    framework = framework_of(raw, where, framework)
+    cls = algo_class(algo, framework)
     accepted = set(inspect.signature(cls.__init__).parameters) - {"self", "policy", "env"}
     unknown = sorted(set(raw) - _SCHEMA_KEYS - accepted)
     if unknown:
         raise ConfigError(f"{path}: {env_id}: unknown key(s) {unknown} for {algo}")
-    where = f"{path}: {env_id}"
-    res = {k: _schedule(v, f"{where}.{k}") for k, v in raw.items()}
+    res = {k: _schedule(v, f"{where}.{k}") for k, v in raw.items() if k != "framework"}
     if "policy_kwargs" in res:
-        res["policy_kwargs"] = _policy_kwargs(res["policy_kwargs"], f"{where}")
+        res["policy_kwargs"] = _policy_kwargs(res["policy_kwargs"], f"{where}", framework)
     if "env_kwargs" in res and not isinstance(res["env_kwargs"], dict):
         raise ConfigError(f"{where}: env_kwargs must be a mapping")
     base = res.get("residual_on")

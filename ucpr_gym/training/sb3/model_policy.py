@@ -14,10 +14,10 @@ from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.pretrained import is_pretrained, run_files
 from ucpr_gym.training.sb3.action_grid import ActionGrid, action_grid_of
 from ucpr_gym.training.sb3.environments import make_controller
-from ucpr_gym.training.sb3.factory import ALGOS, algo_class
+from ucpr_gym.training.sb3.factory import FRAMEWORK_ALGOS, algo_class, framework_of
 from ucpr_gym.training.sb3.frame_stack import ObservationHistory, frame_stack_of
 from ucpr_gym.training.sb3.normalization import read_normalization
-from ucpr_gym.training.sb3.numpy_actor import numpy_actor
+from ucpr_gym.training.sb3.numpy_actor import NumpyActor, numpy_actor
 
 __all__ = ["SB3Policy", "load_model_policy"]
 
@@ -33,7 +33,9 @@ class SB3Policy:
     numpy (:mod:`~ucpr_gym.training.sb3.numpy_actor`: the same function, a tenth of the time of
     SB3's ``predict`` inside an evaluation loop); any other model runs through ``predict``.
     ``action_grid``: the grid the action is snapped to (:mod:`~ucpr_gym.training.sb3.action_grid`;
-    a clone trained with ``ucpr imitate --action-grid expert``).
+    a clone trained with ``ucpr imitate --action-grid expert``). ``actor``: the numpy actor
+    to use instead of the SB3 one :func:`~ucpr_gym.training.sb3.numpy_actor.numpy_actor` finds
+    (an SBX model's, :mod:`ucpr_gym.training.sbx.numpy_actor`).
     """
 
     def __init__(
@@ -46,12 +48,15 @@ class SB3Policy:
         base: Any = None,
         history: ObservationHistory | None = None,
         action_grid: ActionGrid | None = None,
+        actor: NumpyActor | None = None,
     ):
         self.name, self.model, self.base, self.history = name, model, base, history
         self.action_grid = action_grid
         self._rms, self._clip, self._eps = obs_rms, clip_obs, epsilon
         policy = getattr(model, "policy", None)
-        self.actor = None if policy is None else numpy_actor(policy, model.action_space)
+        if actor is None and policy is not None:
+            actor = numpy_actor(policy, model.action_space)
+        self.actor = actor
 
     def reset(self) -> None:
         """A base controller and an observation history restart (MLPs are stateless)."""
@@ -84,14 +89,18 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
     """Load a run folder, model.zip or ``pretrained:<name>``; checks its spaces against ``env``.
 
     The normalisation statistics are read without running code from the folder (``model.zip``
-    itself is loaded by SB3 with pickle: a model from an untrusted source is code)."""
+    itself is loaded by SB3 with pickle: a model from an untrusted source is code). The
+    framework is the run's ``config.yml``'s (sb3 when it names none)."""
     model_file, folder, cfg = run_files(path)
     stats = read_normalization(folder)
-    algos = [cfg["algo"]] if cfg.get("algo") in ALGOS else list(ALGOS)
+    framework = framework_of(cfg, f"--model {folder / 'config.yml'}")
+    known = FRAMEWORK_ALGOS[framework]
+    algos = [cfg["algo"]] if cfg.get("algo") in known else list(known)
+    algo_class(algos[0], framework)  # a framework or extra not installed: its one-line error
     model = None
     for algo in algos:
         try:
-            model = algo_class(algo).load(str(model_file), device="cpu")
+            model = algo_class(algo, framework).load(str(model_file), device="cpu")
             break
         except Exception:  # not a model of this algorithm (or not a model at all)
             continue
@@ -130,5 +139,12 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
     label = name or (
         str(path) if is_pretrained(path) else f"{algo_label}:{Path(model_file).parent.name}{stem}"
     )
-    policy = SB3Policy(label, model, rms, clip, eps, base=base, history=history, action_grid=grid)
+    actor = None
+    if framework == "sbx":
+        from ucpr_gym.training.sbx.numpy_actor import sbx_numpy_actor  # optional: sbx
+
+        actor = sbx_numpy_actor(model.policy, model.action_space)
+    policy = SB3Policy(
+        label, model, rms, clip, eps, base=base, history=history, action_grid=grid, actor=actor
+    )
     return policy, cfg

@@ -29,6 +29,7 @@ from ucpr_gym.training.sb3.factory import (
     check_env_id,
     default_config_path,
     error_reason,
+    framework_of,
     load_hyperparams,
     require_extra,
 )
@@ -47,14 +48,20 @@ __all__ = ["EVAL_SEED_OFFSET", "MAX_SEED", "train"]
 
 
 def _resolve_resume(
-    path: Path, algo: str, normalize: bool, residual_on: str | None = None, frame_stack: int = 1
+    path: Path,
+    algo: str,
+    normalize: bool,
+    residual_on: str | None = None,
+    frame_stack: int = 1,
+    framework: str = "sb3",
 ) -> tuple[Path, NormStats | None]:
     """The model.zip to resume (a run folder, model.zip or ``pretrained:<name>``) and (when
     normalising) its run folder's statistics, read without running code from the folder.
 
     The run's ``config.yml`` (when there is one) must agree with the config in use on the
-    algorithm, the controller the policy is a residual on and the frames it sees: a residual
-    resumed as a plain policy would train silently on the wrong actions."""
+    algorithm, its framework (a run without ``framework`` is an sb3 run), the controller the
+    policy is a residual on and the frames it sees: a residual resumed as a plain policy would
+    train silently on the wrong actions."""
     path = resolve_model_path(path)
     model = path / "model.zip" if path.is_dir() else path
     if not model.is_file():
@@ -68,6 +75,12 @@ def _resolve_resume(
         if saved.get("algo") is not None and saved["algo"] != algo:
             raise CliError(
                 f"--resume: {model} is a {saved['algo']} model, not {algo} (--algo {saved['algo']})"
+            )
+        trained_with = saved.get("framework") or "sb3"
+        if "algo" in saved and trained_with != framework:
+            raise CliError(
+                f"--resume: {model} is a {trained_with} run, not {framework} "
+                f"(resume it with --framework {trained_with})"
             )
         run = (saved.get("residual_on"), int(saved.get("frame_stack") or 1))
         agrees = _same_base(run[0], residual_on) and run[1] == int(frame_stack)
@@ -131,6 +144,7 @@ def train(
     verbose: int = 0,
     command: str = "",
     callbacks: Sequence[Any] = (),
+    framework: str | None = None,
 ) -> Path:
     """Train and save one run; returns its folder. Bad input raises CliError/ValueError.
 
@@ -143,13 +157,17 @@ def train(
 
     ``callbacks`` (SB3 callbacks) run after the checkpoint and evaluation callbacks; one that
     returns False stops training early (the model is still saved), as ``ucpr tune``'s pruning.
+
+    ``framework``: ``sb3`` or ``sbx`` (SBX's algorithms on the same vector envs, callbacks and
+    run folder); ``None`` takes the config's ``framework:``, else sb3. ``config.yml`` records it.
     """
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
     torch.set_num_threads(1)  # small MLPs: threads only contend with the simulator processes
-    cls = algo_class(algo)
     config = default_config_path(algo, env_id) if config is None else Path(config)
-    raw, hyper = load_hyperparams(config, algo, env_id)
+    raw, hyper = load_hyperparams(config, algo, env_id, framework)
+    framework = framework_of(raw, f"{config}: {env_id}", framework)
+    cls = algo_class(algo, framework)
     kwargs = {**hyper.pop("env_kwargs", {}), **(env_kwargs or {})}
     residual_on = hyper.pop("residual_on", None)
     frame_stack = int(hyper.pop("frame_stack", None) or 1)
@@ -164,7 +182,7 @@ def train(
     policy = hyper.pop("policy", "MlpPolicy")
     noise_type, noise_std = hyper.pop("noise_type", None), hyper.pop("noise_std", 0.1)
     resume_model, resume_norm = (
-        _resolve_resume(resume, algo, bool(normalize), residual_on, frame_stack)
+        _resolve_resume(resume, algo, bool(normalize), residual_on, frame_stack, framework)
         if resume is not None
         else (None, None)
     )
@@ -234,6 +252,7 @@ def train(
     resolved = {
         "env": env_id,
         "algo": algo,
+        "framework": framework,
         "config": str(config),
         "seed": seed,
         "n_timesteps": total,

@@ -12,7 +12,8 @@ A space file has these keys (only ``params`` is required)::
       policy_kwargs.net_arch: {distribution: categorical, choices: [[64, 64], [128, 128]]}
       env_kwargs.reward_weights.tension_smoothness: {distribution: float, low: 0.0, high: 0.2}
 
-``base`` is relative to the space file. A parameter is an algorithm argument (or ``n_envs``,
+``base`` is relative to the space file; its ``framework:`` (sb3 unless it says sbx) is the one the
+trials train with. A parameter is an algorithm argument (or ``n_envs``,
 ``normalize.<arg>``), ``policy_kwargs.<arg>`` of the policy class, ``env_kwargs.<arg>`` of the
 env or ``env_kwargs.reward_weights.<term>``; anything else, an unknown distribution or bad bounds
 raise :class:`~ucpr_gym.config_io.ConfigError` (one line).
@@ -37,7 +38,7 @@ from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml
 from ucpr_gym.errors import CliError
 from ucpr_gym.seeds import HELD_OUT_SEED
 from ucpr_gym.training.sb3.environments import check_env_starts
-from ucpr_gym.training.sb3.factory import TASKS, algo_class, load_hyperparams
+from ucpr_gym.training.sb3.factory import TASKS, algo_class, framework_of, load_hyperparams
 from ucpr_gym.training.tune.params import Param, parse_param
 
 __all__ = [
@@ -232,7 +233,7 @@ def load_space(path: Path, env_id: str, algo: str) -> SearchSpace:
         params_raw = {}
     if not isinstance(params_raw, dict):
         raise ConfigError(f"{path}: params must be a mapping of name -> distribution")
-    cls = algo_class(algo)
+    cls = algo_class(algo, framework_of(raw, f"{base_path}: {env_id}"))
     params = []
     for name, spec in params_raw.items():
         where = f"{path}: params.{name}"

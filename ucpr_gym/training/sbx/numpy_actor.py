@@ -1,0 +1,62 @@
+"""The deterministic action of an SBX PPO MLP actor, as the numpy
+:class:`~ucpr_gym.training.sb3.numpy_actor.NumpyActor` SB3's MLP actors run as.
+
+SBX's PPO actor (``sbx.ppo.policies.Actor``: flatten, ``Dense`` + activation layers, a
+``Dense`` mean and a state-independent ``log_std``) has as its deterministic action the mean of
+its diagonal Gaussian, which ``model.predict(obs, deterministic=True)`` clips to the action
+space: the function :class:`NumpyActor` computes. Flax stores a ``Dense`` kernel as
+``(in, out)``; the actor holds its transpose, float32. The results agree with SBX's
+``predict`` to float32 rounding (tested). :func:`sbx_numpy_actor` returns ``None`` for any other
+policy — SAC/TQC's tanh-squashed actors, CrossQ's batch-renormalised one, a CNN, an activation
+other than tanh/ReLU, discrete actions — which then run through ``predict``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import flax.linen as fnn  # optional: flax
+import gymnasium as gym
+import numpy as np
+from sbx.ppo.policies import Actor, PPOPolicy  # optional: sbx
+
+from ucpr_gym.training.sb3.numpy_actor import NumpyActor
+
+__all__ = ["sbx_numpy_actor"]
+
+#: The flax activation functions :class:`NumpyActor` computes, by its names for them.
+_ACTIVATIONS = ((fnn.tanh, "Tanh"), (fnn.relu, "ReLU"))
+
+
+def sbx_numpy_actor(policy: Any, action_space: Any) -> NumpyActor | None:
+    """The :class:`NumpyActor` of an SBX PPO MLP policy, or ``None`` if the policy is of
+    another kind (see the module docstring)."""
+    act_fn = getattr(policy, "activation_fn", None)
+    activation = next((name for f, name in _ACTIVATIONS if act_fn is f), None)
+    if not (
+        type(policy) is PPOPolicy
+        and type(getattr(policy, "actor", None)) is Actor
+        and policy.features_extractor_class is None
+        and activation is not None
+        and isinstance(action_space, gym.spaces.Box)
+        and len(action_space.shape) == 1
+        and isinstance(policy.observation_space, gym.spaces.Box)
+        and len(policy.observation_space.shape) == 1
+        and policy.actor.num_discrete_choices is None
+    ):
+        return None
+    params = policy.actor_state.params["params"]
+    names = [f"Dense_{k}" for k in range(len(policy.net_arch_pi) + 1)]
+    if set(params) != {*names, "log_std"}:
+        return None
+
+    def array(a: Any) -> np.ndarray:
+        return np.asarray(a, dtype=np.float32)
+
+    return NumpyActor(
+        tuple(array(params[n]["kernel"]).T.copy() for n in names),
+        tuple(array(params[n]["bias"]) for n in names),
+        activation,
+        action_space.low.astype(np.float32),
+        action_space.high.astype(np.float32),
+    )
