@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from typing import Any
 
-import flax.linen as fnn  # optional: flax
 import gymnasium as gym
 import numpy as np
 from sbx.ppo.policies import Actor, PPOPolicy  # optional: sbx
@@ -24,15 +23,29 @@ from ucpr_gym.training.sb3.numpy_actor import NumpyActor
 
 __all__ = ["sbx_numpy_actor"]
 
-#: The flax activation functions :class:`NumpyActor` computes, by its names for them.
-_ACTIVATIONS = ((fnn.tanh, "Tanh"), (fnn.relu, "ReLU"))
+#: The activations :class:`NumpyActor` computes, by its names for them. A loaded model's
+#: function is a copy (SB3 saves it with cloudpickle), so it is recognised by its values on
+#: :data:`_PROBE`, not by identity.
+_ACTIVATIONS = (("Tanh", np.tanh), ("ReLU", lambda x: np.maximum(x, np.float32(0.0))))
+_PROBE = np.linspace(-3.0, 3.0, 13, dtype=np.float32)
+
+
+def _activation_name(fn: Any) -> str | None:
+    """``Tanh`` or ``ReLU`` if ``fn`` computes it (to float32 rounding on a probe), else None."""
+    try:
+        values = np.asarray(fn(_PROBE), dtype=np.float32)
+    except Exception:  # not a function of an array
+        return None
+    for name, ref in _ACTIVATIONS:
+        if values.shape == _PROBE.shape and np.allclose(values, ref(_PROBE), rtol=0, atol=1e-6):
+            return name
+    return None
 
 
 def sbx_numpy_actor(policy: Any, action_space: Any) -> NumpyActor | None:
     """The :class:`NumpyActor` of an SBX PPO MLP policy, or ``None`` if the policy is of
     another kind (see the module docstring)."""
-    act_fn = getattr(policy, "activation_fn", None)
-    activation = next((name for f, name in _ACTIVATIONS if act_fn is f), None)
+    activation = _activation_name(getattr(policy, "activation_fn", None))
     if not (
         type(policy) is PPOPolicy
         and type(getattr(policy, "actor", None)) is Actor

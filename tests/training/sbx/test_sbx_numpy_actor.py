@@ -1,0 +1,75 @@
+"""The numpy actor computes SBX PPO's deterministic MLP action (to float32 rounding); other SBX
+policies keep SBX's predict."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+pytest.importorskip("sbx", reason="SBX (the jax extra) is not installed")
+
+import flax.linen as fnn  # noqa: E402
+import jax  # noqa: E402
+import sbx  # noqa: E402
+
+from ucpr_gym.training.sb3.model_policy import SB3Policy  # noqa: E402
+from ucpr_gym.training.sbx.numpy_actor import sbx_numpy_actor  # noqa: E402
+
+
+def _observations(env: gym.Env, n: int = 300) -> np.ndarray:
+    rng = np.random.default_rng(0)
+    # Wide enough that many actions leave the action space and are clipped.
+    return (rng.standard_normal((n, *env.observation_space.shape)) * 5.0).astype(np.float32)
+
+
+def _scrambled(model: sbx.PPO, seed: int) -> None:
+    """Actor weights far from the init (whose last layer is near zero), so that layers matter."""
+    state = model.policy.actor_state
+    leaves, tree = jax.tree_util.tree_flatten(state.params)
+    keys = jax.random.split(jax.random.PRNGKey(seed), len(leaves))
+    new = [0.5 * jax.random.normal(k, leaf.shape) for k, leaf in zip(keys, leaves, strict=True)]
+    model.policy.actor_state = state.replace(params=jax.tree_util.tree_unflatten(tree, new))
+
+
+@pytest.mark.parametrize(
+    "policy_kwargs",
+    [
+        {"net_arch": [64, 64], "activation_fn": fnn.tanh},
+        {"net_arch": [32], "activation_fn": fnn.relu, "ortho_init": True},
+        {"net_arch": []},  # a linear actor
+    ],
+)
+def test_numpy_actor_equals_sbx_predict(policy_kwargs, tmp_path):
+    env = gym.make("Pendulum-v1")
+    model = sbx.PPO("MlpPolicy", env, policy_kwargs=policy_kwargs, seed=3)
+    _scrambled(model, 7)
+    model.save(tmp_path / "model.zip")  # as ucpr evaluate meets it: saved and loaded
+    model = sbx.PPO.load(tmp_path / "model.zip")
+    actor = sbx_numpy_actor(model.policy, model.action_space)
+    assert actor is not None
+    obs = _observations(env)
+    want = model.predict(obs, deterministic=True)[0]
+    got = np.stack([actor(o) for o in obs])
+    assert got.dtype == want.dtype == np.float32 and got.shape == want.shape
+    # float32 rounding: other summation orders, and XLA's tanh is a few ulp from numpy's
+    # (measured 2.1e-6 through two 64-unit tanh layers of weights ~N(0, 0.5²))
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-5)
+    clipped = np.isclose(np.abs(want), 2.0)
+    assert clipped.any() and (~clipped).any()  # both regimes were exercised
+    policy = SB3Policy("sbx", model, actor=actor)  # the policy ucpr evaluate runs
+    np.testing.assert_array_equal(policy.act(obs[0], {}), got[0])
+
+
+def test_other_sbx_policies_run_through_predict():
+    env = gym.make("Pendulum-v1")
+    sac = sbx.SAC("MlpPolicy", env, seed=0, buffer_size=10)
+    assert sbx_numpy_actor(sac.policy, sac.action_space) is None  # tanh-squashed
+    crossq = sbx.CrossQ("MlpPolicy", env, seed=0, buffer_size=10)
+    assert sbx_numpy_actor(crossq.policy, crossq.action_space) is None  # batch renorm
+    elu = sbx.PPO("MlpPolicy", env, policy_kwargs={"activation_fn": fnn.elu}, seed=0)
+    assert sbx_numpy_actor(elu.policy, elu.action_space) is None
+    policy = SB3Policy("sac", sac)
+    assert policy.actor is None
+    for o in _observations(env, 3):
+        np.testing.assert_array_equal(policy.act(o, {}), sac.predict(o, deterministic=True)[0])

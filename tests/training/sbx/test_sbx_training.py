@@ -1,0 +1,161 @@
+"""``ucpr train --framework sbx``: short runs of each SBX algorithm on the SB3 adapter, the
+framework recorded and resumed within (refused across, one line), ``ucpr evaluate`` of an SBX
+run through the numpy actor, ``ucpr tune`` of an SBX algorithm, and bad input (one line)."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("sbx", reason="SBX (the jax extra) is not installed")
+
+import gymnasium as gym  # noqa: E402
+import sbx  # noqa: E402
+
+from tests.cli_checks import TINY_PPO  # noqa: E402
+from ucpr_gym.cli import main  # noqa: E402
+from ucpr_gym.training.sb3.model_policy import load_model_policy  # noqa: E402
+from ucpr_gym.training.sb3.numpy_actor import NumpyActor  # noqa: E402
+
+OFF_POLICY = {
+    "n_timesteps": 128,
+    "n_envs": 2,
+    "normalize": {"norm_obs": True, "norm_reward": False},
+    "learning_starts": 32,
+    "batch_size": 16,
+    "buffer_size": 500,
+    "policy_kwargs": {"net_arch": [8]},
+}
+TINY = {"ppo": TINY_PPO, "sac": OFF_POLICY, "tqc": OFF_POLICY, "crossq": OFF_POLICY}
+CLASSES = {"ppo": sbx.PPO, "sac": sbx.SAC, "tqc": sbx.TQC, "crossq": sbx.CrossQ}
+
+
+def _config(tmp_path: Path, algo: str, **extra) -> Path:
+    path = tmp_path / f"{algo}.yaml"
+    path.write_text(yaml.safe_dump({"UCPR-v0": {**TINY[algo], **extra}}))
+    return path
+
+
+def _train(tmp_path: Path, algo: str, config: Path, n: int, *more: str) -> list[str]:
+    return ["train", "--env", "UCPR-v0", "--algo", algo, "--config", str(config), "-n", str(n),
+            "-f", str(tmp_path / "runs"), "--eval-freq", "0", "--no-progress",
+            "--env-kwargs", "speed=16", *more]  # fmt: skip
+
+
+def _one_line_error(capsys, argv: list[str]) -> str:
+    with pytest.raises(SystemExit) as exc:
+        sys.exit(main(argv))
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert err and "\n" not in err and "Traceback" not in err, err
+    return err
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "tqc", "crossq"])
+def test_each_sbx_algorithm_trains_saves_and_loads(tmp_path, capsys, algo):
+    # --framework sbx on the command line; crossq's config names the framework itself
+    flag = [] if algo == "crossq" else ["--framework", "sbx"]
+    config = _config(tmp_path, algo, **({"framework": "sbx"} if algo == "crossq" else {}))
+    assert main(_train(tmp_path, algo, config, 300, *flag)) == 0
+    run = tmp_path / "runs" / algo / "UCPR-v0_1"
+    cfg = yaml.safe_load((run / "config.yml").read_text())
+    assert cfg["framework"] == "sbx" and cfg["algo"] == algo
+    assert cfg["n_timesteps_trained"] >= 300
+    model = CLASSES[algo].load(str(run / "model.zip"))
+    assert model.num_timesteps == cfg["n_timesteps_trained"]
+    assert (run / "vecnormalize.npz").is_file()
+    assert str(run) in capsys.readouterr().out
+
+
+def test_sbx_resume_continues_and_cross_framework_resume_is_refused(tmp_path, capsys):
+    config = _config(tmp_path, "ppo")
+    assert main(_train(tmp_path, "ppo", config, 128, "--framework", "sbx")) == 0
+    first = tmp_path / "runs" / "ppo" / "UCPR-v0_1"
+    more = ["--framework", "sbx", "--resume", str(first)]
+    assert main(_train(tmp_path, "ppo", config, 128, *more)) == 0
+    second = tmp_path / "runs" / "ppo" / "UCPR-v0_2"
+    cfg = yaml.safe_load((second / "config.yml").read_text())
+    assert cfg["framework"] == "sbx" and cfg["resumed_from"] == str(first / "model.zip")
+    assert sbx.PPO.load(str(second / "model.zip")).num_timesteps == 256  # 128 + 128 more
+    capsys.readouterr()
+    # an sbx run resumed with sb3 (the default), and an sb3 run resumed with sbx
+    err = _one_line_error(capsys, _train(tmp_path, "ppo", config, 128, "--resume", str(first)))
+    assert "is a sbx run, not sb3" in err and "--framework sbx" in err
+    assert main(_train(tmp_path, "ppo", config, 128)) == 0
+    sb3_run = tmp_path / "runs" / "ppo" / "UCPR-v0_3"
+    assert yaml.safe_load((sb3_run / "config.yml").read_text())["framework"] == "sb3"
+    capsys.readouterr()
+    more = ["--framework", "sbx", "--resume", str(sb3_run)]
+    err = _one_line_error(capsys, _train(tmp_path, "ppo", config, 128, *more))
+    assert "is a sb3 run, not sbx" in err
+    assert sorted(p.name for p in (tmp_path / "runs" / "ppo").iterdir()) == [
+        "UCPR-v0_1",
+        "UCPR-v0_2",
+        "UCPR-v0_3",
+    ]  # the refused resumes made no folder
+
+
+def test_ucpr_evaluate_runs_an_sbx_run_through_the_numpy_actor(tmp_path, capsys):
+    assert main(_train(tmp_path, "ppo", _config(tmp_path, "ppo"), 128, "--framework", "sbx")) == 0
+    run = tmp_path / "runs" / "ppo" / "UCPR-v0_1"
+    env = gym.make("UCPR-v0", speed=16)
+    policy, cfg = load_model_policy(run, env)
+    assert isinstance(policy.model, sbx.PPO) and isinstance(policy.actor, NumpyActor)
+    obs, info = env.reset(seed=10_000)
+    z = policy.normalize(obs)
+    want = policy.model.predict(z, deterministic=True)[0]
+    np.testing.assert_allclose(policy.act(obs, info), want, rtol=0, atol=1e-5)
+    out = tmp_path / "eval"
+    argv = ["evaluate", "--env", "UCPR-v0", "--model", str(run), "--baselines", "zero"]
+    assert main([*argv, "--episodes", "1", "--out", str(out)]) == 0
+    table = (out / "results.md").read_text()
+    assert "| zero | 1 |" in table and "ppo:UCPR-v0_1" in table
+
+
+@pytest.mark.parametrize(
+    ("more", "expected"),
+    [
+        (["--framework", "jax"], "invalid choice: 'jax'"),
+        (["--algo", "td3", "--framework", "sbx"], "--algo td3 is not in --framework sbx"),
+        (["--algo", "crossq"], "--algo crossq is not in --framework sb3"),
+    ],
+)
+def test_bad_framework_or_algorithm_is_one_line(tmp_path, capsys, more, expected):
+    argv = _train(tmp_path, "ppo", _config(tmp_path, "ppo"), 128)
+    if "--algo" in more:
+        argv[argv.index("--algo") + 1 : argv.index("--algo") + 2] = [more[1]]
+        more = more[2:]
+    assert expected in _one_line_error(capsys, [*argv, *more])
+    assert not (tmp_path / "runs").exists()
+
+
+def test_a_bad_framework_in_the_config_is_one_line(tmp_path, capsys):
+    config = _config(tmp_path, "ppo", framework="jax")
+    err = _one_line_error(capsys, _train(tmp_path, "ppo", config, 128))
+    assert "framework 'jax'" in err and str(config) in err
+
+
+def test_ucpr_tune_sweeps_an_sbx_algorithm(tmp_path, capsys):
+    pytest.importorskip("optuna")
+    from ucpr_gym.cli.tune import main as tune_main
+
+    base = {**TINY_PPO, "framework": "sbx", "env_kwargs": {"control_hz": 10}, "n_steps": 16}
+    base["batch_size"] = 32
+    (tmp_path / "base.yaml").write_text(yaml.safe_dump({"UCPR-v0": base}))
+    (tmp_path / "space.yaml").write_text(
+        "base: base.yaml\nvalidation: {seed: 5000, episodes: 1, evaluations: 1}\nparams:\n"
+        "  learning_rate: {distribution: float, low: 1.0e-4, high: 1.0e-3, log: true}\n"
+    )
+    runs, space = tmp_path / "runs", str(tmp_path / "space.yaml")
+    args = ["--env", "UCPR-v0", "--algo", "ppo", "-n", "64", "--space", space, "-f", str(runs),
+            "--n-trials", "2", "--n-startup-trials", "1"]  # fmt: skip
+    assert tune_main(args) == 0, capsys.readouterr().err
+    configs = sorted((runs / "tune").glob("*/trials/trial_*/ppo/UCPR-v0_1/config.yml"))
+    assert len(configs) == 2, shlex.join(str(p) for p in (runs / "tune").rglob("*"))
+    assert all(yaml.safe_load(c.read_text())["framework"] == "sbx" for c in configs)
