@@ -101,3 +101,18 @@ def test_gae_does_not_bootstrap_across_the_next_step_autoreset(terminated):
     expected = 1.0 - 0.5 + (0.0 if terminated else 0.9 * 2.0)
     assert adv[0, 0].item() == pytest.approx(expected)
     assert adv[2, 0].item() == pytest.approx(5.0 + 0.9 * 7.0 - 3.0)
+
+
+_SBX_LINE = re.compile(r"iteration=(\d+) global_step=(\d+) sps=\d+ episodes=\d+(?: return=\S+)?")
+
+
+def test_sbx_ppo_trains_a_few_iterations_and_runs_an_episode():
+    pytest.importorskip("sbx", reason="SBX (the jax extra: pip install 'ucpr_gym[jax]') absent")
+    out = _run("sbx_ppo.py", "--num-envs", "4", "--num-steps", "16", "--total-timesteps", "128")
+    *iterations, last = out.splitlines()
+    matches = [_SBX_LINE.fullmatch(line) for line in iterations]
+    assert all(matches), iterations
+    assert [m.groups() for m in matches] == [("1", "64"), ("2", "128")]
+    episode = re.fullmatch(r"deterministic episode: return=(\S+) rms_tracking_error_mm=(\S+)", last)
+    assert episode, last
+    assert float(episode[1]) < 0 and float(episode[2]) > 0
