@@ -68,7 +68,12 @@ def build_parser(prog: str = "ucpr tune") -> ErrorParser:
     """The command-line options of ``ucpr tune``."""
     parser = ErrorParser(prog=prog, description=__doc__.splitlines()[0])
     parser.add_argument("--env", required=True, help="environment id with a batched backend")
-    parser.add_argument("--algo", required=True, help=f"SB3 algorithm: {', '.join(ALGOS)}")
+    parser.add_argument(
+        "--algo",
+        required=True,
+        help=f"algorithm: {', '.join(ALGOS)} (its framework, sb3 or sbx, is the base config's "
+        "framework:, sb3 when it names none)",
+    )
     parser.add_argument(
         "--n-trials",
         type=positive_int,

@@ -30,6 +30,7 @@ __all__ = [
     "TRAIN_EXTRA_HINT",
     "VEC_ENVS",
     "algo_class",
+    "check_algo",
     "check_env_id",
     "default_config_path",
     "error_reason",
@@ -113,14 +114,22 @@ def framework_of(section: dict[str, Any], where: str, override: str | None = Non
     return name
 
 
-def algo_class(algo: str, framework: str = "sb3") -> type:
-    """The class of ``algo`` in ``framework``: SB3 (sb3-contrib for TQC) or SBX."""
+def check_algo(algo: str) -> str:
+    """``algo`` if some framework has it (see :data:`FRAMEWORK_ALGOS`), else a one-line
+    CliError suggesting the closest name (before the framework is known: it may be the
+    config's)."""
     if algo not in ALGOS:
         hint = difflib.get_close_matches(algo, ALGOS, n=1)
         raise CliError(
             f"unknown --algo {algo!r}; valid: {', '.join(ALGOS)}"
             + (f" (did you mean {hint[0]!r}?)" if hint else "")
         )
+    return algo
+
+
+def algo_class(algo: str, framework: str = "sb3") -> type:
+    """The class of ``algo`` in ``framework``: SB3 (sb3-contrib for TQC) or SBX."""
+    check_algo(algo)
     framework_of({}, "", framework)
     if algo not in FRAMEWORK_ALGOS[framework]:
         others = [f for f in FRAMEWORKS if algo in FRAMEWORK_ALGOS[f]]

@@ -26,6 +26,7 @@ from ucpr_gym.training.sb3.environments import check_env_starts
 from ucpr_gym.training.sb3.factory import (
     StagedRunDir,
     algo_class,
+    check_algo,
     check_env_id,
     default_config_path,
     error_reason,
@@ -164,6 +165,7 @@ def train(
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
     torch.set_num_threads(1)  # small MLPs: threads only contend with the simulator processes
+    check_algo(algo)
     config = default_config_path(algo, env_id) if config is None else Path(config)
     raw, hyper = load_hyperparams(config, algo, env_id, framework)
     framework = framework_of(raw, f"{config}: {env_id}", framework)

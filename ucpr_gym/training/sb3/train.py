@@ -15,8 +15,7 @@ from typing import Any
 
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.factory import (
-    ALGOS,
-    algo_class,
+    check_algo,
     check_env_id,
     default_config_path,
     load_hyperparams,
@@ -47,8 +46,7 @@ def train_seeds(
         raise CliError("--seeds cannot --resume: resume one run with --seed")
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
-    if algo not in ALGOS:
-        algo_class(algo)  # the one-line error naming it
+    check_algo(algo)  # (its framework may be the config's)
     config = default_config_path(algo, env_id) if config is None else Path(config)
     _, hyper = load_hyperparams(config, algo, env_id, kwargs.get("framework"))
     for s in seeds:  # the range check train() makes, for every seed before any run

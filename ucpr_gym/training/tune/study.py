@@ -13,7 +13,7 @@ from pathlib import Path
 from typing import Any
 
 from ucpr_gym.errors import CliError
-from ucpr_gym.training.sb3.factory import ALGOS, TASKS, algo_class, check_env_id, require_extra
+from ucpr_gym.training.sb3.factory import TASKS, check_algo, check_env_id, require_extra
 from ucpr_gym.training.sb3.native_vec import has_native_backend
 
 __all__ = [
@@ -117,8 +117,7 @@ def tune(
         probe_postgres,
     )
 
-    if algo not in ALGOS:  # (its framework is the base config's, checked with the space)
-        algo_class(algo)
+    check_algo(algo)  # (its framework is the base config's, checked with the space)
     if not has_native_backend(env_id):
         raise CliError(f"--env {env_id}: ucpr tune trains on the batched backend, which it lacks")
     seeds = parse_seeds(seeds) if seeds is not None else None
