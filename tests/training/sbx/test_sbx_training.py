@@ -159,3 +159,14 @@ def test_ucpr_tune_sweeps_an_sbx_algorithm(tmp_path, capsys):
     configs = sorted((runs / "tune").glob("*/trials/trial_*/ppo/UCPR-v0_1/config.yml"))
     assert len(configs) == 2, shlex.join(str(p) for p in (runs / "tune").rglob("*"))
     assert all(yaml.safe_load(c.read_text())["framework"] == "sbx" for c in configs)
+
+
+@pytest.mark.parametrize("missing", ["jax", "sbx"])
+def test_without_the_jax_extra_one_line_and_exit_2(tmp_path, capsys, monkeypatch, missing):
+    monkeypatch.setitem(sys.modules, missing, None)  # import fails
+    argv = _train(tmp_path, "ppo", _config(tmp_path, "ppo"), 128, "--framework", "sbx")
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("ucpr train: error:")
+    assert f"needs {missing}" in err and "sbx-rl" in err and "jax[cpu]" in err
+    assert not (tmp_path / "runs").exists()
