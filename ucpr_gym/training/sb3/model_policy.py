@@ -22,7 +22,7 @@ from ucpr_gym.evaluation.pretrained import (
 )
 from ucpr_gym.training.sb3.action_grid import ActionGrid, action_grid_of
 from ucpr_gym.training.sb3.environments import make_controller
-from ucpr_gym.training.sb3.factory import ALGOS, algo_class
+from ucpr_gym.training.sb3.factory import FRAMEWORK_ALGOS, algo_class, framework_of
 from ucpr_gym.training.sb3.frame_stack import ObservationHistory, frame_stack_of
 from ucpr_gym.training.sb3.model_zip import load_model
 from ucpr_gym.training.sb3.normalization import observation_normalization, read_normalization
@@ -34,6 +34,7 @@ from ucpr_gym.training.sb3.numpy_actor import (
     load_actor,
     numpy_actor,
 )
+from ucpr_gym.training.sbx.loading import load_sbx_model
 
 __all__ = ["SB3Policy", "load_model_policy"]
 
@@ -50,7 +51,9 @@ class SB3Policy:
     SB3's ``predict`` inside an evaluation loop); any other model runs through ``predict``.
     ``action_grid``: the grid the action is snapped to (:mod:`~ucpr_gym.training.sb3.action_grid`;
     a clone trained with ``ucpr imitate --action-grid expert``). ``actor``: the numpy actor to
-    run (an actor file's); ``model`` is then ``None``.
+    run (an actor file's, then ``model`` may be ``None``; or an SBX model's,
+    :mod:`ucpr_gym.training.sbx.numpy_actor`) instead of the one
+    :func:`~ucpr_gym.training.sb3.numpy_actor.numpy_actor` finds.
     """
 
     def __init__(
@@ -97,9 +100,13 @@ class SB3Policy:
         return np.asarray(action, dtype=np.float32)
 
 
-def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB3Policy, dict]:
+def load_model_policy(
+    path: Path, env: Any, name: str | None = None, trusted: bool = False
+) -> tuple[SB3Policy, dict]:
     """Load a run folder, model.zip, actor-file folder or ``pretrained:<name>``; checks its
-    spaces against ``env``. Nothing from the files is unpickled (module docstring)."""
+    spaces against ``env``. Nothing from the files is unpickled (module docstring), except an
+    SBX run's model.zip, which keeps its weights in a pickle: loaded only when ``trusted`` or
+    the user sets ``UCPR_TRUST_MODEL_PICKLES=1`` (:mod:`ucpr_gym.training.sbx.loading`)."""
     folder = resolve_model_path(path)
     if folder.is_dir() and has_actor(folder):
         try:
@@ -113,7 +120,12 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
     else:
         model_file, folder, cfg = run_files(path)
         norm = observation_normalization(read_normalization(folder))
-        model, actor = _load_zip(model_file, cfg, env), None
+        framework = framework_of(cfg, f"--model {folder / 'config.yml'}")
+        model, actor = _load_zip(model_file, cfg, env, framework, trusted), None
+        if framework == "sbx":
+            from ucpr_gym.training.sbx.numpy_actor import sbx_numpy_actor  # optional: sbx
+
+            actor = sbx_numpy_actor(model.policy, model.action_space)
         spaces = (model.observation_space, model.action_space)
     base = env.unwrapped
     try:
@@ -150,10 +162,15 @@ def load_model_policy(path: Path, env: Any, name: str | None = None) -> tuple[SB
     return policy, cfg
 
 
-def _load_zip(model_file: Path, cfg: dict[str, Any], env: Any) -> Any:
-    """The model.zip as the first of the run's algorithm (else any of :data:`ALGOS`) that
-    loads it, its spaces rebuilt against the env's (not unpickled)."""
-    algos = [cfg["algo"]] if cfg.get("algo") in ALGOS else list(ALGOS)
+def _load_zip(
+    model_file: Path, cfg: dict[str, Any], env: Any, framework: str, trusted: bool = False
+) -> Any:
+    """The model.zip as the first of the run's algorithm (else any of the framework's) that
+    loads it: an SB3 zip with its spaces rebuilt against the env's (nothing unpickled), an SBX
+    zip only when trusted (:func:`~ucpr_gym.training.sbx.loading.load_sbx_model`)."""
+    known = FRAMEWORK_ALGOS[framework]
+    algos = [cfg["algo"]] if cfg.get("algo") in known else list(known)
+    algo_class(algos[0], framework)  # a framework or extra not installed: its one-line error
     hyper = cfg.get("hyperparams") if isinstance(cfg.get("hyperparams"), dict) else None
     try:
         n_stack = frame_stack_of(cfg, f"--model {model_file.parent / 'config.yml'}")
@@ -168,6 +185,8 @@ def _load_zip(model_file: Path, cfg: dict[str, Any], env: Any) -> Any:
     refusals = []
     for algo in algos:
         try:
+            if framework == "sbx":
+                return load_sbx_model(algo_class(algo, framework), model_file, trusted=trusted)
             spaces = (obs_space, base.action_space)
             return load_model(algo_class(algo), model_file, None, spaces, hyper)
         except CliError as err:  # refused before SB3 saw it

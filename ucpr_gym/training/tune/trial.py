@@ -175,8 +175,9 @@ def run_trial(
         assert callback.last is not None
         _set_attrs(trial, {**_attrs(callback.last[1]), "pruned_at": callback.pruned_at})
         raise TrialPruned(f"pruned at {callback.pruned_at} steps")
-    # the saved run folder, loaded as ucpr evaluate loads it (model.zip + vecnormalize.npz)
-    value, result = validate(lambda env: load_model_policy(run, env)[0])
+    # the saved run folder, loaded as ucpr evaluate loads it (model.zip + vecnormalize.npz);
+    # this process wrote it, so an SBX zip (a pickle) is trusted
+    value, result = validate(lambda env: load_model_policy(run, env, trusted=True)[0])
     _set_attrs(trial, _attrs(result))
     return value
 
