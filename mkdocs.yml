@@ -100,9 +100,8 @@ nav:
       - Testing and benchmarks: testing.md
       - What loading a file can do (security): security.md
   - Results:
-      # TO ADD ON MERGE (pages written on other branches):
-      #   - Leaderboard: results/leaderboard.md   (generated from results/leaderboard_<env id>.csv)
-      #   - Reliability: results/reliability.md
+      - Leaderboard: results/leaderboard.md
+      - Reliability (hostile-input cases): results/reliability.md
       - Experiment history: results/history.md
       - Scripted baselines: results/baselines.md
   - Design:

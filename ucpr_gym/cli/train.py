@@ -15,7 +15,7 @@ PPO rounds ``-n`` up to whole rollouts of ``n_steps × n_envs``), ``command.txt`
 ``save_freq``, else 50k; empty before), Monitor CSVs in ``monitor/`` and TensorBoard logs in
 ``tb/``; with ``--eval-freq N`` > 0 (the default) and at least N steps trained, also
 ``evaluations.npz`` and ``best_model.zip`` (EvalCallback; TensorBoard then also gets the task
-metrics of its episodes, :mod:`ucpr_gym.training.sb3.task_metrics`). Training
+metrics of its episodes, :mod:`ucpr_gym.training.task_metrics`). Training
 seeds are ``seed … seed+n_envs−1``; the EvalCallback uses ``seed + 1000``; ``ucpr evaluate``
 defaults to held-out seeds from 10,000. ``--seeds 0-4`` (or ``0,2,5``) trains one such run per
 seed, one after the other, each with the ``--seed`` command in its ``command.txt``.

@@ -73,11 +73,17 @@ def test_each_sbx_algorithm_trains_saves_and_loads(tmp_path, capsys, algo):
     assert str(run) in capsys.readouterr().out
 
 
-def test_sbx_resume_continues_and_cross_framework_resume_is_refused(tmp_path, capsys):
+def test_sbx_resume_continues_and_cross_framework_resume_is_refused(
+    tmp_path, capsys, monkeypatch
+):
     config = _config(tmp_path, "ppo")
     assert main(_train(tmp_path, "ppo", config, 128, "--framework", "sbx")) == 0
     first = tmp_path / "runs" / "ppo" / "UCPR-v0_1"
     more = ["--framework", "sbx", "--resume", str(first)]
+    # an SBX zip keeps its weights in a pickle: resumed only when the user trusts it
+    err = _one_line_error(capsys, _train(tmp_path, "ppo", config, 128, *more))
+    assert "UCPR_TRUST_MODEL_PICKLES=1" in err and str(first / "model.zip") in err
+    monkeypatch.setenv("UCPR_TRUST_MODEL_PICKLES", "1")
     assert main(_train(tmp_path, "ppo", config, 128, *more)) == 0
     second = tmp_path / "runs" / "ppo" / "UCPR-v0_2"
     cfg = yaml.safe_load((second / "config.yml").read_text())
@@ -101,10 +107,16 @@ def test_sbx_resume_continues_and_cross_framework_resume_is_refused(tmp_path, ca
     ]  # the refused resumes made no folder
 
 
-def test_ucpr_evaluate_runs_an_sbx_run_through_the_numpy_actor(tmp_path, capsys):
+def test_ucpr_evaluate_runs_an_sbx_run_through_the_numpy_actor(tmp_path, capsys, monkeypatch):
     assert main(_train(tmp_path, "ppo", _config(tmp_path, "ppo"), 128, "--framework", "sbx")) == 0
     run = tmp_path / "runs" / "ppo" / "UCPR-v0_1"
     env = gym.make("UCPR-v0", speed=16)
+    capsys.readouterr()
+    # not trusted: one line naming the file and the variable, nothing evaluated
+    argv = ["evaluate", "--env", "UCPR-v0", "--model", str(run), "--baselines", "zero"]
+    err = _one_line_error(capsys, [*argv, "--episodes", "1", "--out", str(tmp_path / "no")])
+    assert "UCPR_TRUST_MODEL_PICKLES=1" in err and not (tmp_path / "no").exists()
+    monkeypatch.setenv("UCPR_TRUST_MODEL_PICKLES", "1")
     policy, cfg = load_model_policy(run, env)
     assert isinstance(policy.model, sbx.PPO) and isinstance(policy.actor, NumpyActor)
     obs, info = env.reset(seed=10_000)
@@ -112,7 +124,6 @@ def test_ucpr_evaluate_runs_an_sbx_run_through_the_numpy_actor(tmp_path, capsys)
     want = policy.model.predict(z, deterministic=True)[0]
     np.testing.assert_allclose(policy.act(obs, info), want, rtol=0, atol=1e-5)
     out = tmp_path / "eval"
-    argv = ["evaluate", "--env", "UCPR-v0", "--model", str(run), "--baselines", "zero"]
     assert main([*argv, "--episodes", "1", "--out", str(out)]) == 0
     table = (out / "results.md").read_text()
     assert "| zero | 1 |" in table and "ppo:UCPR-v0_1" in table

@@ -280,7 +280,7 @@ def load_hyperparams(
                 f"got {value!r:.60}"
             )
     for key, value in raw.items():  # ranges: a value SB3 would fail on, or misuse, is refused
-        if not callable(res[key]):
+        if key in res and not callable(res[key]):
             check_hyperparam(key, value, where)
     return raw, res
 

@@ -48,7 +48,7 @@ from ucpr_gym.training.sb3.normalization import (
     vec_normalize,
 )
 from ucpr_gym.training.sb3.seeds import EVAL_SEED_OFFSET, MAX_SEED, check_seed
-from ucpr_gym.training.sb3.task_metrics import TaskMetricsEvalCallback
+from ucpr_gym.training.task_metrics import TaskMetricsEvalCallback
 from ucpr_gym.training.sb3.vec_envs import check_n_envs, make_native_vec_env, make_vec
 from ucpr_gym.training.sbx.loading import load_sbx_model
 
@@ -181,7 +181,7 @@ def train(
 
     ``save_freq``: env steps between checkpoints (default: the config's ``save_freq``, else
     :data:`~ucpr_gym.training.sb3.factory.DEFAULT_SAVE_FREQ`). The evaluation callback also
-    logs the task metrics (:mod:`ucpr_gym.training.sb3.task_metrics`).
+    logs the task metrics (:mod:`ucpr_gym.training.task_metrics`).
 
     ``callbacks`` (SB3 callbacks) run after the checkpoint and evaluation callbacks; one that
     returns False stops training early (the model is still saved), as ``ucpr tune``'s pruning.

@@ -26,12 +26,12 @@ __all__ = ["sbx_numpy_actor"]
 #: The activations :class:`NumpyActor` computes, by its names for them. A loaded model's
 #: function is a copy (SB3 saves it with cloudpickle), so it is recognised by its values on
 #: :data:`_PROBE`, not by identity.
-_ACTIVATIONS = (("Tanh", np.tanh), ("ReLU", lambda x: np.maximum(x, np.float32(0.0))))
+_ACTIVATIONS = (("tanh", np.tanh), ("relu", lambda x: np.maximum(x, np.float32(0.0))))
 _PROBE = np.linspace(-3.0, 3.0, 13, dtype=np.float32)
 
 
 def _activation_name(fn: Any) -> str | None:
-    """``Tanh`` or ``ReLU`` if ``fn`` computes it (to float32 rounding on a probe), else None."""
+    """``tanh`` or ``relu`` if ``fn`` computes it (to float32 rounding on a probe), else None."""
     try:
         values = np.asarray(fn(_PROBE), dtype=np.float32)
     except Exception:  # not a function of an array
