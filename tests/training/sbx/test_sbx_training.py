@@ -73,9 +73,7 @@ def test_each_sbx_algorithm_trains_saves_and_loads(tmp_path, capsys, algo):
     assert str(run) in capsys.readouterr().out
 
 
-def test_sbx_resume_continues_and_cross_framework_resume_is_refused(
-    tmp_path, capsys, monkeypatch
-):
+def test_sbx_resume_continues_and_cross_framework_resume_is_refused(tmp_path, capsys, monkeypatch):
     config = _config(tmp_path, "ppo")
     assert main(_train(tmp_path, "ppo", config, 128, "--framework", "sbx")) == 0
     first = tmp_path / "runs" / "ppo" / "UCPR-v0_1"

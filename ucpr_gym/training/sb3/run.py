@@ -48,9 +48,9 @@ from ucpr_gym.training.sb3.normalization import (
     vec_normalize,
 )
 from ucpr_gym.training.sb3.seeds import EVAL_SEED_OFFSET, MAX_SEED, check_seed
-from ucpr_gym.training.task_metrics import TaskMetricsEvalCallback
 from ucpr_gym.training.sb3.vec_envs import check_n_envs, make_native_vec_env, make_vec
 from ucpr_gym.training.sbx.loading import load_sbx_model
+from ucpr_gym.training.task_metrics import TaskMetricsEvalCallback
 
 __all__ = ["EVAL_SEED_OFFSET", "MAX_SEED", "train"]
 
