@@ -136,5 +136,6 @@ nav:
           - ucpr_gym.training.imitation: reference/training/imitation.md
           - ucpr_gym.training.oracle: reference/training/oracle.md
           - ucpr_gym.training.sb3: reference/training/sb3.md
+          - ucpr_gym.training.sbx: reference/training/sbx.md
           - ucpr_gym.training.tune: reference/training/tune.md
       - ucpr_gym.cli: reference/cli.md
