@@ -92,7 +92,8 @@ def test_bank_draws_difficulty_decision_rate_and_previous_action():
 
 def test_omitted_groups_and_a_bank_index():
     kwargs = {"omit_observation": ["target_clearance"], "max_episode_steps": 3}
-    compare(2, 2, 4, kwargs, options={"bank_index": 7})
+    # layout 7 is a test layout: a train env replays it only when asked for (any_split)
+    compare(2, 2, 4, kwargs, options={"bank_index": 7, "any_split": True})
 
 
 def test_bad_input_and_keyword_errors():

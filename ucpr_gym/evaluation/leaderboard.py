@@ -276,7 +276,7 @@ def board_rows(
             "seeds": seeds_text(seeds) if learned and len(seeds) == len(p.results) else "",
             "n_seeds": len(p.results) if learned else "",
             "steps": ";".join(steps) if learned else "",
-            "wall_time_s_per_seed": round(sum(walls) / len(walls), 1) if known else "",
+            "wall_time_s_per_seed": round(sum(walls) / len(walls), 3) if known else "",
             "episodes": p.episodes,
             "eval_seeds": seeds_text(meta["seeds"]),
             "split": meta.get("split") or "",

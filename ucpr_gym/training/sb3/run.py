@@ -319,7 +319,7 @@ def train(
         if normalize:
             save_normalization(venv, run)
         resolved["n_timesteps_trained"] = int(model.num_timesteps - start)
-        resolved["wall_time_s"] = round(time.perf_counter() - t0, 1)
+        resolved["wall_time_s"] = round(time.perf_counter() - t0, 3)
         (run / "config.yml").write_text(dump_yaml(resolved))
     finally:
         venv.close()
