@@ -144,6 +144,7 @@ def test_postgres_bad_input_changes_nothing(pg_url, tmp_path, capsys):
     space = _space(tmp_path / "space")
     args = ["--storage", pg_url, "--study-name", "bad", "--n-trials", "1", "--pruner", "none"]
     assert _tune(_args(space, tmp_path / "ok", *args)) == 0
+    capsys.readouterr()  # its lines and progress bar
     before = [
         (t.number, t.state, t.value)
         for t in optuna.load_study(study_name="bad", storage=driver_url(pg_url)).trials
@@ -345,3 +346,13 @@ def test_each_objective_has_its_direction_and_the_best_trial_is_the_best_value(
     assert section["learning_rate"] == params["learning_rate"]
     weight = params["env_kwargs.reward_weights.tension_smoothness"]
     assert section["env_kwargs"]["reward_weights"]["tension_smoothness"] == weight
+
+
+@pytest.mark.parametrize("quiet", [False, True])
+def test_each_trial_shows_its_step_bar_on_stderr_unless_no_progress(tmp_path, capsys, quiet):
+    space = _space(tmp_path / "space")
+    more = ["--seeds", "3", "--pruner", "none", *(["--no-progress"] if quiet else [])]
+    assert _tune(_args(space, tmp_path / "runs", *more)) == 0
+    out, err = capsys.readouterr()
+    assert "trial 0 complete" in out and "step/s" not in out  # stdout: the trial lines only
+    assert ("ppo: 100%" in err and "step/s" in err) is not quiet

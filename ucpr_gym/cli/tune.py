@@ -146,6 +146,11 @@ def build_parser(prog: str = "ucpr tune") -> ErrorParser:
         "parameters retried, and it does not count toward --n-trials. A journal's torn last "
         "line (a crash mid-write) is dropped when a worker opens it, a copy kept beside it",
     )
+    parser.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar of each trial's training (on stderr; the trial lines stay)",
+    )
     return parser
 
 
@@ -174,6 +179,7 @@ def run(args: argparse.Namespace) -> int:
         args.report,
         args.log_folder,
         args.heartbeat_interval,
+        progress=not args.no_progress,
     )
     print(report, flush=True)
     return 0

@@ -24,6 +24,7 @@ from ucpr_gym.config_io import ConfigError, dump_yaml
 from ucpr_gym.durable import naming_file
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.pretrained import read_run_config, resolve_model_path
+from ucpr_gym.training.progress_callback import StderrProgressBar
 from ucpr_gym.training.sb3.environments import check_env_starts
 from ucpr_gym.training.sb3.factory import (
     DEFAULT_SAVE_FREQ,
@@ -309,8 +310,12 @@ def train(
     try:
         model.learn(
             total_timesteps=total,
-            callback=[*all_callbacks, *callbacks],
-            progress_bar=progress_bar,
+            callback=[
+                *all_callbacks,
+                *callbacks,
+                *([StderrProgressBar(algo)] if progress_bar else []),
+            ],
+            progress_bar=False,  # SB3's bar writes to stdout: StderrProgressBar instead
             reset_num_timesteps=resume_model is None,
             tb_log_name=algo,
         )

@@ -94,13 +94,15 @@ def tune(
     report: bool = False,
     log_folder: Path = Path("runs"),
     heartbeat_interval: float = DEFAULT_HEARTBEAT_S,
+    progress: bool = False,
 ) -> str:
     """Run (or join) a study and return its report (``report``: only the report of an
     existing study). ``seeds`` (e.g. ``"0-4"``): one trial per training seed of the space's
     base config instead. A running trial beats every ``heartbeat_interval`` seconds; one that
     stops beating for three intervals (its worker was killed) is failed and its parameters
     retried (:mod:`ucpr_gym.training.tune.heartbeat`). Everything is checked before anything
-    is written; a torn last line of the study's journal is dropped (a copy kept) on joining."""
+    is written; a torn last line of the study's journal is dropped (a copy kept) on joining.
+    ``progress``: each trial's training shows its step bar on stderr (``ucpr tune``'s default)."""
     env_id = check_env_id(env_id)
     heartbeat_interval = check_heartbeat_interval(heartbeat_interval)
     require_extra(("optuna",), TUNE_EXTRA_HINT)
@@ -189,7 +191,16 @@ def tune(
         study = open_study(db, where, name, signature, optuna_sampler, optuna_pruner)
         print(f"study {name!r} in {where}: {n_trials} trials of {n_timesteps} steps", flush=True)
         run_worker(
-            study, db, search, n_timesteps, seeds, n_trials, run_dir, timeout, heartbeat_interval
+            study,
+            db,
+            search,
+            n_timesteps,
+            seeds,
+            n_trials,
+            run_dir,
+            timeout,
+            heartbeat_interval,
+            progress,
         )
     return _report(study, search, run_dir, n_timesteps, seeds)
 

@@ -124,8 +124,10 @@ def run_trial(
     n_timesteps: int,
     trials_dir: Path,
     seeds: list[int] | None = None,
+    progress: bool = False,
 ) -> float:
-    """Train and validate one trial; returns its objective value.
+    """Train and validate one trial; returns its objective value (``progress``: the training's
+    step bar on stderr).
 
     Raises:
         TrialPruned: the pruner stopped it (its metrics so far are stored).
@@ -165,7 +167,7 @@ def run_trial(
         folder,
         vec_env=NATIVE,
         eval_freq=0,
-        progress_bar=False,
+        progress_bar=progress,
         command=f"ucpr tune: trial {trial.number} of study {trial.study.study_name}",
         callbacks=[callback],
     )

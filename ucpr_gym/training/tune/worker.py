@@ -56,6 +56,7 @@ def run_worker(
     run_dir: Path,
     timeout_s: float | None,
     heartbeat_interval_s: float,
+    progress: bool = False,
 ) -> None:
     """Run trials until the study has ``n_trials`` finished ones and none running (every
     worker counts and asks under one lock) or, with ``timeout_s``, until that many seconds have
@@ -100,7 +101,7 @@ def run_worker(
                 try:
                     with journal_heartbeat(storage, trial, heartbeat_interval_s):
                         return tune_trial.run_trial(
-                            trial, space, n_timesteps, run_dir / "trials", seeds
+                            trial, space, n_timesteps, run_dir / "trials", seeds, progress
                         )
                 except tune_trial.TrialPruned as err:
                     raise optuna.TrialPruned(str(err)) from None
