@@ -62,13 +62,13 @@ def test_train_under_a_file_size_limit_names_the_file(tmp_path):
 
 def test_imitate_under_a_file_size_limit_names_the_file(tmp_path):
     err = _limited(30_000, "imitate", "--env", "UCPR-v0", "--episodes", "1", "--dagger", "0",
-                   "--epochs", "1", "-f", str(tmp_path / "runs"), *FAST)  # fmt: skip
+                   "--epochs", "1", "-f", str(tmp_path / "runs"), "--no-progress", *FAST)  # fmt: skip
     assert re.search(r"/(model\.zip|expert_rollouts\.npz): File too large$", err), err
 
 
 def test_tune_under_a_file_size_limit_names_the_journal(tmp_path):
     err = _limited(2_000, "tune", "--env", "UCPR-v0", "--algo", "ppo", "-n", "64",
-                   "--n-trials", "1", "-f", str(tmp_path / "runs"))  # fmt: skip
+                   "--n-trials", "1", "-f", str(tmp_path / "runs"), "--no-progress")  # fmt: skip
     assert "study.journal: File too large" in err, err
 
 
