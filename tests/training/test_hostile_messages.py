@@ -62,7 +62,8 @@ def test_train_under_a_file_size_limit_names_the_file(tmp_path):
 
 def test_imitate_under_a_file_size_limit_names_the_file(tmp_path):
     err = _limited(30_000, "imitate", "--env", "UCPR-v0", "--episodes", "1", "--dagger", "0",
-                   "--epochs", "1", "-f", str(tmp_path / "runs"), "--no-progress", *FAST)  # fmt: skip
+                   "--epochs", "1", "-f", str(tmp_path / "runs"), "--no-progress",
+                   *FAST)  # fmt: skip
     assert re.search(r"/(model\.zip|expert_rollouts\.npz): File too large$", err), err
 
 
