@@ -3,9 +3,11 @@ training-command tests train with."""
 
 from __future__ import annotations
 
+import contextlib
 import sys
 import tracemalloc
-from collections.abc import Callable
+import warnings
+from collections.abc import Callable, Iterator
 
 import pytest
 
@@ -61,3 +63,14 @@ def peak_traced_bytes(fn: Callable[[], object]) -> int:
         return tracemalloc.get_traced_memory()[1]
     finally:
         tracemalloc.stop()
+
+
+@contextlib.contextmanager
+def exec_after_fork() -> Iterator[None]:
+    """Around a ``subprocess`` call with a ``preexec_fn`` (which forks: no posix_spawn then).
+    Once a test of the SBX framework has imported JAX into this pytest process, JAX's at-fork
+    hook warns that a forked child of a multithreaded process may deadlock; the child here only
+    calls ``setrlimit``/``signal`` and execs, so that warning does not apply to it."""
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", r"os\.fork\(\) was called", RuntimeWarning)
+        yield

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 
+from tests.cli_checks import exec_after_fork
 from ucpr_gym.cli import main
 from ucpr_gym.cli.command import (
     TMP_PREFIX,
@@ -259,15 +260,16 @@ def test_file_size_limit_is_one_line_and_leaves_nothing(tmp_path):
     def small_files():
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))  # SIGXFSZ left at default
 
-    res = subprocess.run(
-        [sys.executable, "-m", "ucpr_gym.cli", *PLAN, "--out", str(out)],
-        capture_output=True,
-        text=True,
-        env=_env(),
-        preexec_fn=small_files,
-        check=False,
-        timeout=120,
-    )
+    with exec_after_fork():
+        res = subprocess.run(
+            [sys.executable, "-m", "ucpr_gym.cli", *PLAN, "--out", str(out)],
+            capture_output=True,
+            text=True,
+            env=_env(),
+            preexec_fn=small_files,
+            check=False,
+            timeout=120,
+        )
     assert res.returncode == 2, (res.returncode, res.stderr)  # not killed by SIGXFSZ
     err = res.stderr.strip()
     assert "\n" not in err and "File too large" in err, err
@@ -285,15 +287,16 @@ def _default_sigint() -> None:
 
 def _start_slow_plan(tmp_path: Path, out: Path) -> subprocess.Popen:
     # ~0.4 M samples: long enough to catch it while it writes
-    return subprocess.Popen(
-        [sys.executable, "-m", "ucpr_gym.cli", "plan", "--method", "quintic"]
-        + ["--dt", "2e-4", "--out", str(out)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        env=_env(),
-        preexec_fn=_default_sigint,
-    )
+    with exec_after_fork():
+        return subprocess.Popen(
+            [sys.executable, "-m", "ucpr_gym.cli", "plan", "--method", "quintic"]
+            + ["--dt", "2e-4", "--out", str(out)],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            env=_env(),
+            preexec_fn=_default_sigint,
+        )
 
 
 def _wait_for_partial(proc: subprocess.Popen, directory: Path, timeout_s: float = 60) -> None:

@@ -14,6 +14,7 @@ import pytest
 
 pytest.importorskip("matplotlib")
 
+from tests.cli_checks import exec_after_fork  # noqa: E402
 from ucpr_gym.cli import main  # noqa: E402
 from ucpr_gym.durable import TMP_PREFIX  # noqa: E402
 from ucpr_gym.training.evaluate.outputs import MANIFEST  # noqa: E402
@@ -37,15 +38,16 @@ def test_a_failed_second_evaluation_leaves_the_first_one_whole(tmp_path):
     assert main([*ARGS, "--baselines", "zero", "--out", str(out)]) == 0
     before = _snapshot(out)
     assert "tracking_error.png" in before and "results.csv" in before
-    res = subprocess.run(
-        [sys.executable, "-m", "ucpr_gym.cli", *ARGS, "--baselines", "zero,integral"]
-        + ["--out", str(out)],
-        capture_output=True,
-        text=True,
-        preexec_fn=_limit_file_size,
-        env={**os.environ, "PYTHONPATH": str(REPO)},
-        check=False,
-    )
+    with exec_after_fork():
+        res = subprocess.run(
+            [sys.executable, "-m", "ucpr_gym.cli", *ARGS, "--baselines", "zero,integral"]
+            + ["--out", str(out)],
+            capture_output=True,
+            text=True,
+            preexec_fn=_limit_file_size,
+            env={**os.environ, "PYTHONPATH": str(REPO)},
+            check=False,
+        )
     assert res.returncode == 2, res.stderr
     err = res.stderr.strip()
     assert len(err.splitlines()) == 1 and err.startswith("ucpr evaluate: error: --out")

@@ -16,7 +16,7 @@ import pytest
 
 pytest.importorskip("stable_baselines3")
 
-from tests.cli_checks import TINY_PPO, exit2  # noqa: E402
+from tests.cli_checks import TINY_PPO, exec_after_fork, exit2  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[2]
 FAST = ["--env-kwargs", "speed=16"]
@@ -29,15 +29,16 @@ def _limited(limit_bytes: int, *argv: str) -> str:
     def limit() -> None:
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
 
-    res = subprocess.run(
-        [sys.executable, "-m", "ucpr_gym.cli", *argv],
-        capture_output=True,
-        text=True,
-        preexec_fn=limit,
-        env={**os.environ, "PYTHONPATH": str(REPO), "PYTHONWARNINGS": "ignore"},
-        check=False,
-        timeout=600,
-    )
+    with exec_after_fork():
+        res = subprocess.run(
+            [sys.executable, "-m", "ucpr_gym.cli", *argv],
+            capture_output=True,
+            text=True,
+            preexec_fn=limit,
+            env={**os.environ, "PYTHONPATH": str(REPO), "PYTHONWARNINGS": "ignore"},
+            check=False,
+            timeout=600,
+        )
     err = res.stderr.strip()
     assert res.returncode == 2, err
     assert len(err.splitlines()) == 1 and "Traceback" not in err, err
