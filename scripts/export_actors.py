@@ -10,7 +10,9 @@ Usage::
 
 Rerunning it on an unchanged ``model.zip`` rewrites the same arrays. The format is in
 :mod:`ucpr_gym.training.sb3.numpy_actor`; a policy the numpy actor cannot compute (a CNN, a
-squashed or non-Gaussian head, SAC/TD3/TQC) is refused in one line and keeps its model.zip."""
+squashed or non-Gaussian head, SAC/TD3/TQC) is refused in one line and keeps its model.zip.
+An SBX run (``framework: sbx`` in its ``config.yml``; ``ucpr train`` already wrote its actor
+file) is loaded by SBX, which unpickles: only with ``UCPR_TRUST_MODEL_PICKLES=1`` set."""
 
 from __future__ import annotations
 
@@ -20,16 +22,18 @@ from pathlib import Path
 
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation import pretrained as pt
-from ucpr_gym.training.sb3.factory import ALGOS, algo_class
+from ucpr_gym.training.sb3.factory import ALGOS, algo_class, framework_of
 from ucpr_gym.training.sb3.model_zip import export_actor
 
 
 def export(folder: Path) -> str:
     """Export one run folder; returns the line printed for it."""
-    algo = pt.read_run_config(folder / "config.yml").get("algo", "ppo")
+    cfg = pt.read_run_config(folder / "config.yml")
+    algo = cfg.get("algo", "ppo")
     if algo not in ALGOS:
         raise CliError(f"{folder / 'config.yml'}: algo {algo!r} not in {ALGOS}")
-    exported = export_actor(folder, algo_class(algo))
+    framework = framework_of(cfg, str(folder / "config.yml"))
+    exported = export_actor(folder, algo_class(algo, framework), framework)
     widths = [w.shape[0] for w in exported.actor.weights]
     return f"{folder}: {exported.actor.activation} MLP {widths}, actor.json + actor.npz written"
 

@@ -8,7 +8,9 @@
 (``python -m agents.train ...`` in a repository checkout; the library functions are
 :func:`~ucpr_gym.training.sb3.train.train` and :func:`~ucpr_gym.training.sb3.train.train_seeds`.)
 Each run writes ``<log-folder>/<algo>/<env>_<k>/``: ``model.zip``, ``vecnormalize.pkl`` and
-``vecnormalize.npz`` (when normalising; loading reads the ``.npz``),
+``vecnormalize.npz`` (when normalising; loading reads the ``.npz``), for an SBX run whose
+actor the actor file expresses also ``actor.json`` + ``actor.npz`` (what ``ucpr evaluate``
+runs, with nothing unpickled: :mod:`ucpr_gym.training.sb3.numpy_actor`),
 ``config.yml`` (the resolved settings and ``n_timesteps_trained``, the steps actually taken:
 PPO rounds ``-n`` up to whole rollouts of ``n_steps × n_envs``), ``command.txt``,
 ``checkpoints/`` (``model_<steps>_steps.zip`` every ``--save-freq`` steps, default the config's

@@ -1,9 +1,12 @@
 """``ucpr train --framework sbx``: short runs of each SBX algorithm on the SB3 adapter, the
 framework recorded and resumed within (refused across, one line), ``ucpr evaluate`` of an SBX
-run through the numpy actor, ``ucpr tune`` of an SBX algorithm, and bad input (one line)."""
+PPO run from the actor file it writes (no pickle), ``ucpr tune`` of an SBX algorithm, and bad
+input (one line)."""
 
 from __future__ import annotations
 
+import io
+import pickle
 import shlex
 import sys
 from pathlib import Path
@@ -15,13 +18,18 @@ import yaml
 pytest.importorskip("stable_baselines3")
 pytest.importorskip("sbx", reason="SBX (the jax extra) is not installed")
 
+import cloudpickle  # noqa: E402
 import gymnasium as gym  # noqa: E402
 import sbx  # noqa: E402
 
 from tests.cli_checks import TINY_PPO  # noqa: E402
 from ucpr_gym.cli import main  # noqa: E402
 from ucpr_gym.training.sb3.model_policy import load_model_policy  # noqa: E402
-from ucpr_gym.training.sb3.numpy_actor import NumpyActor  # noqa: E402
+from ucpr_gym.training.sb3.normalization import (  # noqa: E402
+    observation_normalization,
+    read_normalization,
+)
+from ucpr_gym.training.sb3.numpy_actor import ACTOR_JSON, ACTOR_NPZ, NumpyActor  # noqa: E402
 
 OFF_POLICY = {
     "n_timesteps": 128,
@@ -105,26 +113,78 @@ def test_sbx_resume_continues_and_cross_framework_resume_is_refused(tmp_path, ca
     ]  # the refused resumes made no folder
 
 
-def test_ucpr_evaluate_runs_an_sbx_run_through_the_numpy_actor(tmp_path, capsys, monkeypatch):
+def test_ucpr_evaluate_runs_an_sbx_ppo_run_from_its_actor_file(tmp_path, capsys, monkeypatch):
+    """The run writes its actor file, so evaluate needs no trust variable and no pickle, and
+    acts as SBX's predict (to float32 rounding)."""
     assert main(_train(tmp_path, "ppo", _config(tmp_path, "ppo"), 128, "--framework", "sbx")) == 0
     run = tmp_path / "runs" / "ppo" / "UCPR-v0_1"
+    assert (run / ACTOR_JSON).is_file() and (run / ACTOR_NPZ).is_file()
     env = gym.make("UCPR-v0", speed=16)
+    model = sbx.PPO.load(str(run / "model.zip"))  # the reference: SBX's own (pickled) load
+    norm = observation_normalization(read_normalization(run))
     capsys.readouterr()
-    # not trusted: one line naming the file and the variable, nothing evaluated
-    argv = ["evaluate", "--env", "UCPR-v0", "--model", str(run), "--baselines", "zero"]
-    err = _one_line_error(capsys, [*argv, "--episodes", "1", "--out", str(tmp_path / "no")])
-    assert "UCPR_TRUST_MODEL_PICKLES=1" in err and not (tmp_path / "no").exists()
-    monkeypatch.setenv("UCPR_TRUST_MODEL_PICKLES", "1")
+
+    def refuse(*args, **kwargs):
+        raise AssertionError("unpickled something")
+
+    monkeypatch.delenv("UCPR_TRUST_MODEL_PICKLES", raising=False)
+    monkeypatch.setattr(cloudpickle, "loads", refuse)
+    monkeypatch.setattr(pickle, "loads", refuse)
     policy, cfg = load_model_policy(run, env)
-    assert isinstance(policy.model, sbx.PPO) and isinstance(policy.actor, NumpyActor)
+    assert policy.model is None and isinstance(policy.actor, NumpyActor)
+    assert cfg["framework"] == "sbx"
+    rng = np.random.default_rng(0)
     obs, info = env.reset(seed=10_000)
-    z = policy.normalize(obs)
-    want = policy.model.predict(z, deterministic=True)[0]
-    np.testing.assert_allclose(policy.act(obs, info), want, rtol=0, atol=1e-5)
+    for o in [obs, *rng.normal(0.0, 3.0, (50, *obs.shape)).astype(np.float32)]:
+        np.testing.assert_array_equal(policy.normalize(o), norm(o))
+        want = model.predict(norm(o), deterministic=True)[0]
+        np.testing.assert_allclose(policy.act(o, info), want, rtol=0, atol=1e-5)
     out = tmp_path / "eval"
+    argv = ["evaluate", "--env", "UCPR-v0", "--model", str(run), "--baselines", "zero"]
     assert main([*argv, "--episodes", "1", "--out", str(out)]) == 0
     table = (out / "results.md").read_text()
     assert "| zero | 1 |" in table and "ppo:UCPR-v0_1" in table
+
+
+def test_an_sbx_zip_without_its_actor_file_still_needs_the_trust_variable(
+    tmp_path, capsys, monkeypatch
+):
+    """The model.zip itself (here: a run folder whose actor file was removed, and the zip
+    named directly) is still refused in one line without ``UCPR_TRUST_MODEL_PICKLES=1``."""
+    monkeypatch.delenv("UCPR_TRUST_MODEL_PICKLES", raising=False)
+    assert main(_train(tmp_path, "ppo", _config(tmp_path, "ppo"), 128, "--framework", "sbx")) == 0
+    run = tmp_path / "runs" / "ppo" / "UCPR-v0_1"
+    capsys.readouterr()
+    argv = ["evaluate", "--env", "UCPR-v0", "--baselines", "zero", "--episodes", "1"]
+    no = str(tmp_path / "no")
+    err = _one_line_error(capsys, [*argv, "--model", str(run / "model.zip"), "--out", no])
+    assert "UCPR_TRUST_MODEL_PICKLES=1" in err and str(run / "model.zip") in err
+    (run / ACTOR_JSON).unlink()
+    err = _one_line_error(capsys, [*argv, "--model", str(run), "--out", no])
+    assert "UCPR_TRUST_MODEL_PICKLES=1" in err and not (tmp_path / "no").exists()
+
+
+def test_export_actors_rewrites_an_sbx_run_s_actor_file_when_trusted(tmp_path, capsys, monkeypatch):
+    """``scripts/export_actors.py --run`` on an SBX PPO run: refused in one line without the
+    trust variable (nothing written), with it the actor file the training wrote."""
+    from tests.test_ucpr_experiments import _script
+
+    assert main(_train(tmp_path, "ppo", _config(tmp_path, "ppo"), 128, "--framework", "sbx")) == 0
+    run = tmp_path / "runs" / "ppo" / "UCPR-v0_1"
+    written = {f: (run / f).read_bytes() for f in (ACTOR_JSON, ACTOR_NPZ)}
+    for f in written:
+        (run / f).unlink()
+    capsys.readouterr()
+    monkeypatch.delenv("UCPR_TRUST_MODEL_PICKLES", raising=False)
+    assert _script("export_actors").main(["--run", str(run)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "UCPR_TRUST_MODEL_PICKLES=1" in err
+    assert not (run / ACTOR_JSON).exists() and not (run / ACTOR_NPZ).exists()
+    monkeypatch.setenv("UCPR_TRUST_MODEL_PICKLES", "1")
+    assert _script("export_actors").main(["--run", str(run)]) == 0
+    assert (run / ACTOR_JSON).read_bytes() == written[ACTOR_JSON]
+    with np.load(run / ACTOR_NPZ) as a, np.load(io.BytesIO(written[ACTOR_NPZ])) as b:
+        assert a.files == b.files and all(np.array_equal(a[k], b[k]) for k in a.files)
 
 
 @pytest.mark.parametrize(

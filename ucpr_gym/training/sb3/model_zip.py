@@ -33,8 +33,9 @@ entry it cannot rebuild. The weights (``*.pth``) are read by ``torch.load(weight
   evaluation.
 
 A ``data`` larger than :data:`MAX_DATA_BYTES` or a zip larger than :data:`MAX_ZIP_BYTES` is
-refused before it is parsed. :func:`export_actor` turns a run folder's model.zip into the actor
-file (:mod:`~ucpr_gym.training.sb3.numpy_actor`) that evaluation runs without SB3.
+refused before it is parsed. :func:`export_actor` turns a run folder's model.zip (SB3's, or
+SBX's when trusted) into the actor file (:mod:`~ucpr_gym.training.sb3.numpy_actor`) that
+evaluation runs without SB3 and without unpickling.
 """
 
 from __future__ import annotations
@@ -56,6 +57,7 @@ from ucpr_gym.evaluation.pretrained import read_run_config
 from ucpr_gym.training.sb3.factory import ACTIVATIONS, schedule
 from ucpr_gym.training.sb3.normalization import observation_normalization, read_normalization
 from ucpr_gym.training.sb3.numpy_actor import ExportedActor, numpy_actor, save_actor
+from ucpr_gym.training.sbx.loading import load_sbx_model
 
 __all__ = [
     "MAX_DATA_BYTES",
@@ -285,15 +287,19 @@ def load_model(
     return cls.load(io.BytesIO(raw), env=env, device=device, custom_objects=custom)
 
 
-def export_actor(folder: Path, algo_cls: type) -> ExportedActor:
+def export_actor(folder: Path, algo_cls: type, framework: str = "sb3") -> ExportedActor:
     """Write the actor file (``actor.json`` + ``actor.npz``) of the run folder ``folder``
-    from its ``model.zip`` (loaded by :func:`load_model`) and normalisation statistics, and
-    return it.
+    from its ``model.zip`` and normalisation statistics, and return it. The zip is loaded by
+    :func:`load_model` (``framework="sb3"``), or by SBX's own load, which unpickles
+    (``"sbx"``: only with ``UCPR_TRUST_MODEL_PICKLES=1``,
+    :func:`~ucpr_gym.training.sbx.loading.load_sbx_model`).
 
     Raises:
-        CliError: the zip cannot be loaded without unpickling, or its policy is not an MLP
-            actor the numpy actor computes (:func:`~ucpr_gym.training.sb3.numpy_actor.numpy_actor`:
-            a CNN, a squashed or non-Gaussian head, SAC/TD3/TQC actors keep their model.zip).
+        CliError: the zip cannot be loaded (without unpickling, or untrusted), or its policy
+            is not an MLP actor the actor file expresses
+            (:func:`~ucpr_gym.training.sb3.numpy_actor.numpy_actor`,
+            :func:`~ucpr_gym.training.sbx.numpy_actor.sbx_numpy_actor`: a CNN, a non-Gaussian
+            head, TD3 or CrossQ actors keep their model.zip).
     """
     folder = Path(folder)
     try:
@@ -301,16 +307,20 @@ def export_actor(folder: Path, algo_cls: type) -> ExportedActor:
     except ConfigError as err:
         raise CliError(str(err)) from None
     hyper = cfg.get("hyperparams") if isinstance(cfg.get("hyperparams"), dict) else None
-    model = load_model(algo_cls, folder / "model.zip", hyperparams=hyper)
-    actor = numpy_actor(model.policy, model.action_space)
+    if framework == "sbx":
+        from ucpr_gym.training.sbx.numpy_actor import sbx_numpy_actor  # optional: sbx
+
+        model = load_sbx_model(algo_cls, folder / "model.zip")
+        actor = sbx_numpy_actor(model.policy, model.action_space)
+    else:
+        model = load_model(algo_cls, folder / "model.zip", hyperparams=hyper)
+        actor = numpy_actor(model.policy, model.action_space)
     if actor is None:
         raise CliError(
             f"{folder / 'model.zip'}: its policy ({type(model.policy).__name__}) is not an MLP "
             "actor with a Gaussian head; it keeps its model.zip"
         )
     norm = observation_normalization(read_normalization(folder))
-    space = model.observation_space
-    low, high = space.low.astype(np.float32), space.high.astype(np.float32)
-    exported = ExportedActor(actor, low, high, norm)
+    exported = ExportedActor.of(actor, model.observation_space, norm)
     save_actor(folder, exported)
     return exported

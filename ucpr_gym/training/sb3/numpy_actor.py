@@ -171,6 +171,14 @@ class ExportedActor:
     observation_high: np.ndarray
     normalization: ObservationNormalization | None
 
+    @classmethod
+    def of(
+        cls, actor: NumpyActor, space: Any, normalization: ObservationNormalization | None
+    ) -> ExportedActor:
+        """``actor`` of a model whose observation space is the Box ``space``."""
+        low, high = space.low.astype(np.float32), space.high.astype(np.float32)
+        return cls(actor, low, high, normalization)
+
     @property
     def observation_space(self) -> gym.spaces.Box:
         return gym.spaces.Box(self.observation_low, self.observation_high, dtype=np.float32)

@@ -46,6 +46,7 @@ from ucpr_gym.training.sb3.normalization import (
     NormStats,
     read_normalization,
     save_normalization,
+    stats_of,
     vec_normalize,
 )
 from ucpr_gym.training.sb3.seeds import EVAL_SEED_OFFSET, MAX_SEED, check_seed
@@ -189,6 +190,9 @@ def train(
 
     ``framework``: ``sb3`` or ``sbx`` (SBX's algorithms on the same vector envs, callbacks and
     run folder); ``None`` takes the config's ``framework:``, else sb3. ``config.yml`` records it.
+    An SBX run also writes the actor file of its final model when its actor is one the file
+    expresses (:func:`~ucpr_gym.training.sbx.numpy_actor.save_sbx_actor`); its checkpoints
+    are model.zips only.
     """
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
@@ -323,6 +327,10 @@ def train(
             model.save(str(run / "model.zip"))
         if normalize:
             save_normalization(venv, run)
+        if framework == "sbx":  # the actor file: evaluated with nothing unpickled
+            from ucpr_gym.training.sbx.numpy_actor import save_sbx_actor  # optional: sbx
+
+            save_sbx_actor(run, model, stats_of(venv) if normalize else None)
         resolved["n_timesteps_trained"] = int(model.num_timesteps - start)
         resolved["wall_time_s"] = round(time.perf_counter() - t0, 3)
         (run / "config.yml").write_text(dump_yaml(resolved))

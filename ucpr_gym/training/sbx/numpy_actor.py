@@ -13,15 +13,17 @@ other than tanh/ReLU, discrete actions — which then run through ``predict``.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from sbx.ppo.policies import Actor, PPOPolicy  # optional: sbx
 
-from ucpr_gym.training.sb3.numpy_actor import NumpyActor
+from ucpr_gym.training.sb3.normalization import NormStats, observation_normalization
+from ucpr_gym.training.sb3.numpy_actor import ExportedActor, NumpyActor, save_actor
 
-__all__ = ["sbx_numpy_actor"]
+__all__ = ["save_sbx_actor", "sbx_numpy_actor"]
 
 #: The activations :class:`NumpyActor` computes, by its names for them. A loaded model's
 #: function is a copy (SB3 saves it with cloudpickle), so it is recognised by its values on
@@ -73,3 +75,18 @@ def sbx_numpy_actor(policy: Any, action_space: Any) -> NumpyActor | None:
         action_space.low.astype(np.float32),
         action_space.high.astype(np.float32),
     )
+
+
+def save_sbx_actor(folder: Path, model: Any, stats: NormStats | None) -> ExportedActor | None:
+    """Write the actor file (``actor.json`` + ``actor.npz``) of the in-memory SBX ``model``
+    into ``folder``, with the observation normalisation of ``stats`` (the run's VecNormalize,
+    ``None`` without), and return it; ``None`` (nothing written) for a policy
+    :func:`sbx_numpy_actor` does not express. ``ucpr train --framework sbx`` calls it beside
+    the model.zip, so ``ucpr evaluate`` runs the run with nothing unpickled."""
+    actor = sbx_numpy_actor(model.policy, model.action_space)
+    if actor is None:
+        return None
+    norm = observation_normalization(stats)
+    exported = ExportedActor.of(actor, model.observation_space, norm)
+    save_actor(folder, exported)
+    return exported
