@@ -9,10 +9,11 @@ Usage::
     python scripts/export_actors.py --run runs/ppo/UCPR-v0_3
 
 Rerunning it on an unchanged ``model.zip`` rewrites the same arrays. The format is in
-:mod:`ucpr_gym.training.sb3.numpy_actor`; a policy the numpy actor cannot compute (a CNN, a
-squashed or non-Gaussian head, SAC/TD3/TQC) is refused in one line and keeps its model.zip.
-An SBX run (``framework: sbx`` in its ``config.yml``; ``ucpr train`` already wrote its actor
-file) is loaded by SBX, which unpickles: only with ``UCPR_TRUST_MODEL_PICKLES=1`` set."""
+:mod:`ucpr_gym.training.sb3.numpy_actor` (PPO's MLP actors, and SAC's and TQC's with
+``squash: tanh``); a policy the numpy actor cannot compute (a CNN, gSDE, a non-Gaussian head,
+TD3, CrossQ) is refused in one line and keeps its model.zip. An SBX run (``framework: sbx``
+in its ``config.yml``; ``ucpr train`` already wrote its actor file) is loaded by SBX, which
+unpickles: only with ``UCPR_TRUST_MODEL_PICKLES=1`` set."""
 
 from __future__ import annotations
 

@@ -224,7 +224,16 @@ def _actor_folder(tmp_path: Path) -> Path:
     ("edit", "match"),
     [
         (lambda c, a: c.update(activation="elu"), "activation must be one of"),
-        (lambda c, a: c.update(version=2), "version 1"),
+        (lambda c, a: c.update(version=3), "version 1 or 2"),
+        (lambda c, a: c.update(version=2), "version 2 needs squash"),
+        (lambda c, a: c.update(squash="tanh"), "squash needs version 2"),
+        (lambda c, a: c.update(version=2, squash="sigmoid"), "squash must be null or 'tanh'"),
+        (
+            lambda c, a: c.update(
+                version=2, squash="tanh", action={**c["action"], "low": ["-inf"] * 3}
+            ),
+            "squash 'tanh' needs finite action bounds",
+        ),
         (lambda c, a: c["observation"].update(shape=[27]), "observation.low must be 27"),
         (lambda c, a: c["action"]["low"].__setitem__(0, "nan"), "action.low must be 3 numbers"),
         (lambda c, a: c.update(normalization={"clip_obs": -1, "epsilon": 1e-8}), "normalization"),

@@ -1,5 +1,5 @@
-"""The numpy actor computes SBX PPO's deterministic MLP action (to float32 rounding); other SBX
-policies keep SBX's predict."""
+"""The numpy actor computes SBX PPO's, SAC's and TQC's deterministic MLP actions (to float32
+rounding); other SBX policies (CrossQ's) keep SBX's predict."""
 
 from __future__ import annotations
 
@@ -15,6 +15,9 @@ import sbx  # noqa: E402
 
 from ucpr_gym.training.sb3.model_policy import SB3Policy  # noqa: E402
 from ucpr_gym.training.sbx.numpy_actor import sbx_numpy_actor  # noqa: E402
+
+#: Asymmetric action bounds (float32, as the env's): the scaling after tanh matters.
+_BOUNDS = (np.full(1, -0.5, np.float32), np.full(1, 1.5, np.float32))
 
 
 def _observations(env: gym.Env, n: int = 300) -> np.ndarray:
@@ -61,15 +64,42 @@ def test_numpy_actor_equals_sbx_predict(policy_kwargs, tmp_path):
     np.testing.assert_array_equal(policy.act(obs[0], {}), got[0])
 
 
+@pytest.mark.parametrize("cls", [sbx.SAC, sbx.TQC], ids=lambda c: c.__name__)
+@pytest.mark.parametrize(
+    "policy_kwargs",
+    [
+        {"net_arch": [64, 64]},  # relu, SBX's default
+        {"net_arch": [32], "activation_fn": fnn.tanh},
+        {"net_arch": []},  # a linear actor
+    ],
+)
+def test_numpy_actor_equals_sbx_squashed_predict(cls, policy_kwargs, tmp_path):
+    """SAC/TQC's deterministic action, ``tanh(mean)`` scaled to the (here asymmetric)
+    bounds, to float32 rounding."""
+    env = gym.wrappers.RescaleAction(gym.make("Pendulum-v1"), *_BOUNDS)
+    model = cls("MlpPolicy", env, policy_kwargs=policy_kwargs, seed=3, buffer_size=10)
+    _scrambled(model, 7)
+    model.save(tmp_path / "model.zip")
+    model = cls.load(tmp_path / "model.zip")
+    actor = sbx_numpy_actor(model.policy, model.action_space)
+    assert actor is not None and actor.squash == "tanh"
+    obs = _observations(env)
+    want = model.predict(obs, deterministic=True)[0]
+    got = np.stack([actor(o) for o in obs])
+    assert got.dtype == want.dtype == np.float32 and got.shape == want.shape
+    np.testing.assert_allclose(got, want, rtol=0, atol=1e-5)
+    saturated = (want < -0.49) | (want > 1.49)
+    assert saturated.any() and (~saturated).any()  # tanh's both regimes were exercised
+
+
 def test_other_sbx_policies_run_through_predict():
     env = gym.make("Pendulum-v1")
-    sac = sbx.SAC("MlpPolicy", env, seed=0, buffer_size=10)
-    assert sbx_numpy_actor(sac.policy, sac.action_space) is None  # tanh-squashed
     crossq = sbx.CrossQ("MlpPolicy", env, seed=0, buffer_size=10)
     assert sbx_numpy_actor(crossq.policy, crossq.action_space) is None  # batch renorm
     elu = sbx.PPO("MlpPolicy", env, policy_kwargs={"activation_fn": fnn.elu}, seed=0)
     assert sbx_numpy_actor(elu.policy, elu.action_space) is None
-    policy = SB3Policy("sac", sac)
+    policy = SB3Policy("crossq", crossq)
     assert policy.actor is None
     for o in _observations(env, 3):
-        np.testing.assert_array_equal(policy.act(o, {}), sac.predict(o, deterministic=True)[0])
+        want = crossq.predict(o, deterministic=True)[0]
+        np.testing.assert_array_equal(policy.act(o, {}), want)

@@ -78,6 +78,8 @@ def test_each_sbx_algorithm_trains_saves_and_loads(tmp_path, capsys, algo):
     model = CLASSES[algo].load(str(run / "model.zip"))
     assert model.num_timesteps == cfg["n_timesteps_trained"]
     assert (run / "vecnormalize.npz").is_file()
+    # the actor file where it expresses the actor (CrossQ's batch renorm it does not)
+    assert (run / ACTOR_JSON).is_file() == (algo != "crossq")
     assert str(run) in capsys.readouterr().out
 
 

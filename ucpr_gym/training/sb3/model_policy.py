@@ -46,9 +46,10 @@ class SB3Policy:
     added, as in :class:`ucpr_gym.envs.wrappers.ResidualOnController`). ``history``: the
     observation history of a model trained with ``frame_stack``
     (:class:`~ucpr_gym.training.sb3.frame_stack.ObservationHistory`); the base controller sees
-    the env's own observation. An MLP actor-critic's deterministic action is computed in
-    numpy (:mod:`~ucpr_gym.training.sb3.numpy_actor`: the same function, a tenth of the time of
-    SB3's ``predict`` inside an evaluation loop); any other model runs through ``predict``.
+    the env's own observation. An MLP actor-critic's (or SAC/TQC MLP actor's) deterministic
+    action is computed in numpy (:mod:`~ucpr_gym.training.sb3.numpy_actor`: the same function,
+    a tenth of the time of SB3's ``predict`` inside an evaluation loop); any other model runs
+    through ``predict``.
     ``action_grid``: the grid the action is snapped to (:mod:`~ucpr_gym.training.sb3.action_grid`;
     a clone trained with ``ucpr imitate --action-grid expert``). ``actor``: the numpy actor to
     run (an actor file's, then ``model`` may be ``None``; or an SBX model's,
@@ -105,8 +106,9 @@ def load_model_policy(
 ) -> tuple[SB3Policy, dict]:
     """Load a run folder, model.zip, actor-file folder or ``pretrained:<name>``; checks its
     spaces against ``env``. Nothing from the files is unpickled (module docstring), except an
-    SBX run's model.zip, which keeps its weights in a pickle: loaded only when ``trusted`` or
-    the user sets ``UCPR_TRUST_MODEL_PICKLES=1`` (:mod:`ucpr_gym.training.sbx.loading`)."""
+    SBX model.zip, which keeps its weights in a pickle: loaded only when ``trusted`` or the
+    user sets ``UCPR_TRUST_MODEL_PICKLES=1`` (:mod:`ucpr_gym.training.sbx.loading`). An SBX
+    run folder with the actor file ``ucpr train`` wrote (PPO, SAC, TQC) runs from that file."""
     folder = resolve_model_path(path)
     if folder.is_dir() and has_actor(folder):
         try:

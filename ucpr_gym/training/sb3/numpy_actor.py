@@ -10,8 +10,10 @@ evaluation loop (PyBullet stepping between two calls) the 256 × 256 ``UCPR-Mast
 costs 0.85 ms per decision through SB3's ``predict`` and 0.084 ms in numpy, normalisation and
 clipping included (``benchmarks/bench_policy_compute.py``, 20 test layouts, quiet machine). The
 results agree with SB3's to float32 rounding (the products are summed in another order: ~1e-7,
-tested), not bit for bit. :func:`numpy_actor` returns ``None`` for any other policy (a CNN,
-a squashed or non-Gaussian head, SAC/TD3 actors), which then run through SB3.
+tested), not bit for bit. SAC's and TQC's MLP actors (a tanh-squashed Gaussian head) have
+as deterministic action ``tanh`` of the Gaussian's mean scaled to the action bounds, which
+:class:`NumpyActor` computes with ``squash="tanh"``. :func:`numpy_actor` returns ``None`` for
+any other policy (a CNN, gSDE, a non-Gaussian head, TD3's actor), which then run through SB3.
 
 **The actor file** (:func:`save_actor`, :func:`load_actor`): an actor with its observation
 normalisation and spaces, stored as two files that hold no code and are read with no pickle,
@@ -20,12 +22,13 @@ so that any framework can write one (an SB3 ``MlpPolicy``, a flax MLP) and
 
 - ``actor.json`` (UTF-8 JSON, at most :data:`MAX_ACTOR_JSON_BYTES`)::
 
-      {"format": "ucpr-mlp-actor", "version": 1,
+      {"format": "ucpr-mlp-actor", "version": 1,   # 2 with "squash"
        "activation": "tanh",                 # or "relu": between layers, not after the last
        "n_layers": 3,                        # Linear layers (1 = a linear actor)
        "observation": {"shape": [26], "low": [...], "high": [...]},
        "action": {"shape": [3], "low": [...], "high": [...]},
-       "normalization": {"clip_obs": 10.0, "epsilon": 1e-08} or null}
+       "normalization": {"clip_obs": 10.0, "epsilon": 1e-08} or null,
+       "squash": "tanh" or null}             # version 2 only (and required there)
 
   ``low``/``high``: one number per element (``"inf"``/``"-inf"`` for unbounded); the spaces
   are ``float32`` Boxes, one-dimensional.
@@ -34,9 +37,13 @@ so that any framework can write one (an SB3 ``MlpPolicy``, a flax MLP) and
   ``k = 0 … n_layers - 1`` (a flax ``Dense`` kernel is ``(in, out)``: store its transpose);
   with normalisation, ``obs_mean`` and ``obs_var`` (float64, the observation's shape).
 
-The action is ``clip(W_n · f(… f(W_1 · z + b_1) …) + b_n, action.low, action.high)`` with
+With ``y = W_n · f(… f(W_1 · z + b_1) …) + b_n`` and
 ``z = clip((obs - obs_mean) / sqrt(obs_var + epsilon), -clip_obs, clip_obs)`` (``z = obs``
-without normalisation), as :class:`ObservationNormalization` and :class:`NumpyActor` compute.
+without normalisation), the action is ``clip(y, action.low, action.high)`` (``squash`` null or
+absent: a Gaussian's mean, PPO) or ``low + 0.5 · (tanh(y) + 1) · (high - low)`` (``squash``
+``"tanh"``: a squashed Gaussian's, SAC/TQC; finite action bounds), as
+:class:`ObservationNormalization` and :class:`NumpyActor` compute. A file is written as
+version 1 (no ``squash``) unless it squashes, so version-1 readers refuse the squashed ones.
 :func:`load_actor` checks every shape, dtype and value (finite weights, ``var >= 0``) and
 refuses any other file in one line naming it.
 """
@@ -72,7 +79,8 @@ __all__ = [
 ]
 
 ACTOR_JSON, ACTOR_NPZ = "actor.json", "actor.npz"
-FORMAT, VERSION = "ucpr-mlp-actor", 1
+FORMAT, VERSIONS = "ucpr-mlp-actor", (1, 2)  # 2: with "squash"
+SQUASHES = ("tanh",)
 #: Size bounds of the two files (the shipped 256 × 256 actor's npz is ~0.3 MB).
 MAX_ACTOR_JSON_BYTES = 1_000_000
 MAX_ACTOR_NPZ_BYTES = 64_000_000
@@ -82,57 +90,78 @@ _TORCH_ACTIVATIONS = {"Tanh": "tanh", "ReLU": "relu"}  # torch.nn class → acti
 
 @dataclass(frozen=True, eq=False)
 class NumpyActor:
-    """``clip(W_n · f(… f(W_1 · x + b_1) …) + b_n, low, high)`` with ``f`` the activation."""
+    """``y = W_n · f(… f(W_1 · x + b_1) …) + b_n`` with ``f`` the activation, then
+    ``clip(y, low, high)`` or, with ``squash="tanh"``, ``low + 0.5 (tanh(y) + 1) (high - low)``
+    (SB3's ``unscale_action`` of ``tanh(y)``)."""
 
     weights: tuple[np.ndarray, ...]  # (out, in) float32, one per Linear layer
     biases: tuple[np.ndarray, ...]
     activation: str  # "tanh" or "relu"
     low: np.ndarray
     high: np.ndarray
+    squash: str | None = None  # None or "tanh"
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         f = _ACTIVATIONS[self.activation]
         h = np.asarray(obs, dtype=np.float32).reshape(-1)
         for w, b in zip(self.weights[:-1], self.biases[:-1], strict=True):
             h = f(w @ h + b)
-        return np.clip(self.weights[-1] @ h + self.biases[-1], self.low, self.high)
+        y = self.weights[-1] @ h + self.biases[-1]
+        if self.squash is None:
+            return np.clip(y, self.low, self.high)
+        return self.low + 0.5 * (np.tanh(y) + 1.0) * (self.high - self.low)
 
 
-def numpy_actor(policy: Any, action_space: Any) -> NumpyActor | None:
-    """The :class:`NumpyActor` of an SB3 MLP ``ActorCriticPolicy``, or ``None`` if the policy
-    is of another kind (see the module docstring)."""
-    # optional: stable_baselines3
-    from stable_baselines3.common.distributions import DiagGaussianDistribution
-    from stable_baselines3.common.policies import ActorCriticPolicy  # optional: stable_baselines3
-    from stable_baselines3.common.torch_layers import (
-        FlattenExtractor,
-    )  # optional: stable_baselines3
+def _linear_chain(layers: list[Any], head: Any) -> tuple[list[Any], str] | None:
+    """The ``Linear`` layers of ``Linear, activation, …, Linear, activation`` followed by the
+    ``Linear`` ``head``, and the activation's name; ``None`` for any other stack."""
     from torch import nn  # optional: torch
 
-    if not (
-        type(policy) is ActorCriticPolicy
-        and isinstance(action_space, gym.spaces.Box)
-        and len(action_space.shape) == 1
-        and isinstance(policy.observation_space, gym.spaces.Box)
-        and len(policy.observation_space.shape) == 1
-        and isinstance(policy.pi_features_extractor, FlattenExtractor)
-        and isinstance(policy.action_dist, DiagGaussianDistribution)
-        and not policy.squash_output
-        and isinstance(policy.action_net, nn.Linear)
-    ):
-        return None
-    layers = list(policy.mlp_extractor.policy_net)
     linear = [m for m in layers if isinstance(m, nn.Linear)]
-    kinds = {type(m).__name__ for m in layers if not isinstance(m, nn.Linear)}
-    acts = {_TORCH_ACTIVATIONS.get(kind) for kind in kinds}
-    expected = [m for lin in linear for m in (lin, None)]  # Linear, activation, Linear, …
-    if len(layers) != len(expected) or any(
-        isinstance(m, nn.Linear) != (e is not None) for m, e in zip(layers, expected, strict=True)
-    ):
+    acts = {_TORCH_ACTIVATIONS.get(type(m).__name__) for m in layers if type(m) is not nn.Linear}
+    pattern = [isinstance(m, nn.Linear) for m in layers]
+    if pattern != [True, False] * len(linear) or not isinstance(head, nn.Linear):
         return None
     if not acts <= set(_ACTIVATIONS) or len(acts) > 1:
         return None
-    linear.append(policy.action_net)
+    return [*linear, head], acts.pop() if acts else "tanh"
+
+
+#: The modules of SB3's and sb3-contrib's squashed-Gaussian actors (SAC, TQC), named rather
+#: than imported: sb3-contrib is optional.
+_SQUASHED_ACTORS = ("stable_baselines3.sac.policies", "sb3_contrib.tqc.policies")
+
+
+def numpy_actor(policy: Any, action_space: Any) -> NumpyActor | None:
+    """The :class:`NumpyActor` of an SB3 MLP ``ActorCriticPolicy`` (PPO, A2C) or of a SAC/TQC
+    MLP actor, or ``None`` if the policy is of another kind (see the module docstring)."""
+    from stable_baselines3.common import distributions, torch_layers  # optional: stable_baselines3
+    from stable_baselines3.common.policies import ActorCriticPolicy  # optional: stable_baselines3
+
+    if not (
+        isinstance(action_space, gym.spaces.Box)
+        and len(action_space.shape) == 1
+        and isinstance(policy.observation_space, gym.spaces.Box)
+        and len(policy.observation_space.shape) == 1
+    ):
+        return None
+    actor, squash, flatten = getattr(policy, "actor", None), "tanh", torch_layers.FlattenExtractor
+    if type(policy) is ActorCriticPolicy:
+        ok = isinstance(policy.pi_features_extractor, flatten)
+        ok = ok and isinstance(policy.action_dist, distributions.DiagGaussianDistribution)
+        ok = ok and not policy.squash_output
+        chain = _linear_chain(list(policy.mlp_extractor.policy_net), policy.action_net)
+        squash = None
+    else:
+        kind = type(actor)
+        ok = kind.__name__ == "Actor" and kind.__module__ in _SQUASHED_ACTORS
+        ok = ok and not actor.use_sde and isinstance(actor.features_extractor, flatten)
+        ok = ok and isinstance(actor.action_dist, distributions.SquashedDiagGaussianDistribution)
+        ok = ok and bool(np.all(np.isfinite(action_space.low) & np.isfinite(action_space.high)))
+        chain = _linear_chain(list(actor.latent_pi), actor.mu) if ok else None
+    if not ok or chain is None:
+        return None
+    linear, activation = chain
 
     def array(t: Any) -> np.ndarray:
         return t.detach().cpu().numpy().astype(np.float32)
@@ -140,9 +169,10 @@ def numpy_actor(policy: Any, action_space: Any) -> NumpyActor | None:
     return NumpyActor(
         tuple(array(m.weight) for m in linear),
         tuple(array(m.bias) for m in linear),
-        acts.pop() if acts else "tanh",
+        activation,
         action_space.low.astype(np.float32),
         action_space.high.astype(np.float32),
+        squash,
     )
 
 
@@ -208,7 +238,7 @@ def save_actor(folder: Path, exported: ExportedActor) -> None:
         arrays |= {"obs_mean": norm.mean, "obs_var": norm.var}
     config = {
         "format": FORMAT,
-        "version": VERSION,
+        "version": VERSIONS[actor.squash is not None],
         "activation": actor.activation,
         "n_layers": len(actor.weights),
         "observation": {
@@ -224,7 +254,7 @@ def save_actor(folder: Path, exported: ExportedActor) -> None:
         "normalization": None
         if norm is None
         else {"clip_obs": float(norm.clip_obs), "epsilon": float(norm.epsilon)},
-    }
+    } | ({} if actor.squash is None else {"squash": actor.squash})
     staged = []
     try:
         for name in (ACTOR_NPZ, ACTOR_JSON):
@@ -276,8 +306,14 @@ def _read_config(file: Path) -> dict[str, Any]:
     keys = {"format", "version", "activation", "n_layers", "observation", "action"}
     if not isinstance(config, dict) or not keys <= set(config) or "normalization" not in config:
         raise ValueError(f"not an actor file (needs {sorted(keys | {'normalization'})})")
-    if config["format"] != FORMAT or config["version"] != VERSION:
-        raise ValueError(f"format must be {FORMAT!r} version {VERSION}")
+    if config["format"] != FORMAT or config["version"] not in VERSIONS:
+        raise ValueError(f"format must be {FORMAT!r} version 1 or 2")
+    if ("squash" in config) != (config["version"] == 2):
+        raise ValueError(
+            "squash needs version 2" if "squash" in config else "version 2 needs squash"
+        )
+    if config.get("squash") not in (None, *SQUASHES):
+        raise ValueError(f"squash must be null or {SQUASHES[0]!r}")
     if config["activation"] not in _ACTIVATIONS:
         raise ValueError(f"activation must be one of {sorted(_ACTIVATIONS)}")
     n = config["n_layers"]
@@ -319,6 +355,9 @@ def load_actor(folder: Path) -> ExportedActor:
         config = _read_config(file)
         obs_low, obs_high = _space(config["observation"], "observation")
         act_low, act_high = _space(config["action"], "action")
+        squash = config.get("squash")
+        if squash is not None and not np.all(np.isfinite(act_low) & np.isfinite(act_high)):
+            raise ValueError(f"squash {squash!r} needs finite action bounds")
         n, norm = config["n_layers"], config["normalization"]
         names = [f"{kind}_{k}" for k in range(n) for kind in ("weight", "bias")]
         file = folder / ACTOR_NPZ
@@ -353,5 +392,6 @@ def load_actor(folder: Path) -> ExportedActor:
         config["activation"],
         act_low,
         act_high,
+        squash,
     )
     return ExportedActor(actor, obs_low, obs_high, normalization)

@@ -1,14 +1,18 @@
-"""The deterministic action of an SBX PPO MLP actor, as the numpy
+"""The deterministic action of an SBX PPO, SAC or TQC MLP actor, as the numpy
 :class:`~ucpr_gym.training.sb3.numpy_actor.NumpyActor` SB3's MLP actors run as.
 
 SBX's PPO actor (``sbx.ppo.policies.Actor``: flatten, ``Dense`` + activation layers, a
 ``Dense`` mean and a state-independent ``log_std``) has as its deterministic action the mean of
 its diagonal Gaussian, which ``model.predict(obs, deterministic=True)`` clips to the action
 space: the function :class:`NumpyActor` computes. Flax stores a ``Dense`` kernel as
-``(in, out)``; the actor holds its transpose, float32. The results agree with SBX's
-``predict`` to float32 rounding (tested). :func:`sbx_numpy_actor` returns ``None`` for any other
-policy — SAC/TQC's tanh-squashed actors, CrossQ's batch-renormalised one, a CNN, an activation
-other than tanh/ReLU, discrete actions — which then run through ``predict``.
+``(in, out)``; the actor holds its transpose, float32. SAC's and TQC's actor
+(``sbx.common.policies.SquashedGaussianActor``: the same layers, then a ``Dense`` mean and a
+``Dense`` log-std of a tanh-squashed Gaussian) has as deterministic action ``tanh(mean)``
+scaled to the action bounds: the ``squash="tanh"`` :class:`NumpyActor` (the log-std layer is
+dropped). The results agree with SBX's ``predict`` to float32 rounding (tested).
+:func:`sbx_numpy_actor` returns ``None`` for any other policy — CrossQ's batch-renormalised
+actor, SimBa's residual ones, a CNN, an activation other than tanh/ReLU, discrete actions —
+which then run through ``predict``.
 """
 
 from __future__ import annotations
@@ -18,7 +22,10 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from sbx.common.policies import SquashedGaussianActor  # optional: sbx
 from sbx.ppo.policies import Actor, PPOPolicy  # optional: sbx
+from sbx.sac.policies import SACPolicy  # optional: sbx
+from sbx.tqc.policies import TQCPolicy  # optional: sbx
 
 from ucpr_gym.training.sb3.normalization import NormStats, observation_normalization
 from ucpr_gym.training.sb3.numpy_actor import ExportedActor, NumpyActor, save_actor
@@ -45,24 +52,31 @@ def _activation_name(fn: Any) -> str | None:
 
 
 def sbx_numpy_actor(policy: Any, action_space: Any) -> NumpyActor | None:
-    """The :class:`NumpyActor` of an SBX PPO MLP policy, or ``None`` if the policy is of
-    another kind (see the module docstring)."""
+    """The :class:`NumpyActor` of an SBX PPO MLP policy or SAC/TQC MLP actor, or ``None`` if
+    the policy is of another kind (see the module docstring)."""
     activation = _activation_name(getattr(policy, "activation_fn", None))
     if not (
-        type(policy) is PPOPolicy
-        and type(getattr(policy, "actor", None)) is Actor
-        and policy.features_extractor_class is None
+        policy.features_extractor_class is None
         and activation is not None
         and isinstance(action_space, gym.spaces.Box)
         and len(action_space.shape) == 1
         and isinstance(policy.observation_space, gym.spaces.Box)
         and len(policy.observation_space.shape) == 1
-        and policy.actor.num_discrete_choices is None
     ):
         return None
+    n = len(policy.net_arch_pi) + 1  # hidden layers and the mean
+    actor = getattr(policy, "actor", None)
+    if type(policy) is PPOPolicy and type(actor) is Actor:
+        squash, extra = None, {"log_std"}
+        ok = actor.num_discrete_choices is None
+    elif type(policy) in (SACPolicy, TQCPolicy) and type(actor) is SquashedGaussianActor:
+        squash, extra = "tanh", {f"Dense_{n}"}  # the log-std layer
+        ok = bool(np.all(np.isfinite(action_space.low) & np.isfinite(action_space.high)))
+    else:
+        return None
     params = policy.actor_state.params["params"]
-    names = [f"Dense_{k}" for k in range(len(policy.net_arch_pi) + 1)]
-    if set(params) != {*names, "log_std"}:
+    names = [f"Dense_{k}" for k in range(n)]
+    if not ok or set(params) != {*names, *extra}:
         return None
 
     def array(a: Any) -> np.ndarray:
@@ -74,6 +88,7 @@ def sbx_numpy_actor(policy: Any, action_space: Any) -> NumpyActor | None:
         activation,
         action_space.low.astype(np.float32),
         action_space.high.astype(np.float32),
+        squash,
     )
 
 
