@@ -189,6 +189,21 @@ def test_export_actors_rewrites_an_sbx_run_s_actor_file_when_trusted(tmp_path, c
         assert a.files == b.files and all(np.array_equal(a[k], b[k]) for k in a.files)
 
 
+def test_export_actors_refuses_an_sbx_crossq_run_in_one_line(tmp_path, capsys, monkeypatch):
+    """CrossQ's batch-renormalised actor is no actor file: one line, nothing written."""
+    from tests.test_ucpr_experiments import _script
+
+    run = tmp_path / "crossq_run"
+    run.mkdir()
+    sbx.CrossQ("MlpPolicy", gym.make("Pendulum-v1"), seed=0, buffer_size=10).save(run / "model.zip")
+    (run / "config.yml").write_text("env: Pendulum-v1\nalgo: crossq\nframework: sbx\n")
+    monkeypatch.setenv("UCPR_TRUST_MODEL_PICKLES", "1")
+    assert _script("export_actors").main(["--run", str(run)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "CrossQPolicy" in err and "keeps its model.zip" in err
+    assert sorted(p.name for p in run.iterdir()) == ["config.yml", "model.zip"]
+
+
 @pytest.mark.parametrize(
     ("more", "expected"),
     [

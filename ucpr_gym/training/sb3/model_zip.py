@@ -318,7 +318,8 @@ def export_actor(folder: Path, algo_cls: type, framework: str = "sb3") -> Export
     if actor is None:
         raise CliError(
             f"{folder / 'model.zip'}: its policy ({type(model.policy).__name__}) is not an MLP "
-            "actor with a Gaussian head; it keeps its model.zip"
+            "actor the actor file expresses (a Gaussian's mean, plain or tanh-squashed); "
+            "it keeps its model.zip"
         )
     norm = observation_normalization(read_normalization(folder))
     exported = ExportedActor.of(actor, model.observation_space, norm)
