@@ -168,7 +168,7 @@ def test_planner_decides_at_the_first_decision_of_every_half_second(decision_hz,
     steps = {5: 9, 1: 3}[decision_hz]  # 0 … 1.6 s at 5 Hz, 0 … 2 s at 1 Hz
     for _ in range(steps):
         obs, _, term, trunc, info = env.step(policy.act(obs, info))
-    assert policy._planner.asked == expected
+    assert policy._planners[0].asked == expected
     env.close()
 
 

@@ -1,26 +1,54 @@
-"""Scripted baselines for ``UCPR-Masts-v0``: fixed masts and the model-based mast planner."""
+"""Scripted baselines for ``UCPR-Masts-v0``/``-v1``: fixed masts and the model-based mast planner.
+
+Both act on a batch of robots, as the ``UCPR-v0`` controllers of :mod:`.tracking` do: a
+baseline built on a native vector env (``gymnasium.make_vec(id, num_envs=N)``, the batched
+backend) has N rows, :meth:`act_batch` maps the batched ``info`` (arrays (N, ...)) to actions
+(N, 6) and ``reset(mask)`` restarts the rows of ``mask`` (after the env reset them). Built on a
+single env it is the batch of one, with the single-env interface ``reset()`` /
+``act(obs, info)``; one law serves both backends.
+"""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
+from ucpr_gym.envs.masts.vector_v0 import UcprMastsVectorEnv
 from ucpr_gym.masts.planner import MastPlanner
 
-__all__ = ["FixedMasts", "MastPlannerPolicy"]
+__all__ = ["FixedMasts", "MastPlannerPolicy", "mast_scenes"]
+
+
+def mast_scenes(env: Any) -> tuple[Any, int, Callable[[int], tuple]]:
+    """What a mast baseline reads of ``env`` (a single ``UCPR-Masts`` env, wrapped or not, or
+    its native vector env): the single env holding the settings and the nominal model (the
+    vector env's template), the number of rows N and row i's current obstacles."""
+    base = env.unwrapped
+    if isinstance(base, UcprMastsVectorEnv):
+        return base.env, base.num_envs, lambda i: tuple(base.obstacles[i])
+    return base, 1, lambda i: tuple(base.obstacles)
+
+
+def _rows(mask: np.ndarray | None, n: int) -> np.ndarray:
+    """The row indices of ``mask`` (None: every row)."""
+    return np.arange(n) if mask is None else np.flatnonzero(np.asarray(mask, dtype=bool))
 
 
 class FixedMasts:
     """Masts held at their nominal state (action 0): what the cables hit without reconfiguring."""
 
-    def __init__(self, name: str = "fixed_masts"):
-        self.name = name
+    def __init__(self, name: str = "fixed_masts", num_envs: int = 1):
+        self.name, self.num_envs = name, int(num_envs)
 
-    def reset(self) -> None:
+    def reset(self, mask: np.ndarray | None = None) -> None:
         """Stateless."""
+
+    def act_batch(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
+        return np.zeros((self.num_envs, 6), dtype=np.float32)
 
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
         return np.zeros(6, dtype=np.float32)
@@ -42,9 +70,15 @@ class MastPlannerPolicy:
     its default ``decision_hz``); at the first decision inside each block when the env decides
     faster (v1 at 5 Hz: 0.1 s late at worst); at every decision when it decides slower.
 
+    On a native vector env every row has its own planner (of its sub-env's scene, read at
+    ``reset(mask)``), held action and block, and decides from its row of ``info["k"]`` and
+    ``info["mast_measured"]`` exactly as the single env's policy does from its own.
+
     ``cache_plans`` > 0 keeps the planners of that many scenes (keyed by the obstacles) and
     reuses one when a reset replays its scene — for imitation, which revisits the few train
-    layouts many times; evaluations leave it 0, so every setup time is a real one.
+    layouts many times; evaluations leave it 0, so every setup time is a real one. A planner
+    in use by a row is out of the cache (a receding-horizon planner holds a target), so two
+    rows on one scene have two planners.
     """
 
     def __init__(
@@ -56,41 +90,57 @@ class MastPlannerPolicy:
         cache_plans: int = 0,
         **planner_kwargs: Any,
     ):
-        self.env, self.name = env.unwrapped, name
+        self.env, self.num_envs, self._scene = mast_scenes(env)
+        self.name = name
         self.planner_cls = planner_cls
         self.replan_steps = max(1, round(replan_s / self.env.dt))
         self.planner_kwargs = planner_kwargs
         self.decision_times_s: list[float] = []
         self.setup_times_s: list[float] = []
-        self._planner: MastPlanner | None = None
-        self._action = np.zeros(6, dtype=np.float32)
-        self._block = -1
+        n = self.num_envs
+        self._planners: list[Any] = [None] * n
+        self._keys: list[Any] = [None] * n
+        self._actions = np.zeros((n, 6), dtype=np.float32)
+        self._blocks = np.full(n, -1, dtype=np.int64)
         self.cache_plans = int(cache_plans)
         self._cache: dict[Any, Any] = {}
 
-    def reset(self) -> None:
-        e = self.env
-        t0 = time.perf_counter()
-        key = tuple(e.obstacles)
+    def _planner_for(self, key: tuple) -> Any:
+        """A planner of the scene ``key``: the cache's (reset) or a new one."""
         if key in self._cache:
-            self._planner = self._cache.pop(key)
-            self._planner.reset()
-        else:
-            self._planner = self.planner_cls(
-                e.nominal,
-                e.obstacles,
-                e.generator.p_m,
-                e.generator.a_m_s2,
-                e.dt,
-                **(e.generator.planner_kwargs | self.planner_kwargs),
-            )
-        if self.cache_plans > 0:
-            self._cache[key] = self._planner  # most recent last
-            while len(self._cache) > self.cache_plans:
-                self._cache.pop(next(iter(self._cache)))
-        self.setup_times_s.append(time.perf_counter() - t0)
-        self._action = np.zeros(6, dtype=np.float32)
-        self._block = -1
+            planner = self._cache.pop(key)
+            planner.reset()
+            return planner
+        e = self.env
+        return self.planner_cls(
+            e.nominal,
+            key,
+            e.generator.p_m,
+            e.generator.a_m_s2,
+            e.dt,
+            **(e.generator.planner_kwargs | self.planner_kwargs),
+        )
+
+    def _release(self, i: int) -> None:
+        """Row i's planner back into the cache (most recent last), the oldest dropped."""
+        planner, self._planners[i] = self._planners[i], None
+        if planner is None or self.cache_plans <= 0:
+            return
+        self._cache.pop(self._keys[i], None)
+        self._cache[self._keys[i]] = planner
+        while len(self._cache) > self.cache_plans:
+            self._cache.pop(next(iter(self._cache)))
+
+    def reset(self, mask: np.ndarray | None = None) -> None:
+        """Restart the rows of ``mask`` (None: every row) on their sub-envs' new scenes."""
+        for i in _rows(mask, self.num_envs):
+            t0 = time.perf_counter()
+            self._release(i)
+            key = self._scene(i)
+            self._planners[i], self._keys[i] = self._planner_for(key), key
+            self.setup_times_s.append(time.perf_counter() - t0)
+            self._actions[i] = 0.0
+            self._blocks[i] = -1
 
     def action_grid_points(self) -> tuple[int, ...] | None:
         """Points per action dimension of the even grid over [−1, 1] the planner's actions lie
@@ -101,14 +151,24 @@ class MastPlannerPolicy:
         kw = self.planner_kwargs
         return points(**{k: kw[k] for k in ("angle_steps", "height_steps") if k in kw})
 
+    def act_batch(self, obs: Any, info: dict[str, Any]) -> np.ndarray:
+        """Actions (N, 6) from the batched ``info`` (``k`` (N,), ``mast_measured`` (N, 6))."""
+        k = np.asarray(info.get("k", np.zeros(self.num_envs)), dtype=np.int64).reshape(-1)
+        measured = np.asarray(info["mast_measured"], dtype=float).reshape(self.num_envs, 6)
+        for i in range(self.num_envs):
+            planner = self._planners[i]
+            if planner is None:
+                raise RuntimeError("call reset() after env.reset() before act()")
+            block = int(k[i]) // self.replan_steps
+            if block != self._blocks[i]:
+                self._blocks[i] = block
+                t0 = time.perf_counter()
+                target = planner.decide(int(k[i]), measured[i])
+                self.decision_times_s.append(time.perf_counter() - t0)
+                self._actions[i] = self.env.action_for_targets(target).astype(np.float32)
+        return self._actions.copy()
+
     def act(self, obs: np.ndarray, info: dict[str, Any]) -> np.ndarray:
-        if self._planner is None:
-            raise RuntimeError("call reset() after env.reset() before act()")
-        k = int(info.get("k", 0))
-        if k // self.replan_steps != self._block:
-            self._block = k // self.replan_steps
-            t0 = time.perf_counter()
-            target = self._planner.decide(k, np.asarray(info["mast_measured"], dtype=float))
-            self.decision_times_s.append(time.perf_counter() - t0)
-            self._action = self.env.action_for_targets(target).astype(np.float32)
-        return self._action.copy()
+        """The single env's action (6,): :meth:`act_batch` of the batch of one."""
+        batch = {"k": np.array([int(info.get("k", 0))]), "mast_measured": info["mast_measured"]}
+        return self.act_batch(obs, batch)[0]

@@ -14,9 +14,14 @@ from typing import Any
 import gymnasium as gym
 
 from ucpr_gym.baselines.calibration import CalibratingCascade
-from ucpr_gym.baselines.masts import FixedMasts, MastPlannerPolicy
+from ucpr_gym.baselines.masts import FixedMasts, MastPlannerPolicy, mast_scenes
 from ucpr_gym.baselines.oracle import OracleFeedforward
-from ucpr_gym.baselines.tracking import CascadeController, FeedbackController, ZeroCorrection
+from ucpr_gym.baselines.tracking import (
+    CascadeController,
+    FeedbackController,
+    ZeroCorrection,
+    single_env_of,
+)
 from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 from ucpr_gym.envs.masts.v1 import UcprMastsV1Env
 from ucpr_gym.envs.tracking.env import UcprTrackingEnv
@@ -25,6 +30,7 @@ from ucpr_gym.masts.route import MastRoutePlanner
 
 __all__ = [
     "BASELINE_ALIASES",
+    "SINGLE_ENV_ONLY",
     "canonical_baseline_name",
     "mast_baselines",
     "scripted_baselines",
@@ -35,6 +41,10 @@ __all__ = [
 #: ``DeprecationWarning``). The tuned feedback controller has k_p = k_d = 0: a pure integrator,
 #: so it is called ``integral``.
 BASELINE_ALIASES = {"pid": "integral"}
+
+#: Baselines that read one env's episode (the oracle plans it): built on a single env only,
+#: not on a native vector env.
+SINGLE_ENV_ONLY = ("oracle",)
 
 
 def canonical_baseline_name(name: str) -> str:
@@ -51,12 +61,16 @@ def canonical_baseline_name(name: str) -> str:
 
 def tracking_baselines(env: gym.Env) -> list[Any]:
     """Every scripted baseline for a ``UCPR-v0`` instance (same interface): the privileged
-    ``oracle`` (bound to ``env``: evaluate it on the env it was built for), ``zero`` and, for
+    ``oracle`` (bound to ``env``: evaluate it on the env it was built for; a single env only),
+    ``zero`` and, for
     ``action_mode="cartesian"``, ``integral``, ``cascade`` and ``calibrating_cascade`` (the
     cascade with the online mast calibration, :mod:`ucpr_gym.baselines.calibration`: the
-    strongest, last)."""
-    out: list[Any] = [OracleFeedforward.for_env(env), ZeroCorrection()]
-    if getattr(env.unwrapped, "action_mode", "cartesian") == "cartesian":
+    strongest, last). On the batched vector env each has one row per sub-env."""
+    n = int(getattr(env.unwrapped, "num_envs", 1))
+    single = single_env_of(env) is env.unwrapped
+    out: list[Any] = [OracleFeedforward.for_env(env)] if single else []
+    out.append(ZeroCorrection(num_envs=n))
+    if getattr(single_env_of(env), "action_mode", "cartesian") == "cartesian":
         out.append(FeedbackController.for_env(env))
         out.append(CascadeController.for_env(env))
         out.append(CalibratingCascade.for_env(env))
@@ -64,24 +78,26 @@ def tracking_baselines(env: gym.Env) -> list[Any]:
 
 
 def mast_baselines(env: gym.Env) -> list[Any]:
-    """Every scripted baseline for a ``UCPR-Masts-v0``/``-v1`` instance (same interface).
+    """Every scripted baseline for a ``UCPR-Masts-v0``/``-v1`` instance or its native vector env
+    (same interface; on a vector env one row per sub-env, :mod:`ucpr_gym.baselines.masts`).
 
     On v1 the last (the default expert of ``ucpr imitate``) is ``mast_route``, the whole-loop
     planner the scenario bank verifies every layout with.
     """
-    baselines = [FixedMasts(), MastPlannerPolicy(env)]
-    if isinstance(env.unwrapped, UcprMastsV1Env):
+    single, n, _ = mast_scenes(env)
+    baselines = [FixedMasts(num_envs=n), MastPlannerPolicy(env)]
+    if isinstance(single, UcprMastsV1Env):
         baselines.append(MastPlannerPolicy(env, name="mast_route", planner_cls=MastRoutePlanner))
     return baselines
 
 
 def scripted_baselines(env: Any) -> list[Any]:
-    """Every scripted baseline that fits ``env`` (a UCPR environment, wrapped or not); some
-    (``oracle``, ``mast_planner``) read the episode from ``env``, so run each on the env it
-    was built for."""
+    """Every scripted baseline that fits ``env`` (a UCPR environment, wrapped or not, or its
+    native vector env: the batch controllers, one row per sub-env); some (``oracle``,
+    ``mast_planner``) read the episode from ``env``, so run each on the env it was built for."""
     base = env.unwrapped
-    if isinstance(base, UcprTrackingEnv):
+    if isinstance(single_env_of(env), UcprTrackingEnv):
         return tracking_baselines(env)
-    if isinstance(base, UcprMastsEnv):
+    if isinstance(mast_scenes(env)[0], UcprMastsEnv):
         return mast_baselines(env)
     raise ValueError(f"no scripted baselines for {type(base).__name__}")
