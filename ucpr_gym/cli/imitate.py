@@ -3,7 +3,8 @@
     ucpr imitate --env UCPR-Masts-v0 [--expert mast_planner] [--config FILE]
         [--episodes 60] [--dagger 2] [--dagger-episodes 30] [--epochs 30] [--seed 0]
         [-f runs] [--env-kwargs key=value ...] [--layouts FIRST-LAST] [--expert-data FILE]
-        [--obs-std-floor 0.1] [--action-grid {none,expert}] [--no-progress]
+        [--obs-std-floor 0.1] [--action-grid {none,expert}] [--backend {pybullet,batched}]
+        [--no-progress]
 
 (``python -m agents.imitate ...`` in a repository checkout; the library function is
 :func:`ucpr_gym.training.imitation.distil.imitate`.)
@@ -16,6 +17,13 @@ mistakes, not only the expert's states. The network, its initial log-std and the
 observation normalisation follow the PPO config (default ``configs/agents/ppo_<task>.yaml``),
 so the result is an ordinary PPO run folder: ``ucpr evaluate --model`` scores it and
 ``ucpr train --algo ppo --resume`` fine-tunes it with reinforcement learning.
+
+``--backend batched`` (the default where the env id has a batched backend: ``UCPR-v0``,
+``UCPR-Masts-v0``, ``UCPR-Masts-v1``) runs the expert's and the DAgger rounds' episodes on
+the id's native vector env, 16 at a time, with the expert built on it (one row per sub-env):
+the same episodes, observations and expert actions as ``--backend pybullet`` (the PyBullet
+env, one episode at a time; ``tests/training/test_imitate_batched.py``). The ``oracle`` of
+``UCPR-v0`` reads one env's episode and runs on ``pybullet`` only.
 
 Writes ``<log-folder>/bc/<env>_<k>/``: ``model.zip``, ``vecnormalize.pkl``/``.npz`` (observation
 statistics of the expert's episodes), ``config.yml``, ``command.txt`` and ``imitation.csv``
@@ -61,6 +69,7 @@ from pathlib import Path
 import numpy as np
 
 from ucpr_gym.cli.command import CliError, ErrorParser, positive_int, run_guarded
+from ucpr_gym.training.imitation.backends import BACKENDS
 from ucpr_gym.training.imitation.distil import ACTION_GRIDS, OBS_STD_FLOOR, imitate
 from ucpr_gym.training.sb3.factory import parse_env_kwargs
 
@@ -140,6 +149,13 @@ def build_parser(prog: str = "ucpr imitate") -> ErrorParser:
         "(mast_route's target grid); 'none': a continuous action",
     )
     parser.add_argument(
+        "--backend",
+        choices=BACKENDS,
+        default=None,
+        help="where the episodes run: batched, the env id's batched backend (default where it "
+        "has one), or pybullet, the single env",
+    )
+    parser.add_argument(
         "--no-progress", action="store_true", help="no progress bars (on stderr by default)"
     )
     return parser
@@ -191,6 +207,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr imitate") -> int:
             obs_std_floor=args.obs_std_floor,
             action_grid=args.action_grid,
             progress=not args.no_progress,
+            backend=args.backend,
         )
         print(f"run saved to {run}")
         return 0

@@ -7,6 +7,7 @@ The command line (``ucpr imitate``) and its full description are in
 from __future__ import annotations
 
 import json
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +17,15 @@ from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.envs.masts.arguments_v1 import DIFFICULTY
 from ucpr_gym.errors import CliError
 from ucpr_gym.seeds import HELD_OUT_SEED
+from ucpr_gym.training.imitation.backends import (
+    BATCHED,
+    BATCHED_ENVS,
+    PYBULLET,
+    batchable,
+    check_backend,
+    default_backend,
+    make_batched,
+)
 from ucpr_gym.training.imitation.rollouts import Rollouts, collect, load_rollouts, save_rollouts
 from ucpr_gym.training.sb3.action_grid import expert_action_grid
 from ucpr_gym.training.sb3.environments import make_env_fn
@@ -46,9 +56,16 @@ OBS_STD_FLOOR = 0.1
 ACTION_GRIDS = ("none", "expert")
 
 
-def _expert(env: Any, name: str) -> Any:
+def _expert(env: Any, name: str, batched: bool = False) -> Any:
+    """The expert ``name`` built on ``env`` (``batched``: the batched backend, one row per
+    sub-env), keeping the plans of :data:`EXPERT_PLAN_CACHE` scenes if it plans."""
     experts = {b.name: b for b in scripted_baselines(env)}
     name = canonical_baseline_name(name)
+    if name not in experts and batched:
+        raise CliError(
+            f"--expert {name!r} does not run on the batched backend (it reads one env's "
+            "episode); use --backend pybullet"
+        )
     if name not in experts:
         raise CliError(
             f"unknown --expert {name!r} for {env.spec.id if env.spec else env}; "
@@ -121,6 +138,8 @@ def imitate(
     obs_std_floor: float = OBS_STD_FLOOR,
     action_grid: str = "none",
     progress: bool = False,
+    backend: str | None = None,
+    num_envs: int = BATCHED_ENVS,
 ) -> Path:
     """Behaviour cloning + DAgger from a scripted baseline; returns the run folder.
 
@@ -133,8 +152,13 @@ def imitate(
     action to the grid the expert's actions lie on (:mod:`ucpr_gym.training.sb3.action_grid`),
     in the DAgger rounds and, recorded in ``config.yml``, wherever the run is evaluated;
     ``"none"`` (default) leaves it continuous; ``progress``: a progress bar over the episodes
-    of each collection (the expert's, each DAgger round's) on stderr."""
+    of each collection (the expert's, each DAgger round's) on stderr; ``backend``: where the
+    episodes run (:mod:`~ucpr_gym.training.imitation.backends`; None: ``batched`` where the
+    id and the expert have one, else ``pybullet``), ``num_envs`` sub-envs at a time on
+    ``batched`` (the same episodes as on ``pybullet``)."""
     check_env_id(env_id)
+    chosen = backend is not None
+    backend = check_backend(env_id, backend or default_backend(env_id))
     require_extra(("stable_baselines3", "torch"))
     from stable_baselines3.common.vec_env import (
         DummyVecEnv,
@@ -186,9 +210,16 @@ def imitate(
     policy_name = hyper.pop("policy", "MlpPolicy")
 
     env = make_env_fn(env_id, kwargs)
-    staged = None
+    staged = batched = None
     try:
         expert = _expert(env, expert_name or scripted_baselines(env)[-1].name)
+        gather: Any = partial(collect, env, expert)
+        rows_b = max(episodes if expert_data is None else 0, dagger_episodes * (dagger_rounds > 0))
+        if backend == BATCHED and not (chosen or batchable(env_id, expert.name)):
+            backend = PYBULLET  # the default, for an expert that reads one env's episode
+        if backend == BATCHED and rows_b > 0:
+            batched = make_batched(env_id, kwargs, min(num_envs, rows_b))
+            gather = partial(collect, batched, _expert(batched, expert.name, True))
         grid = expert_action_grid(expert) if action_grid == "expert" else None
         if action_grid == "expert" and grid is None:
             raise CliError(
@@ -214,9 +245,7 @@ def imitate(
         next_seed = seed
         if expert_data is None:
             expert_seeds = list(range(next_seed, next_seed + episodes))
-            data = collect(
-                env,
-                expert,
+            data = gather(
                 expert_seeds,
                 options=layout_options(env, layouts, expert_seeds),
                 shown="expert" if progress else None,
@@ -233,9 +262,13 @@ def imitate(
         def normalized(obs: np.ndarray) -> np.ndarray:
             return norm.normalize_obs(obs).astype(np.float32) if normalize else obs
 
-        def driver(obs: np.ndarray) -> np.ndarray:
+        def driver(obs: np.ndarray) -> np.ndarray:  # one observation or a batch (N, …)
             action = model.predict(normalized(obs), deterministic=True)[0]
-            return action if grid is None else grid.snap(action)
+            if grid is None:
+                return action
+            return (
+                grid.snap(action) if action.ndim == 1 else np.stack([grid.snap(a) for a in action])
+            )
 
         rows = []
         all_obs, all_act, all_ep, all_rew = (
@@ -247,9 +280,7 @@ def imitate(
         for round_k in range(dagger_rounds + 1):
             if round_k > 0:
                 seeds_k = range(next_seed, next_seed + dagger_episodes)
-                data = collect(
-                    env,
-                    expert,
+                data = gather(
                     seeds_k,
                     driver=driver,
                     options=layout_options(env, layouts, seeds_k),
@@ -330,6 +361,7 @@ def imitate(
             "obs_std_floor": obs_std_floor,
             "action_grid": grid.to_config() if grid is not None else None,
             "expert_seeds": [min(expert_seeds), max(expert_seeds)],
+            "backend": backend,
             "hyperparams": raw,
         }
         write_fitted_run(
@@ -348,4 +380,6 @@ def imitate(
         raise
     finally:
         env.close()
+        if batched is not None:
+            batched.close()
     return run
