@@ -171,6 +171,12 @@ def test_imitate_writes_a_ppo_run_that_evaluates_and_fine_tunes(tmp_path, tiny_c
         (["--env", "UCPR-v0", "--lr", "nan"], "--lr must be"),
         (["--env", "UCPR-v0", "--obs-std-floor", "-0.1"], "--obs-std-floor must be"),
         (["--env", "UCPR-v0", "--config", "/nonexistent.yaml"], "does not exist"),
+        (
+            ["--env", "UCPR-v0", "--expert", "oracle", "--backend", "batched"],
+            "--expert 'oracle' does not run on the batched backend",
+        ),
+        (["--env", "UCPR-v0", "--backend", "cuda"], "invalid choice: 'cuda'"),
+        (["--env", "UCPR-v0", "--num-envs", "0"], "--num-envs: expected an integer > 0"),
     ],
 )
 def test_imitate_bad_input(tmp_path, capsys, argv, match):

@@ -12,7 +12,7 @@ import ucpr_gym  # noqa: F401
 from tests.training.test_imitate import TINY_PPO
 from ucpr_gym.baselines import scripted_baselines
 from ucpr_gym.cli import imitate as cli
-from ucpr_gym.training.imitation.distil import layout_options
+from ucpr_gym.training.imitation.distil import imitate, layout_options
 from ucpr_gym.training.imitation.rollouts import collect, load_rollouts
 
 V1 = "UCPR-Masts-v1"
@@ -96,11 +96,12 @@ def test_imitate_on_both_backends_writes_the_same_expert_data(tmp_path, tiny_con
         argv = ["--env", V1, "--config", str(tiny_config), "--episodes", "3", "--dagger", "1"]
         argv += ["--dagger-episodes", "2", "--epochs", "2", "--layouts", "0-1", "--no-progress"]
         argv += ["-f", str(tmp_path / backend)]
-        argv += [] if backend == "batched" else ["--backend", "pybullet"]
+        argv += ["--num-envs", "2"] if backend == "batched" else ["--backend", "pybullet"]
         assert cli.main(argv) == 0
         (runs[backend],) = (tmp_path / backend / "bc").iterdir()
     cfg = {b: yaml.safe_load((r / "config.yml").read_text()) for b, r in runs.items()}
     assert cfg["batched"]["backend"] == "batched" and cfg["pybullet"]["backend"] == "pybullet"
+    assert cfg["batched"]["num_envs"] == 2 and cfg["pybullet"]["num_envs"] is None
     data = {b: load_rollouts(r / "expert_rollouts.npz")[0] for b, r in runs.items()}
     _assert_same(data["pybullet"], data["batched"])
     rows = {b: (r / "imitation.csv").read_text().splitlines() for b, r in runs.items()}
@@ -115,10 +116,21 @@ def test_imitate_on_both_backends_writes_the_same_expert_data(tmp_path, tiny_con
     )
 
 
-def test_imitate_refuses_the_oracle_on_the_batched_backend_in_one_line(tmp_path, capsys):
-    argv = ["--env", "UCPR-v0", "--expert", "oracle", "--backend", "batched", "--epochs", "1"]
-    assert cli.main([*argv, "--episodes", "1", "--dagger", "0", "-f", str(tmp_path)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert "--expert 'oracle' does not run on the batched backend" in err, err
-    assert "\n" not in err and "Traceback" not in err
-    assert not (tmp_path / "bc").exists() or not any((tmp_path / "bc").iterdir())
+def test_the_default_backend_is_batched_unless_the_expert_reads_one_env(tmp_path):
+    path = tmp_path / "ppo.yaml"
+    path.write_text(yaml.safe_dump(TINY_PPO))
+    backends = {}
+    for expert in ("oracle", "integral"):
+        run = imitate(
+            "UCPR-v0",
+            expert,
+            path,
+            episodes=1,
+            dagger_rounds=0,
+            epochs=1,
+            log_folder=tmp_path / expert,
+            env_kwargs={"speed": 16.0},
+            verbose=0,
+        )
+        backends[expert] = yaml.safe_load((run / "config.yml").read_text())["backend"]
+    assert backends == {"oracle": "pybullet", "integral": "batched"}

@@ -4,7 +4,7 @@
         [--episodes 60] [--dagger 2] [--dagger-episodes 30] [--epochs 30] [--seed 0]
         [-f runs] [--env-kwargs key=value ...] [--layouts FIRST-LAST] [--expert-data FILE]
         [--obs-std-floor 0.1] [--action-grid {none,expert}] [--backend {pybullet,batched}]
-        [--no-progress]
+        [--num-envs 32] [--no-progress]
 
 (``python -m agents.imitate ...`` in a repository checkout; the library function is
 :func:`ucpr_gym.training.imitation.distil.imitate`.)
@@ -20,10 +20,11 @@ so the result is an ordinary PPO run folder: ``ucpr evaluate --model`` scores it
 
 ``--backend batched`` (the default where the env id has a batched backend: ``UCPR-v0``,
 ``UCPR-Masts-v0``, ``UCPR-Masts-v1``) runs the expert's and the DAgger rounds' episodes on
-the id's native vector env, 16 at a time, with the expert built on it (one row per sub-env):
-the same episodes, observations and expert actions as ``--backend pybullet`` (the PyBullet
-env, one episode at a time; ``tests/training/test_imitate_batched.py``). The ``oracle`` of
-``UCPR-v0`` reads one env's episode and runs on ``pybullet`` only.
+the id's native vector env, ``--num-envs`` at a time, with the expert built on it (one row
+per sub-env): the same episodes, observations and expert actions as ``--backend pybullet``
+(the PyBullet env, one episode at a time; ``tests/training/test_imitate_batched.py``). The
+``oracle`` of ``UCPR-v0`` reads one env's episode and runs on ``pybullet`` only (its
+default there).
 
 Writes ``<log-folder>/bc/<env>_<k>/``: ``model.zip``, ``vecnormalize.pkl``/``.npz`` (observation
 statistics of the expert's episodes), ``config.yml``, ``command.txt`` and ``imitation.csv``
@@ -69,7 +70,7 @@ from pathlib import Path
 import numpy as np
 
 from ucpr_gym.cli.command import CliError, ErrorParser, positive_int, run_guarded
-from ucpr_gym.training.imitation.backends import BACKENDS
+from ucpr_gym.training.imitation.backends import BACKENDS, BATCHED_ENVS
 from ucpr_gym.training.imitation.distil import ACTION_GRIDS, OBS_STD_FLOOR, imitate
 from ucpr_gym.training.sb3.factory import parse_env_kwargs
 
@@ -156,6 +157,12 @@ def build_parser(prog: str = "ucpr imitate") -> ErrorParser:
         "has one), or pybullet, the single env",
     )
     parser.add_argument(
+        "--num-envs",
+        type=positive_int,
+        default=BATCHED_ENVS,
+        help="sub-envs of the batched backend: episodes run at a time",
+    )
+    parser.add_argument(
         "--no-progress", action="store_true", help="no progress bars (on stderr by default)"
     )
     return parser
@@ -208,6 +215,7 @@ def main(argv: Sequence[str] | None = None, prog: str = "ucpr imitate") -> int:
             action_grid=args.action_grid,
             progress=not args.no_progress,
             backend=args.backend,
+            num_envs=args.num_envs,
         )
         print(f"run saved to {run}")
         return 0

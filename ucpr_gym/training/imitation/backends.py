@@ -32,8 +32,11 @@ __all__ = [
 PYBULLET, BATCHED = "pybullet", "batched"
 #: ``--backend`` choices.
 BACKENDS = (PYBULLET, BATCHED)
-#: Sub-envs of the batched backend (fewer when a collection has fewer episodes).
-BATCHED_ENVS = 16
+#: Sub-envs of the batched backend (fewer when a collection has fewer episodes). Expert
+#: collection of 40 ``mast_route`` episodes on ``UCPR-Masts-v1`` took 17.8 s on the PyBullet
+#: env, 2.05 s with 16 sub-envs, 1.37 s with 40 (``benchmarks/bench_imitate_collect.py``); the
+#: default DAgger round has 30 episodes.
+BATCHED_ENVS = 32
 
 
 def default_backend(env_id: str) -> str:

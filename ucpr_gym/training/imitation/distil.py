@@ -169,6 +169,7 @@ def imitate(
         ("episodes", episodes),
         ("dagger_episodes", dagger_episodes),
         ("epochs", epochs),
+        ("num_envs", num_envs),
     ):
         if value <= 0:
             raise CliError(f"--{name.replace('_', '-')} must be > 0, got {value}")
@@ -362,6 +363,7 @@ def imitate(
             "action_grid": grid.to_config() if grid is not None else None,
             "expert_seeds": [min(expert_seeds), max(expert_seeds)],
             "backend": backend,
+            "num_envs": num_envs if backend == BATCHED else None,
             "hyperparams": raw,
         }
         write_fitted_run(
