@@ -88,32 +88,43 @@ def tiny_config(tmp_path):
     return path
 
 
-def test_imitate_on_both_backends_writes_the_same_expert_data(tmp_path, tiny_config):
+@pytest.mark.parametrize(
+    ("sizes", "num_envs"),
+    [
+        (["3", "2", "2", "--layouts", "0-1"], 2),
+        # the shipped config: a forward pass over a batch rounds differently (1e-7), which
+        # moved where the clone's failing episodes of the DAgger round ended (2048 samples
+        # batched, 2054 on PyBullet), before the driver took the rows one by one
+        pytest.param(["40", "20", "5"], 32, marks=pytest.mark.slow),
+    ],
+    ids=["tiny", "shipped-config"],
+)
+def test_imitate_on_both_backends_writes_the_same_run(tmp_path, tiny_config, sizes, num_envs):
     """End to end: ``ucpr imitate --env UCPR-Masts-v1`` (batched by default) and
     ``--backend pybullet`` collect the same expert episodes and the same DAgger round."""
     runs = {}
+    config = ["--config", str(tiny_config)] if num_envs == 2 else []
     for backend in ("batched", "pybullet"):
-        argv = ["--env", V1, "--config", str(tiny_config), "--episodes", "3", "--dagger", "1"]
-        argv += ["--dagger-episodes", "2", "--epochs", "2", "--layouts", "0-1", "--no-progress"]
-        argv += ["-f", str(tmp_path / backend)]
-        argv += ["--num-envs", "2"] if backend == "batched" else ["--backend", "pybullet"]
+        argv = ["--env", V1, *config, "--episodes", sizes[0], "--dagger", "1"]
+        argv += ["--dagger-episodes", sizes[1], "--epochs", sizes[2], *sizes[3:]]
+        argv += ["--no-progress", "-f", str(tmp_path / backend)]
+        argv += ["--num-envs", "2"] if num_envs == 2 else []
+        argv += [] if backend == "batched" else ["--backend", "pybullet"]
         assert cli.main(argv) == 0
         (runs[backend],) = (tmp_path / backend / "bc").iterdir()
     cfg = {b: yaml.safe_load((r / "config.yml").read_text()) for b, r in runs.items()}
     assert cfg["batched"]["backend"] == "batched" and cfg["pybullet"]["backend"] == "pybullet"
-    assert cfg["batched"]["num_envs"] == 2 and cfg["pybullet"]["num_envs"] is None
+    assert cfg["batched"]["num_envs"] == num_envs and cfg["pybullet"]["num_envs"] is None
     data = {b: load_rollouts(r / "expert_rollouts.npz")[0] for b, r in runs.items()}
     _assert_same(data["pybullet"], data["batched"])
     rows = {b: (r / "imitation.csv").read_text().splitlines() for b, r in runs.items()}
     assert len(rows["batched"]) == 3  # header, the expert's round, one DAgger round
-    dagger = {
-        b: dict(zip(rs[0].split(","), rs[2].split(","), strict=True)) for b, rs in rows.items()
-    }
-    for key in ("episodes", "samples", "success_rate"):
-        assert dagger["batched"][key] == dagger["pybullet"][key], key
-    assert float(dagger["batched"]["mean_return"]) == pytest.approx(
-        float(dagger["pybullet"]["mean_return"]), rel=1e-4
-    )
+    assert rows["batched"][0] == rows["pybullet"][0]
+    for batched, pybullet in zip(rows["batched"][1:], rows["pybullet"][1:], strict=True):
+        # round, driver, episodes, samples; then the fits and the returns of the same samples
+        assert batched.split(",")[:4] == pybullet.split(",")[:4]
+        numbers = [[float(v) for v in row.split(",")[4:]] for row in (batched, pybullet)]
+        np.testing.assert_allclose(*numbers, rtol=1e-6)
 
 
 def test_the_default_backend_is_batched_unless_the_expert_reads_one_env(tmp_path):

@@ -263,13 +263,18 @@ def imitate(
         def normalized(obs: np.ndarray) -> np.ndarray:
             return norm.normalize_obs(obs).astype(np.float32) if normalize else obs
 
-        def driver(obs: np.ndarray) -> np.ndarray:  # one observation or a batch (N, …)
+        def drive(obs: np.ndarray) -> np.ndarray:
             action = model.predict(normalized(obs), deterministic=True)[0]
-            if grid is None:
-                return action
-            return (
-                grid.snap(action) if action.ndim == 1 else np.stack([grid.snap(a) for a in action])
-            )
+            return action if grid is None else grid.snap(action)
+
+        def driver(obs: np.ndarray) -> np.ndarray:
+            """The policy's action of one observation, or of each row of a batch (N, …) one
+            by one: a batched forward pass rounds differently (1e-7), which moved where the
+            policy's failing episodes ended, so the backends' DAgger rounds differed."""
+            obs = np.asarray(obs)
+            if obs.ndim == 1:
+                return drive(obs)
+            return np.stack([drive(o) for o in obs])
 
         rows = []
         all_obs, all_act, all_ep, all_rew = (
