@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from gymnasium.vector import AutoresetMode
+from gymnasium.vector import AutoresetMode, VectorEnv
 
 from ucpr_gym.durable import naming_file
 from ucpr_gym.training.progress import progress
@@ -74,7 +74,7 @@ def collect(
         raise ValueError(f"options: one per seed ({len(seeds)}), got {len(options)}")
     episodes = [_Episode() for _ in seeds]
     bar = progress(range(len(seeds)), shown or "", "episode", shown is not None)
-    if hasattr(env, "num_envs"):
+    if isinstance(env.unwrapped, VectorEnv):
         _collect_batched(env, expert, seeds, driver, options, episodes, bar)
         return _rollouts(episodes)
     for i, seed in zip(bar, seeds, strict=True):
