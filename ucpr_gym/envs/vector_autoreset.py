@@ -27,7 +27,7 @@ from gymnasium.vector import AutoresetMode
 
 from ucpr_gym.envs.vector_infos import add_batch, add_final_obs
 
-__all__ = ["Autoreset", "check_autoreset_mode"]
+__all__ = ["Autoreset", "check_autoreset_mode", "start_autoreset"]
 
 
 def check_autoreset_mode(value: object) -> AutoresetMode:
@@ -40,6 +40,14 @@ def check_autoreset_mode(value: object) -> AutoresetMode:
     except ValueError:
         valid = [m.name for m in AutoresetMode] + [m.value for m in AutoresetMode]
         raise ValueError(f"autoreset_mode must be one of {valid}, got {value!r}") from None
+
+
+def start_autoreset(env: Any, mode: object, num_envs: int) -> None:
+    """Give the native vector env ``env`` its :class:`Autoreset` (``env.autoreset``) in ``mode``
+    for ``num_envs`` sub-envs, and its own ``metadata`` reporting the mode (the class's
+    ``metadata`` is left as it is)."""
+    env.autoreset = Autoreset(mode, num_envs)
+    env.metadata = {**type(env).metadata, "autoreset_mode": env.autoreset.mode}
 
 
 class Autoreset:

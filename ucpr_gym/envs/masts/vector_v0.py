@@ -28,7 +28,7 @@ from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 from ucpr_gym.envs.randomization import Randomization
 from ucpr_gym.envs.tracking.vector import check_actions, check_max_episode_steps, check_num_envs
 from ucpr_gym.envs.tracking.vector_episodes import sensor_sigmas
-from ucpr_gym.envs.vector_autoreset import Autoreset
+from ucpr_gym.envs.vector_autoreset import start_autoreset
 from ucpr_gym.envs.vector_infos import add_batch
 from ucpr_gym.geometry import segment_distances
 from ucpr_gym.model.kinematics import attachment_offsets
@@ -63,8 +63,7 @@ class UcprMastsVectorEnv(VectorEnv):
         **kwargs: Any,
     ):
         n = check_memory_count("num_envs", check_num_envs(num_envs), SUB_ENV_BYTES)
-        self.autoreset = Autoreset(autoreset_mode, n)
-        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset.mode}
+        start_autoreset(self, autoreset_mode, n)
         limit = check_max_episode_steps(max_episode_steps)
         if check_render_mode(kwargs.get("render_mode"), ["human", "rgb_array"]) is not None:
             raise ValueError(

@@ -19,7 +19,7 @@ from ucpr_gym.envs import episode
 from ucpr_gym.envs.arguments import check_render_mode
 from ucpr_gym.envs.tracking.env import UcprTrackingEnv
 from ucpr_gym.envs.tracking.vector_episodes import TrackingEpisodes
-from ucpr_gym.envs.vector_autoreset import Autoreset
+from ucpr_gym.envs.vector_autoreset import start_autoreset
 from ucpr_gym.envs.vector_infos import add_batch
 from ucpr_gym.settings import RenderParams, SensorParams
 from ucpr_gym.sim import UcprSim
@@ -126,8 +126,7 @@ class UcprTrackingVectorEnv(VectorEnv):
         **kwargs: Any,
     ):
         n = check_memory_count("num_envs", check_num_envs(num_envs), SUB_ENV_BYTES)
-        self.autoreset = Autoreset(autoreset_mode, n)
-        self.metadata = {**type(self).metadata, "autoreset_mode": self.autoreset.mode}
+        start_autoreset(self, autoreset_mode, n)
         limit = check_max_episode_steps(max_episode_steps)
         render_mode = check_render_mode(kwargs.get("render_mode"), ["human", "rgb_array"])
         if render_mode == "human":

@@ -65,6 +65,7 @@ from ucpr_gym.durable import fsync_path, umask
 from ucpr_gym.errors import CliError
 
 __all__ = [
+    "ACTIVATIONS",
     "ACTOR_JSON",
     "ACTOR_NPZ",
     "ExportedActor",
@@ -84,8 +85,9 @@ SQUASHES = ("tanh",)
 #: Size bounds of the two files (the shipped 256 × 256 actor's npz is ~0.3 MB).
 MAX_ACTOR_JSON_BYTES = 1_000_000
 MAX_ACTOR_NPZ_BYTES = 64_000_000
-_ACTIVATIONS = {"tanh": np.tanh, "relu": lambda x: np.maximum(x, np.float32(0.0))}
-_TORCH_ACTIVATIONS = {"Tanh": "tanh", "ReLU": "relu"}  # torch.nn class → activation name
+#: The activations an actor file may name, as the numpy functions the actor computes.
+ACTIVATIONS = {"tanh": np.tanh, "relu": lambda x: np.maximum(x, np.float32(0.0))}
+_TORCH_NAMES = {"Tanh": "tanh", "ReLU": "relu"}  # torch.nn class → activation name
 
 
 @dataclass(frozen=True, eq=False)
@@ -102,7 +104,7 @@ class NumpyActor:
     squash: str | None = None  # None or "tanh"
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
-        f = _ACTIVATIONS[self.activation]
+        f = ACTIVATIONS[self.activation]
         h = np.asarray(obs, dtype=np.float32).reshape(-1)
         for w, b in zip(self.weights[:-1], self.biases[:-1], strict=True):
             h = f(w @ h + b)
@@ -118,11 +120,11 @@ def _linear_chain(layers: list[Any], head: Any) -> tuple[list[Any], str] | None:
     from torch import nn  # optional: torch
 
     linear = [m for m in layers if isinstance(m, nn.Linear)]
-    acts = {_TORCH_ACTIVATIONS.get(type(m).__name__) for m in layers if type(m) is not nn.Linear}
+    acts = {_TORCH_NAMES.get(type(m).__name__) for m in layers if type(m) is not nn.Linear}
     pattern = [isinstance(m, nn.Linear) for m in layers]
     if pattern != [True, False] * len(linear) or not isinstance(head, nn.Linear):
         return None
-    if not acts <= set(_ACTIVATIONS) or len(acts) > 1:
+    if not acts <= set(ACTIVATIONS) or len(acts) > 1:
         return None
     return [*linear, head], acts.pop() if acts else "tanh"
 
@@ -314,8 +316,8 @@ def _read_config(file: Path) -> dict[str, Any]:
         )
     if config.get("squash") not in (None, *SQUASHES):
         raise ValueError(f"squash must be null or {SQUASHES[0]!r}")
-    if config["activation"] not in _ACTIVATIONS:
-        raise ValueError(f"activation must be one of {sorted(_ACTIVATIONS)}")
+    if config["activation"] not in ACTIVATIONS:
+        raise ValueError(f"activation must be one of {sorted(ACTIVATIONS)}")
     n = config["n_layers"]
     if type(n) is not int or not 1 <= n <= 64:
         raise ValueError("n_layers must be an integer in [1, 64]")

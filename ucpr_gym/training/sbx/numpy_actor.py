@@ -28,14 +28,12 @@ from sbx.sac.policies import SACPolicy  # optional: sbx
 from sbx.tqc.policies import TQCPolicy  # optional: sbx
 
 from ucpr_gym.training.sb3.normalization import NormStats, observation_normalization
-from ucpr_gym.training.sb3.numpy_actor import ExportedActor, NumpyActor, save_actor
+from ucpr_gym.training.sb3.numpy_actor import ACTIVATIONS, ExportedActor, NumpyActor, save_actor
 
 __all__ = ["save_sbx_actor", "sbx_numpy_actor"]
 
-#: The activations :class:`NumpyActor` computes, by its names for them. A loaded model's
-#: function is a copy (SB3 saves it with cloudpickle), so it is recognised by its values on
-#: :data:`_PROBE`, not by identity.
-_ACTIVATIONS = (("tanh", np.tanh), ("relu", lambda x: np.maximum(x, np.float32(0.0))))
+#: A loaded model's activation is a copy (SB3 saves it with cloudpickle), so it is recognised
+#: by its values on this probe against the numpy actor's ``ACTIVATIONS``, not by identity.
 _PROBE = np.linspace(-3.0, 3.0, 13, dtype=np.float32)
 
 
@@ -45,7 +43,7 @@ def _activation_name(fn: Any) -> str | None:
         values = np.asarray(fn(_PROBE), dtype=np.float32)
     except Exception:  # not a function of an array
         return None
-    for name, ref in _ACTIVATIONS:
+    for name, ref in ACTIVATIONS.items():
         if values.shape == _PROBE.shape and np.allclose(values, ref(_PROBE), rtol=0, atol=1e-6):
             return name
     return None
