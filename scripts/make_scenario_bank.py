@@ -1,23 +1,26 @@
-"""Generate the ``UCPR-Masts-v1`` scenario bank (verified layouts, train/test splits).
+"""Generate the ``UCPR-Masts-v1`` scenario bank (verified layouts, train/test/validation splits).
 
 Usage::
 
     python scripts/make_scenario_bank.py [--out ucpr_gym/data/scenarios_v1.npz]
-        [--train 2000] [--test 200] [--levels 1 2 3] [--block 50]
+        [--train 2000] [--test 200] [--validation 200] [--levels 1 2 3] [--block 50]
     python scripts/make_scenario_bank.py --out BANK --merge PART1 PART2 ...
     python scripts/make_scenario_bank.py --out PART --levels 3 --resume   # continue PART
+    python scripts/make_scenario_bank.py --resume   # add a split's layouts, e.g. a new split
 
 Levels can be generated in parallel processes (``--levels 1 2`` and ``--levels 3`` into two
 files) and merged with ``--merge``.
 
-Layouts are generated in blocks (``--block`` train and proportionally many test layouts per
-level, round robin over the levels); the bank is rewritten (atomically) after every block, so
-an interrupted run leaves a valid, smaller bank with the same train/test proportions
-(``--test-first``: the whole test split first, then the train blocks). ``--resume`` continues
-the bank at ``--out`` where it stopped (its seed ranges and statistics; layouts depend only on
-their seed, so a resumed bank equals an uninterrupted one). The per-level acceptance
-statistics (planner rejection rate) and the generation time are stored in the bank's metadata
-and printed. See :mod:`ucpr_gym.masts.scenario_bank` for the format."""
+Layouts are generated in blocks (``--block`` train and proportionally many test and validation
+layouts per level, round robin over the levels); the bank is rewritten (atomically) after every
+block, so an interrupted run leaves a valid, smaller bank with the same proportions
+(``--test-first``: the whole test split first, then the blocks). ``--resume`` continues the
+bank at ``--out`` where it stopped (its seed ranges and statistics; a split it has no seed range
+for starts at its first seed). Layouts depend only on their seed, so a resumed bank equals an
+uninterrupted one, and the bank's existing rows are kept as they are, first: resuming a bank
+with a larger count of one split appends that split's new layouts after them. The per-level
+acceptance statistics (planner rejection rate) and the generation time are stored in the bank's
+metadata and printed. See :mod:`ucpr_gym.masts.scenario_bank` for the format."""
 
 from __future__ import annotations
 
@@ -62,6 +65,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     ap.add_argument("--train", type=int, default=2000, help="train layouts per level")
     ap.add_argument("--test", type=int, default=200, help="test layouts per level")
+    ap.add_argument("--validation", type=int, default=200, help="validation layouts per level")
     ap.add_argument("--levels", type=int, nargs="+", default=[1, 2, 3], help="obstacle counts")
     ap.add_argument("--block", type=int, default=50, help="train layouts per level and block")
     ap.add_argument(
@@ -73,8 +77,9 @@ def main(argv: list[str] | None = None) -> None:
     if args.merge:
         print(merge_banks(args.out, args.merge).counts())
         return
-    if args.train < 0 or args.test < 0 or args.block < 1:
-        raise SystemExit("--train/--test must be >= 0 and --block >= 1")
+    wanted = {"train": args.train, "test": args.test, "validation": args.validation}
+    if min(wanted.values()) < 0 or args.block < 1:
+        raise SystemExit("--train/--test/--validation must be >= 0 and --block >= 1")
     gen = make_generator()
     stats = {
         n: {
@@ -174,15 +179,12 @@ def main(argv: list[str] | None = None) -> None:
                 run(n, "test", chunk)
                 done["test"][n] += chunk
                 write()
-    left = {
-        (n, s): max(0, (args.train, args.test)[j] - done[s][n])
-        for n in args.levels
-        for j, s in enumerate(SPLIT_SEEDS)
-    }
-    test_block = max(1, round(args.block * args.test / max(args.train, 1)))
+    left = {(n, s): max(0, wanted[s] - done[s][n]) for n in args.levels for s in SPLIT_SEEDS}
+    sizes = {s: max(1, round(args.block * wanted[s] / max(args.train, 1))) for s in SPLIT_SEEDS}
     while any(left.values()):
         for n in args.levels:
-            for s, size in (("test", test_block), ("train", args.block)):
+            for s in ("test", "validation", "train"):
+                size = sizes[s]
                 chunk = min(size, left[(n, s)])
                 run(n, s, chunk)
                 left[(n, s)] -= chunk
@@ -199,7 +201,8 @@ def _resume(out: str, levels: list[int], stats: dict, next_seed: dict) -> tuple[
     for n in levels:
         stats[n].update(bank.meta["stats"][str(n)])
         for s in SPLIT_SEEDS:
-            next_seed[(n, s)] = bank.meta["seed_ranges"][f"{s}_{n}"][1]
+            first = [SPLIT_SEEDS[s], SPLIT_SEEDS[s]]
+            next_seed[(n, s)] = bank.meta["seed_ranges"].get(f"{s}_{n}", first)[1]
     rows = [
         {
             "level": int(bank.level[j]),

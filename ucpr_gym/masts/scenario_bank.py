@@ -1,24 +1,28 @@
-"""A bank of verified mast-task layouts with disjoint train/test splits (``UCPR-Masts-v1``).
+"""A bank of verified mast-task layouts with disjoint train, test and validation splits
+(``UCPR-Masts-v1``).
 
 Generating a layout costs a planner rollout (about a second), so ``UCPR-Masts-v1`` draws its
 layouts from a bank generated once (``python scripts/make_scenario_bank.py``) and shipped as
 package data (``ucpr_gym/data/scenarios_v1.npz``). Layout ``j`` of level ``n`` (obstacles per
 layout) and split ``s`` comes from the seed ``SPLIT_SEEDS[s] + j`` (``numpy`` generator seeded
-with ``(n, seed)``), so train and test seed ranges are disjoint, as Procgen separates levels.
-Each seed runs :class:`~ucpr_gym.masts.scenarios.ScenarioGenerator` with
+with ``(n, seed)``), so the train, test and validation seed ranges are disjoint, as Procgen
+separates levels. Train is for learning, validation for choosing (``ucpr tune`` scores its
+trials there), test for reporting (``ucpr evaluate``). Each seed runs
+:class:`~ucpr_gym.masts.scenarios.ScenarioGenerator` with
 :class:`~ucpr_gym.masts.route.MastRoutePlanner` as the verifying planner; a seed whose
 ``max_tries`` layouts are all rejected is recorded as failed (no layout).
 
-The file (``numpy.savez_compressed``) holds, per layout: ``level`` (obstacles), ``split`` (0
-train, 1 test), ``seed``, ``obstacles`` (L, 3, 9) float32 rows ``[kind, cx, cy, cz, a, b, c,
-yaw, 0]`` (kind 0 none, 1 box with half extents a, b, c, 2 cylinder with radius a and height b,
-3 sphere of radius a), ``margins`` (L, 3) float32: nominal min clearance, planned min clearance
-(m), planned min tension (N), ``plan`` (L, D, 6) float32: the mast configuration at every
-decision time of the planner's verifying rollout, and ``meta``: a JSON string with the format
-version, the package version, the generator parameters, the reference it was made for, the seed
-ranges and the per-level statistics (accepted, rejected, failed seeds, seconds). The obstacle
-parameters are rounded to float32 *before* verification, so a stored layout is exactly the
-verified one."""
+The file (``numpy.savez_compressed``) holds, per layout: ``level`` (obstacles), ``split`` (the
+split's position in ``SPLIT_SEEDS``: 0 train, 1 test, 2 validation), ``seed``, ``obstacles``
+(L, 3, 9) float32 rows ``[kind, cx, cy, cz, a, b, c, yaw, 0]`` (kind 0 none, 1 box with half
+extents a, b, c, 2 cylinder with radius a and height b, 3 sphere of radius a), ``margins``
+(L, 3) float32: nominal min clearance, planned min clearance (m), planned min tension (N),
+``plan`` (L, D, 6) float32: the mast configuration at every decision time of the planner's
+verifying rollout, and ``meta``: a JSON string with the format version, the package version,
+the generator parameters, the reference it was made for, the seed ranges and the per-level
+statistics (accepted, rejected, failed seeds, seconds). The obstacle parameters are rounded to
+float32 *before* verification, so a stored layout is exactly the verified one. Version 2 added
+the validation split; a version-1 bank (train and test only) still loads."""
 
 from __future__ import annotations
 
@@ -46,6 +50,7 @@ from ucpr_gym.settings import SimParams
 
 __all__ = [
     "BANK_VERSION",
+    "READABLE_VERSIONS",
     "DEFAULT_BANK_PATH",
     "LEVELS",
     "REGENERATE",
@@ -59,17 +64,20 @@ __all__ = [
 ]
 
 #: Format version of the bank file (a change of layout or semantics bumps it).
-BANK_VERSION = 1
+BANK_VERSION = 2
+#: The versions :meth:`ScenarioBank.load` reads (1: no validation split).
+READABLE_VERSIONS = (1, 2)
 #: Obstacles per layout of the bank's levels.
 LEVELS = (1, 2, 3)
 #: First seed of each split (layout j of a split uses seed ``SPLIT_SEEDS[split] + j``).
-SPLIT_SEEDS = {"train": 0, "test": 1_000_000}
+SPLIT_SEEDS = {"train": 0, "test": 1_000_000, "validation": 2_000_000}
 MAX_OBSTACLES = max(LEVELS)
 DEFAULT_BANK_PATH = Path(__file__).resolve().parents[1] / "data" / "scenarios_v1.npz"
 #: How to rebuild the bank (quoted in every error about a missing or corrupt file).
 REGENERATE = "python scripts/make_scenario_bank.py --out {path}"
 _KEYS = ("level", "split", "seed", "obstacles", "margins", "plan", "meta")
 _KIND = {Box: 1, Cylinder: 2, Sphere: 3}
+_SPLIT_CODES = ", ".join(f"{j} ({s})" for j, s in enumerate(SPLIT_SEEDS))
 
 
 def encode_obstacles(obstacles: Sequence[Obstacle], rows: int = MAX_OBSTACLES) -> np.ndarray:
@@ -128,7 +136,7 @@ def _shape_problem(arrays: dict[str, np.ndarray]) -> str | None:
 
 def _entry_problem(arrays: dict[str, np.ndarray]) -> str | None:
     """The first layout (entry) whose values are not those of a verified layout: a level not in
-    LEVELS, a split other than 0/1, an obstacle kind other than 0-3, as many obstacles as its
+    LEVELS, a split other than 0/1/2, an obstacle kind other than 0-3, as many obstacles as its
     level, NaN/inf in its obstacles, margins or plan, a size <= 0 (None: every entry is good)."""
     obstacles, kind = arrays["obstacles"], arrays["obstacles"][:, :, 0]
     known = np.isin(kind, list(_KIND.values()) + [0])
@@ -140,7 +148,7 @@ def _entry_problem(arrays: dict[str, np.ndarray]) -> str | None:
     )
     checks = (
         (~np.isin(arrays["level"], LEVELS), f"level not in {list(LEVELS)}"),
-        (~np.isin(arrays["split"], (0, 1)), "split not 0 (train) or 1 (test)"),
+        (~np.isin(arrays["split"], range(len(SPLIT_SEEDS))), f"split not one of {_SPLIT_CODES}"),
         (~np.all(np.isfinite(obstacles), axis=(1, 2)), "non-finite obstacle parameters"),
         (~known.all(axis=1), "unknown obstacle kind (valid: 0 none, 1 box, 2 cylinder, 3 sphere)"),
         ((kind != 0).sum(axis=1) != arrays["level"], "obstacle count differs from its level"),
@@ -192,10 +200,10 @@ class ScenarioBank:
                 f"scenario bank {p} is corrupt ({truncate(str(exc), 120)}); regenerate it "
                 f"with `{how}`"
             ) from None
-        if meta.get("version") != BANK_VERSION:
+        if meta.get("version") not in READABLE_VERSIONS:
             raise ValueError(
                 f"scenario bank {p} is corrupt or of version {short_repr(meta.get('version'))} "
-                f"(expected {BANK_VERSION}); regenerate it with `{how}`"
+                f"(expected {' or '.join(map(str, READABLE_VERSIONS))}); regenerate it with `{how}`"
             )
         problem = _shape_problem(arrays) or _entry_problem(arrays)
         if problem:
@@ -203,7 +211,7 @@ class ScenarioBank:
         return cls(**arrays, meta=meta, path=str(p))
 
     def indices(self, levels: Sequence[int], split: str) -> np.ndarray:
-        """Layout indices of ``split`` ('train' or 'test') with a level in ``levels``."""
+        """Layout indices of ``split`` (a key of ``SPLIT_SEEDS``) with a level in ``levels``."""
         if split not in SPLIT_SEEDS:
             raise ValueError(f"split must be one of {sorted(SPLIT_SEEDS)}, got {split!r}")
         s = list(SPLIT_SEEDS).index(split)
