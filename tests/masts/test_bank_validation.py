@@ -50,8 +50,8 @@ def _corrupt(arrays, case: str) -> tuple[dict, str]:
         out["level"][j] = 9
         return out, f"layout {j}: level not in"
     if case == "split":
-        out["split"][j] = 2
-        return out, f"layout {j}: split not 0"
+        out["split"][j] = 3
+        return out, f"layout {j}: split not one of 0 (train), 1 (test), 2 (validation)"
     if case == "plan_shape":
         out["plan"] = out["plan"][:, :, :5]
         return out, "array 'plan' has shape"

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import time
 
@@ -40,16 +41,53 @@ def test_encode_decode_round_trip_is_exact_after_quantisation():
 
 def test_packaged_bank_has_disjoint_splits_and_every_level(bank):
     counts = bank.counts()
-    for n in (1, 2, 3):  # at least 2,000 train and 200 test layouts per obstacle count
+    for n in (1, 2, 3):  # at least 2,000 train and 200 test and validation layouts per level
         assert counts["train"][n] >= 2000 and counts["test"][n] >= 200, counts
-    train = set(zip(bank.level[bank.split == 0], bank.seed[bank.split == 0], strict=True))
-    test = set(zip(bank.level[bank.split == 1], bank.seed[bank.split == 1], strict=True))
-    assert not train & test
-    assert bank.seed[bank.split == 1].min() >= SPLIT_SEEDS["test"]
+        assert counts["validation"][n] >= 200, counts
+    seeds = [
+        set(zip(bank.level[bank.split == j], bank.seed[bank.split == j], strict=True))
+        for j in range(3)
+    ]
+    # the layouts themselves (obstacle rows), not only their seeds, are disjoint
+    contents = [{row.tobytes() for row in bank.obstacles[bank.split == j]} for j in range(3)]
+    for a, b in ((0, 1), (0, 2), (1, 2)):
+        assert not seeds[a] & seeds[b] and not contents[a] & contents[b], (a, b)
     assert bank.seed[bank.split == 0].max() < SPLIT_SEEDS["test"]
+    assert SPLIT_SEEDS["test"] <= bank.seed[bank.split == 1].min()
+    assert bank.seed[bank.split == 1].max() < SPLIT_SEEDS["validation"]
+    assert SPLIT_SEEDS["validation"] <= bank.seed[bank.split == 2].min()
     for j in range(len(bank.level)):
         assert len(bank.layout(j)) == bank.level[j]
     assert bank.meta["reference"]["speed"] == 4.0 and "stats" in bank.meta
+
+
+#: The version-1 bank (train and test only): its rows and their sha256 over level, split,
+#: seed, obstacles, margins and plan. The validation split was appended after them.
+V1_ROWS, V1_DIGEST = 6600, "dc8ad26f80409fd8b8e3d17b02e6deacd306ba96e6e0a5f8af1d29f060c25704"
+
+
+def test_train_and_test_rows_are_the_version_1_banks_and_validation_follows(bank):
+    """Adding the validation split changed no train or test layout, index or level."""
+    rows = slice(0, V1_ROWS)
+    digest = hashlib.sha256()
+    for a in (bank.level, bank.split, bank.seed, bank.obstacles, bank.margins):
+        digest.update(np.ascontiguousarray(a[rows]).tobytes())
+    digest.update(np.ascontiguousarray(bank.plan[rows, :41]).tobytes())
+    assert digest.hexdigest() == V1_DIGEST
+    assert not bank.plan[rows, 41:].any()
+    assert np.all(bank.split[V1_ROWS:] == 2) and np.all(bank.split[:V1_ROWS] != 2)
+    assert bank.meta["version"] == 2
+
+
+def test_a_version_1_bank_still_loads_and_an_unknown_version_is_refused(tmp_path, bank):
+    j = int(np.flatnonzero(bank.split == 0)[0])
+    row = {k: getattr(bank, k)[j] for k in ("level", "split", "seed", "obstacles", "margins")}
+    for version in (1, 2):
+        save_bank(tmp_path / "b.npz", [{**row, "plan": bank.plan[j]}], {"version": version})
+        assert ScenarioBank.load(tmp_path / "b.npz").counts()["train"][int(row["level"])] == 1
+    save_bank(tmp_path / "b.npz", [{**row, "plan": bank.plan[j]}], {"version": 3})
+    with pytest.raises(ValueError, match=r"of version 3 \(expected 1 or 2\)"):
+        ScenarioBank.load(tmp_path / "b.npz")
 
 
 def test_stored_margins_match_a_fresh_verification(bank):
@@ -121,7 +159,7 @@ def test_save_bank_round_trip(tmp_path, bank):
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        ({"split": "validation"}, "split must be one of"),
+        ({"split": "valid"}, r"split must be one of \['test', 'train', 'validation'\], got 'vali"),
         ({"difficulty": "extreme"}, "difficulty must be one of"),
         ({"decision_hz": 3}, "decision_hz must divide"),
         ({"decision_hz": 0}, "decision_hz must"),
@@ -148,6 +186,12 @@ def test_splits_and_levels_draw_from_their_own_layouts(bank):
     env = gym.make("UCPR-Masts-v1").unwrapped
     _, info = env.reset(seed=0)
     assert bank.split[info["bank_index"]] == 0 and bank.level[info["bank_index"]] == 1
+    env.close()
+    env = gym.make("UCPR-Masts-v1", split="validation", difficulty="hard").unwrapped
+    assert set(bank.split[env._pool]) == {2} and set(bank.level[env._pool]) == {3}
+    for seed in range(4):
+        _, info = env.reset(seed=seed)
+        assert bank.split[info["bank_index"]] == 2 and len(info["obstacles"]) == 3
     env.close()
 
 
@@ -253,3 +297,27 @@ def test_a_resumed_bank_equals_an_uninterrupted_one(tmp_path):
     assert a.meta["seed_ranges"] == b.meta["seed_ranges"]
     for key in ("accepted", "planner_rejections", "geometric_rejections", "failed_seeds"):
         assert a.meta["stats"]["1"][key] == b.meta["stats"]["1"][key]
+
+
+@pytest.mark.slow
+def test_resuming_a_version_1_bank_appends_the_validation_layouts_after_its_rows(tmp_path):
+    """The way the packaged bank got its validation split: ``--resume`` on a bank without one
+    keeps its rows, in order, and appends the validation layouts from the split's first seed."""
+    script = _script()
+    path = tmp_path / "v1.npz"
+    common = ["--levels", "1", "--train", "1", "--test", "1", "--block", "1"]
+    script.main(["--out", str(path), "--validation", "0", *common])
+    old = ScenarioBank.load(path)
+    rows = [
+        {k: getattr(old, k)[j] for k in ("level", "split", "seed", "obstacles", "margins", "plan")}
+        for j in range(len(old.level))
+    ]
+    ranges = {k: v for k, v in old.meta["seed_ranges"].items() if not k.startswith("validation")}
+    save_bank(path, rows, {**old.meta, "version": 1, "seed_ranges": ranges})  # as v1 wrote it
+    script.main(["--out", str(path), "--validation", "2", "--resume", *common])
+    new, n = ScenarioBank.load(path), len(old.level)
+    for key in ("level", "split", "seed", "obstacles", "margins", "plan"):
+        np.testing.assert_array_equal(getattr(new, key)[:n], getattr(old, key))
+    assert new.split[n:].tolist() == [2, 2] and new.seed[n:].tolist() == [2_000_000, 2_000_001]
+    assert new.meta["seed_ranges"]["validation_1"] == [2_000_000, 2_000_002]
+    assert new.meta["version"] == 2 and new.counts()["validation"][1] == 2
