@@ -1,6 +1,6 @@
 """Hostile arguments of ``UCPR-Masts-v1``: ``decision_hz`` that would overflow or that is not a
-number (a string, a bool), ``bank_index`` given as a bool, and a bank layout of the other split
-replayed without the explicit ``any_split`` opt-in."""
+number (a string, a bool), ``bank_index`` given as a bool, and a bank layout of another split
+(train, test, validation) replayed without the explicit ``any_split`` opt-in."""
 
 from __future__ import annotations
 
@@ -59,6 +59,27 @@ def test_a_layout_of_the_other_split_needs_the_explicit_opt_in(train_env):
             test_env.reset(seed=0, options={"bank_index": train_j})
     finally:
         test_env.close()
+
+
+def test_a_validation_env_replays_only_validation_layouts_unless_asked(train_env):
+    bank = train_env.unwrapped.bank
+    val_j = int(np.flatnonzero(bank.split == 2)[0])
+    val_env = gym.make(ID, split="validation")
+    try:
+        for code, name in ((0, "train"), (1, "test")):
+            j = int(np.flatnonzero(bank.split == code)[0])
+            with pytest.raises(ValueError, match=f"={j} is a {name} layout and this env's split "
+                               "is 'validation'"):  # fmt: skip
+                val_env.reset(seed=0, options={"bank_index": j})
+            _, info = val_env.reset(seed=0, options={"bank_index": j, "any_split": True})
+            assert info["bank_index"] == j
+        _, info = val_env.reset(seed=0, options={"bank_index": val_j})
+        assert info["bank_index"] == val_j and info["obstacles"] == bank.layout(val_j)
+    finally:
+        val_env.close()
+    with pytest.raises(ValueError, match=f"={val_j} is a validation layout and this env's split "
+                       "is 'train'"):  # fmt: skip
+        train_env.reset(seed=0, options={"bank_index": val_j})
 
 
 def test_any_split_is_a_bool_and_goes_with_a_bank_index(train_env):

@@ -79,12 +79,14 @@ def test_collisions_counted_over_decisions_without_termination():
     assert counts["unsuccessful_ends"] >= 2 and ends >= 2
 
 
-def test_bank_draws_difficulty_decision_rate_and_previous_action():
+@pytest.mark.parametrize("split", ["train", "validation"])
+def test_bank_draws_difficulty_decision_rate_and_previous_action(split):
+    kwargs = {"difficulty": "mixed", "decision_hz": 5, "previous_action": True}
     counts, ends, _ = compare(
         3,
         5,
         8,
-        {"difficulty": "mixed", "decision_hz": 5, "previous_action": True, "max_episode_steps": 6},
+        {**kwargs, "split": split, "max_episode_steps": 6},
         mode=AutoresetMode.NEXT_STEP,
     )
     assert ends >= 3

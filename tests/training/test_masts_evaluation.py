@@ -1,5 +1,6 @@
-"""UCPR-Masts-v1 evaluation: the test split one layout per episode, the masts table and
-figures, the previous-action ablation kwarg, the planner's decision blocks and plan cache."""
+"""UCPR-Masts-v1 evaluation: the test (or validation) split one layout per episode, the masts
+table and figures, the previous-action ablation kwarg, the planner's decision blocks and plan
+cache."""
 
 from __future__ import annotations
 
@@ -56,6 +57,22 @@ def test_evaluate_v1_on_the_test_split_writes_the_masts_table_and_figures(tmp_pa
     scene = episode_scene(ID, {"split": "test"}, 10_000, {"bank_index": int(pool[0])})
     assert len(scene["p_ref_m"]) == env.unwrapped.episode_steps + 1
     assert int(rows[0]["steps"]) < env.unwrapped.decision_steps
+    env.close()
+
+
+def test_evaluate_v1_on_the_validation_split_replays_its_layouts(tmp_path, capsys):
+    out = tmp_path / "e"
+    argv = ["--env", ID, "--baselines", "fixed_masts", "--episodes", "2", "--out", str(out),
+            "--split", "validation"]  # fmt: skip
+    assert ev.main(argv) == 0
+    capsys.readouterr()
+    with open(out / "episodes.csv") as fh:
+        layouts = [int(r["layout"]) for r in csv.DictReader(fh)]
+    env = gym.make(ID, split="validation")
+    bank = env.unwrapped.bank
+    assert layouts == [int(j) for j in bank.indices((1,), "validation")[:2]]
+    assert np.all(bank.split[layouts] == 2)
+    assert "- split: `validation`" in (out / "results.md").read_text()
     env.close()
 
 

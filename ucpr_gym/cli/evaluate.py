@@ -2,7 +2,7 @@
 
     ucpr evaluate --env UCPR-v0 [--model [LABEL=]RUN [RUN ...] ...] [--baselines all]
         [--episodes 20] [--seed 10000] --out DIR [--env-kwargs key=value ...] [--video]
-        [--backend {pybullet,batched}] [--split {train,test}] [--no-progress]
+        [--backend {pybullet,batched}] [--split {train,test,validation}] [--no-progress]
         [--leaderboard docs/results/leaderboard_<env id>.csv [--policy-name NAME]]
 
 (``python -m agents.evaluate ...`` in a repository checkout; the library function is

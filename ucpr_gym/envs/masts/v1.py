@@ -1,4 +1,4 @@
-"""``UCPR-Masts-v1``: the mast task with a scenario bank, train/test splits and decisions."""
+"""``UCPR-Masts-v1``: the mast task with a scenario bank, its splits and decisions."""
 
 from __future__ import annotations
 
@@ -36,8 +36,8 @@ class UcprMastsV1Env(UcprMastsEnv):
     - **Scenario bank.** A reset draws a verified layout from the bank
       (:mod:`ucpr_gym.masts.scenario_bank`, generated once by ``scripts/make_scenario_bank.py``) in
       a few milliseconds instead of verifying a fresh one with a planner rollout (0.2–2 s).
-      ``split="train"`` (default) draws from the train layouts, ``split="test"`` from the
-      disjoint test layouts (other generator seeds); evaluate on the test split.
+      Three disjoint splits (other generator seeds): ``"train"`` (default) to learn on,
+      ``"validation"`` to choose on (``ucpr tune`` scores trials there), ``"test"`` to report.
     - **Harder layouts.** ``difficulty``: ``"easy"`` (1 obstacle), ``"medium"`` (2),
       ``"hard"`` (3) or ``"mixed"`` (1–3, uniformly over the bank's layouts); the observation
       always has rows for 3 obstacles, so one policy can see every level.
@@ -91,8 +91,8 @@ class UcprMastsV1Env(UcprMastsEnv):
     As v0; the obstacles come from the bank (``split``, ``difficulty``; the layout index is
     drawn with the env's RNG) or from ``options["obstacles"]`` (any layout of up to 3
     obstacles, replayed as given; ``options["bank_index"]`` replays a bank layout of the
-    env's split — a layout of the other split is refused, so that no test layout reaches a
-    ``split="train"`` env by accident, unless ``options["any_split"]`` is True as well).
+    env's split — another split's layout is refused, so that no test or validation layout
+    reaches a ``split="train"`` env by accident, unless ``options["any_split"]`` is True).
 
     ## Episode End
     Truncated after the loop (``80 s / speed · decision_hz`` decisions: 40 by default, the
@@ -100,7 +100,7 @@ class UcprMastsV1Env(UcprMastsEnv):
     is ``decision_hz``: one frame per decision.
 
     ## Arguments
-    Those of v0, plus ``split`` ("train" or "test"), ``difficulty`` (see above),
+    Those of v0, plus ``split`` ("train", "validation" or "test"), ``difficulty`` (above),
     ``decision_hz`` (must divide ``control_hz``; default 2, the scripted planner's rate),
     ``bank`` (a bank file; default the packaged one) and ``previous_action`` (default False;
     True keeps v0's ``prev_action`` group, the last action, in the observation — 77 entries —
@@ -112,7 +112,7 @@ class UcprMastsV1Env(UcprMastsEnv):
     of the bank (1, 2 or 3) and cannot be combined with a ``difficulty``.
 
     ## Version History
-    - v1: scenario bank with train/test splits, 1–3 obstacles, decision interval.
+    - v1: scenario bank with train/validation/test splits, 1–3 obstacles, decision interval.
     - v0: initial release.
     """
 

@@ -2,10 +2,11 @@
 the masts table and figures.
 
 On an env with a scenario bank (``UCPR-Masts-v1``) the episodes run on the ``--split``
-layouts (default ``test``; training draws from ``train``), one layout per episode: episode
-``i`` (seed ``seed + i``) replays layout ``i`` of the split at the env's ``difficulty`` (bank
-order; the seed draws the robot's randomisation), so every policy meets the same layouts and
-no layout twice; the episode count is capped at the split's layout count.
+layouts (default ``test``; training draws from ``train``, ``ucpr tune`` scores its trials on
+``validation``), one layout per episode: episode ``i`` (seed ``seed + i``) replays layout ``i``
+of the split at the env's ``difficulty`` (bank order; the seed draws the robot's
+randomisation), so every policy meets the same layouts and no layout twice; the episode count
+is capped at the split's layout count.
 """
 
 from __future__ import annotations
@@ -20,20 +21,24 @@ from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.loop import MASTS_METRICS
 from ucpr_gym.evaluation.reporting import PolicyRuns, results_table
+from ucpr_gym.masts.scenario_bank import SPLIT_SEEDS
 
 __all__ = [
     "BANKED_ENVS",
     "DEFAULT_SPLIT",
     "SPLITS",
+    "VALIDATION_SPLIT",
     "bank_episodes",
     "evaluation_split",
     "is_masts",
     "write_masts",
 ]
 
-SPLITS = ("train", "test")
+SPLITS = tuple(SPLIT_SEEDS)
 DEFAULT_SPLIT = "test"
-#: Env ids whose layouts come from a scenario bank with train/test splits.
+#: The split ``ucpr tune`` scores its trials on (whatever split they train on).
+VALIDATION_SPLIT = "validation"
+#: Env ids whose layouts come from a scenario bank with train/test/validation splits.
 BANKED_ENVS = ("UCPR-Masts-v1",)
 
 
