@@ -5,9 +5,11 @@ to the pruner while it trains, and store its metrics as the trial's user attribu
 Validation runs the policy deterministically on the space's validation seeds (default
 5000–5004) through :func:`ucpr_gym.training.evaluate.policies.evaluate_policies` on the batched
 backend. Those seeds are disjoint from the training seeds (``seed … seed+n_envs−1``, below
-``validation.seed``) and from the held-out evaluation seeds of ``ucpr evaluate`` (10000+). The
-validation env uses the base config's reward weights, so that returns of trials that sampled
-other weights stay comparable.
+``validation.seed``) and from the held-out evaluation seeds of ``ucpr evaluate`` (10000+). On
+an env with a scenario bank (``UCPR-Masts-v1``) the validation env draws its layouts from the
+``validation`` split, whatever split the trial trains on (its config's, default ``train``), so
+no trial is chosen on a training or test layout. The validation env uses the base config's
+reward weights, so that returns of trials that sampled other weights stay comparable.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from ucpr_gym.config_io import dump_yaml, load_yaml
 from ucpr_gym.evaluation.loop import EvaluationResult
+from ucpr_gym.training.evaluate.masts import BANKED_ENVS, VALIDATION_SPLIT
 from ucpr_gym.training.evaluate.policies import BATCHED, evaluate_policies
 from ucpr_gym.training.sb3.model_policy import SB3Policy, load_model_policy
 from ucpr_gym.training.sb3.native_vec import NATIVE
@@ -108,8 +111,11 @@ def _attrs(result: EvaluationResult) -> dict[str, float]:
 
 
 def validation_env_kwargs(space: SearchSpace, section: dict[str, Any]) -> dict[str, Any]:
-    """The trial's env kwargs with the base config's reward weights."""
+    """The trial's env kwargs with the base config's reward weights and, on a scenario-bank
+    env, the validation split."""
     kwargs = dict(section.get("env_kwargs") or {})
+    if space.env_id in BANKED_ENVS:
+        kwargs["split"] = VALIDATION_SPLIT
     base_weights = (space.base.get("env_kwargs") or {}).get("reward_weights")
     if base_weights is None:
         kwargs.pop("reward_weights", None)
