@@ -71,7 +71,7 @@ class Protocol:
     episode ``i`` also replays layout ``i`` of ``split``, so ``episodes`` is the split's layout
     count); ``budget_steps`` the training budget per seed (None: not fixed yet); ``primary``
     the metric the page sorts by (``higher_is_better`` its direction); ``columns`` the metrics
-    the page shows (the file has them all)."""
+    the page shows (the file has them all); ``step_unit`` what one env step is."""
 
     env_id: str
     first_seed: int
@@ -81,6 +81,7 @@ class Protocol:
     primary: str
     higher_is_better: bool
     columns: tuple[str, ...]
+    step_unit: str = "env steps"
 
     @property
     def seeds(self) -> list[int]:
@@ -106,10 +107,11 @@ PROTOCOLS = {
         HELD_OUT_SEED,
         200,
         "test",
-        None,
+        100_000,
         "success",
         True,
         tuple(m for m in MASTS_METRICS if m not in TIMINGS),
+        "env steps (decisions at 2 Hz, 40 per loop)",
     ),
 }
 #: A metric's column name where it differs from the metric's (``steps`` is the training budget).

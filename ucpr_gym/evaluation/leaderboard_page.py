@@ -77,7 +77,7 @@ def _protocol_table(boards: Mapping[str, Sequence[dict[str, str]]]) -> list[str]
     ]
     for env_id, p in PROTOCOLS.items():
         split = f"`{p.split}`: episode *i* replays layout *i*" if p.split else "none"
-        budget = f"{p.budget_steps:,} env steps" if p.budget_steps else "not fixed yet"
+        budget = f"{p.budget_steps:,} {p.step_unit}" if p.budget_steps else "not fixed yet"
         better = "higher" if p.higher_is_better else "lower"
         lines.append(
             f"| [{env_id}](#{env_id.lower()}) | {seeds_text(p.seeds)} | {p.episodes} | {split} "
