@@ -1,13 +1,13 @@
 # The leaderboard's PPO sweep on UCPR-v0 (docs/results/leaderboard.md): 32 trials of 200,000
 # steps each, no pruning, two workers sharing one PostgreSQL study:
-#   ucpr tune --env UCPR-v0 --algo ppo --space configs/tune/ppo_ucpr_200k.yaml --n-trials 32 \
+#   ucpr tune --env UCPR-v0 --algo ppo --space configs/tune/leaderboard/ppo_ucpr.yaml --n-trials 32 \
 #       -n 200000 --pruner none --storage postgresql://USER@HOST/DB --study-name ppo-v0-200k -f wK
 # The base is the demo config (16 robots x 512 steps: every rollout covers a whole episode).
 # Each trial trains from seeds 0...n_envs-1 and is scored on the validation seeds 5000-5009
 # (10 episodes, the mean of the last of 4 evaluations); the held-out seeds 10000+ of the
 # leaderboard are never seen. The winner is retrained at the leaderboard budget (1M steps) on
 # 5 fresh training seeds.
-base: ../agents/ppo_ucpr_demo.yaml
+base: ../../agents/ppo_ucpr_demo.yaml
 objective: rms_error_m
 validation: {seed: 5000, episodes: 10, evaluations: 4}
 params:
