@@ -48,11 +48,17 @@ __all__ = [
     "vec_env_class",
 ]
 
-ALGOS = ("ppo", "sac", "td3", "tqc", "crossq")
+ALGOS = ("ppo", "sac", "td3", "tqc", "crossq", "recurrent_ppo")
 #: ``--framework`` choices: Stable-Baselines3 (torch) and SBX (Stable Baselines Jax, same API).
 FRAMEWORKS = ("sb3", "sbx")
-#: The algorithms of each framework (CrossQ is SBX's only).
-FRAMEWORK_ALGOS = {"sb3": ("ppo", "sac", "td3", "tqc"), "sbx": ("ppo", "sac", "tqc", "crossq")}
+#: The algorithms of each framework (CrossQ is SBX's only; RecurrentPPO, PPO with an LSTM
+#: policy, sb3-contrib's only).
+FRAMEWORK_ALGOS = {
+    "sb3": ("ppo", "sac", "td3", "tqc", "recurrent_ppo"),
+    "sbx": ("ppo", "sac", "tqc", "crossq"),
+}
+#: The algorithms sb3-contrib provides (not Stable-Baselines3 itself), by class name.
+_CONTRIB = {"tqc": "TQC", "recurrent_ppo": "RecurrentPPO"}
 #: How to install SBX (CPU jax; SBX runs on SB3, so the ``train`` extra too).
 SBX_EXTRA_HINT = "pip install 'jax[cpu]' sbx-rl (or pip install 'ucpr_gym[train,jax]')"
 #: ``--vec-env`` choices (see :func:`vec_env_class`).
@@ -81,6 +87,9 @@ _SCHEMA_KEYS = {
 DEFAULT_SAVE_FREQ = 50_000
 #: ``residual_on`` values: the learned action is added to this scripted controller's.
 RESIDUAL_BASES = ("integral", "cascade", "calibrating_cascade")  # "pid": deprecated alias
+#: RecurrentPPO's ``policy_kwargs`` switches (booleans): the critic shares the actor's LSTM
+#: (``shared_lstm``, then without ``enable_critic_lstm``), has its own, or has none.
+_LSTM_SWITCHES = ("shared_lstm", "enable_critic_lstm")
 #: ``policy_kwargs.activation_fn`` names → ``torch.nn`` classes (SB3); SBX takes flax.linen's
 #: function of the name.
 ACTIVATIONS = {
@@ -137,7 +146,8 @@ def check_algo(algo: str) -> str:
 
 
 def algo_class(algo: str, framework: str = "sb3") -> type:
-    """The class of ``algo`` in ``framework``: SB3 (sb3-contrib for TQC) or SBX."""
+    """The class of ``algo`` in ``framework``: SB3 (sb3-contrib for TQC and RecurrentPPO) or
+    SBX."""
     check_algo(algo)
     framework_of({}, "", framework)
     if algo not in FRAMEWORK_ALGOS[framework]:
@@ -151,12 +161,12 @@ def algo_class(algo: str, framework: str = "sb3") -> type:
         import sbx  # optional: sbx
 
         return {"ppo": sbx.PPO, "sac": sbx.SAC, "tqc": sbx.TQC, "crossq": sbx.CrossQ}[algo]
-    if algo == "tqc":
+    if algo in _CONTRIB:
         try:
-            from sb3_contrib import TQC  # optional: sb3_contrib
+            import sb3_contrib  # optional: sb3_contrib
         except ImportError:
-            raise CliError("--algo tqc needs sb3-contrib (pip install sb3-contrib)") from None
-        return TQC
+            raise CliError(f"--algo {algo} needs sb3-contrib (pip install sb3-contrib)") from None
+        return getattr(sb3_contrib, _CONTRIB[algo])
     import stable_baselines3 as sb3  # optional: stable_baselines3
 
     return getattr(sb3, algo.upper())
@@ -192,6 +202,18 @@ def _policy_kwargs(raw: Any, where: str, framework: str = "sb3") -> dict[str, An
     if not isinstance(raw, dict):
         raise ConfigError(f"{where}: policy_kwargs must be a mapping, got {raw!r}")
     out = dict(raw)
+    for key, value in out.items():
+        check_hyperparam(f"policy_kwargs.{key}", value, where)
+    for key in _LSTM_SWITCHES:
+        if key in out and not isinstance(out[key], bool):
+            raise ConfigError(
+                f"{where}.policy_kwargs.{key} must be true or false, got {out[key]!r:.40}"
+            )
+    if out.get("shared_lstm") and out.get("enable_critic_lstm", True):
+        raise ConfigError(
+            f"{where}: policy_kwargs.shared_lstm: true needs enable_critic_lstm: false (the "
+            "critic shares the actor's LSTM, has its own, or has none)"
+        )
     if "activation_fn" in out:
         name = out["activation_fn"]
         if name not in ACTIVATIONS:
@@ -254,6 +276,13 @@ def load_hyperparams(
     if unknown:
         raise ConfigError(f"{path}: {env_id}: unknown key(s) {unknown} for {algo}")
     res = {k: schedule(v, f"{where}.{k}") for k, v in raw.items() if k != "framework"}
+    policies = list(cls.policy_aliases)  # the first is the MLP one (MlpLstmPolicy: recurrent)
+    res.setdefault("policy", policies[0])
+    if res["policy"] not in policies:
+        raise ConfigError(
+            f"{where}.policy {short_repr(res['policy'], 40)} is not a policy of {algo} "
+            f"(valid: {', '.join(policies)})"
+        )
     if "policy_kwargs" in res:
         res["policy_kwargs"] = _policy_kwargs(res["policy_kwargs"], f"{where}", framework)
     if "env_kwargs" in res and not isinstance(res["env_kwargs"], dict):

@@ -58,7 +58,8 @@ _NON_NEGATIVE = Range(0.0)
 _UNIT = Range(0.0, 1.0)
 _COUNT = Range(1.0, integer=True)
 
-#: Algorithm argument (or ``n_envs``) -> its valid values, for PPO, SAC, TD3 and TQC.
+#: Algorithm argument (or ``n_envs``, or ``policy_kwargs.<arg>``) -> its valid values, for
+#: PPO, SAC, TD3, TQC and RecurrentPPO.
 HYPERPARAM_RANGES: dict[str, Range] = {
     "n_envs": _COUNT,
     "learning_rate": _POSITIVE,
@@ -84,6 +85,9 @@ HYPERPARAM_RANGES: dict[str, Range] = {
     "target_policy_noise": _NON_NEGATIVE,
     "target_noise_clip": _NON_NEGATIVE,
     "top_quantiles_to_drop_per_net": Range(0.0, integer=True),
+    # RecurrentPPO's LSTM (policy_kwargs of MlpLstmPolicy)
+    "policy_kwargs.lstm_hidden_size": _COUNT,
+    "policy_kwargs.n_lstm_layers": _COUNT,
 }
 
 

@@ -153,8 +153,9 @@ def _reward_terms(env_id: str) -> set[str]:
     return set(getattr(module, "REWARD_DEFAULTS", {}))
 
 
-def _check_name(name: str, cls: type, env_id: str, where: str) -> None:
-    """Raise unless ``name`` is a parameter the algorithm, policy or env takes."""
+def _check_name(name: str, cls: type, env_id: str, where: str, policy: str) -> None:
+    """Raise unless ``name`` is a parameter the algorithm, its ``policy`` (the base config's
+    alias: ``MlpPolicy``, RecurrentPPO's ``MlpLstmPolicy``) or the env takes."""
     parts = name.split(".")
     algo_args = _accepted(cls.__init__) - {"policy", "env"}
     head = parts[0]
@@ -166,8 +167,8 @@ def _check_name(name: str, cls: type, env_id: str, where: str) -> None:
             )
         return
     if head == "policy_kwargs" and len(parts) == 2:
-        policy = cls.policy_aliases["MlpPolicy"]
-        if parts[1] in _accepted(policy.__init__) - {"observation_space", "action_space"}:
+        accepted = _accepted(cls.policy_aliases[policy].__init__)
+        if parts[1] in accepted - {"observation_space", "action_space"}:
             return
     elif head == "normalize" and len(parts) == 2:
         if parts[1] in _accepted(VecNormalize.__init__) - {"venv", "training"}:
@@ -225,7 +226,7 @@ def load_space(path: Path, env_id: str, algo: str) -> SearchSpace:
     base_path = path.parent / base if "base" in data else None
     if base_path is None:
         base_path = CONFIG_DIR / "agents" / f"{algo}_{TASKS.get(env_id, env_id)}.yaml"
-    raw, _ = load_hyperparams(base_path, algo, env_id)
+    raw, resolved = load_hyperparams(base_path, algo, env_id)
     if raw.get("residual_on") is not None:
         raise ConfigError(f"{base_path}: residual_on cannot run on the batched backend")
     objective = data.get("objective", "rms_error_m")
@@ -243,7 +244,7 @@ def load_space(path: Path, env_id: str, algo: str) -> SearchSpace:
     params = []
     for name, spec in params_raw.items():
         where = f"{path}: params.{name}"
-        _check_name(str(name), cls, env_id, where)
+        _check_name(str(name), cls, env_id, where, resolved["policy"])
         param = parse_param(str(name), spec, where)
         bounds = [param.low, param.high]
         if param.distribution == "int":
