@@ -55,6 +55,12 @@ class SB3Policy:
     run (an actor file's, then ``model`` may be ``None``; or an SBX model's,
     :mod:`ucpr_gym.training.sbx.numpy_actor`) instead of the one
     :func:`~ucpr_gym.training.sb3.numpy_actor.numpy_actor` finds.
+
+    A model run through ``predict`` gets back the state it returned at the previous step and
+    ``episode_start`` True at the first step after :meth:`reset` (each episode of the
+    evaluation loop starts with one), as SB3's ``evaluate_policy`` passes them: a recurrent
+    policy (RecurrentPPO's LSTM) carries its hidden state through an episode and starts every
+    episode from zeros; a feed-forward one ignores both.
     """
 
     def __init__(
@@ -76,9 +82,14 @@ class SB3Policy:
         if actor is None and model is None:
             raise ValueError("SB3Policy needs a model or an actor")
         self.actor = actor
+        self._state: Any = None
+        self._episode_start = np.ones((1,), dtype=bool)
 
     def reset(self) -> None:
-        """A base controller and an observation history restart (MLPs are stateless)."""
+        """A new episode: a base controller, an observation history and a recurrent model's
+        state restart (MLPs are stateless)."""
+        self._state = None
+        self._episode_start = np.ones((1,), dtype=bool)
         if self.base is not None:
             self.base.reset()
         if self.history is not None:
@@ -93,7 +104,10 @@ class SB3Policy:
         if self.actor is not None:
             action = self.actor(z)
         else:
-            action, _ = self.model.predict(z, deterministic=True)
+            action, self._state = self.model.predict(
+                z, state=self._state, episode_start=self._episode_start, deterministic=True
+            )
+            self._episode_start = np.zeros((1,), dtype=bool)
         if self.base is not None:
             action = np.clip(self.base.act(obs, info) + action, -1.0, 1.0)
         if self.action_grid is not None:

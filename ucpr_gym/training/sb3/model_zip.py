@@ -26,7 +26,8 @@ entry it cannot rebuild. The weights (``*.pth``) are read by ``torch.load(weight
 - ``rollout_buffer_class``, ``replay_buffer_class``: ``None``, so SB3 picks its default
   (what the project's runs use).
 - ``_last_obs``, ``_last_episode_starts``, ``_last_original_obs``: ``None`` (SB3 resets the
-  env before training on).
+  env before training on). RecurrentPPO's rollout LSTM states (``_last_lstm_states``) are not
+  in the zip (sb3-contrib leaves them out): a resumed run starts them from zeros, as a new one.
 - ``ep_info_buffer``, ``ep_success_buffer``: ``None`` (a resumed run's logged episode means
   start a new window; training itself is unchanged).
 - ``action_noise``: a ``NormalActionNoise`` from its readable mean and σ; ``None`` for
@@ -299,7 +300,8 @@ def export_actor(folder: Path, algo_cls: type, framework: str = "sb3") -> Export
             is not an MLP actor the actor file expresses
             (:func:`~ucpr_gym.training.sb3.numpy_actor.numpy_actor`,
             :func:`~ucpr_gym.training.sbx.numpy_actor.sbx_numpy_actor`: a CNN, a non-Gaussian
-            head, TD3 or CrossQ actors keep their model.zip).
+            head, TD3 or CrossQ actors and RecurrentPPO's LSTM keep their model.zip); nothing
+            is written then.
     """
     folder = Path(folder)
     try:
@@ -314,6 +316,12 @@ def export_actor(folder: Path, algo_cls: type, framework: str = "sb3") -> Export
         actor = sbx_numpy_actor(model.policy, model.action_space)
     else:
         model = load_model(algo_cls, folder / "model.zip", hyperparams=hyper)
+        if hasattr(model.policy, "lstm_actor"):  # RecurrentPPO's: a state an MLP file lacks
+            raise CliError(
+                f"{folder / 'model.zip'}: its policy ({type(model.policy).__name__}) is "
+                "recurrent (an LSTM, whose state the actor file cannot hold); it keeps its "
+                "model.zip, which ucpr evaluate runs"
+            )
         actor = numpy_actor(model.policy, model.action_space)
     if actor is None:
         raise CliError(
