@@ -2,7 +2,7 @@
 ``UCPR-v0``'s batched backend, torch at one thread (as ``ucpr train`` sets it).
 
     python benchmarks/bench_learners.py [--rollouts 2] [--off-envs 16] [--off-steps 4096]
-        [--repeats 3] [--algos ppo,sac,tqc,crossq]
+        [--repeats 3] [--algos ppo,sac,tqc,crossq,recurrent_ppo]
 
 Each case builds what ``ucpr train`` builds (``VecNormalize`` over the native vector env, the
 algorithm from its shipped config via ``load_hyperparams``) and runs ``learn`` once to warm up
@@ -11,8 +11,9 @@ algorithm from its shipped config via ``load_hyperparams``) and runs ``learn`` o
 (16 robots × 512 steps, batch 256, 10 epochs), ``--rollouts`` rollouts per timing. SAC, TQC
 (sb3-contrib for SB3) and CrossQ (SBX only): their ``<algo>_ucpr.yaml`` on ``--off-envs``
 robots (one gradient step per batch of robots), ``--off-steps`` env steps per timing. Prints
-the median env steps/s of each case and the SBX/SB3 ratio. JAX runs with its own default
-threads (its CPU backend).
+the median env steps/s of each case and the SBX/SB3 ratio. RecurrentPPO (sb3-contrib, SB3
+only): ``recurrent_ppo_ucpr.yaml`` (16 robots × 512 steps, a 64-unit LSTM), timed as PPO.
+JAX runs with its own default threads (its CPU backend).
 """
 
 from __future__ import annotations
@@ -31,7 +32,10 @@ CONFIGS = {
     "sac": "sac_ucpr.yaml",
     "tqc": "tqc_ucpr.yaml",
     "crossq": "crossq_ucpr.yaml",
+    "recurrent_ppo": "recurrent_ppo_ucpr.yaml",
 }
+#: The on-policy learners (timed in whole rollouts).
+_ON_POLICY = ("ppo", "recurrent_ppo")
 #: Config keys ``ucpr train`` consumes itself (not the algorithm's arguments).
 _RUN_KEYS = ("n_timesteps", "n_envs", "normalize", "policy", "env_kwargs", "frame_stack")
 
@@ -54,7 +58,7 @@ def _model(framework: str, algo: str, n_envs: int | None, seed: int = 0) -> tupl
 
 def steps_per_s(framework: str, algo: str, args: argparse.Namespace) -> float:
     """Median env steps/s of ``args.repeats`` timed ``learn`` calls after a warm-up one."""
-    if algo == "ppo":
+    if algo in _ON_POLICY:
         model, _ = _model(framework, algo, None)
         steps = args.rollouts * model.n_steps * model.n_envs
         warmup = model.n_steps * model.n_envs
@@ -77,7 +81,7 @@ def main(argv: list[str] | None = None) -> None:
     p.add_argument("--off-envs", type=int, default=16, help="robots of the off-policy learners")
     p.add_argument("--off-steps", type=int, default=4096, help="off-policy env steps per timing")
     p.add_argument("--repeats", type=int, default=3)
-    p.add_argument("--algos", default="ppo,sac,tqc,crossq", help="comma-separated")
+    p.add_argument("--algos", default="ppo,sac,tqc,crossq,recurrent_ppo", help="comma-separated")
     args = p.parse_args(argv)
     import torch
 
