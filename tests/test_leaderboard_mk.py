@@ -1,0 +1,95 @@
+"""``scripts/leaderboard.mk``, the recipe of the leaderboard's learned rows: every command its dry
+run prints is one the CLI accepts, with files that exist, on the protocol's budgets and seeds;
+its sweeps are exactly the shipped leaderboard spaces; without a database it stops before writing
+anything."""
+
+from __future__ import annotations
+
+import re
+import shlex
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+from ucpr_gym.cli.evaluate import build_parser as evaluate_parser
+from ucpr_gym.cli.train import build_parser as train_parser
+from ucpr_gym.cli.tune import build_parser as tune_parser
+from ucpr_gym.evaluation.leaderboard import PROTOCOLS
+
+ROOT = Path(__file__).resolve().parents[1]
+MK = ROOT / "scripts" / "leaderboard.mk"
+PARSERS = {"train": train_parser, "evaluate": evaluate_parser, "tune": tune_parser}
+
+pytestmark = pytest.mark.skipif(shutil.which("make") is None, reason="needs make")
+
+
+def _dry_run(tmp_path: Path, *goal: str) -> list[list[str]]:
+    """The ``ucpr`` commands of ``make -n`` (redirections and the stamp lines dropped)."""
+    out = subprocess.run(
+        ["make", "-n", "-f", str(MK), f"OUT={tmp_path / 'out'}", *goal],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout
+    commands = []
+    for line in out.splitlines():
+        line = line.replace("$(ls -d", "").split(">", 1)[0]
+        words = shlex.split(line.replace("| sort)", ""))
+        if "ucpr" in words:
+            commands.append(words[words.index("ucpr") + 1 :])
+    return commands
+
+
+def _parsed(words: list[str]):
+    verb, *args = words
+    args = [a for a in args if "*" not in a]  # the run folders a glob finds after training
+    if verb == "evaluate":
+        args[args.index("--model") + 1 : args.index("--model") + 1] = ["RUN"]
+    return verb, PARSERS[verb]().parse_args(args)
+
+
+def test_rows_are_five_seeds_at_each_protocols_budget(tmp_path):
+    commands = [_parsed(w) for w in _dry_run(tmp_path, "rows")]
+    trains = [a for verb, a in commands if verb == "train"]
+    evaluations = [a for verb, a in commands if verb == "evaluate"]
+    assert len(evaluations) == 8 and len(trains) == 16  # 4 learners x 2 tasks, seeds in 2 halves
+    for args in trains:
+        assert (ROOT / args.config).is_file(), args.config
+        assert args.n_timesteps == PROTOCOLS[args.env].budget_steps
+    seeds = {}
+    for args in trains:
+        seeds.setdefault((args.env, args.algo), []).extend(args.seeds)
+    assert all(sorted(s) == [1000, 1100, 1200, 1300, 1400] for s in seeds.values()), seeds
+    for args in evaluations:
+        assert args.episodes == PROTOCOLS[args.env].episodes
+        assert args.backend == "batched" and args.policy_name in {a for _, a in seeds}
+
+
+def test_sweeps_are_the_shipped_leaderboard_spaces(tmp_path):
+    commands = [_parsed(w) for w in _dry_run(tmp_path, "sweeps", "PG=postgresql://u@h/d")]
+    spaces = {Path(a.space).name for verb, a in commands if verb == "tune"}
+    shipped = {p.name for p in (ROOT / "configs" / "tune" / "leaderboard").glob("*.yaml")}
+    assert spaces == shipped
+    for verb, args in commands:
+        if verb == "tune" and not args.report:
+            header = (ROOT / args.space).read_text()
+            trials = re.search(r"--n-trials (\d+)", header).group(1)
+            steps = re.search(r"\s-n (\d+)", header).group(1)
+            study = re.search(r"--study-name (\S+)", header).group(1)
+            want = (int(trials), int(steps), study)
+            assert (args.n_trials, args.n_timesteps, args.study_name) == want, args.space
+
+
+def test_sweeps_without_a_database_stop_before_writing(tmp_path):
+    run = subprocess.run(
+        ["make", "-f", str(MK), f"OUT={tmp_path / 'out'}", "sweeps"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+    )
+    assert run.returncode == 2
+    assert "sweeps need PG=" in run.stderr and len(run.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
