@@ -101,6 +101,8 @@ nav:
       - What loading a file can do (security): security.md
   - Results:
       - Leaderboard: results/leaderboard.md
+      - Standard learners: results/learners.md
+      - Sweeps of the learners: results/sweeps.md
       - Reliability (hostile-input cases): results/reliability.md
       - Experiment history: results/history.md
       - Scripted baselines: results/baselines.md

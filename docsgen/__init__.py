@@ -5,6 +5,8 @@
 - :mod:`docsgen.env_pages`: one page per registered env id, from its class docstring and a
   constructed env (spaces, horizon, the per-entry observation table).
 - :mod:`docsgen.api_pages`: the API reference, one page per package, ordered by layer.
+- :mod:`docsgen.sweep_pages`: the leaderboard's sweeps page, from the space files and the
+  studies' trials (``docs/results/sweeps/<study>.csv``).
 - ``docsgen/gen_files.py``: the mkdocs-gen-files script that writes those pages at build time;
   ``docsgen/griffe_roles.py``: the griffe extension that rewrites the roles for mkdocstrings.
 

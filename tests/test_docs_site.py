@@ -19,6 +19,8 @@ import ucpr_gym
 from docsgen.api_pages import api_pages, layers
 from docsgen.env_pages import SECTIONS, env_page, env_page_path, observation_rows
 from docsgen.roles import rewrite_roles
+from docsgen.sweep_pages import PAGE as SWEEPS_PAGE
+from docsgen.sweep_pages import sweep_page, sweeps
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -128,6 +130,33 @@ def test_the_nav_lists_every_page_once():
     nav = _nav_pages(config["nav"])
     written = [p.relative_to(DOCS).as_posix() for p in DOCS.rglob("*.md")]
     generated = [env_page_path(i) for i in ucpr_gym.ENV_IDS] + [p.path for p in api_pages()]
+    generated.append(SWEEPS_PAGE)
     assert len(nav) == len(set(nav))
     assert sorted(nav) == sorted(written + generated)
     assert not set(written) & set(generated)
+
+
+def test_the_sweeps_page_shows_each_studys_best_trial_from_its_data():
+    found = sweeps()
+    assert {s.space.name for s in found} == {
+        p.name for p in (ROOT / "configs" / "tune" / "leaderboard").glob("*.yaml")
+    }
+    page = sweep_page(found)
+    ran = [s for s in found if s.trials is not None]
+    assert ran, "no sweep has data"
+    for s in ran:
+        values = s.values()
+        best = min(values) if s.objective.endswith("_m") else max(values)
+        assert float(s.best()["value"]) == best
+        assert f"trial {s.best()['number']} of `{s.study}`" in page
+    for s in found:
+        assert f"`{s.study}`" in page
+
+
+def test_a_sweep_data_file_without_its_space_is_an_error(tmp_path):
+    spaces, data = tmp_path / "spaces", tmp_path / "data"
+    spaces.mkdir()
+    data.mkdir()
+    (data / "nobody.csv").write_text("number,state,value\n")
+    with pytest.raises(ValueError, match="nobody.csv name"):
+        sweeps(spaces, data)
