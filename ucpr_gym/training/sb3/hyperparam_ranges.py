@@ -6,8 +6,10 @@ A config's value is checked by :func:`check_hyperparam` (``ucpr train``, ``ucpr 
 every trial read configs through :func:`~ucpr_gym.training.sb3.factory.load_hyperparams`); a
 tune space's parameter by :func:`check_param_range`, on both bounds of a ``float``/``int``
 distribution (the ranges are intervals, so every value between them is valid too) and on every
-categorical choice. Names not listed here (``policy_kwargs``, ``env_kwargs``, ``normalize``,
-...) are checked where they are used.
+categorical choice. ``policy_kwargs.net_arch`` is checked by its own rule (:func:`net_arch_problem`:
+positive integer widths up to :data:`MAX_LAYER_WIDTH`, before any network is built). Names not
+listed here (``policy_kwargs``, ``env_kwargs``, ``normalize``, ...) are checked where they are
+used.
 """
 
 from __future__ import annotations
@@ -18,7 +20,16 @@ from typing import Any
 
 from ucpr_gym.config_io import ConfigError, short_repr
 
-__all__ = ["HYPERPARAM_RANGES", "Range", "check_hyperparam", "check_param_range"]
+__all__ = [
+    "HYPERPARAM_RANGES",
+    "MAX_LAYERS",
+    "MAX_LAYER_WIDTH",
+    "NET_ARCH_NETWORKS",
+    "Range",
+    "check_hyperparam",
+    "check_param_range",
+    "net_arch_problem",
+]
 
 
 @dataclass(frozen=True)
@@ -91,10 +102,63 @@ HYPERPARAM_RANGES: dict[str, Range] = {
 }
 
 
+#: The widest hidden layer ``policy_kwargs.net_arch`` may ask for: 16 times the widest shipped
+#: config's (256). Two such layers are 16.8 M weights (67 MB in float32); a width of 10**9
+#: would allocate gigabytes before the first step.
+MAX_LAYER_WIDTH = 4096
+#: The most hidden layers one network of ``net_arch`` may have.
+MAX_LAYERS = 64
+#: The networks the mapping form of ``net_arch`` may name: SB3's actor (``pi``), the value
+#: function of the on-policy algorithms (``vf``) and the Q-networks of the off-policy ones (``qf``).
+NET_ARCH_NETWORKS = ("pi", "vf", "qf")
+
+
+def _layers_problem(layers: Any) -> str | None:
+    if not isinstance(layers, list | tuple):
+        return f"must be a list of layer widths, got {short_repr(layers, 40)}"
+    if len(layers) > MAX_LAYERS:
+        return f"has {len(layers)} layers, at most {MAX_LAYERS} allowed"
+    for width in layers:
+        if isinstance(width, bool) or not isinstance(width, int):
+            where = short_repr(layers, 60)
+            return f"layer width {short_repr(width, 30)} is not an integer (in {where})"
+        if not 1 <= width <= MAX_LAYER_WIDTH:
+            return (
+                f"layer width {width} is not in 1..{MAX_LAYER_WIDTH} (in {short_repr(layers, 60)})"
+            )
+    return None
+
+
+def net_arch_problem(value: Any) -> str | None:
+    """Why ``value`` is no valid ``policy_kwargs.net_arch`` (None if it is).
+
+    Valid: a list of hidden-layer widths, each an integer from 1 to :data:`MAX_LAYER_WIDTH`,
+    at most :data:`MAX_LAYERS` of them (``[]``: no hidden layer, a linear policy, as the shipped
+    ``UCPR-v0`` agent's); or SB3's mapping form ``{pi: [...], vf: [...]}`` (``qf`` for the
+    off-policy critics), a non-empty mapping of :data:`NET_ARCH_NETWORKS` to such lists. An
+    unknown network name is refused (SB3 would ignore it silently)."""
+    if isinstance(value, dict):
+        if not value:
+            return f"must name its networks ({', '.join(NET_ARCH_NETWORKS)}), got {{}}"
+        for key, layers in value.items():
+            if key not in NET_ARCH_NETWORKS:
+                return (
+                    f"names network {short_repr(key, 30)}, not one of "
+                    f"{', '.join(NET_ARCH_NETWORKS)}"
+                )
+            problem = _layers_problem(layers)
+            if problem:
+                return f"{key} {problem}"
+        return None
+    return _layers_problem(value)
+
+
 def _problem(name: str, value: Any) -> str | None:
     """Why ``value`` is not a valid ``name`` (None if it is, or if it is not a plain number:
     ``ent_coef: auto``, a ``lin_`` schedule, ``train_freq: [1, episode]`` are checked by SB3's
     own parsing and the config reader)."""
+    if name == "policy_kwargs.net_arch":
+        return net_arch_problem(value)
     valid = HYPERPARAM_RANGES.get(name)
     if valid is None or value is None or isinstance(value, str | list | tuple | dict):
         return None
