@@ -94,9 +94,19 @@ def test_evaluate_split_bad_input(tmp_path, capsys, argv, match):
     assert not (tmp_path / "o").exists()
 
 
-def test_imitate_refuses_the_test_split(tmp_path, capsys):
-    err = _exit2(im.main, ["--env", ID, "--env-kwargs", "split=test", "-f", str(tmp_path)], capsys)
-    assert "train layouts only" in err and not (tmp_path / "bc").exists()
+@pytest.mark.parametrize(
+    ("split", "said"),
+    [
+        ("test", "(the test split is for reporting (ucpr evaluate))"),
+        ("validation", "(the validation split is for choosing among trained policies"),
+        ("nosuch", "(splits: train, test, validation)"),
+    ],
+)
+def test_imitate_refuses_a_split_other_than_train_naming_it(tmp_path, capsys, split, said):
+    argv = ["--env", ID, "--env-kwargs", f"split={split}", "-f", str(tmp_path)]
+    err = _exit2(im.main, argv, capsys)
+    assert f"split={split!r}: imitation learns from the train layouts only {said}" in err, err
+    assert not (tmp_path / "bc").exists()
 
 
 def test_previous_action_kwarg_keeps_the_last_action_in_the_observation():

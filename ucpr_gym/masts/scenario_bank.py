@@ -54,6 +54,7 @@ __all__ = [
     "DEFAULT_BANK_PATH",
     "LEVELS",
     "REGENERATE",
+    "SPLIT_PURPOSES",
     "SPLIT_SEEDS",
     "ScenarioBank",
     "REFERENCE",
@@ -71,6 +72,12 @@ READABLE_VERSIONS = (1, 2)
 LEVELS = (1, 2, 3)
 #: First seed of each split (layout j of a split uses seed ``SPLIT_SEEDS[split] + j``).
 SPLIT_SEEDS = {"train": 0, "test": 1_000_000, "validation": 2_000_000}
+#: What each split is for (the words the refusals quote).
+SPLIT_PURPOSES = {
+    "train": "learning",
+    "test": "reporting (ucpr evaluate)",
+    "validation": "choosing among trained policies (ucpr tune scores its trials there)",
+}
 MAX_OBSTACLES = max(LEVELS)
 DEFAULT_BANK_PATH = Path(__file__).resolve().parents[1] / "data" / "scenarios_v1.npz"
 #: How to rebuild the bank (quoted in every error about a missing or corrupt file).

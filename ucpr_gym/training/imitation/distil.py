@@ -16,6 +16,7 @@ import numpy as np
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
 from ucpr_gym.envs.masts.arguments_v1 import DIFFICULTY
 from ucpr_gym.errors import CliError
+from ucpr_gym.masts.scenario_bank import SPLIT_PURPOSES
 from ucpr_gym.seeds import HELD_OUT_SEED
 from ucpr_gym.training.imitation.backends import (
     BATCHED,
@@ -189,10 +190,16 @@ def imitate(
     config = Path(config) if config is not None else default_config_path("ppo", env_id)
     raw, hyper = load_hyperparams(config, "ppo", env_id)
     kwargs = {**hyper.pop("env_kwargs", {}), **(env_kwargs or {})}
-    if kwargs.get("split", "train") != "train":
+    split = kwargs.get("split", "train")
+    if split != "train":
+        purpose = SPLIT_PURPOSES.get(split) if isinstance(split, str) else None
+        why = (
+            f"the {split} split is for {purpose}"
+            if purpose
+            else f"splits: {', '.join(SPLIT_PURPOSES)}"
+        )
         raise CliError(
-            f"env kwarg split={kwargs['split']!r}: imitation learns from the train layouts only "
-            "(the test split is for evaluation)"
+            f"env kwarg split={split!r}: imitation learns from the train layouts only ({why})"
         )
     if hyper.pop("residual_on", None) is not None:
         raise CliError(
