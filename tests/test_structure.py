@@ -8,7 +8,8 @@ what it cannot see or does not count:
 - a function-local import only for an optional dependency, with a comment naming it
   (``# optional: torch``), and the named dependency really imported behind it;
 - no library module outside ``ucpr_gym/cli/`` imports the command line;
-- no source file over 400 lines, no package folder over 16 modules.
+- no source file over 400 lines, no package folder over 16 modules;
+- docs/design.md §1 names every subpackage and every module a contract forbids.
 """
 
 from __future__ import annotations
@@ -287,3 +288,24 @@ def test_layer_contracts_hold():
         [str(exe), "--no-cache", "--no-logo"], cwd=ROOT, capture_output=True, text=True
     )
     assert result.returncode == 0, result.stdout[-3000:]
+
+
+#: How docs/design.md §1 names a forbidden module of a contract (otherwise by its own name).
+_DOC_NAMES = {"stable_baselines3": "SB3", "sb3_contrib": "SB3", "pybullet_data": "pybullet"}
+
+
+def test_design_layers_section_names_every_subpackage_and_forbidden_module():
+    """docs/design.md §1 describes the layers as they are: every second-level package
+    (``training/sbx/`` ...) is named as ``<name>/`` and every module a forbidden contract keeps
+    out of a layer is named too."""
+    design = (ROOT / "docs" / "design.md").read_text(encoding="utf-8")
+    layers = design.split("## 1. Layers", 1)[1].split("\n## 2.", 1)[0]
+    subpackages = {p.parent for p in PACKAGE.glob("*/*/__init__.py")}
+    missing = [
+        str(p.relative_to(PACKAGE)) for p in sorted(subpackages) if f"{p.name}/" not in layers
+    ]
+    for contract in _contracts().values():
+        for module in contract.get("forbidden_modules", []):
+            if not re.search(rf"\b{re.escape(_DOC_NAMES.get(module, module))}\b", layers):
+                missing.append(f"{module} (contract {contract['id']})")
+    assert missing == []

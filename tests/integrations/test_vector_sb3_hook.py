@@ -1,9 +1,10 @@
 """``ucpr train --vec-env native`` and ``ucpr evaluate --backend batched``.
 
-Until an id has its own batched backend, the tests give ``UCPR-v0`` a ``vector_entry_point``
-that returns a ``SyncVectorEnv`` of the PyBullet env: a legitimate vector entry point with
-exactly the batched env's contract (``autoreset_mode`` keyword, Gymnasium's NEXT_STEP by
-default, so the callers must ask for SAME_STEP), so a run on it must equal a DummyVecEnv run.
+The hook, tested apart from any batched physics: the tests replace ``UCPR-v0``'s own
+``vector_entry_point`` (its batched backend, ``UcprTrackingVectorEnv``) by one that returns a
+``SyncVectorEnv`` of the PyBullet env, a legitimate vector entry point with exactly the batched
+env's contract (``autoreset_mode`` keyword, Gymnasium's NEXT_STEP by default, so the callers
+must ask for SAME_STEP), so a run on it must equal a DummyVecEnv run step for step.
 """
 
 from __future__ import annotations
