@@ -58,7 +58,9 @@ def test_train_under_a_file_size_limit_names_the_file(tmp_path):
     err = _limited(20_000, "train", "--env", "UCPR-v0", "--algo", "ppo", "--config",
                    str(_tiny_config(tmp_path)), "-f", str(runs), "--eval-freq", "0",
                    "--no-progress", *FAST)  # fmt: skip
-    assert "model.zip: File too large" in err and str(runs) in err, err
+    # the file of the run folder it was written for, not of the hidden staging folder
+    assert f"{runs}/ppo/UCPR-v0_1/model.zip: File too large (the run was not saved)" in err, err
+    assert not runs.exists()  # no half-made run folder, no staging folder, no empty parents
 
 
 def test_imitate_under_a_file_size_limit_names_the_file(tmp_path):
@@ -66,6 +68,31 @@ def test_imitate_under_a_file_size_limit_names_the_file(tmp_path):
                    "--epochs", "1", "-f", str(tmp_path / "runs"), "--no-progress",
                    *FAST)  # fmt: skip
     assert re.search(r"/(model\.zip|expert_rollouts\.npz): File too large$", err), err
+
+
+def test_train_interrupted_during_learning_leaves_no_run_folder(tmp_path):
+    """The run folder appears only complete: an interrupt inside ``learn`` (after checkpoints
+    and Monitor files exist in the hidden folder) removes everything it made."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from ucpr_gym.training.sb3.train import train
+
+    class Interrupt(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.num_timesteps >= 32:
+                raise KeyboardInterrupt
+            return True
+
+    runs = tmp_path / "runs"
+    with pytest.raises(KeyboardInterrupt):
+        train("UCPR-v0", "ppo", _tiny_config(tmp_path), log_folder=runs, eval_freq=0,
+              save_freq=16, progress_bar=False, env_kwargs={"speed": 16},
+              callbacks=[Interrupt()])  # fmt: skip
+    assert not runs.exists()
+    run = train("UCPR-v0", "ppo", _tiny_config(tmp_path), log_folder=runs, eval_freq=0,
+                progress_bar=False, env_kwargs={"speed": 16})  # fmt: skip
+    assert run == runs / "ppo" / "UCPR-v0_1" and (run / "model.zip").is_file()  # no number burnt
+    assert sorted(p.name for p in (runs / "ppo").iterdir()) == ["UCPR-v0_1"]
 
 
 def test_tune_under_a_file_size_limit_names_the_journal(tmp_path):

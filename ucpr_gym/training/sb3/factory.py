@@ -1,5 +1,5 @@
 """Shared pieces of the training commands: algorithms, hyperparameter YAML, ``--env-kwargs``,
-the vec-env class, run folders and the check that the ``train`` extra is installed.
+the vec-env class and the check that the ``train`` extra is installed.
 
 The command parsers read their choices here, so this module imports no optional dependency at
 module level: SB3 and torch are imported by the functions that need them. The envs training
@@ -10,14 +10,11 @@ from __future__ import annotations
 import difflib
 import importlib
 import inspect
-import shutil
-import tempfile
 from pathlib import Path
 from typing import Any
 
 import ucpr_gym
 from ucpr_gym.config_io import CONFIG_DIR, ConfigError, load_yaml, parse_yaml, short_repr
-from ucpr_gym.durable import publish_dir
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.frame_stack import check_frame_stack
 from ucpr_gym.training.sb3.hyperparam_ranges import check_hyperparam
@@ -40,11 +37,9 @@ __all__ = [
     "error_reason",
     "framework_of",
     "load_hyperparams",
-    "next_run_dir",
     "parse_env_kwargs",
     "require_extra",
     "schedule",
-    "StagedRunDir",
     "vec_env_class",
 ]
 
@@ -332,66 +327,3 @@ def error_reason(err: BaseException, limit: int = 200) -> str:
     """One short line saying what ``err`` is (its type when it has no message)."""
     text = " ".join(str(err).split())
     return f"{type(err).__name__}: {text}"[:limit] if text else type(err).__name__
-
-
-def _next_free(root: Path, env_id: str) -> Path:
-    taken = [
-        int(p.name.rsplit("_", 1)[1])
-        for p in root.glob(f"{env_id}_*")
-        if p.name.rsplit("_", 1)[1].isdigit()
-    ]
-    return root / f"{env_id}_{max(taken, default=0) + 1}"
-
-
-def next_run_dir(root: Path, env_id: str) -> Path:
-    """Create and return ``root/<env_id>_<k>`` with the next free k (rl-zoo3 layout)."""
-    root.mkdir(parents=True, exist_ok=True)
-    run = _next_free(root, env_id)
-    run.mkdir()
-    return run
-
-
-class StagedRunDir:
-    """A run folder built under a hidden temporary name in ``root`` and published as
-    ``root/<env_id>_<k>`` (the next free k) only once the run has started, so that a failed
-    start leaves no folder and burns no run number.
-
-    ``path`` is the folder to build in; :meth:`publish` renames it and returns the final
-    name; :meth:`discard` removes it and the folders of ``root`` it created. A ``root`` that
-    exists but is not a directory raises :class:`CliError` (nothing created).
-    """
-
-    def __init__(self, root: Path, env_id: str, option: str = "-f/--log-folder"):
-        root = Path(root)
-        for parent in (root, *root.parents):
-            if parent.exists() and not parent.is_dir():
-                raise CliError(f"{option} {root}: {parent} is not a directory")
-        self._created = [p for p in (root, *root.parents) if not p.exists()]
-        root.mkdir(parents=True, exist_ok=True)
-        self.root, self.env_id = root, env_id
-        self.path = Path(tempfile.mkdtemp(prefix=f".{env_id}_", suffix=".partial", dir=root))
-        self.published: Path | None = None
-
-    def publish(self) -> Path:
-        """Rename the folder to ``root/<env_id>_<k>`` (atomic; the next free k), its files and
-        the rename flushed to disk (:func:`ucpr_gym.durable.publish_dir`)."""
-        while True:
-            run = _next_free(self.root, self.env_id)
-            try:
-                run.mkdir()  # claim the number (another run may claim one at the same time)
-            except FileExistsError:
-                continue
-            publish_dir(self.path, run)  # fsynced, then renamed over the empty claimed folder
-            self.published = self.path = run
-            return run
-
-    def discard(self) -> None:
-        """Remove the unpublished folder and the (then empty) folders it created."""
-        if self.published is not None:
-            return
-        shutil.rmtree(self.path, ignore_errors=True)
-        for folder in self._created:  # deepest first
-            try:
-                folder.rmdir()
-            except OSError:
-                break

@@ -17,7 +17,8 @@ import numpy as np
 from ucpr_gym.config_io import dump_yaml
 from ucpr_gym.durable import naming_file
 from ucpr_gym.errors import CliError
-from ucpr_gym.training.sb3.factory import StagedRunDir, error_reason
+from ucpr_gym.training.run_folders import StagedRunDir
+from ucpr_gym.training.sb3.factory import error_reason
 from ucpr_gym.training.sb3.normalization import save_normalization
 
 __all__ = [
@@ -226,7 +227,7 @@ def new_fitted_run(
 ) -> tuple[Any, StagedRunDir]:
     """A new PPO model of ``policy`` on ``venv`` for a fitted policy (hyperparameters PPO
     refuses raise a CliError naming ``config``) and its run folder, staged in ``root`` and
-    published as ``root/<env_id>_<k>`` (:class:`~ucpr_gym.training.sb3.factory.StagedRunDir`)."""
+    published as ``root/<env_id>_<k>`` (:class:`~ucpr_gym.training.run_folders.StagedRunDir`)."""
     from stable_baselines3 import PPO  # optional: stable_baselines3
 
     try:

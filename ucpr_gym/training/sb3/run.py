@@ -25,10 +25,10 @@ from ucpr_gym.durable import naming_file
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.pretrained import read_run_config, resolve_model_path
 from ucpr_gym.training.progress_callback import StderrProgressBar
+from ucpr_gym.training.run_folders import StagedRunDir
 from ucpr_gym.training.sb3.environments import check_env_starts
 from ucpr_gym.training.sb3.factory import (
     DEFAULT_SAVE_FREQ,
-    StagedRunDir,
     algo_class,
     check_algo,
     check_env_id,
@@ -172,6 +172,12 @@ def train(
 ) -> Path:
     """Train and save one run; returns its folder. Bad input raises CliError/ValueError.
 
+    The run is built in a hidden folder and published as ``<log_folder>/<algo>/<env>_<k>``
+    only once every file of it is written (:mod:`ucpr_gym.training.run_folders`): a failure or
+    an interrupt, before or during training or while saving, leaves no run folder (the
+    checkpoints of the hidden one go with it), and an error about one of its files names the
+    file under the run folder it was written for.
+
     ``config.yml`` records ``n_timesteps`` (asked) and ``n_timesteps_trained`` (taken: PPO
     collects whole rollouts of ``n_steps × n_envs``, off-policy algorithms steps of ``n_envs``)
     and ``wall_time_s``, the wall-clock seconds of ``learn`` (training, incl. its evaluations
@@ -231,11 +237,12 @@ def train(
     if vec_env == NATIVE:  # fails before any folder exists
         make_native_vec_env(env_id, 1, None, kwargs, residual_on=residual_on).close()
 
-    # Everything is built in a hidden folder, published as <env>_<k> once it all worked.
+    # Everything is built in a hidden folder, published as <env>_<k> once all of it is written.
     staged = StagedRunDir(Path(log_folder) / algo, env_id)
+    run = staged.path
     venv = eval_env = None
     try:
-        venv = make_vec(env_id, kwargs, n_envs, seed, vec_env, staged.path / "monitor", residual_on)
+        venv = make_vec(env_id, kwargs, n_envs, seed, vec_env, run / "monitor", residual_on)
         eval_vec = NATIVE if vec_env == NATIVE else "dummy"
         eval_env = make_vec(env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, eval_vec, None, residual_on)
         venv, eval_env = stack_vec_env(venv, frame_stack), stack_vec_env(eval_env, frame_stack)
@@ -261,57 +268,50 @@ def train(
                 raise CliError(f"--resume: model {resume_model} was trained on other spaces")
         else:
             model = _new_model(cls, algo, config, policy, venv, seed=seed, verbose=verbose, **hyper)
-        run = staged.publish()
-    except BaseException:
-        for v in (venv, eval_env):
-            if v is not None:
-                v.close()
-        staged.discard()
-        raise
-    model.tensorboard_log = str(run / "tb")
-    all_callbacks = [
-        CheckpointCallback(
-            save_freq=max(every // n_envs, 1),
-            save_path=str(run / "checkpoints"),
-            name_prefix="model",
-            save_vecnormalize=bool(normalize),
-        )
-    ]
-    if eval_freq > 0:
-        all_callbacks.append(
-            TaskMetricsEvalCallback(
-                eval_env,
-                best_model_save_path=str(run),
-                log_path=str(run),
-                eval_freq=max(eval_freq // n_envs, 1),
-                n_eval_episodes=eval_episodes,
-                deterministic=True,
-                verbose=verbose,
+        model.tensorboard_log = str(run / "tb")
+        all_callbacks = [
+            CheckpointCallback(
+                save_freq=max(every // n_envs, 1),
+                save_path=str(run / "checkpoints"),
+                name_prefix="model",
+                save_vecnormalize=bool(normalize),
             )
-        )
-    resolved = {
-        "env": env_id,
-        "algo": algo,
-        "framework": framework,
-        "config": str(config),
-        "seed": seed,
-        "n_timesteps": total,
-        "n_envs": n_envs,
-        "vec_env": vec_env,
-        "env_kwargs": kwargs,
-        "residual_on": residual_on,
-        "frame_stack": frame_stack,
-        "eval_freq": eval_freq,
-        "eval_episodes": eval_episodes,
-        "save_freq": every,
-        "resumed_from": None if resume_model is None else str(resume_model),
-        "hyperparams": raw,
-    }
-    (run / "config.yml").write_text(dump_yaml(resolved))
-    (run / "command.txt").write_text((command or "ucpr_gym.training.sb3.train.train(...)") + "\n")
-    start = model.num_timesteps if resume_model is not None else 0
-    t0 = time.perf_counter()
-    try:
+        ]
+        if eval_freq > 0:
+            all_callbacks.append(
+                TaskMetricsEvalCallback(
+                    eval_env,
+                    best_model_save_path=str(run),
+                    log_path=str(run),
+                    eval_freq=max(eval_freq // n_envs, 1),
+                    n_eval_episodes=eval_episodes,
+                    deterministic=True,
+                    verbose=verbose,
+                )
+            )
+        resolved = {
+            "env": env_id,
+            "algo": algo,
+            "framework": framework,
+            "config": str(config),
+            "seed": seed,
+            "n_timesteps": total,
+            "n_envs": n_envs,
+            "vec_env": vec_env,
+            "env_kwargs": kwargs,
+            "residual_on": residual_on,
+            "frame_stack": frame_stack,
+            "eval_freq": eval_freq,
+            "eval_episodes": eval_episodes,
+            "save_freq": every,
+            "resumed_from": None if resume_model is None else str(resume_model),
+            "hyperparams": raw,
+        }
+        (run / "config.yml").write_text(dump_yaml(resolved))
+        text = command or "ucpr_gym.training.sb3.train.train(...)"
+        (run / "command.txt").write_text(text + "\n")
+        start = model.num_timesteps if resume_model is not None else 0
+        t0 = time.perf_counter()
         model.learn(
             total_timesteps=total,
             callback=[
@@ -334,7 +334,18 @@ def train(
         resolved["n_timesteps_trained"] = int(model.num_timesteps - start)
         resolved["wall_time_s"] = round(time.perf_counter() - t0, 3)
         (run / "config.yml").write_text(dump_yaml(resolved))
-    finally:
-        venv.close()
-        eval_env.close()
-    return run
+        _close(venv, eval_env)  # the Monitor files flushed before the folder is
+        venv = eval_env = None
+        return staged.publish()
+    except BaseException as exc:
+        try:
+            _close(venv, eval_env)
+        finally:
+            staged.discard_after(exc)
+        raise
+
+
+def _close(*vec_envs: Any) -> None:
+    for v in vec_envs:
+        if v is not None:
+            v.close()
