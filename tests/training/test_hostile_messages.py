@@ -64,10 +64,16 @@ def test_train_under_a_file_size_limit_names_the_file(tmp_path):
 
 
 def test_imitate_under_a_file_size_limit_names_the_file(tmp_path):
+    runs = tmp_path / "runs"
     err = _limited(30_000, "imitate", "--env", "UCPR-v0", "--episodes", "1", "--dagger", "0",
-                   "--epochs", "1", "-f", str(tmp_path / "runs"), "--no-progress",
-                   *FAST)  # fmt: skip
-    assert re.search(r"/(model\.zip|expert_rollouts\.npz): File too large$", err), err
+                   "--epochs", "1", "-f", str(runs), "--no-progress", *FAST)  # fmt: skip
+    assert ".partial" not in err, err
+    named = re.escape(f"{runs}/bc/UCPR-v0_1/")
+    pattern = (
+        named + r"(model\.zip|expert_rollouts\.npz): File too large \(the run was not saved\)$"
+    )
+    assert re.search(pattern, err), err
+    assert not runs.exists()
 
 
 def test_train_interrupted_during_learning_leaves_no_run_folder(tmp_path):

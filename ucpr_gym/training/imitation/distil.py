@@ -388,9 +388,9 @@ def imitate(
         )
         venv.close()
         run = staged.publish()
-    except BaseException:
+    except BaseException as exc:
         if staged is not None:
-            staged.discard()
+            staged.discard_after(exc)  # an OSError about one of its files: named as the user's
         raise
     finally:
         env.close()

@@ -222,9 +222,9 @@ def train_student(
         text = command or "ucpr_gym.training.oracle.student.train_student(...)"
         write_fitted_run(run, model, norm if normalize else None, rows, resolved, text)
         run = staged.publish()
-    except BaseException:
+    except BaseException as exc:
         if staged is not None:
-            staged.discard()
+            staged.discard_after(exc)  # an OSError about one of its files: named as the user's
         raise
     finally:
         env.close()
