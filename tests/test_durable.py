@@ -86,3 +86,53 @@ def test_replace_file_keeps_the_mode_and_a_failed_write_leaves_the_file_as_it_wa
     assert dest.read_text() == "new\n" and sorted(p.name for p in tmp_path.iterdir()) == [
         "board.csv"
     ]
+
+
+def _killed_mid_write(dest: Path) -> Path:
+    """The partial file a ``replace_file(dest)`` killed by SIGKILL between its write and its
+    rename leaves (a real writer process, its real file)."""
+    import subprocess
+    import sys
+
+    code = (
+        "import os, signal, sys\n"
+        "from ucpr_gym import durable\n"
+        "os.replace = lambda *a: os.kill(os.getpid(), signal.SIGKILL)\n"
+        "durable.replace_file(sys.argv[1], 'half\\n')\n"
+    )
+    before = set(dest.parent.iterdir())
+    res = subprocess.run([sys.executable, "-c", code, str(dest)], check=False, timeout=60)
+    assert res.returncode == -9
+    (left,) = set(dest.parent.iterdir()) - before
+    assert left.name.startswith(TMP_PREFIX) and left.read_text() == "half\n"
+    return left
+
+
+def _age(path: Path, seconds: float) -> None:
+    import time
+
+    os.utime(path, (time.time() - seconds, time.time() - seconds))
+
+
+def test_replace_file_removes_the_stale_partial_of_a_killed_write_of_the_same_file(tmp_path):
+    dest, other = tmp_path / "board.csv", tmp_path / "notes.csv"
+    dest.write_text("old\n")
+    stale, fresh = _killed_mid_write(dest), _killed_mid_write(dest)
+    other_stale = _killed_mid_write(other)
+    for path in (stale, other_stale):
+        _age(path, durable.STALE_PARTIAL_AGE_S + 60)
+    _age(fresh, durable.STALE_PARTIAL_AGE_S - 60)  # its writer might be alive elsewhere
+    live = tmp_path / f"{TMP_PREFIX}{os.getpid()}-board.csv.live"
+    live.write_text("being written")
+    _age(live, 10 * durable.STALE_PARTIAL_AGE_S)  # a live writer, however old: kept
+    folder = tmp_path / f"{stale.name}.d"
+    folder.mkdir()
+    _age(folder, 10 * durable.STALE_PARTIAL_AGE_S)  # a folder is never a partial file
+    assert dest.read_text() == "old\n"
+    replace_file(dest, "new\n")
+    assert dest.read_text() == "new\n"
+    assert not stale.exists()
+    assert fresh.exists() and live.exists() and folder.exists()
+    assert other_stale.exists()  # another destination's: removed by its own next write
+    replace_file(other, "x\n")
+    assert not other_stale.exists()

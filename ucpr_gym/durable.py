@@ -15,6 +15,16 @@ that name. :func:`publish_dir` then
 
 A kill that skips the clean-up (SIGKILL, OOM) leaves only a hidden staging folder, which
 :func:`clean_stale_partials` removes once its process is gone.
+
+:func:`replace_file` writes one file the same way, through a hidden
+``.ucpr-partial-<pid>-<name>.*`` file beside it. A kill mid-write leaves that file; the next
+:func:`replace_file` of the same destination removes it when it is stale
+(:func:`clean_stale_partial_files`): its writer's pid is not a live process here **and** it has
+not changed for :data:`STALE_PARTIAL_AGE_S`. Both, because each alone can hit a live writer: a
+pid is only judged within this host's pid namespace (a writer in another container or on
+another NFS client looks dead), and a live writer may be stopped or slow. A writer's file is
+written right after it is created, so a live one is young; and if a removal ever did hit a live
+writer, that writer's rename fails and reports it (its destination is never half-written).
 """
 
 from __future__ import annotations
@@ -24,12 +34,16 @@ import ctypes
 import errno
 import os
 import shutil
+import stat
 import tempfile
+import time
 from collections.abc import Iterator
 from pathlib import Path
 
 __all__ = [
     "TMP_PREFIX",
+    "STALE_PARTIAL_AGE_S",
+    "clean_stale_partial_files",
     "clean_stale_partials",
     "fsync_path",
     "fsync_tree",
@@ -41,6 +55,11 @@ __all__ = [
 ]
 
 TMP_PREFIX = ".ucpr-partial-"
+#: Seconds without change after which a partial file of a dead writer is stale (an hour: far
+#: longer than writing and fsyncing any text file :func:`replace_file` writes).
+STALE_PARTIAL_AGE_S = 3600.0
+#: How much of the destination's name a partial file of :func:`replace_file` carries.
+_NAME_CHARS = 64
 _RENAME_EXCHANGE = 2  # linux/fs.h
 _AT_FDCWD = -100
 
@@ -145,13 +164,51 @@ def publish_dir(staged: str | Path, dest: str | Path) -> Path:
     return dest
 
 
+def _partial_file_stem(dest: Path) -> str:
+    return f"{dest.name[:_NAME_CHARS]}."
+
+
+def clean_stale_partial_files(dest: str | Path, now_s: float | None = None) -> list[Path]:
+    """Remove the stale partial files :func:`replace_file` left for ``dest`` (module
+    docstring): regular files ``.ucpr-partial-<pid>-<name>.*`` beside it whose ``pid`` is no
+    live process and that have not changed for :data:`STALE_PARTIAL_AGE_S` before ``now_s``
+    (default: now). Folders (staging folders) and other files are left alone. Returns the
+    removed paths."""
+    dest = Path(dest)
+    now_s = time.time() if now_s is None else now_s
+    stem, removed = _partial_file_stem(dest), []
+    try:
+        entries = list(os.scandir(dest.parent))
+    except OSError:
+        return removed
+    for entry in entries:
+        pid_text, _, rest = entry.name.removeprefix(TMP_PREFIX).partition("-")
+        ours = entry.name.startswith(TMP_PREFIX) and pid_text.isdigit()
+        if not (ours and rest.startswith(stem)):
+            continue
+        try:
+            info = entry.stat(follow_symlinks=False)
+        except OSError:
+            continue
+        old = now_s - info.st_mtime > STALE_PARTIAL_AGE_S
+        if stat.S_ISREG(info.st_mode) and old and not _pid_alive(int(pid_text)):
+            with contextlib.suppress(OSError):
+                os.unlink(entry.path)
+                removed.append(Path(entry.path))
+    return removed
+
+
 def replace_file(dest: str | Path, text: str) -> Path:
-    """Write ``text`` (UTF-8) to the file ``dest`` durably: into a hidden ``.ucpr-partial-*``
-    file beside it, fsynced, renamed over ``dest`` (an existing file keeps its mode), then the
-    folder fsynced. A failure leaves ``dest`` as it was and no temporary file behind."""
+    """Write ``text`` (UTF-8) to the file ``dest`` durably: into a hidden
+    ``.ucpr-partial-<pid>-<name>.*`` file beside it, fsynced, renamed over ``dest`` (an
+    existing file keeps its mode), then the folder fsynced. A failure leaves ``dest`` as it was
+    and no temporary file behind; the stale partial files a killed earlier write of ``dest``
+    left are removed first (:func:`clean_stale_partial_files`)."""
     dest = Path(os.path.realpath(dest))  # a symlink stays a link to the replaced file
     mode = dest.stat().st_mode & 0o7777 if dest.is_file() else 0o666 & ~umask()
-    fd, tmp = tempfile.mkstemp(prefix=f"{TMP_PREFIX}{os.getpid()}-", dir=dest.parent)
+    clean_stale_partial_files(dest)
+    prefix = f"{TMP_PREFIX}{os.getpid()}-{_partial_file_stem(dest)}"
+    fd, tmp = tempfile.mkstemp(prefix=prefix, dir=dest.parent)
     try:
         with naming_file(dest), os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
             fh.write(text)
