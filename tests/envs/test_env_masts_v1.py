@@ -123,7 +123,7 @@ def test_an_episode_ending_within_a_decision_draws_only_the_readings_it_made():
     fast = gym.make("UCPR-Masts-v1", decision_hz=50).unwrapped
     slow = gym.make("UCPR-Masts-v1").unwrapped
     try:
-        index = int(slow._pool[1])
+        index = int(slow.layout_pool[1])
         n_fast, info_fast = _run_to_the_end(fast, 2, index)
         n_slow, info_slow = _run_to_the_end(slow, 2, index)
         assert n_fast == n_slow and n_slow % slow.steps_per_decision != 0  # ended within one

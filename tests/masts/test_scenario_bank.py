@@ -133,8 +133,8 @@ def test_a_bank_without_an_array_or_with_non_finite_obstacles_is_corrupt(tmp_pat
 
 def test_max_obstacles_draws_the_levels_up_to_it(bank):
     env = gym.make("UCPR-Masts-v1", max_obstacles=2).unwrapped
-    assert set(bank.level[env._pool]) == {1, 2}
-    assert np.all(bank.split[env._pool] == 0)
+    assert set(bank.level[env.layout_pool]) == {1, 2}
+    assert np.all(bank.split[env.layout_pool] == 0)
     env.close()
 
 
@@ -188,7 +188,7 @@ def test_splits_and_levels_draw_from_their_own_layouts(bank):
     assert bank.split[info["bank_index"]] == 0 and bank.level[info["bank_index"]] == 1
     env.close()
     env = gym.make("UCPR-Masts-v1", split="validation", difficulty="hard").unwrapped
-    assert set(bank.split[env._pool]) == {2} and set(bank.level[env._pool]) == {3}
+    assert set(bank.split[env.layout_pool]) == {2} and set(bank.level[env.layout_pool]) == {3}
     for seed in range(4):
         _, info = env.reset(seed=seed)
         assert bank.split[info["bank_index"]] == 2 and len(info["obstacles"]) == 3

@@ -15,6 +15,7 @@ from agents import evaluate as ev
 from agents import imitate as im
 from tests.cli_checks import exit2 as _exit2
 from ucpr_gym.baselines import MastPlannerPolicy, scripted_baselines
+from ucpr_gym.errors import CliError
 from ucpr_gym.figures.masts import episode_scene
 from ucpr_gym.training.evaluate.masts import bank_episodes
 
@@ -92,6 +93,25 @@ def test_evaluate_split_bad_input(tmp_path, capsys, argv, match):
         err = capsys.readouterr().err
     assert match in err
     assert not (tmp_path / "o").exists()
+
+
+def test_bank_episodes_replay_the_pool_the_env_draws_from_with_max_obstacles(capsys):
+    """``max_obstacles=2`` draws from levels 1 and 2: evaluation replays that pool, not the
+    level-1 layouts of the default difficulty."""
+    from ucpr_gym.training.imitation.distil import layout_options
+
+    env = gym.make(ID, split="test", max_obstacles=2)
+    bank = env.unwrapped.bank
+    pool = bank.indices((1, 2), "test")
+    eps = bank_episodes(env, 10**6)
+    assert [e["bank_index"] for e in eps] == [int(j) for j in pool]
+    assert set(bank.level[[e["bank_index"] for e in eps]]) == {1, 2}
+    assert f"has {len(pool)} layouts at max_obstacles=2;" in capsys.readouterr().out
+    opts = layout_options(env, (0, len(pool) - 1), range(len(pool)))
+    assert [o["bank_index"] for o in opts] == [int(j) for j in pool]  # imitation: the same
+    with pytest.raises(CliError, match=f"{len(pool)} layouts at max_obstacles=2"):
+        layout_options(env, (0, len(pool)), range(1))
+    env.close()
 
 
 @pytest.mark.parametrize(

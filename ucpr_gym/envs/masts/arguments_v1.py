@@ -35,6 +35,14 @@ class MastsV1Arguments:
     decision_hz: float
     steps_per_decision: int
 
+    @property
+    def pool_name(self) -> str:
+        """The layouts' levels as the arguments name them: ``difficulty 'easy'``, or
+        ``max_obstacles=2`` where ``max_obstacles`` chose other levels than the difficulty."""
+        if self.levels == DIFFICULTY[self.difficulty]:
+            return f"difficulty {self.difficulty!r}"
+        return f"max_obstacles={max(self.levels)}"
+
     @classmethod
     def checked(
         cls,

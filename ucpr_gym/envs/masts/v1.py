@@ -109,7 +109,8 @@ class UcprMastsV1Env(UcprMastsEnv):
     observation — the ablations that measured what each group gives a policy; the dynamics,
     rewards and ``info`` are unchanged). ``max_obstacles`` (v0's name; default None)
     draws from the levels 1 … ``max_obstacles`` instead of ``difficulty``; it must be a level
-    of the bank (1, 2 or 3) and cannot be combined with a ``difficulty``.
+    of the bank (1, 2 or 3) and cannot be combined with a ``difficulty``. ``env.layout_pool``:
+    the bank indices a reset draws from (bank order), what evaluation and imitation replay.
 
     ## Version History
     - v1: scenario bank with train/validation/test splits, 1–3 obstacles, decision interval.
@@ -155,7 +156,7 @@ class UcprMastsV1Env(UcprMastsEnv):
             decision_hz=decision_hz,
         )
         self.bank = load_bank_for(bank, path, planner, speed, control_hz)
-        self._pool = self.bank.indices(args.levels, split)
+        self.layout_pool = self.bank.indices(args.levels, split)
         shared = dict(
             speed=speed,
             control_hz=control_hz,
@@ -187,7 +188,7 @@ class UcprMastsV1Env(UcprMastsEnv):
             omit_observation=args.omit_observation,
             max_obstacles=max_obstacles,
         )
-        self.split, self.difficulty = split, difficulty
+        self.split, self.difficulty, self.pool_name = split, difficulty, args.pool_name
         self.decision_hz = args.decision_hz
         self.steps_per_decision = args.steps_per_decision
         self.decision_steps = -(-self.episode_steps // self.steps_per_decision)
@@ -229,7 +230,7 @@ class UcprMastsV1Env(UcprMastsEnv):
         if "bank_index" in options:
             index = bank_index_option(self.bank, options, self.split)
         else:
-            index = int(self._pool[rng.integers(len(self._pool))])
+            index = int(self.layout_pool[rng.integers(len(self.layout_pool))])
         self._bank_index = index
         return self.bank.layout(index)
 

@@ -4,7 +4,8 @@ the masts table and figures.
 On an env with a scenario bank (``UCPR-Masts-v1``) the episodes run on the ``--split``
 layouts (default ``test``; training draws from ``train``, ``ucpr tune`` scores its trials on
 ``validation``), one layout per episode: episode ``i`` (seed ``seed + i``) replays layout ``i``
-of the split at the env's ``difficulty`` (bank order; the seed draws the robot's
+of the split at the env's ``difficulty`` (or ``max_obstacles``: the layouts its resets draw
+from, bank order; the seed draws the robot's
 randomisation), so every policy meets the same layouts and no layout twice; the episode count
 is capped at the split's layout count.
 """
@@ -16,7 +17,6 @@ from pathlib import Path
 from typing import Any
 
 from ucpr_gym.durable import naming_file
-from ucpr_gym.envs.masts.arguments_v1 import DIFFICULTY
 from ucpr_gym.envs.masts.v0 import UcprMastsEnv
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.loop import MASTS_METRICS
@@ -62,18 +62,19 @@ def evaluation_split(
 
 
 def bank_episodes(probe: Any, n: int) -> list[dict[str, Any]] | None:
-    """One ``{"bank_index": j}`` per episode: the probe env's split's layouts at its
-    difficulty, in bank order, at most ``n``; None for an env without a scenario bank."""
+    """One ``{"bank_index": j}`` per episode: the layouts the probe env's resets draw from
+    (its ``layout_pool``: its split's layouts of the levels of its ``difficulty`` or of its
+    ``max_obstacles``), in bank order, at most ``n``; None for an env without a scenario bank."""
     base = probe.unwrapped
     if not hasattr(base, "bank"):
         return None
-    pool = base.bank.indices(DIFFICULTY[base.difficulty], base.split)
+    pool = base.layout_pool
     if len(pool) == 0:
-        raise CliError(f"the scenario bank has no {base.split} layouts at {base.difficulty!r}")
+        raise CliError(f"the scenario bank has no {base.split} layouts at {base.pool_name}")
     if len(pool) < n:
         print(
-            f"note: the {base.split} split has {len(pool)} layouts at difficulty "
-            f"{base.difficulty!r}; evaluating {len(pool)} episodes (one per layout)"
+            f"note: the {base.split} split has {len(pool)} layouts at {base.pool_name}; "
+            f"evaluating {len(pool)} episodes (one per layout)"
         )
     return [{"bank_index": int(j)} for j in pool[:n]]
 

@@ -14,7 +14,6 @@ from typing import Any
 import numpy as np
 
 from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
-from ucpr_gym.envs.masts.arguments_v1 import DIFFICULTY
 from ucpr_gym.errors import CliError
 from ucpr_gym.masts.scenario_bank import SPLIT_PURPOSES
 from ucpr_gym.seeds import HELD_OUT_SEED
@@ -83,19 +82,19 @@ def layout_options(
 ) -> list[dict[str, Any]] | None:
     """Reset options for the episodes of ``seeds``: with ``layouts`` = (first, last), the
     episode of seed ``e`` replays layout ``first + e mod (last − first + 1)`` of the env's
-    split at its difficulty (bank order, the order ``ucpr evaluate --split train`` uses), so
+    ``layout_pool`` (bank order, the order ``ucpr evaluate --split train`` uses), so
     that layouts outside that range (e.g. validation layouts) never reach training."""
     if layouts is None:
         return None
     base = env.unwrapped
     if not hasattr(base, "bank"):
         raise CliError("--layouts: this env has no scenario bank (UCPR-Masts-v1 has)")
-    pool = base.bank.indices(DIFFICULTY[base.difficulty], base.split)
+    pool = base.layout_pool  # the layouts its resets draw from (difficulty or max_obstacles)
     first, last = layouts
     if not 0 <= first <= last < len(pool):
         raise CliError(
             f"--layouts {first}-{last}: the {base.split} split has {len(pool)} layouts at "
-            f"difficulty {base.difficulty!r}; give FIRST-LAST within 0-{len(pool) - 1}"
+            f"{base.pool_name}; give FIRST-LAST within 0-{len(pool) - 1}"
         )
     n = last - first + 1
     return [{"bank_index": int(pool[first + e % n])} for e in seeds]
