@@ -222,9 +222,12 @@ def test_seeds_run_one_config_per_training_seed(tmp_path, capsys):
 
 
 def test_a_failing_trial_is_failed_with_its_error_and_the_study_goes_on(tmp_path, capsys):
-    # a layer of -1 units: torch refuses it when the trial builds the policy (batch_size 1,
-    # which PPO refuses too, is now refused with the space, before any study: test_tune_hostile)
-    params = "  policy_kwargs.net_arch: {distribution: categorical, choices: [[-1]]}\n"
+    # an optimizer argument Adam does not take: torch refuses it when the trial builds the
+    # policy (a layer of -1 units and batch_size 1, which fail there too, are now refused with
+    # the space, before any study: test_tune_hostile, test_net_arch)
+    params = (
+        "  policy_kwargs.optimizer_kwargs: {distribution: categorical, choices: [{bogus: 1}]}\n"
+    )
     space = _space(tmp_path / "space", params)
     code = _tune(_args(space, tmp_path / "runs", "--n-trials", "2"))
     out = capsys.readouterr().out
