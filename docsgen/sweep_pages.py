@@ -27,6 +27,8 @@ DATA = ROOT / "docs" / "results" / "sweeps"
 PAGE = "results/sweeps.md"
 _STUDY = re.compile(r"--study-name (\S+)")
 _TASKS = ("UCPR-v0", "UCPR-Masts-v1")
+#: How a trial state other than COMPLETE reads on the page (RUNNING: its worker was stopped).
+_STATES = {"FAIL": "failed", "PRUNED": "pruned", "RUNNING": "stopped unfinished"}
 _ORDER = ("ppo", "sac", "tqc", "recurrent_ppo", "crossq")
 
 
@@ -116,7 +118,8 @@ def _summary_row(s: Sweep) -> str:
     workers = len({t["worker"] for t in s.trials})
     best = s.best()
     counts = f"{states.count('COMPLETE')} complete" + "".join(
-        f", {states.count(k)} {k.lower()}" for k in ("PRUNED", "FAIL") if k in states
+        f", {states.count(k)} {_STATES.get(k, k.lower())}"
+        for k in sorted(set(states) - {"COMPLETE"})
     )
     return (
         f"| {s.env_id} | {s.algo} | {space} | `{s.study}` | {counts} | "
