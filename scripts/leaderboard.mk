@@ -1,7 +1,7 @@
 # The leaderboard's learned rows (docs/results/learners.md), reproducible; run from the
 # repository root with the train extra (and the jax extra for SBX):
 #
-#   make -f scripts/leaderboard.mk -j2 rows        # retrain the shipped tuned configs, 5 seeds each,
+#   make -f scripts/leaderboard.mk -j2 rows        # retrain each shipped tuned config, 5 seeds each,
 #                                                  # and evaluate them into $(OUT)/leaderboard_<env>.csv
 #   make -f scripts/leaderboard.mk -j2 sweeps PG=postgresql://USER@HOST/DB
 #                                                  # rerun every sweep (two workers per study);
@@ -67,7 +67,9 @@ endif
 endif
 
 .PHONY: rows sweeps
-rows: $(foreach t,ucpr masts_v1,$(foreach a,$(ALGOS),$(S)/$(a)_$(t)-eval))
+# the rows: every learner with a shipped tuned config (a sweep that has not run has none)
+ROWS := $(foreach t,ucpr masts_v1,$(foreach a,$(ALGOS),$(if $(wildcard $(SHIPPED)/$(a)_$(t)_tuned.yaml),$(a)_$(t))))
+rows: $(foreach r,$(ROWS),$(S)/$(r)-eval)
 sweeps: $(foreach t,ucpr masts_v1,$(foreach a,$(ALGOS),$(S)/$(a)_$(t)-tuned))
 
 $(S) $(LOG) $(TUNED):

@@ -5,6 +5,7 @@ anything."""
 
 from __future__ import annotations
 
+import csv
 import re
 import shlex
 import shutil
@@ -12,6 +13,7 @@ import subprocess
 from pathlib import Path
 
 import pytest
+import yaml
 
 from ucpr_gym.cli.evaluate import build_parser as evaluate_parser
 from ucpr_gym.cli.train import build_parser as train_parser
@@ -51,21 +53,35 @@ def _parsed(words: list[str]):
     return verb, PARSERS[verb]().parse_args(args)
 
 
-def test_rows_are_five_seeds_at_each_protocols_budget(tmp_path):
+def test_rows_are_five_seeds_of_each_tuned_config_at_its_protocols_budget(tmp_path):
     commands = [_parsed(w) for w in _dry_run(tmp_path, "rows")]
     trains = [a for verb, a in commands if verb == "train"]
     evaluations = [a for verb, a in commands if verb == "evaluate"]
-    assert len(evaluations) == 8 and len(trains) == 16  # 4 learners x 2 tasks, seeds in 2 halves
-    for args in trains:
-        assert (ROOT / args.config).is_file(), args.config
-        assert args.n_timesteps == PROTOCOLS[args.env].budget_steps
+    tuned = sorted((ROOT / "configs" / "agents" / "leaderboard").glob("*_tuned.yaml"))
+    assert tuned, "no tuned config is shipped"
+    assert sorted(str(a.config) for a in trains) == sorted(
+        2 * [p.relative_to(ROOT).as_posix() for p in tuned]
+    )  # each tuned config, its seeds in two halves
+    assert len(evaluations) == len(tuned)
     seeds = {}
     for args in trains:
+        assert args.n_timesteps == PROTOCOLS[args.env].budget_steps
         seeds.setdefault((args.env, args.algo), []).extend(args.seeds)
     assert all(sorted(s) == [1000, 1100, 1200, 1300, 1400] for s in seeds.values()), seeds
     for args in evaluations:
         assert args.episodes == PROTOCOLS[args.env].episodes
-        assert args.backend == "batched" and args.policy_name in {a for _, a in seeds}
+        assert args.backend == "batched" and (args.env, args.policy_name) in seeds
+
+
+def test_every_tuned_learners_row_is_on_the_leaderboard():
+    for path in (ROOT / "configs" / "agents" / "leaderboard").glob("*_tuned.yaml"):
+        env_id = next(iter(yaml.safe_load(path.read_text())))
+        board = ROOT / "docs" / "results" / f"leaderboard_{env_id}.csv"
+        with board.open(newline="") as f:
+            names = {r["train_config"]: r for r in csv.DictReader(f)}
+        row = names.get(path.relative_to(ROOT).as_posix())
+        assert row is not None, f"{path.name}: no leaderboard row trained from it"
+        assert int(row["n_seeds"]) >= 5
 
 
 def test_sweeps_are_the_shipped_leaderboard_spaces(tmp_path):
