@@ -67,8 +67,10 @@ endif
 endif
 
 .PHONY: rows sweeps
-# the rows: every learner with a shipped tuned config (a sweep that has not run has none)
-ROWS := $(foreach t,ucpr masts_v1,$(foreach a,$(ALGOS),$(if $(wildcard $(SHIPPED)/$(a)_$(t)_tuned.yaml),$(a)_$(t))))
+# the rows: every learner with a shipped tuned config (a sweep that has not run has none), but
+# those whose 5 seeds at the budget have not been run yet (no leaderboard row): PENDING= runs them
+PENDING ?= sac_ucpr tqc_ucpr
+ROWS := $(filter-out $(PENDING),$(foreach t,ucpr masts_v1,$(foreach a,$(ALGOS),$(if $(wildcard $(SHIPPED)/$(a)_$(t)_tuned.yaml),$(a)_$(t)))))
 rows: $(foreach r,$(ROWS),$(S)/$(r)-eval)
 sweeps: $(foreach t,ucpr masts_v1,$(foreach a,$(ALGOS),$(S)/$(a)_$(t)-tuned))
 
@@ -99,7 +101,7 @@ $(S)/$(1)_$(2)-b: | $(S) $(LOG)
 	touch $$@
 $(S)/$(1)_$(2)-eval: $(S)/$(1)_$(2)-a $(S)/$(1)_$(2)-b
 	$(LOCK) $(UCPR) evaluate --env $(ENV_$(2)) --episodes $(EPISODES_$(2)) \
-	    --model $$$$(ls -d $(OUT)/runs/$(1)_$(2)-[ab]/*/* | sort) --baselines none --backend batched \
+	    --model $$$$(ls -d $(OUT)/runs/$(1)_$(2)-[ab]/*/* | sort) --env-kwargs --baselines none --backend batched \
 	    --out $(OUT)/eval/$(1)_$(2) --leaderboard $(BOARD)/leaderboard_$(ENV_$(2)).csv --policy-name $(1) \
 	    --no-progress > $(LOG)/$(1)_$(2)-eval.log 2>&1
 	touch $$@

@@ -57,7 +57,7 @@ def test_rows_are_five_seeds_of_each_tuned_config_at_its_protocols_budget(tmp_pa
     commands = [_parsed(w) for w in _dry_run(tmp_path, "rows")]
     trains = [a for verb, a in commands if verb == "train"]
     evaluations = [a for verb, a in commands if verb == "evaluate"]
-    tuned = sorted((ROOT / "configs" / "agents" / "leaderboard").glob("*_tuned.yaml"))
+    tuned = [p for p in _tuned() if p.name[: -len("_tuned.yaml")] not in _pending()]
     assert tuned, "no tuned config is shipped"
     assert sorted(str(a.config) for a in trains) == sorted(
         2 * [p.relative_to(ROOT).as_posix() for p in tuned]
@@ -73,13 +73,26 @@ def test_rows_are_five_seeds_of_each_tuned_config_at_its_protocols_budget(tmp_pa
         assert args.backend == "batched" and (args.env, args.policy_name) in seeds
 
 
-def test_every_tuned_learners_row_is_on_the_leaderboard():
-    for path in (ROOT / "configs" / "agents" / "leaderboard").glob("*_tuned.yaml"):
+def _tuned() -> list[Path]:
+    return sorted((ROOT / "configs" / "agents" / "leaderboard").glob("*_tuned.yaml"))
+
+
+def _pending() -> set[str]:
+    """The learners the recipe marks as not yet run at the budget (``PENDING ?= …``)."""
+    return set(re.search(r"^PENDING \?= (.*)$", MK.read_text(), re.MULTILINE).group(1).split())
+
+
+def test_every_tuned_learner_has_its_leaderboard_row_unless_pending():
+    assert _pending() <= {p.name[: -len("_tuned.yaml")] for p in _tuned()}
+    for path in _tuned():
         env_id = next(iter(yaml.safe_load(path.read_text())))
         board = ROOT / "docs" / "results" / f"leaderboard_{env_id}.csv"
         with board.open(newline="") as f:
             names = {r["train_config"]: r for r in csv.DictReader(f)}
         row = names.get(path.relative_to(ROOT).as_posix())
+        if path.name[: -len("_tuned.yaml")] in _pending():
+            assert row is None, f"{path.name} has a row: remove it from PENDING"
+            continue
         assert row is not None, f"{path.name}: no leaderboard row trained from it"
         assert int(row["n_seeds"]) >= 5
 

@@ -1,4 +1,4 @@
-# The leaderboard's tuned config (docs/results/leaderboard.md): the best trial of the sweep
+# The leaderboard's tuned config (docs/results/learners.md): the best trial of the sweep
 # 'ppo-v0-200k', written by `ucpr tune --report` and copied here unchanged below this line.
 # Best trial 21 of study 'ppo-v0-200k' (ucpr tune): validation rms_error_m = 0.00027387 after 200000 steps per trial.
 # Base config: ppo_ucpr_demo.yaml; search space: ppo_ucpr.yaml.
