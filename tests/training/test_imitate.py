@@ -140,6 +140,11 @@ def test_imitate_writes_a_ppo_run_that_evaluates_and_fine_tunes(tmp_path, tiny_c
     assert cfg["algo"] == "ppo" and cfg["expert"] == "integral" and cfg["seeds"] == [0, 2]
     rows = (run / "imitation.csv").read_text().splitlines()
     assert rows[0].startswith("round,driver") and len(rows) == 3
+    # as ucpr train's runs, for the leaderboard's steps and wall-time columns: every labelled
+    # step of the 3 episodes (at most 250 each: this expert ends some early) and the seconds
+    samples = int(rows[-1].split(",")[rows[0].split(",").index("samples")])
+    assert cfg["n_timesteps_trained"] == samples and 0 < samples <= 3 * 250
+    assert 0 < cfg["wall_time_s"] < 600
     env = make_env_fn("UCPR-v0", FAST_ENV)
     policy, _ = ev.load_model_policy(run, env)
     assert policy.name == "bc:UCPR-v0_1"

@@ -15,6 +15,7 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
+import time
 from pathlib import Path
 
 from ucpr_gym.durable import publish_dir
@@ -65,6 +66,8 @@ class StagedRunDir:
         self.root, self.env_id = root, env_id
         self.path = Path(tempfile.mkdtemp(prefix=f".{env_id}_", suffix=".partial", dir=root))
         self.published: Path | None = None
+        #: ``time.perf_counter()`` when the folder was made (the start of its run's wall time).
+        self.started_s = time.perf_counter()
 
     def publish(self) -> Path:
         """Rename the folder to ``root/<env_id>_<k>`` (atomic; the next free k), its files and

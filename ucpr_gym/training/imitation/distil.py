@@ -384,6 +384,7 @@ def imitate(
             rows,
             resolved,
             command or "ucpr_gym.training.imitation.imitate.imitate(...)",
+            staged.started_s,
         )
         venv.close()
         run = staged.publish()

@@ -220,7 +220,9 @@ def train_student(
             "hyperparams": raw,
         }
         text = command or "ucpr_gym.training.oracle.student.train_student(...)"
-        write_fitted_run(run, model, norm if normalize else None, rows, resolved, text)
+        write_fitted_run(
+            run, model, norm if normalize else None, rows, resolved, text, staged.started_s
+        )
         run = staged.publish()
     except BaseException as exc:
         if staged is not None:

@@ -8,6 +8,7 @@ and the new PPO model and run folder of a fitted policy (:func:`new_fitted_run`,
 from __future__ import annotations
 
 import csv
+import time
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -244,10 +245,20 @@ def write_fitted_run(
     rows: list[dict[str, Any]],
     resolved: dict[str, Any],
     command: str,
+    started_s: float | None = None,
 ) -> None:
     """Write a fitted policy's run folder (what ``agents.evaluate --model`` reads):
     ``model.zip``, ``vecnormalize.*`` (if ``norm``), ``imitation.csv`` (one row per round),
-    ``config.yml`` (``resolved``) and ``command.txt``."""
+    ``config.yml`` (``resolved``) and ``command.txt``.
+
+    ``config.yml`` also records, as ``ucpr train`` does, ``n_timesteps_trained``: the env
+    steps the last fit saw (its ``samples``: every labelled step, an expert's reused ones
+    included), and ``wall_time_s``: seconds since ``started_s`` (``time.perf_counter()`` at
+    the run's start; the run folder's :attr:`~ucpr_gym.training.run_folders.StagedRunDir.
+    started_s`), when given."""
+    resolved = {**resolved, "n_timesteps_trained": int(rows[-1]["samples"])}
+    if started_s is not None:
+        resolved["wall_time_s"] = round(time.perf_counter() - started_s, 3)
     with naming_file(run / "model.zip"):
         model.save(str(run / "model.zip"))
     if norm is not None:
