@@ -71,7 +71,8 @@ def test_tiny_distillation_writes_a_run_that_evaluates_as_base_plus_student(tmp_
     rows = (run / "imitation.csv").read_text().splitlines()
     assert len(rows) == 3 and rows[0].startswith("round,driver,samples")
     # every labelled step of the 3 episodes, and the run's seconds (the leaderboard's columns)
-    assert cfg["n_timesteps_trained"] == int(rows[-1].split(",")[2]) == 3 * env.unwrapped.episode_steps
+    samples = int(rows[-1].split(",")[2])
+    assert cfg["n_timesteps_trained"] == samples == 3 * env.unwrapped.episode_steps
     assert 0 < cfg["wall_time_s"] < 600
     assert rows[1].split(",")[1] == base and rows[2].split(",")[1] == f"{base}+student"
     policy, _ = ev.load_model_policy(run, env)
