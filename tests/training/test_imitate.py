@@ -121,6 +121,9 @@ def test_collect_steps_with_the_driver_and_labels_with_the_expert():
 
 
 def test_imitate_writes_a_ppo_run_that_evaluates_and_fine_tunes(tmp_path, tiny_config):
+    import torch
+
+    torch.set_num_threads(2)
     run = im.imitate(
         "UCPR-v0",
         "integral",
@@ -134,6 +137,8 @@ def test_imitate_writes_a_ppo_run_that_evaluates_and_fine_tunes(tmp_path, tiny_c
         verbose=0,
     )
     assert run == tmp_path / "runs" / "bc" / "UCPR-v0_1"
+    # one torch thread, as ucpr train: two on two busy cores made the clone's fits ~6x slower
+    assert torch.get_num_threads() == 1
     for name in ("model.zip", "vecnormalize.pkl", "config.yml", "command.txt", "imitation.csv"):
         assert (run / name).is_file(), name
     cfg = yaml.safe_load((run / "config.yml").read_text())

@@ -83,13 +83,11 @@ def train_student(
     oracle.KNOWLEDGE`) its labels are planned without, e.g. ``("vibration",)``; ``progress``:
     a progress bar over the episodes of each round on stderr."""
     require_extra(("stable_baselines3", "torch"))
-    import torch  # optional: torch
     from stable_baselines3.common.vec_env import (
         DummyVecEnv,
         VecNormalize,
     )  # optional: stable_baselines3
 
-    torch.set_num_threads(1)
     for name, value in (("episodes", episodes), ("dagger-episodes", dagger_episodes)):
         if isinstance(value, bool) or not isinstance(value, int) or value <= 0:
             raise CliError(f"--{name} must be an integer > 0, got {value!r}")

@@ -228,8 +228,14 @@ def new_fitted_run(
 ) -> tuple[Any, StagedRunDir]:
     """A new PPO model of ``policy`` on ``venv`` for a fitted policy (hyperparameters PPO
     refuses raise a CliError naming ``config``) and its run folder, staged in ``root`` and
-    published as ``root/<env_id>_<k>`` (:class:`~ucpr_gym.training.run_folders.StagedRunDir`)."""
+    published as ``root/<env_id>_<k>`` (:class:`~ucpr_gym.training.run_folders.StagedRunDir`).
+
+    Sets torch to one thread, as ``ucpr train`` does: the fits are small MLPs, and a second
+    thread on two busy cores made them several times slower."""
+    import torch  # optional: torch
     from stable_baselines3 import PPO  # optional: stable_baselines3
+
+    torch.set_num_threads(1)
 
     try:
         model = PPO(policy, venv, seed=seed, verbose=0, **hyper)
