@@ -6,6 +6,9 @@
 #   make -f scripts/leaderboard.mk -j2 sweeps PG=postgresql://USER@HOST/DB
 #                                                  # rerun every sweep (two workers per study);
 #                                                  # each winner goes to $(OUT)/tuned/
+#   make -f scripts/leaderboard.mk -j2 recipes     # the project's own recipes on the same protocol:
+#                                                  # the oracle student and residual PPO (UCPR-v0),
+#                                                  # the clone of mast_route (UCPR-Masts-v1)
 #   make -f scripts/leaderboard.mk -n rows         # print the commands only
 #
 # Nothing outside $(OUT) is written unless asked: BOARD=docs/results writes the rows into the
@@ -66,7 +69,7 @@ $(error sweeps need PG=postgresql://USER@HOST/DB (one study shared by two worker
 endif
 endif
 
-.PHONY: rows sweeps
+.PHONY: rows sweeps recipes
 # the rows: every learner with a shipped tuned config (a sweep that has not run has none), but
 # those whose 5 seeds at the budget have not been run yet (no leaderboard row): PENDING= runs them
 PENDING ?= sac_ucpr tqc_ucpr recurrent_ppo_masts_v1
@@ -107,3 +110,51 @@ $(S)/$(1)_$(2)-eval: $(S)/$(1)_$(2)-a $(S)/$(1)_$(2)-b
 	touch $$@
 endef
 $(foreach t,ucpr masts_v1,$(foreach a,$(ALGOS),$(eval $(call learner,$(a),$(t)))))
+
+# The recipes that are not a standard learner (docs/results/learners.md), 5 training seeds each,
+# within the budgets: the oracle-distilled student of pretrained:UCPR-v0 (180 labelled episodes,
+# 90,000 env steps; its episode seeds seed … seed + 179 must not overlap, hence 0, 1000, …),
+# residual PPO on the cascade at its config's 400k steps, and the clone of mast_route
+# (BC + DAgger; the expert's episodes collected once and shared by the seeds, as the clone of
+# pretrained:UCPR-Masts-v1; every labelled decision counts: 800 + 6 x 200 episodes x 40).
+RECIPES := student_ucpr residual_ucpr clone_masts_v1
+recipes: $(foreach r,$(RECIPES),$(S)/$(r)-eval)
+STUDENT_SEEDS := 0,1000,2000,3000,4000
+CLONE_SEEDS := 0 1 2 3 4
+CLONE_EXPERT := $(OUT)/runs/clone_masts_v1-expert/bc/UCPR-Masts-v1_1/expert_rollouts.npz
+CLONE_ARGS := --episodes 800 --dagger 6 --dagger-episodes 200 --epochs 100 --layouts 0-1999 \
+    --action-grid expert
+$(S)/student_ucpr-a: | $(S) $(LOG)
+	$(UCPR) oracle-student --config configs/agents/ppo_ucpr_student_calibrating.yaml \
+	    --teacher-forget vibration --dagger 4 --seeds $(STUDENT_SEEDS) -f $(OUT)/runs/student_ucpr \
+	    --no-progress > $(LOG)/student_ucpr-a.log 2>&1
+	touch $@
+$(S)/residual_ucpr-a: | $(S) $(LOG)
+	$(UCPR) train --env UCPR-v0 --algo ppo --config configs/agents/ppo_ucpr_cascade_native.yaml \
+	    --seeds 1000,1100,1200,1300,1400 --eval-freq 0 -f $(OUT)/runs/residual_ucpr --no-progress \
+	    > $(LOG)/residual_ucpr-a.log 2>&1
+	touch $@
+$(S)/clone_masts_v1-expert: | $(S) $(LOG)
+	$(UCPR) imitate --env UCPR-Masts-v1 --episodes 800 --dagger 0 --epochs 1 --layouts 0-1999 \
+	    --seed 0 -f $(OUT)/runs/clone_masts_v1-expert --no-progress > $(LOG)/clone_masts_v1-expert.log 2>&1
+	touch $@
+$(S)/clone_masts_v1-a: $(S)/clone_masts_v1-expert
+	for seed in $(CLONE_SEEDS); do \
+	    $(UCPR) imitate --env UCPR-Masts-v1 $(CLONE_ARGS) --seed $$seed --expert-data $(CLONE_EXPERT) \
+	        -f $(OUT)/runs/clone_masts_v1 --no-progress || exit 1; \
+	done > $(LOG)/clone_masts_v1-a.log 2>&1
+	touch $@
+# the task of each recipe and the name of its leaderboard row
+TASK_student_ucpr := ucpr
+TASK_residual_ucpr := ucpr
+TASK_clone_masts_v1 := masts_v1
+NAME_student_ucpr := oracle_student
+NAME_residual_ucpr := residual_ppo
+NAME_clone_masts_v1 := mast_route_clone
+$(foreach r,$(RECIPES),$(S)/$(r)-eval): $(S)/%-eval: $(S)/%-a
+	$(LOCK) $(UCPR) evaluate --env $(ENV_$(TASK_$*)) --episodes $(EPISODES_$(TASK_$*)) \
+	    --model $$(ls -d $(OUT)/runs/$*/*/* | sort) --env-kwargs --baselines none \
+	    --backend batched --out $(OUT)/eval/$* \
+	    --leaderboard $(BOARD)/leaderboard_$(ENV_$(TASK_$*)).csv --policy-name $(NAME_$*) \
+	    --no-progress > $(LOG)/$*-eval.log 2>&1
+	touch $@

@@ -12,17 +12,27 @@ import shutil
 import subprocess
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 
 from ucpr_gym.cli.evaluate import build_parser as evaluate_parser
+from ucpr_gym.cli.imitate import build_parser as imitate_parser
+from ucpr_gym.cli.oracle_student import build_parser as student_parser
 from ucpr_gym.cli.train import build_parser as train_parser
 from ucpr_gym.cli.tune import build_parser as tune_parser
+from ucpr_gym.config_io import load_yaml
 from ucpr_gym.evaluation.leaderboard import PROTOCOLS
 
 ROOT = Path(__file__).resolve().parents[1]
 MK = ROOT / "scripts" / "leaderboard.mk"
-PARSERS = {"train": train_parser, "evaluate": evaluate_parser, "tune": tune_parser}
+PARSERS = {
+    "train": train_parser,
+    "evaluate": evaluate_parser,
+    "tune": tune_parser,
+    "imitate": imitate_parser,
+    "oracle-student": student_parser,
+}
 
 pytestmark = pytest.mark.skipif(shutil.which("make") is None, reason="needs make")
 
@@ -37,8 +47,8 @@ def _dry_run(tmp_path: Path, *goal: str) -> list[list[str]]:
         check=True,
     ).stdout
     commands = []
-    for line in out.splitlines():
-        line = line.replace("$(ls -d", "").split(">", 1)[0]
+    for line in out.replace("\\\n", " ").splitlines():  # a recipe line continued with '\\'
+        line = re.split(r">|\|\|", line.replace("$(ls -d", ""), maxsplit=1)[0]
         words = shlex.split(line.replace("| sort)", ""))
         if "ucpr" in words:
             commands.append(words[words.index("ucpr") + 1 :])
@@ -48,6 +58,7 @@ def _dry_run(tmp_path: Path, *goal: str) -> list[list[str]]:
 def _parsed(words: list[str]):
     verb, *args = words
     args = [a for a in args if "*" not in a]  # the run folders a glob finds after training
+    args = [a.replace("$seed", "0") for a in args]  # a shell loop's seed (checked by its test)
     if verb == "evaluate":
         args[args.index("--model") + 1 : args.index("--model") + 1] = ["RUN"]
     return verb, PARSERS[verb]().parse_args(args)
@@ -122,3 +133,41 @@ def test_sweeps_without_a_database_stop_before_writing(tmp_path):
     assert run.returncode == 2
     assert "sweeps need PG=" in run.stderr and len(run.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "out").exists()
+
+
+def test_recipes_are_five_seeds_each_within_the_protocols_budgets(tmp_path):
+    """The student, the residual and the clone: 5 training seeds each, every env step they
+    train on within the task's budget, evaluated on the protocol as one row each."""
+    text = subprocess.run(
+        ["make", "-n", "-f", str(MK), f"OUT={tmp_path / 'out'}", "recipes"],
+        cwd=ROOT, capture_output=True, text=True, check=True,
+    ).stdout  # fmt: skip
+    commands = [_parsed(w) for w in _dry_run(tmp_path, "recipes")]
+    by_verb: dict[str, list] = {}
+    for verb, args in commands:
+        by_verb.setdefault(verb, []).append(args)
+    v0, v1 = PROTOCOLS["UCPR-v0"], PROTOCOLS["UCPR-Masts-v1"]
+    (student,) = by_verb["oracle-student"]
+    seeds = list(student.seeds)
+    assert len(set(seeds)) == 5 and tuple(student.teacher_forget) == ("vibration",)
+    labelled = student.episodes + student.dagger * student.dagger_episodes
+    assert labelled * 500 <= v0.budget_steps  # UCPR-v0 episodes are 500 steps at its defaults
+    assert np.all(np.diff(sorted(seeds)) >= labelled)  # no episode seed in two runs
+    (residual,) = by_verb["train"]
+    cfg = load_yaml(ROOT / residual.config)["UCPR-v0"]
+    assert len(set(residual.seeds)) == 5 and cfg["residual_on"] == "cascade"
+    assert cfg["n_timesteps"] <= v0.budget_steps and residual.n_timesteps is None
+    expert, clone = by_verb["imitate"]
+    assert expert.dagger == 0 and str(clone.expert_data).startswith(str(expert.log_folder))
+    assert clone.episodes <= expert.episodes and clone.action_grid == "expert"
+    loop = re.search(r"for seed in ([\d ]+); do", text).group(1).split()
+    assert len(set(loop)) == 5
+    assert (clone.episodes + clone.dagger * clone.dagger_episodes) * 40 <= v1.budget_steps
+    names = {(a.env, a.policy_name) for a in by_verb["evaluate"]}
+    assert names == {
+        ("UCPR-v0", "oracle_student"),
+        ("UCPR-v0", "residual_ppo"),
+        ("UCPR-Masts-v1", "mast_route_clone"),
+    }
+    for args in by_verb["evaluate"]:
+        assert args.episodes == PROTOCOLS[args.env].episodes and args.backend == "batched"
