@@ -72,7 +72,7 @@ endif
 .PHONY: rows sweeps recipes
 # the rows: every learner with a shipped tuned config (a sweep that has not run has none), but
 # those whose 5 seeds at the budget have not been run yet (no leaderboard row): PENDING= runs them
-PENDING ?= sac_ucpr tqc_ucpr recurrent_ppo_masts_v1
+PENDING ?= recurrent_ppo_masts_v1
 ROWS := $(filter-out $(PENDING),$(foreach t,ucpr masts_v1,$(foreach a,$(ALGOS),$(if $(wildcard $(SHIPPED)/$(a)_$(t)_tuned.yaml),$(a)_$(t)))))
 rows: $(foreach r,$(ROWS),$(S)/$(r)-eval)
 sweeps: $(foreach t,ucpr masts_v1,$(foreach a,$(ALGOS),$(S)/$(a)_$(t)-tuned))
@@ -122,7 +122,7 @@ recipes: $(foreach r,$(RECIPES),$(S)/$(r)-eval)
 STUDENT_SEEDS := 0,1000,2000,3000,4000
 CLONE_SEEDS := 0 1 2 3 4
 CLONE_EXPERT := $(OUT)/runs/clone_masts_v1-expert/bc/UCPR-Masts-v1_1/expert_rollouts.npz
-CLONE_ARGS := --episodes 800 --dagger 6 --dagger-episodes 200 --epochs 100 --layouts 0-1999 \
+CLONE_ARGS := --episodes 800 --dagger 6 --dagger-episodes 200 --epochs 40 --layouts 0-1999 \
     --action-grid expert
 $(S)/student_ucpr-a: | $(S) $(LOG)
 	$(UCPR) oracle-student --config configs/agents/ppo_ucpr_student_calibrating.yaml \
