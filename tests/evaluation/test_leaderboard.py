@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ucpr_gym.config_io import CONFIG_DIR
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.intervals import iqm_ci, mean_ci
 from ucpr_gym.evaluation.leaderboard import (
@@ -112,6 +113,21 @@ def test_a_learned_row_is_the_iqm_across_seeds_and_a_scripted_row_the_mean_over_
         "",
     )
     assert rows[1]["eval_seeds"] == "10000-10099" and rows[1]["success"] == "1.0"
+
+
+def test_a_fitted_policy_row_names_its_method_and_its_seeds_in_order():
+    learned, configs = _learned()
+    configs = tuple({**c, "method": "bc+dagger"} for c in configs)  # ucpr imitate's runs
+    shuffled = PolicyRuns(
+        learned.label, False, learned.runs, learned.results, (0, 2, 1, 4, 3)
+    )  # run folders numbered in the order the seeds finished
+    configs = tuple(
+        {**c, "config": str(CONFIG_DIR / "agents" / "ppo_masts_v1.yaml")} for c in configs
+    )
+    (row,) = board_rows([shuffled], [configs], _meta())
+    assert (row["algo"], row["seeds"]) == ("bc+dagger", "0-4")
+    # the shipped default config imitate records by its absolute path: from the project's root
+    assert row["train_config"] == "configs/agents/ppo_masts_v1.yaml"
 
 
 def test_wall_time_is_empty_where_a_run_did_not_record_it():

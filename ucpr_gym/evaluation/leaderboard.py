@@ -39,6 +39,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from ucpr_gym.config_io import CONFIG_DIR
 from ucpr_gym.durable import replace_file
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation import reporting
@@ -249,6 +250,16 @@ def read_board(path: Path, env_id: str) -> list[tuple[str, str]]:
     return rows
 
 
+def _shipped_path(config: str) -> str:
+    """A config inside the project's ``configs/`` as the path from its root (``ucpr imitate``
+    records the shipped default's absolute path), any other path as recorded."""
+    try:
+        rel = Path(config).resolve().relative_to(CONFIG_DIR.parent.resolve())
+    except (ValueError, OSError):
+        return config
+    return rel.as_posix() if Path(config).is_absolute() else config
+
+
 def board_rows(
     policies: Sequence[PolicyRuns],
     configs: Sequence[Sequence[dict[str, Any]]],
@@ -272,10 +283,11 @@ def board_rows(
             "env": meta["env_id"],
             "policy": policy_name if policy_name is not None else p.label,
             "kind": "learned" if learned else "scripted",
-            "algo": cfgs[0].get("algo", "") if learned else "",
+            # a fitted run's method (bc+dagger, oracle-student dagger), else the algorithm
+            "algo": (cfgs[0].get("method") or cfgs[0].get("algo", "")) if learned else "",
             "framework": cfgs[0].get("framework", "sb3") if learned else "",
-            "train_config": cfgs[0].get("config", "") if learned else "",
-            "seeds": seeds_text(seeds) if learned and len(seeds) == len(p.results) else "",
+            "train_config": _shipped_path(cfgs[0].get("config", "")) if learned else "",
+            "seeds": seeds_text(sorted(seeds)) if learned and len(seeds) == len(p.results) else "",
             "n_seeds": len(p.results) if learned else "",
             "steps": ";".join(steps) if learned else "",
             "wall_time_s_per_seed": round(sum(walls) / len(walls), 3) if known else "",
