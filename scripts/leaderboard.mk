@@ -72,7 +72,7 @@ endif
 .PHONY: rows sweeps recipes
 # the rows: every learner with a shipped tuned config (a sweep that has not run has none), but
 # those whose 5 seeds at the budget have not been run yet (no leaderboard row): PENDING= runs them
-PENDING ?= tqc_masts_v1 recurrent_ppo_masts_v1
+PENDING ?=
 ROWS := $(filter-out $(PENDING),$(foreach t,ucpr masts_v1,$(foreach a,$(ALGOS),$(if $(wildcard $(SHIPPED)/$(a)_$(t)_tuned.yaml),$(a)_$(t)))))
 rows: $(foreach r,$(ROWS),$(S)/$(r)-eval)
 sweeps: $(foreach t,ucpr masts_v1,$(foreach a,$(ALGOS),$(S)/$(a)_$(t)-tuned))

@@ -90,7 +90,7 @@ def _tuned() -> list[Path]:
 
 def _pending() -> set[str]:
     """The learners the recipe marks as not yet run at the budget (``PENDING ?= …``)."""
-    return set(re.search(r"^PENDING \?= (.*)$", MK.read_text(), re.MULTILINE).group(1).split())
+    return set(re.search(r"^PENDING \?=(.*)$", MK.read_text(), re.MULTILINE).group(1).split())
 
 
 def test_every_tuned_learner_has_its_leaderboard_row_unless_pending():
