@@ -251,13 +251,15 @@ def read_board(path: Path, env_id: str) -> list[tuple[str, str]]:
 
 
 def _shipped_path(config: str) -> str:
-    """A config inside the project's ``configs/`` as the path from its root (``ucpr imitate``
-    records the shipped default's absolute path), any other path as recorded."""
-    try:
-        rel = Path(config).resolve().relative_to(CONFIG_DIR.parent.resolve())
-    except (ValueError, OSError):
+    """An absolute path inside the project (``ucpr imitate`` records its shipped default config
+    that way) as the path from the project's root, ``configs/…``; any other as recorded."""
+    path = Path(config)
+    if not path.is_absolute():
         return config
-    return rel.as_posix() if Path(config).is_absolute() else config
+    try:
+        return path.resolve().relative_to(CONFIG_DIR.parent.resolve()).as_posix()
+    except ValueError:
+        return config
 
 
 def board_rows(

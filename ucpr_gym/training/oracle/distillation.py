@@ -214,7 +214,6 @@ def train_student(
             "residual_on": base,
             "frame_stack": n_stack,
             "seeds": [seed, seed + n_total - 1],
-            "wall_s": round(time.perf_counter() - t0, 1),
             "hyperparams": raw,
         }
         text = command or "ucpr_gym.training.oracle.student.train_student(...)"
