@@ -183,12 +183,17 @@ BAD = {
     "hidden size": (
         [],
         {"policy_kwargs": {"lstm_hidden_size": 0}},
-        "policy_kwargs.lstm_hidden_size must be an integer >= 1, got 0",
+        "policy_kwargs.lstm_hidden_size must be an integer >= 1 and <= 4096, got 0",
+    ),
+    "huge hidden size": (  # would allocate gigabytes before the first step
+        [],
+        {"policy_kwargs": {"lstm_hidden_size": 10**9}},
+        "policy_kwargs.lstm_hidden_size must be an integer >= 1 and <= 4096, got 1000000000",
     ),
     "layers": (
         [],
         {"policy_kwargs": {"n_lstm_layers": 1.5}},
-        "policy_kwargs.n_lstm_layers must be an integer >= 1, got 1.5",
+        "policy_kwargs.n_lstm_layers must be an integer >= 1 and <= 64, got 1.5",
     ),
     "switch": ([], {"policy_kwargs": {"shared_lstm": "yes"}}, "shared_lstm must be true or false"),
     "both lstms": (

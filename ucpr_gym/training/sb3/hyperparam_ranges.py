@@ -64,6 +64,14 @@ class Range:
         return text + "".join(f" (or {a:g})" for a in self.also)
 
 
+#: The widest hidden layer ``policy_kwargs.net_arch`` (and RecurrentPPO's LSTM state,
+#: ``lstm_hidden_size``) may ask for: 16 times the widest shipped config's (256). Two such layers
+#: are 16.8 M weights (67 MB in float32); a width of 10**9 would allocate gigabytes before the
+#: first step.
+MAX_LAYER_WIDTH = 4096
+#: The most hidden layers one network of ``net_arch`` (or stacked LSTM layers) may have.
+MAX_LAYERS = 64
+
 _POSITIVE = Range(0.0, low_open=True)
 _NON_NEGATIVE = Range(0.0)
 _UNIT = Range(0.0, 1.0)
@@ -97,17 +105,11 @@ HYPERPARAM_RANGES: dict[str, Range] = {
     "target_noise_clip": _NON_NEGATIVE,
     "top_quantiles_to_drop_per_net": Range(0.0, integer=True),
     # RecurrentPPO's LSTM (policy_kwargs of MlpLstmPolicy)
-    "policy_kwargs.lstm_hidden_size": _COUNT,
-    "policy_kwargs.n_lstm_layers": _COUNT,
+    "policy_kwargs.lstm_hidden_size": Range(1.0, MAX_LAYER_WIDTH, integer=True),
+    "policy_kwargs.n_lstm_layers": Range(1.0, MAX_LAYERS, integer=True),
 }
 
 
-#: The widest hidden layer ``policy_kwargs.net_arch`` may ask for: 16 times the widest shipped
-#: config's (256). Two such layers are 16.8 M weights (67 MB in float32); a width of 10**9
-#: would allocate gigabytes before the first step.
-MAX_LAYER_WIDTH = 4096
-#: The most hidden layers one network of ``net_arch`` may have.
-MAX_LAYERS = 64
 #: The networks the mapping form of ``net_arch`` may name: SB3's actor (``pi``), the value
 #: function of the on-policy algorithms (``vf``) and the Q-networks of the off-policy ones (``qf``).
 NET_ARCH_NETWORKS = ("pi", "vf", "qf")
