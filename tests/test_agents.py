@@ -172,21 +172,16 @@ def test_evaluate_model_and_baselines(tmp_path, capsys):
         == 0
     )
     table = (out / "results.md").read_text()
-    for name in (
-        "ppo:UCPR-v0_1",
-        "ppo:UCPR-v0_1/best_model",
-        "ppo:UCPR-v0_1#2",
-        "oracle",
-        "zero",
-        "integral",
-        "cascade",
-        "calibrating_cascade",
-    ):
+    from ucpr_gym.training.evaluate.models import BASELINE_NAMES
+
+    models = ("ppo:UCPR-v0_1", "ppo:UCPR-v0_1/best_model", "ppo:UCPR-v0_1#2")
+    for name in (*models, *BASELINE_NAMES["UCPR-v0"]):
         assert f"| {name} | 2 |" in table
     for png in ("learning_curve", "tracking_error", "cables", "path_3d"):
         assert (out / f"{png}.png").read_bytes()[:4] == b"\x89PNG"
     rows = (out / "results.csv").read_text().splitlines()
-    assert len(rows) == 9 and rows[0].startswith("policy,episodes,")
+    assert len(rows) == 1 + len(models) + len(BASELINE_NAMES["UCPR-v0"])
+    assert rows[0].startswith("policy,episodes,")
     assert "results:" in capsys.readouterr().out
 
 

@@ -211,11 +211,24 @@ def test_calibrating_cascade_beats_the_cascade_on_the_default_task():
     assert calib.mean("slack_events") == 0
 
 
-def test_calibrating_cascade_is_the_last_baseline():
+def test_calibrating_cascade_is_the_default_expert_and_identified_feedforward_last():
+    from ucpr_gym.baselines import default_expert
+    from ucpr_gym.training.evaluate.models import BASELINE_NAMES
+
     env = gym.make("UCPR-v0")
     names = [b.name for b in scripted_baselines(env)]
-    assert names == ["oracle", "zero", "integral", "cascade", "calibrating_cascade"]
+    assert names == list(BASELINE_NAMES["UCPR-v0"])  # what `ucpr evaluate --help` lists
+    assert names[-2:] == ["calibrating_cascade", "identified_feedforward"]
+    assert default_expert(env) == "calibrating_cascade"  # the last that also runs batched
     env.close()
+    cable = gym.make("UCPR-v0", action_mode="cable")
+    assert [b.name for b in scripted_baselines(cable)] == [
+        "oracle",
+        "zero",
+        "identified_feedforward",
+    ]
+    assert default_expert(cable) == "zero"
+    cable.close()
 
 
 def test_calibrating_cascade_refuses_an_estimator_of_other_rows_and_defaults_to_v0():

@@ -75,7 +75,11 @@ def test_the_oracle_is_a_baseline_bound_to_its_env():
     a = oracle.act(obs, info)
     assert a.shape == (3,) and a.dtype == np.float32 and np.all(np.abs(a) <= 1)
     cable = gym.make("UCPR-v0", action_mode="cable", **FAST)
-    assert [b.name for b in scripted_baselines(cable)] == ["oracle", "zero"]
+    assert [b.name for b in scripted_baselines(cable)] == [
+        "oracle",
+        "zero",
+        "identified_feedforward",
+    ]
     for e in (env, cable):
         e.close()
 

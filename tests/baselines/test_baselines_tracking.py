@@ -57,7 +57,7 @@ def test_inner_loop_removes_the_winch_lag_error():
 def test_cascade_is_a_baseline_and_works_on_any_instance():
     env_a, env_b = gym.make("UCPR-v0"), gym.make("UCPR-v0")
     names = [b.name for b in scripted_baselines(env_a)]
-    assert names == ["oracle", "zero", "integral", "cascade", "calibrating_cascade"]
+    assert names[:5] == ["oracle", "zero", "integral", "cascade", "calibrating_cascade"]
     ctrl = CascadeController.for_env(env_a)
     for env in (env_b, env_a):  # bound to the nominal model, not to one instance
         obs, info = env.reset(seed=3)

@@ -81,12 +81,17 @@ def forget(domain: EpisodeDomain, nominal: Any, groups: Sequence[str]) -> Episod
     return dataclasses.replace(domain, **changes)
 
 
-def oracle_corrections(env: Any, domain: EpisodeDomain | None = None) -> np.ndarray:
+def oracle_corrections(
+    env: Any, domain: EpisodeDomain | None = None, steps: np.ndarray | None = None
+) -> np.ndarray:
     """The corrections δ*_k (steps + 1, 3) for which ``env``'s winch command of step k plus
     its winch vibration equals the true feedforward's command (``env`` reset, unwrapped).
 
     ``domain`` (default the episode's, ``env.domain``) is what the feedforward is planned
-    for: a :func:`forget` of it gives an oracle that knows only part of the episode's draw.
+    for: a :func:`forget` of it gives an oracle that knows only part of the episode's draw,
+    an estimate of it the feedforward of ``identified_feedforward``. ``steps`` (an int
+    array; default every step 0 … episode_steps): the control steps to solve for, one row
+    each (the same rows as the whole episode's).
 
     Solved for every step at once by Newton's method on ``env.winch_command`` (the env's own
     scaling, so it holds for both action modes), clipped to the correction range. Where the
@@ -95,14 +100,15 @@ def oracle_corrections(env: Any, domain: EpisodeDomain | None = None) -> np.ndar
     tension allowed.
     """
     d = env.domain if domain is None else domain
+    k = np.arange(env.episode_steps + 1) if steps is None else np.atleast_1d(steps)
+    offsets = (d.mast_angle_offset_rad, d.mast_height_offset_m)
     try:
-        true = env.feedforward_plan(d.robot, d.mast_angle_offset_rad, d.mast_height_offset_m)
+        true = env.feedforward_plan(d.robot, *offsets, steps=k)
     except InfeasibleTensionError:  # above the true robot's T_max: plan what it would need
         unlimited = d.robot.replace(
             cable=dataclasses.replace(d.robot.cable, tension_min_n=0.0, tension_max_n=1e12)
         )
-        true = env.feedforward_plan(unlimited, d.mast_angle_offset_rad, d.mast_height_offset_m)
-    k = np.arange(env.episode_steps + 1)
+        true = env.feedforward_plan(unlimited, *offsets, steps=k)
     vibration = np.stack([d.vibration_m(t) for t in k * env.dt])
     target = true.command_m - vibration
     delta = np.zeros((len(k), 3))

@@ -14,6 +14,7 @@ from typing import Any
 import gymnasium as gym
 
 from ucpr_gym.baselines.calibration import CalibratingCascade
+from ucpr_gym.baselines.identification import IdentifiedFeedforward
 from ucpr_gym.baselines.masts import FixedMasts, MastPlannerPolicy, mast_scenes
 from ucpr_gym.baselines.oracle import OracleFeedforward
 from ucpr_gym.baselines.tracking import (
@@ -32,6 +33,7 @@ __all__ = [
     "BASELINE_ALIASES",
     "SINGLE_ENV_ONLY",
     "canonical_baseline_name",
+    "default_expert",
     "mast_baselines",
     "scripted_baselines",
     "tracking_baselines",
@@ -42,9 +44,9 @@ __all__ = [
 #: so it is called ``integral``.
 BASELINE_ALIASES = {"pid": "integral"}
 
-#: Baselines that read one env's episode (the oracle plans it): built on a single env only,
-#: not on a native vector env.
-SINGLE_ENV_ONLY = ("oracle",)
+#: Baselines that read one env's episode (the oracle plans it; ``identified_feedforward``
+#: plans it from its estimates): built on a single env only, not on a native vector env.
+SINGLE_ENV_ONLY = ("oracle", "identified_feedforward")
 
 
 def canonical_baseline_name(name: str) -> str:
@@ -62,10 +64,13 @@ def canonical_baseline_name(name: str) -> str:
 def tracking_baselines(env: gym.Env) -> list[Any]:
     """Every scripted baseline for a ``UCPR-v0`` instance (same interface): the privileged
     ``oracle`` (bound to ``env``: evaluate it on the env it was built for; a single env only),
-    ``zero`` and, for
-    ``action_mode="cartesian"``, ``integral``, ``cascade`` and ``calibrating_cascade`` (the
-    cascade with the online mast calibration, :mod:`ucpr_gym.baselines.calibration`: the
-    strongest, last). On the batched vector env each has one row per sub-env."""
+    ``zero``, for ``action_mode="cartesian"`` ``integral``, ``cascade`` and
+    ``calibrating_cascade`` (the cascade with the online mast calibration,
+    :mod:`ucpr_gym.baselines.calibration`), and last ``identified_feedforward`` (the
+    oracle's feedforward planned on the draw identified online,
+    :mod:`ucpr_gym.baselines.identification`: the strongest deployable one; bound to ``env``
+    and a single env only, like the oracle). On the batched vector env each of the others
+    has one row per sub-env."""
     n = int(getattr(env.unwrapped, "num_envs", 1))
     single = single_env_of(env) is env.unwrapped
     out: list[Any] = [OracleFeedforward.for_env(env)] if single else []
@@ -74,6 +79,8 @@ def tracking_baselines(env: gym.Env) -> list[Any]:
         out.append(FeedbackController.for_env(env))
         out.append(CascadeController.for_env(env))
         out.append(CalibratingCascade.for_env(env))
+    if single:
+        out.append(IdentifiedFeedforward.for_env(env))
     return out
 
 
@@ -89,6 +96,14 @@ def mast_baselines(env: gym.Env) -> list[Any]:
     if isinstance(single, UcprMastsV1Env):
         baselines.append(MastPlannerPolicy(env, name="mast_route", planner_cls=MastRoutePlanner))
     return baselines
+
+
+def default_expert(env: Any) -> str:
+    """The name of the strongest scripted baseline of ``env`` that also runs on its batched
+    backend (the last of :func:`scripted_baselines` not in :data:`SINGLE_ENV_ONLY`):
+    ``calibrating_cascade``, ``mast_planner`` or ``mast_route``, what ``ucpr imitate`` clones
+    unless told otherwise."""
+    return [b.name for b in scripted_baselines(env) if b.name not in SINGLE_ENV_ONLY][-1]
 
 
 def scripted_baselines(env: Any) -> list[Any]:

@@ -85,8 +85,8 @@ def build_parser(prog: str = "ucpr imitate") -> ErrorParser:
         "--expert",
         default=None,
         help=(
-            "scripted baseline to imitate (default: the env's last, the strongest: "
-            "calibrating_cascade / mast_planner / mast_route)"
+            "scripted baseline to imitate (default: the strongest that runs on the batched "
+            "backend: calibrating_cascade / mast_planner / mast_route)"
         ),
     )
     parser.add_argument(

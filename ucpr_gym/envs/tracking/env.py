@@ -265,13 +265,17 @@ class UcprTrackingEnv(UcprEnvBase, EzPickle):
         robot: RobotParams | None = None,
         mast_angle_rad: np.ndarray | None = None,
         mast_height_m: np.ndarray | None = None,
+        steps: np.ndarray | None = None,
     ) -> FeedforwardPlan:
         """The feedforward of this episode's reference at every control step (``episode_steps
-        + 1`` rows; loops after the first repeat the reference): by default for the nominal
-        robot with the masts at their nominal state, what the env commands. Given the
-        episode's actual ``domain`` (``robot``, mast offsets) it is the privileged feedforward
-        of the ``oracle`` baseline, which no deployable controller can know."""
-        times = np.arange(self.episode_steps + 1) * self.dt
+        + 1`` rows; loops after the first repeat the reference), or at the control steps
+        ``steps`` only (an int array, one row each): by default for the nominal robot with the
+        masts at their nominal state, what the env commands. Given the episode's actual
+        ``domain`` (``robot``, mast offsets) it is the privileged feedforward of the
+        ``oracle`` baseline, which no deployable controller can know; given an estimate of
+        it, that of ``identified_feedforward``."""
+        k = np.arange(self.episode_steps + 1) if steps is None else np.atleast_1d(steps)
+        times = k * self.dt
         loop_t = self.reference.duration_s
         times = times - loop_t * np.maximum(np.ceil(times / loop_t - 1e-9) - 1, 0)  # in [0, T]
         executor = FeedforwardExecutor(

@@ -38,7 +38,14 @@ DEFAULT_EVAL_SEED = HELD_OUT_SEED
 DEFAULT_EPISODES = 20
 #: Names of the scripted baselines of each env (``scripted_baselines(env)``, default kwargs).
 BASELINE_NAMES = {
-    "UCPR-v0": ("oracle", "zero", "integral", "cascade", "calibrating_cascade"),
+    "UCPR-v0": (
+        "oracle",
+        "zero",
+        "integral",
+        "cascade",
+        "calibrating_cascade",
+        "identified_feedforward",
+    ),
     "UCPR-Masts-v0": ("fixed_masts", "mast_planner"),
     "UCPR-Masts-v1": ("fixed_masts", "mast_planner", "mast_route"),
 }

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from ucpr_gym.baselines import canonical_baseline_name, scripted_baselines
+from ucpr_gym.baselines import canonical_baseline_name, default_expert, scripted_baselines
 from ucpr_gym.errors import CliError
 from ucpr_gym.masts.scenario_bank import SPLIT_PURPOSES
 from ucpr_gym.seeds import HELD_OUT_SEED
@@ -219,7 +219,7 @@ def imitate(
     env = make_env_fn(env_id, kwargs)
     staged = batched = None
     try:
-        expert = _expert(env, expert_name or scripted_baselines(env)[-1].name)
+        expert = _expert(env, expert_name or default_expert(env))
         gather: Any = partial(collect, env, expert)
         rows_b = max(episodes if expert_data is None else 0, dagger_episodes * (dagger_rounds > 0))
         if backend == BATCHED and not (chosen or batchable(env_id, expert.name)):
