@@ -269,3 +269,10 @@ def test_baseline_robustness_refuses_bad_arguments(argv):
     with pytest.raises(SystemExit) as exc:
         _script("ucpr_baseline_robustness").main(argv)
     _refused(exc, argv[0])
+
+
+@pytest.mark.parametrize("text", ["10000-10019", "4990-10009", "9-3"])
+def test_identified_feedforward_refuses_held_out_or_empty_seeds(text):
+    with pytest.raises(SystemExit) as exc:
+        _script("ucpr_identified_feedforward").main(["--seeds", text])
+    _refused(exc, "--seeds")
