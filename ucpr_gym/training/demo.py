@@ -35,8 +35,9 @@ DEMO_CONFIGS = {"ppo": CONFIG_DIR / "agents" / "ppo_ucpr_demo.yaml"}
 DEMO_TIMESTEPS = {"sac": 60_000, "td3": 60_000, "tqc": 60_000}
 DEMO_ALGOS = ("ppo", "sac", "td3", "tqc")
 DEMO_EVAL_EPISODES = 3  # episodes of each EvalCallback evaluation while training
-#: The feedback baselines the report's verdicts compare the learned agent with, weakest first.
-VERDICT_BASELINES = ("integral", "cascade", "calibrating_cascade")
+#: The deployable baselines the report's verdicts compare the learned agent with, weakest
+#: first (the feedback controllers, then ``identified_feedforward``).
+VERDICT_BASELINES = ("integral", "cascade", "calibrating_cascade", "identified_feedforward")
 
 
 def demo_config(algo: str) -> Path:
