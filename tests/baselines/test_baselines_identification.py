@@ -57,7 +57,7 @@ def test_winch_response_is_the_simulator_step_for_step():
             before["winch_length_m"], c0, c1, d.robot.winch.lag_s, WINCH, u.dt, u.n_substeps
         )
         worst = max(worst, float(np.max(np.abs(predicted - now["winch_length_m"]))))
-    assert worst < 1e-9  # measured 2e-16: float rounding
+    assert worst < 1e-9  # measured 1.1e-16: float rounding
     env.close()
 
 
@@ -122,7 +122,7 @@ def test_oracle_corrections_of_some_steps_are_the_episode_rows():
 def test_identified_feedforward_identifies_the_draw_and_needs_a_reset():
     """On a randomised episode, after two seconds: the winch lag within 1 %, the frequency of
     every clearly vibrating winch within 0.05 Hz, the mast heights within 0.1 mm (measured
-    0.3 %, 0.024 Hz, 0.053 mm)."""
+    0.24 %, 0.021 Hz, 0.053 mm)."""
     env = gym.make("UCPR-v0")
     env._test_seed = 7
     policy = IdentifiedFeedforward.for_env(env)
@@ -144,7 +144,7 @@ def test_identified_feedforward_identifies_the_draw_and_needs_a_reset():
 @pytest.mark.slow
 def test_identified_feedforward_beats_the_calibrating_cascade_on_training_seeds():
     """Lower RMS error and less ripple than ``calibrating_cascade`` (measured on seeds 40–45:
-    0.118 vs 0.145 mm, 16 vs 30 N/s; the validation-seed figures are in
+    0.101 vs 0.172 mm, 9.5 vs 19.6 N/s; the validation-seed figures are in
     docs/results/baselines.md)."""
     env = gym.make("UCPR-v0")
     seeds = range(40, 46)
