@@ -78,7 +78,13 @@ def test_lag_estimator_chooses_the_grid_lag_nearest_the_truth():
     true_lag = 1.37 * WINCH.lag_s
     est = LagEstimator(WINCH, DT, N_SUB)
     for _, rest, c0, c1, after in _lag_data(true_lag):
+        before = est.lag_s
         est.update(rest, c0, c1, after)
+        # the prediction kept for the vibration fit is the law's at the estimate before it
+        assert est.prior_lag_s == before
+        np.testing.assert_array_equal(
+            est.prior_prediction_m, winch_response_m(rest, c0, c1, before, WINCH, DT, N_SUB)
+        )
     assert est.lag_s == est.lags_s[np.argmin(np.abs(est.lags_s - true_lag))]
     with pytest.raises(ValueError, match="nominal lag"):
         LagEstimator(WINCH.__class__(WINCH.rate_max_m_s, WINCH.accel_max_m_s2, 0.0), DT, N_SUB)
@@ -169,4 +175,13 @@ def test_the_vibration_band_stays_below_the_control_rate_s_nyquist_frequency():
         env._test_seed = 2
         policy = IdentifiedFeedforward.for_env(env)
         _drive(env, policy, 20)
+        # no vibration drawn: none fitted, none planned
+        fitted = policy.vibration_fit.n_steps
+        assert fitted == (18 if kwargs.get("control_hz") else 0)  # steps 2-19 of 20 acts
         env.close()
+    env = gym.make("UCPR-v0")
+    env._test_seed = 2
+    ablation = IdentifiedFeedforward(env, vibration=False)
+    _drive(env, ablation, 20)
+    assert ablation.vibration_fit.n_steps == 0 and not ablation.domain().vibration_amplitude_m.any()
+    env.close()

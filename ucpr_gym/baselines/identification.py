@@ -128,6 +128,9 @@ class LagEstimator:
         self.winch, self.dt_s, self.n_substeps = winch, float(dt_s), int(n_substeps)
         self.lags_s = winch.lag_s * LAG_GRID
         self.sse = np.zeros(len(LAG_GRID))
+        #: The estimate before the last :meth:`update` and its prediction of that step's rest
+        #: lengths (3,): what the lag model, as it stood, left unexplained is the vibration.
+        self.prior_lag_s, self.prior_prediction_m = self.lag_s, np.zeros(3)
 
     def update(
         self,
@@ -137,6 +140,7 @@ class LagEstimator:
         rest_after_m: np.ndarray,
     ) -> float:
         """Add one control step (each (3,)); returns the new estimate (s)."""
+        best = int(np.argmin(self.sse))
         predicted = winch_response_m(
             rest_before_m,
             command_before_m,
@@ -146,6 +150,7 @@ class LagEstimator:
             self.dt_s,
             self.n_substeps,
         )
+        self.prior_lag_s, self.prior_prediction_m = float(self.lags_s[best]), predicted[best]
         self.sse += np.sum((predicted - np.asarray(rest_after_m, dtype=float)) ** 2, axis=-1)
         return self.lag_s
 
@@ -282,6 +287,8 @@ class IdentifiedFeedforward:
         self.lag = LagEstimator(winch, u.dt, u.n_substeps)
         band = vibration_band_hz(u.randomization.vibration_freq_hz, u.dt)
         self.vibration_fit = VibrationEstimator(winch, u.dt, u.n_substeps, band)
+        # nothing to fit where the ablation turns it off or the randomisation draws none
+        self._fit_vibration = self.vibration and u.randomization.vibration_amplitude_m[1] > 0
         self._vibration = np.zeros((3, 3))  # amplitude, frequency, phase of each winch
         self._k, self._rest, self._command = 0, None, None
 
@@ -313,14 +320,13 @@ class IdentifiedFeedforward:
         rest = np.asarray(info["winch_length_m"], dtype=float)
         command = u.winch_command(k, np.asarray(info["correction_m"], dtype=float))
         if k > 0:
-            lag = self.lag.lag_s  # the residual of the lag model as it stood before this step
-            w, n_sub = self.lag.winch, u.n_substeps
-            predicted = winch_response_m(self._rest, self._command, command, lag, w, u.dt, n_sub)
-            if k > 1:  # the reset settles on the start command, without the vibration v_0
-                self.vibration_fit.update(k, rest - predicted, lag)
-            self.lag.update(self._rest, self._command, command, rest)
+            lag = self.lag
+            lag.update(self._rest, self._command, command, rest)
+            if self._fit_vibration and k > 1:  # the reset settles without the vibration v_0
+                # the residual of the lag model as it stood before this step
+                self.vibration_fit.update(k, rest - lag.prior_prediction_m, lag.prior_lag_s)
             n = self.vibration_fit.n_steps
-            if self.vibration and n >= MIN_VIBRATION_STEPS and n % REFIT_EVERY_STEPS == 0:
+            if self._fit_vibration and n >= MIN_VIBRATION_STEPS and n % REFIT_EVERY_STEPS == 0:
                 amplitude, freq, phase, share = self.vibration_fit.estimate()
                 self._vibration = np.stack(
                     [np.where(share >= MIN_EXPLAINED, amplitude, 0.0), freq, phase]
