@@ -75,6 +75,7 @@ _SCHEMA_KEYS = {
     "noise_std",
     "residual_on",
     "frame_stack",
+    "asymmetric_critic",
     "save_freq",
     "framework",
 }
@@ -286,6 +287,10 @@ def load_hyperparams(
     if base is not None and base not in (*RESIDUAL_BASES, "pid"):
         raise ConfigError(f"{where}: residual_on must be one of {RESIDUAL_BASES}, got {base!r}")
     check_frame_stack(res.get("frame_stack"), where)
+    if not isinstance(res.get("asymmetric_critic", False), bool):
+        raise ConfigError(
+            f"{where}: asymmetric_critic must be true or false, got {res['asymmetric_critic']!r}"
+        )
     n = res.get("n_timesteps", 0)
     if isinstance(n, bool) or not isinstance(n, (int, float)) or n <= 0:
         raise ConfigError(f"{where}: n_timesteps must be a number > 0, got {n!r}")

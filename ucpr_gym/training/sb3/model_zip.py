@@ -9,8 +9,9 @@ knows and passes them all, and refuses (one line, naming the entry) a zip with a
 entry it cannot rebuild. The weights (``*.pth``) are read by ``torch.load(weights_only=True)``
 (tensors and plain containers only), as SB3 always does. What each entry becomes:
 
-- ``policy_class``: the algorithm's own policy class (``policy_aliases``) whose module and
-  docstring the entry's readable fields name; none or two → refused.
+- ``policy_class``: the algorithm's own policy class (``policy_aliases``, and for PPO the
+  project's asymmetric actor-critic) whose module and docstring the entry's readable fields
+  name; none or two → refused.
 - ``policy_kwargs``: the entry's readable fields; a class in them must be one of
   :data:`~ucpr_gym.training.sb3.factory.ACTIVATIONS`' ``torch.nn`` classes or a
   ``torch.optim`` optimiser, else refused.
@@ -57,7 +58,7 @@ from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.pretrained import read_run_config
 from ucpr_gym.training.sb3.factory import ACTIVATIONS, schedule
 from ucpr_gym.training.sb3.normalization import observation_normalization, read_normalization
-from ucpr_gym.training.sb3.numpy_actor import ExportedActor, numpy_actor, save_actor
+from ucpr_gym.training.sb3.numpy_actor import ExportedActor, deployable, numpy_actor, save_actor
 from ucpr_gym.training.sbx.loading import load_sbx_model
 
 __all__ = [
@@ -115,7 +116,7 @@ def _serialized(entry: Any) -> bool:
 
 def _policy_class(cls: type, entry: dict[str, Any]) -> type:
     fields = set(entry) - {":type:", ":serialized:"}
-    classes = list(dict.fromkeys(cls.policy_aliases.values()))
+    classes = list(dict.fromkeys(cls.policy_aliases.values())) + _project_policies(cls)
     named = [
         c
         for c in classes
@@ -128,6 +129,17 @@ def _policy_class(cls: type, entry: dict[str, Any]) -> type:
         names = ", ".join(sorted(cls.policy_aliases))
         raise _Refused(f"policy_class is not one of {cls.__name__}'s policies ({names})")
     return named[0]
+
+
+def _project_policies(cls: type) -> list[type]:
+    """The project's own policy classes ``cls`` trains (PPO: the asymmetric actor-critic)."""
+    from stable_baselines3.common.policies import ActorCriticPolicy  # optional: stable_baselines3
+
+    if ActorCriticPolicy not in cls.policy_aliases.values():
+        return []
+    from ucpr_gym.training.sb3.asymmetric_policy import AsymmetricActorCriticPolicy
+
+    return [AsymmetricActorCriticPolicy]
 
 
 def _classes() -> dict[str, type]:
@@ -331,5 +343,6 @@ def export_actor(folder: Path, algo_cls: type, framework: str = "sb3") -> Export
         )
     norm = observation_normalization(read_normalization(folder))
     exported = ExportedActor.of(actor, model.observation_space, norm)
+    exported = deployable(exported, getattr(model.policy, "actor_inputs", None))
     save_actor(folder, exported)
     return exported

@@ -26,6 +26,7 @@ from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.pretrained import read_run_config, resolve_model_path
 from ucpr_gym.training.progress_callback import StderrProgressBar
 from ucpr_gym.training.run_folders import StagedRunDir
+from ucpr_gym.training.sb3.asymmetric_policy import AsymmetricActorCriticPolicy
 from ucpr_gym.training.sb3.environments import check_env_starts
 from ucpr_gym.training.sb3.factory import (
     DEFAULT_SAVE_FREQ,
@@ -48,6 +49,11 @@ from ucpr_gym.training.sb3.normalization import (
     save_normalization,
     stats_of,
     vec_normalize,
+)
+from ucpr_gym.training.sb3.privileged_vec import (
+    PrivilegedObservation,
+    check_asymmetric,
+    save_asymmetric_actor,
 )
 from ucpr_gym.training.sb3.seeds import EVAL_SEED_OFFSET, MAX_SEED, check_seed
 from ucpr_gym.training.sb3.vec_envs import check_n_envs, make_native_vec_env, make_vec
@@ -199,6 +205,10 @@ def train(
     An SBX run also writes the actor file of its final model when its actor is one the file
     expresses (:func:`~ucpr_gym.training.sbx.numpy_actor.save_sbx_actor`); its checkpoints
     are model.zips only.
+
+    ``asymmetric_critic: true`` (PPO on UCPR-v0's batched backend): the value function also
+    reads the episode's draw (:mod:`~ucpr_gym.training.sb3.privileged_vec`), the actor only
+    the observation; the run writes the deployable actor file, which evaluation runs.
     """
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
@@ -211,6 +221,7 @@ def train(
     kwargs = {**hyper.pop("env_kwargs", {}), **(env_kwargs or {})}
     residual_on = hyper.pop("residual_on", None)
     frame_stack = int(hyper.pop("frame_stack", None) or 1)
+    asymmetric = hyper.pop("asymmetric_critic", False)
     total = int(n_timesteps if n_timesteps is not None else hyper.pop("n_timesteps"))
     hyper.pop("n_timesteps", None)
     config_freq = hyper.pop("save_freq", None)
@@ -234,6 +245,7 @@ def train(
     )
     vec_env = default_vec_env(env_id, residual_on) if vec_env is None else vec_env
     check_n_envs(env_id, n_envs, vec_env)
+    asymmetric = check_asymmetric(asymmetric, algo, env_id, vec_env, policy, str(config))
     if vec_env == NATIVE:  # fails before any folder exists
         make_native_vec_env(env_id, 1, None, kwargs, residual_on=residual_on).close()
 
@@ -246,6 +258,13 @@ def train(
         eval_vec = NATIVE if vec_env == NATIVE else "dummy"
         eval_env = make_vec(env_id, kwargs, 1, seed + EVAL_SEED_OFFSET, eval_vec, None, residual_on)
         venv, eval_env = stack_vec_env(venv, frame_stack), stack_vec_env(eval_env, frame_stack)
+        if asymmetric:  # the draw appended for the critic (after the stack, before the norm)
+            venv, eval_env = PrivilegedObservation(venv), PrivilegedObservation(eval_env)
+            policy = AsymmetricActorCriticPolicy
+            hyper["policy_kwargs"] = {
+                **(hyper.get("policy_kwargs") or {}),
+                "actor_inputs": venv.observation_size,
+            }
         if normalize:
             if resume_norm is not None:
                 venv = vec_normalize(venv, resume_norm)
@@ -301,6 +320,7 @@ def train(
             "env_kwargs": kwargs,
             "residual_on": residual_on,
             "frame_stack": frame_stack,
+            "asymmetric_critic": asymmetric,
             "eval_freq": eval_freq,
             "eval_episodes": eval_episodes,
             "save_freq": every,
@@ -331,6 +351,8 @@ def train(
             from ucpr_gym.training.sbx.numpy_actor import save_sbx_actor  # optional: sbx
 
             save_sbx_actor(run, model, stats_of(venv) if normalize else None)
+        if asymmetric:  # the deployable actor: the env's observation only
+            save_asymmetric_actor(run, model, stats_of(venv) if normalize else None)
         resolved["n_timesteps_trained"] = int(model.num_timesteps - start)
         resolved["wall_time_s"] = round(time.perf_counter() - t0, 3)
         (run / "config.yml").write_text(dump_yaml(resolved))
