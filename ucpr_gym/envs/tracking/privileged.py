@@ -29,7 +29,7 @@ import numpy as np
 from ucpr_gym.envs.randomization import EpisodeDomain
 from ucpr_gym.params import RobotParams
 
-__all__ = ["N_PRIVILEGED", "PRIVILEGED_NAMES", "privileged_features"]
+__all__ = ["N_PRIVILEGED", "PRIVILEGED_NAMES", "PrivilegedFeatures", "privileged_features"]
 
 PRIVILEGED_NAMES: tuple[str, ...] = (
     ("mass", "stiffness", "damping", "winch_lag")
@@ -46,6 +46,40 @@ def _relative(value: float, nominal: float) -> float:
     return value / nominal - 1.0 if nominal else value
 
 
+def _draw_rows(
+    domains: Sequence[EpisodeDomain], nominal: RobotParams
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The time-free entries (n, N_PRIVILEGED; vibration pair zero) and each draw's vibration
+    amplitude in mm, frequency (Hz) and phase (rad), (n, 3) each."""
+    n = len(domains)
+    rows, amp_mm, freq_hz, phase = np.zeros((n, N_PRIVILEGED)), *np.zeros((3, n, 3))
+    for i, d in enumerate(domains):
+        r = d.robot
+        rows[i, :4] = (
+            _relative(r.end_effector_mass_kg, nominal.end_effector_mass_kg),
+            _relative(r.cable.stiffness_ea_n, nominal.cable.stiffness_ea_n),
+            _relative(r.cable.damping_n_s_m, nominal.cable.damping_n_s_m),
+            _relative(r.winch.lag_s, nominal.winch.lag_s),
+        )
+        rows[i, 4:7] = 1e3 * np.asarray(d.mast_angle_offset_rad, dtype=float)
+        rows[i, 7:10] = 1e3 * np.asarray(d.mast_height_offset_m, dtype=float)
+        freq_hz[i] = d.vibration_freq_hz
+        rows[i, 16:19] = freq_hz[i] / 10.0
+        amp_mm[i] = 1e3 * np.asarray(d.vibration_amplitude_m, dtype=float)
+        phase[i] = d.vibration_phase_rad
+    return rows, amp_mm, freq_hz, phase
+
+
+def _at(
+    rows: np.ndarray, amp_mm: np.ndarray, freq_hz: np.ndarray, phase: np.ndarray, t: np.ndarray
+) -> np.ndarray:
+    theta = 2 * np.pi * freq_hz * t[:, None] + phase
+    out = rows.copy()
+    out[:, 10:13] = amp_mm * np.sin(theta)
+    out[:, 13:16] = amp_mm * np.cos(theta)
+    return out.astype(np.float32)
+
+
 def privileged_features(
     domains: Sequence[EpisodeDomain], nominal: RobotParams, t_s: np.ndarray
 ) -> np.ndarray:
@@ -54,20 +88,29 @@ def privileged_features(
     t = np.asarray(t_s, dtype=float).reshape(-1)
     if t.shape[0] != len(domains):
         raise ValueError(f"t_s has {t.shape[0]} times for {len(domains)} domains")
-    out = np.empty((len(domains), N_PRIVILEGED), dtype=np.float64)
-    for i, d in enumerate(domains):
-        r = d.robot
-        theta = 2 * np.pi * d.vibration_freq_hz * t[i] + d.vibration_phase_rad
-        amp_mm = 1e3 * np.asarray(d.vibration_amplitude_m, dtype=float)
-        out[i, :4] = (
-            _relative(r.end_effector_mass_kg, nominal.end_effector_mass_kg),
-            _relative(r.cable.stiffness_ea_n, nominal.cable.stiffness_ea_n),
-            _relative(r.cable.damping_n_s_m, nominal.cable.damping_n_s_m),
-            _relative(r.winch.lag_s, nominal.winch.lag_s),
-        )
-        out[i, 4:7] = 1e3 * np.asarray(d.mast_angle_offset_rad, dtype=float)
-        out[i, 7:10] = 1e3 * np.asarray(d.mast_height_offset_m, dtype=float)
-        out[i, 10:13] = amp_mm * np.sin(theta)
-        out[i, 13:16] = amp_mm * np.cos(theta)
-        out[i, 16:19] = np.asarray(d.vibration_freq_hz, dtype=float) / 10.0
-    return out.astype(np.float32)
+    return _at(*_draw_rows(domains, nominal), t)
+
+
+class PrivilegedFeatures:
+    """:func:`privileged_features` of N sub-envs, each draw's time-free entries computed once
+    (when its domain object first appears) instead of at every step: the same numbers."""
+
+    def __init__(self, nominal: RobotParams, n: int):
+        self.nominal = nominal
+        self._seen: list[EpisodeDomain | None] = [None] * n
+        self._rows = np.zeros((n, N_PRIVILEGED))
+        self._amp, self._freq, self._phase = np.zeros((3, n, 3))
+
+    def __call__(self, domains: Sequence[EpisodeDomain], t_s: np.ndarray) -> np.ndarray:
+        if len(domains) != len(self._seen):
+            raise ValueError(f"{len(domains)} domains for {len(self._seen)} sub-envs")
+        new = [i for i, d in enumerate(domains) if d is not self._seen[i]]
+        if new:
+            rows = _draw_rows([domains[i] for i in new], self.nominal)
+            stores = (self._rows, self._amp, self._freq, self._phase)
+            for store, value in zip(stores, rows, strict=True):
+                store[new] = value
+            for i in new:
+                self._seen[i] = domains[i]
+        t = np.asarray(t_s, dtype=float).reshape(-1)
+        return _at(self._rows, self._amp, self._freq, self._phase, t)

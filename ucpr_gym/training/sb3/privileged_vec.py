@@ -22,7 +22,11 @@ import numpy as np
 from gymnasium import spaces
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
-from ucpr_gym.envs.tracking.privileged import N_PRIVILEGED, privileged_features
+from ucpr_gym.envs.tracking.privileged import (
+    N_PRIVILEGED,
+    PrivilegedFeatures,
+    privileged_features,
+)
 from ucpr_gym.envs.tracking.vector import UcprTrackingVectorEnv
 from ucpr_gym.errors import CliError
 from ucpr_gym.integrations.sb3.adapter import SB3VecEnvAdapter
@@ -101,10 +105,10 @@ class PrivilegedObservation(VecEnvWrapper):
         low = np.concatenate([space.low.astype(np.float32), -inf])
         high = np.concatenate([space.high.astype(np.float32), inf])
         super().__init__(venv, observation_space=spaces.Box(low, high, dtype=np.float32))
+        self._cache = PrivilegedFeatures(self._base.template.nominal, venv.num_envs)
 
     def _features(self, domains: list[Any], k: np.ndarray) -> np.ndarray:
-        base = self._base
-        return privileged_features(domains, base.template.nominal, np.asarray(k) * base.dt)
+        return self._cache(domains, np.asarray(k) * self._base.dt)
 
     def reset(self) -> np.ndarray:
         obs = self.venv.reset()
@@ -115,10 +119,13 @@ class PrivilegedObservation(VecEnvWrapper):
         eps = self._base.episodes
         before, k_before = list(eps.domains), eps.k.copy()
         obs, rewards, dones, infos = self.venv.step_wait()
+        dt = self._base.dt
         obs = np.concatenate([obs, self._features(list(eps.domains), eps.k)], axis=1)
         for i in np.flatnonzero(dones):
             final = infos[i].get("terminal_observation")
             if final is not None:  # the ended episode's draw, at its last step
-                extra = self._features([before[i]], k_before[i : i + 1] + 1)[0]
+                extra = privileged_features(
+                    [before[i]], self._base.template.nominal, (k_before[i : i + 1] + 1) * dt
+                )[0]
                 infos[i]["terminal_observation"] = np.concatenate([final, extra])
         return obs, rewards, dones, infos
