@@ -81,6 +81,27 @@ class Randomization:
             | {"sensor_noise_scale": (0.0, 0.0)}
         )
 
+    def scaled(self, fraction: float) -> Randomization:
+        """These ranges shrunk by ``fraction`` (in [0, 1]) toward the nominal robot: each
+        ``*_scale`` range toward 1 (``1 + fraction · (x − 1)``), the mast offsets and the
+        vibration amplitude toward 0 (``fraction · x``); the vibration frequency is kept (it
+        does nothing at zero amplitude). ``scaled(1)`` is these ranges, ``scaled(0)`` the
+        nominal robot with nominal sensor noise. A draw consumes the same random numbers at
+        every fraction, so that only the values change."""
+        f = float(fraction)
+        if not 0.0 <= f <= 1.0:
+            raise ValueError(f"randomization fraction must be in [0, 1], got {fraction!r}")
+        out = {}
+        for fld in fields(self):
+            lo, hi = getattr(self, fld.name)
+            if fld.name.endswith("_scale"):
+                out[fld.name] = (1.0 + f * (lo - 1.0), 1.0 + f * (hi - 1.0))
+            elif fld.name == "vibration_freq_hz":
+                out[fld.name] = (lo, hi)
+            else:
+                out[fld.name] = (f * lo, f * hi)
+        return Randomization(**out)
+
     @classmethod
     def from_config(cls, value: bool | dict[str, Any] | Randomization | None) -> Randomization:
         """``True``/None → defaults, ``False`` → none, a dict overrides some defaults."""

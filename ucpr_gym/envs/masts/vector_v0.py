@@ -100,6 +100,17 @@ class UcprMastsVectorEnv(VectorEnv):
 
     # --- reset -------------------------------------------------------------------------------
 
+    @property
+    def randomization(self) -> Randomization:
+        """The ranges each sub-env's next episode is drawn from (the single env's
+        ``randomization``); settable (a value ``Randomization.from_config`` takes), e.g. by
+        a training curriculum: every later reset reads it."""
+        return self.env.randomization
+
+    @randomization.setter
+    def randomization(self, value: Any) -> None:
+        self.env.randomization = Randomization.from_config(value)
+
     def reset(self, *, seed=None, options=None):
         """Reset every sub-env (or those of ``options["reset_mask"]``)."""
         self._check_open()

@@ -76,6 +76,7 @@ _SCHEMA_KEYS = {
     "residual_on",
     "frame_stack",
     "asymmetric_critic",
+    "randomization_curriculum",
     "save_freq",
     "framework",
 }

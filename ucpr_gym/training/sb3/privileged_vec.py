@@ -29,10 +29,10 @@ from ucpr_gym.envs.tracking.privileged import (
 )
 from ucpr_gym.envs.tracking.vector import UcprTrackingVectorEnv
 from ucpr_gym.errors import CliError
-from ucpr_gym.integrations.sb3.adapter import SB3VecEnvAdapter
 from ucpr_gym.training.sb3.native_vec import NATIVE
 from ucpr_gym.training.sb3.normalization import NormStats, observation_normalization
 from ucpr_gym.training.sb3.numpy_actor import ExportedActor, deployable, numpy_actor, save_actor
+from ucpr_gym.training.sb3.vec_envs import native_base
 
 __all__ = [
     "PrivilegedObservation",
@@ -79,10 +79,7 @@ def save_asymmetric_actor(folder: Path, model: Any, stats: NormStats | None) -> 
 def batched_tracking_env(venv: Any) -> UcprTrackingVectorEnv:
     """The ``UCPR-v0`` batched env under the SB3 wrappers of ``venv``; CliError if there is
     none (another env id, or a dummy/subproc vec env)."""
-    inner = venv
-    while not isinstance(inner, SB3VecEnvAdapter) and hasattr(inner, "venv"):
-        inner = inner.venv
-    base = inner.venv.unwrapped if isinstance(inner, SB3VecEnvAdapter) else None
+    base = native_base(venv)
     if not isinstance(base, UcprTrackingVectorEnv):
         raise CliError(
             "asymmetric_critic: needs UCPR-v0 on its batched backend (--vec-env native), "

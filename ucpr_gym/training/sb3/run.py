@@ -27,6 +27,7 @@ from ucpr_gym.evaluation.pretrained import read_run_config, resolve_model_path
 from ucpr_gym.training.progress_callback import StderrProgressBar
 from ucpr_gym.training.run_folders import StagedRunDir
 from ucpr_gym.training.sb3.asymmetric_policy import AsymmetricActorCriticPolicy
+from ucpr_gym.training.sb3.curriculum import RandomizationCurriculum, check_curriculum
 from ucpr_gym.training.sb3.environments import check_env_starts
 from ucpr_gym.training.sb3.factory import (
     DEFAULT_SAVE_FREQ,
@@ -209,6 +210,9 @@ def train(
     ``asymmetric_critic: true`` (PPO on UCPR-v0's batched backend): the value function also
     reads the episode's draw (:mod:`~ucpr_gym.training.sb3.privileged_vec`), the actor only
     the observation; the run writes the deployable actor file, which evaluation runs.
+    ``randomization_curriculum: F`` (``--vec-env native``) widens the training envs'
+    randomisation from the nominal robot to the env's own over the first F of the run
+    (:mod:`~ucpr_gym.training.sb3.curriculum`).
     """
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))
@@ -222,6 +226,7 @@ def train(
     residual_on = hyper.pop("residual_on", None)
     frame_stack = int(hyper.pop("frame_stack", None) or 1)
     asymmetric = hyper.pop("asymmetric_critic", False)
+    curriculum = hyper.pop("randomization_curriculum", None)
     total = int(n_timesteps if n_timesteps is not None else hyper.pop("n_timesteps"))
     hyper.pop("n_timesteps", None)
     config_freq = hyper.pop("save_freq", None)
@@ -246,6 +251,7 @@ def train(
     vec_env = default_vec_env(env_id, residual_on) if vec_env is None else vec_env
     check_n_envs(env_id, n_envs, vec_env)
     asymmetric = check_asymmetric(asymmetric, algo, env_id, vec_env, policy, str(config))
+    curriculum = check_curriculum(curriculum, vec_env, str(config))
     if vec_env == NATIVE:  # fails before any folder exists
         make_native_vec_env(env_id, 1, None, kwargs, residual_on=residual_on).close()
 
@@ -296,6 +302,8 @@ def train(
                 save_vecnormalize=bool(normalize),
             )
         ]
+        if curriculum is not None:  # sets the training envs' ranges before learn() resets them
+            all_callbacks.append(RandomizationCurriculum(venv, curriculum, total))
         if eval_freq > 0:
             all_callbacks.append(
                 TaskMetricsEvalCallback(
@@ -321,6 +329,7 @@ def train(
             "residual_on": residual_on,
             "frame_stack": frame_stack,
             "asymmetric_critic": asymmetric,
+            "randomization_curriculum": curriculum,
             "eval_freq": eval_freq,
             "eval_episodes": eval_episodes,
             "save_freq": every,

@@ -29,6 +29,7 @@ __all__ = [
     "check_n_envs",
     "make_native_vec_env",
     "make_vec",
+    "native_base",
 ]
 
 #: Memory per PyBullet env of a dummy or subproc VecEnv (measured: 28 MB for UCPR-v0).
@@ -41,6 +42,16 @@ _NATIVE_ENV_BYTES = {
     "UCPR-Masts-v0": MASTS_ENV_BYTES,
     "UCPR-Masts-v1": MASTS_ENV_BYTES,
 }
+
+
+def native_base(venv: Any) -> Any:
+    """The batched env (the Gymnasium ``VectorEnv``, unwrapped) under the SB3 wrappers of a
+    ``--vec-env native`` VecEnv (:func:`make_native_vec_env`, then any VecFrameStack or
+    VecNormalize); ``None`` for a dummy or subproc VecEnv."""
+    inner = venv
+    while not isinstance(inner, SB3VecEnvAdapter) and hasattr(inner, "venv"):
+        inner = inner.venv
+    return inner.venv.unwrapped if isinstance(inner, SB3VecEnvAdapter) else None
 
 
 def check_n_envs(env_id: str, n_envs: int, vec_env: str) -> None:
