@@ -87,6 +87,9 @@ RESIDUAL_BASES = ("integral", "cascade", "calibrating_cascade")  # "pid": deprec
 #: RecurrentPPO's ``policy_kwargs`` switches (booleans): the critic shares the actor's LSTM
 #: (``shared_lstm``, then without ``enable_critic_lstm``), has its own, or has none.
 _LSTM_SWITCHES = ("shared_lstm", "enable_critic_lstm")
+#: ``policy_kwargs.features_extractor_class`` names: the history encoder
+#: (:mod:`ucpr_gym.training.sb3.history_encoder`, with ``frame_stack``).
+FEATURES_EXTRACTORS = ("history_conv1d",)
 #: ``policy_kwargs.activation_fn`` names → ``torch.nn`` classes (SB3); SBX takes flax.linen's
 #: function of the name.
 ACTIVATIONS = {
@@ -225,6 +228,22 @@ def _policy_kwargs(raw: Any, where: str, framework: str = "sb3") -> dict[str, An
             import torch.nn as nn  # optional: torch
 
             out["activation_fn"] = getattr(nn, ACTIVATIONS[name])
+    if "features_extractor_class" in out:
+        name = out["features_extractor_class"]
+        if framework != "sb3" or name not in FEATURES_EXTRACTORS:
+            raise ConfigError(
+                f"{where}: policy_kwargs.features_extractor_class {short_repr(name, 40)} not in "
+                f"{sorted(FEATURES_EXTRACTORS)} (sb3 only)"
+            )
+        from ucpr_gym.training.sb3.history_encoder import HistoryConv1dExtractor
+
+        out["features_extractor_class"] = HistoryConv1dExtractor
+    extractor_kwargs = out.get("features_extractor_kwargs", {})
+    if not isinstance(extractor_kwargs, dict) or "n_frames" in extractor_kwargs:
+        raise ConfigError(
+            f"{where}: policy_kwargs.features_extractor_kwargs must be a mapping without "
+            f"n_frames (frame_stack sets it), got {short_repr(extractor_kwargs, 60)}"
+        )
     return out
 
 

@@ -13,8 +13,8 @@ entry it cannot rebuild. The weights (``*.pth``) are read by ``torch.load(weight
   project's asymmetric actor-critic) whose module and docstring the entry's readable fields
   name; none or two → refused.
 - ``policy_kwargs``: the entry's readable fields; a class in them must be one of
-  :data:`~ucpr_gym.training.sb3.factory.ACTIVATIONS`' ``torch.nn`` classes or a
-  ``torch.optim`` optimiser, else refused.
+  :data:`~ucpr_gym.training.sb3.factory.ACTIVATIONS`' ``torch.nn`` classes, a
+  ``torch.optim`` optimiser or the project's history encoder, else refused.
 - ``observation_space``, ``action_space``: a float ``Box`` rebuilt from the readable shape,
   dtype and bounds; ``reference`` (the env's) is used when it agrees to float32 rounding.
   Other spaces are refused.
@@ -147,6 +147,11 @@ def _classes() -> dict[str, type]:
 
     known = [getattr(torch.nn, name) for name in ACTIVATIONS.values()]
     known += [torch.optim.Adam, torch.optim.AdamW, torch.optim.RMSprop, torch.optim.SGD]
+    from ucpr_gym.training.sb3.history_encoder import HistoryConv1dExtractor
+
+    known.append(
+        HistoryConv1dExtractor
+    )  # the project's own (policy_kwargs.features_extractor_class)
     return {str(c): c for c in known}
 
 

@@ -42,6 +42,7 @@ from ucpr_gym.training.sb3.factory import (
     require_extra,
 )
 from ucpr_gym.training.sb3.frame_stack import stack_vec_env
+from ucpr_gym.training.sb3.history_encoder import with_history_frames
 from ucpr_gym.training.sb3.model_zip import load_model
 from ucpr_gym.training.sb3.native_vec import NATIVE, default_vec_env
 from ucpr_gym.training.sb3.normalization import (
@@ -227,6 +228,7 @@ def train(
     frame_stack = int(hyper.pop("frame_stack", None) or 1)
     asymmetric = hyper.pop("asymmetric_critic", False)
     curriculum = hyper.pop("randomization_curriculum", None)
+    with_history_frames(hyper, frame_stack, str(config))
     total = int(n_timesteps if n_timesteps is not None else hyper.pop("n_timesteps"))
     hyper.pop("n_timesteps", None)
     config_freq = hyper.pop("save_freq", None)
