@@ -14,6 +14,7 @@ import ucpr_gym  # noqa: F401  (registers the ids)
 from agents import evaluate as ev
 from agents import train as tr
 from agents.common import make_env_fn
+from tests.tiny_ppo import FAST_ENV, ppo_config, train_tiny
 from ucpr_gym.envs.tracking.privileged import N_PRIVILEGED, PRIVILEGED_NAMES, privileged_features
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.asymmetric_policy import AsymmetricActorCriticPolicy
@@ -23,24 +24,9 @@ from ucpr_gym.training.sb3.numpy_actor import load_actor
 from ucpr_gym.training.sb3.privileged_vec import PrivilegedObservation
 from ucpr_gym.training.sb3.vec_envs import make_native_vec_env
 
-FAST_ENV = {"speed": 16.0}  # 250-step episodes
-TINY_PPO = {
-    "n_timesteps": 64,
-    "policy": "MlpPolicy",
-    "n_envs": 2,
-    "normalize": {"norm_obs": True, "norm_reward": True},
-    "n_steps": 32,
-    "batch_size": 32,
-    "n_epochs": 1,
-    "asymmetric_critic": True,
-    "policy_kwargs": {"net_arch": [8], "log_std_init": -2.0},
-}
-
 
 def _config(tmp_path, **extra):
-    path = tmp_path / "ppo.yaml"
-    path.write_text(yaml.safe_dump({"UCPR-v0": {**TINY_PPO, **extra}}))
-    return path
+    return ppo_config(tmp_path, asymmetric_critic=True, **extra)
 
 
 def _domain(seed=0):
@@ -135,16 +121,7 @@ def test_the_actor_never_reads_the_draw_and_the_critic_does():
 
 
 def test_a_run_deploys_the_actor_alone_and_its_zip_exports_the_same(tmp_path):
-    run = tr.train(
-        "UCPR-v0",
-        "ppo",
-        _config(tmp_path, residual_on="cascade"),
-        log_folder=tmp_path / "runs",
-        env_kwargs=FAST_ENV,
-        eval_freq=32,
-        eval_episodes=1,
-        progress_bar=False,
-    )
+    run = train_tiny(tmp_path, _config(tmp_path, residual_on="cascade"))
     cfg = yaml.safe_load((run / "config.yml").read_text())
     assert cfg["asymmetric_critic"] is True
     env = make_env_fn("UCPR-v0", FAST_ENV)
@@ -181,8 +158,7 @@ def test_a_run_deploys_the_actor_alone_and_its_zip_exports_the_same(tmp_path):
 def test_where_it_cannot_apply_it_is_refused_before_any_folder(
     tmp_path, algo, env_id, vec_env, extra, message
 ):
-    path = tmp_path / "ppo.yaml"
-    path.write_text(yaml.safe_dump({env_id: {**TINY_PPO, **extra}}))
+    path = ppo_config(tmp_path, env_id, **{"asymmetric_critic": True, **extra})
     with pytest.raises((CliError, ValueError), match=message):
         tr.train(
             env_id, algo, path, log_folder=tmp_path / "runs", vec_env=vec_env, progress_bar=False

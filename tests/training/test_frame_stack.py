@@ -13,6 +13,7 @@ import ucpr_gym  # noqa: F401  (registers the ids)
 from agents import evaluate as ev
 from agents import train as tr
 from agents.common import load_hyperparams, make_env_fn
+from tests.tiny_ppo import FAST_ENV, ppo_config
 from ucpr_gym.cli.command import CliError
 from ucpr_gym.training.sb3.frame_stack import (
     MAX_FRAME_STACK,
@@ -21,23 +22,9 @@ from ucpr_gym.training.sb3.frame_stack import (
     frame_stack_of,
 )
 
-FAST_ENV = {"speed": 16.0}  # 250-step episodes
-TINY_PPO = {
-    "n_timesteps": 64,
-    "policy": "MlpPolicy",
-    "n_envs": 2,
-    "normalize": {"norm_obs": True, "norm_reward": True},
-    "n_steps": 32,
-    "batch_size": 32,
-    "n_epochs": 1,
-    "policy_kwargs": {"net_arch": [8], "log_std_init": -2.0},
-}
-
 
 def _config(tmp_path, **extra):
-    path = tmp_path / "ppo.yaml"
-    path.write_text(yaml.safe_dump({"UCPR-v0": {**TINY_PPO, **extra}}))
-    return path
+    return ppo_config(tmp_path, **extra)
 
 
 def test_history_equals_vec_frame_stack_across_an_episode_end():

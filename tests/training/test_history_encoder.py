@@ -6,13 +6,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
-import yaml
 from gymnasium import spaces
 
 import ucpr_gym  # noqa: F401  (registers the ids)
 from agents import evaluate as ev
 from agents import train as tr
 from agents.common import make_env_fn
+from tests.tiny_ppo import FAST_ENV, TINY_PPO, ppo_config, train_tiny
 from ucpr_gym.config_io import ConfigError
 from ucpr_gym.errors import CliError
 from ucpr_gym.training.sb3.factory import algo_class, load_hyperparams
@@ -20,19 +20,10 @@ from ucpr_gym.training.sb3.frame_stack import ObservationHistory
 from ucpr_gym.training.sb3.history_encoder import HistoryConv1dExtractor
 from ucpr_gym.training.sb3.model_zip import export_actor
 
-FAST_ENV = {"speed": 16.0}  # 250-step episodes
-TINY_PPO = {
-    "n_timesteps": 64,
-    "policy": "MlpPolicy",
-    "n_envs": 2,
-    "normalize": {"norm_obs": True, "norm_reward": True},
-    "n_steps": 32,
-    "batch_size": 32,
-    "n_epochs": 1,
+CONV = {
     "frame_stack": 16,
     "policy_kwargs": {
-        "net_arch": [8],
-        "log_std_init": -2.0,
+        **TINY_PPO["policy_kwargs"],
         "features_extractor_class": "history_conv1d",
         "features_extractor_kwargs": {"channels": 4},
     },
@@ -40,9 +31,7 @@ TINY_PPO = {
 
 
 def _config(tmp_path, **extra):
-    path = tmp_path / "ppo.yaml"
-    path.write_text(yaml.safe_dump({"UCPR-v0": {**TINY_PPO, **extra}}))
-    return path
+    return ppo_config(tmp_path, **{**CONV, **extra})
 
 
 def test_the_encoder_reads_the_whole_history_and_passes_the_newest_frame():
@@ -70,16 +59,7 @@ def test_the_encoder_reads_the_whole_history_and_passes_the_newest_frame():
 
 
 def test_a_run_trains_saves_and_evaluates_on_the_stacked_history(tmp_path):
-    run = tr.train(
-        "UCPR-v0",
-        "ppo",
-        _config(tmp_path, residual_on="cascade"),
-        log_folder=tmp_path / "runs",
-        env_kwargs=FAST_ENV,
-        eval_freq=32,
-        eval_episodes=1,
-        progress_bar=False,
-    )
+    run = train_tiny(tmp_path, _config(tmp_path, residual_on="cascade"))
     env = make_env_fn("UCPR-v0", FAST_ENV)
     policy, _ = ev.load_model_policy(run, env)  # the zip, with nothing unpickled
     assert isinstance(policy.model.policy.features_extractor, HistoryConv1dExtractor)
@@ -111,7 +91,7 @@ def test_without_a_history_or_off_sb3_it_is_refused_before_any_folder(tmp_path):
             progress_bar=False,
         )
     assert not (tmp_path / "runs").exists()
-    kwargs = TINY_PPO["policy_kwargs"]
+    kwargs = CONV["policy_kwargs"]
     for bad, message in (
         ({**kwargs, "features_extractor_class": "cnn"}, r"'cnn' not in \['history_conv1d'\]"),
         ({**kwargs, "features_extractor_kwargs": {"n_frames": 4}}, "without n_frames"),

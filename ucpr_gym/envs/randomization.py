@@ -29,7 +29,7 @@ import numpy as np
 from ucpr_gym.params import RobotParams
 from ucpr_gym.settings import SensorParams
 
-__all__ = ["EpisodeDomain", "Randomization"]
+__all__ = ["EpisodeDomain", "Randomization", "VectorRandomization"]
 
 Range = tuple[float, float]
 
@@ -185,3 +185,21 @@ class EpisodeDomain:
             "mast_height_offset_m": self.mast_height_offset_m.copy(),
             "vibration_amplitude_m": self.vibration_amplitude_m.copy(),
         }
+
+
+class VectorRandomization:
+    """What a batched env adds for its ``randomization``: the ranges each sub-env's next
+    episode is drawn from (its single env's), settable (a value
+    :meth:`Randomization.from_config` takes), e.g. by a training curriculum; every later reset
+    reads it. A subclass names the single env that holds its settings."""
+
+    def _settings_env(self) -> Any:
+        raise NotImplementedError
+
+    @property
+    def randomization(self) -> Randomization:
+        return self._settings_env().randomization
+
+    @randomization.setter
+    def randomization(self, value: Any) -> None:
+        self._settings_env().randomization = Randomization.from_config(value)

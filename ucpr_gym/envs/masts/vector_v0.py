@@ -25,7 +25,7 @@ from ucpr_gym.envs import episode
 from ucpr_gym.envs.arguments import check_render_mode
 from ucpr_gym.envs.masts.feedforward import MastFeedforward, obstacle_features
 from ucpr_gym.envs.masts.v0 import UcprMastsEnv
-from ucpr_gym.envs.randomization import Randomization
+from ucpr_gym.envs.randomization import Randomization, VectorRandomization
 from ucpr_gym.envs.tracking.vector import check_actions, check_max_episode_steps, check_num_envs
 from ucpr_gym.envs.tracking.vector_episodes import sensor_sigmas
 from ucpr_gym.envs.vector_autoreset import start_autoreset
@@ -41,7 +41,7 @@ __all__ = ["SUB_ENV_BYTES", "UcprMastsVectorEnv"]
 SUB_ENV_BYTES = 1_000_000
 
 
-class UcprMastsVectorEnv(VectorEnv):
+class UcprMastsVectorEnv(VectorRandomization, VectorEnv):
     """``UCPR-Masts-v0`` for N robots at once, equal to N ``gymnasium.make("UCPR-Masts-v0")``.
 
     Spaces, ``autoreset_mode`` (default ``NEXT_STEP``), seeding, ``max_episode_steps`` and bad
@@ -100,16 +100,9 @@ class UcprMastsVectorEnv(VectorEnv):
 
     # --- reset -------------------------------------------------------------------------------
 
-    @property
-    def randomization(self) -> Randomization:
-        """The ranges each sub-env's next episode is drawn from (the single env's
-        ``randomization``); settable (a value ``Randomization.from_config`` takes), e.g. by
-        a training curriculum: every later reset reads it."""
-        return self.env.randomization
-
-    @randomization.setter
-    def randomization(self, value: Any) -> None:
-        self.env.randomization = Randomization.from_config(value)
+    def _settings_env(self) -> Any:
+        """The single env holding this vector env's settings (its ``randomization``)."""
+        return self.env
 
     def reset(self, *, seed=None, options=None):
         """Reset every sub-env (or those of ``options["reset_mask"]``)."""

@@ -17,7 +17,7 @@ from ucpr_gym.batched.physics import BatchedUcpr
 from ucpr_gym.checks import check_memory_count
 from ucpr_gym.envs import episode
 from ucpr_gym.envs.arguments import check_render_mode
-from ucpr_gym.envs.randomization import Randomization
+from ucpr_gym.envs.randomization import VectorRandomization
 from ucpr_gym.envs.tracking.env import UcprTrackingEnv
 from ucpr_gym.envs.tracking.vector_episodes import TrackingEpisodes
 from ucpr_gym.envs.vector_autoreset import start_autoreset
@@ -65,7 +65,7 @@ def check_actions(actions: object, shape: tuple[int, ...]) -> np.ndarray:
     return np.clip(a, -1.0, 1.0)
 
 
-class UcprTrackingVectorEnv(VectorEnv):
+class UcprTrackingVectorEnv(VectorRandomization, VectorEnv):
     """``UCPR-v0`` for N robots at once, equal to N ``gymnasium.make("UCPR-v0")`` envs.
 
     ## Description
@@ -167,16 +167,9 @@ class UcprTrackingVectorEnv(VectorEnv):
         scaling); its simulator is closed. Scripted controllers are built from it."""
         return self._template
 
-    @property
-    def randomization(self) -> Randomization:
-        """The ranges each sub-env's next episode is drawn from (the single env's
-        ``randomization``); settable (a value ``Randomization.from_config`` takes), e.g. by
-        a training curriculum: every later reset reads it."""
-        return self._template.randomization
-
-    @randomization.setter
-    def randomization(self, value: Any) -> None:
-        self._template.randomization = Randomization.from_config(value)
+    def _settings_env(self) -> Any:
+        """The single env holding this vector env's settings (its ``randomization``)."""
+        return self._template
 
     # --- reset -------------------------------------------------------------------------------
 

@@ -1,0 +1,30 @@
+# PPO residual on the calibrating cascade with a 1-D convolution over the last 16 observations
+# (UCPR-v0, batched backend): the history-encoder pilot. It is the control run
+# ppo_ucpr_calibrating_native.yaml with `frame_stack: 16` and the history encoder
+# (`features_extractor_class: history_conv1d`, 32 filters of width 4, stride 2), nothing else
+# changed.
+#   ucpr train --env UCPR-v0 --algo ppo --config configs/agents/ppo_ucpr_history_conv.yaml
+# Measured: docs/results/learners.md ("Four pilots of a deployable learner").
+UCPR-v0:
+  n_timesteps: 2000000
+  residual_on: calibrating_cascade
+  frame_stack: 16
+  policy: MlpPolicy
+  n_envs: 64
+  normalize: {norm_obs: true, norm_reward: true, gamma: 0.98}
+  n_steps: 64
+  batch_size: 512
+  n_epochs: 10
+  gamma: 0.98
+  gae_lambda: 0.95
+  learning_rate: 3.0e-4
+  clip_range: 0.2
+  ent_coef: 0.0
+  max_grad_norm: 0.5
+  policy_kwargs:
+    net_arch: [64, 64]
+    activation_fn: tanh
+    log_std_init: -3.0
+    ortho_init: true
+    features_extractor_class: history_conv1d
+    features_extractor_kwargs: {channels: 32, kernel_size: 4, stride: 2}
