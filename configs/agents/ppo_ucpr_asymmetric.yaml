@@ -4,7 +4,7 @@
 # control run ppo_ucpr_calibrating_native.yaml with `asymmetric_critic: true`, nothing else
 # changed (its settings: those of ppo_ucpr_cascade_native.yaml on the calibrating cascade).
 #   ucpr train --env UCPR-v0 --algo ppo --config configs/agents/ppo_ucpr_asymmetric.yaml
-# Measured: docs/results/learners.md ("Four pilots of a deployable learner").
+# Measured: docs/results/learners.md ("Pilots of a deployable UCPR-v0 learner").
 UCPR-v0:
   n_timesteps: 2000000
   residual_on: calibrating_cascade

@@ -5,7 +5,7 @@
 # small initial std: the residual starts at zero, i.e. at its base) on the strongest base that
 # runs batched.
 #   ucpr train --env UCPR-v0 --algo ppo --config configs/agents/ppo_ucpr_calibrating_native.yaml
-# Measured: docs/results/learners.md ("Four pilots of a deployable learner").
+# Measured: docs/results/learners.md ("Pilots of a deployable UCPR-v0 learner").
 UCPR-v0:
   n_timesteps: 2000000
   residual_on: calibrating_cascade

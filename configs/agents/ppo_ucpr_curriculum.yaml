@@ -3,7 +3,7 @@
 # first half of the run. It is the control run ppo_ucpr_calibrating_native.yaml with
 # `randomization_curriculum: 0.5`, nothing else changed.
 #   ucpr train --env UCPR-v0 --algo ppo --config configs/agents/ppo_ucpr_curriculum.yaml
-# Measured: docs/results/learners.md ("Four pilots of a deployable learner").
+# Measured: docs/results/learners.md ("Pilots of a deployable UCPR-v0 learner").
 UCPR-v0:
   n_timesteps: 2000000
   residual_on: calibrating_cascade

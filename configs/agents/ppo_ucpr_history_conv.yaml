@@ -4,7 +4,7 @@
 # (`features_extractor_class: history_conv1d`, 32 filters of width 4, stride 2), nothing else
 # changed.
 #   ucpr train --env UCPR-v0 --algo ppo --config configs/agents/ppo_ucpr_history_conv.yaml
-# Measured: docs/results/learners.md ("Four pilots of a deployable learner").
+# Measured: docs/results/learners.md ("Pilots of a deployable UCPR-v0 learner").
 UCPR-v0:
   n_timesteps: 2000000
   residual_on: calibrating_cascade

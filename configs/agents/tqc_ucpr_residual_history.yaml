@@ -4,7 +4,7 @@
 # residual's small initial std (log_std_init -3, as the PPO residuals: the residual starts at
 # its base and its exploration noise is tension ripple) and the history.
 #   ucpr train --env UCPR-v0 --algo tqc --config configs/agents/tqc_ucpr_residual_history.yaml
-# Measured: docs/results/learners.md ("Four pilots of a deployable learner").
+# Measured: docs/results/learners.md ("Pilots of a deployable UCPR-v0 learner").
 UCPR-v0:
   framework: sbx
   n_timesteps: 600000

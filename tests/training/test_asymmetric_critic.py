@@ -172,3 +172,32 @@ def test_an_off_policy_learner_is_refused(tmp_path):
     with pytest.raises(CliError, match="asymmetric_critic is for ppo"):
         tr.train("UCPR-v0", "sac", path, log_folder=tmp_path / "runs", progress_bar=False)
     assert not (tmp_path / "runs").exists()
+
+
+def test_a_run_resumes_as_asymmetric_and_only_as_asymmetric(tmp_path):
+    run = train_tiny(tmp_path, _config(tmp_path))
+    again = tr.train(
+        "UCPR-v0",
+        "ppo",
+        _config(tmp_path),
+        log_folder=tmp_path / "again",
+        env_kwargs=FAST_ENV,
+        eval_freq=0,
+        resume=run,
+        progress_bar=False,
+    )
+    assert yaml.safe_load((again / "config.yml").read_text())["asymmetric_critic"] is True
+    assert load_actor(again).observation_space == load_actor(run).observation_space
+    (tmp_path / "plain").mkdir()
+    plain = ppo_config(tmp_path / "plain", asymmetric_critic=False)
+    with pytest.raises(CliError, match="was trained with asymmetric_critic=True; the config in"):
+        tr.train(
+            "UCPR-v0",
+            "ppo",
+            plain,
+            log_folder=tmp_path / "refused",
+            env_kwargs=FAST_ENV,
+            resume=run,
+            progress_bar=False,
+        )
+    assert not (tmp_path / "refused").exists()

@@ -72,14 +72,15 @@ def _resolve_resume(
     residual_on: str | None = None,
     frame_stack: int = 1,
     framework: str = "sb3",
+    asymmetric: bool = False,
 ) -> tuple[Path, NormStats | None]:
     """The model.zip to resume (a run folder, model.zip or ``pretrained:<name>``) and (when
     normalising) its run folder's statistics, read without running code from the folder.
 
     The run's ``config.yml`` (when there is one) must agree with the config in use on the
     algorithm, its framework (a run without ``framework`` is an sb3 run), the controller the
-    policy is a residual on and the frames it sees: a residual resumed as a plain policy would
-    train silently on the wrong actions."""
+    policy is a residual on, the frames it sees and whether its critic reads the draw: a
+    residual resumed as a plain policy would train silently on the wrong actions."""
     path = resolve_model_path(path)
     model = path / "model.zip" if path.is_dir() else path
     if not model.is_file():
@@ -108,6 +109,11 @@ def _resolve_resume(
                 f"--resume: {model} was trained with residual_on={run[0]!r}, frame_stack="
                 f"{run[1]}; the config in use has residual_on={residual_on!r}, frame_stack="
                 f"{int(frame_stack)}: pass the run's config{hint}"
+            )
+        if "algo" in saved and bool(saved.get("asymmetric_critic")) != asymmetric:
+            raise CliError(
+                f"--resume: {model} was trained with asymmetric_critic="
+                f"{bool(saved.get('asymmetric_critic'))}; the config in use has {asymmetric}"
             )
     return model, read_normalization(model.parent) if normalize else None
 
@@ -245,15 +251,17 @@ def train(
     norm_kwargs = normalize if isinstance(normalize, dict) else {}
     policy = hyper.pop("policy", "MlpPolicy")
     noise_type, noise_std = hyper.pop("noise_type", None), hyper.pop("noise_std", 0.1)
-    resume_model, resume_norm = (
-        _resolve_resume(resume, algo, bool(normalize), residual_on, frame_stack, framework)
-        if resume is not None
-        else (None, None)
-    )
     vec_env = default_vec_env(env_id, residual_on) if vec_env is None else vec_env
     check_n_envs(env_id, n_envs, vec_env)
     asymmetric = check_asymmetric(asymmetric, algo, env_id, vec_env, policy, str(config))
     curriculum = check_curriculum(curriculum, vec_env, str(config))
+    resume_model, resume_norm = (
+        _resolve_resume(
+            resume, algo, bool(normalize), residual_on, frame_stack, framework, asymmetric
+        )
+        if resume is not None
+        else (None, None)
+    )
     if vec_env == NATIVE:  # fails before any folder exists
         make_native_vec_env(env_id, 1, None, kwargs, residual_on=residual_on).close()
 
