@@ -276,3 +276,35 @@ def test_identified_feedforward_refuses_held_out_or_empty_seeds(text):
     with pytest.raises(SystemExit) as exc:
         _script("ucpr_identified_feedforward").main(["--seeds", text])
     _refused(exc, "--seeds")
+
+
+@pytest.mark.parametrize(
+    ("argv", "flag"),
+    [
+        (["--seeds", "10000-10001"], "--seeds"),
+        (["--offsets", "0"], "--offsets"),
+        (["--offsets", "x"], "--offsets"),
+        (["--base", "oracle"], "--base"),
+        (["--steps", "50"], "--steps"),
+    ],
+)
+def test_residual_offset_refuses_bad_arguments(argv, flag):
+    with pytest.raises(SystemExit) as exc:
+        _script("ucpr_residual_offset").main(["--seeds", "5000-5001", *argv])
+    _refused(exc, flag)
+
+
+def test_the_cascade_undoes_a_constant_residual(capsys):
+    """What the residual probe prints is what its function measures: a constant residual
+    moves the cascade's error at first and not once the integrator has caught up."""
+    probe = _script("ucpr_residual_offset")
+    seeds = [5000, 5001]
+    none = probe.tracking_errors("cascade", seeds, [0.0, 0.0, 0.0], 150)
+    pushed = probe.tracking_errors("cascade", seeds, [0.2, 0.0, 0.0], 150)
+    d = abs(pushed - none)
+    assert d[:10].mean() > 1e-5 and d[100:].mean() < 0.05 * d[:10].mean()
+    probe.main(["--seeds", "5000-5001", "--base", "cascade", "--offsets", "0.2", "--steps", "150"])
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    assert rows[1].startswith("| none |") and rows[2].startswith("| 0.2 (first axis) |")
+    first = float(rows[2].split("|")[4])
+    assert first == pytest.approx(1e3 * d[:10].mean(), abs=1e-4)
