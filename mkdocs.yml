@@ -137,6 +137,7 @@ nav:
           - ucpr_gym.training.evaluate: reference/training/evaluate.md
           - ucpr_gym.training.imitation: reference/training/imitation.md
           - ucpr_gym.training.oracle: reference/training/oracle.md
+          - ucpr_gym.training.options: reference/training/options.md
           - ucpr_gym.training.sb3: reference/training/sb3.md
           - ucpr_gym.training.sbx: reference/training/sbx.md
           - ucpr_gym.training.tune: reference/training/tune.md

@@ -17,11 +17,11 @@ from agents.common import make_env_fn
 from tests.tiny_ppo import FAST_ENV, ppo_config, train_tiny
 from ucpr_gym.envs.tracking.privileged import N_PRIVILEGED, PRIVILEGED_NAMES, privileged_features
 from ucpr_gym.errors import CliError
-from ucpr_gym.training.sb3.asymmetric_policy import AsymmetricActorCriticPolicy
+from ucpr_gym.training.options.asymmetric_policy import AsymmetricActorCriticPolicy
+from ucpr_gym.training.options.privileged_vec import PrivilegedObservation
 from ucpr_gym.training.sb3.factory import algo_class
 from ucpr_gym.training.sb3.model_zip import export_actor
 from ucpr_gym.training.sb3.numpy_actor import load_actor
-from ucpr_gym.training.sb3.privileged_vec import PrivilegedObservation
 from ucpr_gym.training.sb3.vec_envs import make_native_vec_env
 
 

@@ -15,9 +15,9 @@ from agents.common import make_env_fn
 from tests.tiny_ppo import FAST_ENV, TINY_PPO, ppo_config, train_tiny
 from ucpr_gym.config_io import ConfigError
 from ucpr_gym.errors import CliError
+from ucpr_gym.training.options.history_encoder import HistoryConv1dExtractor
 from ucpr_gym.training.sb3.factory import algo_class, load_hyperparams
 from ucpr_gym.training.sb3.frame_stack import ObservationHistory
-from ucpr_gym.training.sb3.history_encoder import HistoryConv1dExtractor
 from ucpr_gym.training.sb3.model_zip import export_actor
 
 CONV = {

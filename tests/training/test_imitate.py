@@ -342,7 +342,15 @@ def test_expert_data_joins_disjoint_seeds_only(tmp_path, capsys):
     assert not (tmp_path / "again.npz").exists()
 
 
-@pytest.mark.parametrize(("key", "value"), [("frame_stack", 4), ("residual_on", "cascade")])
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("frame_stack", 4),
+        ("residual_on", "cascade"),
+        ("asymmetric_critic", True),
+        ("randomization_curriculum", 0.5),
+    ],
+)
 def test_imitate_refuses_configs_it_cannot_honour(tmp_path, capsys, key, value):
     """A clone is fitted on single observations of the whole action: a history or a residual
     config is refused by name before any rollout, not trained as something else."""

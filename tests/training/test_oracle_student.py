@@ -169,3 +169,16 @@ def test_progress_bars_on_stderr_unless_no_progress(tmp_path, capsys, quiet):
     bars = ("round 0: 100%", "2/2", "round 1: 100%")
     assert all((bar in captured.err) != quiet for bar in bars), captured.err[-300:]
     assert "100%" not in captured.out  # stdout: the round lines and the run folder only
+
+
+@pytest.mark.parametrize(
+    ("key", "value"), [("asymmetric_critic", True), ("randomization_curriculum", 0.5)]
+)
+def test_a_config_that_shapes_rl_training_is_refused(tmp_path, key, value):
+    raw = yaml.safe_load(DEFAULT_CONFIG.read_text())
+    raw["UCPR-v0"][key] = value
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(yaml.safe_dump(raw))
+    with pytest.raises(CliError, match=f"{key} configs cannot be distilled"):
+        train(bad, 0, 1, 0, 1, 1, tmp_path / "runs", verbose=0)
+    assert not (tmp_path / "runs").exists()

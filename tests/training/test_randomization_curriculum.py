@@ -14,7 +14,7 @@ from agents import train as tr
 from ucpr_gym.envs.randomization import Randomization
 from ucpr_gym.errors import CliError
 from ucpr_gym.settings import SensorParams
-from ucpr_gym.training.sb3.curriculum import RandomizationCurriculum
+from ucpr_gym.training.options.curriculum import RandomizationCurriculum
 from ucpr_gym.training.sb3.vec_envs import make_native_vec_env, native_base
 
 FAST_ENV = {"speed": 16.0}  # 250-step episodes

@@ -182,9 +182,8 @@ def imitate(
     n_total = episodes + dagger_rounds * dagger_episodes
     if seed < 0 or seed + n_total > HELD_OUT_SEED:
         raise CliError(
-            f"episode seeds {seed}…{seed + n_total - 1} must lie in 0…"
-            f"{HELD_OUT_SEED - 1} (held-out evaluation seeds start at "
-            f"{HELD_OUT_SEED})"
+            f"episode seeds {seed}…{seed + n_total - 1} must lie in 0…{HELD_OUT_SEED - 1} "
+            f"(held-out evaluation seeds start at {HELD_OUT_SEED})"
         )
     config = Path(config) if config is not None else default_config_path("ppo", env_id)
     raw, hyper = load_hyperparams(config, "ppo", env_id)
@@ -192,11 +191,8 @@ def imitate(
     split = kwargs.get("split", "train")
     if split != "train":
         purpose = SPLIT_PURPOSES.get(split) if isinstance(split, str) else None
-        why = (
-            f"the {split} split is for {purpose}"
-            if purpose
-            else f"splits: {', '.join(SPLIT_PURPOSES)}"
-        )
+        why = f"splits: {', '.join(SPLIT_PURPOSES)}"
+        why = f"the {split} split is for {purpose}" if purpose else why
         raise CliError(
             f"env kwarg split={split!r}: imitation learns from the train layouts only ({why})"
         )
@@ -210,6 +206,9 @@ def imitate(
             "observations); distil a history policy with `ucpr oracle-student` or train it "
             "with `ucpr train`"
         )
+    for key in ("asymmetric_critic", "randomization_curriculum"):
+        if hyper.pop(key, None):
+            raise CliError(f"{config}: {key} configs cannot be imitated (it shapes RL training)")
     normalize = hyper.pop("normalize", False)
     norm_kwargs = normalize if isinstance(normalize, dict) else {}
     for key in ("n_timesteps", "n_envs"):

@@ -116,6 +116,9 @@ def train_student(
     if hyper.pop("env_kwargs", None):
         raise CliError(f"{config}: the student is distilled on UCPR-v0's defaults (no env_kwargs)")
     n_stack = int(hyper.pop("frame_stack", None) or 1)
+    for key in ("asymmetric_critic", "randomization_curriculum"):
+        if hyper.pop(key, None):
+            raise CliError(f"{config}: {key} configs cannot be distilled (it shapes RL training)")
     normalize = hyper.pop("normalize", False)
     norm_kwargs = normalize if isinstance(normalize, dict) else {}
     for key in ("n_timesteps", "n_envs"):

@@ -88,7 +88,7 @@ RESIDUAL_BASES = ("integral", "cascade", "calibrating_cascade")  # "pid": deprec
 #: (``shared_lstm``, then without ``enable_critic_lstm``), has its own, or has none.
 _LSTM_SWITCHES = ("shared_lstm", "enable_critic_lstm")
 #: ``policy_kwargs.features_extractor_class`` names: the history encoder
-#: (:mod:`ucpr_gym.training.sb3.history_encoder`, with ``frame_stack``).
+#: (:mod:`ucpr_gym.training.options.history_encoder`, with ``frame_stack``).
 FEATURES_EXTRACTORS = ("history_conv1d",)
 #: ``policy_kwargs.activation_fn`` names → ``torch.nn`` classes (SB3); SBX takes flax.linen's
 #: function of the name.
@@ -235,7 +235,9 @@ def _policy_kwargs(raw: Any, where: str, framework: str = "sb3") -> dict[str, An
                 f"{where}: policy_kwargs.features_extractor_class {short_repr(name, 40)} not in "
                 f"{sorted(FEATURES_EXTRACTORS)} (sb3 only)"
             )
-        from ucpr_gym.training.sb3.history_encoder import HistoryConv1dExtractor
+        from ucpr_gym.training.options.history_encoder import (  # optional: torch
+            HistoryConv1dExtractor,
+        )
 
         out["features_extractor_class"] = HistoryConv1dExtractor
     extractor_kwargs = out.get("features_extractor_kwargs", {})

@@ -56,9 +56,10 @@ from gymnasium.spaces import Box
 from ucpr_gym.config_io import ConfigError
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.pretrained import read_run_config
+from ucpr_gym.training.options.actor_inputs import deployable
 from ucpr_gym.training.sb3.factory import ACTIVATIONS, schedule
 from ucpr_gym.training.sb3.normalization import observation_normalization, read_normalization
-from ucpr_gym.training.sb3.numpy_actor import ExportedActor, deployable, numpy_actor, save_actor
+from ucpr_gym.training.sb3.numpy_actor import ExportedActor, numpy_actor, save_actor
 from ucpr_gym.training.sbx.loading import load_sbx_model
 
 __all__ = [
@@ -137,7 +138,9 @@ def _project_policies(cls: type) -> list[type]:
 
     if ActorCriticPolicy not in cls.policy_aliases.values():
         return []
-    from ucpr_gym.training.sb3.asymmetric_policy import AsymmetricActorCriticPolicy
+    from ucpr_gym.training.options.asymmetric_policy import (  # optional: stable_baselines3
+        AsymmetricActorCriticPolicy,
+    )
 
     return [AsymmetricActorCriticPolicy]
 
@@ -147,7 +150,9 @@ def _classes() -> dict[str, type]:
 
     known = [getattr(torch.nn, name) for name in ACTIVATIONS.values()]
     known += [torch.optim.Adam, torch.optim.AdamW, torch.optim.RMSprop, torch.optim.SGD]
-    from ucpr_gym.training.sb3.history_encoder import HistoryConv1dExtractor
+    from ucpr_gym.training.options.history_encoder import (  # optional: torch
+        HistoryConv1dExtractor,
+    )
 
     known.append(
         HistoryConv1dExtractor

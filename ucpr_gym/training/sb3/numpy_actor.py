@@ -1,8 +1,7 @@
 """The deterministic action of an SB3 MLP actor, evaluated in numpy (no torch call per step).
 
 ``model.predict(obs, deterministic=True)`` of an SB3 ``ActorCriticPolicy`` with an MLP actor
-(``MlpPolicy``: flatten, ``Linear`` + ``Tanh``/``ReLU`` layers, a diagonal-Gaussian head;
-also the asymmetric policy's, whose actor reads a prefix of the observation) is
+(``MlpPolicy`` or its asymmetric one: flatten, ``Linear`` + ``Tanh``/``ReLU``, a Gaussian head) is
 ``clip(action_net(policy_net(obs)), low, high)``: the Gaussian's mean, clipped to the action
 space. :class:`NumpyActor` holds those layers' weights (float32, as torch holds them) and
 computes the same function with three small matrix-vector products, which is what a robot
@@ -74,7 +73,6 @@ __all__ = [
     "MAX_ACTOR_NPZ_BYTES",
     "NumpyActor",
     "ObservationNormalization",
-    "deployable",
     "has_actor",
     "load_actor",
     "numpy_actor",
@@ -150,9 +148,7 @@ def numpy_actor(policy: Any, action_space: Any) -> NumpyActor | None:
     ):
         return None
     actor, squash, flatten = getattr(policy, "actor", None), "tanh", torch_layers.FlattenExtractor
-    from ucpr_gym.training.sb3.asymmetric_policy import AsymmetricActorCriticPolicy
-
-    if type(policy) in (ActorCriticPolicy, AsymmetricActorCriticPolicy):
+    if type(policy) is ActorCriticPolicy or isinstance(getattr(policy, "actor_inputs", None), int):
         ok = isinstance(policy.pi_features_extractor, flatten)
         ok = ok and isinstance(policy.action_dist, distributions.DiagGaussianDistribution)
         ok = ok and not policy.squash_output
@@ -222,22 +218,6 @@ class ExportedActor:
     @property
     def action_space(self) -> gym.spaces.Box:
         return gym.spaces.Box(self.actor.low, self.actor.high, dtype=np.float32)
-
-
-def deployable(exported: ExportedActor, observation_size: int | None) -> ExportedActor:
-    """The actor file of an asymmetric run: the actor's own inputs only (the first
-    ``observation_size`` entries of the training observation and their statistics);
-    ``exported`` unchanged when ``observation_size`` is None (a symmetric run)."""
-    if observation_size is None:
-        return exported
-    d = int(observation_size)
-    if exported.actor.weights[0].shape[1] != d:
-        raise ValueError(f"the actor reads {exported.actor.weights[0].shape[1]} entries, not {d}")
-    norm = exported.normalization
-    if norm is not None:
-        norm = ObservationNormalization(norm.mean[:d], norm.var[:d], norm.clip_obs, norm.epsilon)
-    low, high = exported.observation_low[:d], exported.observation_high[:d]
-    return ExportedActor(exported.actor, low, high, norm)
 
 
 def has_actor(folder: Path) -> bool:

@@ -24,10 +24,16 @@ from ucpr_gym.config_io import ConfigError, dump_yaml
 from ucpr_gym.durable import naming_file
 from ucpr_gym.errors import CliError
 from ucpr_gym.evaluation.pretrained import read_run_config, resolve_model_path
+from ucpr_gym.training.options.asymmetric_policy import AsymmetricActorCriticPolicy
+from ucpr_gym.training.options.curriculum import RandomizationCurriculum, check_curriculum
+from ucpr_gym.training.options.history_encoder import with_history_frames
+from ucpr_gym.training.options.privileged_vec import (
+    PrivilegedObservation,
+    check_asymmetric,
+    save_asymmetric_actor,
+)
 from ucpr_gym.training.progress_callback import StderrProgressBar
 from ucpr_gym.training.run_folders import StagedRunDir
-from ucpr_gym.training.sb3.asymmetric_policy import AsymmetricActorCriticPolicy
-from ucpr_gym.training.sb3.curriculum import RandomizationCurriculum, check_curriculum
 from ucpr_gym.training.sb3.environments import check_env_starts
 from ucpr_gym.training.sb3.factory import (
     DEFAULT_SAVE_FREQ,
@@ -42,7 +48,6 @@ from ucpr_gym.training.sb3.factory import (
     require_extra,
 )
 from ucpr_gym.training.sb3.frame_stack import stack_vec_env
-from ucpr_gym.training.sb3.history_encoder import with_history_frames
 from ucpr_gym.training.sb3.model_zip import load_model
 from ucpr_gym.training.sb3.native_vec import NATIVE, default_vec_env
 from ucpr_gym.training.sb3.normalization import (
@@ -51,11 +56,6 @@ from ucpr_gym.training.sb3.normalization import (
     save_normalization,
     stats_of,
     vec_normalize,
-)
-from ucpr_gym.training.sb3.privileged_vec import (
-    PrivilegedObservation,
-    check_asymmetric,
-    save_asymmetric_actor,
 )
 from ucpr_gym.training.sb3.seeds import EVAL_SEED_OFFSET, MAX_SEED, check_seed
 from ucpr_gym.training.sb3.vec_envs import check_n_envs, make_native_vec_env, make_vec
@@ -215,11 +215,11 @@ def train(
     are model.zips only.
 
     ``asymmetric_critic: true`` (PPO on UCPR-v0's batched backend): the value function also
-    reads the episode's draw (:mod:`~ucpr_gym.training.sb3.privileged_vec`), the actor only
+    reads the episode's draw (:mod:`~ucpr_gym.training.options.privileged_vec`), the actor only
     the observation; the run writes the deployable actor file, which evaluation runs.
     ``randomization_curriculum: F`` (``--vec-env native``) widens the training envs'
     randomisation from the nominal robot to the env's own over the first F of the run
-    (:mod:`~ucpr_gym.training.sb3.curriculum`).
+    (:mod:`~ucpr_gym.training.options.curriculum`).
     """
     check_env_id(env_id)
     require_extra(("stable_baselines3", "torch"))

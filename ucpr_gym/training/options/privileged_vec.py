@@ -7,9 +7,9 @@ episode's draw appended, for a critic that reads it and an actor that does not.
 observation: the returned observation gets the draw of the episode it belongs to (a robot that
 ended in the step is already in its next episode) and ``terminal_observation`` that of the
 episode that ended, so that PPO's bootstrap of a truncated episode reads the right draw. The
-policy (:class:`~ucpr_gym.training.sb3.asymmetric_policy.AsymmetricActorCriticPolicy`) gives
+policy (:class:`~ucpr_gym.training.options.asymmetric_policy.AsymmetricActorCriticPolicy`) gives
 its actor only the first ``observation_size`` entries; the deployable actor file holds just
-those (:func:`~ucpr_gym.training.sb3.numpy_actor.deployable`), and ``ucpr evaluate`` runs it
+those (:func:`~ucpr_gym.training.options.actor_inputs.deployable`), and ``ucpr evaluate`` runs it
 on the env's own observation.
 """
 
@@ -29,9 +29,10 @@ from ucpr_gym.envs.tracking.privileged import (
 )
 from ucpr_gym.envs.tracking.vector import UcprTrackingVectorEnv
 from ucpr_gym.errors import CliError
+from ucpr_gym.training.options.actor_inputs import deployable
 from ucpr_gym.training.sb3.native_vec import NATIVE
 from ucpr_gym.training.sb3.normalization import NormStats, observation_normalization
-from ucpr_gym.training.sb3.numpy_actor import ExportedActor, deployable, numpy_actor, save_actor
+from ucpr_gym.training.sb3.numpy_actor import ExportedActor, numpy_actor, save_actor
 from ucpr_gym.training.sb3.vec_envs import native_base
 
 __all__ = [

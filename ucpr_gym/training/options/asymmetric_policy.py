@@ -1,6 +1,6 @@
 """An actor-critic policy whose actor reads a prefix of the observation and whose critic
 reads all of it (``asymmetric_critic: true``; the observation is built by
-:mod:`~ucpr_gym.training.sb3.privileged_vec`).
+:mod:`~ucpr_gym.training.options.privileged_vec`).
 
 :class:`AsymmetricActorCriticPolicy` is SB3's ``ActorCriticPolicy`` (flatten, then an MLP per
 head) with ``actor_inputs`` (its one extra keyword): the actor's MLP takes the first
