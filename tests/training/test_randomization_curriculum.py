@@ -131,3 +131,20 @@ def test_a_run_records_its_curriculum(tmp_path):
         progress_bar=False,
     )
     assert yaml.safe_load((run / "config.yml").read_text())["randomization_curriculum"] == 0.25
+
+
+@pytest.mark.parametrize("env_id", ["UCPR-v0", "UCPR-Masts-v1"])
+def test_a_batched_envs_randomization_is_its_single_envs_and_every_reset_reads_it(env_id):
+    import gymnasium as gym
+
+    venv = gym.make_vec(env_id, num_envs=2, vectorization_mode="vector_entry_point")
+    base = venv.unwrapped
+    assert base.randomization == Randomization()
+    base.randomization = {"payload_scale": (1.1, 1.1)}  # what from_config takes
+    assert getattr(base, base.SETTINGS_ENV).randomization.payload_scale == (1.1, 1.1)
+    venv.reset(seed=0)
+    domains = base.episodes.domains if env_id == "UCPR-v0" else base.domains
+    nominal = getattr(base, base.SETTINGS_ENV).nominal.end_effector_mass_kg
+    for d in domains:
+        assert d.robot.end_effector_mass_kg == pytest.approx(1.1 * nominal)
+    venv.close()

@@ -191,15 +191,15 @@ class VectorRandomization:
     """What a batched env adds for its ``randomization``: the ranges each sub-env's next
     episode is drawn from (its single env's), settable (a value
     :meth:`Randomization.from_config` takes), e.g. by a training curriculum; every later reset
-    reads it. A subclass names the single env that holds its settings."""
+    reads it. A subclass names, in ``SETTINGS_ENV``, the attribute holding the single env that
+    keeps its settings."""
 
-    def _settings_env(self) -> Any:
-        raise NotImplementedError
+    SETTINGS_ENV: str
 
     @property
     def randomization(self) -> Randomization:
-        return self._settings_env().randomization
+        return getattr(self, self.SETTINGS_ENV).randomization
 
     @randomization.setter
     def randomization(self, value: Any) -> None:
-        self._settings_env().randomization = Randomization.from_config(value)
+        getattr(self, self.SETTINGS_ENV).randomization = Randomization.from_config(value)

@@ -55,6 +55,8 @@ class UcprMastsVectorEnv(VectorRandomization, VectorEnv):
     env_id = "UCPR-Masts-v0"
     single_env_cls: type[UcprMastsEnv] = UcprMastsEnv
 
+    SETTINGS_ENV = "env"  # the single env holding the settings (its randomization)
+
     def __init__(
         self,
         num_envs: int = 1,
@@ -99,10 +101,6 @@ class UcprMastsVectorEnv(VectorRandomization, VectorEnv):
         self.closed = False
 
     # --- reset -------------------------------------------------------------------------------
-
-    def _settings_env(self) -> Any:
-        """The single env holding this vector env's settings (its ``randomization``)."""
-        return self.env
 
     def reset(self, *, seed=None, options=None):
         """Reset every sub-env (or those of ``options["reset_mask"]``)."""

@@ -119,6 +119,8 @@ class UcprTrackingVectorEnv(VectorRandomization, VectorEnv):
         "autoreset_mode": AutoresetMode.NEXT_STEP,
     }
 
+    SETTINGS_ENV = "_template"  # the single env holding the settings (its randomization)
+
     def __init__(
         self,
         num_envs: int = 1,
@@ -165,10 +167,6 @@ class UcprTrackingVectorEnv(VectorRandomization, VectorEnv):
     def template(self) -> UcprTrackingEnv:
         """The single env holding this vector env's settings (task, nominal robot, action
         scaling); its simulator is closed. Scripted controllers are built from it."""
-        return self._template
-
-    def _settings_env(self) -> Any:
-        """The single env holding this vector env's settings (its ``randomization``)."""
         return self._template
 
     # --- reset -------------------------------------------------------------------------------
